@@ -1,0 +1,1 @@
+//! Mesh input (OBJ, glTF) and topology: polygons → Ptex faces, adjacency.
