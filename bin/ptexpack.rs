@@ -3,7 +3,11 @@
 use clap::Parser;
 
 #[derive(Parser)]
-#[command(name = "ptexpack", version, about = "Seam-free real-time Ptex toolchain")]
+#[command(
+    name = "ptexpack",
+    version,
+    about = "Seam-free real-time Ptex toolchain"
+)]
 struct Cli {}
 
 fn main() {

@@ -4,5 +4,5 @@
 //! `mesh` (OBJ/glTF → topology) and `ptex` (.ptx read/write) feed the later stages.
 //! Nothing lower in this list imports anything higher.
 
-pub mod ptex;
 pub mod mesh;
+pub mod ptex;

@@ -184,7 +184,12 @@ pub struct FaceInfo {
 
 impl Default for FaceInfo {
     fn default() -> Self {
-        Self { res: Res::default(), adjedges: 0, flags: 0, adjfaces: [-1; 4] }
+        Self {
+            res: Res::default(),
+            adjedges: 0,
+            flags: 0,
+            adjfaces: [-1; 4],
+        }
     }
 }
 
@@ -505,14 +510,20 @@ impl MetaValue {
                 Self::String(String::from_utf8_lossy(&data[..end]).into_owned())
             }
             MetaDataType::Int8 => Self::Int8(data.iter().map(|&x| x as i8).collect()),
-            MetaDataType::Int16 => {
-                Self::Int16(data.chunks_exact(2).map(|c| i16::from_le_bytes([c[0], c[1]])).collect())
-            }
+            MetaDataType::Int16 => Self::Int16(
+                data.chunks_exact(2)
+                    .map(|c| i16::from_le_bytes([c[0], c[1]]))
+                    .collect(),
+            ),
             MetaDataType::Int32 => Self::Int32(
-                data.chunks_exact(4).map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(),
+                data.chunks_exact(4)
+                    .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect(),
             ),
             MetaDataType::Float => Self::Float(
-                data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(),
+                data.chunks_exact(4)
+                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect(),
             ),
             MetaDataType::Double => Self::Double(
                 data.chunks_exact(8)

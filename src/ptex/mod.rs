@@ -1,4 +1,8 @@
-//! The Ptex (.ptx) format: on-disk structs (`format`), pixel arithmetic shared by the reader
+//! The Ptex (.ptx) format: on-disk structs (`format`), texel arithmetic shared by the reader
 //! and the writer (`utils`), the reader (`read`) and the writer (`write`).
 
+pub mod error;
 pub mod format;
+pub mod utils;
+
+pub use error::{ErrorKind, PtexError};
