@@ -4,5 +4,6 @@
 pub mod error;
 pub mod format;
 pub mod utils;
+pub mod write;
 
 pub use error::{ErrorKind, PtexError};
