@@ -57,6 +57,9 @@ struct Parsed {
     blocks: Vec<Vec<Norm>>,
     small_meta_raw: Vec<u8>,
     large_meta: Vec<LargeMetaRec>,
+    /// The 8 zero bytes after the small meta data were present (reference writers omit them
+    /// when a file has no meta data, §2; ours must always write them).
+    barrier: bool,
     file_len: usize,
 }
 
@@ -139,11 +142,11 @@ fn parse(b: &[u8]) -> Parsed {
     let ps = header.pixel_size().unwrap();
     let nfaces = header.nfaces as usize;
     let nlevels = header.nlevels as usize;
-    let mut pos = HEADER_SIZE + EXT_HEADER_SIZE;
-    let mut take = |n: usize| {
-        let s = &b[pos..pos + n];
-        pos += n;
-        s
+    let pos = std::cell::Cell::new(HEADER_SIZE + EXT_HEADER_SIZE);
+    let take = |n: usize| {
+        let p = pos.get();
+        pos.set(p + n);
+        &b[p..p + n]
     };
     let faceinfo_raw = inflate(take(header.faceinfosize as usize), nfaces * FACE_INFO_SIZE);
     let infos: Vec<FaceInfo> = faceinfo_raw
@@ -196,7 +199,10 @@ fn parse(b: &[u8]) -> Parsed {
         assert_eq!(header.metadatamemsize, 0);
         Vec::new()
     };
-    assert_eq!(take(8), &[0u8; 8], "compatibility barrier");
+    let barrier = pos.get() + 8 <= b.len();
+    if barrier {
+        assert_eq!(take(8), &[0u8; 8], "compatibility barrier");
+    }
     let mut large_meta = Vec::new();
     if ext.lmdheaderzipsize > 0 {
         let h = inflate(
@@ -224,7 +230,7 @@ fn parse(b: &[u8]) -> Parsed {
         }
         assert_eq!(data_total, ext.lmddatasize);
     }
-    assert_eq!(pos, b.len(), "sections sum to the file size");
+    assert_eq!(pos.get(), b.len(), "sections sum to the file size");
     Parsed {
         header,
         ext,
@@ -235,6 +241,7 @@ fn parse(b: &[u8]) -> Parsed {
         blocks,
         small_meta_raw,
         large_meta,
+        barrier,
         file_len: b.len(),
     }
 }
@@ -291,10 +298,12 @@ fn parse_small_meta(raw: &[u8]) -> Vec<MetaEntry> {
 // ---------------------------------------------------------------------------------------------
 // Reference fixtures
 
+fn fixtures_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex")
+}
+
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/fixtures/ptex/generated")
-        .join(name)
+    fixtures_root().join("generated").join(name)
 }
 
 fn pixel_format(h: &Header) -> PixelFormat {
@@ -360,8 +369,8 @@ fn json_f32(v: &serde_json::Value) -> f32 {
 }
 
 /// Checks our decoded data against the reference dump's crc32s and constant values.
-fn check_against_dump(name: &str, p: &Parsed) {
-    let dump_path = fixture(&format!("{name}.dump.json"));
+fn check_against_dump(dump_path: &Path, p: &Parsed) {
+    let name = dump_path.file_name().unwrap().to_string_lossy();
     let dump: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dump_path).unwrap()).unwrap();
     let pf = pixel_format(&p.header);
@@ -432,13 +441,20 @@ fn check_against_dump(name: &str, p: &Parsed) {
 
 /// Re-encodes a reference file from its decoded content and compares every inflated block.
 fn roundtrip_fixture(name: &str, expand_constants: bool) {
-    let reference = std::fs::read(fixture(&format!("{name}.ptx"))).unwrap();
+    roundtrip_file(&fixture(&format!("{name}.ptx")), expand_constants);
+}
+
+/// `path` is a reference-written .ptx with a `.dump.json` beside it.
+fn roundtrip_file(path: &Path, expand_constants: bool) {
+    let name = path.file_name().unwrap().to_string_lossy();
+    let reference = std::fs::read(path).unwrap();
     let r = parse(&reference);
     let spec = spec_of(&r);
     let faces = inputs_of(&r, expand_constants);
     let meta = meta_of(&r);
     let ours = encode_ptex(&spec, &faces, &meta).unwrap();
     let o = parse(&ours);
+    assert!(o.barrier, "{name}: no compatibility barrier");
 
     let (rh, oh) = (&r.header, &o.header);
     assert_eq!(
@@ -516,7 +532,7 @@ fn roundtrip_fixture(name: &str, expand_constants: bool) {
             "{name}: large meta data item"
         );
     }
-    check_against_dump(name, &o);
+    check_against_dump(&path.with_extension("dump.json"), &o);
 }
 
 #[test]
@@ -582,6 +598,27 @@ fn reference_wtest_test_u16() {
 }
 
 #[test]
+fn reference_real_files_written_by_older_writers() {
+    // Minor-version-3 files from Disney's samples and OpenUSD's tests: subfaces (nonquad,
+    // pentagon, hdSt test.ptx: 68 subfaces), constant subfaces (tetrahedron_quads), a triangle
+    // mesh without mips or meta data, many tiled faces. They re-encode identically too.
+    // Not here: envcube/hdrenv (v1.0, no ext header) and the `_force_*` variants (mislabelled).
+    for f in [
+        "disney/holeycube/holeycube.ptx",
+        "disney/nonquad/nonquad.ptx",
+        "disney/pentagon/pentagon.ptx",
+        "disney/teapot/teapot.ptx",
+        "disney/triangle/triangle.ptx",
+        "openusd/imaging__hdSt__testHdStPtex__test.ptx",
+        "openusd/imaging__hdSt__testHdStPtexTetrahedron__tetrahedron.ptx",
+        "openusd/imaging__hdSt__testHdStPtexTetrahedron__tetrahedron_quads.ptx",
+        "openusd/usdImaging__usdImagingGL__testUsdImagingGLInstancing__test.ptx",
+    ] {
+        roundtrip_file(&fixtures_root().join(f), false);
+    }
+}
+
+#[test]
 fn reference_dumps_agree_with_reference_files() {
     // Sanity of the test parser itself: the reference files decode to the dumps' values.
     for name in [
@@ -591,7 +628,7 @@ fn reference_dumps_agree_with_reference_files() {
         "icosphere_tri_rgb8",
     ] {
         let r = parse(&std::fs::read(fixture(&format!("{name}.ptx"))).unwrap());
-        check_against_dump(name, &r);
+        check_against_dump(&fixture(&format!("{name}.dump.json")), &r);
     }
 }
 
@@ -695,7 +732,8 @@ fn barrier_and_sizes_without_meta_data() {
         pattern(Res::new(2, 2), 3, 5),
     )];
     let bytes = encode_ptex(&rgb8(), &faces, &[]).unwrap();
-    let p = parse(&bytes); // asserts the barrier and that the sizes sum to the length
+    let p = parse(&bytes); // asserts that the sizes sum to the length
+    assert!(p.barrier);
     assert_eq!(p.header.metadatazipsize, 0);
     assert_eq!(p.ext.lmdheaderzipsize, 0);
     assert_eq!(p.ext.editdatapos as usize, bytes.len());
