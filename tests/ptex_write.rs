@@ -175,8 +175,8 @@ fn parse(b: &[u8]) -> Parsed {
         let fdhs = inflate(&level[..hs], n * 4);
         let mut p = hs;
         let mut norms = Vec::new();
-        for k in 0..n {
-            let fdh = FaceDataHeader(u32_at(&fdhs, 4 * k));
+        for (k, fdh) in fdhs.chunks_exact(4).enumerate() {
+            let fdh = FaceDataHeader(u32::from_le_bytes(fdh.try_into().unwrap()));
             let face = if l == 0 { k } else { order[k] };
             let fr = infos[face].res;
             let res = Res::new(fr.ulog2 - l as i8, fr.vlog2 - l as i8);
@@ -829,6 +829,40 @@ fn flags_are_masked_and_one_texel_faces_are_constant() {
     assert_eq!(p.infos[0].flags, 0);
     assert_eq!(p.infos[0].adjfaces[3], -1);
     assert_eq!(p.infos[0].adjedges, 0x3f);
+}
+
+#[test]
+fn nbconstant_on_a_mesh_with_subfaces() {
+    // No fixture has constant subfaces with a constant neighbourhood, so check the properties
+    // every walk must have on house_subfaces (quads, subfaces, T-vertices, borders).
+    let r = parse(&std::fs::read(fixture("house_subfaces_rgb8.ptx")).unwrap());
+    let spec = spec_of(&r);
+    let n = r.infos.len();
+    let faces = |odd: Option<usize>| -> Vec<FaceInput<'static>> {
+        (0..n)
+            .map(|i| {
+                let px = if Some(i) == odd {
+                    vec![1, 2, 4]
+                } else {
+                    vec![1, 2, 3]
+                };
+                FaceInput::constant(r.infos[i], px)
+            })
+            .collect()
+    };
+    // All equal: every face has a constant neighbourhood (walks only stop, never fail).
+    let p = parse(&encode_ptex(&spec, &faces(None), &[]).unwrap());
+    assert!(p.infos.iter().all(|f| f.is_nb_constant()));
+    // One face differs: it and every face across one of its edges lose the flag.
+    for odd in 0..n {
+        let p = parse(&encode_ptex(&spec, &faces(Some(odd)), &[]).unwrap());
+        assert!(!p.infos[odd].is_nb_constant());
+        for g in 0..n {
+            if r.infos[g].adjfaces.contains(&(odd as i32)) {
+                assert!(!p.infos[g].is_nb_constant(), "face {g} next to {odd}");
+            }
+        }
+    }
 }
 
 #[test]

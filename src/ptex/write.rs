@@ -185,7 +185,7 @@ struct Block {
 
 /// Everything one face contributes to the file.
 struct EncodedFace {
-    /// Flags masked per §5, constant flag set; nbconstant is added later.
+    /// Flags masked per §5, constant flag set (nbconstant is computed on the whole set).
     info: FaceInfo,
     /// Constant value or (unmultiplied) average, one pixel.
     constval: Vec<u8>,
@@ -217,7 +217,7 @@ fn encode_impl(
 
     let pf = spec.pixel_format();
     let ps = pf.pixel_size();
-    let mut encoded: Vec<EncodedFace> = faces
+    let encoded: Vec<EncodedFace> = faces
         .par_iter()
         .enumerate()
         .map(|(id, f)| encode_face(path, spec, pf, f).map_err(|e| e.at_face(id)))
@@ -229,9 +229,6 @@ fn encode_impl(
     }
     let mut infos: Vec<FaceInfo> = encoded.iter().map(|f| f.info).collect();
     flag_constant_neighborhoods(&mut infos, &constdata, ps, spec);
-    for (f, info) in encoded.iter_mut().zip(&infos) {
-        f.info = *info;
-    }
 
     let mut faceinfo_raw = Vec::with_capacity(nfaces * FACE_INFO_SIZE);
     for info in &infos {
@@ -246,9 +243,7 @@ fn encode_impl(
         .map(|f| f.reductions.len())
         .max()
         .unwrap_or(0);
-    if nlevels > u16::MAX as usize {
-        return Err(PtexError::usage(path, "too many levels"));
-    }
+    // At most 14 (res log2 ≤ 15, reductions stop at 4 texels), so it fits the u16 field.
     let mut order: Vec<usize> = (0..nfaces).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(reduction_key(&infos[i])));
     let mut levels: Vec<(LevelInfo, Vec<u8>)> = Vec::with_capacity(nlevels);
