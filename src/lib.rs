@@ -1,8 +1,16 @@
 //! ptexpack: offline toolchain for seam-free real-time Ptex.
 //!
-//! Data flows one way through the stages (see DESIGN.md §2):
-//! `mesh` (OBJ/glTF → topology) and `ptex` (.ptx read/write) feed the later stages.
-//! Nothing lower in this list imports anything higher.
+//! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
+//! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
+//! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
+//! imports anything higher.
 
-pub mod mesh;
 pub mod ptex;
+pub mod mesh;
+
+
+
+
+pub use atomic::write_atomic;
+
+mod atomic;

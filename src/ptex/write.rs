@@ -14,10 +14,8 @@
 
 use std::borrow::Cow;
 use std::collections::HashMap;
-use std::fs::{self, File};
-use std::io::{self, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::io::Write;
+use std::path::Path;
 
 use flate2::write::ZlibEncoder;
 use flate2::Compression;
@@ -148,7 +146,7 @@ pub fn write_ptex_with(
     opts: &WriteOptions,
 ) -> Result<()> {
     let bytes = encode_impl(path, spec, faces, meta)?;
-    write_atomic(path, &bytes, opts.sync)
+    crate::write_atomic(path, &bytes, opts.sync).map_err(|e| PtexError::io(path, e))
 }
 
 /// Encodes the whole file in memory.
@@ -832,58 +830,3 @@ fn encode_large_meta(path: &Path, meta: &[(&str, MetaValue)]) -> Result<LargeMet
     })
 }
 
-// ---------------------------------------------------------------------------------------------
-// Atomic file write
-
-/// Removes the temp file unless it was renamed into place.
-struct TempFile {
-    path: PathBuf,
-    armed: bool,
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        if self.armed {
-            let _ = fs::remove_file(&self.path);
-        }
-    }
-}
-
-fn write_atomic(path: &Path, bytes: &[u8], sync: bool) -> Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let err = |e: io::Error| PtexError::io(path, e);
-    let name = path
-        .file_name()
-        .ok_or_else(|| PtexError::usage(path, "output path has no file name"))?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    // Same directory, so the rename cannot cross file systems; pid + counter keep concurrent
-    // writers (threads or processes) apart, and create_new never clobbers a stranger's file.
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(
-        ".{}.{}.tmp",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp_path = dir.join(tmp_name);
-    let mut file = File::options()
-        .write(true)
-        .create_new(true)
-        .open(&tmp_path)
-        .map_err(err)?;
-    let mut guard = TempFile {
-        path: tmp_path,
-        armed: true,
-    };
-    file.write_all(bytes).map_err(err)?;
-    if sync {
-        file.sync_all().map_err(err)?;
-    }
-    drop(file);
-    fs::rename(&guard.path, path).map_err(err)?;
-    guard.armed = false;
-    Ok(())
-}
