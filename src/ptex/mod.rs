@@ -3,6 +3,8 @@
 
 pub mod error;
 pub mod format;
+pub mod read;
 pub mod utils;
 
 pub use error::{ErrorKind, PtexError};
+pub use read::{FaceData, FaceStorage, PtexReader, ReadOptions, StorageKind, TextureInfo};
