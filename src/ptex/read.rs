@@ -90,6 +90,35 @@ impl FaceData {
         }
     }
 
+    /// Bytes `to_vec` would allocate: check before expanding data from an untrusted file.
+    pub fn expanded_len(&self, pixel_size: usize) -> usize {
+        self.res().size() * pixel_size
+    }
+
+    /// Texel (u, v) without expanding anything; `None` outside the image.
+    pub fn texel(&self, u: usize, v: usize, pixel_size: usize) -> Option<&[u8]> {
+        let res = self.res();
+        if u >= res.u() || v >= res.v() {
+            return None;
+        }
+        match self {
+            Self::Constant { pixel, .. } => Some(pixel),
+            Self::Packed { data, .. } => {
+                let o = (v * res.u() + u) * pixel_size;
+                data.get(o..o + pixel_size)
+            }
+            Self::Tiled {
+                tile_res, tiles, ..
+            } => {
+                let (tw, th) = (tile_res.u(), tile_res.v());
+                let (ntu, _) = tiles_along(res, *tile_res);
+                tiles
+                    .get((v / th) * ntu + u / tw)?
+                    .texel(u % tw, v % th, pixel_size)
+            }
+        }
+    }
+
     /// The expanded image: interleaved texels, v-major.
     pub fn to_vec(&self, pixel_size: usize) -> Vec<u8> {
         match self {
@@ -1737,6 +1766,10 @@ mod tests {
             tiles,
         };
         let full = face.to_vec(1);
+        for (i, &t) in full.iter().enumerate() {
+            assert_eq!(face.texel(i % 8, i / 8, 1), Some(&[t][..]));
+        }
+        assert_eq!(face.texel(8, 0, 1), None);
         for how in [Reduction::U, Reduction::V] {
             let r = reduce_face(face.clone(), how, p, MeshType::Quad).unwrap();
             let expect = reduce_image(&full, Res::new(3, 2), how, p).unwrap();
