@@ -5,7 +5,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
@@ -282,7 +282,9 @@ fn with_face_info(orig: &[u8], edit: impl FnOnce(&mut [FaceInfo])) -> Vec<u8> {
     let fi_pos = HEADER_SIZE + h.extheadersize as usize;
     let fi_end = fi_pos + h.faceinfosize as usize;
     let mut raw = Vec::new();
-    flate2::read::ZlibDecoder::new(&orig[fi_pos..fi_end]).read_to_end_helper(&mut raw);
+    flate2::read::ZlibDecoder::new(&orig[fi_pos..fi_end])
+        .read_to_end(&mut raw)
+        .unwrap();
     let mut fis: Vec<FaceInfo> = raw
         .chunks_exact(FACE_INFO_SIZE)
         .map(|c| FaceInfo::decode(c.try_into().unwrap()))
@@ -295,15 +297,6 @@ fn with_face_info(orig: &[u8], edit: impl FnOnce(&mut [FaceInfo])) -> Vec<u8> {
     out.extend_from_slice(&z);
     out.extend_from_slice(&orig[fi_end..]);
     out
-}
-
-trait ReadAll {
-    fn read_to_end_helper(self, v: &mut Vec<u8>);
-}
-impl<R: std::io::Read> ReadAll for R {
-    fn read_to_end_helper(mut self, v: &mut Vec<u8>) {
-        self.read_to_end(v).unwrap();
-    }
 }
 
 /// A constant face claiming 32768×16384 stays one pixel until expanded on purpose.
@@ -350,7 +343,8 @@ fn huge_constant_faces_stay_compact() {
 #[test]
 fn face_info_validation_names_the_face() {
     let orig = std::fs::read(Path::new(FIXTURES).join("generated/cube_rgb8.ptx")).unwrap();
-    let cases: [(fn(&mut [FaceInfo]), &str); 3] = [
+    type Edit = fn(&mut [FaceInfo]);
+    let cases: [(Edit, &str); 3] = [
         (
             |f| f[3].adjfaces[1] = 6,
             "face 3: adjacent face 6 across edge 1 out of range",
