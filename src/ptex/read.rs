@@ -410,8 +410,8 @@ pub struct PtexReader {
     meta_keys: Vec<Vec<u8>>,
 }
 
-/// Bytes of one texel of a `res` image; faces above 2 GiB are refused like the reference's
-/// `int` sizes would overflow.
+/// Largest full-res face in bytes; bigger faces are refused at open (the reference's `int`
+/// sizes would overflow there too).
 const MAX_FACE_BYTES: u64 = i32::MAX as u64;
 
 impl PtexReader {
