@@ -3,7 +3,9 @@
 
 pub mod error;
 pub mod format;
+pub mod read;
 pub mod utils;
 pub mod write;
 
 pub use error::{ErrorKind, PtexError};
+pub use read::{FaceData, FaceStorage, PtexReader, ReadOptions, StorageKind, TextureInfo};
