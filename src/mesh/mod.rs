@@ -1,1 +1,241 @@
-//! Mesh input (OBJ, glTF) and topology: polygons → Ptex faces, adjacency.
+//! Pipeline stage **mesh → topology** (DESIGN.md §2, §3): mesh input (OBJ, glTF, the Ptex
+//! standard meta data keys) and topology — polygons → Ptex faces (an N-gon, N ≠ 4, becomes N
+//! subfaces), half-edge adjacency, boundary / non-manifold / valence information.
+//!
+//! * [`Mesh`]: a validated polygon mesh (positions + per-polygon vertex lists).
+//! * [`obj`], [`gltf`]: file loaders producing a [`Mesh`]; [`Mesh::from_ptex_meta`] rebuilds one
+//!   from a .ptx file's `PtexFaceVertCounts` / `PtexFaceVertIndices` / `PtexVertPositions`.
+//! * The [`topology`] module: [`MeshAnalysis`] (statistics and problems of any mesh, for
+//!   `ptexpack info`) and [`Topology`] (the Ptex face records with their
+//!   [`FaceInfo`](crate::ptex::format::FaceInfo) adjacency).
+//!
+//! Vertex and polygon indices in this module and in its error messages are 0-based.
+
+mod error;
+pub mod gltf;
+pub mod obj;
+pub mod topology;
+
+use std::path::{Path, PathBuf};
+
+pub use error::{BadEdge, BadEdgeKind, MeshError, MeshErrorKind};
+pub use topology::{
+    Degeneracy, DegeneratePolicy, DegeneratePolygon, MeshAnalysis, MeshStats, PtexFace, Topology,
+    TopologyOptions, VertexKind,
+};
+
+/// A polygon mesh: vertex positions and polygons as vertex index lists, in input order.
+///
+/// Invariants (checked by every constructor): every polygon has at least 3 vertex references,
+/// every index is in range, every position is finite, and the counts fit the Ptex limits
+/// (polygon and vertex counts < 2^31).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    positions: Vec<[f32; 3]>,
+    face_vertex_counts: Vec<u32>,
+    face_vertex_indices: Vec<u32>,
+    /// `poly_offsets[p]..poly_offsets[p + 1]` is polygon p in `face_vertex_indices`.
+    poly_offsets: Vec<usize>,
+    /// Where the mesh came from; error messages of later stages name it.
+    pub source: Option<PathBuf>,
+}
+
+/// Ptex face ids are i32; keep every count below that.
+const MAX_COUNT: usize = i32::MAX as usize;
+
+impl Mesh {
+    /// Builds a mesh from positions, per-polygon vertex counts and the flat vertex index list.
+    pub fn new(
+        positions: Vec<[f32; 3]>,
+        face_vertex_counts: Vec<u32>,
+        face_vertex_indices: Vec<u32>,
+    ) -> Result<Self, MeshError> {
+        if positions.len() > MAX_COUNT {
+            return Err(MeshErrorKind::TooLarge {
+                what: "vertex count",
+                count: positions.len() as u64,
+            }
+            .into());
+        }
+        if face_vertex_counts.len() > MAX_COUNT {
+            return Err(MeshErrorKind::TooLarge {
+                what: "polygon count",
+                count: face_vertex_counts.len() as u64,
+            }
+            .into());
+        }
+        for (vertex, p) in positions.iter().enumerate() {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(MeshErrorKind::NonFinitePosition {
+                    vertex,
+                    position: *p,
+                }
+                .into());
+            }
+        }
+        let mut poly_offsets = Vec::with_capacity(face_vertex_counts.len() + 1);
+        let mut sum: usize = 0;
+        poly_offsets.push(0);
+        for (polygon, &count) in face_vertex_counts.iter().enumerate() {
+            if count < 3 {
+                return Err(MeshErrorKind::TooFewVertices {
+                    polygon,
+                    count: count as usize,
+                }
+                .into());
+            }
+            sum = sum.saturating_add(count as usize);
+            if sum > face_vertex_indices.len() {
+                break;
+            }
+            poly_offsets.push(sum);
+        }
+        if sum != face_vertex_indices.len() {
+            return Err(MeshErrorKind::IndexCountMismatch {
+                counted: sum as u64,
+                given: face_vertex_indices.len() as u64,
+            }
+            .into());
+        }
+        let nverts = positions.len();
+        for (polygon, w) in poly_offsets.windows(2).enumerate() {
+            for (corner, &vertex) in face_vertex_indices[w[0]..w[1]].iter().enumerate() {
+                if vertex as usize >= nverts {
+                    return Err(MeshErrorKind::VertexOutOfRange {
+                        polygon,
+                        corner,
+                        vertex: vertex as i64,
+                        vertex_count: nverts,
+                    }
+                    .into());
+                }
+            }
+        }
+        Ok(Self {
+            positions,
+            face_vertex_counts,
+            face_vertex_indices,
+            poly_offsets,
+            source: None,
+        })
+    }
+
+    /// Builds a mesh from one vertex list per polygon.
+    pub fn from_polygons(
+        positions: Vec<[f32; 3]>,
+        polygons: &[Vec<u32>],
+    ) -> Result<Self, MeshError> {
+        let mut counts = Vec::with_capacity(polygons.len());
+        for (polygon, p) in polygons.iter().enumerate() {
+            let count = u32::try_from(p.len()).map_err(|_| MeshErrorKind::TooLarge {
+                what: "vertices in one polygon",
+                count: p.len() as u64,
+            })?;
+            if count < 3 {
+                return Err(MeshErrorKind::TooFewVertices {
+                    polygon,
+                    count: p.len(),
+                }
+                .into());
+            }
+            counts.push(count);
+        }
+        Self::new(positions, counts, polygons.concat())
+    }
+
+    /// Builds a mesh from the Ptex standard meta data keys (ptex-format.md §16.3):
+    /// `PtexFaceVertCounts` (one count per polygon), `PtexFaceVertIndices` and
+    /// `PtexVertPositions` (x, y, z per vertex). Every value is checked.
+    pub fn from_ptex_meta(
+        face_vert_counts: &[i32],
+        face_vert_indices: &[i32],
+        vert_positions: &[f32],
+    ) -> Result<Self, MeshError> {
+        let meta = |msg: String| MeshError::from(MeshErrorKind::Meta(msg));
+        if vert_positions.len() % 3 != 0 {
+            return Err(meta(format!(
+                "PtexVertPositions has {} values, not a multiple of 3 (x, y, z per vertex)",
+                vert_positions.len()
+            )));
+        }
+        let nverts = vert_positions.len() / 3;
+        let mut counts = Vec::with_capacity(face_vert_counts.len());
+        let mut sum: u64 = 0;
+        for (polygon, &c) in face_vert_counts.iter().enumerate() {
+            if c < 3 {
+                return Err(meta(format!(
+                    "PtexFaceVertCounts[{polygon}] = {c}: a polygon needs at least 3 vertices"
+                )));
+            }
+            sum += c as u64;
+            counts.push(c as u32);
+        }
+        if sum != face_vert_indices.len() as u64 {
+            return Err(meta(format!(
+                "PtexFaceVertCounts sum to {sum} but PtexFaceVertIndices has {} entries",
+                face_vert_indices.len()
+            )));
+        }
+        let mut indices = Vec::with_capacity(face_vert_indices.len());
+        let mut start = 0usize;
+        for (polygon, &c) in counts.iter().enumerate() {
+            // In range: the counts sum to face_vert_indices.len() (checked above).
+            let poly = &face_vert_indices[start..start + c as usize];
+            for (corner, &v) in poly.iter().enumerate() {
+                if v < 0 || v as usize >= nverts {
+                    return Err(meta(format!(
+                        "PtexFaceVertIndices[{}] = {v} (polygon {polygon}, corner {corner}) is out \
+                         of range: PtexVertPositions holds {nverts} vertices",
+                        start + corner
+                    )));
+                }
+                indices.push(v as u32);
+            }
+            start += c as usize;
+        }
+        let positions = vert_positions
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        Self::new(positions, counts, indices)
+    }
+
+    /// Sets [`Mesh::source`].
+    pub fn with_source(mut self, path: impl AsRef<Path>) -> Self {
+        self.source = Some(path.as_ref().to_path_buf());
+        self
+    }
+
+    pub fn positions(&self) -> &[[f32; 3]] {
+        &self.positions
+    }
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+    pub fn polygon_count(&self) -> usize {
+        self.face_vertex_counts.len()
+    }
+    /// Vertex indices of polygon `p` (panics if `p >= polygon_count()`, like slice indexing).
+    pub fn polygon(&self, p: usize) -> &[u32] {
+        &self.face_vertex_indices[self.poly_offsets[p]..self.poly_offsets[p + 1]]
+    }
+    /// All polygons in order.
+    pub fn polygons(&self) -> impl ExactSizeIterator<Item = &[u32]> + '_ {
+        self.poly_offsets
+            .windows(2)
+            .map(|w| &self.face_vertex_indices[w[0]..w[1]])
+    }
+    /// Per-polygon vertex counts (the `PtexFaceVertCounts` layout).
+    pub fn face_vertex_counts(&self) -> &[u32] {
+        &self.face_vertex_counts
+    }
+    /// Flat vertex index list (the `PtexFaceVertIndices` layout).
+    pub fn face_vertex_indices(&self) -> &[u32] {
+        &self.face_vertex_indices
+    }
+    /// Offset of polygon `p`'s first index in [`Mesh::face_vertex_indices`]; `p` may be
+    /// `polygon_count()`.
+    pub(crate) fn poly_offset(&self, p: usize) -> usize {
+        self.poly_offsets[p]
+    }
+}

@@ -1,0 +1,323 @@
+//! Mesh input, glTF 2.0 (.gltf / .glb) through the `gltf` crate: triangle primitives become
+//! 3-gons of one [`Mesh`] (in a quad-mesh Ptex file each becomes 3 subfaces).
+//!
+//! What is read, in this order:
+//! * the default scene, else the first scene: its nodes depth-first (children in order), every
+//!   node with a mesh contributing all of that mesh's primitives in order, positions transformed
+//!   to world space by the node's global transform (a mesh instanced twice appears twice; a
+//!   mirroring transform reverses the winding so that faces stay counter-clockwise outside);
+//! * a file without scenes: every mesh in document order, untransformed.
+//!
+//! Primitives in `TRIANGLES`, `TRIANGLE_STRIP` and `TRIANGLE_FAN` mode are read; points and
+//! lines have no surface and are skipped (counted in [`GltfImport::skipped_primitives`]).
+//! glTF splits vertices wherever an attribute other than the position differs (UV seams, hard
+//! normals), and primitives never share vertices; [`GltfOptions::weld`] (default on) merges
+//! vertices with bit-identical world positions so that the topology sees one connected surface.
+//! Triangles with fewer than 3 distinct vertices after welding (strip restarts) are dropped
+//! and counted.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use ::gltf::accessor::{DataType, Dimensions};
+use ::gltf::mesh::Mode;
+
+use super::{Mesh, MeshError, MeshErrorKind};
+
+/// How a glTF file becomes one mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GltfOptions {
+    /// Merge vertices with identical positions (after transforms). Default true.
+    pub weld: bool,
+    /// Apply the node transforms of the scene. Default true.
+    pub transforms: bool,
+}
+
+impl Default for GltfOptions {
+    fn default() -> Self {
+        Self {
+            weld: true,
+            transforms: true,
+        }
+    }
+}
+
+/// A loaded glTF mesh and what loading it did.
+#[derive(Debug, Clone)]
+pub struct GltfImport {
+    pub mesh: Mesh,
+    /// Triangle primitives read (instances counted separately).
+    pub primitives: usize,
+    /// Point and line primitives skipped.
+    pub skipped_primitives: usize,
+    /// Triangles dropped because they had fewer than 3 distinct vertices.
+    pub dropped_triangles: usize,
+}
+
+/// Loads a .gltf or .glb file; external buffers are resolved relative to its folder.
+pub fn load_gltf(path: impl AsRef<Path>, options: &GltfOptions) -> Result<GltfImport, MeshError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path)
+        .map_err(|e| MeshError::from(MeshErrorKind::Io(e)).with_path(Some(path)))?;
+    let mut import =
+        parse_gltf(&bytes, path.parent(), options).map_err(|e| e.with_path(Some(path)))?;
+    import.mesh.source = Some(path.to_path_buf());
+    Ok(import)
+}
+
+/// Parses glTF JSON or GLB bytes. `base` is the folder for relative buffer URIs (`None`: only
+/// the GLB blob and `data:` URIs can be used).
+pub fn parse_gltf(
+    bytes: &[u8],
+    base: Option<&Path>,
+    options: &GltfOptions,
+) -> Result<GltfImport, MeshError> {
+    // The gltf crate subtracts the header size from the declared GLB length unchecked.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        if declared.is_none_or(|n| n < 12) {
+            return Err(content(
+                "the GLB header is truncated or declares a length under 12 bytes",
+            ));
+        }
+    }
+    // The gltf crate has a few panicking paths on malformed input (checked for below where
+    // known); the guard keeps any other one from taking the process down.
+    std::panic::catch_unwind(|| parse_checked(bytes, base, options))
+        .unwrap_or_else(|_| Err(content("the glTF parser failed on malformed input")))
+}
+
+fn content(msg: impl Into<String>) -> MeshError {
+    MeshErrorKind::GltfContent(msg.into()).into()
+}
+
+type Mat4 = [[f64; 4]; 4]; // column-major, m[col][row]
+
+const IDENTITY: Mat4 = [
+    [1., 0., 0., 0.],
+    [0., 1., 0., 0.],
+    [0., 0., 1., 0.],
+    [0., 0., 0., 1.],
+];
+
+fn mul(a: &Mat4, b: &Mat4) -> Mat4 {
+    let mut m = [[0.0; 4]; 4];
+    for (c, col) in m.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = (0..4).map(|k| a[k][r] * b[c][k]).sum();
+        }
+    }
+    m
+}
+
+fn det3(m: &Mat4) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[2][1] * m[1][2])
+        - m[1][0] * (m[0][1] * m[2][2] - m[2][1] * m[0][2])
+        + m[2][0] * (m[0][1] * m[1][2] - m[1][1] * m[0][2])
+}
+
+fn parse_checked(
+    bytes: &[u8],
+    base: Option<&Path>,
+    options: &GltfOptions,
+) -> Result<GltfImport, MeshError> {
+    let gltf_err = |e| MeshError::from(MeshErrorKind::Gltf(e));
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(bytes).map_err(gltf_err)?;
+    let buffers = ::gltf::import_buffers(&document, base, blob).map_err(gltf_err)?;
+
+    // (mesh, transform) in output order.
+    let mut instances: Vec<(::gltf::Mesh, Mat4)> = Vec::new();
+    match document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+    {
+        Some(scene) => {
+            let mut seen = vec![false; document.nodes().len()];
+            let mut stack: Vec<(::gltf::Node, Mat4)> = scene
+                .nodes()
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .map(|n| (n, IDENTITY))
+                .collect();
+            while let Some((node, parent)) = stack.pop() {
+                let Some(s) = seen.get_mut(node.index()) else {
+                    return Err(content(format!("node {} does not exist", node.index())));
+                };
+                if std::mem::replace(s, true) {
+                    return Err(content(format!(
+                        "node {} is reached twice: the node hierarchy is not a tree",
+                        node.index()
+                    )));
+                }
+                let local = node.transform().matrix().map(|c| c.map(f64::from));
+                let world = if options.transforms {
+                    mul(&parent, &local)
+                } else {
+                    IDENTITY
+                };
+                if let Some(mesh) = node.mesh() {
+                    instances.push((mesh, world));
+                }
+                stack.extend(
+                    node.children()
+                        .collect::<Vec<_>>()
+                        .into_iter()
+                        .rev()
+                        .map(|c| (c, world)),
+                );
+            }
+        }
+        None => instances.extend(document.meshes().map(|m| (m, IDENTITY))),
+    }
+
+    let mut positions: Vec<[f32; 3]> = Vec::new();
+    let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut triangles: Vec<u32> = Vec::new();
+    let mut import = GltfImport {
+        mesh: Mesh::default(),
+        primitives: 0,
+        skipped_primitives: 0,
+        dropped_triangles: 0,
+    };
+
+    for (mesh, m) in &instances {
+        let flip = det3(m) < 0.0;
+        for prim in mesh.primitives() {
+            let at = |msg: &str| {
+                content(format!(
+                    "mesh {}, primitive {}: {msg}",
+                    mesh.index(),
+                    prim.index()
+                ))
+            };
+            match prim.mode() {
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
+                _ => {
+                    import.skipped_primitives += 1;
+                    continue;
+                }
+            }
+            let pos_acc = prim
+                .get(&::gltf::Semantic::Positions)
+                .ok_or_else(|| at("no POSITION attribute"))?;
+            if pos_acc.data_type() != DataType::F32 || pos_acc.dimensions() != Dimensions::Vec3 {
+                return Err(at("POSITION is not a float VEC3 accessor"));
+            }
+            check_accessor(&pos_acc).map_err(|m| at(&m))?;
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
+            let local: Vec<[f32; 3]> = reader
+                .read_positions()
+                .ok_or_else(|| at("POSITION data lies outside its buffer"))?
+                .collect();
+            if local.len() != pos_acc.count() {
+                return Err(at("POSITION data lies outside its buffer"));
+            }
+            let indices: Vec<u32> = match prim.indices() {
+                Some(acc) => {
+                    if !matches!(
+                        acc.data_type(),
+                        DataType::U8 | DataType::U16 | DataType::U32
+                    ) || acc.dimensions() != Dimensions::Scalar
+                    {
+                        return Err(at("the index accessor is not an unsigned integer SCALAR"));
+                    }
+                    check_accessor(&acc).map_err(|m| at(&m))?;
+                    let idx: Vec<u32> = reader
+                        .read_indices()
+                        .ok_or_else(|| at("index data lies outside its buffer"))?
+                        .into_u32()
+                        .collect();
+                    if idx.len() != acc.count() {
+                        return Err(at("index data lies outside its buffer"));
+                    }
+                    idx
+                }
+                None => {
+                    (0..u32::try_from(local.len()).map_err(|_| at("too many vertices"))?).collect()
+                }
+            };
+            import.primitives += 1;
+
+            // Local vertex → mesh vertex.
+            let mut map = Vec::with_capacity(local.len());
+            for (i, p) in local.iter().enumerate() {
+                let w = transform(m, *p);
+                if !w.iter().all(|c| c.is_finite()) {
+                    return Err(at(&format!("vertex {i} has a non-finite position {w:?}")));
+                }
+                let next = u32::try_from(positions.len()).map_err(|_| at("too many vertices"))?;
+                let id = if options.weld {
+                    // -0.0 and 0.0 are the same point.
+                    let key = w.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+                    *weld.entry(key).or_insert(next)
+                } else {
+                    next
+                };
+                if id == next {
+                    positions.push(w);
+                }
+                map.push(id);
+            }
+
+            let tri_count = match prim.mode() {
+                Mode::Triangles => indices.len() / 3,
+                _ => indices.len().saturating_sub(2),
+            };
+            for t in 0..tri_count {
+                let [a, b, c] = match prim.mode() {
+                    Mode::Triangles => [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]],
+                    Mode::TriangleStrip if t % 2 == 0 => {
+                        [indices[t], indices[t + 1], indices[t + 2]]
+                    }
+                    Mode::TriangleStrip => [indices[t + 1], indices[t], indices[t + 2]],
+                    _ => [indices[0], indices[t + 1], indices[t + 2]],
+                };
+                let get = |i: u32| {
+                    map.get(i as usize).copied().ok_or_else(|| {
+                        at(&format!(
+                            "triangle {t}: vertex index {i} is out of range ({} vertices)",
+                            map.len()
+                        ))
+                    })
+                };
+                let (a, mut b, mut c) = (get(a)?, get(b)?, get(c)?);
+                if flip {
+                    std::mem::swap(&mut b, &mut c);
+                }
+                if a == b || b == c || c == a {
+                    import.dropped_triangles += 1;
+                    continue;
+                }
+                triangles.extend([a, b, c]);
+            }
+        }
+    }
+    let counts = vec![3u32; triangles.len() / 3];
+    import.mesh = Mesh::new(positions, counts, triangles)?;
+    Ok(import)
+}
+
+/// The gltf crate computes `count - 1` unchecked when it reads an accessor.
+fn check_accessor(acc: &::gltf::Accessor) -> Result<(), String> {
+    if acc.count() == 0 {
+        return Err(format!("accessor {} has count 0", acc.index()));
+    }
+    if let Some(s) = acc.sparse() {
+        if s.count() == 0 {
+            return Err(format!("accessor {} has a sparse count of 0", acc.index()));
+        }
+    }
+    Ok(())
+}
+
+fn transform(m: &Mat4, p: [f32; 3]) -> [f32; 3] {
+    let [x, y, z] = p.map(f64::from);
+    let mut out = [0.0f32; 3];
+    for (r, o) in out.iter_mut().enumerate() {
+        *o = (m[0][r] * x + m[1][r] * y + m[2][r] * z + m[3][r]) as f32;
+    }
+    out
+}

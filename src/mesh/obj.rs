@@ -1,0 +1,106 @@
+//! Mesh input, OBJ: positions and polygons, parsed by `tobj` without triangulation (N-gons
+//! kept), polygons in file order.
+//!
+//! Two things about `tobj` shape this code:
+//! * it splits the file into models at `o`, `g` and `usemtl` lines and renumbers the vertices of
+//!   each model in order of first use, so vertices shared between groups would come apart and
+//!   error messages could not name the file's vertex numbers;
+//! * it reads texture coordinates and normals, which the topology does not need.
+//!
+//! So the text handed to `tobj` is the file without its grouping, material, line, texture
+//! coordinate and normal statements, preceded by one point `f i` for every vertex i of the
+//! file: that makes tobj's numbering the file's (vertex i of the file is index i − 1 here,
+//! unused vertices included), and all polygons one model in file order. The points are removed
+//! again afterwards.
+
+use std::path::Path;
+
+use super::{Mesh, MeshError, MeshErrorKind};
+
+/// Statements that do not describe positions or polygons (or that would split the model).
+const DROPPED: [&str; 9] = ["o", "g", "s", "usemtl", "mtllib", "l", "vt", "vn", "vp"];
+
+/// Loads an OBJ file. See [`parse_obj`].
+pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path)
+        .map_err(|e| MeshError::from(MeshErrorKind::Io(e)).with_path(Some(path)))?;
+    parse_obj(&bytes)
+        .map(|m| m.with_source(path))
+        .map_err(|e| e.with_path(Some(path)))
+}
+
+/// Parses OBJ text: `v` positions (with an optional `w`, divided out) and `f` polygons
+/// (`v`, `v/vt`, `v//vn`, `v/vt/vn`, negative = relative indices). Vertex i of the file
+/// (1-based in OBJ) is vertex i − 1 of the mesh; every `f` line is one polygon, in file order,
+/// whatever its group or material. Non-UTF-8 bytes (in comments or names) are tolerated.
+pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    let text = String::from_utf8_lossy(bytes);
+    let kept = text.lines().filter(|line| {
+        let first = line.split_whitespace().next().unwrap_or("");
+        !DROPPED.contains(&first)
+    });
+    let nverts = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("v"))
+        .count();
+
+    let mut input = String::with_capacity(text.len() + nverts * 8);
+    for i in 1..=nverts {
+        input.push_str("f ");
+        input.push_str(&i.to_string());
+        input.push('\n');
+    }
+    for line in kept {
+        input.push_str(line);
+        input.push('\n');
+    }
+
+    let options = tobj::LoadOptions {
+        triangulate: false,
+        single_index: false,
+        ignore_points: false,
+        ignore_lines: false,
+    };
+    let no_materials = |_: &Path| -> tobj::MTLLoadResult { Ok((Vec::new(), Default::default())) };
+    // tobj is trusted not to panic on this (filtered) input; the guard keeps a bad file from
+    // taking the process down should it do so anyway.
+    let parsed = std::panic::catch_unwind(|| {
+        tobj::load_obj_buf(&mut input.as_bytes(), &options, no_materials)
+    })
+    .map_err(|_| MeshError::from(MeshErrorKind::ObjParserFailed))?;
+    let (models, _) = parsed.map_err(|e| MeshError::from(MeshErrorKind::Obj(e)))?;
+
+    let content = |msg: &str| MeshError::from(MeshErrorKind::ObjContent(msg.to_string()));
+    let Some(model) = models.into_iter().next() else {
+        return Mesh::new(Vec::new(), Vec::new(), Vec::new());
+    };
+    let m = model.mesh;
+    if m.positions.len() != nverts * 3 {
+        return Err(content("vertex numbering could not be preserved"));
+    }
+    let positions: Vec<[f32; 3]> = m
+        .positions
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    // All triangles (possible only without vertices, hence without the points) leaves the
+    // arities empty.
+    let arities: Vec<u32> = if m.face_arities.is_empty() {
+        vec![3; m.indices.len() / 3]
+    } else {
+        m.face_arities
+    };
+    if arities.len() < nverts
+        || arities[..nverts].iter().any(|&a| a != 1)
+        || m.indices[..nverts]
+            .iter()
+            .enumerate()
+            .any(|(i, &v)| v as usize != i)
+    {
+        return Err(content("vertex numbering could not be preserved"));
+    }
+    let counts = arities[nverts..].to_vec();
+    let indices = m.indices[nverts..].to_vec();
+    Mesh::new(positions, counts, indices)
+}
