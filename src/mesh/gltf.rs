@@ -175,6 +175,9 @@ fn parse_checked(
 
     let mut positions: Vec<[f32; 3]> = Vec::new();
     let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+    // Without welding, primitives of one instance that share a POSITION accessor share its
+    // vertices: (instance, accessor) → mesh vertex of each accessor element.
+    let mut shared: HashMap<(usize, usize), Vec<u32>> = HashMap::new();
     let mut triangles: Vec<u32> = Vec::new();
     let mut import = GltfImport {
         mesh: Mesh::default(),
@@ -183,7 +186,7 @@ fn parse_checked(
         dropped_triangles: 0,
     };
 
-    for (mesh, m) in &instances {
+    for (instance, (mesh, m)) in instances.iter().enumerate() {
         let flip = det3(m) < 0.0;
         for prim in mesh.primitives() {
             let at = |msg: &str| {
@@ -206,7 +209,7 @@ fn parse_checked(
             if pos_acc.data_type() != DataType::F32 || pos_acc.dimensions() != Dimensions::Vec3 {
                 return Err(at("POSITION is not a float VEC3 accessor"));
             }
-            check_accessor(&pos_acc).map_err(|m| at(&m))?;
+            check_accessor(&pos_acc, 12).map_err(|m| at(&m))?;
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
             let local: Vec<[f32; 3]> = reader
                 .read_positions()
@@ -224,7 +227,7 @@ fn parse_checked(
                     {
                         return Err(at("the index accessor is not an unsigned integer SCALAR"));
                     }
-                    check_accessor(&acc).map_err(|m| at(&m))?;
+                    check_accessor(&acc, acc.size()).map_err(|m| at(&m))?;
                     let idx: Vec<u32> = reader
                         .read_indices()
                         .ok_or_else(|| at("index data lies outside its buffer"))?
@@ -242,25 +245,35 @@ fn parse_checked(
             import.primitives += 1;
 
             // Local vertex → mesh vertex.
-            let mut map = Vec::with_capacity(local.len());
-            for (i, p) in local.iter().enumerate() {
-                let w = transform(m, *p);
-                if !w.iter().all(|c| c.is_finite()) {
-                    return Err(at(&format!("vertex {i} has a non-finite position {w:?}")));
+            let map = match shared.get(&(instance, pos_acc.index())) {
+                Some(map) if !options.weld => map.clone(),
+                _ => {
+                    let mut map = Vec::with_capacity(local.len());
+                    for (i, p) in local.iter().enumerate() {
+                        let w = transform(m, *p);
+                        if !w.iter().all(|c| c.is_finite()) {
+                            return Err(at(&format!("vertex {i} has a non-finite position {w:?}")));
+                        }
+                        let next =
+                            u32::try_from(positions.len()).map_err(|_| at("too many vertices"))?;
+                        let id = if options.weld {
+                            // -0.0 and 0.0 are the same point.
+                            let key = w.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+                            *weld.entry(key).or_insert(next)
+                        } else {
+                            next
+                        };
+                        if id == next {
+                            positions.push(w);
+                        }
+                        map.push(id);
+                    }
+                    if !options.weld {
+                        shared.insert((instance, pos_acc.index()), map.clone());
+                    }
+                    map
                 }
-                let next = u32::try_from(positions.len()).map_err(|_| at("too many vertices"))?;
-                let id = if options.weld {
-                    // -0.0 and 0.0 are the same point.
-                    let key = w.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
-                    *weld.entry(key).or_insert(next)
-                } else {
-                    next
-                };
-                if id == next {
-                    positions.push(w);
-                }
-                map.push(id);
-            }
+            };
 
             let tri_count = match prim.mode() {
                 Mode::Triangles => indices.len() / 3,
@@ -300,17 +313,33 @@ fn parse_checked(
     Ok(import)
 }
 
-/// The gltf crate computes `count - 1` unchecked when it reads an accessor.
-fn check_accessor(acc: &::gltf::Accessor) -> Result<(), String> {
-    if acc.count() == 0 {
-        return Err(format!("accessor {} has count 0", acc.index()));
+/// The gltf crate's accessor reader computes `offset + stride * (count - 1) + size` unchecked
+/// and asserts (in debug builds) that the stride holds an element: check both first.
+/// Sparse accessors are not supported.
+fn check_accessor(acc: &::gltf::Accessor, elem: usize) -> Result<(), String> {
+    let a = acc.index();
+    if acc.sparse().is_some() {
+        return Err(format!(
+            "accessor {a} is sparse, which is not supported here"
+        ));
     }
-    if let Some(s) = acc.sparse() {
-        if s.count() == 0 {
-            return Err(format!("accessor {} has a sparse count of 0", acc.index()));
-        }
+    let view = acc
+        .view()
+        .ok_or_else(|| format!("accessor {a} has no buffer view"))?;
+    let stride = view.stride().unwrap_or(elem);
+    if acc.count() == 0 || stride < elem {
+        return Err(format!(
+            "accessor {a} has count 0 or a stride under its element size"
+        ));
     }
-    Ok(())
+    let end = (acc.count() - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(acc.offset()))
+        .and_then(|n| n.checked_add(elem));
+    match end {
+        Some(end) if end <= view.length() => Ok(()),
+        _ => Err(format!("accessor {a} reaches beyond its buffer view")),
+    }
 }
 
 fn transform(m: &Mat4, p: [f32; 3]) -> [f32; 3] {
