@@ -116,7 +116,7 @@ fn glb_cubes_weld_into_closed_subface_meshes() {
     assert_eq!(mesh.vertex_count(), 16);
     assert_eq!(mesh.polygon_count(), 24);
     // The mirrored instance sits at x = 5 - x.
-    assert!(mesh.positions().iter().any(|p| *p == [6.0, 1.0, 1.0]));
+    assert!(mesh.positions().contains(&[6.0, 1.0, 1.0]));
 
     let t = Topology::quad(mesh).unwrap_or_else(|e| panic!("{e}"));
     let s = &t.analysis.stats;

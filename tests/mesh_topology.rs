@@ -356,6 +356,31 @@ fn from_metadata_obj_equals_meta_keys() {
     }
 }
 
+/// `house_subfaces.obj` / `pyramid_subfaces.obj` hold one quad per Ptex face with its corners
+/// in uv order (unshared vertices, so no adjacency to derive): they must be our corners.
+#[test]
+fn subface_corners_match_the_subfaces_objs() {
+    for name in ["house", "pyramid"] {
+        let dir = fixtures().join("ptex/generated");
+        let t = Topology::quad(&load_obj(dir.join(format!("{name}.obj"))).unwrap()).unwrap();
+        let quads = load_obj(dir.join(format!("{name}_subfaces.obj"))).unwrap();
+        assert_eq!(quads.polygon_count(), t.faces.len(), "{name}");
+        for (i, face) in t.faces.iter().enumerate() {
+            for (k, &v) in quads.polygon(i).iter().enumerate() {
+                let want = quads.positions()[v as usize];
+                for axis in 0..3 {
+                    let d = (face.corners[k][axis] - want[axis]).abs();
+                    assert!(
+                        d <= 1e-6,
+                        "{name} face {i} corner {k}: {:?} vs {want:?}",
+                        face.corners[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn house_subfaces_follow_section_15_2() {
     // House: poly 0 is the floor quad, polys 1 and 2 the pentagon gables (faces 1-5, 6-10).
@@ -543,7 +568,7 @@ fn degenerate_polygons_kept_reported_or_refused() {
     assert_eq!(t.kept_degenerate()[0].polygon, 1);
     assert_eq!(t.faces[1].info.adjfaces, [0, -1, -1, -1]);
     assert!(
-        t.to_string().contains("1 polygons with a collapsed edge"),
+        t.to_string().contains("1 polygon with a collapsed edge"),
         "{t}"
     );
     let reject = TopologyOptions {
@@ -603,7 +628,7 @@ fn bow_tie_vertex_is_non_manifold_but_usable() {
     assert_eq!(t.analysis.vertex_kind[0], VertexKind::NonManifold);
     assert_eq!(t.analysis.stats.non_manifold_vertices, 1);
     assert_eq!(t.analysis.stats.components, 1);
-    assert!(t.to_string().contains("1 non-manifold vertices: 0"), "{t}");
+    assert!(t.to_string().contains("1 non-manifold vertex: 0"), "{t}");
 }
 
 #[test]

@@ -64,6 +64,14 @@ impl Mesh {
             }
             .into());
         }
+        // Half-edge ids are u32 with u32::MAX as "none".
+        if face_vertex_indices.len() >= u32::MAX as usize {
+            return Err(MeshErrorKind::TooLarge {
+                what: "vertex index count",
+                count: face_vertex_indices.len() as u64,
+            }
+            .into());
+        }
         for (vertex, p) in positions.iter().enumerate() {
             if !p.iter().all(|c| c.is_finite()) {
                 return Err(MeshErrorKind::NonFinitePosition {

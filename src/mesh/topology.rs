@@ -719,10 +719,13 @@ fn triangle_faces(mesh: &Mesh, he: &HalfEdges) -> Result<Faces, MeshErrorKind> {
     Ok((faces, first))
 }
 
+/// `1 quad`, `2 quads`.
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 impl fmt::Display for MeshStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let plural =
-            |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
         writeln!(
             f,
             "  vertices      {} ({} unused)",
@@ -799,9 +802,12 @@ impl fmt::Display for MeshAnalysis {
             line(
                 f,
                 format!(
-                    "{} non-manifold edges ({} used by > 2 polygons, {} inconsistently oriented): \
-                     cannot become Ptex",
-                    self.bad_edges.len(),
+                    "{} ({} used by > 2 polygons, {} inconsistently oriented): cannot become Ptex",
+                    plural(
+                        self.bad_edges.len(),
+                        "non-manifold edge",
+                        "non-manifold edges"
+                    ),
                     self.stats.over_used_edges,
                     self.stats.same_direction_edges
                 ),
@@ -831,13 +837,18 @@ impl fmt::Display for MeshAnalysis {
                 .map(|d| d.polygon)
                 .collect();
             if !ps.is_empty() {
-                line(f, format!("{} polygons {what}: {}", ps.len(), list(&ps, 8)))?;
+                let n = plural(ps.len(), "polygon", "polygons");
+                line(f, format!("{n} {what}: {}", list(&ps, 8)))?;
             }
         }
         if !nm.is_empty() {
             line(
                 f,
-                format!("{} non-manifold vertices: {}", nm.len(), list(&nm, 8)),
+                format!(
+                    "{}: {}",
+                    plural(nm.len(), "non-manifold vertex", "non-manifold vertices"),
+                    list(&nm, 8)
+                ),
             )?;
         }
         Ok(())
