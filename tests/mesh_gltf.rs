@@ -234,6 +234,11 @@ fn malformed_gltf_is_an_error_not_a_panic() {
             r#""byteLength": 4000}"#,
         ),
         (
+            "view beyond buffer",
+            r#""byteOffset": 324, "byteLength": 72}"#,
+            r#""byteOffset": 18446744073709551615, "byteLength": 72}"#,
+        ),
+        (
             "node cycle",
             r#"{"mesh": 1}"#,
             r#"{"mesh": 1, "children": [0]}"#,

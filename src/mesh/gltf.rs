@@ -209,7 +209,7 @@ fn parse_checked(
             if pos_acc.data_type() != DataType::F32 || pos_acc.dimensions() != Dimensions::Vec3 {
                 return Err(at("POSITION is not a float VEC3 accessor"));
             }
-            check_accessor(&pos_acc, 12).map_err(|m| at(&m))?;
+            check_accessor(&pos_acc, 12, &buffers).map_err(|m| at(&m))?;
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
             let local: Vec<[f32; 3]> = reader
                 .read_positions()
@@ -227,7 +227,7 @@ fn parse_checked(
                     {
                         return Err(at("the index accessor is not an unsigned integer SCALAR"));
                     }
-                    check_accessor(&acc, acc.size()).map_err(|m| at(&m))?;
+                    check_accessor(&acc, acc.size(), &buffers).map_err(|m| at(&m))?;
                     let idx: Vec<u32> = reader
                         .read_indices()
                         .ok_or_else(|| at("index data lies outside its buffer"))?
@@ -313,10 +313,15 @@ fn parse_checked(
     Ok(import)
 }
 
-/// The gltf crate's accessor reader computes `offset + stride * (count - 1) + size` unchecked
-/// and asserts (in debug builds) that the stride holds an element: check both first.
+/// The gltf crate's accessor reader computes `offset + stride * (count - 1) + size` and the
+/// view's `offset + length` unchecked, and asserts (in debug builds) that the stride holds an
+/// element: check all of it first.
 /// Sparse accessors are not supported.
-fn check_accessor(acc: &::gltf::Accessor, elem: usize) -> Result<(), String> {
+fn check_accessor(
+    acc: &::gltf::Accessor,
+    elem: usize,
+    buffers: &[::gltf::buffer::Data],
+) -> Result<(), String> {
     let a = acc.index();
     if acc.sparse().is_some() {
         return Err(format!(
@@ -336,10 +341,18 @@ fn check_accessor(acc: &::gltf::Accessor, elem: usize) -> Result<(), String> {
         .checked_mul(stride)
         .and_then(|n| n.checked_add(acc.offset()))
         .and_then(|n| n.checked_add(elem));
-    match end {
-        Some(end) if end <= view.length() => Ok(()),
-        _ => Err(format!("accessor {a} reaches beyond its buffer view")),
+    if end.is_none_or(|end| end > view.length()) {
+        return Err(format!("accessor {a} reaches beyond its buffer view"));
     }
+    let buffer_len = buffers.get(view.buffer().index()).map_or(0, |d| d.0.len());
+    let view_end = view.offset().checked_add(view.length());
+    if view_end.is_none_or(|end| end > buffer_len) {
+        return Err(format!(
+            "buffer view {} reaches beyond its buffer",
+            view.index()
+        ));
+    }
+    Ok(())
 }
 
 fn transform(m: &Mat4, p: [f32; 3]) -> [f32; 3] {

@@ -91,16 +91,22 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     } else {
         m.face_arities
     };
-    if arities.len() < nverts
-        || arities[..nverts].iter().any(|&a| a != 1)
-        || m.indices[..nverts]
+    // The points come first: arity 1, vertex i.
+    let (Some(points), Some(point_indices)) = (arities.get(..nverts), m.indices.get(..nverts))
+    else {
+        return Err(content("vertex numbering could not be preserved"));
+    };
+    if points.iter().any(|&a| a != 1)
+        || point_indices
             .iter()
             .enumerate()
             .any(|(i, &v)| v as usize != i)
     {
         return Err(content("vertex numbering could not be preserved"));
     }
-    let counts = arities[nverts..].to_vec();
-    let indices = m.indices[nverts..].to_vec();
-    Mesh::new(positions, counts, indices)
+    Mesh::new(
+        positions,
+        arities[nverts..].to_vec(),
+        m.indices[nverts..].to_vec(),
+    )
 }
