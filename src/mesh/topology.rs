@@ -509,15 +509,15 @@ impl Topology {
         if let Some(kind) = analysis.refusal(options.degenerate) {
             return Err(err(kind));
         }
-        let faces = match options.mesh_type {
+        let (faces, poly_first_ptex_face) = match options.mesh_type {
             MeshType::Quad => quad_faces(mesh, &analysis.he),
             MeshType::Triangle => triangle_faces(mesh, &analysis.he),
         }
         .map_err(err)?;
         Ok(Self {
             mesh_type: options.mesh_type,
-            poly_first_ptex_face: faces.1,
-            faces: faces.0,
+            faces,
+            poly_first_ptex_face,
             analysis,
         })
     }
@@ -608,10 +608,17 @@ fn quad_faces(mesh: &Mesh, he: &HalfEdges) -> Result<Faces, MeshErrorKind> {
         let t = he.twin[h as usize] as usize;
         Some((he.poly[t] as usize, he.edge[t] as usize))
     };
-    let arity = |p: usize| mesh.polygon(p).len();
-    // What a quad edge (or a subface edge on a parent edge) records when the far side is H,
-    // edge k: the quad itself, or for an M-gon the subface met first / second.
-    let quad_side = |h: usize, k: usize| (first[h] as i32, k);
+    // What an edge records when polygon h, edge k, lies across it (ptex-format.md §15.2):
+    // a quad is itself at edge k; of an M-gon's two subfaces along edge k, the one on the
+    // first half of our edge (in our direction) is sub[(k+1) % M] with its edge 3, the one on
+    // the second half sub[k] with its edge 0. A quad edge records the first half's.
+    let neighbour = |h: usize, k: usize, first_half: bool| -> (i32, usize) {
+        match mesh.polygon(h).len() {
+            4 => (first[h] as i32, k),
+            m if first_half => (first[h] as i32 + ((k + 1) % m) as i32, 3),
+            _ => (first[h] as i32 + k as i32, 0),
+        }
+    };
 
     for (p, poly) in mesh.polygons().enumerate() {
         let n = poly.len();
@@ -619,10 +626,7 @@ fn quad_faces(mesh: &Mesh, he: &HalfEdges) -> Result<Faces, MeshErrorKind> {
             let mut info = FaceInfo::default();
             for e in 0..4 {
                 if let Some((h, k)) = across(p, e) {
-                    let (g, ge) = match arity(h) {
-                        4 => quad_side(h, k),
-                        m => (first[h] as i32 + ((k + 1) % m) as i32, 3),
-                    };
+                    let (g, ge) = neighbour(h, k, true);
                     info.set_adj(e, g, ge);
                 }
             }
@@ -654,10 +658,7 @@ fn quad_faces(mesh: &Mesh, he: &HalfEdges) -> Result<Faces, MeshErrorKind> {
             };
             // Edge 0: first half of parent edge i.
             if let Some((h, k)) = across(p, i) {
-                let (g, ge) = match arity(h) {
-                    4 => quad_side(h, k),
-                    m => (first[h] as i32 + ((k + 1) % m) as i32, 3),
-                };
+                let (g, ge) = neighbour(h, k, true);
                 info.set_adj(0, g, ge);
             }
             // Edges 1 and 2: the neighbouring subfaces of the same polygon.
@@ -665,10 +666,7 @@ fn quad_faces(mesh: &Mesh, he: &HalfEdges) -> Result<Faces, MeshErrorKind> {
             info.set_adj(2, sub(i + n - 1), 1);
             // Edge 3: second half of parent edge i − 1.
             if let Some((h, k)) = across(p, (i + n - 1) % n) {
-                let (g, ge) = match arity(h) {
-                    4 => quad_side(h, k),
-                    _ => (first[h] as i32 + k as i32, 0),
-                };
+                let (g, ge) = neighbour(h, k, false);
                 info.set_adj(3, g, ge);
             }
             let vi = pos(mesh, poly[i]);
