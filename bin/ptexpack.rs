@@ -1,15 +1,242 @@
-//! The `ptexpack` command line: flags and calls into the library; nothing else.
+//! The `ptexpack` command line: flags, calls into the library, and exit codes. No algorithm
+//! lives here.
+//!
+//! Exit codes: 0 success; 1 bad input (a file that is not what it claims, a mesh and texture
+//! that disagree); 2 usage (bad flags, a missing file, a directory where a file is expected).
 
-use clap::Parser;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{anyhow, Context};
+use clap::{Args, Parser, Subcommand};
+
+use ptexpack::inspect;
+use ptexpack::mesh;
+use ptexpack::ptex::read::{PtexReader, ReadOptions};
 
 #[derive(Parser)]
 #[command(
     name = "ptexpack",
     version,
-    about = "Seam-free real-time Ptex toolchain"
+    about = "Seam-free real-time Ptex: inspect, check and benchmark Ptex assets"
 )]
-struct Cli {}
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-fn main() {
-    let _cli = Cli::parse();
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a .ptx file (or a mesh: .obj, .gltf, .glb).
+    Info(InfoArgs),
+    /// Compare a mesh's derived Ptex faces and adjacency with a .ptx file's, face by face.
+    Check(CheckArgs),
+    /// Benchmarks and benchmark inputs.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    /// A .ptx file, or a mesh (.obj, .gltf, .glb).
+    file: PathBuf,
+    /// Print the reference dump schema (fields of the fixtures' *.dump.json) instead.
+    #[arg(long)]
+    json: bool,
+    /// With --json: include texel arrays (for face data of at most --texel-limit texels).
+    #[arg(long, requires = "json")]
+    texels: bool,
+    /// Largest face (or reduction), in texels, whose texels --texels prints.
+    #[arg(long, default_value_t = 256, requires = "texels")]
+    texel_limit: usize,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    /// The mesh (.obj, .gltf, .glb).
+    mesh: PathBuf,
+    /// The .ptx file whose face info is checked against the mesh.
+    #[arg(long)]
+    ptex: PathBuf,
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Decode every face at full resolution and report MB/s of texel data.
+    Read {
+        file: PathBuf,
+        /// Timed runs (the median is reported, min and max beside it).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
+    /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
+    MakeInput {
+        out: PathBuf,
+        #[arg(long, default_value_t = 4096)]
+        faces: usize,
+        /// Face resolution (a power of two).
+        #[arg(long, default_value_t = 128)]
+        res: usize,
+    },
+}
+
+/// A failure and the exit code it earns.
+enum Failure {
+    Usage(anyhow::Error),
+    Input(anyhow::Error),
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Input(e.into())
+    }
+}
+
+type Outcome = Result<ExitCode, Failure>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(a) => info(a),
+        Command::Check(a) => check(a),
+        Command::Bench(b) => bench(b),
+    };
+    match result {
+        Ok(code) => code,
+        Err(f) => {
+            let (code, e) = match f {
+                Failure::Usage(e) => (2, e),
+                Failure::Input(e) => (1, e),
+            };
+            // One line: the chain joined, so the file and the cause stay together.
+            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("ptexpack: {}", msg.join(": "));
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// A path the user named must be an existing file; anything else is a usage error.
+fn input_file(p: &Path) -> Result<(), Failure> {
+    match std::fs::metadata(p) {
+        Ok(m) if m.is_dir() => Err(Failure::Usage(anyhow!("{}: is a directory", p.display()))),
+        Ok(_) => Ok(()),
+        Err(e) => Err(Failure::Usage(anyhow!("{}: {e}", p.display()))),
+    }
+}
+
+fn is_mesh(p: &Path) -> bool {
+    matches!(
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref(),
+        Some("obj" | "gltf" | "glb")
+    )
+}
+
+fn print(s: &str) -> Outcome {
+    let mut out = std::io::stdout().lock();
+    // A closed pipe (`| head`) is not an error worth a message.
+    match out.write_all(s.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        r => r.context("writing to stdout")?,
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn info(a: InfoArgs) -> Outcome {
+    input_file(&a.file)?;
+    if is_mesh(&a.file) {
+        let m = mesh::load(&a.file)?;
+        // A mesh Ptex cannot use still gets its statistics, then the reason.
+        return match mesh::Topology::quad(&m) {
+            Ok(topo) => print(&format!("{topo}\n")),
+            Err(e) => {
+                print(&mesh::MeshAnalysis::new(&m).to_string())?;
+                Err(e.into())
+            }
+        };
+    }
+    let r = PtexReader::open(&a.file)?;
+    if a.json {
+        let premult = match r.info().alpha_channel {
+            Some(_) => Some(PtexReader::open_with(
+                &a.file,
+                ReadOptions { premultiply: true },
+            )?),
+            None => None,
+        };
+        let opts = inspect::DumpOptions {
+            texel_limit: a.texels.then_some(a.texel_limit),
+        };
+        let v = inspect::dump_json(&r, premult.as_ref(), opts)?;
+        let mut s = serde_json::to_string_pretty(&v)?;
+        s.push('\n');
+        return print(&s);
+    }
+    let size = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
+    print(&inspect::summary(&r, size))
+}
+
+fn check(a: CheckArgs) -> Outcome {
+    input_file(&a.mesh)?;
+    input_file(&a.ptex)?;
+    let r = PtexReader::open(&a.ptex)?;
+    let m = mesh::load(&a.mesh)?;
+    let topo = mesh::Topology::build(
+        &m,
+        &mesh::TopologyOptions {
+            mesh_type: r.info().mesh_type,
+            ..Default::default()
+        },
+    )?;
+    let diffs = inspect::compare_topology(&topo, &r);
+    if diffs.is_empty() {
+        print(&format!(
+            "{} and {}: consistent ({} faces)\n",
+            a.mesh.display(),
+            a.ptex.display(),
+            r.info().nfaces
+        ))
+    } else {
+        let mut s = format!(
+            "{} and {}: {} difference{}\n",
+            a.mesh.display(),
+            a.ptex.display(),
+            diffs.len(),
+            if diffs.len() == 1 { "" } else { "s" }
+        );
+        for d in &diffs {
+            s.push_str(&format!("  {d}\n"));
+        }
+        print(&s)?;
+        Ok(ExitCode::from(1))
+    }
+}
+
+fn bench(b: BenchCommand) -> Outcome {
+    match b {
+        BenchCommand::Read { file, runs } => {
+            input_file(&file)?;
+            if runs == 0 {
+                return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
+            }
+            let rep = ptexpack::bench::read(&file, runs)?;
+            print(&format!("{rep}\n"))
+        }
+        BenchCommand::MakeInput { out, faces, res } => {
+            if faces == 0 || !res.is_power_of_two() || res > 1 << 15 {
+                return Err(Failure::Usage(anyhow!(
+                    "--faces must be at least 1 and --res a power of two up to 32768"
+                )));
+            }
+            let bytes = ptexpack::bench::make_input(&out, faces, res)?;
+            print(&format!(
+                "{}: {faces} faces of {res}x{res} RGB8, {bytes} bytes\n",
+                out.display()
+            ))
+        }
+    }
 }

@@ -126,6 +126,8 @@ fn bad_edges(edges: &[BadEdge]) -> String {
 pub enum MeshErrorKind {
     #[error("cannot read: {0}")]
     Io(#[from] std::io::Error),
+    #[error("unknown mesh format (expected .obj, .gltf or .glb)")]
+    UnknownFormat,
     #[error("OBJ: {0}")]
     Obj(#[source] tobj::LoadError),
     #[error("OBJ: the parser failed on malformed input")]

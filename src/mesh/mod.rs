@@ -24,6 +24,22 @@ pub use topology::{
     TopologyOptions, VertexKind,
 };
 
+/// Loads a mesh by its extension: `.obj` (n-gons kept), `.gltf` / `.glb` (triangles, node
+/// transforms applied, coincident vertices welded).
+pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("obj") => obj::load_obj(path),
+        Some("gltf" | "glb") => {
+            gltf::load_gltf(path, &gltf::GltfOptions::default()).map(|i| i.mesh)
+        }
+        _ => Err(MeshError::from(MeshErrorKind::UnknownFormat).with_path(Some(path))),
+    }
+}
+
 /// A polygon mesh: vertex positions and polygons as vertex index lists, in input order.
 ///
 /// Invariants (checked by every constructor): every polygon has at least 3 vertex references,
