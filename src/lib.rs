@@ -5,11 +5,11 @@
 //! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
 //! imports anything higher.
 
-pub mod ptex;
+pub mod bench;
+pub mod inspect;
 pub mod mesh;
-
-
-
+pub mod ptex;
+pub mod synth;
 
 pub use atomic::write_atomic;
 
