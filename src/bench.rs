@@ -1,0 +1,93 @@
+//! Benchmarks behind `ptexpack bench`: full-resolution decode throughput, and the generated
+//! input it is measured on. Timings are reported, never asserted.
+
+use std::fmt;
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::ptex::read::PtexReader;
+use crate::ptex::PtexError;
+use crate::synth;
+
+/// Result of `read`: texel bytes decoded per run and the run times.
+#[derive(Debug, Clone)]
+pub struct ReadReport {
+    pub file: String,
+    pub faces: usize,
+    pub texel_bytes: u64,
+    pub threads: usize,
+    /// Seconds per run, sorted.
+    pub seconds: Vec<f64>,
+}
+
+impl ReadReport {
+    pub fn median(&self) -> f64 {
+        let n = self.seconds.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        if n % 2 == 1 {
+            self.seconds[n / 2]
+        } else {
+            0.5 * (self.seconds[n / 2 - 1] + self.seconds[n / 2])
+        }
+    }
+    fn mbps(&self, s: f64) -> f64 {
+        self.texel_bytes as f64 / 1e6 / s
+    }
+}
+
+impl fmt::Display for ReadReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (lo, hi) = (self.seconds[0], self.seconds[self.seconds.len() - 1]);
+        write!(
+            f,
+            "{}: {} faces, {:.1} MB of texels, {} runs on {} threads: median {:.1} MB/s \
+             ({:.1} ms), min {:.1} MB/s, max {:.1} MB/s",
+            self.file,
+            self.faces,
+            self.texel_bytes as f64 / 1e6,
+            self.seconds.len(),
+            self.threads,
+            self.mbps(self.median()),
+            self.median() * 1e3,
+            self.mbps(hi),
+            self.mbps(lo),
+        )
+    }
+}
+
+/// Opens `path` and decodes every face at full resolution, in parallel, `runs` times.
+/// Each run includes opening the file (headers and face info), as a pipeline step would.
+pub fn read(path: &Path, runs: usize) -> Result<ReadReport, PtexError> {
+    let mut seconds = Vec::with_capacity(runs);
+    let mut texel_bytes = 0u64;
+    let mut faces = 0;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let r = PtexReader::open(path)?;
+        faces = r.info().nfaces;
+        texel_bytes = (0..faces)
+            .into_par_iter()
+            .map(|f| r.face_data(f).map(|d| d.len() as u64))
+            .try_reduce(|| 0, |a, b| Ok(a + b))?;
+        seconds.push(t.elapsed().as_secs_f64());
+    }
+    seconds.sort_by(f64::total_cmp);
+    Ok(ReadReport {
+        file: path.display().to_string(),
+        faces,
+        texel_bytes,
+        threads: rayon::current_num_threads(),
+        seconds,
+    })
+}
+
+/// Writes the benchmark input: `faces` RGB8 faces of `res`² on a near-square grid, smooth
+/// content plus noise (so it compresses like real paint), with the standard mesh meta keys.
+/// Returns the file size.
+pub fn make_input(path: &Path, faces: usize, res: usize) -> Result<u64, PtexError> {
+    synth::write_grid_asset(path, faces, res)
+}

@@ -1,0 +1,231 @@
+//! Synthetic inputs made by code: the benchmark grid and the project's example asset
+//! (`fixtures/example/`). Meshes go through the same topology stage as user meshes, and
+//! textures through the project's .ptx writer, so these are real assets on disk.
+
+use std::path::Path;
+
+use crate::mesh::{Mesh, MeshError, Topology};
+use crate::ptex::format::{
+    BorderMode, DataType, EdgeFilterMode, MeshType, MetaEntry, MetaValue, Res,
+};
+use crate::ptex::write::{self, FaceInput, TextureSpec};
+use crate::ptex::PtexError;
+
+/// Smooth paint as a function of the surface point, each channel in [0, 1]. Continuous across
+/// faces, so seams in a rendering are the renderer's, not the asset's.
+pub fn paint(p: [f32; 3]) -> [f32; 3] {
+    let [x, y, z] = p;
+    [
+        0.5 + 0.4 * (3.1 * x + 1.7 * y + 0.3).sin() * (2.3 * z - 0.4).cos(),
+        0.5 + 0.4 * (4.3 * y - 2.1 * z + 1.1 + 0.7 * x).sin(),
+        0.5 + 0.4 * (2.9 * z + 1.3 * x - 0.6 * y + 2.0).sin(),
+    ]
+}
+
+/// Deterministic per-texel noise in [−1, 1] (a 32-bit integer hash; no RNG state).
+fn noise(face: u32, i: u32, j: u32, c: u32) -> f32 {
+    let mut h = face.wrapping_mul(0x9E37_79B1)
+        ^ i.wrapping_mul(0x85EB_CA77)
+        ^ j.wrapping_mul(0xC2B2_AE3D)
+        ^ c.wrapping_mul(0x27D4_EB2F);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    h = h.wrapping_mul(0x297A_2D39);
+    h ^= h >> 15;
+    (h as f32 / u32::MAX as f32) * 2.0 - 1.0
+}
+
+fn bilerp(c: &[[f32; 3]; 4], u: f32, v: f32) -> [f32; 3] {
+    let mut p = [0f32; 3];
+    for (k, pk) in p.iter_mut().enumerate() {
+        let bottom = c[0][k] + (c[1][k] - c[0][k]) * u;
+        let top = c[3][k] + (c[2][k] - c[3][k]) * u;
+        *pk = bottom + (top - bottom) * v;
+    }
+    p
+}
+
+/// RGB8 texels of one face: paint at texel centres, plus `noise_amp` (in 8-bit units) of noise.
+fn paint_face(face: u32, corners: &[[f32; 3]; 4], res: Res, noise_amp: f32) -> Vec<u8> {
+    let (w, h) = (res.u(), res.v());
+    let mut out = Vec::with_capacity(w * h * 3);
+    for j in 0..h {
+        for i in 0..w {
+            let u = (i as f32 + 0.5) / w as f32;
+            let v = (j as f32 + 0.5) / h as f32;
+            let c = paint(bilerp(corners, u, v));
+            for (k, ck) in c.iter().enumerate() {
+                let n = noise_amp * noise(face, i as u32, j as u32, k as u32);
+                out.push((ck * 255.0 + n + 0.5).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    out
+}
+
+/// The standard mesh meta keys (PtexFaceVertCounts / PtexFaceVertIndices / PtexVertPositions).
+pub fn mesh_meta(mesh: &Mesh) -> Vec<MetaEntry> {
+    let counts = mesh
+        .face_vertex_counts()
+        .iter()
+        .map(|&c| c as i32)
+        .collect();
+    let indices = mesh
+        .face_vertex_indices()
+        .iter()
+        .map(|&i| i as i32)
+        .collect();
+    let positions = mesh.positions().iter().flatten().copied().collect();
+    vec![
+        MetaEntry {
+            key: "PtexFaceVertCounts".into(),
+            value: MetaValue::Int32(counts),
+        },
+        MetaEntry {
+            key: "PtexFaceVertIndices".into(),
+            value: MetaValue::Int32(indices),
+        },
+        MetaEntry {
+            key: "PtexVertPositions".into(),
+            value: MetaValue::Float(positions),
+        },
+    ]
+}
+
+fn rgb8_spec() -> TextureSpec {
+    TextureSpec {
+        mesh_type: MeshType::Quad,
+        data_type: DataType::U8,
+        nchannels: 3,
+        alpha_channel: None,
+        u_border: BorderMode::Clamp,
+        v_border: BorderMode::Clamp,
+        edge_filter: EdgeFilterMode::None,
+        mipmaps: true,
+    }
+}
+
+/// A near-square grid of `n` unit quads in the z = 0 plane (the last row may be partial).
+pub fn grid_mesh(n: usize) -> Result<Mesh, MeshError> {
+    let w = (n as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = n.div_ceil(w);
+    let mut positions = Vec::with_capacity((w + 1) * (rows + 1));
+    for y in 0..=rows {
+        for x in 0..=w {
+            positions.push([x as f32 / w as f32, y as f32 / w as f32, 0.0]);
+        }
+    }
+    let vid = |x: usize, y: usize| (y * (w + 1) + x) as u32;
+    let polygons: Vec<Vec<u32>> = (0..n)
+        .map(|f| {
+            let (x, y) = (f % w, f / w);
+            vec![vid(x, y), vid(x + 1, y), vid(x + 1, y + 1), vid(x, y + 1)]
+        })
+        .collect();
+    Mesh::from_polygons(positions, &polygons)
+}
+
+/// Writes the benchmark grid asset; returns the file size.
+pub fn write_grid_asset(path: &Path, faces: usize, res: usize) -> Result<u64, PtexError> {
+    let bad = |e: MeshError| PtexError::usage(path, format!("benchmark mesh: {e}"));
+    let mesh = grid_mesh(faces).map_err(bad)?;
+    let topo = Topology::quad(&mesh).map_err(bad)?;
+    let l = res.trailing_zeros() as i8;
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut info = face.info;
+            info.res = Res::new(l, l);
+            let texels = paint_face(f as u32, &face.corners, info.res, 6.0);
+            FaceInput::texels(info, texels)
+        })
+        .collect();
+    write::write_ptex(path, &rgb8_spec(), &inputs, &mesh_meta(&mesh))?;
+    std::fs::metadata(path)
+        .map(|m| m.len())
+        .map_err(|e| PtexError::io(path, e))
+}
+
+/// The example asset: a unit cube whose faces have mixed resolutions (8×8 up to 64×32, one
+/// non-square) and vertex orders rotated per face, so neighbours meet with every rotation.
+pub fn example_cube() -> Result<(Mesh, Vec<Res>), MeshError> {
+    let positions = vec![
+        [-0.5, -0.5, -0.5],
+        [0.5, -0.5, -0.5],
+        [0.5, 0.5, -0.5],
+        [-0.5, 0.5, -0.5],
+        [-0.5, -0.5, 0.5],
+        [0.5, -0.5, 0.5],
+        [0.5, 0.5, 0.5],
+        [-0.5, 0.5, 0.5],
+    ];
+    // Counter-clockwise seen from outside; start vertices rotated so face frames differ.
+    let polygons = [
+        vec![0, 3, 2, 1], // -z
+        vec![5, 6, 7, 4], // +z
+        vec![0, 1, 5, 4], // -y
+        vec![6, 2, 3, 7], // +y
+        vec![7, 3, 0, 4], // -x
+        vec![2, 6, 5, 1], // +x
+    ];
+    let res = vec![
+        Res::new(3, 3),
+        Res::new(4, 4),
+        Res::new(5, 4),
+        Res::new(4, 5),
+        Res::new(6, 5),
+        Res::new(3, 4),
+    ];
+    Ok((Mesh::from_polygons(positions, &polygons)?, res))
+}
+
+/// OBJ text of a polygon mesh with per-corner `vt` giving the Ptex face frame of quads.
+pub fn obj_text(mesh: &Mesh, comment: &str) -> String {
+    let mut s = format!("# {comment}\n");
+    for p in mesh.positions() {
+        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    s.push_str("vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n");
+    for poly in mesh.polygons() {
+        s.push('f');
+        for (k, &v) in poly.iter().enumerate() {
+            if poly.len() == 4 {
+                s.push_str(&format!(" {}/{}", v + 1, k + 1));
+            } else {
+                s.push_str(&format!(" {}", v + 1));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes `cube.obj` and `cube.ptx` of the example asset into `dir`.
+pub fn write_example(dir: &Path) -> Result<(), PtexError> {
+    let bad = |e: MeshError| PtexError::usage(dir, format!("example mesh: {e}"));
+    let (mesh, res) = example_cube().map_err(bad)?;
+    let topo = Topology::quad(&mesh).map_err(bad)?;
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut info = face.info;
+            info.res = res[f];
+            let texels = paint_face(f as u32, &face.corners, info.res, 0.0);
+            FaceInput::texels(info, texels)
+        })
+        .collect();
+    let obj = dir.join("cube.obj");
+    let text = obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
+    crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| PtexError::io(&obj, e))?;
+    write::write_ptex(
+        &dir.join("cube.ptx"),
+        &rgb8_spec(),
+        &inputs,
+        &mesh_meta(&mesh),
+    )
+}
