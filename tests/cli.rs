@@ -1,0 +1,357 @@
+//! The command line as a user meets it: `info` (text and the reference dump schema), `check`
+//! on every shipped mesh/texture pair, and the error lines and exit codes of bad invocations.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex")
+}
+
+fn run(args: &[&str]) -> Output {
+    exe().args(args).output().expect("run ptexpack")
+}
+
+fn stderr_line(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn files_with(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for sub in ["generated", "disney", "openusd", "malformed"] {
+        let mut stack = vec![dir.join(sub)];
+        while let Some(d) = stack.pop() {
+            let Ok(rd) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.to_string_lossy().ends_with(suffix) {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Numbers compare as f32 (the dumps print 9 significant digits, which round-trips f32);
+/// objects compare on the keys both sides have, except that every key of the reference
+/// must be present in ours (`file`, `library`, `note` describe the producer and are skipped).
+fn json_diff(path: &str, ours: &Value, reference: &Value, out: &mut Vec<String>) {
+    if out.len() > 20 {
+        return;
+    }
+    match (ours, reference) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, vb) in b {
+                if matches!(
+                    k.as_str(),
+                    "file" | "library" | "note" | "premultiplied_note"
+                ) {
+                    continue;
+                }
+                match a.get(k) {
+                    Some(va) => json_diff(&format!("{path}.{k}"), va, vb, out),
+                    None => out.push(format!("{path}.{k}: missing")),
+                }
+            }
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            if a.len() != b.len() {
+                out.push(format!("{path}: length {} vs {}", a.len(), b.len()));
+                return;
+            }
+            for (i, (va, vb)) in a.iter().zip(b).enumerate() {
+                json_diff(&format!("{path}[{i}]"), va, vb, out);
+            }
+        }
+        (Value::Number(a), Value::Number(b)) => {
+            let same = match (a.as_i64(), b.as_i64()) {
+                (Some(x), Some(y)) => x == y,
+                _ => {
+                    let (x, y) = (
+                        a.as_f64().unwrap_or(f64::NAN),
+                        b.as_f64().unwrap_or(f64::NAN),
+                    );
+                    // Doubles (meta data) compare as doubles, everything else as f32.
+                    x == y || (x as f32) == (y as f32)
+                }
+            };
+            if !same {
+                out.push(format!("{path}: {a} vs {b}"));
+            }
+        }
+        (a, b) => {
+            if a != b {
+                out.push(format!("{path}: {a} vs {b}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn info_json_matches_every_reference_dump() {
+    let dumps = files_with(&fixtures(), ".dump.json");
+    assert!(
+        dumps.len() >= 20,
+        "expected the shared fixtures beside the checkout"
+    );
+    let mut failures = Vec::new();
+    for dump in &dumps {
+        let ptx = PathBuf::from(dump.to_string_lossy().replace(".dump.json", ".ptx"));
+        let o = exe()
+            .arg("info")
+            .arg(&ptx)
+            .args(["--json", "--texels"])
+            .output()
+            .unwrap();
+        if !o.status.success() {
+            failures.push(format!(
+                "{}: exit {:?}: {}",
+                ptx.display(),
+                o.status.code(),
+                stderr_line(&o)
+            ));
+            continue;
+        }
+        let ours: Value = serde_json::from_slice(&o.stdout).expect("info --json prints JSON");
+        let reference: Value = serde_json::from_slice(&std::fs::read(dump).unwrap()).unwrap();
+        let mut diffs = Vec::new();
+        json_diff("", &ours, &reference, &mut diffs);
+        if !diffs.is_empty() {
+            failures.push(format!("{}:\n    {}", ptx.display(), diffs.join("\n    ")));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} dumps differ:\n{}",
+        failures.len(),
+        dumps.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn info_json_omits_texels_unless_asked() {
+    let o = run(&[
+        "info",
+        fixtures().join("generated/cube_rgb8.ptx").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success());
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let faces = v["faces"].as_array().unwrap();
+    assert_eq!(faces.len(), 6);
+    assert!(faces
+        .iter()
+        .all(|f| f.get("texels").is_none() && f["crc32"].is_u64()));
+}
+
+#[test]
+fn info_text_summary_of_the_example_asset() {
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.ptx");
+    let o = run(&["info", ex.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr_line(&o));
+    let s = String::from_utf8(o.stdout).unwrap();
+    for needle in [
+        "quad mesh",
+        "6 faces",
+        "uint8 x 3 channels",
+        "resolutions:",
+        "64 x 32",
+        "PtexFaceVertCounts",
+    ] {
+        assert!(s.contains(needle), "summary lacks {needle:?}:\n{s}");
+    }
+}
+
+#[test]
+fn info_on_a_mesh_prints_its_statistics() {
+    let m =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex/generated/house.obj");
+    let o = run(&["info", m.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr_line(&o));
+    let s = String::from_utf8(o.stdout).unwrap();
+    // 5 quads + 2 pentagons → 15 Ptex faces (fixtures README).
+    assert!(s.contains("15"), "{s}");
+}
+
+/// The mesh shipped for each .ptx: `MESH.obj` in generated/ (by name prefix), and beside the
+/// real files their `.obj` and `.from_metadata.obj`.
+fn mesh_pairs() -> Vec<(PathBuf, PathBuf)> {
+    let mut pairs = Vec::new();
+    let gen = fixtures().join("generated");
+    for ptx in files_with(&fixtures(), ".ptx") {
+        let s = ptx.to_string_lossy().into_owned();
+        if s.contains("/malformed/") || s.contains("force_tris") {
+            continue;
+        }
+        let stem = s.trim_end_matches(".ptx").to_string();
+        if s.contains("/generated/") {
+            let name = ptx.file_name().unwrap().to_string_lossy().into_owned();
+            let mesh = name.split('_').next().unwrap().to_string();
+            let obj = gen.join(format!("{mesh}.obj"));
+            if obj.exists() {
+                pairs.push((obj, ptx.clone()));
+            }
+        } else {
+            for obj in [format!("{stem}.obj"), format!("{stem}.from_metadata.obj")] {
+                let obj = PathBuf::from(obj);
+                if obj.exists() {
+                    pairs.push((obj, ptx.clone()));
+                }
+            }
+        }
+    }
+    pairs
+}
+
+#[test]
+fn check_agrees_for_every_shipped_mesh_and_texture() {
+    let pairs = mesh_pairs();
+    assert!(pairs.len() >= 20, "found only {} pairs", pairs.len());
+    let mut failures = Vec::new();
+    for (obj, ptx) in &pairs {
+        let o = exe()
+            .arg("check")
+            .arg(obj)
+            .arg("--ptex")
+            .arg(ptx)
+            .output()
+            .unwrap();
+        if o.status.code() != Some(0) {
+            failures.push(format!(
+                "{} vs {}: exit {:?}\n{}{}",
+                obj.display(),
+                ptx.display(),
+                o.status.code(),
+                String::from_utf8_lossy(&o.stdout),
+                stderr_line(&o)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn check_reports_differences_with_exit_1() {
+    // The cube mesh against the grid texture: a face-count mismatch.
+    let gen = fixtures().join("generated");
+    let o = exe()
+        .arg("check")
+        .arg(gen.join("cube.obj"))
+        .arg("--ptex")
+        .arg(gen.join("grid5_const_tiled_rgb8.ptx"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("face count"), "{s}");
+    // Same face count, different adjacency: the example cube's rotated face frames against
+    // the reference cube's texture.
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.obj");
+    let o = exe()
+        .arg("check")
+        .arg(&ex)
+        .arg("--ptex")
+        .arg(gen.join("cube_rgb8.ptx"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("face ") && s.contains("adj"), "{s}");
+}
+
+#[test]
+fn bad_invocations_get_one_line_and_the_right_exit_code() {
+    let tmp = std::env::temp_dir().join(format!("ptexpack-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let not_ptex = tmp.join("notes.ptx");
+    std::fs::write(&not_ptex, b"these are not the texels you are looking for\n").unwrap();
+    let cases: [(&Path, i32, &str); 3] = [
+        (&tmp.join("missing.ptx"), 2, "missing.ptx"),
+        (&tmp, 2, "is a directory"),
+        (&not_ptex, 1, "notes.ptx"),
+    ];
+    for (path, code, needle) in cases {
+        let o = exe().arg("info").arg(path).output().unwrap();
+        let err = stderr_line(&o);
+        assert_eq!(o.status.code(), Some(code), "{}: {err}", path.display());
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
+        assert!(err.contains(needle), "{err}");
+        assert!(o.stdout.is_empty());
+    }
+    // Every malformed fixture: exit 1, one line naming the file.
+    for p in files_with(&fixtures(), ".ptx")
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("/malformed/"))
+    {
+        if p.file_name().unwrap() == "triangle.ptx" {
+            continue; // a valid file kept beside the malformed ones
+        }
+        let o = exe().arg("info").arg(&p).arg("--json").output().unwrap();
+        let err = stderr_line(&o);
+        assert_eq!(o.status.code(), Some(1), "{}: {err}", p.display());
+        assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+        assert!(
+            err.contains(p.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+    }
+    // A flag error is a usage error.
+    assert_eq!(run(&["info"]).status.code(), Some(2));
+    assert_eq!(
+        run(&[
+            "bench",
+            "make-input",
+            tmp.join("x.ptx").to_str().unwrap(),
+            "--res",
+            "100"
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
+
+#[test]
+fn bench_input_reads_back() {
+    let tmp = std::env::temp_dir().join(format!("ptexpack-bench-{}.ptx", std::process::id()));
+    let o = run(&[
+        "bench",
+        "make-input",
+        tmp.to_str().unwrap(),
+        "--faces",
+        "37",
+        "--res",
+        "16",
+    ]);
+    assert!(o.status.success(), "{}", stderr_line(&o));
+    let o = run(&["bench", "read", tmp.to_str().unwrap(), "--runs", "3"]);
+    assert!(o.status.success(), "{}", stderr_line(&o));
+    let s = String::from_utf8_lossy(&o.stdout);
+    // 37 faces × 16² texels × 3 bytes.
+    assert!(
+        s.contains("37 faces") && s.contains("MB/s") && s.contains("3 runs"),
+        "{s}"
+    );
+    let o = run(&[
+        "check",
+        "--ptex",
+        tmp.to_str().unwrap(),
+        tmp.to_str().unwrap(),
+    ]);
+    assert_ne!(o.status.code(), Some(0), "a .ptx is not a mesh");
+    std::fs::remove_file(&tmp).unwrap();
+}
