@@ -829,4 +829,3 @@ fn encode_large_meta(path: &Path, meta: &[(&str, MetaValue)]) -> Result<LargeMet
         data,
     })
 }
-
