@@ -2,15 +2,24 @@
 //!
 //! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
-//! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
-//! imports anything higher.
+//! `settings` carries every conversion option; `faceset` joins mesh and texels, `plan`
+//! budgets them, `encode` makes each runtime's data and `convert` runs the stages and writes
+//! the output; `synth` makes inputs by code and `bench` measures the stages. Nothing lower in
+//! this list imports anything higher.
 
 pub mod bench;
+pub mod convert;
+pub mod encode;
+pub mod faceset;
 pub mod inspect;
 pub mod mesh;
+pub mod plan;
 pub mod ptex;
+pub mod settings;
 pub mod synth;
 
 pub use atomic::write_atomic;
+pub use convert::{convert, ConvertError, Report};
+pub use settings::{Runtime, Settings};
 
 mod atomic;

@@ -1,0 +1,781 @@
+//! Stage **encode** (DESIGN §2, §4): turns the face set and the plan into what each runtime
+//! reads — texture arrays per resolution class (in memory: format, size, layers, level bytes)
+//! and little-endian tables with their field layouts. Only what the runtimes asked for is
+//! made; the cell-centred arrays are shared by discard-plain and traverse, which need the same
+//! data. Faces are encoded in parallel straight into their array slices, so the result does
+//! not depend on the thread count.
+//!
+//! * [`links`]: which edge parts and corners coincide (§3.2, §15.2);
+//! * [`signal`]: cells with neighbour ghosts, the level-0 kernels, mapped box-filtered levels;
+//! * [`tables`]: the per-face tables (faces, traverse, corners, naive rectangles);
+//! * this file: texel storage, mip chains, the Purnomo boundary agreement (§4.2), bordered
+//!   copies, naive pages.
+
+pub mod links;
+pub mod signal;
+pub mod tables;
+
+use rayon::prelude::*;
+
+use crate::faceset::{Decoder, FaceSet};
+use crate::plan::{full_levels, level_size, Plan, TexelFormat};
+use crate::ptex::format::Res;
+use crate::ptex::utils::f32_to_half;
+use crate::settings::{Runtime, Settings};
+use links::Links;
+use signal::{box_average, planned_cells, AxisMap, Extended, Px};
+
+pub use tables::{Field, Table};
+
+/// What a texture array holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ArrayKind {
+    /// Corner-sampled level 0 ((2^u+1) × (2^v+1)), mapped levels: discard.
+    Corner,
+    /// Cell-centred 2^u × 2^v with box mips: discard-plain, traverse.
+    Cell,
+    /// (2^u+2) × (2^v+2) with one-texel neighbour borders: bordered.
+    Bordered,
+    /// One slice of ones per class (coverage where A holds a real alpha).
+    CornerOne,
+    CellOne,
+    /// Naive atlas pages (faces edge to edge).
+    Page,
+}
+
+impl ArrayKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ArrayKind::Corner => "corner",
+            ArrayKind::Cell => "cell",
+            ArrayKind::Bordered => "bordered",
+            ArrayKind::CornerOne => "corner-one",
+            ArrayKind::CellOne => "cell-one",
+            ArrayKind::Page => "page",
+        }
+    }
+}
+
+/// A 2D texture array with its whole mip chain, in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureArray {
+    /// File stem, unique within the output.
+    pub name: String,
+    pub kind: ArrayKind,
+    /// Resolution class (`None` for naive pages).
+    pub class: Option<u32>,
+    pub format: TexelFormat,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    /// Level l: every layer's level-l image, layer after layer, v-major rows (row 0 = v 0).
+    pub levels: Vec<Vec<u8>>,
+}
+
+impl TextureArray {
+    pub fn level_dims(&self, l: usize) -> (usize, usize) {
+        (
+            level_size(self.width as usize, l as u32),
+            level_size(self.height as usize, l as u32),
+        )
+    }
+    pub fn payload_bytes(&self) -> u64 {
+        self.levels.iter().map(|l| l.len() as u64).sum()
+    }
+    /// Texel (x, y) of `layer` at level `l` as f32 (channels of the format).
+    pub fn texel(&self, l: usize, layer: usize, x: usize, y: usize) -> Px {
+        let (w, h) = self.level_dims(l);
+        let b = self.format.bytes();
+        let o = ((layer * h + y) * w + x) * b;
+        load(self.format, &self.levels[l][o..o + b])
+    }
+    fn new(
+        name: String,
+        kind: ArrayKind,
+        class: Option<u32>,
+        format: TexelFormat,
+        w: usize,
+        h: usize,
+        layers: usize,
+        levels: u32,
+    ) -> Self {
+        let levels = (0..levels)
+            .map(|l| vec![0u8; level_size(w, l) * level_size(h, l) * layers * format.bytes()])
+            .collect();
+        Self {
+            name,
+            kind,
+            class,
+            format,
+            width: w as u32,
+            height: h as u32,
+            layers: layers as u32,
+            levels,
+        }
+    }
+}
+
+/// What one runtime reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RuntimeData {
+    pub runtime: Runtime,
+    pub arrays: Vec<String>,
+    pub tables: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Encoded {
+    pub arrays: Vec<TextureArray>,
+    pub tables: Vec<Table>,
+    pub runtimes: Vec<RuntimeData>,
+    /// Naive atlas page size (texels per side), when pages were made.
+    pub page_size: Option<u32>,
+}
+
+impl Encoded {
+    pub fn array(&self, name: &str) -> Option<&TextureArray> {
+        self.arrays.iter().find(|a| a.name == name)
+    }
+    pub fn table(&self, name: &str) -> Option<&Table> {
+        self.tables.iter().find(|t| t.name == name)
+    }
+    /// The arrays of `kind`, in class order.
+    pub fn arrays_of(&self, kind: ArrayKind) -> impl Iterator<Item = &TextureArray> {
+        self.arrays.iter().filter(move |a| a.kind == kind)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Texel storage
+
+/// Stores one texel; `alpha_one` forces A = 1 (coverage in alpha, exact).
+#[inline]
+fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
+    let mut p = px;
+    if alpha_one {
+        p[3] = 1.0;
+    }
+    match fmt {
+        TexelFormat::Rgba8Unorm => {
+            for c in 0..4 {
+                out[c] = (p[c].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            }
+        }
+        TexelFormat::R8Unorm => out[0] = (p[0].clamp(0.0, 1.0) * 255.0 + 0.5) as u8,
+        TexelFormat::Rgba16Float => {
+            for c in 0..4 {
+                // Finite in, finite out: clamp to the largest half.
+                let v = if p[c].is_finite() {
+                    p[c].clamp(-65504.0, 65504.0)
+                } else {
+                    0.0
+                };
+                out[2 * c..2 * c + 2].copy_from_slice(&f32_to_half(v).to_le_bytes());
+            }
+        }
+        TexelFormat::Rgba32Float => {
+            for c in 0..4 {
+                let v = if p[c].is_finite() { p[c] } else { 0.0 };
+                out[4 * c..4 * c + 4].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+}
+
+/// Reads one stored texel back as f32 (R8: in R, others 0, A 1).
+pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
+    match fmt {
+        TexelFormat::Rgba8Unorm => [0, 1, 2, 3].map(|c| b[c] as f32 / 255.0),
+        TexelFormat::R8Unorm => [b[0] as f32 / 255.0, 0.0, 0.0, 1.0],
+        TexelFormat::Rgba16Float => [0, 1, 2, 3]
+            .map(|c| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * c], b[2 * c + 1]]))),
+        TexelFormat::Rgba32Float => [0, 1, 2, 3]
+            .map(|c| f32::from_le_bytes([b[4 * c], b[4 * c + 1], b[4 * c + 2], b[4 * c + 3]])),
+    }
+}
+
+fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
+    let b = fmt.bytes();
+    for (p, o) in src.iter().zip(out.chunks_exact_mut(b)) {
+        store(fmt, *p, alpha_one, o);
+    }
+}
+
+/// One 2×2 box reduction (an axis already at 1 stays).
+fn reduce(src: &[Px], w: usize, h: usize) -> (Vec<Px>, usize, usize) {
+    let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
+    let (sx, sy) = (w / w2, h / h2);
+    let k = 1.0 / (sx * sy) as f32;
+    let mut out = Vec::with_capacity(w2 * h2);
+    for j in 0..h2 {
+        for i in 0..w2 {
+            let mut a = [0f32; 4];
+            for y in 0..sy {
+                for x in 0..sx {
+                    let p = src[(j * sy + y) * w + i * sx + x];
+                    for c in 0..4 {
+                        a[c] += p[c];
+                    }
+                }
+            }
+            out.push(a.map(|v| v * k));
+        }
+    }
+    (out, w2, h2)
+}
+
+/// A cell-centred image and its box mip chain into `levels`.
+fn store_chain(
+    fmt: TexelFormat,
+    cells: Vec<Px>,
+    w: usize,
+    h: usize,
+    alpha_one: bool,
+    levels: &mut [&mut [u8]],
+) {
+    let (mut cur, mut cw, mut ch) = (cells, w, h);
+    for (l, out) in levels.iter_mut().enumerate() {
+        if l > 0 {
+            (cur, cw, ch) = reduce(&cur, cw, ch);
+        }
+        store_all(fmt, &cur, alpha_one, out);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The per-face pass
+
+/// The slices of one face in each array set it is written to (one entry per level).
+#[derive(Default)]
+struct Targets<'a> {
+    corner: Vec<&'a mut [u8]>,
+    cell: Vec<&'a mut [u8]>,
+    bordered: Vec<&'a mut [u8]>,
+}
+
+/// The face signal along each edge at the edge's corner-sample positions (t = i/n), kept for
+/// the boundary agreement after every face is done.
+type Boundary = [Vec<Px>; 4];
+
+fn edge_len(res: Res, e: usize) -> usize {
+    if e % 2 == 0 {
+        res.u()
+    } else {
+        res.v()
+    }
+}
+
+/// Corner-grid index of sample i along edge e (grid (U+1) × (V+1)).
+fn edge_sample_index(res: Res, e: usize, i: usize) -> usize {
+    let (u, v) = (res.u(), res.v());
+    let (x, y) = match e {
+        0 => (i, 0),
+        1 => (u, i),
+        2 => (u - i, v),
+        _ => (0, v - i),
+    };
+    y * (u + 1) + x
+}
+
+struct Ctx<'a> {
+    set: &'a FaceSet,
+    plan: &'a Plan,
+    dec: Decoder,
+    links: Links,
+    settings: &'a Settings,
+    alpha_one: bool,
+}
+
+impl Ctx<'_> {
+    /// A face's corner cell (of its planned res) at corner c, from its source texels.
+    fn corner_cell(&self, g: usize, c: usize) -> Option<Px> {
+        let r = self.plan.faces[g].res;
+        let (du, dv) = (1.0 / r.u() as f32, 1.0 / r.v() as f32);
+        let (u0, v0) = match c {
+            0 => (0.0, 0.0),
+            1 => (1.0 - du, 0.0),
+            2 => (1.0 - du, 1.0 - dv),
+            _ => (0.0, 1.0 - dv),
+        };
+        box_average(&self.set.faces[g], &self.dec, u0, u0 + du, v0, v0 + dv)
+    }
+
+    fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {
+        let face = &self.set.faces[f];
+        let res = self.plan.faces[f].res;
+        let (w, h) = (res.u(), res.v());
+        let fmt = self.plan.format;
+        let cells = planned_cells(face, &self.dec, res);
+        let ext = (!t.corner.is_empty() || !t.bordered.is_empty())
+            .then(|| Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells));
+        let mut boundary = None;
+        if let Some(ext) = &ext {
+            if !t.corner.is_empty() {
+                let grid = ext.corner_grid(self.settings.reconstruction.weights());
+                let b: Boundary = [0, 1, 2, 3].map(|e| {
+                    (0..=edge_len(res, e))
+                        .map(|i| grid[edge_sample_index(res, e, i)])
+                        .collect()
+                });
+                boundary = Some(b);
+                store_all(fmt, &grid, self.alpha_one, t.corner[0]);
+                for (l, out) in t.corner.iter_mut().enumerate().skip(1) {
+                    let (lw, lh) = (level_size(w + 1, l as u32), level_size(h + 1, l as u32));
+                    let lv = ext.mapped_level(AxisMap::corner(w), AxisMap::corner(h), lw, lh);
+                    store_all(fmt, &lv, self.alpha_one, out);
+                }
+            }
+            if !t.bordered.is_empty() {
+                let (bw, bh) = (w + 2, h + 2);
+                let mut img = Vec::with_capacity(bw * bh);
+                for j in -1..=h as isize {
+                    for i in -1..=w as isize {
+                        img.push(ext.at(i, j));
+                    }
+                }
+                // Corners: the diagonal face at a regular valence-4 vertex, else the mean of
+                // the other faces' corner texels at that vertex.
+                for c in 0..4 {
+                    let v = match self.links.diagonals[f][c] {
+                        Some(d) => self.corner_cell(d.face as usize, d.corner as usize),
+                        None => {
+                            let g = &self.links.groups[self.links.corner_group[f][c] as usize];
+                            let mut acc = [0f32; 4];
+                            let mut n = 0;
+                            for &(m, mc) in &g.members {
+                                if m as usize == f {
+                                    continue;
+                                }
+                                if let Some(p) = self.corner_cell(m as usize, mc as usize) {
+                                    for k in 0..4 {
+                                        acc[k] += p[k];
+                                    }
+                                    n += 1;
+                                }
+                            }
+                            (n > 0).then(|| acc.map(|a| a / n as f32))
+                        }
+                    };
+                    if let Some(v) = v {
+                        let (x, y) = [(0, 0), (bw - 1, 0), (bw - 1, bh - 1), (0, bh - 1)][c];
+                        img[y * bw + x] = v;
+                    }
+                }
+                store_all(fmt, &img, self.alpha_one, t.bordered[0]);
+                for (l, out) in t.bordered.iter_mut().enumerate().skip(1) {
+                    let (lw, lh) = (level_size(bw, l as u32), level_size(bh, l as u32));
+                    let lv = ext.mapped_level(AxisMap::bordered(w), AxisMap::bordered(h), lw, lh);
+                    store_all(fmt, &lv, self.alpha_one, out);
+                }
+            }
+        }
+        if !t.cell.is_empty() {
+            store_chain(fmt, cells, w, h, self.alpha_one, &mut t.cell);
+        }
+        boundary
+    }
+
+    /// The agreed corner-sample value of every vertex group (§4.2): the mean of the member
+    /// faces' signals at that point; a T-junction midpoint on a main-face edge without a
+    /// sample there takes the edge's linear interpolation instead.
+    fn group_values(&self, b: &[Option<Boundary>]) -> Vec<Option<Px>> {
+        let l = &self.links;
+        let mut vals: Vec<Option<Px>> = l
+            .groups
+            .iter()
+            .map(|g| {
+                let mut sig: Vec<Px> = g
+                    .members
+                    .iter()
+                    .filter_map(|&(f, c)| b[f as usize].as_ref().map(|x| x[c as usize][0]))
+                    .collect();
+                if let Some((f, e)) = g.t_junction {
+                    let n = edge_len(self.plan.faces[f as usize].res, e as usize);
+                    if n >= 2 {
+                        if let Some(x) = &b[f as usize] {
+                            sig.push(x[e as usize][n / 2]);
+                        }
+                    } else {
+                        return None; // filled below
+                    }
+                }
+                mean(&sig)
+            })
+            .collect();
+        for (gi, g) in l.groups.iter().enumerate() {
+            if let Some((f, e)) = g.t_junction {
+                if vals[gi].is_none() {
+                    let (f, e) = (f as usize, e as usize);
+                    let a = vals[l.corner_group[f][e] as usize];
+                    let c = vals[l.corner_group[f][(e + 1) % 4] as usize];
+                    if let (Some(a), Some(c)) = (a, c) {
+                        vals[gi] = Some([0, 1, 2, 3].map(|k| 0.5 * (a[k] + c[k])));
+                    }
+                }
+            }
+        }
+        vals
+    }
+
+    /// Face f's final edge samples (§4.2): agreed knots at the coarser side's positions, the
+    /// finer side's others interpolated linearly, corners from the vertex groups; on a mesh
+    /// border the face's own signal.
+    fn agreed_edges(
+        &self,
+        f: usize,
+        b: &[Option<Boundary>],
+        vals: &[Option<Px>],
+    ) -> Option<Boundary> {
+        let own = b[f].as_ref()?;
+        let l = &self.links;
+        let res = self.plan.faces[f].res;
+        let mut out = own.clone();
+        for e in 0..4 {
+            let n = edge_len(res, e);
+            let end_val = |t: f32| -> Option<Px> {
+                if t == 0.0 {
+                    vals[l.corner_group[f][e] as usize]
+                } else if t == 1.0 {
+                    vals[l.corner_group[f][(e + 1) % 4] as usize]
+                } else {
+                    l.mid_group[f][e].and_then(|g| vals[g as usize])
+                }
+            };
+            for s in &l.segments[f][e] {
+                let g = s.face as usize;
+                let Some(gb) = b[g].as_ref() else { continue };
+                let ng = edge_len(self.plan.faces[g].res, s.edge as usize);
+                let na = n as f32 * s.len();
+                let nb = ng as f32 * (s.s1 - s.s0).abs();
+                // Intervals of the coarser side within the segment (0: neither side has an
+                // inner sample, the segment is one linear piece between its ends).
+                let knots_n = na.min(nb).floor().max(1.0) as usize;
+                let (Some(v0), Some(v1)) = (end_val(s.t0), end_val(s.t1)) else {
+                    continue;
+                };
+                let mut knots = Vec::with_capacity(knots_n + 1);
+                knots.push(v0);
+                for k in 1..knots_n {
+                    let tau = k as f32 / knots_n as f32;
+                    let ia = ((s.t0 + tau * s.len()) * n as f32).round() as usize;
+                    let ib = ((s.s0 + tau * (s.s1 - s.s0)) * ng as f32).round() as usize;
+                    let (pa, pb) = (own[e][ia], gb[s.edge as usize][ib]);
+                    knots.push([0, 1, 2, 3].map(|c| (pa[c] + pb[c]) * 0.5));
+                }
+                knots.push(v1);
+                // The own samples inside the segment (dyadic positions: exact).
+                let i0 = (s.t0 * n as f32).ceil() as usize;
+                let i1 = (s.t1 * n as f32).floor() as usize;
+                for i in i0..=i1.min(n) {
+                    let tau = (i as f32 / n as f32 - s.t0) / s.len() * knots_n as f32;
+                    let k = (tau.floor() as usize).min(knots_n - 1);
+                    let fr = tau - k as f32;
+                    let (a, c) = (knots[k], knots[k + 1]);
+                    out[e][i] = if fr == 0.0 {
+                        a
+                    } else {
+                        [0, 1, 2, 3].map(|q| a[q] + (c[q] - a[q]) * fr)
+                    };
+                }
+            }
+            // Corners always take the vertex value (borders included).
+            if let Some(v) = end_val(0.0) {
+                out[e][0] = v;
+            }
+            if let Some(v) = end_val(1.0) {
+                out[e][n] = v;
+            }
+        }
+        Some(out)
+    }
+}
+
+fn mean(v: &[Px]) -> Option<Px> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut a = [0f32; 4];
+    for p in v {
+        for c in 0..4 {
+            a[c] += p[c];
+        }
+    }
+    Some(a.map(|x| x / v.len() as f32))
+}
+
+/// Splits an array into per-face, per-level slices (indexed by face id).
+fn split_targets<'a>(a: &'a mut TextureArray, plan: &Plan, per_face: &mut [Vec<&'a mut [u8]>]) {
+    let class = &plan.classes[a.class.unwrap_or(0) as usize];
+    let (w, h, b) = (a.width as usize, a.height as usize, a.format.bytes());
+    for (l, buf) in a.levels.iter_mut().enumerate() {
+        let lb = level_size(w, l as u32) * level_size(h, l as u32) * b;
+        for (slice, chunk) in buf.chunks_exact_mut(lb).enumerate() {
+            per_face[class.faces[slice] as usize].push(chunk);
+        }
+    }
+}
+
+/// Encodes every runtime `settings` asks for. `progress` is called once per face done.
+pub fn encode(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+) -> Encoded {
+    let rts = settings.runtime_set();
+    let want_corner = rts.contains(&Runtime::Discard);
+    let want_cell = rts.iter().any(|r| {
+        matches!(
+            r,
+            Runtime::DiscardPlain | Runtime::Traverse | Runtime::TraverseCorners
+        )
+    });
+    let want_bordered = rts.contains(&Runtime::Bordered);
+    let fmt = plan.format;
+    let sep = plan.separate_coverage;
+    let ctx = Ctx {
+        set,
+        plan,
+        dec: Decoder::new(set.format),
+        links: Links::build(&set.faces),
+        settings,
+        alpha_one: !sep,
+    };
+
+    let mut arrays = Vec::new();
+    for (ci, c) in plan.classes.iter().enumerate() {
+        let (w, h, n) = (c.res.u(), c.res.v(), c.faces.len());
+        let name = |k: ArrayKind, w: usize, h: usize| format!("{}_c{ci}_{w}x{h}", k.name());
+        let ci = Some(ci as u32);
+        if want_corner {
+            arrays.push(TextureArray::new(
+                name(ArrayKind::Corner, w + 1, h + 1),
+                ArrayKind::Corner,
+                ci,
+                fmt,
+                w + 1,
+                h + 1,
+                n,
+                c.corner_levels,
+            ));
+            if sep {
+                let mut one = TextureArray::new(
+                    name(ArrayKind::CornerOne, w + 1, h + 1),
+                    ArrayKind::CornerOne,
+                    ci,
+                    TexelFormat::R8Unorm,
+                    w + 1,
+                    h + 1,
+                    1,
+                    c.corner_levels,
+                );
+                one.levels.iter_mut().for_each(|l| l.fill(255));
+                arrays.push(one);
+            }
+        }
+        if want_cell {
+            arrays.push(TextureArray::new(
+                name(ArrayKind::Cell, w, h),
+                ArrayKind::Cell,
+                ci,
+                fmt,
+                w,
+                h,
+                n,
+                c.levels,
+            ));
+            if sep {
+                let mut one = TextureArray::new(
+                    name(ArrayKind::CellOne, w, h),
+                    ArrayKind::CellOne,
+                    ci,
+                    TexelFormat::R8Unorm,
+                    w,
+                    h,
+                    1,
+                    c.levels,
+                );
+                one.levels.iter_mut().for_each(|l| l.fill(255));
+                arrays.push(one);
+            }
+        }
+        if want_bordered {
+            arrays.push(TextureArray::new(
+                name(ArrayKind::Bordered, w + 2, h + 2),
+                ArrayKind::Bordered,
+                ci,
+                fmt,
+                w + 2,
+                h + 2,
+                n,
+                c.bordered_levels,
+            ));
+        }
+    }
+
+    // Pass 1: every face into its slices; the corner-sampled edges are kept for pass 2.
+    let nf = set.faces.len();
+    let boundaries: Vec<Option<Boundary>> = {
+        let mut corner: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+        let mut cell: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+        let mut bordered: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+        for a in arrays.iter_mut() {
+            let dst = match a.kind {
+                ArrayKind::Corner => &mut corner,
+                ArrayKind::Cell => &mut cell,
+                ArrayKind::Bordered => &mut bordered,
+                _ => continue,
+            };
+            split_targets(a, plan, dst);
+        }
+        corner
+            .into_par_iter()
+            .zip(cell)
+            .zip(bordered)
+            .enumerate()
+            .map(|(f, ((corner, cell), bordered))| {
+                let mut t = Targets {
+                    corner,
+                    cell,
+                    bordered,
+                };
+                let b = ctx.encode_face(f, &mut t);
+                progress();
+                b
+            })
+            .collect()
+    };
+
+    // Pass 2: the agreed boundary samples of the corner-sampled level 0.
+    if want_corner {
+        let vals = ctx.group_values(&boundaries);
+        let mut level0: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+        for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
+            let class = &plan.classes[a.class.unwrap_or(0) as usize];
+            let lb = a.width as usize * a.height as usize * fmt.bytes();
+            for (slice, chunk) in a.levels[0].chunks_exact_mut(lb).enumerate() {
+                level0[class.faces[slice] as usize].push(chunk);
+            }
+        }
+        level0.into_par_iter().enumerate().for_each(|(f, mut out)| {
+            let Some(edges) = ctx.agreed_edges(f, &boundaries, &vals) else {
+                return;
+            };
+            let Some(buf) = out.first_mut() else { return };
+            let res = plan.faces[f].res;
+            let b = fmt.bytes();
+            for (e, samples) in edges.iter().enumerate() {
+                for (i, p) in samples.iter().enumerate() {
+                    let o = edge_sample_index(res, e, i) * b;
+                    store(fmt, *p, ctx.alpha_one, &mut buf[o..o + b]);
+                }
+            }
+        });
+    }
+
+    // Naive pages.
+    let mut page_size = None;
+    let mut rects = Vec::new();
+    if rts.contains(&Runtime::Naive) {
+        let (p, placed) = tables::pack_pages(plan);
+        page_size = Some(p as u32);
+        let npages = placed
+            .iter()
+            .map(|r| r.page as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let levels = full_levels(p, p).min(settings.mip_levels.unwrap_or(u32::MAX));
+        let pages: Vec<TextureArray> = (0..npages)
+            .into_par_iter()
+            .map(|pg| {
+                let mut img = vec![[0f32; 4]; p * p];
+                for (f, r) in placed
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| r.page as usize == pg)
+                {
+                    let cells = planned_cells(&set.faces[f], &ctx.dec, plan.faces[f].res);
+                    let (w, h) = (r.w as usize, r.h as usize);
+                    for j in 0..h {
+                        let o = (r.y as usize + j) * p + r.x as usize;
+                        img[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
+                    }
+                }
+                let mut a = TextureArray::new(
+                    format!("page_{pg}_{p}x{p}"),
+                    ArrayKind::Page,
+                    None,
+                    fmt,
+                    p,
+                    p,
+                    1,
+                    levels,
+                );
+                let mut outs: Vec<&mut [u8]> =
+                    a.levels.iter_mut().map(|l| l.as_mut_slice()).collect();
+                // Naive: no normalisation; A is the source alpha, or 1 inside faces and 0 between.
+                store_chain(fmt, img, p, p, false, &mut outs);
+                a
+            })
+            .collect();
+        arrays.extend(pages);
+        rects = placed;
+    }
+
+    // Tables and the runtimes' file lists.
+    let mut tabs = vec![tables::faces_table(set, plan)];
+    if rts
+        .iter()
+        .any(|r| matches!(r, Runtime::Traverse | Runtime::TraverseCorners))
+    {
+        tabs.push(tables::traverse_table(set, plan, &ctx.links));
+    }
+    if rts.contains(&Runtime::TraverseCorners) {
+        tabs.push(tables::corners_table(set, plan, &ctx.links));
+    }
+    if rts.contains(&Runtime::Naive) {
+        tabs.push(tables::rects_table(&rects));
+    }
+    let names = |k: &[ArrayKind]| -> Vec<String> {
+        arrays
+            .iter()
+            .filter(|a| k.contains(&a.kind))
+            .map(|a| a.name.clone())
+            .collect()
+    };
+    let runtimes = rts
+        .iter()
+        .map(|&r| {
+            let (a, t): (Vec<String>, Vec<&str>) = match r {
+                Runtime::Discard => (
+                    names(&[ArrayKind::Corner, ArrayKind::CornerOne]),
+                    vec!["faces"],
+                ),
+                Runtime::DiscardPlain => {
+                    (names(&[ArrayKind::Cell, ArrayKind::CellOne]), vec!["faces"])
+                }
+                Runtime::Traverse => (
+                    names(&[ArrayKind::Cell, ArrayKind::CellOne]),
+                    vec!["traverse"],
+                ),
+                Runtime::TraverseCorners => (
+                    names(&[ArrayKind::Cell, ArrayKind::CellOne]),
+                    vec!["traverse", "corners"],
+                ),
+                Runtime::Bordered => (names(&[ArrayKind::Bordered]), vec!["faces"]),
+                Runtime::Naive => (names(&[ArrayKind::Page]), vec!["naive_rects"]),
+            };
+            RuntimeData {
+                runtime: r,
+                arrays: a,
+                tables: t.into_iter().map(String::from).collect(),
+            }
+        })
+        .collect();
+    Encoded {
+        arrays,
+        tables: tabs,
+        runtimes,
+        page_size,
+    }
+}

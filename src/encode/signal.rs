@@ -1,0 +1,358 @@
+//! The face signal the encoders sample: a face's texels at its planned resolution, extended by
+//! two rings of ghost cells taken from the neighbours (area averages of the neighbour's source
+//! texels over the ghost cell's footprint mapped across the edge, §3.2 and the T-junction
+//! halves of [`Links`]), and the two reconstructions built on it — the 4-tap kernels at the
+//! half-texel positions of the corner samples, and box filters of the bilinear reconstruction
+//! for mip levels baked through a shared coordinate mapping (§4.2).
+
+use super::links::{from_edge, to_edge, Links};
+use crate::faceset::{Decoder, Face, Texels};
+use crate::ptex::format::Res;
+
+pub type Px = [f32; 4];
+
+/// Ghost rings around the face (the 4-tap kernels reach two cells beyond an edge).
+pub const RING: usize = 2;
+
+#[inline]
+fn add(a: &mut Px, b: Px, w: f32) {
+    for c in 0..4 {
+        a[c] += b[c] * w;
+    }
+}
+
+/// Area-weighted average of a face's source texels over the uv rectangle, clipped to the face;
+/// `None` when nothing of the rectangle lies inside.
+pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f32) -> Option<Px> {
+    let (u0, u1) = (u0.max(0.0), u1.min(1.0));
+    let (v0, v1) = (v0.max(0.0), v1.min(1.0));
+    if !(u1 > u0 && v1 > v0) {
+        return None;
+    }
+    let ps = dec.pixel_size();
+    let data = match &face.texels {
+        Texels::Constant(d) => return Some(dec.rgba(&d[..ps])),
+        Texels::Full(d) => d,
+    };
+    let (w, h) = (face.res.u(), face.res.v());
+    let (x0, x1) = (u0 * w as f32, u1 * w as f32);
+    let (y0, y1) = (v0 * h as f32, v1 * h as f32);
+    let (i0, i1) = (x0.floor() as usize, (x1.ceil() as usize).min(w));
+    let (j0, j1) = (y0.floor() as usize, (y1.ceil() as usize).min(h));
+    let mut acc = [0f32; 4];
+    let mut total = 0f32;
+    for j in j0..j1 {
+        let wy = (y1.min(j as f32 + 1.0) - y0.max(j as f32)).max(0.0);
+        if wy == 0.0 {
+            continue;
+        }
+        for i in i0..i1 {
+            let wx = (x1.min(i as f32 + 1.0) - x0.max(i as f32)).max(0.0);
+            let wt = wx * wy;
+            if wt > 0.0 {
+                let o = (j * w + i) * ps;
+                add(&mut acc, dec.rgba(&data[o..o + ps]), wt);
+                total += wt;
+            }
+        }
+    }
+    (total > 0.0).then(|| acc.map(|a| a / total))
+}
+
+/// The face's texels box-reduced from its source resolution to `res` (area averages).
+pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
+    let (w, h) = (res.u(), res.v());
+    let ps = dec.pixel_size();
+    match &face.texels {
+        Texels::Constant(d) => vec![dec.rgba(&d[..ps]); w * h],
+        Texels::Full(d) => {
+            let (sw, sh) = (face.res.u(), face.res.v());
+            let (bx, by) = (sw / w, sh / h);
+            let inv = 1.0 / (bx * by) as f32;
+            let mut out = Vec::with_capacity(w * h);
+            if bx == 1 && by == 1 {
+                out.extend(d.chunks_exact(ps).map(|p| dec.rgba(p)));
+                return out;
+            }
+            for j in 0..h {
+                for i in 0..w {
+                    let mut acc = [0f32; 4];
+                    for y in j * by..(j + 1) * by {
+                        let row = y * sw;
+                        for x in i * bx..(i + 1) * bx {
+                            let o = (row + x) * ps;
+                            add(&mut acc, dec.rgba(&d[o..o + ps]), 1.0);
+                        }
+                    }
+                    out.push(acc.map(|a| a * inv));
+                }
+            }
+            out
+        }
+    }
+}
+
+/// A face's cells with [`RING`] rings of ghost cells: cell (i, j), i ∈ [−2, U+2), is at
+/// `data[(j + 2) * stride + i + 2]`.
+pub struct Extended {
+    pub w: usize,
+    pub h: usize,
+    pub stride: usize,
+    pub data: Vec<Px>,
+}
+
+impl Extended {
+    #[inline]
+    pub fn at(&self, i: isize, j: isize) -> Px {
+        self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize]
+    }
+
+    /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells; ghosts
+    /// come from the neighbours' source texels through `links`. Beyond a mesh border the
+    /// edge cell is repeated; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
+    /// g(i',j') with i', j' clamped into the face), exact for bilinear signals.
+    pub fn build(
+        faces: &[Face],
+        dec: &Decoder,
+        links: &Links,
+        f: usize,
+        res: Res,
+        cells: &[Px],
+    ) -> Self {
+        let (w, h) = (res.u(), res.v());
+        let stride = w + 2 * RING;
+        let mut data = vec![[0f32; 4]; stride * (h + 2 * RING)];
+        for j in 0..h {
+            let o = (j + RING) * stride + RING;
+            data[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
+        }
+        let mut ext = Self { w, h, stride, data };
+        let (wi, hi) = (w as isize, h as isize);
+        let r = RING as isize;
+        let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
+        // Edge ghosts.
+        for j in -r..hi + r {
+            for i in -r..wi + r {
+                let out_u = i < 0 || i >= wi;
+                let out_v = j < 0 || j >= hi;
+                if out_u == out_v {
+                    continue;
+                }
+                let e = if j < 0 {
+                    0
+                } else if i >= wi {
+                    1
+                } else if j >= hi {
+                    2
+                } else {
+                    3
+                };
+                let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
+                let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
+                let v = across(faces, dec, links, f, e, x0, x1, y0, y1)
+                    .unwrap_or_else(|| ext.data[idx(i.clamp(0, wi - 1), j.clamp(0, hi - 1))]);
+                ext.data[idx(i, j)] = v;
+            }
+        }
+        // Diagonal ghosts.
+        for j in -r..hi + r {
+            for i in -r..wi + r {
+                if (i < 0 || i >= wi) && (j < 0 || j >= hi) {
+                    let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
+                    let (a, b, c) = (
+                        ext.data[idx(i, jc)],
+                        ext.data[idx(ic, j)],
+                        ext.data[idx(ic, jc)],
+                    );
+                    ext.data[idx(i, j)] = [0, 1, 2, 3].map(|k| a[k] + b[k] - c[k]);
+                }
+            }
+        }
+        ext
+    }
+
+    /// The corner-sampled grid ((U+1) × (V+1), sample (i, j) at uv (i/U, j/V)) by the
+    /// separable 4-tap kernel `w` at the half-texel positions.
+    pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
+        let (cw, ch) = (self.w + 1, self.h + 1);
+        let rows = self.h + 2 * RING;
+        // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3.
+        let mut hpass = vec![[0f32; 4]; cw * rows];
+        for jr in 0..rows {
+            let row = &self.data[jr * self.stride..(jr + 1) * self.stride];
+            for i in 0..cw {
+                let mut acc = [0f32; 4];
+                for (t, &wt) in w.iter().enumerate() {
+                    if wt != 0.0 {
+                        add(&mut acc, row[i + t], wt);
+                    }
+                }
+                hpass[jr * cw + i] = acc;
+            }
+        }
+        let mut out = vec![[0f32; 4]; cw * ch];
+        for j in 0..ch {
+            for (t, &wt) in w.iter().enumerate() {
+                if wt == 0.0 {
+                    continue;
+                }
+                let src = &hpass[(j + t) * cw..(j + t + 1) * cw];
+                let dst = &mut out[j * cw..(j + 1) * cw];
+                for (d, s) in dst.iter_mut().zip(src) {
+                    add(d, *s, wt);
+                }
+            }
+        }
+        out
+    }
+
+    /// One mip level baked through a texture-to-face mapping: per axis, level texel j of
+    /// `levels` texels has texture coordinate s = (j + ½)/levels and face coordinate
+    /// uv = (s·nb − off)/ne; it holds the bilinear reconstruction of the cells box-filtered
+    /// over the level texel's footprint (width nb/(levels·ne)), clipped to the face.
+    pub fn mapped_level(&self, u_map: AxisMap, v_map: AxisMap, lw: usize, lh: usize) -> Vec<Px> {
+        let wu = axis_weights(self.w, u_map, lw);
+        let wv = axis_weights(self.h, v_map, lh);
+        // Along u for every row that v weights touch (cells −1 .. h).
+        let rows = self.h + 2;
+        let mut hpass = vec![[0f32; 4]; lw * rows];
+        for (jr, hrow) in hpass.chunks_exact_mut(lw).enumerate() {
+            let j = jr as isize - 1;
+            for (x, (first, ws)) in wu.iter().enumerate() {
+                let mut acc = [0f32; 4];
+                for (k, &wt) in ws.iter().enumerate() {
+                    add(&mut acc, self.at(first + k as isize, j), wt);
+                }
+                hrow[x] = acc;
+            }
+        }
+        let mut out = vec![[0f32; 4]; lw * lh];
+        for (y, (first, ws)) in wv.iter().enumerate() {
+            let dst = &mut out[y * lw..(y + 1) * lw];
+            for (k, &wt) in ws.iter().enumerate() {
+                let jr = (first + k as isize + 1) as usize;
+                let src = &hpass[jr * lw..(jr + 1) * lw];
+                for (d, s) in dst.iter_mut().zip(src) {
+                    add(d, *s, wt);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Texture coordinate → face coordinate along one axis: uv = (s·nb − off)/ne.
+#[derive(Debug, Clone, Copy)]
+pub struct AxisMap {
+    pub nb: f32,
+    pub off: f32,
+    pub ne: f32,
+}
+
+impl AxisMap {
+    /// Corner-sampled: N = n + 1 texels, uv = 0 and 1 on texel centres (§4.2).
+    pub fn corner(n: usize) -> Self {
+        Self {
+            nb: (n + 1) as f32,
+            off: 0.5,
+            ne: n as f32,
+        }
+    }
+    /// Bordered: n + 2 texels, one border texel each side (§4.4).
+    pub fn bordered(n: usize) -> Self {
+        Self {
+            nb: (n + 2) as f32,
+            off: 1.0,
+            ne: n as f32,
+        }
+    }
+}
+
+/// ∫_{−∞}^{x} of the unit hat function.
+fn hat_cdf(x: f32) -> f32 {
+    if x <= -1.0 {
+        0.0
+    } else if x <= 0.0 {
+        0.5 * (x + 1.0) * (x + 1.0)
+    } else if x <= 1.0 {
+        1.0 - 0.5 * (1.0 - x) * (1.0 - x)
+    } else {
+        1.0
+    }
+}
+
+/// Per level texel: first cell index and the weights of cells first.. (cells −1 .. n).
+fn axis_weights(n: usize, m: AxisMap, levels: usize) -> Vec<(isize, Vec<f32>)> {
+    (0..levels)
+        .map(|j| {
+            let c = ((j as f32 + 0.5) * m.nb / levels as f32 - m.off) / m.ne;
+            let half = 0.5 * m.nb / (levels as f32 * m.ne);
+            let (lo, hi) = ((c - half).max(0.0), (c + half).min(1.0));
+            // Cell coordinates: cell i's centre at x = i.
+            let (a, b) = (lo * n as f32 - 0.5, hi * n as f32 - 0.5);
+            let first = ((a.floor() as isize) - 1).max(-1);
+            let last = ((b.ceil() as isize) + 1).min(n as isize);
+            let mut ws: Vec<f32> = (first..=last)
+                .map(|i| {
+                    let i = i as f32;
+                    if b > a {
+                        (hat_cdf(b - i) - hat_cdf(a - i)) / (b - a)
+                    } else {
+                        (1.0 - (a - i).abs()).max(0.0)
+                    }
+                })
+                .collect();
+            let s: f32 = ws.iter().sum();
+            if s > 0.0 {
+                ws.iter_mut().for_each(|x| *x /= s);
+            }
+            (first, ws)
+        })
+        .collect()
+}
+
+/// The area average beyond edge `e` of face `f` over the footprint [x0,x1]×[y0,y1] (in f's
+/// uv, outside the face across e), from the linked neighbours' source texels.
+#[allow(clippy::too_many_arguments)]
+fn across(
+    faces: &[Face],
+    dec: &Decoder,
+    links: &Links,
+    f: usize,
+    e: usize,
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+) -> Option<Px> {
+    let (ta, da) = to_edge(e, x0, y0);
+    let (tb, db) = to_edge(e, x1, y1);
+    let (t_lo, t_hi) = (ta.min(tb), ta.max(tb));
+    let (d_lo, d_hi) = (da.min(db), da.max(db));
+    let mut acc = [0f32; 4];
+    let mut total = 0f32;
+    for s in &links.segments[f][e] {
+        let (lo, hi) = (t_lo.max(s.t0), t_hi.min(s.t1));
+        if hi <= lo {
+            continue;
+        }
+        let (sa, sb) = (s.map(lo), s.map(hi));
+        let k = s.scale();
+        // Inside the neighbour the depth is inward: outward depth −d·k.
+        let (pu0, pv0) = from_edge(s.edge as usize, sa, -d_lo * k);
+        let (pu1, pv1) = from_edge(s.edge as usize, sb, -d_hi * k);
+        let g = &faces[s.face as usize];
+        if let Some(v) = box_average(
+            g,
+            dec,
+            pu0.min(pu1),
+            pu0.max(pu1),
+            pv0.min(pv1),
+            pv0.max(pv1),
+        ) {
+            add(&mut acc, v, hi - lo);
+            total += hi - lo;
+        }
+    }
+    (total > 0.0).then(|| acc.map(|a| a / total))
+}

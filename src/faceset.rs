@@ -1,0 +1,297 @@
+//! Stage **face set** (DESIGN §2): what the later stages know about every Ptex face — its
+//! resolution, its texels (still in the source's data type; converted only at encode), the
+//! constant flag, its adjacency and its corners in 3-D. Built from a mesh and a .ptx whose
+//! adjacency must agree with the mesh's; per-face images (`--faces DIR`) are the second texel
+//! source to come ([`TexelSource`]).
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::inspect;
+use crate::mesh::{self, Mesh, MeshError, Topology, TopologyOptions};
+use crate::ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
+use crate::ptex::read::PtexReader;
+use crate::ptex::utils::{half_to_f32, PixelFormat};
+use crate::ptex::PtexError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum FaceSetError {
+    #[error(transparent)]
+    Ptex(#[from] PtexError),
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// The mesh's derived adjacency and the file's face info disagree.
+    #[error("{mesh} and {ptex} disagree ({} difference{}): {}", diffs.len(), if diffs.len() == 1 { "" } else { "s" }, diffs.join("; "))]
+    Adjacency {
+        mesh: String,
+        ptex: PathBuf,
+        diffs: Vec<String>,
+    },
+    #[error("{path}: {what}")]
+    Unsupported { path: PathBuf, what: String },
+}
+
+/// Where the texels come from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TexelSource {
+    /// A .ptx file.
+    Ptex(PathBuf),
+    // FaceImages(PathBuf): one image per face, to come (`--faces DIR`).
+}
+
+impl TexelSource {
+    pub fn path(&self) -> &Path {
+        match self {
+            TexelSource::Ptex(p) => p,
+        }
+    }
+}
+
+/// A face's texels in the source's native type (little-endian, channel-interleaved, v-major).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Texels {
+    /// `res.size()` texels.
+    Full(Vec<u8>),
+    /// One texel standing for the whole face.
+    Constant(Vec<u8>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Face {
+    /// Source resolution.
+    pub res: Res,
+    pub texels: Texels,
+    /// Constant in the file, or every texel identical.
+    pub constant: bool,
+    /// Adjacency (checked against the mesh) and the subface flag.
+    pub info: FaceInfo,
+    /// 3-D positions of the uv corners (0,0), (1,0), (1,1), (0,1).
+    pub corners: [[f32; 3]; 4],
+}
+
+impl Face {
+    pub fn is_subface(&self) -> bool {
+        self.info.is_subface()
+    }
+}
+
+/// All faces of one asset.
+#[derive(Debug, Clone)]
+pub struct FaceSet {
+    pub source: TexelSource,
+    /// Where the mesh came from: a file, or the .ptx's meta keys.
+    pub mesh_source: MeshSource,
+    pub format: PixelFormat,
+    pub faces: Vec<Face>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MeshSource {
+    File(PathBuf),
+    PtexMeta,
+}
+
+/// Rebuilds the mesh from a .ptx's standard meta keys (PtexFaceVertCounts,
+/// PtexFaceVertIndices, PtexVertPositions).
+pub fn mesh_from_meta(r: &PtexReader) -> Result<Mesh, FaceSetError> {
+    let missing = |k: &str| FaceSetError::Unsupported {
+        path: r.path().to_path_buf(),
+        what: format!(
+            "no mesh given and the file has no usable {k} meta data (give the mesh as MESH)"
+        ),
+    };
+    let ints = |k: &'static str| match r.meta_value(k) {
+        Some(MetaValue::Int32(v)) => Ok(v.clone()),
+        _ => Err(missing(k)),
+    };
+    let counts = ints("PtexFaceVertCounts")?;
+    let indices = ints("PtexFaceVertIndices")?;
+    let positions = match r.meta_value("PtexVertPositions") {
+        Some(MetaValue::Float(v)) => v.clone(),
+        Some(MetaValue::Double(v)) => v.iter().map(|&x| x as f32).collect(),
+        _ => return Err(missing("PtexVertPositions")),
+    };
+    Mesh::from_ptex_meta(&counts, &indices, &positions)
+        .map(|m| m.with_source(r.path()))
+        .map_err(|e| e.with_path(Some(r.path())).into())
+}
+
+impl FaceSet {
+    /// Loads the mesh (or rebuilds it from the meta keys) and the .ptx, checks that the
+    /// adjacency agrees face by face, and decodes every face (in parallel).
+    pub fn load(mesh_path: Option<&Path>, ptex: &Path) -> Result<Self, FaceSetError> {
+        let r = PtexReader::open(ptex)?;
+        let (mesh, mesh_source) = match mesh_path {
+            Some(p) => (mesh::load(p)?, MeshSource::File(p.to_path_buf())),
+            None => (mesh_from_meta(&r)?, MeshSource::PtexMeta),
+        };
+        let info = r.info();
+        if info.mesh_type != MeshType::Quad {
+            return Err(FaceSetError::Unsupported {
+                path: ptex.to_path_buf(),
+                what: "triangle-mesh Ptex is not supported by the converter's runtimes".into(),
+            });
+        }
+        let pf = r.pixel_format();
+        let colour = pf.nchannels - usize::from(pf.alpha.is_some());
+        if pf.nchannels == 0 || colour > 4 || (pf.alpha.is_some() && colour > 3) {
+            return Err(FaceSetError::Unsupported {
+                path: ptex.to_path_buf(),
+                what: format!(
+                    "{} channels (alpha {:?}): the outputs are RGBA",
+                    pf.nchannels, pf.alpha
+                ),
+            });
+        }
+        let topo = Topology::build(
+            &mesh,
+            &TopologyOptions {
+                mesh_type: info.mesh_type,
+                ..Default::default()
+            },
+        )?;
+        let diffs = inspect::compare_topology(&topo, &r);
+        if !diffs.is_empty() {
+            let mesh = match &mesh_source {
+                MeshSource::File(p) => p.display().to_string(),
+                MeshSource::PtexMeta => format!("the mesh meta data of {}", ptex.display()),
+            };
+            return Err(FaceSetError::Adjacency {
+                mesh,
+                ptex: ptex.to_path_buf(),
+                diffs,
+            });
+        }
+        let ps = pf.pixel_size();
+        let faces = (0..r.nfaces())
+            .into_par_iter()
+            .map(|f| {
+                let fi = r.face_infos()[f];
+                let data = r.face_data_at(f, fi.res)?;
+                let texels = if data.is_constant() || fi.is_constant() {
+                    Texels::Constant(r.face_data_at(f, Res::new(0, 0))?.into_vec(ps))
+                } else {
+                    Texels::Full(data.into_vec(ps))
+                };
+                let constant = match &texels {
+                    Texels::Constant(_) => true,
+                    Texels::Full(d) => crate::ptex::utils::is_constant(d, ps),
+                };
+                let mut info = topo.faces[f].info;
+                info.res = fi.res;
+                Ok(Face {
+                    res: fi.res,
+                    texels,
+                    constant,
+                    info,
+                    corners: topo.faces[f].corners,
+                })
+            })
+            .collect::<Result<Vec<_>, PtexError>>()?;
+        Ok(Self {
+            source: TexelSource::Ptex(ptex.to_path_buf()),
+            mesh_source,
+            format: pf,
+            faces,
+        })
+    }
+
+    /// Whether colour and coverage need separate textures: a real alpha channel (colour is
+    /// then premultiplied) or four colour channels leave no room for coverage in A.
+    pub fn separate_coverage(&self) -> bool {
+        self.format.alpha.is_some() || self.format.nchannels == 4
+    }
+}
+
+/// Native texels → linear RGBA f32 in [0, 1] units (u8 / 255, u16 / 65535, floats as they
+/// are), colour premultiplied by alpha where there is a real alpha channel. One colour channel
+/// is replicated to RGB; without alpha (and fewer than four channels) A is 1 — the coverage.
+#[derive(Debug, Clone)]
+pub struct Decoder {
+    dt: DataType,
+    nch: usize,
+    /// Source channel of R, G, B, A (`None`: derived).
+    map: [Option<usize>; 4],
+    gray: bool,
+    premultiply: bool,
+    lut8: [f32; 256],
+}
+
+impl Decoder {
+    pub fn new(pf: PixelFormat) -> Self {
+        let colour: Vec<usize> = (0..pf.nchannels).filter(|&c| Some(c) != pf.alpha).collect();
+        let mut map = [None; 4];
+        for (slot, &c) in colour.iter().take(4).enumerate() {
+            map[slot] = Some(c);
+        }
+        if let Some(a) = pf.alpha {
+            map[3] = Some(a);
+        }
+        let mut lut8 = [0f32; 256];
+        for (i, v) in lut8.iter_mut().enumerate() {
+            *v = i as f32 / 255.0;
+        }
+        Self {
+            dt: pf.data_type,
+            nch: pf.nchannels,
+            map,
+            gray: colour.len() == 1,
+            premultiply: pf.alpha.is_some(),
+            lut8,
+        }
+    }
+
+    fn channel(&self, px: &[u8], c: usize) -> f32 {
+        match self.dt {
+            DataType::U8 => self.lut8[px[c] as usize],
+            DataType::U16 => u16::from_le_bytes([px[2 * c], px[2 * c + 1]]) as f32 / 65535.0,
+            DataType::Half => half_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])),
+            DataType::F32 => {
+                let o = 4 * c;
+                f32::from_le_bytes([px[o], px[o + 1], px[o + 2], px[o + 3]])
+            }
+        }
+    }
+
+    /// One texel (`px` holds `nchannels` native values).
+    #[inline]
+    pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
+        let mut out = [0.0, 0.0, 0.0, 1.0];
+        for (slot, m) in self.map.iter().enumerate() {
+            if let Some(c) = *m {
+                out[slot] = self.channel(px, c);
+            }
+        }
+        if self.gray {
+            out[1] = out[0];
+            out[2] = out[0];
+        }
+        if self.premultiply {
+            for c in 0..3 {
+                out[c] *= out[3];
+            }
+        }
+        // NaN/Inf in a float source must not travel into filters and shaders.
+        for v in &mut out {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        }
+        out
+    }
+
+    pub fn pixel_size(&self) -> usize {
+        self.nch * self.dt.size()
+    }
+
+    /// A whole face at its source resolution as RGBA f32 (a constant face: one texel).
+    pub fn face(&self, t: &Texels) -> Vec<[f32; 4]> {
+        let ps = self.pixel_size();
+        match t {
+            Texels::Full(d) | Texels::Constant(d) => {
+                d.chunks_exact(ps).map(|p| self.rgba(p)).collect()
+            }
+        }
+    }
+}

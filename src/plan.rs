@@ -1,0 +1,278 @@
+//! Stage **plan** (DESIGN §2, §6): decides what is emitted before anything is encoded — each
+//! face's resolution after budgeting (`--max-res`, `--texel-density` from the face's size in
+//! world units, constant faces to 1×1), the resolution classes (ulog2, vlog2) with one array
+//! slice per face, the mip counts (only as far as asked), the output texel format, and what
+//! each saving bought in bytes.
+
+use crate::faceset::FaceSet;
+use crate::ptex::format::{DataType, Res};
+use crate::settings::{FloatFormat, Settings};
+
+/// Largest face the converter accepts after budgeting (texels): bounds every allocation.
+pub const MAX_PLANNED_TEXELS: usize = 1 << 26;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error("{path}: face {face}: {res} texels is over the converter's limit of {limit} texels per face (use --max-res)")]
+    TooLarge {
+        path: String,
+        face: usize,
+        res: String,
+        limit: usize,
+    },
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Storage format of colour textures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TexelFormat {
+    Rgba8Unorm,
+    Rgba16Float,
+    Rgba32Float,
+    /// Single-channel coverage ("one" arrays).
+    R8Unorm,
+}
+
+impl TexelFormat {
+    pub fn bytes(self) -> usize {
+        match self {
+            TexelFormat::Rgba8Unorm => 4,
+            TexelFormat::Rgba16Float => 8,
+            TexelFormat::Rgba32Float => 16,
+            TexelFormat::R8Unorm => 1,
+        }
+    }
+    pub fn channels(self) -> usize {
+        match self {
+            TexelFormat::R8Unorm => 1,
+            _ => 4,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            TexelFormat::Rgba8Unorm => "rgba8unorm",
+            TexelFormat::Rgba16Float => "rgba16float",
+            TexelFormat::Rgba32Float => "rgba32float",
+            TexelFormat::R8Unorm => "r8unorm",
+        }
+    }
+    /// One unit of the storage precision at value `x` (for tolerances).
+    pub fn unit(self, x: f32) -> f32 {
+        match self {
+            TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm => 1.0 / 255.0,
+            TexelFormat::Rgba16Float => (x.abs().max(6.1e-5)) * (1.0 / 1024.0),
+            TexelFormat::Rgba32Float => (x.abs().max(1e-30)) * f32::EPSILON,
+        }
+    }
+}
+
+/// A face after budgeting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlannedFace {
+    pub res: Res,
+    pub class: u32,
+    pub slice: u32,
+}
+
+/// One resolution class: the faces stored in one texture array per runtime.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ResClass {
+    pub res: Res,
+    /// Face ids in slice order (ascending).
+    pub faces: Vec<u32>,
+    /// Mip levels of the cell-centred (2^u × 2^v) arrays.
+    pub levels: u32,
+    /// Mip levels of the corner-sampled ((2^u+1) × (2^v+1)) arrays.
+    pub corner_levels: u32,
+    /// Mip levels of the bordered ((2^u+2) × (2^v+2)) arrays.
+    pub bordered_levels: u32,
+}
+
+/// What one budgeting step bought, in texel bytes of the cell-centred layout with its mips
+/// (one runtime's worth; the per-runtime figures are in the report).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Saving {
+    pub what: String,
+    pub faces_changed: usize,
+    pub bytes_before: u64,
+    pub bytes_after: u64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub faces: Vec<PlannedFace>,
+    pub classes: Vec<ResClass>,
+    pub format: TexelFormat,
+    pub separate_coverage: bool,
+    pub savings: Vec<Saving>,
+}
+
+/// Mip levels of a `w × h` texture's full chain (down to 1×1, as a GPU counts them).
+pub fn full_levels(w: usize, h: usize) -> u32 {
+    usize::BITS - w.max(h).max(1).leading_zeros()
+}
+
+/// Size of level `l` of a `n`-texel axis.
+pub fn level_size(n: usize, l: u32) -> usize {
+    (n >> l).max(1)
+}
+
+fn chain_texels(w: usize, h: usize, levels: u32) -> u64 {
+    (0..levels)
+        .map(|l| (level_size(w, l) * level_size(h, l)) as u64)
+        .sum()
+}
+
+fn length(a: [f32; 3], b: [f32; 3]) -> f64 {
+    let d: f64 = (0..3).map(|k| ((a[k] - b[k]) as f64).powi(2)).sum();
+    d.sqrt()
+}
+
+/// Largest log2 with 2^l ≤ x (0 for x < 2).
+fn floor_log2(x: f64) -> i8 {
+    if !(x >= 2.0) {
+        return 0;
+    }
+    (x.log2() + 1e-9)
+        .floor()
+        .min(crate::ptex::format::MAX_RES_LOG2 as f64) as i8
+}
+
+impl Plan {
+    pub fn new(set: &FaceSet, settings: &Settings) -> Result<Self, PlanError> {
+        if let Some(m) = settings.max_res {
+            if m == 0 {
+                return Err(PlanError::Settings("--max-res must be at least 1".into()));
+            }
+        }
+        if let Some(d) = settings.texel_density {
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(PlanError::Settings(
+                    "--texel-density must be a positive number".into(),
+                ));
+            }
+        }
+        if settings.mip_levels == Some(0) {
+            return Err(PlanError::Settings(
+                "--mip-levels must be at least 1".into(),
+            ));
+        }
+        let format = match (set.format.data_type, settings.float_format) {
+            (DataType::U8, _) => TexelFormat::Rgba8Unorm,
+            (_, FloatFormat::F16) => TexelFormat::Rgba16Float,
+            (_, FloatFormat::F32) => TexelFormat::Rgba32Float,
+        };
+        let px = format.bytes() as u64;
+        let mip_cap = settings.mip_levels.unwrap_or(u32::MAX);
+        let bytes = |rs: &[Res], capped: bool| -> u64 {
+            rs.iter()
+                .map(|r| {
+                    let full = full_levels(r.u(), r.v());
+                    let l = if capped { full.min(mip_cap) } else { full };
+                    chain_texels(r.u(), r.v(), l) * px
+                })
+                .sum()
+        };
+
+        // Budgeting, step by step, so each step's saving can be reported.
+        let mut res: Vec<Res> = set.faces.iter().map(|f| f.res).collect();
+        let mut savings = Vec::new();
+        let mut step = |what: String, res: &mut Vec<Res>, f: &dyn Fn(usize, Res) -> Res| {
+            let before = bytes(res, false);
+            let mut changed = 0;
+            for (i, r) in res.iter_mut().enumerate() {
+                let n = f(i, *r);
+                if n != *r {
+                    changed += 1;
+                    *r = n;
+                }
+            }
+            savings.push(Saving {
+                what,
+                faces_changed: changed,
+                bytes_before: before,
+                bytes_after: bytes(res, false),
+            });
+        };
+        step("constant faces to 1x1".into(), &mut res, &|i, r| {
+            if set.faces[i].constant {
+                Res::new(0, 0)
+            } else {
+                r
+            }
+        });
+        if let Some(m) = settings.max_res {
+            let l = floor_log2(m as f64);
+            step(format!("--max-res {m}"), &mut res, &|_, r| {
+                Res::new(r.ulog2.min(l), r.vlog2.min(l))
+            });
+        }
+        if let Some(d) = settings.texel_density {
+            step(format!("--texel-density {d}"), &mut res, &|i, r| {
+                let c = &set.faces[i].corners;
+                let lu = length(c[0], c[1]).max(length(c[3], c[2]));
+                let lv = length(c[0], c[3]).max(length(c[1], c[2]));
+                Res::new(
+                    r.ulog2.min(floor_log2(d * lu)),
+                    r.vlog2.min(floor_log2(d * lv)),
+                )
+            });
+        }
+        if let Some(m) = settings.mip_levels {
+            let before = bytes(&res, false);
+            savings.push(Saving {
+                what: format!("--mip-levels {m}"),
+                faces_changed: res.iter().filter(|r| full_levels(r.u(), r.v()) > m).count(),
+                bytes_before: before,
+                bytes_after: bytes(&res, true),
+            });
+        }
+        for (face, r) in res.iter().enumerate() {
+            if r.size() > MAX_PLANNED_TEXELS {
+                return Err(PlanError::TooLarge {
+                    path: set.source.path().display().to_string(),
+                    face,
+                    res: r.to_string(),
+                    limit: MAX_PLANNED_TEXELS,
+                });
+            }
+        }
+
+        // Classes in (ulog2, vlog2) order; slices in face id order: deterministic.
+        let mut keys: Vec<(i8, i8)> = res.iter().map(|r| (r.ulog2, r.vlog2)).collect();
+        keys.sort();
+        keys.dedup();
+        let mut classes: Vec<ResClass> = keys
+            .iter()
+            .map(|&(u, v)| {
+                let r = Res::new(u, v);
+                ResClass {
+                    res: r,
+                    faces: Vec::new(),
+                    levels: full_levels(r.u(), r.v()).min(mip_cap),
+                    corner_levels: full_levels(r.u() + 1, r.v() + 1).min(mip_cap),
+                    bordered_levels: full_levels(r.u() + 2, r.v() + 2).min(mip_cap),
+                }
+            })
+            .collect();
+        let mut faces = Vec::with_capacity(res.len());
+        for (f, r) in res.iter().enumerate() {
+            let class = keys.binary_search(&(r.ulog2, r.vlog2)).unwrap_or(0);
+            let slice = classes[class].faces.len() as u32;
+            classes[class].faces.push(f as u32);
+            faces.push(PlannedFace {
+                res: *r,
+                class: class as u32,
+                slice,
+            });
+        }
+        Ok(Self {
+            faces,
+            classes,
+            format,
+            separate_coverage: set.separate_coverage(),
+            savings,
+        })
+    }
+}

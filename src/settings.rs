@@ -1,0 +1,177 @@
+//! The one value that carries every conversion option down the pipeline (gltfpack style): the
+//! CLI fills it from flags, library users build it in code, and no stage reads anything else.
+
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+/// A runtime the converter can emit data for (DESIGN §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Runtime {
+    /// Toth 2013 with Purnomo corner-sampled level 0 (§4.1, §4.2).
+    Discard,
+    /// Discard with plain cell-centred data (the magnification Achilles heel, §4.1).
+    DiscardPlain,
+    /// McDonald 2013: per-class arrays plus the per-face neighbour table (§4.3).
+    Traverse,
+    /// Traverse with the diagonal faces at valence-4 corners in an extra table.
+    TraverseCorners,
+    /// McDonald & Burley 2011: one-texel borders copied from the neighbours (§4.4).
+    Bordered,
+    /// Faces packed edge to edge into atlas pages, no border (§4.4).
+    Naive,
+}
+
+impl Runtime {
+    pub const ALL: [Runtime; 6] = [
+        Runtime::Discard,
+        Runtime::DiscardPlain,
+        Runtime::Traverse,
+        Runtime::TraverseCorners,
+        Runtime::Bordered,
+        Runtime::Naive,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Runtime::Discard => "discard",
+            Runtime::DiscardPlain => "discard-plain",
+            Runtime::Traverse => "traverse",
+            Runtime::TraverseCorners => "traverse-corners",
+            Runtime::Bordered => "bordered",
+            Runtime::Naive => "naive",
+        }
+    }
+}
+
+impl fmt::Display for Runtime {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Runtime {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Runtime::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Runtime::ALL.iter().map(|r| r.name()).collect();
+                format!("unknown runtime {s:?} (one of: {})", names.join(", "))
+            })
+    }
+}
+
+/// Storage of non-8-bit sources (u16, half, f32): 8-bit sources always stay RGBA8.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FloatFormat {
+    #[default]
+    F16,
+    F32,
+}
+
+/// Texture container of the output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OutputFormat {
+    #[default]
+    Ktx2,
+    /// PNG/EXR debug images (one per class and level, slices stacked).
+    Png,
+}
+
+/// How interior samples of the corner-sampled level 0 are reconstructed from the cell-centred
+/// texels (DESIGN §4.2). Each is a separable 4-tap kernel at the half-texel positions where
+/// corner samples sit; the neighbours' texels supply the taps beyond the face edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reconstruction {
+    /// The 2×2 average (bilinear interpolation at a vertex): the blur the design warns about.
+    /// Kept as the baseline the tests measure against.
+    Box2,
+    /// Catmull-Rom (−1, 9, 9, −1)/16: exact for point-sampled cubics.
+    CatmullRom,
+    /// (−1, 7, 7, −1)/12: the point value at a cell interface from cell *averages*, exact for
+    /// area-averaged cubics (the finite-volume interface formula). Ptex texels are area
+    /// averages (its own reductions box-filter them), so this is the default.
+    #[default]
+    CellAverage,
+}
+
+impl Reconstruction {
+    /// Weights of the cells at offsets −2, −1, 0, +1 from the sample's half-texel position.
+    pub fn weights(self) -> [f32; 4] {
+        match self {
+            Reconstruction::Box2 => [0.0, 0.5, 0.5, 0.0],
+            Reconstruction::CatmullRom => [-1.0 / 16.0, 9.0 / 16.0, 9.0 / 16.0, -1.0 / 16.0],
+            Reconstruction::CellAverage => [-1.0 / 12.0, 7.0 / 12.0, 7.0 / 12.0, -1.0 / 12.0],
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Reconstruction::Box2 => "box2",
+            Reconstruction::CatmullRom => "catmull-rom",
+            Reconstruction::CellAverage => "cell-average-cubic",
+        }
+    }
+}
+
+/// Every option of a conversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// The mesh (.obj, .gltf, .glb); `None`: rebuilt from the .ptx's standard mesh meta keys.
+    pub mesh: Option<PathBuf>,
+    /// The per-face texels.
+    pub ptex: PathBuf,
+    /// Output directory (created; written atomically).
+    pub out_dir: PathBuf,
+    /// Runtimes to emit, in any order (duplicates ignored).
+    pub runtimes: Vec<Runtime>,
+    /// Cap on a face's texels per side (a power of two is not required; the cap is rounded
+    /// down to one).
+    pub max_res: Option<u32>,
+    /// Cap in texels per world unit along each face axis.
+    pub texel_density: Option<f64>,
+    /// At most this many mip levels per texture (1 = level 0 only); `None`: full chains.
+    pub mip_levels: Option<u32>,
+    pub float_format: FloatFormat,
+    pub format: OutputFormat,
+    /// zstd supercompression level for KTX2 (`None`: none).
+    pub zstd: Option<i32>,
+    /// Also write the report as JSON here.
+    pub report: Option<PathBuf>,
+    pub reconstruction: Reconstruction,
+    /// Show a progress bar on stderr when it is a terminal and the job is long.
+    pub progress: bool,
+}
+
+impl Settings {
+    /// The defaults of the CLI: discard and traverse, RGBA16F for non-8-bit sources, KTX2.
+    pub fn new(mesh: Option<PathBuf>, ptex: PathBuf, out_dir: PathBuf) -> Self {
+        Self {
+            mesh,
+            ptex,
+            out_dir,
+            runtimes: vec![Runtime::Discard, Runtime::Traverse],
+            max_res: None,
+            texel_density: None,
+            mip_levels: None,
+            float_format: FloatFormat::F16,
+            format: OutputFormat::Ktx2,
+            zstd: None,
+            report: None,
+            reconstruction: Reconstruction::default(),
+            progress: false,
+        }
+    }
+
+    /// The runtimes asked for, sorted and without duplicates (the output order).
+    pub fn runtime_set(&self) -> Vec<Runtime> {
+        let mut r = self.runtimes.clone();
+        r.sort();
+        r.dedup();
+        r
+    }
+
+    pub fn wants(&self, r: Runtime) -> bool {
+        self.runtimes.contains(&r)
+    }
+}
