@@ -109,7 +109,7 @@ impl Extended {
 
     /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells; ghosts
     /// come from the neighbours' source texels through `links`. Beyond a mesh border the
-    /// edge cell is repeated; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
+    /// edge cells are extrapolated linearly; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
     /// g(i',j') with i', j' clamped into the face), exact for bilinear signals.
     pub fn build(
         faces: &[Face],
@@ -149,8 +149,20 @@ impl Extended {
                 };
                 let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
                 let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-                let v = across(faces, dec, links, f, e, x0, x1, y0, y1)
-                    .unwrap_or_else(|| ext.data[idx(i.clamp(0, wi - 1), j.clamp(0, hi - 1))]);
+                let v = across(faces, dec, links, f, e, x0, x1, y0, y1).unwrap_or_else(|| {
+                    // Mesh border: linear extrapolation of the two edge cells (exact for
+                    // linear signals), or the edge cell of a one-cell-wide face.
+                    let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
+                    let (di, dj) = ((i - ic).signum(), (j - jc).signum());
+                    let (i2, j2) = (ic - di, jc - dj);
+                    let a = ext.data[idx(ic, jc)];
+                    if i2 < 0 || i2 >= wi || j2 < 0 || j2 >= hi {
+                        return a;
+                    }
+                    let b = ext.data[idx(i2, j2)];
+                    let k = ((i - ic).abs() + (j - jc).abs()) as f32;
+                    [0, 1, 2, 3].map(|q| a[q] + (a[q] - b[q]) * k)
+                });
                 ext.data[idx(i, j)] = v;
             }
         }

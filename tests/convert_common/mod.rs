@@ -74,3 +74,83 @@ pub fn face_image(c: &Converted, kind: ArrayKind, f: usize, l: usize) -> FaceIma
         raw: bytes.chunks_exact(b).map(|t| t.to_vec()).collect(),
     }
 }
+
+use ptexpack::mesh::{Mesh, Topology};
+use ptexpack::ptex::format::{DataType, MeshType, Res};
+use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+
+pub fn bilerp(c: &[[f32; 3]; 4], u: f64, v: f64) -> [f64; 3] {
+    let mut p = [0f64; 3];
+    for (k, pk) in p.iter_mut().enumerate() {
+        let (a, b, cc, d) = (
+            c[0][k] as f64,
+            c[1][k] as f64,
+            c[2][k] as f64,
+            c[3][k] as f64,
+        );
+        let bottom = a + (b - a) * u;
+        let top = d + (cc - d) * u;
+        *pk = bottom + (top - bottom) * v;
+    }
+    p
+}
+
+/// A scratch directory under the target dir, emptied first.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes `mesh` with per-face resolutions `res` as an f32 RGB .ptx whose texels are the
+/// area averages (4×4 Gauss-Legendre per texel) of `f(face, uv, 3-D point)`; returns its path.
+pub fn write_baked(
+    dir: &std::path::Path,
+    mesh: &Mesh,
+    res: &[Res],
+    f: &dyn Fn(usize, [f64; 2], [f64; 3]) -> [f64; 3],
+) -> PathBuf {
+    let topo = Topology::quad(mesh).unwrap();
+    let g = [
+        (-0.861_136_311_594_052_6, 0.347_854_845_137_453_85),
+        (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+        (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+        (0.861_136_311_594_052_6, 0.347_854_845_137_453_85),
+    ];
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(fi, face)| {
+            let mut info = face.info;
+            info.res = res[fi];
+            let (w, h) = (info.res.u(), info.res.v());
+            let mut data = Vec::with_capacity(w * h * 12);
+            for j in 0..h {
+                for i in 0..w {
+                    let mut acc = [0f64; 3];
+                    for &(x, wx) in &g {
+                        for &(y, wy) in &g {
+                            let u = (i as f64 + 0.5 + 0.5 * x) / w as f64;
+                            let v = (j as f64 + 0.5 + 0.5 * y) / h as f64;
+                            let val = f(fi, [u, v], bilerp(&face.corners, u, v));
+                            for c in 0..3 {
+                                acc[c] += val[c] * wx * wy * 0.25;
+                            }
+                        }
+                    }
+                    for a in acc {
+                        data.extend_from_slice(&(a as f32).to_le_bytes());
+                    }
+                }
+            }
+            FaceInput::texels(info, data)
+        })
+        .collect();
+    let path = dir.join("baked.ptx");
+    let mut spec = TextureSpec::new(MeshType::Quad, DataType::F32, 3);
+    spec.mipmaps = false;
+    write_ptex(&path, &spec, &inputs, &ptexpack::synth::mesh_meta(mesh)).unwrap();
+    path
+}

@@ -1,0 +1,81 @@
+//! Levels ≥ 1 of the corner-sampled data (DESIGN §4.2): baked offline through the shared
+//! mapping, so for a face baked from a linear function every level reproduces that function at
+//! its texel centres' mapped positions uv_j = ((j + ½)·N/2^(u−L) − ½)/(N − 1) (interior
+//! texels, whose box stays a texel away from the edge) within the storage precision.
+
+mod convert_common;
+
+use convert_common::*;
+use ptexpack::encode::ArrayKind;
+use ptexpack::mesh::Mesh;
+use ptexpack::ptex::format::Res;
+use ptexpack::settings::{FloatFormat, Runtime};
+
+fn lin(uv: [f64; 2]) -> [f64; 3] {
+    [
+        0.2 + 0.5 * uv[0] + 0.3 * uv[1],
+        0.9 - 0.6 * uv[0],
+        0.1 + 0.7 * uv[1],
+    ]
+}
+
+#[test]
+fn levels_reproduce_a_linear_function() {
+    let dir = scratch("convert_levels");
+    let mesh = Mesh::from_polygons(
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
+        &[vec![0, 1, 2, 3]],
+    )
+    .unwrap();
+    let ptx = write_baked(&dir, &mesh, &[Res::new(6, 5)], &|_, uv, _| lin(uv));
+    let mut s = settings(None, ptx, &[Runtime::Discard]);
+    s.float_format = FloatFormat::F32;
+    let c = run(&s);
+    let levels = array_of(&c, ArrayKind::Corner, 0).levels.len();
+    let (u, v) = (64usize, 32usize);
+    let (nu, nv) = (u + 1, v + 1);
+    let (mut checked, mut max_err) = (0, 0f64);
+    for l in 1..levels {
+        let im = face_image(&c, ArrayKind::Corner, 0, l);
+        let centre = |j: usize, w: usize, n: usize| {
+            ((j as f64 + 0.5) * n as f64 / w as f64 - 0.5) / (n - 1) as f64
+        };
+        let half = |w: usize, n: usize| 0.5 * n as f64 / (w as f64 * (n - 1) as f64);
+        for y in 0..im.h {
+            for x in 0..im.w {
+                let (cu, cv) = (centre(x, im.w, nu), centre(y, im.h, nv));
+                let (hu, hv) = (half(im.w, nu), half(im.h, nv));
+                // Interior: the box keeps a texel away from the face edge.
+                let inside = |c: f64, h: f64, n: usize| {
+                    c - h >= 1.0 / n as f64 && c + h <= 1.0 - 1.0 / n as f64
+                };
+                if !(inside(cu, hu, u) && inside(cv, hv, v)) {
+                    continue;
+                }
+                let want = lin([cu, cv]);
+                let got = im.at(x, y);
+                for q in 0..3 {
+                    let e = (got[q] as f64 - want[q]).abs();
+                    max_err = max_err.max(e);
+                    assert!(
+                        e < 2e-6,
+                        "level {l} texel ({x},{y}) ch {q}: {} vs {}",
+                        got[q],
+                        want[q]
+                    );
+                }
+                checked += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{} levels >= 1, {checked} interior texels, max error {max_err:.2e}",
+        levels - 1
+    );
+    assert!(checked > 100);
+}
