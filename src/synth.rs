@@ -64,6 +64,26 @@ fn paint_face(face: u32, corners: &[[f32; 3]; 4], res: Res, noise_amp: f32) -> V
     out
 }
 
+/// Writer input for every face of `topo`: painted texels at the resolution `res_of(face)`.
+fn paint_faces(
+    topo: &Topology,
+    res_of: impl Fn(usize) -> Res,
+    noise_amp: f32,
+) -> Vec<FaceInput<'static>> {
+    topo.faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut info = face.info;
+            info.res = res_of(f);
+            FaceInput::texels(
+                info,
+                paint_face(f as u32, &face.corners, info.res, noise_amp),
+            )
+        })
+        .collect()
+}
+
 /// The standard mesh meta keys (PtexFaceVertCounts / PtexFaceVertIndices / PtexVertPositions).
 pub fn mesh_meta(mesh: &Mesh) -> Vec<MetaEntry> {
     let counts = mesh
@@ -132,17 +152,7 @@ pub fn write_grid_asset(path: &Path, faces: usize, res: usize) -> Result<u64, Pt
     let mesh = grid_mesh(faces).map_err(bad)?;
     let topo = Topology::quad(&mesh).map_err(bad)?;
     let l = res.trailing_zeros() as i8;
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = Res::new(l, l);
-            let texels = paint_face(f as u32, &face.corners, info.res, 6.0);
-            FaceInput::texels(info, texels)
-        })
-        .collect();
+    let inputs = paint_faces(&topo, |_| Res::new(l, l), 6.0);
     write::write_ptex(path, &rgb8_spec(), &inputs, &mesh_meta(&mesh))?;
     std::fs::metadata(path)
         .map(|m| m.len())
@@ -208,17 +218,7 @@ pub fn write_example(dir: &Path) -> Result<(), PtexError> {
     let bad = |e: MeshError| PtexError::usage(dir, format!("example mesh: {e}"));
     let (mesh, res) = example_cube().map_err(bad)?;
     let topo = Topology::quad(&mesh).map_err(bad)?;
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = res[f];
-            let texels = paint_face(f as u32, &face.corners, info.res, 0.0);
-            FaceInput::texels(info, texels)
-        })
-        .collect();
+    let inputs = paint_faces(&topo, |f| res[f], 0.0);
     let obj = dir.join("cube.obj");
     let text = obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
     crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| PtexError::io(&obj, e))?;

@@ -345,42 +345,34 @@ pub fn reduce(src: &[u8], res: Res, pf: PixelFormat) -> Vec<u8> {
 
 /// Halves u only: (u, v) → (u−1, v).
 pub fn reduce_u(src: &[u8], res: Res, pf: PixelFormat) -> Vec<u8> {
-    fn go<T: Value>(src: &[u8], res: Res, n: usize) -> Vec<u8> {
+    reduce_axis(src, res, pf, true)
+}
+
+/// Halves v only: (u, v) → (u, v−1).
+pub fn reduce_v(src: &[u8], res: Res, pf: PixelFormat) -> Vec<u8> {
+    reduce_axis(src, res, pf, false)
+}
+
+/// `halve` of texel pairs along one axis (PtexUtils::reduceu / reducev).
+fn reduce_axis(src: &[u8], res: Res, pf: PixelFormat, along_u: bool) -> Vec<u8> {
+    fn go<T: Value>(src: &[u8], res: Res, n: usize, along_u: bool) -> Vec<u8> {
         let (w, h) = (res.u(), res.v());
-        let ow = w / 2;
+        let (ow, oh) = if along_u { (w / 2, h) } else { (w, h / 2) };
+        let (dx, dy) = if along_u { (1, 0) } else { (0, 1) };
         let at = |x: usize, y: usize, c: usize| T::get(&src[((y * w + x) * n + c) * T::SIZE..]);
-        let mut out = vec![0u8; ow * h * n * T::SIZE];
-        for y in 0..h {
+        let mut out = vec![0u8; ow * oh * n * T::SIZE];
+        for y in 0..oh {
             for x in 0..ow {
+                let (sx, sy) = (x * (1 + dx), y * (1 + dy));
                 for c in 0..n {
-                    T::halve(at(2 * x, y, c), at(2 * x + 1, y, c))
+                    T::halve(at(sx, sy, c), at(sx + dx, sy + dy, c))
                         .put(&mut out[((y * ow + x) * n + c) * T::SIZE..]);
                 }
             }
         }
         out
     }
-    dispatch!(pf.data_type, go(src, res, pf.nchannels))
-}
-
-/// Halves v only: (u, v) → (u, v−1).
-pub fn reduce_v(src: &[u8], res: Res, pf: PixelFormat) -> Vec<u8> {
-    fn go<T: Value>(src: &[u8], res: Res, n: usize) -> Vec<u8> {
-        let (w, h) = (res.u(), res.v());
-        let oh = h / 2;
-        let at = |x: usize, y: usize, c: usize| T::get(&src[((y * w + x) * n + c) * T::SIZE..]);
-        let mut out = vec![0u8; w * oh * n * T::SIZE];
-        for y in 0..oh {
-            for x in 0..w {
-                for c in 0..n {
-                    T::halve(at(x, 2 * y, c), at(x, 2 * y + 1, c))
-                        .put(&mut out[((y * w + x) * n + c) * T::SIZE..]);
-                }
-            }
-        }
-        out
-    }
-    dispatch!(pf.data_type, go(src, res, pf.nchannels))
+    dispatch!(pf.data_type, go(src, res, pf.nchannels, along_u))
 }
 
 /// Triangle reduction of a square n×n image to n/2: three upright children plus the inverted
