@@ -5,11 +5,9 @@
 //! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
 //! imports anything higher.
 
-pub mod ptex;
 pub mod mesh;
-
-
-
+pub mod ptex;
+pub mod reference;
 
 pub use atomic::write_atomic;
 

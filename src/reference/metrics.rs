@@ -1,0 +1,1 @@
+//! Image metrics (DESIGN.md §7.3).
