@@ -5,12 +5,12 @@
 //! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
 //! imports anything higher.
 
-pub mod bench;
-pub mod inspect;
+pub mod ptex;
 pub mod mesh;
 pub mod reference;
-pub mod ptex;
-pub mod synth;
+
+
+
 
 pub use atomic::write_atomic;
 
