@@ -246,8 +246,8 @@ impl Signal for Procedural {
                 let mut out = *base;
                 for w in waves {
                     let s = (TAU * dot(w.k, x) + w.phase).sin();
-                    for c in 0..3 {
-                        out[c] += w.amplitude[c] * s;
+                    for (o, a) in out.iter_mut().zip(w.amplitude) {
+                        *o += a * s;
                     }
                 }
                 out

@@ -282,7 +282,7 @@ fn screen_tri(v: [&([f64; 2], [f64; N_ATTR]); 3], face_index: u32) -> Option<Scr
     // Attribute planes from the unsnapped positions: the signal sees the exact geometry.
     let (p0, p1, p2) = (v[0].0, v[1].0, v[2].0);
     let det = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
-    if !(det.abs() > 0.0) || !det.is_finite() {
+    if !det.is_finite() || det == 0.0 {
         return None;
     }
     let mut planes = [[0.0; 3]; N_ATTR];

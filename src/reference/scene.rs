@@ -157,12 +157,12 @@ impl Camera {
         }
         let f = sub(self.target, self.position);
         let fl = dot(f, f).sqrt();
-        if !(fl > 0.0) {
+        if fl.is_nan() || fl <= 0.0 {
             return Err(bad("target", "equals position"));
         }
         let ul = dot(self.up, self.up).sqrt();
         let c = cross(f, self.up);
-        if !(dot(c, c).sqrt() > 1e-9 * fl * ul) {
+        if dot(c, c).sqrt() <= 1e-9 * fl * ul {
             return Err(bad("up", "is zero or parallel to the view direction"));
         }
         Ok(())
