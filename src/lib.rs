@@ -2,13 +2,15 @@
 //!
 //! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
-//! `synth` makes inputs by code and `bench` measures the stages. Nothing lower in this list
-//! imports anything higher.
+//! `reference` is the verifier's CPU ground truth (scenes, procedural textures, the
+//! supersampled renderer, image metrics); `synth` makes inputs by code and `bench` measures
+//! the stages. Nothing lower in this list imports anything higher.
 
 pub mod bench;
 pub mod inspect;
 pub mod mesh;
 pub mod ptex;
+pub mod reference;
 pub mod synth;
 
 pub use atomic::write_atomic;
