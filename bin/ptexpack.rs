@@ -32,9 +32,68 @@ enum Command {
     Info(InfoArgs),
     /// Compare a mesh's derived Ptex faces and adjacency with a .ptx file's, face by face.
     Check(CheckArgs),
+    /// Render a scene with the supersampled CPU reference renderer to an EXR.
+    Reference(ReferenceArgs),
+    /// Compare an image against a reference: error statistics, seam metrics, heatmap.
+    Compare(CompareArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Args)]
+struct ReferenceArgs {
+    /// A preset (plane, magnify, minify, grazing, cube, sphere, torus, stretched) or a scene JSON file.
+    #[arg(long)]
+    scene: String,
+    /// Output EXR (channels R, G, B, A = coverage, face = dominant face id, edge = edge mask).
+    #[arg(short, long)]
+    out: PathBuf,
+    /// Stratified samples per pixel axis (n of n x n; default 16).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Jitter seed (default: a regular n x n grid).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Image size override, WIDTHxHEIGHT.
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Also write the projected face-edge mask as a PNG.
+    #[arg(long)]
+    edges_png: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image under test (EXR).
+    test: PathBuf,
+    /// The reference image (EXR).
+    reference: PathBuf,
+    /// Edge mask PNG (default: the reference's `edge` channel, then the test's).
+    #[arg(long)]
+    edges: Option<PathBuf>,
+    /// Write an error heatmap PNG with a colour bar.
+    #[arg(long)]
+    heatmap: Option<PathBuf>,
+    /// Error at the top of the heatmap's colour bar (default: the largest error).
+    #[arg(long)]
+    heatmap_scale: Option<f64>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or("expected WIDTHxHEIGHT, e.g. 256x256")?;
+    let p = |t: &str| {
+        t.parse::<u32>()
+            .ok()
+            .filter(|&v| v > 0)
+            .ok_or(format!("bad size {s:?}"))
+    };
+    Ok((p(w)?, p(h)?))
 }
 
 #[derive(Args)]
@@ -100,6 +159,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => info(a),
         Command::Check(a) => check(a),
+        Command::Reference(a) => reference(a),
+        Command::Compare(a) => compare(a),
         Command::Bench(b) => bench(b),
     };
     match result {
@@ -213,6 +274,33 @@ fn check(a: CheckArgs) -> Outcome {
         }
         print(&s)?;
         Ok(ExitCode::from(1))
+    }
+}
+
+fn reference(a: ReferenceArgs) -> Outcome {
+    let opts = ptexpack::reference::ReferenceOptions {
+        samples_per_axis: a.spp,
+        seed: a.seed,
+        size: a.size,
+        edges_png: a.edges_png,
+    };
+    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)?;
+    print(&format!("{rep}\n"))
+}
+
+fn compare(a: CompareArgs) -> Outcome {
+    input_file(&a.test)?;
+    input_file(&a.reference)?;
+    let opts = ptexpack::reference::metrics::CompareOptions {
+        edges: a.edges,
+        heatmap: a.heatmap,
+        heatmap_scale: a.heatmap_scale,
+    };
+    let rep = ptexpack::reference::metrics::compare_files(&a.test, &a.reference, &opts)?;
+    if a.json {
+        print(&format!("{}\n", serde_json::to_string_pretty(&rep)?))
+    } else {
+        print(&format!("{rep}\n"))
     }
 }
 

@@ -355,3 +355,72 @@ fn bench_input_reads_back() {
     assert_ne!(o.status.code(), Some(0), "a .ptx is not a mesh");
     std::fs::remove_file(&tmp).unwrap();
 }
+
+#[test]
+fn reference_and_compare_from_the_command_line() {
+    let tmp = std::env::temp_dir().join(format!("ptexpack-ref-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let a = tmp.join("a.exr");
+    let b = tmp.join("b.exr");
+    for (out, seed) in [(&a, "1"), (&b, "2")] {
+        let o = exe()
+            .args([
+                "reference",
+                "--scene",
+                "plane",
+                "--spp",
+                "4",
+                "--size",
+                "48x32",
+                "--seed",
+                seed,
+                "-o",
+            ])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr_line(&o));
+    }
+    // An image against itself: no error at all.
+    let o = exe()
+        .arg("compare")
+        .arg(&a)
+        .arg(&a)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr_line(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["max"].as_f64(), Some(0.0), "{v}");
+    let covered = v["pixels"].as_u64().unwrap();
+    assert!(covered > 0 && covered <= 48 * 32, "{v}");
+    // Two jitter seeds: a small, non-zero sampling difference.
+    let o = exe()
+        .arg("compare")
+        .arg(&a)
+        .arg(&b)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mean = v["mean"].as_f64().unwrap();
+    assert!(mean > 0.0 && mean < 0.05, "{v}");
+    // A scene file that is not JSON: exit 1, one line naming it.
+    let bad = tmp.join("bad.json");
+    std::fs::write(&bad, "{ camera: ").unwrap();
+    let o = exe()
+        .args(["reference", "--scene"])
+        .arg(&bad)
+        .arg("-o")
+        .arg(tmp.join("c.exr"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr_line(&o);
+    assert!(
+        err.contains("bad.json") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+    assert!(!tmp.join("c.exr").exists());
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
