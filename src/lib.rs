@@ -4,8 +4,9 @@
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
 //! `settings` carries every conversion option; `faceset` joins mesh and texels, `plan`
 //! budgets them, `encode` makes each runtime's data and `convert` runs the stages and writes
-//! the output; `synth` makes inputs by code and `bench` measures the stages. Nothing lower in
-//! this list imports anything higher.
+//! the output; `reference` is the verifier's CPU ground truth (scenes, procedural textures,
+//! the supersampled renderer, image metrics); `synth` makes inputs by code and `bench`
+//! measures the stages. Nothing lower in this list imports anything higher.
 
 pub mod bench;
 pub mod convert;
@@ -15,6 +16,7 @@ pub mod inspect;
 pub mod mesh;
 pub mod plan;
 pub mod ptex;
+pub mod reference;
 pub mod settings;
 pub mod synth;
 
