@@ -1,13 +1,25 @@
 //! The `convert` verb: mesh + texels → face set → plan → encode → write, driven by one
 //! [`Settings`] value. [`prepare`] runs the stages in memory (what the tests inspect);
-//! [`convert`] also writes the output directory and returns the [`Report`].
+//! [`convert`] also writes the output directory — KTX2 (or PNG/EXR debug images) per array,
+//! the tables as little-endian `.bin` files, the mesh as `.glb`, and `manifest.json` last —
+//! as one transaction, and returns the [`Report`].
 
-use std::path::PathBuf;
+use std::fmt;
+use std::io::{IsTerminal, Read};
+use std::path::{Path, PathBuf};
 
-use crate::encode::{self, Encoded};
-use crate::faceset::{FaceSet, FaceSetError};
-use crate::plan::{Plan, PlanError};
-use crate::settings::Settings;
+use serde::Serialize;
+use serde_json::{json, Value};
+use sha2::{Digest, Sha256};
+
+use crate::encode::{self, ArrayKind, Encoded, TextureArray};
+use crate::faceset::{FaceSet, FaceSetError, MeshSource};
+use crate::output::{self, OutputDir, OutputError};
+use crate::plan::{Plan, PlanError, TexelFormat};
+use crate::settings::{OutputFormat, Runtime, Settings};
+
+/// Version of the manifest's schema; bumped on any incompatible change.
+pub const MANIFEST_VERSION: u32 = 1;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ConvertError {
@@ -15,12 +27,21 @@ pub enum ConvertError {
     Input(#[from] FaceSetError),
     #[error(transparent)]
     Plan(#[from] PlanError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
     #[error("{path}: {source}")]
-    Output {
+    Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+}
+
+impl ConvertError {
+    /// Bad flags (as opposed to bad input files or a failed write).
+    pub fn is_usage(&self) -> bool {
+        matches!(self, ConvertError::Plan(PlanError::Settings(_)))
+    }
 }
 
 /// The stages' results in memory.
@@ -30,23 +51,404 @@ pub struct Converted {
     pub encoded: Encoded,
 }
 
+/// Shows progress over faces on stderr when asked, stderr is a terminal and the job is long.
+fn progress_bar(settings: &Settings, plan: &Plan) -> indicatif::ProgressBar {
+    let texels: usize = plan.faces.iter().map(|f| f.res.size()).sum();
+    let long = texels > 16 << 20 || plan.faces.len() > 20_000;
+    if !(settings.progress && long && std::io::stderr().is_terminal()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(plan.faces.len() as u64);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} faces ({eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb.set_message("encoding");
+    pb
+}
+
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
     let plan = Plan::new(&set, settings)?;
-    let encoded = encode::encode(&set, &plan, settings, &|| {});
+    let pb = progress_bar(settings, &plan);
+    let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
+    pb.finish_and_clear();
     Ok(Converted { set, plan, encoded })
 }
 
-/// What a conversion did.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Report {
-    pub faces: usize,
+/// One written file.
+#[derive(Debug, Clone, Serialize)]
+pub struct FileEntry {
+    pub file: String,
+    /// Bytes of the file on disk.
+    pub file_bytes: u64,
+    /// Texel (or record) bytes it holds, uncompressed.
+    pub payload_bytes: u64,
 }
 
-pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
-    let c = prepare(settings)?;
-    Ok(Report {
-        faces: c.set.faces.len(),
+/// Memory of one runtime's data.
+#[derive(Debug, Clone, Serialize)]
+pub struct Memory {
+    pub runtime: String,
+    /// All texel bytes (every array, level and slice) the runtime reads.
+    pub texel_bytes: u64,
+    pub table_bytes: u64,
+    /// Parts of texel_bytes: level 0 of the faces' own texels, the border / corner-sample /
+    /// page padding beyond them, the mip levels, and the coverage ("one") arrays.
+    pub face_bytes: u64,
+    pub border_padding_bytes: u64,
+    pub mip_bytes: u64,
+    pub coverage_bytes: u64,
+    pub border_padding_share: f64,
+    pub mip_share: f64,
+}
+
+/// What a conversion did.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub out_dir: PathBuf,
+    pub faces: usize,
+    pub classes: usize,
+    pub files: Vec<FileEntry>,
+    pub memory: Vec<Memory>,
+    pub savings: Vec<crate::plan::Saving>,
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let total: u64 = self.files.iter().map(|e| e.file_bytes).sum();
+        writeln!(
+            f,
+            "{}: {} faces in {} resolution classes, {} files, {:.2} MB",
+            self.out_dir.display(),
+            self.faces,
+            self.classes,
+            self.files.len(),
+            total as f64 / 1e6
+        )?;
+        for m in &self.memory {
+            writeln!(
+                f,
+                "  {:<16} {:>10.3} MB texels ({:.1}% borders/padding, {:.1}% mips), {} B tables",
+                m.runtime,
+                m.texel_bytes as f64 / 1e6,
+                100.0 * m.border_padding_share,
+                100.0 * m.mip_share,
+                m.table_bytes
+            )?;
+        }
+        for s in &self.savings {
+            if s.bytes_before != s.bytes_after {
+                writeln!(
+                    f,
+                    "  saving: {}: {} faces, {:.3} MB -> {:.3} MB",
+                    s.what,
+                    s.faces_changed,
+                    s.bytes_before as f64 / 1e6,
+                    s.bytes_after as f64 / 1e6
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn sha256_file(path: &Path) -> Result<String, ConvertError> {
+    let io = |source| ConvertError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buf).map_err(io)?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+fn output_format(f: TexelFormat) -> output::TexelFormat {
+    match f {
+        TexelFormat::Rgba8Unorm => output::TexelFormat::Rgba8Unorm,
+        TexelFormat::Rgba16Float => output::TexelFormat::Rgba16Float,
+        TexelFormat::Rgba32Float => output::TexelFormat::Rgba32Float,
+        TexelFormat::R8Unorm => output::TexelFormat::R8Unorm,
+    }
+}
+
+/// What an array holds, for the manifest.
+fn holds(kind: ArrayKind) -> &'static str {
+    match kind {
+        ArrayKind::Corner => "corner-sampled colour (Purnomo level 0, mapped levels); coverage in A unless a one-array is listed",
+        ArrayKind::Cell => "cell-centred colour at the planned resolution with box mips; coverage in A unless a one-array is listed",
+        ArrayKind::Bordered => "colour with a one-texel border copied from the neighbours",
+        ArrayKind::CornerOne => "coverage: one slice of ones for the corner-sampled class",
+        ArrayKind::CellOne => "coverage: one slice of ones for the cell-centred class",
+        ArrayKind::Page => "naive atlas page: faces edge to edge, no border",
+    }
+}
+
+fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
+    let px = c.plan.format.bytes() as u64;
+    let (mut texel, mut face, mut pad, mut mips, mut cov) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    for name in &rd.arrays {
+        let Some(a) = c.encoded.array(name) else { continue };
+        let total = a.payload_bytes();
+        texel += total;
+        if matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne) {
+            cov += total;
+            continue;
+        }
+        let l0 = a.levels.first().map_or(0, |l| l.len() as u64);
+        mips += total - l0;
+        // The faces' own texels at level 0; the rest of level 0 is border or padding.
+        let own: u64 = match a.class {
+            Some(ci) => {
+                let cl = &c.plan.classes[ci as usize];
+                cl.faces.len() as u64 * cl.res.size() as u64 * px
+            }
+            None => {
+                // A naive page: the faces placed on it.
+                let page = a.name.split('_').nth(1).and_then(|s| s.parse::<u32>().ok());
+                c.encoded
+                    .table("naive_rects")
+                    .map(|t| {
+                        (0..t.records as usize)
+                            .filter(|&i| t.get(i, "page").map(|p| p as u32) == page)
+                            .map(|i| (t.get(i, "w").unwrap_or(0) * t.get(i, "h").unwrap_or(0)) as u64 * px)
+                            .sum()
+                    })
+                    .unwrap_or(0)
+            }
+        };
+        face += own;
+        pad += l0.saturating_sub(own);
+    }
+    let table = rd
+        .tables
+        .iter()
+        .filter_map(|t| c.encoded.table(t))
+        .map(|t| t.bytes.len() as u64)
+        .sum();
+    let share = |x: u64| if texel == 0 { 0.0 } else { x as f64 / texel as f64 };
+    Memory {
+        runtime: rd.runtime.name().to_string(),
+        texel_bytes: texel,
+        table_bytes: table,
+        face_bytes: face,
+        border_padding_bytes: pad,
+        mip_bytes: mips,
+        coverage_bytes: cov,
+        border_padding_share: share(pad),
+        mip_share: share(mips),
+    }
+}
+
+fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
+    match settings.format {
+        OutputFormat::Ktx2 => vec![format!("{}.ktx2", a.name)],
+        OutputFormat::Png => {
+            let ext = if a.format == TexelFormat::Rgba8Unorm || a.format == TexelFormat::R8Unorm {
+                "png"
+            } else {
+                "exr"
+            };
+            (0..a.levels.len()).map(|l| format!("{}.level{l}.{ext}", a.name)).collect()
+        }
+    }
+}
+
+/// The manifest (DESIGN §5): everything a runtime loader needs to find and read the files.
+fn manifest(c: &Converted, settings: &Settings, hashes: &[(String, String, String)], files: &[FileEntry], memory: &[Memory]) -> Value {
+    let e = &c.encoded;
+    let classes: Vec<Value> = c
+        .plan
+        .classes
+        .iter()
+        .enumerate()
+        .map(|(i, cl)| {
+            json!({
+                "index": i, "ulog2": cl.res.ulog2, "vlog2": cl.res.vlog2,
+                "slices": cl.faces.len(), "levels": cl.levels,
+                "corner_levels": cl.corner_levels, "bordered_levels": cl.bordered_levels,
+            })
+        })
+        .collect();
+    let file_of = |name: &str| files.iter().find(|f| f.file == name);
+    let arrays: Vec<Value> = e
+        .arrays
+        .iter()
+        .map(|a| {
+            let fs: Vec<Value> = array_files(a, settings)
+                .iter()
+                .map(|f| {
+                    let fe = file_of(f);
+                    json!({"file": f, "file_bytes": fe.map(|x| x.file_bytes), "payload_bytes": fe.map(|x| x.payload_bytes)})
+                })
+                .collect();
+            json!({
+                "name": a.name, "kind": a.kind.name(), "holds": holds(a.kind), "class": a.class,
+                "format": a.format.name(), "width": a.width, "height": a.height, "layers": a.layers,
+                "levels": a.levels.len(), "corner_sampled": a.kind == ArrayKind::Corner || a.kind == ArrayKind::CornerOne,
+                "premultiplied_alpha": c.set.format.alpha.is_some() && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
+                "payload_bytes": a.payload_bytes(), "files": fs,
+            })
+        })
+        .collect();
+    let tables: Vec<Value> = e
+        .tables
+        .iter()
+        .map(|t| {
+            json!({
+                "name": t.name, "file": format!("{}.bin", t.name), "records": t.records,
+                "record_size": t.record_size, "endianness": "little", "fields": t.fields,
+                "payload_bytes": t.bytes.len(),
+            })
+        })
+        .collect();
+    let runtimes: Vec<Value> = e
+        .runtimes
+        .iter()
+        .map(|r| json!({"runtime": r.runtime.name(), "arrays": r.arrays, "tables": r.tables}))
+        .collect();
+    let inputs: Vec<Value> = hashes
+        .iter()
+        .map(|(role, file, h)| json!({"role": role, "file": file, "sha256": h}))
+        .collect();
+    json!({
+        "format": "ptexpack-manifest",
+        "version": MANIFEST_VERSION,
+        "tool": {"name": "ptexpack", "version": env!("CARGO_PKG_VERSION")},
+        "inputs": inputs,
+        "mesh": match &c.set.mesh_source { MeshSource::File(_) => "file", MeshSource::PtexMeta => "ptex meta data" },
+        "faces": c.set.faces.len(),
+        "source": {
+            "data_type": c.set.format.data_type.name(), "channels": c.set.format.nchannels,
+            "alpha_channel": c.set.format.alpha,
+        },
+        "settings": {
+            "runtimes": settings.runtime_set().iter().map(|r| r.name()).collect::<Vec<_>>(),
+            "max_res": settings.max_res, "texel_density": settings.texel_density,
+            "mip_levels": settings.mip_levels, "reconstruction": settings.reconstruction.name(),
+            "zstd": settings.zstd,
+        },
+        "texel_format": c.plan.format.name(),
+        "coverage": if c.plan.separate_coverage { "one-arrays" } else { "alpha" },
+        "mesh_file": "mesh.glb",
+        "classes": classes,
+        "arrays": arrays,
+        "tables": tables,
+        "runtimes": runtimes,
+        "naive_page_size": e.page_size,
+        "memory": memory,
+        "savings": c.plan.savings,
     })
+}
+
+/// Converts and writes `settings.out_dir`: every file or none (an existing directory keeps its
+/// other files).
+pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
+    // Hash the inputs while the faces decode.
+    let (hashes, c) = rayon::join(
+        || -> Result<Vec<(String, String, String)>, ConvertError> {
+            let mut v = vec![(
+                "ptex".to_string(),
+                settings.ptex.display().to_string(),
+                sha256_file(&settings.ptex)?,
+            )];
+            if let Some(m) = &settings.mesh {
+                v.push(("mesh".to_string(), m.display().to_string(), sha256_file(m)?));
+            }
+            Ok(v)
+        },
+        || prepare(settings),
+    );
+    let (hashes, c) = (hashes?, c?);
+    let mut dir = OutputDir::begin(&settings.out_dir)?;
+    let mut files: Vec<FileEntry> = Vec::new();
+    let mut put = |dir: &mut OutputDir, name: String, bytes: &[u8], payload: u64| -> Result<(), ConvertError> {
+        dir.write(&name, bytes)?;
+        files.push(FileEntry {
+            file: name,
+            file_bytes: bytes.len() as u64,
+            payload_bytes: payload,
+        });
+        Ok(())
+    };
+    let premult = c.set.format.alpha.is_some();
+    for a in &c.encoded.arrays {
+        let tex = output::TextureArray {
+            format: output_format(a.format),
+            width: a.width,
+            height: a.height,
+            layers: a.layers,
+            alpha_premultiplied: premult && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
+            levels: a.levels.clone(),
+        };
+        match settings.format {
+            OutputFormat::Ktx2 => {
+                let opts = output::Ktx2Options {
+                    supercompression: match settings.zstd {
+                        Some(level) => output::Supercompression::Zstd { level },
+                        None => output::Supercompression::None,
+                    },
+                };
+                let name = format!("{}.ktx2", a.name);
+                let bytes = output::write_ktx2(&tex, &opts).map_err(|e| e.in_file(&name))?;
+                put(&mut dir, name, &bytes, a.payload_bytes())?;
+            }
+            OutputFormat::Png => {
+                for img in output::debug_images(&tex).map_err(|e| e.in_file(&a.name))? {
+                    let l = img.level as usize;
+                    put(&mut dir, img.file_name(&a.name), &img.bytes, a.levels[l].len() as u64)?;
+                }
+            }
+        }
+    }
+    for t in &c.encoded.tables {
+        put(&mut dir, format!("{}.bin", t.name), &t.bytes, t.bytes.len() as u64)?;
+    }
+    let faces: Vec<output::GlbFace> = c
+        .set
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(i, f)| output::GlbFace {
+            face_id: i as u32,
+            corners: f.corners,
+            triangle: false,
+        })
+        .collect();
+    let glb = output::write_glb(&faces, &output::GlbOptions { normals: true }).map_err(|e| e.in_file("mesh.glb"))?;
+    put(&mut dir, "mesh.glb".to_string(), &glb, glb.len() as u64)?;
+
+    let memory: Vec<Memory> = c.encoded.runtimes.iter().map(|r| memory(&c, r)).collect();
+    let m = manifest(&c, settings, &hashes, &files, &memory);
+    let mut text = serde_json::to_string_pretty(&m).unwrap_or_default();
+    text.push('\n');
+    put(&mut dir, "manifest.json".to_string(), text.as_bytes(), text.len() as u64)?;
+    dir.commit()?;
+    let report = Report {
+        out_dir: settings.out_dir.clone(),
+        faces: c.set.faces.len(),
+        classes: c.plan.classes.len(),
+        files,
+        memory,
+        savings: c.plan.savings.clone(),
+    };
+    if let Some(p) = &settings.report {
+        let mut s = serde_json::to_string_pretty(&report).unwrap_or_default();
+        s.push('\n');
+        crate::write_atomic(p, s.as_bytes(), false).map_err(|source| ConvertError::Io {
+            path: p.clone(),
+            source,
+        })?;
+    }
+    let _ = Runtime::ALL;
+    Ok(report)
 }
