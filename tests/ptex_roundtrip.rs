@@ -71,8 +71,9 @@ fn every_readable_fixture_survives_write_and_read() {
             continue;
         }
         let bytes = rewrite(&a);
-        let b = PtexReader::from_bytes(format!("{name} (rewritten)"), bytes, ReadOptions::default())
-            .unwrap();
+        let b =
+            PtexReader::from_bytes(format!("{name} (rewritten)"), bytes, ReadOptions::default())
+                .unwrap();
         let mut fail = |what: String| failures.push(format!("{name}: {what}"));
         let edited = a.info().has_edits;
         // Key order is layout (small items, then large ones, then edits), not content.
@@ -135,6 +136,9 @@ fn every_readable_fixture_survives_write_and_read() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     // Everything but the six malformed files and OpenUSD's non-square triangle file reads.
-    assert!(checked >= 25, "only {checked} fixtures round-tripped; refused: {refused:?}");
+    assert!(
+        checked >= 25,
+        "only {checked} fixtures round-tripped; refused: {refused:?}"
+    );
     assert_eq!(refused.len(), 7, "refused: {refused:?}");
 }

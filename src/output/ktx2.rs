@@ -1,0 +1,434 @@
+//! Output stage, **KTX2 writer** (DESIGN.md §5): one texture array → the bytes of one KTX 2.0
+//! file, written from the KTX 2.0 specification (Khronos) and checked with the `ktx2` reader.
+//!
+//! What every file holds:
+//! * header: `vkFormat` from [`TexelFormat`], `typeSize` = bytes per component, `pixelWidth`/
+//!   `pixelHeight` = level 0 size, `pixelDepth` = 0, `layerCount` = [`TextureArray::layers`]
+//!   (always ≥ 1: every texture is an array texture, even with one slice), `faceCount` = 1,
+//!   `levelCount` = the levels given (never 0: the levels are baked, not left to the loader).
+//! * level index: level 0 first, each with its byte offset and length and its
+//!   `uncompressedByteLength` (= `byteLength` without supercompression).
+//! * data format descriptor: one Basic DFD block (KDFS 1.3, `versionNumber` 2), colour model
+//!   RGBSDA, primaries BT.709, transfer sRGB for `*_SRGB` else linear, flags straight or
+//!   premultiplied alpha, texel block 1×1×1×1, `bytesPlane0` = texel bytes, one sample per
+//!   channel in memory order (bit offset, length; float formats FLOAT|SIGNED with lower/upper
+//!   −1.0f/1.0f; UNORM formats 0 and 2^bits − 1; the alpha of an sRGB format LINEAR).
+//! * key/value data, sorted by key: `KTXorientation` = `"ru"` (row 0 is the face's v = 0, the
+//!   bottom of the face as seen with v up: Ptex rows start at v = 0 and are stored as they
+//!   are, never flipped), `KTXwriter` = [`WRITER`](super::WRITER). Both NUL-terminated.
+//! * no supercompression global data (zstd has none).
+//! * the levels, smallest first (the specification's order), each starting at a multiple of
+//!   lcm(texel bytes, 4) without supercompression (zero padding), unaligned with zstd, where
+//!   each level is one zstd frame holding all its layers.
+//!
+//! Within a level the layers follow one another, each `max(1, w >> l) × max(1, h >> l)` texels
+//! in rows of increasing v, texels of increasing u: exactly the layout of [`TextureArray`].
+
+use super::{OutputError, OutputErrorKind, WRITER};
+
+/// The KTX2 file identifier `«KTX 20»\r\n\x1A\n`.
+const IDENTIFIER: [u8; 12] = [
+    0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A,
+];
+const HEADER_BYTES: usize = 80;
+const LEVEL_INDEX_ENTRY_BYTES: usize = 24;
+/// `supercompressionScheme` values.
+const SCHEME_NONE: u32 = 0;
+const SCHEME_ZSTD: u32 = 2;
+
+// Khronos Data Format Specification 1.3 values used by the Basic block.
+const KHR_DF_VERSIONNUMBER_1_3: u16 = 2;
+const KHR_DF_MODEL_RGBSDA: u8 = 1;
+const KHR_DF_PRIMARIES_BT709: u8 = 1;
+const KHR_DF_TRANSFER_LINEAR: u8 = 1;
+const KHR_DF_TRANSFER_SRGB: u8 = 2;
+const KHR_DF_FLAG_ALPHA_PREMULTIPLIED: u8 = 1;
+const KHR_DF_CHANNEL_RGBSDA_R: u8 = 0;
+const KHR_DF_CHANNEL_RGBSDA_G: u8 = 1;
+const KHR_DF_CHANNEL_RGBSDA_B: u8 = 2;
+const KHR_DF_CHANNEL_RGBSDA_A: u8 = 15;
+const KHR_DF_SAMPLE_DATATYPE_LINEAR: u8 = 0x10;
+const KHR_DF_SAMPLE_DATATYPE_SIGNED: u8 = 0x40;
+const KHR_DF_SAMPLE_DATATYPE_FLOAT: u8 = 0x80;
+/// 24-byte block header and fixed fields, then 16 bytes per sample.
+const DFD_BASIC_FIXED_BYTES: usize = 24;
+const DFD_SAMPLE_BYTES: usize = 16;
+
+/// The texel formats the converter emits (DESIGN.md §5): 8-bit sources stay 8-bit, 16-bit and
+/// float sources go to RGBA16F or RGBA32F; R8 holds single-channel data such as the coverage
+/// "one" array. All little-endian, channels in the order of the name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TexelFormat {
+    /// `VK_FORMAT_R8_UNORM` (9).
+    R8Unorm,
+    /// `VK_FORMAT_R8G8B8A8_UNORM` (37).
+    Rgba8Unorm,
+    /// `VK_FORMAT_R8G8B8A8_SRGB` (43): RGB sRGB-encoded, alpha linear.
+    Rgba8Srgb,
+    /// `VK_FORMAT_R16G16B16A16_UNORM` (91).
+    Rgba16Unorm,
+    /// `VK_FORMAT_R16G16B16A16_SFLOAT` (97): IEEE half floats.
+    Rgba16Float,
+    /// `VK_FORMAT_R32G32B32A32_SFLOAT` (109).
+    Rgba32Float,
+}
+
+impl TexelFormat {
+    pub const ALL: [TexelFormat; 6] = [
+        TexelFormat::R8Unorm,
+        TexelFormat::Rgba8Unorm,
+        TexelFormat::Rgba8Srgb,
+        TexelFormat::Rgba16Unorm,
+        TexelFormat::Rgba16Float,
+        TexelFormat::Rgba32Float,
+    ];
+
+    /// The `VkFormat` value written as `vkFormat`.
+    pub fn vk_format(self) -> u32 {
+        match self {
+            TexelFormat::R8Unorm => 9,
+            TexelFormat::Rgba8Unorm => 37,
+            TexelFormat::Rgba8Srgb => 43,
+            TexelFormat::Rgba16Unorm => 91,
+            TexelFormat::Rgba16Float => 97,
+            TexelFormat::Rgba32Float => 109,
+        }
+    }
+
+    /// Channels per texel (1 or 4).
+    pub fn channels(self) -> u32 {
+        match self {
+            TexelFormat::R8Unorm => 1,
+            _ => 4,
+        }
+    }
+
+    /// Bytes per channel: the header's `typeSize`.
+    pub fn component_bytes(self) -> u32 {
+        match self {
+            TexelFormat::R8Unorm | TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => 1,
+            TexelFormat::Rgba16Unorm | TexelFormat::Rgba16Float => 2,
+            TexelFormat::Rgba32Float => 4,
+        }
+    }
+
+    /// Bytes per texel (the texel block size: every format here has 1×1 blocks).
+    pub fn texel_bytes(self) -> u32 {
+        self.channels() * self.component_bytes()
+    }
+
+    pub fn is_float(self) -> bool {
+        matches!(self, TexelFormat::Rgba16Float | TexelFormat::Rgba32Float)
+    }
+
+    pub fn is_srgb(self) -> bool {
+        self == TexelFormat::Rgba8Srgb
+    }
+}
+
+/// One 2D array texture with its whole baked mip chain: the input of [`write_ktx2`] and
+/// [`debug_images`](super::debug_images).
+///
+/// `levels[l]` holds level l of every layer, layer after layer; a layer of level l is
+/// `max(1, width >> l)` × `max(1, height >> l)` texels, tightly packed rows (no row padding),
+/// row 0 first (Ptex v = 0), texel 0 of a row first (u = 0), each texel
+/// [`TexelFormat::texel_bytes`] little-endian bytes. So texel (x, y) of layer s in level l
+/// starts at byte `((s * h_l + y) * w_l + x) * texel_bytes`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureArray {
+    pub format: TexelFormat,
+    /// Level 0 size in texels (≥ 1).
+    pub width: u32,
+    pub height: u32,
+    /// Array layers (slices, ≥ 1).
+    pub layers: u32,
+    /// True when colour is premultiplied by alpha (DESIGN.md §4.1, sources with a real
+    /// alpha): sets the DFD's `KHR_DF_FLAG_ALPHA_PREMULTIPLIED`.
+    pub alpha_premultiplied: bool,
+    /// 1 to `floor(log2(max(width, height))) + 1` levels, level 0 first.
+    pub levels: Vec<Vec<u8>>,
+}
+
+impl TextureArray {
+    /// Size in texels of level `level`: `(max(1, width >> level), max(1, height >> level))`.
+    pub fn level_size(&self, level: u32) -> (u32, u32) {
+        (
+            mip_extent(self.width, level),
+            mip_extent(self.height, level),
+        )
+    }
+
+    /// Checks that the texture is well formed: sizes and layers ≥ 1, a level count the
+    /// specification allows, and every level exactly as long as its layout needs.
+    pub fn validate(&self) -> Result<(), OutputError> {
+        let bad = |msg: String| Err(OutputErrorKind::InvalidTexture(msg).into());
+        if self.width == 0 || self.height == 0 || self.layers == 0 {
+            return bad(format!(
+                "width {}, height {} and layers {} must all be at least 1",
+                self.width, self.height, self.layers
+            ));
+        }
+        let max_levels = 32 - self.width.max(self.height).leading_zeros();
+        if self.levels.is_empty() || self.levels.len() > max_levels as usize {
+            return bad(format!(
+                "{} levels given; a {}×{} texture has 1 to {max_levels}",
+                self.levels.len(),
+                self.width,
+                self.height
+            ));
+        }
+        for (l, data) in self.levels.iter().enumerate() {
+            let expected = self.level_bytes(l as u32);
+            if expected != Some(data.len() as u64) {
+                let (w, h) = self.level_size(l as u32);
+                return bad(format!(
+                    "level {l} holds {} bytes; {} layers of {w}×{h} {:?} texels need {}",
+                    data.len(),
+                    self.layers,
+                    self.format,
+                    expected.map_or("more than 2^64".to_string(), |n| n.to_string()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Bytes of level `level` (all layers), or `None` on overflow.
+    fn level_bytes(&self, level: u32) -> Option<u64> {
+        let (w, h) = self.level_size(level);
+        (w as u64)
+            .checked_mul(h as u64)?
+            .checked_mul(self.layers as u64)?
+            .checked_mul(self.format.texel_bytes() as u64)
+    }
+}
+
+fn mip_extent(size: u32, level: u32) -> u32 {
+    size.checked_shr(level).unwrap_or(0).max(1)
+}
+
+/// Supercompression of the level data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Supercompression {
+    /// Levels stored as they are (`supercompressionScheme` 0): a loader can upload them
+    /// straight from the file.
+    #[default]
+    None,
+    /// One Zstandard frame per level (`supercompressionScheme` 2), at this zstd level
+    /// (1 to 22; 19 is a good size/time trade-off for offline conversion, 3 is zstd's default).
+    Zstd { level: i32 },
+}
+
+/// How [`write_ktx2`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Ktx2Options {
+    pub supercompression: Supercompression,
+}
+
+/// Encodes `texture` as a complete KTX 2.0 file (layout in the module documentation).
+/// Errors: the texture fails [`TextureArray::validate`], the zstd level is out of range, or
+/// zstd fails; the error names no file (the caller adds it with
+/// [`OutputError::in_file`]).
+pub fn write_ktx2(texture: &TextureArray, options: &Ktx2Options) -> Result<Vec<u8>, OutputError> {
+    texture.validate()?;
+    let format = texture.format;
+    let level_count = texture.levels.len();
+
+    // Level payloads (compressed or not), level 0 first.
+    let (scheme, payloads): (u32, Vec<std::borrow::Cow<'_, [u8]>>) = match options.supercompression
+    {
+        Supercompression::None => (
+            SCHEME_NONE,
+            texture.levels.iter().map(|l| l.as_slice().into()).collect(),
+        ),
+        Supercompression::Zstd { level } => {
+            if !(1..=22).contains(&level) {
+                return Err(OutputErrorKind::InvalidTexture(format!(
+                    "zstd level {level} is outside 1..=22"
+                ))
+                .into());
+            }
+            let mut out = Vec::with_capacity(level_count);
+            for data in &texture.levels {
+                // Single-threaded bulk compression: the frame depends only on the input, the
+                // level and the libzstd version pinned in Cargo.lock.
+                let frame = zstd::bulk::compress(data, level).map_err(OutputErrorKind::Zstd)?;
+                out.push(frame.into());
+            }
+            (SCHEME_ZSTD, out)
+        }
+    };
+
+    let dfd = basic_dfd(format, texture.alpha_premultiplied);
+    let writer = [WRITER.as_bytes(), b"\0"].concat();
+    let kvd = key_value_data(&[("KTXorientation", b"ru\0"), ("KTXwriter", &writer)]);
+
+    let dfd_offset = HEADER_BYTES + LEVEL_INDEX_ENTRY_BYTES * level_count;
+    let kvd_offset = dfd_offset + dfd.len();
+    let mut offset = (kvd_offset + kvd.len()) as u64;
+
+    // Level placement, smallest level first in the file.
+    let alignment = match scheme {
+        SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
+        _ => 1,
+    };
+    let mut placed = vec![(0u64, 0u64); level_count];
+    for l in (0..level_count).rev() {
+        offset = offset.next_multiple_of(alignment);
+        placed[l] = (offset, payloads[l].len() as u64);
+        offset += payloads[l].len() as u64;
+    }
+    let total = usize::try_from(offset).map_err(|_| {
+        OutputErrorKind::InvalidTexture(format!("a {offset}-byte file does not fit in memory"))
+    })?;
+
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&IDENTIFIER);
+    for v in [
+        format.vk_format(),
+        format.component_bytes(), // typeSize
+        texture.width,
+        texture.height,
+        0, // pixelDepth: 2D
+        texture.layers,
+        1, // faceCount
+        level_count as u32,
+        scheme,
+        dfd_offset as u32,
+        dfd.len() as u32,
+        kvd_offset as u32,
+        kvd.len() as u32,
+    ] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out.extend_from_slice(&0u64.to_le_bytes()); // sgdByteOffset: no global data
+    out.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
+    for (l, &(off, len)) in placed.iter().enumerate() {
+        let uncompressed = texture.levels[l].len() as u64;
+        for v in [off, len, uncompressed] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out.extend_from_slice(&dfd);
+    out.extend_from_slice(&kvd);
+    for l in (0..level_count).rev() {
+        out.resize(placed[l].0 as usize, 0); // mipPadding
+        out.extend_from_slice(&payloads[l]);
+    }
+    debug_assert_eq!(out.len(), total);
+    Ok(out)
+}
+
+fn lcm(a: u64, b: u64) -> u64 {
+    fn gcd(a: u64, b: u64) -> u64 {
+        if b == 0 {
+            a
+        } else {
+            gcd(b, a % b)
+        }
+    }
+    a / gcd(a, b) * b
+}
+
+/// One sample of a Basic DFD block: a channel at a bit range of the texel.
+struct Sample {
+    channel: u8,
+    bit_offset: u16,
+    bit_length: u8,
+    qualifiers: u8,
+    lower: u32,
+    upper: u32,
+}
+
+/// The DFD section: `dfdTotalSize` and one Basic descriptor block (KDFS 1.3 §5).
+pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
+    let bits = (format.component_bytes() * 8) as u8;
+    let channels: &[u8] = match format.channels() {
+        1 => &[KHR_DF_CHANNEL_RGBSDA_R],
+        _ => &[
+            KHR_DF_CHANNEL_RGBSDA_R,
+            KHR_DF_CHANNEL_RGBSDA_G,
+            KHR_DF_CHANNEL_RGBSDA_B,
+            KHR_DF_CHANNEL_RGBSDA_A,
+        ],
+    };
+    let samples: Vec<Sample> = channels
+        .iter()
+        .enumerate()
+        .map(|(i, &channel)| {
+            let (mut qualifiers, lower, upper) = if format.is_float() {
+                // Float samples: the range that maps to the normalised 0..1 (here −1..1), as
+                // 32-bit floats whatever the sample's own width.
+                (
+                    KHR_DF_SAMPLE_DATATYPE_FLOAT | KHR_DF_SAMPLE_DATATYPE_SIGNED,
+                    (-1.0f32).to_bits(),
+                    1.0f32.to_bits(),
+                )
+            } else {
+                (0, 0, (1u32 << bits) - 1)
+            };
+            // The alpha of an sRGB format is stored linearly.
+            if format.is_srgb() && channel == KHR_DF_CHANNEL_RGBSDA_A {
+                qualifiers |= KHR_DF_SAMPLE_DATATYPE_LINEAR;
+            }
+            Sample {
+                channel,
+                bit_offset: i as u16 * bits as u16,
+                bit_length: bits,
+                qualifiers,
+                lower,
+                upper,
+            }
+        })
+        .collect();
+
+    let block_size = DFD_BASIC_FIXED_BYTES + DFD_SAMPLE_BYTES * samples.len();
+    let mut out = Vec::with_capacity(4 + block_size);
+    out.extend_from_slice(&((4 + block_size) as u32).to_le_bytes()); // dfdTotalSize
+    out.extend_from_slice(&0u32.to_le_bytes()); // vendorId 0 (Khronos), descriptorType 0 (basic)
+    out.extend_from_slice(&KHR_DF_VERSIONNUMBER_1_3.to_le_bytes());
+    out.extend_from_slice(&(block_size as u16).to_le_bytes());
+    out.push(KHR_DF_MODEL_RGBSDA);
+    out.push(KHR_DF_PRIMARIES_BT709);
+    out.push(if format.is_srgb() {
+        KHR_DF_TRANSFER_SRGB
+    } else {
+        KHR_DF_TRANSFER_LINEAR
+    });
+    out.push(if premultiplied {
+        KHR_DF_FLAG_ALPHA_PREMULTIPLIED
+    } else {
+        0
+    });
+    out.extend_from_slice(&[0; 4]); // texelBlockDimension0..3: 1×1×1×1, stored minus one
+    let mut bytes_plane = [0u8; 8];
+    bytes_plane[0] = format.texel_bytes() as u8;
+    out.extend_from_slice(&bytes_plane);
+    for s in &samples {
+        out.extend_from_slice(&s.bit_offset.to_le_bytes());
+        out.push(s.bit_length - 1);
+        out.push(s.channel | s.qualifiers);
+        out.extend_from_slice(&[0; 4]); // samplePosition0..3: the texel's origin
+        out.extend_from_slice(&s.lower.to_le_bytes());
+        out.extend_from_slice(&s.upper.to_le_bytes());
+    }
+    out
+}
+
+/// The key/value data: entries sorted by key (the specification requires it), each
+/// `keyAndValueByteLength`, key, NUL, value, then zero padding to 4 bytes (counted in
+/// `kvdByteLength`).
+fn key_value_data(entries: &[(&str, &[u8])]) -> Vec<u8> {
+    let mut sorted = entries.to_vec();
+    sorted.sort_by(|a, b| a.0.as_bytes().cmp(b.0.as_bytes()));
+    let mut out = Vec::new();
+    for (key, value) in sorted {
+        let len = key.len() + 1 + value.len();
+        out.extend_from_slice(&(len as u32).to_le_bytes());
+        out.extend_from_slice(key.as_bytes());
+        out.push(0);
+        out.extend_from_slice(value);
+        out.resize(out.len().next_multiple_of(4), 0);
+    }
+    out
+}
