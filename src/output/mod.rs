@@ -12,11 +12,13 @@
 //! None of these files holds a timestamp or anything else that depends on the machine, the
 //! time or the thread count: same input, same bytes (DESIGN.md §5).
 
+pub mod glb;
 pub mod ktx2;
 
 use std::fmt;
 use std::path::PathBuf;
 
+pub use glb::{faces_from_topology, write_glb, GlbFace, GlbOptions};
 pub use ktx2::{write_ktx2, Ktx2Options, Supercompression, TexelFormat, TextureArray};
 
 /// The generator string written into every container that has a field for it (KTX2
