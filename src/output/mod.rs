@@ -12,12 +12,14 @@
 //! None of these files holds a timestamp or anything else that depends on the machine, the
 //! time or the thread count: same input, same bytes (DESIGN.md §5).
 
+pub mod dir;
 pub mod glb;
 pub mod ktx2;
 
 use std::fmt;
 use std::path::PathBuf;
 
+pub use dir::OutputDir;
 pub use glb::{faces_from_topology, write_glb, GlbFace, GlbOptions};
 pub use ktx2::{write_ktx2, Ktx2Options, Supercompression, TexelFormat, TextureArray};
 
@@ -84,4 +86,10 @@ pub enum OutputErrorKind {
     Zstd(#[source] std::io::Error),
     #[error("image encoding failed")]
     Image(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl OutputErrorKind {
+    pub(crate) fn io(what: impl Into<String>, e: std::io::Error) -> Self {
+        Self::Io(what.into(), e)
+    }
 }
