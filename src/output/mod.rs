@@ -14,6 +14,7 @@
 
 pub mod dir;
 pub mod glb;
+pub mod images;
 pub mod ktx2;
 
 use std::fmt;
@@ -21,6 +22,7 @@ use std::path::PathBuf;
 
 pub use dir::OutputDir;
 pub use glb::{faces_from_topology, write_glb, GlbFace, GlbOptions};
+pub use images::{debug_images, DebugImage};
 pub use ktx2::{write_ktx2, Ktx2Options, Supercompression, TexelFormat, TextureArray};
 
 /// The generator string written into every container that has a field for it (KTX2
