@@ -103,6 +103,16 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
         index_count += if f.triangle { 3 } else { 6 };
     }
 
+    // Checked before anything is built: the .glb length field is u32, and so are the indices.
+    // Header, chunk headers and the JSON (a few KiB) need room too.
+    let vertex_bytes = if options.normals { 36 } else { 24 };
+    let bin_len = vertex_count * vertex_bytes + index_count * 4;
+    if bin_len > u32::MAX as u64 - (1 << 20) {
+        return Err(bad(format!(
+            "{bin_len} bytes of geometry; a .glb holds less than 4 GiB"
+        )));
+    }
+
     // Attribute data, one stream each.
     let mut positions = Vec::with_capacity(vertex_count as usize * 12);
     let mut normals = Vec::new();
@@ -144,25 +154,22 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
     }
 
     // BIN chunk: the streams back to back; every element is 4-byte, so each view is aligned.
-    let mut streams: Vec<(&str, &[u8], &str, u32)> = vec![("POSITION", &positions, "VEC3", 12)];
+    let mut streams: Vec<(&str, &[u8], &str)> = vec![("POSITION", &positions, "VEC3")];
     if options.normals {
-        streams.push(("NORMAL", &normals, "VEC3", 12));
+        streams.push(("NORMAL", &normals, "VEC3"));
     }
-    streams.push(("TEXCOORD_0", &uvs, "VEC2", 8));
-    streams.push(("_FACEID", &ids, "SCALAR", 4));
-    let bin_len: u64 = streams.iter().map(|s| s.1.len() as u64).sum::<u64>() + indices.len() as u64;
-    // Header, two chunk headers, the JSON (a few KiB) must also fit the u32 total length.
-    if bin_len > u32::MAX as u64 - (1 << 20) {
-        return Err(bad(format!(
-            "{bin_len} bytes of geometry; a .glb holds less than 4 GiB"
-        )));
-    }
+    streams.push(("TEXCOORD_0", &uvs, "VEC2"));
+    streams.push(("_FACEID", &ids, "SCALAR"));
+    debug_assert_eq!(
+        streams.iter().map(|s| s.1.len() as u64).sum::<u64>() + indices.len() as u64,
+        bin_len
+    );
 
     let mut buffer_views = Vec::new();
     let mut accessors = Vec::new();
     let mut attributes = serde_json::Map::new();
     let mut bin = Vec::with_capacity(bin_len as usize);
-    for (i, (name, data, ty, _)) in streams.iter().enumerate() {
+    for (i, (name, data, ty)) in streams.iter().enumerate() {
         buffer_views.push(json!({
             "buffer": 0,
             "byteOffset": bin.len(),
