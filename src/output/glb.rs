@@ -3,7 +3,7 @@
 //!
 //! Layout of every file:
 //! * one scene → one node → one mesh → one triangle-list primitive (`mode` 4), no material;
-//!   `asset.generator` = [`WRITER`](super::WRITER).
+//!   `asset.generator` = [`WRITER`].
 //! * per face, in the order given, unshared vertices: a quad face has 4, its corners at uv
 //!   (0,0), (1,0), (1,1), (0,1), and the triangles (v0, v1, v2), (v0, v2, v3); a triangle-mesh
 //!   face has 3 at uv (0,0), (1,0), (0,1) and the triangle (v0, v1, v2). Counter-clockwise

@@ -15,7 +15,7 @@
 //!   −1.0f/1.0f; UNORM formats 0 and 2^bits − 1; the alpha of an sRGB format LINEAR).
 //! * key/value data, sorted by key: `KTXorientation` = `"ru"` (row 0 is the face's v = 0, the
 //!   bottom of the face as seen with v up: Ptex rows start at v = 0 and are stored as they
-//!   are, never flipped), `KTXwriter` = [`WRITER`](super::WRITER). Both NUL-terminated.
+//!   are, never flipped), `KTXwriter` = [`WRITER`]. Both NUL-terminated.
 //! * no supercompression global data (zstd has none).
 //! * the levels, smallest first (the specification's order), each starting at a multiple of
 //!   lcm(texel bytes, 4) without supercompression (zero padding), unaligned with zstd, where
