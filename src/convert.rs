@@ -16,7 +16,7 @@ use crate::encode::{self, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::{Plan, PlanError, TexelFormat};
-use crate::settings::{OutputFormat, Runtime, Settings};
+use crate::settings::{OutputFormat, Settings};
 
 /// Version of the manifest's schema; bumped on any incompatible change.
 pub const MANIFEST_VERSION: u32 = 1;
@@ -197,7 +197,9 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
     let px = c.plan.format.bytes() as u64;
     let (mut texel, mut face, mut pad, mut mips, mut cov) = (0u64, 0u64, 0u64, 0u64, 0u64);
     for name in &rd.arrays {
-        let Some(a) = c.encoded.array(name) else { continue };
+        let Some(a) = c.encoded.array(name) else {
+            continue;
+        };
         let total = a.payload_bytes();
         texel += total;
         if matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne) {
@@ -220,7 +222,10 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
                     .map(|t| {
                         (0..t.records as usize)
                             .filter(|&i| t.get(i, "page").map(|p| p as u32) == page)
-                            .map(|i| (t.get(i, "w").unwrap_or(0) * t.get(i, "h").unwrap_or(0)) as u64 * px)
+                            .map(|i| {
+                                (t.get(i, "w").unwrap_or(0) * t.get(i, "h").unwrap_or(0)) as u64
+                                    * px
+                            })
                             .sum()
                     })
                     .unwrap_or(0)
@@ -235,7 +240,13 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         .filter_map(|t| c.encoded.table(t))
         .map(|t| t.bytes.len() as u64)
         .sum();
-    let share = |x: u64| if texel == 0 { 0.0 } else { x as f64 / texel as f64 };
+    let share = |x: u64| {
+        if texel == 0 {
+            0.0
+        } else {
+            x as f64 / texel as f64
+        }
+    };
     Memory {
         runtime: rd.runtime.name().to_string(),
         texel_bytes: texel,
@@ -258,13 +269,21 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
             } else {
                 "exr"
             };
-            (0..a.levels.len()).map(|l| format!("{}.level{l}.{ext}", a.name)).collect()
+            (0..a.levels.len())
+                .map(|l| format!("{}.level{l}.{ext}", a.name))
+                .collect()
         }
     }
 }
 
 /// The manifest (DESIGN §5): everything a runtime loader needs to find and read the files.
-fn manifest(c: &Converted, settings: &Settings, hashes: &[(String, String, String)], files: &[FileEntry], memory: &[Memory]) -> Value {
+fn manifest(
+    c: &Converted,
+    settings: &Settings,
+    hashes: &[(String, String, String)],
+    files: &[FileEntry],
+    memory: &[Memory],
+) -> Value {
     let e = &c.encoded;
     let classes: Vec<Value> = c
         .plan
@@ -368,10 +387,16 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         },
         || prepare(settings),
     );
-    let (hashes, c) = (hashes?, c?);
+    let (hashes, mut c) = (hashes?, c?);
     let mut dir = OutputDir::begin(&settings.out_dir)?;
     let mut files: Vec<FileEntry> = Vec::new();
-    let mut put = |dir: &mut OutputDir, name: String, bytes: &[u8], payload: u64| -> Result<(), ConvertError> {
+    fn put(
+        dir: &mut OutputDir,
+        files: &mut Vec<FileEntry>,
+        name: String,
+        bytes: &[u8],
+        payload: u64,
+    ) -> Result<(), ConvertError> {
         dir.write(&name, bytes)?;
         files.push(FileEntry {
             file: name,
@@ -379,16 +404,19 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             payload_bytes: payload,
         });
         Ok(())
-    };
+    }
     let premult = c.set.format.alpha.is_some();
-    for a in &c.encoded.arrays {
+    for a in c.encoded.arrays.iter_mut() {
+        let payload = a.payload_bytes();
+        // The levels move to the writer's type and back: no copy of the texels.
         let tex = output::TextureArray {
             format: output_format(a.format),
             width: a.width,
             height: a.height,
             layers: a.layers,
-            alpha_premultiplied: premult && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
-            levels: a.levels.clone(),
+            alpha_premultiplied: premult
+                && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
+            levels: std::mem::take(&mut a.levels),
         };
         match settings.format {
             OutputFormat::Ktx2 => {
@@ -400,18 +428,31 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                 };
                 let name = format!("{}.ktx2", a.name);
                 let bytes = output::write_ktx2(&tex, &opts).map_err(|e| e.in_file(&name))?;
-                put(&mut dir, name, &bytes, a.payload_bytes())?;
+                put(&mut dir, &mut files, name, &bytes, payload)?;
             }
             OutputFormat::Png => {
                 for img in output::debug_images(&tex).map_err(|e| e.in_file(&a.name))? {
                     let l = img.level as usize;
-                    put(&mut dir, img.file_name(&a.name), &img.bytes, a.levels[l].len() as u64)?;
+                    put(
+                        &mut dir,
+                        &mut files,
+                        img.file_name(&a.name),
+                        &img.bytes,
+                        tex.levels[l].len() as u64,
+                    )?;
                 }
             }
         }
+        a.levels = tex.levels;
     }
     for t in &c.encoded.tables {
-        put(&mut dir, format!("{}.bin", t.name), &t.bytes, t.bytes.len() as u64)?;
+        put(
+            &mut dir,
+            &mut files,
+            format!("{}.bin", t.name),
+            &t.bytes,
+            t.bytes.len() as u64,
+        )?;
     }
     let faces: Vec<output::GlbFace> = c
         .set
@@ -424,14 +465,27 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             triangle: false,
         })
         .collect();
-    let glb = output::write_glb(&faces, &output::GlbOptions { normals: true }).map_err(|e| e.in_file("mesh.glb"))?;
-    put(&mut dir, "mesh.glb".to_string(), &glb, glb.len() as u64)?;
+    let glb = output::write_glb(&faces, &output::GlbOptions { normals: true })
+        .map_err(|e| e.in_file("mesh.glb"))?;
+    put(
+        &mut dir,
+        &mut files,
+        "mesh.glb".to_string(),
+        &glb,
+        glb.len() as u64,
+    )?;
 
     let memory: Vec<Memory> = c.encoded.runtimes.iter().map(|r| memory(&c, r)).collect();
     let m = manifest(&c, settings, &hashes, &files, &memory);
     let mut text = serde_json::to_string_pretty(&m).unwrap_or_default();
     text.push('\n');
-    put(&mut dir, "manifest.json".to_string(), text.as_bytes(), text.len() as u64)?;
+    put(
+        &mut dir,
+        &mut files,
+        "manifest.json".to_string(),
+        text.as_bytes(),
+        text.len() as u64,
+    )?;
     dir.commit()?;
     let report = Report {
         out_dir: settings.out_dir.clone(),
@@ -449,6 +503,5 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             source,
         })?;
     }
-    let _ = Runtime::ALL;
     Ok(report)
 }

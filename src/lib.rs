@@ -3,10 +3,11 @@
 //! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
 //! `settings` carries every conversion option; `faceset` joins mesh and texels, `plan`
-//! budgets them, `encode` makes each runtime's data and `convert` runs the stages and writes
-//! the output; `reference` is the verifier's CPU ground truth (scenes, procedural textures,
-//! the supersampled renderer, image metrics); `synth` makes inputs by code and `bench`
-//! measures the stages. Nothing lower in this list imports anything higher.
+//! budgets them, `encode` makes each runtime's data, `output` writes the containers (KTX2,
+//! glb, debug images) into the output directory and `convert` runs those stages in order;
+//! `reference` is the verifier's CPU ground truth (scenes, procedural textures, the
+//! supersampled renderer, image metrics); `synth` makes inputs by code and `bench` measures
+//! the stages. Nothing lower in this list imports anything higher.
 
 pub mod bench;
 pub mod convert;
@@ -14,6 +15,7 @@ pub mod encode;
 pub mod faceset;
 pub mod inspect;
 pub mod mesh;
+pub mod output;
 pub mod plan;
 pub mod ptex;
 pub mod reference;
