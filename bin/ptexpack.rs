@@ -19,7 +19,7 @@ use ptexpack::ptex::read::{PtexReader, ReadOptions};
 #[command(
     name = "ptexpack",
     version,
-    about = "Seam-free real-time Ptex: inspect, check and benchmark Ptex assets"
+    about = "Seam-free real-time Ptex: inspect, check, convert and benchmark Ptex assets"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -36,9 +36,52 @@ enum Command {
     Reference(ReferenceArgs),
     /// Compare an image against a reference: error statistics, seam metrics, heatmap.
     Compare(CompareArgs),
+    /// Convert a mesh and its .ptx into what the real-time runtimes read (KTX2 arrays, tables,
+    /// glb, manifest.json).
+    Convert(ConvertArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Args)]
+struct ConvertArgs {
+    /// The mesh (.obj, .gltf, .glb). Leave out when the .ptx carries the standard mesh meta
+    /// keys (PtexFaceVertCounts, PtexFaceVertIndices, PtexVertPositions).
+    mesh: Option<PathBuf>,
+    /// The per-face texels.
+    #[arg(long)]
+    ptex: PathBuf,
+    /// Output directory (created; written all at once or not at all).
+    #[arg(short, long)]
+    out: PathBuf,
+    /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive.
+    #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+    runtime: Vec<ptexpack::Runtime>,
+    /// No face gets more than N texels on a side.
+    #[arg(long, value_name = "N")]
+    max_res: Option<u32>,
+    /// No face gets more than D texels per world unit along its sides.
+    #[arg(long, value_name = "D")]
+    texel_density: Option<f64>,
+    /// At most N mip levels per texture (1: level 0 only).
+    #[arg(long, value_name = "N")]
+    mip_levels: Option<u32>,
+    /// Texture container: ktx2, or png (PNG/EXR debug images, one per class and level).
+    #[arg(long, default_value = "ktx2", value_parser = ["ktx2", "png"])]
+    format: String,
+    /// Storage of 16-bit and float sources (8-bit sources stay RGBA8): f16 or f32.
+    #[arg(long, default_value = "f16", value_parser = ["f16", "f32"])]
+    float: String,
+    /// zstd supercompression of the KTX2 levels at this level (1-22).
+    #[arg(long, value_name = "LEVEL")]
+    zstd: Option<i32>,
+    /// Also write the report as JSON to this file.
+    #[arg(long, value_name = "R.json")]
+    report: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -130,6 +173,16 @@ enum BenchCommand {
         runs: usize,
     },
     /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
+    /// Convert FILE (mesh from its meta keys) and decode it, in one run: medians and ratio.
+    Convert {
+        file: PathBuf,
+        /// Timed runs of each.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Runtimes to emit.
+        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        runtime: Vec<ptexpack::Runtime>,
+    },
     MakeInput {
         out: PathBuf,
         #[arg(long, default_value_t = 4096)]
@@ -161,6 +214,7 @@ fn main() -> ExitCode {
         Command::Check(a) => check(a),
         Command::Reference(a) => reference(a),
         Command::Compare(a) => compare(a),
+        Command::Convert(a) => convert(a),
         Command::Bench(b) => bench(b),
     };
     match result {
@@ -304,6 +358,42 @@ fn compare(a: CompareArgs) -> Outcome {
     }
 }
 
+fn settings_of(a: ConvertArgs) -> ptexpack::Settings {
+    use ptexpack::settings::{FloatFormat, OutputFormat};
+    let mut s = ptexpack::Settings::new(a.mesh, a.ptex, a.out);
+    s.runtimes = a.runtime;
+    s.max_res = a.max_res;
+    s.texel_density = a.texel_density;
+    s.mip_levels = a.mip_levels;
+    s.format = if a.format == "png" { OutputFormat::Png } else { OutputFormat::Ktx2 };
+    s.float_format = if a.float == "f32" { FloatFormat::F32 } else { FloatFormat::F16 };
+    s.zstd = a.zstd;
+    s.report = a.report;
+    s.progress = !a.quiet;
+    s
+}
+
+/// Which exit code a conversion failure earns: bad flags and an unusable output directory are
+/// usage errors; everything about the input files is bad input.
+fn convert_failure(e: ptexpack::ConvertError) -> Failure {
+    use ptexpack::ConvertError as E;
+    match e {
+        E::Output(_) => Failure::Usage(e.into()),
+        e if e.is_usage() => Failure::Usage(e.into()),
+        e => Failure::Input(e.into()),
+    }
+}
+
+fn convert(a: ConvertArgs) -> Outcome {
+    if let Some(m) = &a.mesh {
+        input_file(m)?;
+    }
+    input_file(&a.ptex)?;
+    let s = settings_of(a);
+    let report = ptexpack::convert(&s).map_err(convert_failure)?;
+    print(&report.to_string())
+}
+
 fn bench(b: BenchCommand) -> Outcome {
     match b {
         BenchCommand::Read { file, runs } => {
@@ -312,6 +402,18 @@ fn bench(b: BenchCommand) -> Outcome {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
             let rep = ptexpack::bench::read(&file, runs)?;
+            print(&format!("{rep}\n"))
+        }
+        BenchCommand::Convert {
+            file,
+            runs,
+            runtime,
+        } => {
+            input_file(&file)?;
+            if runs == 0 {
+                return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
+            }
+            let rep = ptexpack::bench::convert(&file, runs, &runtime).map_err(convert_failure)?;
             print(&format!("{rep}\n"))
         }
         BenchCommand::MakeInput { out, faces, res } => {

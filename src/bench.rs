@@ -91,3 +91,75 @@ pub fn read(path: &Path, runs: usize) -> Result<ReadReport, PtexError> {
 pub fn make_input(path: &Path, faces: usize, res: usize) -> Result<u64, PtexError> {
     synth::write_grid_asset(path, faces, res)
 }
+
+/// Result of `convert`: the conversion's run times beside a decode-only pass over the same file.
+#[derive(Debug, Clone)]
+pub struct ConvertReport {
+    pub read: ReadReport,
+    /// Seconds per conversion run (open, decode, encode, write, commit), sorted.
+    pub seconds: Vec<f64>,
+    pub output_bytes: u64,
+    pub runtimes: String,
+}
+
+impl ConvertReport {
+    pub fn median(&self) -> f64 {
+        ReadReport {
+            seconds: self.seconds.clone(),
+            ..self.read.clone()
+        }
+        .median()
+    }
+}
+
+impl fmt::Display for ConvertReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "read:    {}", self.read)?;
+        let (m, r) = (self.median(), self.read.median());
+        write!(
+            f,
+            "convert: {} runs ({}), {:.1} MB written: median {:.1} ms, min {:.1} ms, max {:.1} \
+             ms\nratio convert / decode-only (medians): {:.2}",
+            self.seconds.len(),
+            self.runtimes,
+            self.output_bytes as f64 / 1e6,
+            m * 1e3,
+            self.seconds[0] * 1e3,
+            self.seconds[self.seconds.len() - 1] * 1e3,
+            m / r
+        )
+    }
+}
+
+/// Converts `path` (mesh from its meta keys) `runs` times into a scratch directory (removed
+/// afterwards), and runs `read` on the same file in the same process for the ratio.
+pub fn convert(
+    path: &Path,
+    runs: usize,
+    runtimes: &[crate::Runtime],
+) -> Result<ConvertReport, crate::ConvertError> {
+    let read_report = read(path, runs).map_err(|e| crate::ConvertError::Input(e.into()))?;
+    let out = std::env::temp_dir().join(format!("ptexpack-bench-convert-{}", std::process::id()));
+    let mut s = crate::Settings::new(None, path.to_path_buf(), out.clone());
+    s.runtimes = runtimes.to_vec();
+    let mut seconds = Vec::with_capacity(runs);
+    let mut output_bytes = 0;
+    let result = (|| -> Result<(), crate::ConvertError> {
+        for _ in 0..runs.max(1) {
+            let t = Instant::now();
+            let rep = crate::convert(&s)?;
+            seconds.push(t.elapsed().as_secs_f64());
+            output_bytes = rep.files.iter().map(|f| f.file_bytes).sum();
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_dir_all(&out);
+    result?;
+    seconds.sort_by(f64::total_cmp);
+    Ok(ConvertReport {
+        read: read_report,
+        seconds,
+        output_bytes,
+        runtimes: runtimes.iter().map(|r| r.name()).collect::<Vec<_>>().join(","),
+    })
+}

@@ -30,8 +30,42 @@ pub fn settings(mesh: Option<PathBuf>, ptx: PathBuf, runtimes: &[Runtime]) -> Se
     s
 }
 
+/// Converts into a scratch directory, then returns the stages' in-memory results with every
+/// array's levels replaced by what the written KTX2 file holds (read with the `ktx2` crate,
+/// whose header must declare the array's format, size, layers and level count): the tests
+/// check the written data.
 pub fn run(s: &Settings) -> Converted {
-    prepare(s).unwrap_or_else(|e| panic!("convert: {e}"))
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let mut s = s.clone();
+    let stem = s.ptex.file_stem().unwrap().to_string_lossy().to_string();
+    s.out_dir = scratch(&format!("run-{stem}-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    ptexpack::convert(&s).unwrap_or_else(|e| panic!("convert: {e}"));
+    let mut c = prepare(&s).unwrap_or_else(|e| panic!("convert: {e}"));
+    for a in c.encoded.arrays.iter_mut() {
+        let bytes = std::fs::read(s.out_dir.join(format!("{}.ktx2", a.name))).unwrap();
+        let r = ktx2::Reader::new(&bytes[..]).expect("ktx2 parses");
+        let h = r.header();
+        assert_eq!(h.format, ktx2::Format::new(vk_format(a.format)), "{}", a.name);
+        assert_eq!((h.pixel_width, h.pixel_height), (a.width, a.height), "{}", a.name);
+        assert_eq!(h.layer_count.max(1), a.layers, "{}", a.name);
+        assert_eq!(h.level_count as usize, a.levels.len(), "{}", a.name);
+        let levels: Vec<Vec<u8>> = r.levels().map(|l| l.data.to_vec()).collect();
+        assert_eq!(levels, a.levels, "{}: file and memory differ", a.name);
+        a.levels = levels;
+    }
+    let _ = std::fs::remove_dir_all(&s.out_dir);
+    c
+}
+
+pub fn vk_format(f: ptexpack::plan::TexelFormat) -> u32 {
+    use ptexpack::plan::TexelFormat as T;
+    match f {
+        T::R8Unorm => 9,
+        T::Rgba8Unorm => 37,
+        T::Rgba16Float => 97,
+        T::Rgba32Float => 109,
+    }
 }
 
 /// Level `l` of face `f` in the array of `kind`: (width, height, texels as f32, raw bytes per
