@@ -365,8 +365,16 @@ fn settings_of(a: ConvertArgs) -> ptexpack::Settings {
     s.max_res = a.max_res;
     s.texel_density = a.texel_density;
     s.mip_levels = a.mip_levels;
-    s.format = if a.format == "png" { OutputFormat::Png } else { OutputFormat::Ktx2 };
-    s.float_format = if a.float == "f32" { FloatFormat::F32 } else { FloatFormat::F16 };
+    s.format = if a.format == "png" {
+        OutputFormat::Png
+    } else {
+        OutputFormat::Ktx2
+    };
+    s.float_format = if a.float == "f32" {
+        FloatFormat::F32
+    } else {
+        FloatFormat::F16
+    };
     s.zstd = a.zstd;
     s.report = a.report;
     s.progress = !a.quiet;

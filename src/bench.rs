@@ -160,6 +160,10 @@ pub fn convert(
         read: read_report,
         seconds,
         output_bytes,
-        runtimes: runtimes.iter().map(|r| r.name()).collect::<Vec<_>>().join(","),
+        runtimes: runtimes
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>()
+            .join(","),
     })
 }

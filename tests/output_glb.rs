@@ -298,6 +298,16 @@ fn khronos_validator_reports_no_errors() {
         std::fs::write(&path, write_glb(&input, &options).unwrap()).unwrap();
         files.push(path);
     }
+    // The mesh.glb of a real conversion (the example asset), as `ptexpack convert` writes it.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join("convert_example");
+    let s = ptexpack::Settings::new(
+        Some(root.join("fixtures/example/cube.obj")),
+        root.join("fixtures/example/cube.ptx"),
+        out.clone(),
+    );
+    ptexpack::convert(&s).expect("convert the example asset");
+    files.push(out.join("mesh.glb"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.mjs");
     let out = Command::new("node")
         .arg(&script)

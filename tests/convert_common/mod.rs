@@ -39,15 +39,29 @@ pub fn run(s: &Settings) -> Converted {
     static N: AtomicUsize = AtomicUsize::new(0);
     let mut s = s.clone();
     let stem = s.ptex.file_stem().unwrap().to_string_lossy().to_string();
-    s.out_dir = scratch(&format!("run-{stem}-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    s.out_dir = scratch(&format!(
+        "run-{stem}-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("convert: {e}"));
     let mut c = prepare(&s).unwrap_or_else(|e| panic!("convert: {e}"));
     for a in c.encoded.arrays.iter_mut() {
         let bytes = std::fs::read(s.out_dir.join(format!("{}.ktx2", a.name))).unwrap();
         let r = ktx2::Reader::new(&bytes[..]).expect("ktx2 parses");
         let h = r.header();
-        assert_eq!(h.format, ktx2::Format::new(vk_format(a.format)), "{}", a.name);
-        assert_eq!((h.pixel_width, h.pixel_height), (a.width, a.height), "{}", a.name);
+        assert_eq!(
+            h.format,
+            ktx2::Format::new(vk_format(a.format)),
+            "{}",
+            a.name
+        );
+        assert_eq!(
+            (h.pixel_width, h.pixel_height),
+            (a.width, a.height),
+            "{}",
+            a.name
+        );
         assert_eq!(h.layer_count.max(1), a.layers, "{}", a.name);
         assert_eq!(h.level_count as usize, a.levels.len(), "{}", a.name);
         let levels: Vec<Vec<u8>> = r.levels().map(|l| l.data.to_vec()).collect();
