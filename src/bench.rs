@@ -100,6 +100,9 @@ pub struct ConvertReport {
     pub seconds: Vec<f64>,
     pub output_bytes: u64,
     pub runtimes: String,
+    /// Seconds to write `output_bytes` (a buffer already in memory) to a file beside the output:
+    /// with the decode, the physical floor of a conversion (DESIGN §8).
+    pub write_seconds: f64,
 }
 
 impl ConvertReport {
@@ -119,14 +122,18 @@ impl fmt::Display for ConvertReport {
         write!(
             f,
             "convert: {} runs ({}), {:.1} MB written: median {:.1} ms, min {:.1} ms, max {:.1} \
-             ms\nratio convert / decode-only (medians): {:.2}",
+             ms\nwrite-only floor: {:.1} ms for the same bytes; decode + write {:.1} ms\nratio \
+             convert / decode-only (medians): {:.2}; convert / (decode + write): {:.2}",
             self.seconds.len(),
             self.runtimes,
             self.output_bytes as f64 / 1e6,
             m * 1e3,
             self.seconds[0] * 1e3,
             self.seconds[self.seconds.len() - 1] * 1e3,
-            m / r
+            self.write_seconds * 1e3,
+            (r + self.write_seconds) * 1e3,
+            m / r,
+            m / (r + self.write_seconds)
         )
     }
 }
@@ -153,6 +160,24 @@ pub fn convert(
         }
         Ok(())
     })();
+    // The floor: the same number of bytes written from memory (in 8 MiB pieces).
+    let floor = out.with_extension("floor");
+    let write_seconds = (|| -> std::io::Result<f64> {
+        use std::io::Write;
+        let buf = vec![1u8; 8 << 20];
+        let t = Instant::now();
+        let mut f = std::fs::File::create(&floor)?;
+        let mut left = output_bytes as usize;
+        while left > 0 {
+            let n = left.min(buf.len());
+            f.write_all(&buf[..n])?;
+            left -= n;
+        }
+        drop(f);
+        Ok(t.elapsed().as_secs_f64())
+    })()
+    .unwrap_or(f64::NAN);
+    let _ = std::fs::remove_file(&floor);
     let _ = std::fs::remove_dir_all(&out);
     result?;
     seconds.sort_by(f64::total_cmp);
@@ -165,5 +190,6 @@ pub fn convert(
             .map(|r| r.name())
             .collect::<Vec<_>>()
             .join(","),
+        write_seconds,
     })
 }

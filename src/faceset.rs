@@ -257,6 +257,15 @@ impl Decoder {
     /// One texel (`px` holds `nchannels` native values).
     #[inline]
     pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
+        // The common case (8-bit RGB, no alpha) without the general path's tests.
+        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
+            return [
+                self.lut8[px[0] as usize],
+                self.lut8[px[1] as usize],
+                self.lut8[px[2] as usize],
+                1.0,
+            ];
+        }
         let mut out = [0.0, 0.0, 0.0, 1.0];
         for (slot, m) in self.map.iter().enumerate() {
             if let Some(c) = *m {

@@ -195,9 +195,24 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
 }
 
 fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
-    let b = fmt.bytes();
-    for (p, o) in src.iter().zip(out.chunks_exact_mut(b)) {
-        store(fmt, *p, alpha_one, o);
+    // The format test is hoisted out of the texel loop: this is the converter's hottest store.
+    match fmt {
+        TexelFormat::Rgba8Unorm => {
+            for (p, o) in src.iter().zip(out.chunks_exact_mut(4)) {
+                for c in 0..4 {
+                    o[c] = (p[c].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+                }
+                if alpha_one {
+                    o[3] = 255;
+                }
+            }
+        }
+        _ => {
+            let b = fmt.bytes();
+            for (p, o) in src.iter().zip(out.chunks_exact_mut(b)) {
+                store(fmt, *p, alpha_one, o);
+            }
+        }
     }
 }
 
