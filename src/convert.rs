@@ -193,6 +193,17 @@ fn holds(kind: ArrayKind) -> &'static str {
     }
 }
 
+/// What a table's records mean, for the manifest.
+fn table_notes(name: &str) -> &'static str {
+    match name {
+        "faces" => "per face id: its class and slice, planned ulog2/vlog2, flags (1 subface, 2 constant)",
+        "traverse" => "per face id: own class and slice; per edge e: neighbour face (-1 border), its class, rotation k = (e' - e + 2) mod 4 (quarter turns (u,v) -> (1-v,u) after the shift across e), flags (1: the neighbour is a subface covering the first half of this edge, the second half's subface is its neighbour across edge (e'+3) mod 4, neighbour uv units twice ours; 2/4: this subface's edge is the first/second half of the main neighbour's edge e', neighbour uv units half ours), its slice",
+        "corners" => "per face id, per corner c: the diagonal face at a regular valence-4 vertex (-1 otherwise), its class, rotation k, its corner at the vertex, its slice; p beyond corner c maps to R_k(p - uv(c)) + uv(corner), R_k: (du,dv) -> (-dv,du) k times",
+        "naive_rects" => "per face id: atlas page, x, y, w, h in texels (row 0 = v 0)",
+        _ => "",
+    }
+}
+
 fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
     let px = c.plan.format.bytes() as u64;
     let (mut texel, mut face, mut pad, mut mips, mut cov) = (0u64, 0u64, 0u64, 0u64, 0u64);
@@ -326,7 +337,7 @@ fn manifest(
             json!({
                 "name": t.name, "file": format!("{}.bin", t.name), "records": t.records,
                 "record_size": t.record_size, "endianness": "little", "fields": t.fields,
-                "payload_bytes": t.bytes.len(),
+                "payload_bytes": t.bytes.len(), "notes": table_notes(&t.name),
             })
         })
         .collect();

@@ -131,7 +131,7 @@ fn length(a: [f32; 3], b: [f32; 3]) -> f64 {
 
 /// Largest log2 with 2^l ≤ x (0 for x < 2).
 fn floor_log2(x: f64) -> i8 {
-    if !(x >= 2.0) {
+    if x.is_nan() || x < 2.0 {
         return 0;
     }
     (x.log2() + 1e-9)

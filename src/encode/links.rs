@@ -92,6 +92,7 @@ pub fn rotation(e: usize, e2: usize) -> u8 {
 }
 
 impl Links {
+    #[allow(clippy::needless_range_loop, clippy::redundant_closure_call)]
     pub fn build(faces: &[Face]) -> Self {
         let n = faces.len();
         let adj = |f: usize, e: usize| -> Option<(usize, usize)> {

@@ -89,6 +89,7 @@ impl TextureArray {
         let o = ((layer * h + y) * w + x) * b;
         load(self.format, &self.levels[l][o..o + b])
     }
+    #[allow(clippy::too_many_arguments)]
     fn new(
         name: String,
         kind: ArrayKind,
@@ -435,6 +436,7 @@ impl Ctx<'_> {
     /// Face f's final edge samples (§4.2): agreed knots at the coarser side's positions, the
     /// finer side's others interpolated linearly, corners from the vertex groups; on a mesh
     /// border the face's own signal.
+    #[allow(clippy::needless_range_loop)]
     fn agreed_edges(
         &self,
         f: usize,

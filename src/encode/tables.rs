@@ -93,11 +93,7 @@ impl Builder {
         self.bytes.append(&mut self.record);
     }
     fn finish(self, name: &str, records: usize) -> Table {
-        let record_size = if records == 0 {
-            0
-        } else {
-            (self.bytes.len() / records) as u32
-        };
+        let record_size = self.bytes.len().checked_div(records).unwrap_or(0) as u32;
         Table {
             name: name.to_string(),
             record_size,
