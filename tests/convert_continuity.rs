@@ -69,11 +69,17 @@ struct Stats {
 }
 
 fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> Stats {
-    let c = run(&settings(
-        Some(mesh_path.clone()),
-        ptx.clone(),
-        &[Runtime::Discard],
-    ));
+    check_with(mesh_path, ptx, None)
+}
+
+fn check_with(
+    mesh_path: std::path::PathBuf,
+    ptx: std::path::PathBuf,
+    max_res: Option<u32>,
+) -> Stats {
+    let mut s = settings(Some(mesh_path.clone()), ptx.clone(), &[Runtime::Discard]);
+    s.max_res = max_res;
+    let c = run(&s);
     let m = mesh::load(&mesh_path).unwrap();
     let topo = Topology::quad(&m).unwrap();
     let points = corner_points(&m, &topo);
@@ -81,7 +87,8 @@ fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> Stats {
     let imgs: Vec<_> = (0..n)
         .map(|f| face_image(&c, ArrayKind::Corner, f, 0))
         .collect();
-    let unit = c.plan.format.unit(1.0);
+    // One unit of the storage precision at a value (f16: one ulp there).
+    let fmt = c.plan.format;
     let mut st = Stats {
         edges: 0,
         coarse_checked: 0,
@@ -153,8 +160,9 @@ fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> Stats {
                     let err = (got[q] - want).abs();
                     st.max_fine_err = st.max_fine_err.max(err);
                     assert!(
-                        err <= unit * 1.0001 + 1e-6,
-                        "face {f}/{g}: fine sample {s} channel {q}: {got:?} vs {want}"
+                        err <= fmt.unit(want) * 1.0001 + 1e-6,
+                        "face {f}/{g} (edges {e}/{e2}, piece {a}..{b}): fine sample {s} channel {q}: {got:?} vs {want}; knots {knots:?}; side samples {:?}",
+                        (0..=total).map(|i| { let (x, y) = edge_xy(w, h, ed, i); side.at(x, y)[q] }).collect::<Vec<_>>()
                     );
                 }
                 st.fine_checked += 1;
@@ -245,4 +253,27 @@ fn disney_fixtures_are_continuous() {
         report(d, &s);
         assert!(s.edges > 0 && s.vertices > 0);
     }
+}
+
+#[test]
+fn budgeted_and_float_outputs_are_continuous() {
+    if !have_shared() {
+        return;
+    }
+    // Planned resolutions below the source's (ghosts from finer source texels), and a half
+    // float source with alpha (RGBA16F, premultiplied colour).
+    let s = check_with(
+        generated("house.obj"),
+        generated("house_subfaces_rgb8.ptx"),
+        Some(4),
+    );
+    report("house_subfaces_rgb8 --max-res 4", &s);
+    let s = check_with(
+        generated("grid5.obj"),
+        generated("grid5_const_tiled_rgb8.ptx"),
+        Some(8),
+    );
+    report("grid5_const_tiled_rgb8 --max-res 8", &s);
+    let s = check(generated("cube.obj"), generated("cube_rgba_f16.ptx"));
+    report("cube_rgba_f16", &s);
 }

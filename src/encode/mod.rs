@@ -195,6 +195,16 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
     }
 }
 
+/// Clamps to what the format stores, so that values interpolated between clamped knots are
+/// what the storage holds (a unorm store clamps, and clamping after a lerp breaks linearity).
+fn storable(fmt: TexelFormat, p: Px) -> Px {
+    match fmt {
+        TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm => p.map(|x| x.clamp(0.0, 1.0)),
+        TexelFormat::Rgba16Float => p.map(|x| x.clamp(-65504.0, 65504.0)),
+        TexelFormat::Rgba32Float => p,
+    }
+}
+
 fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
     // The format test is hoisted out of the texel loop: this is the converter's hottest store.
     match fmt {
@@ -415,7 +425,7 @@ impl Ctx<'_> {
                         return None; // filled below
                     }
                 }
-                mean(&sig)
+                mean(&sig).map(|v| storable(self.plan.format, v))
             })
             .collect();
         for (gi, g) in l.groups.iter().enumerate() {
@@ -477,7 +487,8 @@ impl Ctx<'_> {
                     let ia = ((s.t0 + tau * s.len()) * n as f32).round() as usize;
                     let ib = ((s.s0 + tau * (s.s1 - s.s0)) * ng as f32).round() as usize;
                     let (pa, pb) = (own[e][ia], gb[s.edge as usize][ib]);
-                    knots.push([0, 1, 2, 3].map(|c| (pa[c] + pb[c]) * 0.5));
+                    let m = [0, 1, 2, 3].map(|c| (pa[c] + pb[c]) * 0.5);
+                    knots.push(storable(self.plan.format, m));
                 }
                 knots.push(v1);
                 // The own samples inside the segment (dyadic positions: exact).
