@@ -2,7 +2,7 @@
 //! values), and checked with the Khronos glTF validator (npm `gltf-validator`, run by
 //! tests/support/validate_gltf.mjs under node; .ci/run installs it).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use ptexpack::mesh::topology::{Topology, TopologyOptions};
@@ -250,46 +250,14 @@ fn invalid_meshes_are_errors() {
     assert!(write_glb(&f, &opts).is_ok());
 }
 
-/// Where node finds the validator package: $PTEXPACK_GLTF_VALIDATOR or .ci/run's prefix.
-fn validator_package() -> PathBuf {
-    match std::env::var_os("PTEXPACK_GLTF_VALIDATOR") {
-        Some(p) => PathBuf::from(p),
-        None => {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("target/npm/node_modules/gltf-validator")
-        }
-    }
-}
-
-const INSTALL_HINT: &str = "install it with `npm install --prefix \"$PWD/target/npm\" \
-     gltf-validator@2.0.0-dev.3.10` in the repository root (as .ci/run does), or set \
-     PTEXPACK_GLTF_VALIDATOR to the package directory; PTEXPACK_SKIP_GLTF_VALIDATOR=1 skips \
-     this test outside CI";
+#[path = "support/gltf_validator.rs"]
+mod gltf_validator;
 
 #[test]
 fn khronos_validator_reports_no_errors() {
-    let package = validator_package();
-    let node_ok = Command::new("node")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let missing = if !node_ok {
-        Some("node is not installed (Debian: apt-get install nodejs npm)".to_string())
-    } else if !package.join("package.json").is_file() {
-        Some(format!("gltf-validator not found at {}", package.display()))
-    } else {
-        None
+    let Some(package) = gltf_validator::package() else {
+        return;
     };
-    if let Some(why) = missing {
-        // In CI the check always runs; elsewhere it may be skipped explicitly, never silently.
-        let skip = std::env::var("PTEXPACK_SKIP_GLTF_VALIDATOR").is_ok_and(|v| v == "1");
-        let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false");
-        if skip && !ci {
-            eprintln!("skipping the Khronos glTF validator: {why}");
-            return;
-        }
-        panic!("{why}: {INSTALL_HINT}");
-    }
-
     let dir = std::env::temp_dir().join(format!("ptexpack-output-glb-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut files = Vec::new();
