@@ -132,3 +132,214 @@ fn filter_matches_reference_samples() {
         mismatches[..mismatches.len().min(25)].join("\n")
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Continuity of the continuous signal
+
+use ptexpack::mesh::{self, Topology};
+use ptexpack::ptex::filter::{FilterOptions, FilterType, PtexFilter};
+use ptexpack::ptex::signal::AssetSignal;
+use ptexpack::ptex::PtexReader;
+
+/// Edge parameters sampled per edge: k/128, so a main face's s and a subface's t = 1 − 2s
+/// (or 2 − 2s) land on the same 3-D points.
+const STEPS: usize = 128;
+
+fn edge_uv(e: usize, s: f32) -> (f32, f32) {
+    match e {
+        0 => (s, 0.0),
+        1 => (1.0, s),
+        2 => (1.0 - s, 1.0),
+        _ => (0.0, 1.0 - s),
+    }
+}
+
+/// One sample on a face's boundary: 3-D position, and the value at the point and just inside.
+struct Sample {
+    p: [f64; 3],
+    face: usize,
+    uv: (f32, f32),
+    on: Vec<f32>,
+    inside: Vec<f32>,
+    /// Allowed |inside − on|: 1e-5 plus a slope bound of 4 per texel (a bilinear slope ≤ 1 and
+    /// the correction's ≤ 2·|Δ| per half texel, for values in [0, 1]) times the step.
+    step_tol: f32,
+}
+
+/// Checks one asset: every boundary point against every other face's point at the same 3-D
+/// position (edges, corners of every valence, T-vertices), and against the value just inside
+/// its own face. `raw` evaluates the uncorrected width-0 bilinear filter instead (to show the
+/// test has teeth). Returns (pairs compared, pairs over 1e-5, worst difference, worst inside
+/// step as a fraction of its bound, first failure).
+fn continuity(ptx: &str, obj: &str, raw: bool) -> (usize, usize, f32, f32, String) {
+    let tex = PtexReader::open(format!("{FIXTURES}/{ptx}")).unwrap();
+    let mesh = mesh::load(Path::new(&format!("{FIXTURES}/{obj}"))).unwrap();
+    let topo = Topology::quad(&mesh).unwrap();
+    assert_eq!(
+        topo.face_count(),
+        tex.nfaces(),
+        "{ptx}: mesh and texture face counts"
+    );
+    for (i, (a, b)) in topo.face_infos().iter().zip(tex.face_infos()).enumerate() {
+        assert_eq!(
+            a.adjfaces, b.adjfaces,
+            "{ptx}: face {i} adjacency of mesh and texture"
+        );
+    }
+    let sig = AssetSignal::new(&tex);
+    let bil = PtexFilter::new(
+        &tex,
+        FilterOptions {
+            filter: FilterType::Bilinear,
+            ..Default::default()
+        },
+    );
+    let n = tex.info().nchannels;
+    let value = |f: usize, u: f32, v: f32| -> Vec<f32> {
+        let mut o = vec![0.0; n];
+        if raw {
+            bil.eval(&mut o, 0, n, f, u, v, 0., 0., 0., 0., 1., 0.)
+                .unwrap();
+        } else {
+            sig.eval(f, u, v, &mut o).unwrap();
+        }
+        o
+    };
+    // Just inside: one f32 step of 2^-23 towards the face centre on each axis at the edge.
+    let eps = 1.0 / 8_388_608.0f32;
+    let inward = |x: f32| {
+        if x >= 1.0 {
+            1.0 - eps
+        } else if x <= 0.0 {
+            eps
+        } else {
+            x
+        }
+    };
+    let mut samples = Vec::new();
+    for (f, pf) in topo.faces.iter().enumerate() {
+        let c = pf.corners.map(|p| p.map(f64::from));
+        for e in 0..4 {
+            for k in 0..STEPS {
+                let s = k as f32 / STEPS as f32;
+                let (u, v) = edge_uv(e, s);
+                let (ud, vd) = (u as f64, v as f64);
+                // Bilinear position of (u, v) on the quad.
+                let p = [0, 1, 2].map(|i| {
+                    (1.0 - ud) * (1.0 - vd) * c[0][i]
+                        + ud * (1.0 - vd) * c[1][i]
+                        + ud * vd * c[2][i]
+                        + (1.0 - ud) * vd * c[3][i]
+                });
+                let (iu, iv) = match e {
+                    0 | 2 => (u, inward(v)),
+                    _ => (inward(u), v),
+                };
+                let res = tex.face_infos()[f].res;
+                let r = if e % 2 == 0 { res.v() } else { res.u() } as f32;
+                samples.push(Sample {
+                    p,
+                    face: f,
+                    uv: (u, v),
+                    on: value(f, u, v),
+                    inside: value(f, iu, iv),
+                    step_tol: 1e-5 + 4.0 * r * eps,
+                });
+            }
+        }
+    }
+    // Group by position: a hash grid with cells far larger than the rounding of positions.
+    let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+    for s in &samples {
+        for i in 0..3 {
+            lo[i] = lo[i].min(s.p[i]);
+            hi[i] = hi[i].max(s.p[i]);
+        }
+    }
+    let size = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max).max(1e-9);
+    let cell = size * 1e-4;
+    let tol = size * 1e-7;
+    let key = |p: &[f64; 3]| p.map(|x| (x / cell).floor() as i64);
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
+    for (i, s) in samples.iter().enumerate() {
+        grid.entry(key(&s.p)).or_default().push(i);
+    }
+    let (mut pairs, mut bad, mut worst, mut worst_in) = (0, 0, 0.0f32, 0.0f32);
+    let mut first_bad = String::new();
+    let diff = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    };
+    for (i, s) in samples.iter().enumerate() {
+        let step = diff(&s.on, &s.inside);
+        worst_in = worst_in.max(step / s.step_tol);
+        let k = key(&s.p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                        continue;
+                    };
+                    for &j in list {
+                        let t = &samples[j];
+                        if j <= i || t.face == s.face {
+                            continue;
+                        }
+                        let d2: f64 = (0..3).map(|a| (s.p[a] - t.p[a]).powi(2)).sum();
+                        if d2.sqrt() > tol {
+                            continue;
+                        }
+                        pairs += 1;
+                        let d = diff(&s.on, &t.on);
+                        if d > 1e-5 {
+                            bad += 1;
+                            if first_bad.is_empty() {
+                                first_bad = format!(
+                                    "face {} {:?} vs face {} {:?}: {:?} vs {:?}",
+                                    s.face, s.uv, t.face, t.uv, s.on, t.on
+                                );
+                            }
+                        }
+                        worst = worst.max(d);
+                    }
+                }
+            }
+        }
+    }
+    (pairs, bad, worst, worst_in, first_bad)
+}
+
+const MESHES: [(&str, &str); 5] = [
+    ("generated/cube_rgb8.ptx", "generated/cube.obj"),
+    ("generated/house_subfaces_rgb8.ptx", "generated/house.obj"),
+    (
+        "generated/grid5_const_tiled_rgb8.ptx",
+        "generated/grid5.obj",
+    ),
+    ("disney/nonquad/nonquad.ptx", "disney/nonquad/nonquad.obj"),
+    ("disney/teapot/teapot.ptx", "disney/teapot/teapot.obj"),
+];
+
+#[test]
+fn signal_is_continuous_across_edges_and_vertices() {
+    let mut failures = Vec::new();
+    for (ptx, obj) in MESHES {
+        let (pairs, bad, worst, worst_in, first) = continuity(ptx, obj, false);
+        let (_, raw_bad, raw_worst, _, _) = continuity(ptx, obj, true);
+        println!(
+            "{ptx}: {pairs} coincident boundary points compared, {bad} differ > 1e-5 (worst \
+             {worst:.2e}; step to just inside at most {worst_in:.2} of its bound); uncorrected \
+             bilinear: {raw_bad} \
+             differ, worst {raw_worst:.2e}"
+        );
+        assert!(pairs > 0, "{ptx}: no coincident points found");
+        if bad > 0 || worst_in > 1.0 {
+            failures.push(format!(
+                "{ptx}: {bad} discontinuities, inside step {worst_in:.2e}; first: {first}"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -6,6 +6,7 @@ pub mod error;
 pub mod filter;
 pub mod format;
 pub mod read;
+pub mod signal;
 pub mod utils;
 pub mod write;
 
