@@ -343,3 +343,142 @@ fn signal_is_continuous_across_edges_and_vertices() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// The signal is the reference where no correction applies; nothing panics on any query
+
+/// Every width-0 bilinear fixture sample more than half a texel from every edge of its face
+/// (where the correction is 0 by construction) is reproduced bit for bit by the signal.
+#[test]
+fn signal_is_the_reference_bilinear_in_face_interiors() {
+    let mut files = Vec::new();
+    filter_files(Path::new(FIXTURES), &mut files);
+    let (mut checked, mut exact) = (0, 0);
+    for path in &files {
+        let reference: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+        if reference["meshtype"] != "quad" {
+            continue;
+        }
+        let premultiply = reference["premultiply"].as_bool().unwrap_or(false);
+        let ptx = path.with_file_name(reference["file"].as_str().unwrap());
+        let tex = PtexReader::open_with(&ptx, ptexpack::ptex::ReadOptions { premultiply }).unwrap();
+        let sig = AssetSignal::new(&tex);
+        for s in reference["samples"].as_array().unwrap() {
+            let f = |k: &str| s[k].as_f64().unwrap() as f32;
+            let zero = ["uw1", "vw1", "uw2", "vw2", "blur"]
+                .iter()
+                .all(|k| f(k) == 0.0);
+            if s["filter"] != "bilinear" || s["noedgeblend"] == true || !zero || s["firstchan"] != 0
+            {
+                continue;
+            }
+            let face = s["face"].as_u64().unwrap() as usize;
+            let res = tex.face_infos()[face].res;
+            let (u, v) = (f("u"), f("v"));
+            let (hu, hv) = (0.5 / res.u() as f32, 0.5 / res.v() as f32);
+            if !(u > hu && u < 1.0 - hu && v > hv && v < 1.0 - hv) {
+                continue;
+            }
+            let want: Vec<f32> = s["result"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap() as f32)
+                .collect();
+            let mut got = vec![0.0; want.len()];
+            sig.eval(face, u, v, &mut got).unwrap();
+            checked += 1;
+            if got
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                exact += 1;
+            }
+        }
+    }
+    println!("{checked} interior width-0 bilinear samples, {exact} bit-exact");
+    assert!(checked > 50);
+    assert_eq!(checked, exact);
+}
+
+/// Hostile queries on every readable fixture (incl. the meshtype-flipped OpenUSD files):
+/// NaN/inf/huge coordinates and widths, out-of-range faces and channels, every filter type.
+/// Nothing may panic; out-of-range faces write nothing.
+#[test]
+fn no_query_panics() {
+    let mut ptxs = Vec::new();
+    fn walk(d: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "ptx") {
+                out.push(p);
+            }
+        }
+    }
+    walk(Path::new(FIXTURES), &mut ptxs);
+    ptxs.sort();
+    let vals = [
+        f32::NAN,
+        f32::INFINITY,
+        -f32::INFINITY,
+        -1e30,
+        -3.0,
+        -1.0,
+        -0.5,
+        -1e-30,
+        0.0,
+        1e-40,
+        0.3,
+        1.0,
+        1.5,
+        2.0,
+        7.0,
+        1e30,
+    ];
+    let kinds = [
+        FilterType::Point,
+        FilterType::Bilinear,
+        FilterType::Box,
+        FilterType::Gaussian,
+        FilterType::Bicubic,
+        FilterType::Mitchell,
+    ];
+    let mut opened = 0;
+    for p in &ptxs {
+        let Ok(tex) = PtexReader::open(p) else {
+            continue;
+        };
+        opened += 1;
+        let nf = tex.nfaces();
+        let faces = [0, nf / 2, nf.saturating_sub(1), nf, usize::MAX];
+        let sig = AssetSignal::new(&tex);
+        for (ki, &filter) in kinds.iter().enumerate() {
+            for lerp in [false, true] {
+                let opts = FilterOptions {
+                    filter,
+                    lerp,
+                    sharpness: vals[ki * 2 % vals.len()],
+                    noedgeblend: ki % 2 == 1,
+                };
+                let f = PtexFilter::new(&tex, opts);
+                let mut out = [0.0f32; 8];
+                for (i, &face) in faces.iter().enumerate() {
+                    for (j, &u) in vals.iter().enumerate() {
+                        let v = vals[(j * 7 + i) % vals.len()];
+                        let w = vals[(j * 3 + ki) % vals.len()];
+                        let r = f.eval(&mut out, i % 3, 8, face, u, v, w, 0.0, 0.0, w, 1.0, 0.0);
+                        if face >= nf {
+                            assert_eq!(r.ok(), Some(0), "{}: face {face}", p.display());
+                        }
+                        let _ = f.eval(&mut out, 0, 3, face, 0.5, 0.5, w, w, w, -w, w, w);
+                        let _ = sig.eval(face, u, v, &mut out);
+                    }
+                }
+            }
+        }
+    }
+    assert!(opened >= 20, "only {opened} fixtures opened");
+}

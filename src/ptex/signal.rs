@@ -130,8 +130,8 @@ impl<'a> AssetSignal<'a> {
             return Ok(());
         }
         let mut tmp = vec![0.0f32; n];
-        for e in 0..4 {
-            if beta[e] > 0.0 {
+        for (e, &b) in beta.iter().enumerate() {
+            if b > 0.0 {
                 let s = match e {
                     0 => u,
                     1 => v,
@@ -140,7 +140,7 @@ impl<'a> AssetSignal<'a> {
                 };
                 self.edge_delta(face, e, s, &mut tmp)?;
                 for (o, d) in out.iter_mut().zip(&tmp) {
-                    *o += beta[e] * d;
+                    *o += b * d;
                 }
             }
         }
