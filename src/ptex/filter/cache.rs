@@ -1,10 +1,11 @@
 //! The filter's face data: `getData(face, res)` results converted to f32 native units
 //! (exact for every data type) and cached by (face, res) under a byte budget, like the
-//! reference's reduction cache. Sharded mutexes; data are loaded outside the lock, so two
-//! threads may occasionally decode the same entry (both results are identical).
+//! reference's reduction cache. Sharded read-write locks (lookups from many threads do not
+//! contend); data are loaded outside the lock, so two threads may occasionally decode the same
+//! entry (both results are identical).
 
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, RwLock};
 
 use crate::ptex::error::PtexError;
 use crate::ptex::format::{DataType, Res};
@@ -97,7 +98,7 @@ struct Shard {
 
 /// A bounded cache of filter face data for one texture.
 pub struct TexelCache {
-    shards: Vec<Mutex<Shard>>,
+    shards: Vec<RwLock<Shard>>,
     shard_budget: usize,
 }
 
@@ -105,14 +106,14 @@ impl TexelCache {
     /// A cache that holds about `budget_bytes` of converted face data at most.
     pub fn new(budget_bytes: usize) -> Self {
         Self {
-            shards: (0..SHARDS).map(|_| Mutex::new(Shard::default())).collect(),
+            shards: (0..SHARDS).map(|_| RwLock::new(Shard::default())).collect(),
             shard_budget: budget_bytes / SHARDS,
         }
     }
 
     /// Bytes held now.
     pub fn bytes(&self) -> usize {
-        self.shards.iter().map(|s| lock(s).bytes).sum()
+        self.shards.iter().map(|s| read(s).bytes).sum()
     }
 
     pub(crate) fn get_or_load(
@@ -124,7 +125,7 @@ impl TexelCache {
         let key = (face, res);
         // Faces are spread over shards by id; the resolutions of one face share a shard.
         let shard = &self.shards[face % SHARDS];
-        if let Some(t) = lock(shard).map.get(&key) {
+        if let Some(t) = read(shard).map.get(&key) {
             return Ok(t.clone());
         }
         let t = Arc::new(load()?);
@@ -132,7 +133,7 @@ impl TexelCache {
         if size > self.shard_budget {
             return Ok(t);
         }
-        let mut s = lock(shard);
+        let mut s = write(shard);
         if let Some(old) = s.map.get(&key) {
             return Ok(old.clone());
         }
@@ -151,7 +152,11 @@ impl TexelCache {
     }
 }
 
-/// A poisoned shard still holds valid entries (they are inserted whole): keep using it.
-fn lock(m: &Mutex<Shard>) -> std::sync::MutexGuard<'_, Shard> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
+// A poisoned shard still holds valid entries (they are inserted whole): keep using it.
+fn read(m: &RwLock<Shard>) -> std::sync::RwLockReadGuard<'_, Shard> {
+    m.read().unwrap_or_else(|e| e.into_inner())
+}
+
+fn write(m: &RwLock<Shard>) -> std::sync::RwLockWriteGuard<'_, Shard> {
+    m.write().unwrap_or_else(|e| e.into_inner())
 }

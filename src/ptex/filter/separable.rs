@@ -649,14 +649,18 @@ fn merge_lo(k: &mut [f32; KMAX], start: &mut i32, n: &mut i32, mode: BorderMode)
 // ---------------------------------------------------------------------------------------------
 // The driver (PtexSeparableFilter)
 
-struct Ctx<'f, 'a> {
+struct Ctx<'f, 'a, 'b> {
     f: &'f PtexFilter<'a>,
     first: usize,
-    acc: Vec<f32>,
-    tmp: Vec<f32>,
-    row: Vec<f32>,
+    acc: &'b mut [f32],
+    /// The tanvec temporary T.
+    tmp: &'b mut [f32],
+    row: &'b mut [f32],
     weight: f32,
 }
+
+/// Channels kept on the stack; more use the heap.
+const STACK_CHANNELS: usize = 16;
 
 pub(super) fn eval(
     f: &PtexFilter<'_>,
@@ -707,17 +711,27 @@ pub(super) fn eval(
     };
     k.strip_zeros();
     let n = out.len();
+    let mut stack = [0.0f32; 3 * STACK_CHANNELS];
+    let mut heap = Vec::new();
+    let buf: &mut [f32] = if n <= STACK_CHANNELS {
+        &mut stack[..3 * n]
+    } else {
+        heap.resize(3 * n, 0.0);
+        &mut heap
+    };
+    let (acc, rest) = buf.split_at_mut(n);
+    let (tmp, row) = rest.split_at_mut(n);
     let mut cx = Ctx {
         f,
         first: q.first,
-        acc: vec![0.0; n],
-        tmp: vec![0.0; n],
-        row: vec![0.0; n],
+        acc,
+        tmp,
+        row,
         weight: k.weight(),
     };
     cx.split_and_apply(k, q.face as i32, 0)?;
     let s = 1.0 / (cx.weight * f.one);
-    for (o, a) in out.iter_mut().zip(&cx.acc) {
+    for (o, a) in out.iter_mut().zip(cx.acc.iter()) {
         *o = a * s;
     }
     Ok(())
@@ -732,7 +746,7 @@ fn border(x: f32, mode: BorderMode) -> Option<f32> {
     }
 }
 
-impl Ctx<'_, '_> {
+impl Ctx<'_, '_, '_> {
     fn info(&self, face: i32) -> Option<&FaceInfo> {
         self.f.face_info(face)
     }
@@ -974,30 +988,21 @@ impl Ctx<'_, '_> {
             return Ok(());
         }
         let tanvec = self.f.tanvec && n >= 2 && k.rot > 0;
-        let mut dst = std::mem::take(if tanvec { &mut self.tmp } else { &mut self.acc });
-        if tanvec {
-            dst.fill(0.0);
-        }
-        let mut row = std::mem::take(&mut self.row);
+        let dst: &mut [f32] = if tanvec {
+            self.tmp.fill(0.0);
+            self.tmp
+        } else {
+            self.acc
+        };
         match &*d {
             Texels::Tiled { tu, tv, ntu, tiles } => {
-                apply_tiled(&k, tiles, *tu, *tv, *ntu, self.first, &mut dst, &mut row)
+                apply_tiled(&k, tiles, *tu, *tv, *ntu, self.first, dst, self.row)
             }
-            t => apply_rows(
-                t,
-                k.u,
-                k.v,
-                k.kus(),
-                k.kvs(),
-                self.first,
-                &mut dst,
-                &mut row,
-            ),
+            t => apply_rows(t, k.u, k.v, k.kus(), k.kvs(), self.first, dst, self.row),
         }
-        self.row = row;
         if tanvec {
-            let t = dst;
-            let acc = &mut self.acc;
+            let t = &*self.tmp;
+            let acc = &mut *self.acc;
             match k.rot {
                 1 => {
                     acc[0] -= t[1];
@@ -1015,9 +1020,6 @@ impl Ctx<'_, '_> {
             for i in 2..n {
                 acc[i] += t[i];
             }
-            self.tmp = t;
-        } else {
-            self.acc = dst;
         }
         Ok(())
     }
