@@ -32,6 +32,8 @@ enum Command {
     Info(InfoArgs),
     /// Compare a mesh's derived Ptex faces and adjacency with a .ptx file's, face by face.
     Check(CheckArgs),
+    /// Evaluate Ptex filter queries (the fixtures' *.filter.json format) and print the results.
+    Filter(FilterArgs),
     /// Render a scene with the supersampled CPU reference renderer to an EXR.
     Reference(ReferenceArgs),
     /// Compare an image against a reference: error statistics, seam metrics, heatmap.
@@ -39,6 +41,19 @@ enum Command {
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Args)]
+struct FilterArgs {
+    /// The texture.
+    file: PathBuf,
+    /// Queries: a JSON object with a `samples` array ({filter, lerp, sharpness, noedgeblend,
+    /// face, u, v, uw1, vw1, uw2, vw2, width, blur, firstchan, nchan}); results are filled in.
+    #[arg(long)]
+    samples: PathBuf,
+    /// Open the texture premultiplied by alpha (as renderers do).
+    #[arg(long)]
+    premultiply: bool,
 }
 
 #[derive(Args)]
@@ -159,6 +174,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => info(a),
         Command::Check(a) => check(a),
+        Command::Filter(a) => filter(a),
         Command::Reference(a) => reference(a),
         Command::Compare(a) => compare(a),
         Command::Bench(b) => bench(b),
@@ -275,6 +291,22 @@ fn check(a: CheckArgs) -> Outcome {
         print(&s)?;
         Ok(ExitCode::from(1))
     }
+}
+
+fn filter(a: FilterArgs) -> Outcome {
+    input_file(&a.file)?;
+    input_file(&a.samples)?;
+    let json = std::fs::read(&a.samples).with_context(|| a.samples.display().to_string())?;
+    let mut v =
+        ptexpack::ptex::filter::run_filter_samples(&a.file, &a.samples, &json, a.premultiply)?;
+    if let Some(obj) = v.as_object_mut() {
+        obj.insert(
+            "library".into(),
+            concat!("ptexpack ", env!("CARGO_PKG_VERSION")).into(),
+        );
+        obj.insert("premultiply".into(), a.premultiply.into());
+    }
+    print(&format!("{}\n", serde_json::to_string_pretty(&v)?))
 }
 
 fn reference(a: ReferenceArgs) -> Outcome {

@@ -424,3 +424,62 @@ fn reference_and_compare_from_the_command_line() {
     assert!(!tmp.join("c.exr").exists());
     std::fs::remove_dir_all(&tmp).unwrap();
 }
+
+#[test]
+fn filter_fills_in_reference_results() {
+    let gen = fixtures().join("generated");
+    for (ptx, samples, premult) in [
+        ("cube_rgb8.ptx", "cube_rgb8.filter.json", false),
+        (
+            "cube_rgba_f32.ptx",
+            "cube_rgba_f32.filter_premult.json",
+            true,
+        ),
+    ] {
+        let mut cmd = exe();
+        cmd.arg("filter")
+            .arg(gen.join(ptx))
+            .arg("--samples")
+            .arg(gen.join(samples));
+        if premult {
+            cmd.arg("--premultiply");
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", stderr_line(&o));
+        let ours: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let reference: Value =
+            serde_json::from_slice(&std::fs::read(gen.join(samples)).unwrap()).unwrap();
+        let (a, b) = (
+            ours["samples"].as_array().unwrap(),
+            reference["samples"].as_array().unwrap(),
+        );
+        assert_eq!(a.len(), b.len());
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let (rx, ry) = (
+                x["result"].as_array().unwrap(),
+                y["result"].as_array().unwrap(),
+            );
+            assert_eq!(rx.len(), ry.len(), "{samples} sample {i}");
+            for (p, q) in rx.iter().zip(ry) {
+                let (p, q) = (
+                    p.as_f64().unwrap_or(f64::NAN),
+                    q.as_f64().unwrap_or(f64::NAN),
+                );
+                assert!(
+                    (p.is_nan() && q.is_nan()) || (p - q).abs() <= 1e-5 * q.abs().max(1.0),
+                    "{samples} sample {i}: {p} vs {q}"
+                );
+            }
+        }
+    }
+    // A query file that is not JSON is named in the one-line error.
+    let o = exe()
+        .arg("filter")
+        .arg(gen.join("cube_rgb8.ptx"))
+        .arg("--samples")
+        .arg(gen.join("cube.obj"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr_line(&o).contains("cube.obj"), "{}", stderr_line(&o));
+}

@@ -56,8 +56,8 @@ fn filter_matches_reference_samples() {
             "{name}: premultiply flag"
         );
         let ptx = path.with_file_name(reference["file"].as_str().unwrap());
-        let ours =
-            run_filter_samples(&ptx, &text, premult).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let ours = run_filter_samples(&ptx, &path, &text, premult)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let rs = reference["samples"].as_array().unwrap();
         let os = ours["samples"].as_array().unwrap();
         assert_eq!(rs.len(), os.len());

@@ -27,17 +27,19 @@ struct Sample {
 /// (NaN as `null`, as the fixtures write it). Samples are evaluated in parallel.
 pub fn run_filter_samples(
     ptx: &Path,
+    samples_path: &Path,
     samples_json: &[u8],
     premultiply: bool,
 ) -> Result<Value, PtexError> {
-    let bad = |m: String| PtexError::usage(ptx, m);
+    // Query errors name the query file; texture errors name the texture.
+    let bad = |m: String| PtexError::usage(samples_path, m);
     let mut doc: Value =
-        serde_json::from_slice(samples_json).map_err(|e| bad(format!("samples JSON: {e}")))?;
+        serde_json::from_slice(samples_json).map_err(|e| bad(format!("not JSON: {e}")))?;
     let tex = PtexReader::open_with(ptx, ReadOptions { premultiply })?;
     let samples = doc
         .get_mut("samples")
         .and_then(Value::as_array_mut)
-        .ok_or_else(|| bad("samples JSON: no \"samples\" array".into()))?;
+        .ok_or_else(|| bad("no \"samples\" array".into()))?;
     let parsed = samples
         .iter()
         .enumerate()
