@@ -22,6 +22,12 @@ pub enum ReferenceError {
     /// A request that no file is to blame for (unknown preset, bad render settings).
     #[error("{0}")]
     Usage(String),
+    /// An asset's .ptx could not be read (the message names the file and the face).
+    #[error(transparent)]
+    Ptex(#[from] crate::ptex::PtexError),
+    /// An asset's mesh could not be read or has no Ptex topology (the message names the file).
+    #[error(transparent)]
+    Mesh(#[from] crate::mesh::MeshError),
 }
 
 impl ReferenceError {

@@ -11,11 +11,13 @@
 //! - [`raster`]: the stratified-supersampling rasteriser (image, coverage, face-edge mask);
 //! - [`metrics`]: error statistics, seam excess, step ratio, error-by-distance profile,
 //!   heatmaps;
-//! - [`image_io`]: EXR and PNG reading and writing.
+//! - [`image_io`]: EXR and PNG reading and writing;
+//! - [`asset`]: asset scenes (a mesh and a .ptx, the asset's continuous signal as the
+//!   [`Signal`]) and procedural scenes written out as real assets.
 //!
-//! Nothing here reads Ptex files or mesh topology: a Ptex asset's continuous signal plugs in
-//! later as another [`Signal`].
+//! Only [`asset`] reads Ptex files or mesh topology; the renderer sees a [`Signal`].
 
+pub mod asset;
 pub mod conventions;
 pub mod error;
 pub mod image_io;
@@ -96,8 +98,9 @@ pub struct ReferenceOptions {
     pub edges_png: Option<PathBuf>,
 }
 
-/// `ptexpack reference --scene NAME|FILE.json -o OUT.exr [--spp N] [--seed S] [--size WxH]`:
-/// loads a preset (by name) or a JSON scene file, renders it with its procedural texture and
+/// `ptexpack reference --scene NAME|asset:PTX[:VIEW]|FILE.json -o OUT.exr [--spp N] [--seed S]
+/// [--size WxH]`: loads a preset (by name), an asset view or a JSON scene file, renders it with
+/// its texture (procedural, or the asset's continuous signal) and
 /// writes OUT.exr (channels R, G, B, A = coverage, `face` = dominant face id, `edge` = mask).
 pub fn render_scene_to_exr(
     scene: &str,
@@ -118,9 +121,8 @@ pub fn render_scene_to_exr(
     let origin = PathBuf::from(format!("<scene {}>", scene.name));
     scene.validate(&origin)?;
     settings.validate()?;
-    let signal = scene.texture.build();
     let start = std::time::Instant::now();
-    let rendered = render(&scene, &*signal, &settings)?;
+    let rendered = asset::render_scene(&scene, &settings)?;
     let render_seconds = start.elapsed().as_secs_f64();
     image_io::write_rendered_exr(out, &rendered)?;
     if let Some(p) = &opts.edges_png {

@@ -104,6 +104,11 @@ pub enum TextureDesc {
         #[serde(default)]
         space: Space,
     },
+    /// A Ptex asset's continuous signal (`file`: the .ptx; relative to the scene file in
+    /// JSON). Not procedural: it is evaluated through [`super::asset`], which owns the reader.
+    Ptex {
+        file: std::path::PathBuf,
+    },
 }
 
 /// Largest number of noise waves per channel accepted.
@@ -159,13 +164,19 @@ impl TextureDesc {
                     Ok(())
                 }
             }
+            TextureDesc::Ptex { file } if file.as_os_str().is_empty() => {
+                Err("file: must name a .ptx file".into())
+            }
             _ => Ok(()),
         }
     }
 
-    /// The evaluable texture (noise waves drawn here, once).
+    /// The evaluable texture (noise waves drawn here, once). A `Ptex` texture has no analytic
+    /// function: it builds an all-NaN signal (loud in every metric); render it with
+    /// [`super::asset::render_scene`].
     pub fn build(&self) -> Box<Procedural> {
         let (kind, space) = match self {
+            TextureDesc::Ptex { .. } => (Kind::Linear([f64::NAN; 3], [[0.0; 3]; 3]), Space::World),
             TextureDesc::Constant { color } => (Kind::Linear(*color, [[0.0; 3]; 3]), Space::World),
             TextureDesc::Linear {
                 base,

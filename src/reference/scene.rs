@@ -62,7 +62,8 @@ pub struct Scene {
     pub texture: TextureDesc,
 }
 
-/// The built-in scenes of DESIGN.md §7.1 (the asset scene needs a .ptx and is not here).
+/// The built-in scenes of DESIGN.md §7.1 (the asset scenes are `asset:PTX[:VIEW]`, made by
+/// [`super::asset::asset_scene`]).
 pub const PRESETS: [&str; 8] = [
     "plane",
     "magnify",
@@ -201,13 +202,18 @@ impl Scene {
     /// A preset by name, or a JSON file when `name_or_path` names an existing file or ends in
     /// `.json`.
     pub fn load(name_or_path: &str) -> Result<Scene> {
+        // `asset:PTX[:VIEW]`: an orbit view of a real asset (super::asset).
+        if let Some(spec) = name_or_path.strip_prefix("asset:") {
+            return super::asset::asset_scene_from_spec(spec);
+        }
         let path = Path::new(name_or_path);
         if name_or_path.ends_with(".json") || path.is_file() {
             return Scene::from_json_file(path);
         }
         Scene::preset(name_or_path).ok_or_else(|| {
             ReferenceError::Usage(format!(
-                "unknown scene {name_or_path:?}: not a file, and the presets are {}",
+                "unknown scene {name_or_path:?}: not a file, and the presets are {} and \
+                 asset:PATH.ptx[:VIEW]",
                 PRESETS.join(", ")
             ))
         })
@@ -220,6 +226,10 @@ impl Scene {
 
     /// Parses and validates; errors name `origin` and the field.
     pub fn from_json_str(text: &str, origin: &Path) -> Result<Scene> {
+        // A Ptex texture makes it an asset scene: faces from the mesh, camera from a view.
+        if super::asset::is_asset_json(text) {
+            return super::asset::asset_scene_from_json(text, origin);
+        }
         let de = &mut serde_json::Deserializer::from_str(text);
         let mut scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
             let field = e.path().to_string();
