@@ -72,10 +72,8 @@ impl Bounds {
             max: first,
         };
         for c in it {
-            for k in 0..3 {
-                b.min[k] = b.min[k].min(c[k]);
-                b.max[k] = b.max[k].max(c[k]);
-            }
+            b.min = [0, 1, 2].map(|k| b.min[k].min(c[k]));
+            b.max = [0, 1, 2].map(|k| b.max[k].max(c[k]));
         }
         Some(b)
     }
