@@ -58,7 +58,9 @@ struct FilterArgs {
 
 #[derive(Args)]
 struct ReferenceArgs {
-    /// A preset (plane, magnify, minify, grazing, cube, sphere, torus, stretched) or a scene JSON file.
+    /// A preset (plane, magnify, minify, grazing, cube, sphere, torus, stretched), an orbit view
+    /// of an asset (asset:PATH.ptx[:VIEW], VIEW 0-3, mesh from the file's meta keys) or a scene
+    /// JSON file.
     #[arg(long)]
     scene: String,
     /// Output EXR (channels R, G, B, A = coverage, face = dominant face id, edge = edge mask).
@@ -76,6 +78,9 @@ struct ReferenceArgs {
     /// Also write the projected face-edge mask as a PNG.
     #[arg(long)]
     edges_png: Option<PathBuf>,
+    /// Also write the (procedural) scene as a real asset: DIR/NAME.obj and DIR/NAME.ptx.
+    #[arg(long, value_name = "DIR")]
+    write_asset: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -317,7 +322,12 @@ fn reference(a: ReferenceArgs) -> Outcome {
         edges_png: a.edges_png,
     };
     let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)?;
-    print(&format!("{rep}\n"))
+    print(&format!("{rep}\n"))?;
+    if let Some(dir) = &a.write_asset {
+        let w = ptexpack::reference::asset::write_named_scene_asset(&a.scene, dir)?;
+        print(&format!("{w}\n"))?;
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn compare(a: CompareArgs) -> Outcome {

@@ -269,28 +269,36 @@ fn example_cube_from_meta_keys_every_view() {
 
 #[test]
 fn orbit_camera_frames_the_bounding_sphere() {
-    let b = Bounds {
-        min: [-1.0, -2.0, 0.0],
-        max: [3.0, 2.0, 2.0],
-    };
+    let b = Bounds::from_box([-1.0, -2.0, 0.0], [3.0, 2.0, 2.0]);
+    assert_eq!(b.radius, 3.0);
     for (az, el) in ASSET_VIEWS {
         let cam = Camera::orbit(&b, az, el, 40.0);
         let off = sub(cam.position, b.centre());
         let dist = dot(off, off).sqrt();
         // The sphere is tangent to the vertical frustum: sin(fov/2) = r / d.
-        assert!((b.radius() / dist - 20f64.to_radians().sin()).abs() < 1e-12);
+        assert!((b.radius / dist - 20f64.to_radians().sin()).abs() < 1e-12);
         assert!(
             (off[1] / dist - el.to_radians().sin()).abs() < 1e-12,
             "y is up"
         );
-        assert!(cam.near < dist - b.radius() && cam.far > dist + b.radius());
+        assert!(cam.near < dist - b.radius && cam.far > dist + b.radius);
         assert!(dot(cam.up, off).abs() < 1e-9 * dist, "up ⟂ view");
     }
-    // A flat asset in z = 0 is seen with z up (from above its plane, not edge-on).
-    let flat = Bounds {
-        min: [0.0, 0.0, 0.0],
-        max: [1.0, 1.0, 0.0],
+    // Faces: the sphere about the box centre through the farthest corner.
+    let face = Face {
+        id: 0,
+        res: [0, 0],
+        corners: [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 2.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
     };
+    let fb = Bounds::of_faces(&[face]).unwrap();
+    assert_eq!((fb.centre(), fb.radius), ([1.0, 1.0, 0.0], 2f64.sqrt()));
+    // A flat asset in z = 0 is seen with z up (from above its plane, not edge-on).
+    let flat = Bounds::from_box([0.0, 0.0, 0.0], [1.0, 1.0, 0.0]);
     assert_eq!(flat.up_axis(), 2);
     let cam = Camera::asset_view(&flat, 2).unwrap();
     let off = sub(cam.position, flat.centre());
@@ -598,4 +606,55 @@ fn corrupt_face_data_is_a_render_error() {
         break;
     }
     assert!(found, "no corruption of the example broke only face data");
+}
+
+/// The CLI: `--write-asset DIR` writes the scene as an asset that `check` accepts and that
+/// `--scene asset:PTX:VIEW` renders.
+#[test]
+fn cli_writes_and_renders_an_asset() {
+    let dir = scratch("cli");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+            .args(args)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        (out.status.code(), text)
+    };
+    let p = |f: &str| dir.join(f).display().to_string();
+    let (code, text) = run(&[
+        "reference",
+        "--scene",
+        "cube",
+        "--size",
+        "16x16",
+        "--spp",
+        "1",
+        "-o",
+        &p("cube.exr"),
+        "--write-asset",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("cube.obj") && text.contains("cube.ptx"),
+        "{text}"
+    );
+    let (code, text) = run(&["check", &p("cube.obj"), "--ptex", &p("cube.ptx")]);
+    assert_eq!(code, Some(0), "{text}");
+    let spec = format!("asset:{}:3", p("cube.ptx"));
+    let (code, text) = run(&[
+        "reference",
+        "--scene",
+        &spec,
+        "--size",
+        "16x16",
+        "--spp",
+        "1",
+        "-o",
+        &p("view3.exr"),
+    ]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("cube_view3"), "{text}");
 }

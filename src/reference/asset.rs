@@ -55,27 +55,48 @@ pub const ASSET_FOV_Y_DEG: f64 = 35.0;
 /// axis-aligned edges do not run along pixel rows).
 pub const ASSET_VIEWS: [(f64, f64); 4] = [(30.0, 30.0), (150.0, 30.0), (270.0, 30.0), (60.0, 90.0)];
 
-/// An axis-aligned box around a mesh.
+/// An axis-aligned box around a mesh and a sphere about the box's centre that holds the mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
     pub min: [f64; 3],
     pub max: [f64; 3],
+    /// Radius of the bounding sphere about [`Bounds::centre`].
+    pub radius: f64,
 }
 
 impl Bounds {
+    /// A box and the sphere through its corners.
+    pub fn from_box(min: [f64; 3], max: [f64; 3]) -> Bounds {
+        let d = sub(max, min);
+        Bounds {
+            min,
+            max,
+            radius: 0.5 * dot(d, d).sqrt(),
+        }
+    }
+
     /// The box around every corner of `faces`; `None` for no faces.
     pub fn of_faces(faces: &[Face]) -> Option<Bounds> {
         let mut it = faces.iter().flat_map(|f| f.corners.iter());
         let first = *it.next()?;
-        let mut b = Bounds {
-            min: first,
-            max: first,
-        };
+        let (mut min, mut max) = (first, first);
         for c in it {
-            b.min = [0, 1, 2].map(|k| b.min[k].min(c[k]));
-            b.max = [0, 1, 2].map(|k| b.max[k].max(c[k]));
+            min = [0, 1, 2].map(|k| min[k].min(c[k]));
+            max = [0, 1, 2].map(|k| max[k].max(c[k]));
         }
-        Some(b)
+        // The farthest corner: tighter than the box's half-diagonal (a sphere asset fills
+        // its views instead of a third of them).
+        let c = scale(add(min, max), 0.5);
+        let radius = faces
+            .iter()
+            .flat_map(|f| f.corners.iter())
+            .map(|&p| {
+                let d = sub(p, c);
+                dot(d, d)
+            })
+            .fold(0.0, f64::max)
+            .sqrt();
+        Some(Bounds { min, max, radius })
     }
     pub fn centre(&self) -> [f64; 3] {
         scale(add(self.min, self.max), 0.5)
@@ -95,15 +116,10 @@ impl Bounds {
             1
         }
     }
-    /// Radius of the sphere through the box's corners (it contains the whole box).
-    pub fn radius(&self) -> f64 {
-        let d = sub(self.max, self.min);
-        0.5 * dot(d, d).sqrt()
-    }
 }
 
 impl Camera {
-    /// A camera on a sphere around `bounds` that frames the box's bounding sphere exactly in
+    /// A camera on a sphere around `bounds` that frames the bounding sphere exactly in
     /// the vertical field of view (so fully when width ≥ height). **+y is up** (the glTF and
     /// usual OBJ convention): azimuth 0 looks from +z, 90 from +x; elevation 90 looks straight
     /// down. The camera's up is the tangent towards +y along its meridian, defined at every
@@ -122,7 +138,7 @@ impl Camera {
         fov_y_deg: f64,
     ) -> Camera {
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-        let r = bounds.radius();
+        let r = bounds.radius;
         // A single point still gets a usable camera.
         let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
         let d = r / (0.5 * fov_y_deg.to_radians()).sin();
@@ -537,6 +553,25 @@ pub struct SceneAsset {
     pub mesh: Mesh,
 }
 
+impl std::fmt::Display for SceneAsset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "asset: {} ({} faces, {} vertices) and {} (f32 RGB)",
+            self.obj.display(),
+            self.mesh.polygon_count(),
+            self.mesh.vertex_count(),
+            self.ptx.display()
+        )
+    }
+}
+
+/// `ptexpack reference --scene NAME|FILE.json --write-asset DIR`: loads the scene as
+/// [`Scene::load`] does and writes it with [`write_scene_asset`] (default bake settings).
+pub fn write_named_scene_asset(scene: &str, dir: &Path) -> Result<SceneAsset> {
+    write_scene_asset(&Scene::load(scene)?, dir, &BakeSettings::default())
+}
+
 /// The scene's faces as a polygon mesh, coincident corners welded into shared vertices so
 /// that neighbouring faces share edges (polygon i = face i, vertex order = corners v0..v3).
 /// Corners closer than 1e-9 of the scene's size weld: presets built in code are exact up to
@@ -545,7 +580,7 @@ pub fn scene_mesh(scene: &Scene) -> Result<Mesh> {
     let origin = scene_origin(scene);
     let bounds = Bounds::of_faces(&scene.faces)
         .ok_or_else(|| ReferenceError::scene(&origin, "faces: none"))?;
-    let eps = (2.0 * bounds.radius()).max(f64::MIN_POSITIVE) * 1e-9;
+    let eps = (2.0 * bounds.radius).max(f64::MIN_POSITIVE) * 1e-9;
     // Cells of side eps: a match lies in the corner's own cell or a neighbouring one.
     let cell = |p: [f64; 3]| p.map(|x| (x / eps).floor() as i64);
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
