@@ -1,6 +1,6 @@
 //! Asset scenes (DESIGN.md §7.1 "asset", §7.2 "Ptex assets"): the faces come from a mesh and a
 //! .ptx that agree, and the texture is the asset's continuous signal
-//! ([`AssetSignal`](crate::ptex::signal::AssetSignal)); and the reverse, every procedural scene
+//! ([`AssetSignal`]); and the reverse, every procedural scene
 //! written out as a real asset (`NAME.obj` + `NAME.ptx`) so the converter can be run on it.
 //!
 //! **Channels → RGB.** The colour channels are the texture's channels without its alpha
