@@ -245,12 +245,26 @@ fn main() -> ExitCode {
                 Failure::Usage(e) => (2, e),
                 Failure::Input(e) => (1, e),
             };
-            // One line: the chain joined, so the file and the cause stay together.
-            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("ptexpack: {}", msg.join(": "));
+            eprintln!("ptexpack: {}", one_line(&e));
             ExitCode::from(code)
         }
     }
+}
+
+/// The error chain joined into one line, so the file and the cause stay together; a cause
+/// whose text its wrapper already shows is not repeated.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for c in e.chain() {
+        let t = c.to_string();
+        if !msg.contains(&t) {
+            if !msg.is_empty() {
+                msg.push_str(": ");
+            }
+            msg.push_str(&t);
+        }
+    }
+    msg.replace('\n', " ")
 }
 
 /// A path the user named must be an existing file; anything else is a usage error.
@@ -375,13 +389,14 @@ fn reference(a: ReferenceArgs) -> Outcome {
         size: a.size,
         edges_png: a.edges_png,
     };
-    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)?;
-    print(&format!("{rep}\n"))?;
+    // The asset first: a scene that cannot be written as one (an asset scene) fails before
+    // anything is rendered.
     if let Some(dir) = &a.write_asset {
         let w = ptexpack::reference::asset::write_named_scene_asset(&a.scene, dir)?;
         print(&format!("{w}\n"))?;
     }
-    Ok(ExitCode::SUCCESS)
+    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)?;
+    print(&format!("{rep}\n"))
 }
 
 fn compare(a: CompareArgs) -> Outcome {

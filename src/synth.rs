@@ -5,9 +5,7 @@
 use std::path::Path;
 
 use crate::mesh::{Mesh, MeshError, Topology};
-use crate::ptex::format::{
-    BorderMode, DataType, EdgeFilterMode, MeshType, MetaEntry, MetaValue, Res,
-};
+use crate::ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res};
 use crate::ptex::write::{self, FaceInput, TextureSpec};
 use crate::ptex::PtexError;
 
@@ -84,35 +82,6 @@ fn paint_faces(
         .collect()
 }
 
-/// The standard mesh meta keys (PtexFaceVertCounts / PtexFaceVertIndices / PtexVertPositions).
-pub fn mesh_meta(mesh: &Mesh) -> Vec<MetaEntry> {
-    let counts = mesh
-        .face_vertex_counts()
-        .iter()
-        .map(|&c| c as i32)
-        .collect();
-    let indices = mesh
-        .face_vertex_indices()
-        .iter()
-        .map(|&i| i as i32)
-        .collect();
-    let positions = mesh.positions().iter().flatten().copied().collect();
-    vec![
-        MetaEntry {
-            key: "PtexFaceVertCounts".into(),
-            value: MetaValue::Int32(counts),
-        },
-        MetaEntry {
-            key: "PtexFaceVertIndices".into(),
-            value: MetaValue::Int32(indices),
-        },
-        MetaEntry {
-            key: "PtexVertPositions".into(),
-            value: MetaValue::Float(positions),
-        },
-    ]
-}
-
 fn rgb8_spec() -> TextureSpec {
     TextureSpec {
         mesh_type: MeshType::Quad,
@@ -153,7 +122,7 @@ pub fn write_grid_asset(path: &Path, faces: usize, res: usize) -> Result<u64, Pt
     let topo = Topology::quad(&mesh).map_err(bad)?;
     let l = res.trailing_zeros() as i8;
     let inputs = paint_faces(&topo, |_| Res::new(l, l), 6.0);
-    write::write_ptex(path, &rgb8_spec(), &inputs, &mesh_meta(&mesh))?;
+    write::write_ptex(path, &rgb8_spec(), &inputs, &mesh.ptex_meta())?;
     std::fs::metadata(path)
         .map(|m| m.len())
         .map_err(|e| PtexError::io(path, e))
@@ -192,27 +161,6 @@ pub fn example_cube() -> Result<(Mesh, Vec<Res>), MeshError> {
     Ok((Mesh::from_polygons(positions, &polygons)?, res))
 }
 
-/// OBJ text of a polygon mesh with per-corner `vt` giving the Ptex face frame of quads.
-pub fn obj_text(mesh: &Mesh, comment: &str) -> String {
-    let mut s = format!("# {comment}\n");
-    for p in mesh.positions() {
-        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
-    }
-    s.push_str("vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n");
-    for poly in mesh.polygons() {
-        s.push('f');
-        for (k, &v) in poly.iter().enumerate() {
-            if poly.len() == 4 {
-                s.push_str(&format!(" {}/{}", v + 1, k + 1));
-            } else {
-                s.push_str(&format!(" {}", v + 1));
-            }
-        }
-        s.push('\n');
-    }
-    s
-}
-
 /// Writes `cube.obj` and `cube.ptx` of the example asset into `dir`.
 pub fn write_example(dir: &Path) -> Result<(), PtexError> {
     let bad = |e: MeshError| PtexError::usage(dir, format!("example mesh: {e}"));
@@ -220,12 +168,12 @@ pub fn write_example(dir: &Path) -> Result<(), PtexError> {
     let topo = Topology::quad(&mesh).map_err(bad)?;
     let inputs = paint_faces(&topo, |f| res[f], 0.0);
     let obj = dir.join("cube.obj");
-    let text = obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
+    let text = crate::mesh::obj::to_obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
     crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| PtexError::io(&obj, e))?;
     write::write_ptex(
         &dir.join("cube.ptx"),
         &rgb8_spec(),
         &inputs,
-        &mesh_meta(&mesh),
+        &mesh.ptex_meta(),
     )
 }

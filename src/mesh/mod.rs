@@ -18,6 +18,8 @@ pub mod topology;
 
 use std::path::{Path, PathBuf};
 
+use crate::ptex::format::{MetaEntry, MetaValue};
+
 pub use error::{BadEdge, BadEdgeKind, MeshError, MeshErrorKind};
 pub use topology::{
     Degeneracy, DegeneratePolicy, DegeneratePolygon, MeshAnalysis, MeshStats, PtexFace, Topology,
@@ -165,6 +167,36 @@ impl Mesh {
             counts.push(count);
         }
         Self::new(positions, counts, polygons.concat())
+    }
+
+    /// The standard mesh meta keys (PtexFaceVertCounts / PtexFaceVertIndices /
+    /// PtexVertPositions) describing this mesh: the inverse of [`Mesh::from_ptex_meta`].
+    pub fn ptex_meta(&self) -> Vec<MetaEntry> {
+        let counts = self
+            .face_vertex_counts()
+            .iter()
+            .map(|&c| c as i32)
+            .collect();
+        let indices = self
+            .face_vertex_indices()
+            .iter()
+            .map(|&i| i as i32)
+            .collect();
+        let positions = self.positions().iter().flatten().copied().collect();
+        vec![
+            MetaEntry {
+                key: "PtexFaceVertCounts".into(),
+                value: MetaValue::Int32(counts),
+            },
+            MetaEntry {
+                key: "PtexFaceVertIndices".into(),
+                value: MetaValue::Int32(indices),
+            },
+            MetaEntry {
+                key: "PtexVertPositions".into(),
+                value: MetaValue::Float(positions),
+            },
+        ]
     }
 
     /// Builds a mesh from the Ptex standard meta data keys (ptex-format.md §16.3):

@@ -110,3 +110,24 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
         m.indices[nverts..].to_vec(),
     )
 }
+
+/// OBJ text of a polygon mesh with per-corner `vt` giving the Ptex face frame of quads.
+pub fn to_obj_text(mesh: &Mesh, comment: &str) -> String {
+    let mut s = format!("# {comment}\n");
+    for p in mesh.positions() {
+        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    s.push_str("vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n");
+    for poly in mesh.polygons() {
+        s.push('f');
+        for (k, &v) in poly.iter().enumerate() {
+            if poly.len() == 4 {
+                s.push_str(&format!(" {}/{}", v + 1, k + 1));
+            } else {
+                s.push_str(&format!(" {}", v + 1));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -713,7 +713,7 @@ pub fn write_scene_asset(
     let stem = file_stem_of(&scene.name);
     let obj = dir.join(format!("{stem}.obj"));
     let ptx = dir.join(format!("{stem}.ptx"));
-    let text = crate::synth::obj_text(
+    let text = crate::mesh::obj::to_obj_text(
         &mesh,
         &format!(
             "ptexpack reference scene {:?} as an asset: Ptex face i = polygon i",
@@ -725,7 +725,7 @@ pub fn write_scene_asset(
         &ptx,
         &super::procedural::baked_texture_spec(),
         &inputs,
-        &crate::synth::mesh_meta(&mesh),
+        &mesh.ptex_meta(),
     )
     .map_err(ptex_err)?;
     Ok(SceneAsset { obj, ptx, mesh })

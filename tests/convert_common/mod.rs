@@ -199,6 +199,6 @@ pub fn write_baked(
     let path = dir.join("baked.ptx");
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::F32, 3);
     spec.mipmaps = false;
-    write_ptex(&path, &spec, &inputs, &ptexpack::synth::mesh_meta(mesh)).unwrap();
+    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).unwrap();
     path
 }
