@@ -392,6 +392,7 @@ fn reference_and_compare_from_the_command_line() {
     assert!(o.status.success(), "{}", stderr_line(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["max"].as_f64(), Some(0.0), "{v}");
+    assert_eq!(v["flip_mean"].as_f64(), Some(0.0), "{v}");
     let covered = v["pixels"].as_u64().unwrap();
     assert!(covered > 0 && covered <= 48 * 32, "{v}");
     // Two jitter seeds: a small, non-zero sampling difference.
@@ -405,6 +406,8 @@ fn reference_and_compare_from_the_command_line() {
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     let mean = v["mean"].as_f64().unwrap();
     assert!(mean > 0.0 && mean < 0.05, "{v}");
+    let flip = v["flip_mean"].as_f64().unwrap();
+    assert!(flip > 0.0 && flip < 0.2, "{v}");
     // A scene file that is not JSON: exit 1, one line naming it.
     let bad = tmp.join("bad.json");
     std::fs::write(&bad, "{ camera: ").unwrap();

@@ -71,6 +71,10 @@ pub struct CompareReport {
     pub face_normalised_skipped: usize,
     pub step_ratio: Option<f64>,
     pub profile: Vec<ProfileBin>,
+    /// Mean LDR-FLIP (NVIDIA's perceptual difference, 0 = identical) of the two images
+    /// composited over black, encoded to sRGB 8-bit, at the default 67 pixels per degree.
+    /// An extra column beside the linear metrics; `None` when an image has no pixels.
+    pub flip_mean: Option<f64>,
     pub heatmap: Option<PathBuf>,
     /// Error at the top of the heatmap's colour bar.
     pub heatmap_scale: Option<f64>,
@@ -274,6 +278,7 @@ pub fn compare(
         face_normalised_skipped: skipped,
         step_ratio,
         profile,
+        flip_mean: flip_mean(test, reference),
         heatmap: None,
         heatmap_scale: None,
     };
@@ -468,6 +473,40 @@ pub fn compare_files(
     Ok(report)
 }
 
+/// sRGB 8-bit encoding of a linear value (non-finite values become 0: FLIP sees them as black).
+fn srgb8(x: f32) -> u8 {
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Mean LDR-FLIP of the RGB (already premultiplied over black) of two equal-size images.
+fn flip_mean(test: &FloatImage, reference: &FloatImage) -> Option<f64> {
+    let (w, h) = (reference.width, reference.height);
+    if w == 0 || h == 0 || test.width != w || test.height != h {
+        return None;
+    }
+    let rgb = |img: &FloatImage| -> Vec<u8> {
+        img.rgba
+            .chunks_exact(4)
+            .flat_map(|p| [srgb8(p[0]), srgb8(p[1]), srgb8(p[2])])
+            .collect()
+    };
+    let (a, b) = (rgb(test), rgb(reference));
+    let ia = nv_flip::FlipImageRgb8::with_data(w as u32, h as u32, &a);
+    let ib = nv_flip::FlipImageRgb8::with_data(w as u32, h as u32, &b);
+    let map = nv_flip::flip(ib, ia, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    Some(nv_flip::FlipPool::from_image(&map).mean() as f64)
+}
+
 impl fmt::Display for CompareReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let opt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
@@ -498,6 +537,11 @@ impl fmt::Display for CompareReport {
             opt(self.face_normalised_seam_excess),
             self.face_normalised_skipped,
             opt(self.step_ratio)
+        )?;
+        writeln!(
+            f,
+            "FLIP (LDR, sRGB over black): mean {}",
+            opt(self.flip_mean)
         )?;
         write!(f, "error by distance to the nearest edge:")?;
         for b in &self.profile {
