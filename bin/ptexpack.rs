@@ -185,6 +185,17 @@ struct CheckArgs {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Time the CPU reference renderer on every procedural preset.
+    Reference {
+        /// Image width and height in pixels.
+        #[arg(long, default_value_t = 128)]
+        size: u32,
+        /// Samples per pixel axis.
+        #[arg(long, default_value_t = 16)]
+        spp: u32,
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+    },
     /// Decode every face at full resolution and report MB/s of texel data.
     Read {
         file: PathBuf,
@@ -461,6 +472,21 @@ fn convert(a: ConvertArgs) -> Outcome {
 
 fn bench(b: BenchCommand) -> Outcome {
     match b {
+        BenchCommand::Reference { size, spp, runs } => {
+            if size == 0 || spp == 0 || runs == 0 {
+                return Err(Failure::Usage(anyhow!(
+                    "--size, --spp and --runs must be at least 1"
+                )));
+            }
+            let lines: Vec<String> = ptexpack::bench::reference(size, spp, runs)?
+                .iter()
+                .map(|t| t.to_string())
+                .collect();
+            print(&format!(
+                "{size}x{size} px, {spp}x{spp} samples/px:\n{}\n",
+                lines.join("\n")
+            ))
+        }
         BenchCommand::Read { file, runs } => {
             input_file(&file)?;
             if runs == 0 {

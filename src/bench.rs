@@ -193,3 +193,67 @@ pub fn convert(
         write_seconds,
     })
 }
+
+/// One preset's reference-render timing (`ptexpack bench reference`).
+#[derive(Debug, Clone)]
+pub struct ReferenceTiming {
+    pub scene: String,
+    pub faces: usize,
+    pub triangles: usize,
+    /// Seconds per render, sorted.
+    pub seconds: Vec<f64>,
+}
+
+impl fmt::Display for ReferenceTiming {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.seconds.len();
+        write!(
+            f,
+            "{:<10} {:>5} faces {:>6} triangles: median {:.1} ms (min {:.1}, max {:.1}, {n} runs)",
+            self.scene,
+            self.faces,
+            self.triangles,
+            self.seconds[n / 2] * 1e3,
+            self.seconds[0] * 1e3,
+            self.seconds[n - 1] * 1e3
+        )
+    }
+}
+
+/// Renders every procedural preset at `size`² with `spp`² jittered samples per pixel, `runs`
+/// times each, with its own texture: what the verifier's ground truth costs.
+pub fn reference(
+    size: u32,
+    spp: u32,
+    runs: usize,
+) -> Result<Vec<ReferenceTiming>, crate::reference::ReferenceError> {
+    use crate::reference::raster::{render, RenderSettings};
+    use crate::reference::scene::{Scene, PRESETS};
+    let settings = RenderSettings {
+        samples_per_axis: spp,
+        seed: Some(1),
+    };
+    PRESETS
+        .iter()
+        .map(|name| {
+            let mut scene = Scene::load(name)?;
+            scene.width = size;
+            scene.height = size;
+            let signal = scene.texture.build();
+            let mut seconds = Vec::with_capacity(runs.max(1));
+            let mut triangles = 0;
+            for _ in 0..runs.max(1) {
+                let t = Instant::now();
+                triangles = render(&scene, &*signal, &settings)?.triangles;
+                seconds.push(t.elapsed().as_secs_f64());
+            }
+            seconds.sort_by(f64::total_cmp);
+            Ok(ReferenceTiming {
+                scene: name.to_string(),
+                faces: scene.faces.len(),
+                triangles,
+                seconds,
+            })
+        })
+        .collect()
+}
