@@ -417,10 +417,12 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         Ok(())
     }
     let premult = c.set.format.alpha.is_some();
-    for a in c.encoded.arrays.iter_mut() {
-        let payload = a.payload_bytes();
-        // The levels move to the writer's type and back: no copy of the texels.
-        let tex = output::TextureArray {
+    // The levels move to the writer's type and back: no copy of the texels.
+    let mut texs: Vec<output::TextureArray> = c
+        .encoded
+        .arrays
+        .iter_mut()
+        .map(|a| output::TextureArray {
             format: output_format(a.format),
             width: a.width,
             height: a.height,
@@ -428,21 +430,46 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             alpha_premultiplied: premult
                 && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
             levels: std::mem::take(&mut a.levels),
-        };
-        match settings.format {
-            OutputFormat::Ktx2 => {
-                let opts = output::Ktx2Options {
-                    supercompression: match settings.zstd {
-                        Some(level) => output::Supercompression::Zstd { level },
-                        None => output::Supercompression::None,
-                    },
-                };
-                let name = format!("{}.ktx2", a.name);
-                let bytes = output::write_ktx2(&tex, &opts).map_err(|e| e.in_file(&name))?;
-                put(&mut dir, &mut files, name, &bytes, payload)?;
+        })
+        .collect();
+    match settings.format {
+        OutputFormat::Ktx2 => {
+            let opts = output::Ktx2Options {
+                supercompression: match settings.zstd {
+                    Some(level) => output::Supercompression::Zstd { level },
+                    None => output::Supercompression::None,
+                },
+            };
+            // Each file streams from its levels (no second copy of the output in memory),
+            // the files in parallel.
+            let jobs: Vec<(String, _)> = c
+                .encoded
+                .arrays
+                .iter()
+                .zip(&texs)
+                .map(|(a, tex)| {
+                    let name = format!("{}.ktx2", a.name);
+                    let opts = &opts;
+                    let job = move |w: &mut dyn std::io::Write| {
+                        let mut w = w;
+                        output::write_ktx2_to(tex, opts, &mut w)
+                    };
+                    (name, job)
+                })
+                .collect();
+            let names: Vec<String> = jobs.iter().map(|(n, _)| n.clone()).collect();
+            let sizes = dir.write_parallel(jobs)?;
+            for ((name, size), tex) in names.into_iter().zip(sizes).zip(&texs) {
+                files.push(FileEntry {
+                    file: name,
+                    file_bytes: size,
+                    payload_bytes: tex.levels.iter().map(|l| l.len() as u64).sum(),
+                });
             }
-            OutputFormat::Png => {
-                for img in output::debug_images(&tex).map_err(|e| e.in_file(&a.name))? {
+        }
+        OutputFormat::Png => {
+            for (a, tex) in c.encoded.arrays.iter().zip(&texs) {
+                for img in output::debug_images(tex).map_err(|e| e.in_file(&a.name))? {
                     let l = img.level as usize;
                     put(
                         &mut dir,
@@ -454,7 +481,9 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                 }
             }
         }
-        a.levels = tex.levels;
+    }
+    for (a, tex) in c.encoded.arrays.iter_mut().zip(&mut texs) {
+        a.levels = std::mem::take(&mut tex.levels);
     }
     for t in &c.encoded.tables {
         put(

@@ -124,6 +124,53 @@ impl OutputDir {
     /// Stages `bytes` as OUTDIR/`name`. `name` is a plain file name (no directory part, no
     /// leading dot, not written before). Errors name the file.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        self.write_with(name, |w| {
+            w.write_all(bytes)
+                .map_err(|e| OutputErrorKind::io("cannot write the staged file", e))?;
+            Ok(bytes.len() as u64)
+        })
+        .map(|_| ())
+    }
+
+    /// Stages OUTDIR/`name` (as [`write`](Self::write)) with the bytes that `f` writes into it:
+    /// large files go to the file as they are made, with no copy in memory. `f` returns the
+    /// bytes it wrote, returned here.
+    pub fn write_with<F>(&mut self, name: &str, f: F) -> Result<u64, OutputError>
+    where
+        F: FnOnce(&mut dyn Write) -> Result<u64, OutputError>,
+    {
+        self.check_name(name, &[])?;
+        let n = self.stage(name, f)?;
+        self.files.push(name.to_string());
+        Ok(n)
+    }
+
+    /// Stages several files at once, written in parallel (each `f` on its own thread; the page
+    /// cache copy of a large file is worth a core), recorded in the order given. On an error
+    /// (the first in that order) nothing of the batch is recorded.
+    pub fn write_parallel<F>(&mut self, files: Vec<(String, F)>) -> Result<Vec<u64>, OutputError>
+    where
+        F: FnOnce(&mut dyn Write) -> Result<u64, OutputError> + Send,
+    {
+        use rayon::prelude::*;
+        let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        for (i, n) in names.iter().enumerate() {
+            self.check_name(n, &names[..i])?;
+        }
+        let this = &*self;
+        let names: Vec<String> = names.into_iter().map(String::from).collect();
+        // Collected in order, so the error reported does not depend on the thread timing.
+        let results: Vec<Result<u64, OutputError>> = files
+            .into_par_iter()
+            .map(|(name, f)| this.stage(&name, f))
+            .collect();
+        let sizes = results.into_iter().collect::<Result<Vec<u64>, _>>()?;
+        self.files.extend(names);
+        Ok(sizes)
+    }
+
+    /// Checks that `name` is a plain file name not written before (nor in `batch`).
+    fn check_name(&self, name: &str, batch: &[&str]) -> Result<(), OutputError> {
         let target = self.root.join(name);
         let invalid = |why: &str| {
             OutputError::from(OutputErrorKind::InvalidName(format!("{name:?} {why}")))
@@ -139,9 +186,18 @@ impl OutputDir {
             // Also keeps "." / ".." and the staging directory's own name out.
             return Err(invalid("starts with a dot"));
         }
-        if self.files.iter().any(|f| f == name) {
+        if self.files.iter().any(|f| f == name) || batch.contains(&name) {
             return Err(invalid("was already written"));
         }
+        Ok(())
+    }
+
+    /// Creates the staged file and lets `f` write it (then flushes it with `sync`).
+    fn stage<F>(&self, name: &str, f: F) -> Result<u64, OutputError>
+    where
+        F: FnOnce(&mut dyn Write) -> Result<u64, OutputError>,
+    {
+        let target = self.root.join(name);
         let staged = self.staging.join(name);
         let io = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(&target);
         let mut file = File::options()
@@ -149,14 +205,12 @@ impl OutputDir {
             .create_new(true)
             .open(&staged)
             .map_err(|e| io("cannot create the staged file", e))?;
-        file.write_all(bytes)
-            .map_err(|e| io("cannot write the staged file", e))?;
+        let n = f(&mut file).map_err(|e| e.in_file(&target))?;
         if self.sync {
             file.sync_all()
                 .map_err(|e| io("cannot flush the staged file", e))?;
         }
-        self.files.push(name.to_string());
-        Ok(())
+        Ok(n)
     }
 
     /// Renames every staged file into OUTDIR, in the order written, and removes the staging

@@ -230,93 +230,143 @@ pub struct Ktx2Options {
 /// zstd fails; the error names no file (the caller adds it with
 /// [`OutputError::in_file`]).
 pub fn write_ktx2(texture: &TextureArray, options: &Ktx2Options) -> Result<Vec<u8>, OutputError> {
-    texture.validate()?;
-    let format = texture.format;
-    let level_count = texture.levels.len();
-
-    // Level payloads (compressed or not), level 0 first.
-    let (scheme, payloads): (u32, Vec<std::borrow::Cow<'_, [u8]>>) = match options.supercompression
-    {
-        Supercompression::None => (
-            SCHEME_NONE,
-            texture.levels.iter().map(|l| l.as_slice().into()).collect(),
-        ),
-        Supercompression::Zstd { level } => {
-            if !(1..=22).contains(&level) {
-                return Err(OutputErrorKind::InvalidTexture(format!(
-                    "zstd level {level} is outside 1..=22"
-                ))
-                .into());
-            }
-            let mut out = Vec::with_capacity(level_count);
-            for data in &texture.levels {
-                // Single-threaded bulk compression: the frame depends only on the input, the
-                // level and the libzstd version pinned in Cargo.lock.
-                let frame = zstd::bulk::compress(data, level).map_err(OutputErrorKind::Zstd)?;
-                out.push(frame.into());
-            }
-            (SCHEME_ZSTD, out)
-        }
-    };
-
-    let dfd = basic_dfd(format, texture.alpha_premultiplied);
-    let writer = [WRITER.as_bytes(), b"\0"].concat();
-    let kvd = key_value_data(&[("KTXorientation", b"ru\0"), ("KTXwriter", &writer)]);
-
-    let dfd_offset = HEADER_BYTES + LEVEL_INDEX_ENTRY_BYTES * level_count;
-    let kvd_offset = dfd_offset + dfd.len();
-    let mut offset = (kvd_offset + kvd.len()) as u64;
-
-    // Level placement, smallest level first in the file.
-    let alignment = match scheme {
-        SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
-        _ => 1,
-    };
-    let mut placed = vec![(0u64, 0u64); level_count];
-    for l in (0..level_count).rev() {
-        offset = offset.next_multiple_of(alignment);
-        placed[l] = (offset, payloads[l].len() as u64);
-        offset += payloads[l].len() as u64;
-    }
-    let total = usize::try_from(offset).map_err(|_| {
-        OutputErrorKind::InvalidTexture(format!("a {offset}-byte file does not fit in memory"))
-    })?;
-
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(&IDENTIFIER);
-    for v in [
-        format.vk_format(),
-        format.component_bytes(), // typeSize
-        texture.width,
-        texture.height,
-        0, // pixelDepth: 2D
-        texture.layers,
-        1, // faceCount
-        level_count as u32,
-        scheme,
-        dfd_offset as u32,
-        dfd.len() as u32,
-        kvd_offset as u32,
-        kvd.len() as u32,
-    ] {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    out.extend_from_slice(&0u64.to_le_bytes()); // sgdByteOffset: no global data
-    out.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
-    for (l, &(off, len)) in placed.iter().enumerate() {
-        let uncompressed = texture.levels[l].len() as u64;
-        for v in [off, len, uncompressed] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    out.extend_from_slice(&dfd);
-    out.extend_from_slice(&kvd);
-    for l in (0..level_count).rev() {
-        out.resize(placed[l].0 as usize, 0); // mipPadding
-        out.extend_from_slice(&payloads[l]);
-    }
-    debug_assert_eq!(out.len(), total);
+    let file = Ktx2File::new(texture, options)?;
+    let mut out = Vec::with_capacity(file.total);
+    file.write_to(&mut out)
+        .map_err(|e| OutputErrorKind::io("cannot write the file", e))?;
+    debug_assert_eq!(out.len(), file.total);
     Ok(out)
+}
+
+/// Writes the same bytes as [`write_ktx2`] to `out`, straight from the texture's levels (no
+/// copy of the file in memory: the converter's arrays are as large as its output). Returns the
+/// file's length. Errors as [`write_ktx2`], and `out`'s as [`OutputErrorKind::Io`].
+pub fn write_ktx2_to(
+    texture: &TextureArray,
+    options: &Ktx2Options,
+    out: &mut impl std::io::Write,
+) -> Result<u64, OutputError> {
+    let file = Ktx2File::new(texture, options)?;
+    file.write_to(out)
+        .map_err(|e| OutputErrorKind::io("cannot write the file", e))?;
+    Ok(file.total as u64)
+}
+
+/// A KTX2 file laid out: everything before the level data, and the level payloads (borrowed
+/// when not supercompressed) with their offsets.
+struct Ktx2File<'a> {
+    head: Vec<u8>,
+    payloads: Vec<std::borrow::Cow<'a, [u8]>>,
+    /// (byteOffset, byteLength) per level, level 0 first.
+    placed: Vec<(u64, u64)>,
+    total: usize,
+}
+
+impl<'a> Ktx2File<'a> {
+    fn new(texture: &'a TextureArray, options: &Ktx2Options) -> Result<Self, OutputError> {
+        texture.validate()?;
+        let format = texture.format;
+        let level_count = texture.levels.len();
+
+        // Level payloads (compressed or not), level 0 first.
+        let (scheme, payloads): (u32, Vec<std::borrow::Cow<'a, [u8]>>) = match options
+            .supercompression
+        {
+            Supercompression::None => (
+                SCHEME_NONE,
+                texture.levels.iter().map(|l| l.as_slice().into()).collect(),
+            ),
+            Supercompression::Zstd { level } => {
+                if !(1..=22).contains(&level) {
+                    return Err(OutputErrorKind::InvalidTexture(format!(
+                        "zstd level {level} is outside 1..=22"
+                    ))
+                    .into());
+                }
+                let mut out = Vec::with_capacity(level_count);
+                for data in &texture.levels {
+                    // Single-threaded bulk compression: the frame depends only on the
+                    // input, the level and the libzstd version pinned in Cargo.lock.
+                    let frame = zstd::bulk::compress(data, level).map_err(OutputErrorKind::Zstd)?;
+                    out.push(frame.into());
+                }
+                (SCHEME_ZSTD, out)
+            }
+        };
+
+        let dfd = basic_dfd(format, texture.alpha_premultiplied);
+        let writer = [WRITER.as_bytes(), b"\0"].concat();
+        let kvd = key_value_data(&[("KTXorientation", b"ru\0"), ("KTXwriter", &writer)]);
+
+        let dfd_offset = HEADER_BYTES + LEVEL_INDEX_ENTRY_BYTES * level_count;
+        let kvd_offset = dfd_offset + dfd.len();
+        let mut offset = (kvd_offset + kvd.len()) as u64;
+
+        // Level placement, smallest level first in the file.
+        let alignment = match scheme {
+            SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
+            _ => 1,
+        };
+        let mut placed = vec![(0u64, 0u64); level_count];
+        for l in (0..level_count).rev() {
+            offset = offset.next_multiple_of(alignment);
+            placed[l] = (offset, payloads[l].len() as u64);
+            offset += payloads[l].len() as u64;
+        }
+        let total = usize::try_from(offset).map_err(|_| {
+            OutputErrorKind::InvalidTexture(format!("a {offset}-byte file does not fit in memory"))
+        })?;
+
+        let mut head = Vec::with_capacity(kvd_offset + kvd.len());
+        head.extend_from_slice(&IDENTIFIER);
+        for v in [
+            format.vk_format(),
+            format.component_bytes(), // typeSize
+            texture.width,
+            texture.height,
+            0, // pixelDepth: 2D
+            texture.layers,
+            1, // faceCount
+            level_count as u32,
+            scheme,
+            dfd_offset as u32,
+            dfd.len() as u32,
+            kvd_offset as u32,
+            kvd.len() as u32,
+        ] {
+            head.extend_from_slice(&v.to_le_bytes());
+        }
+        head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteOffset: no global data
+        head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
+        for (l, &(off, len)) in placed.iter().enumerate() {
+            let uncompressed = texture.levels[l].len() as u64;
+            for v in [off, len, uncompressed] {
+                head.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        head.extend_from_slice(&dfd);
+        head.extend_from_slice(&kvd);
+        Ok(Self {
+            head,
+            payloads,
+            placed,
+            total,
+        })
+    }
+
+    fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        out.write_all(&self.head)?;
+        let mut at = self.head.len() as u64;
+        for l in (0..self.payloads.len()).rev() {
+            // mipPadding: fewer than `alignment` (≤ 16) zero bytes.
+            let pad = (self.placed[l].0 - at) as usize;
+            out.write_all(&[0u8; 16][..pad])?;
+            out.write_all(&self.payloads[l])?;
+            at = self.placed[l].0 + self.placed[l].1;
+        }
+        debug_assert_eq!(at as usize, self.total);
+        Ok(())
+    }
 }
 
 fn lcm(a: u64, b: u64) -> u64 {

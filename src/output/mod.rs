@@ -23,7 +23,9 @@ use std::path::PathBuf;
 pub use dir::OutputDir;
 pub use glb::{faces_from_topology, write_glb, GlbFace, GlbOptions};
 pub use images::{debug_images, DebugImage};
-pub use ktx2::{write_ktx2, Ktx2Options, Supercompression, TexelFormat, TextureArray};
+pub use ktx2::{
+    write_ktx2, write_ktx2_to, Ktx2Options, Supercompression, TexelFormat, TextureArray,
+};
 
 /// The generator string written into every container that has a field for it (KTX2
 /// `KTXwriter`, glTF `asset.generator`).
