@@ -15,6 +15,8 @@ pub mod links;
 pub mod signal;
 pub mod tables;
 
+use std::collections::HashMap;
+
 use rayon::prelude::*;
 
 use crate::faceset::{Decoder, FaceSet};
@@ -23,7 +25,7 @@ use crate::ptex::format::Res;
 use crate::ptex::utils::f32_to_half;
 use crate::settings::{Runtime, Settings};
 use links::Links;
-use signal::{box_average, planned_cells, AxisMap, Extended, Px};
+use signal::{box_average, planned_cells, AxisMap, AxisWeights, Extended, Px};
 
 pub use tables::{Field, Table};
 
@@ -183,6 +185,21 @@ fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
     }
 }
 
+/// `(x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8` (the unorm store) in operations that vectorise
+/// (the saturating float cast does not); equal for every f32, NaN included (checked
+/// exhaustively). max/min give the clamp's values and take NaN to 0 as the cast did; then
+/// y ∈ [0.5, 255.5], y + 2^23 holds y rounded to nearest in its low mantissa bits, and one
+/// is taken off where that rounded up: the truncation.
+#[inline]
+#[allow(clippy::manual_clamp)] // clamp keeps NaN; max/min take it to 0, as the cast did
+fn unorm8(x: f32) -> u8 {
+    const MAGIC: f32 = 8_388_608.0; // 2^23
+    let y = x.max(0.0).min(1.0) * 255.0 + 0.5;
+    let s = y + MAGIC;
+    let n = s.to_bits() as i32 - MAGIC.to_bits() as i32;
+    (n - i32::from(s - MAGIC > y)) as u8
+}
+
 /// Reads one stored texel back as f32 (R8: in R, others 0, A 1).
 pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
     match fmt {
@@ -209,11 +226,12 @@ fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
     // The format test is hoisted out of the texel loop: this is the converter's hottest store.
     match fmt {
         TexelFormat::Rgba8Unorm => {
-            for (p, o) in src.iter().zip(out.chunks_exact_mut(4)) {
-                for c in 0..4 {
-                    o[c] = (p[c].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-                }
-                if alpha_one {
+            // Over the flat channels, so that it vectorises.
+            for (o, &x) in out.iter_mut().zip(src.as_flattened()) {
+                *o = unorm8(x);
+            }
+            if alpha_one {
+                for o in out.chunks_exact_mut(4) {
                     o[3] = 255;
                 }
             }
@@ -310,9 +328,55 @@ struct Ctx<'a> {
     links: Links,
     settings: &'a Settings,
     alpha_one: bool,
+    /// Mapped-level weights by (bordered, cells, level texels): the same for every face of a
+    /// class, so made once (they were a per-face, per-level cost).
+    weights: HashMap<(bool, usize, usize), AxisWeights>,
+}
+
+/// The mapped-level weight tables every class needs.
+fn class_weights(plan: &Plan, corner: bool, bordered: bool) -> HashMap<(bool, usize, usize), AxisWeights> {
+    let mut m = HashMap::new();
+    for c in &plan.classes {
+        for n in [c.res.u(), c.res.v()] {
+            let mut add = |b: bool, levels: u32| {
+                let (map, size) = if b {
+                    (AxisMap::bordered(n), n + 2)
+                } else {
+                    (AxisMap::corner(n), n + 1)
+                };
+                for l in 1..levels {
+                    let len = level_size(size, l);
+                    m.entry((b, n, len))
+                        .or_insert_with(|| AxisWeights::new(n, map, len));
+                }
+            };
+            if corner {
+                add(false, c.corner_levels);
+            }
+            if bordered {
+                add(true, c.bordered_levels);
+            }
+        }
+    }
+    m
 }
 
 impl Ctx<'_> {
+    /// The weights of one mapped level's axis (from the table, or made here).
+    fn axis_weights(&self, bordered: bool, n: usize, len: usize) -> std::borrow::Cow<'_, AxisWeights> {
+        match self.weights.get(&(bordered, n, len)) {
+            Some(w) => std::borrow::Cow::Borrowed(w),
+            None => {
+                let map = if bordered {
+                    AxisMap::bordered(n)
+                } else {
+                    AxisMap::corner(n)
+                };
+                std::borrow::Cow::Owned(AxisWeights::new(n, map, len))
+            }
+        }
+    }
+
     /// A face's corner cell (of its planned res) at corner c, from its source texels.
     fn corner_cell(&self, g: usize, c: usize) -> Option<Px> {
         let r = self.plan.faces[g].res;
@@ -347,7 +411,11 @@ impl Ctx<'_> {
                 store_all(fmt, &grid, self.alpha_one, t.corner[0]);
                 for (l, out) in t.corner.iter_mut().enumerate().skip(1) {
                     let (lw, lh) = (level_size(w + 1, l as u32), level_size(h + 1, l as u32));
-                    let lv = ext.mapped_level(AxisMap::corner(w), AxisMap::corner(h), lw, lh);
+                    let (wu, wv) = (
+                        self.axis_weights(false, w, lw),
+                        self.axis_weights(false, h, lh),
+                    );
+                    let lv = ext.mapped_level_with(&wu, &wv);
                     store_all(fmt, &lv, self.alpha_one, out);
                 }
             }
@@ -390,7 +458,11 @@ impl Ctx<'_> {
                 store_all(fmt, &img, self.alpha_one, t.bordered[0]);
                 for (l, out) in t.bordered.iter_mut().enumerate().skip(1) {
                     let (lw, lh) = (level_size(bw, l as u32), level_size(bh, l as u32));
-                    let lv = ext.mapped_level(AxisMap::bordered(w), AxisMap::bordered(h), lw, lh);
+                    let (wu, wv) = (
+                        self.axis_weights(true, w, lw),
+                        self.axis_weights(true, h, lh),
+                    );
+                    let lv = ext.mapped_level_with(&wu, &wv);
                     store_all(fmt, &lv, self.alpha_one, out);
                 }
             }
@@ -568,6 +640,7 @@ pub fn encode(
         links: Links::build(&set.faces),
         settings,
         alpha_one: !sep,
+        weights: class_weights(plan, want_corner, want_bordered),
     };
 
     let mut arrays = Vec::new();

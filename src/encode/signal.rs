@@ -14,6 +14,15 @@ pub type Px = [f32; 4];
 /// Ghost rings around the face (the 4-tap kernels reach two cells beyond an edge).
 pub const RING: usize = 2;
 
+/// d += s·w over flat channel slices: the inner loop of the separable passes, written so that
+/// it vectorises (the same float operations per element as [`add`]).
+#[inline]
+fn axpy(d: &mut [f32], s: &[f32], w: f32) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d += *s * w;
+    }
+}
+
 #[inline]
 fn add(a: &mut Px, b: Px, w: f32) {
     for c in 0..4 {
@@ -188,31 +197,32 @@ impl Extended {
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
         let (cw, ch) = (self.w + 1, self.h + 1);
         let rows = self.h + 2 * RING;
+        // Taps outermost, so that the inner loops run over contiguous slices (vectorised, no
+        // bounds checks); each output still sums its taps in order t = 0..4 from zero, the
+        // same float operations as one tap loop per output.
+        let taps: Vec<(usize, f32)> = w
+            .iter()
+            .enumerate()
+            .filter(|(_, &wt)| wt != 0.0)
+            .map(|(t, &wt)| (t, wt))
+            .collect();
         // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3.
         let mut hpass = vec![[0f32; 4]; cw * rows];
-        for jr in 0..rows {
-            let row = &self.data[jr * self.stride..(jr + 1) * self.stride];
-            for i in 0..cw {
-                let mut acc = [0f32; 4];
-                for (t, &wt) in w.iter().enumerate() {
-                    if wt != 0.0 {
-                        add(&mut acc, row[i + t], wt);
-                    }
-                }
-                hpass[jr * cw + i] = acc;
+        for (row, hrow) in self
+            .data
+            .chunks_exact(self.stride)
+            .zip(hpass.chunks_exact_mut(cw))
+        {
+            let hrow = hrow.as_flattened_mut();
+            for &(t, wt) in &taps {
+                axpy(hrow, row[t..t + cw].as_flattened(), wt);
             }
         }
         let mut out = vec![[0f32; 4]; cw * ch];
-        for j in 0..ch {
-            for (t, &wt) in w.iter().enumerate() {
-                if wt == 0.0 {
-                    continue;
-                }
+        for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
+            for &(t, wt) in &taps {
                 let src = &hpass[(j + t) * cw..(j + t + 1) * cw];
-                let dst = &mut out[j * cw..(j + 1) * cw];
-                for (d, s) in dst.iter_mut().zip(src) {
-                    add(d, *s, wt);
-                }
+                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
             }
         }
         out
@@ -223,33 +233,101 @@ impl Extended {
     /// uv = (s·nb − off)/ne; it holds the bilinear reconstruction of the cells box-filtered
     /// over the level texel's footprint (width nb/(levels·ne)), clipped to the face.
     pub fn mapped_level(&self, u_map: AxisMap, v_map: AxisMap, lw: usize, lh: usize) -> Vec<Px> {
-        let wu = axis_weights(self.w, u_map, lw);
-        let wv = axis_weights(self.h, v_map, lh);
-        // Along u for every row that v weights touch (cells −1 .. h).
+        let wu = AxisWeights::new(self.w, u_map, lw);
+        let wv = AxisWeights::new(self.h, v_map, lh);
+        self.mapped_level_with(&wu, &wv)
+    }
+
+    /// [`mapped_level`](Self::mapped_level) with the per-axis weights given (they depend only
+    /// on the face's resolution, the mapping and the level: the encoder computes them once per
+    /// class, not per face).
+    pub fn mapped_level_with(&self, wu: &AxisWeights, wv: &AxisWeights) -> Vec<Px> {
+        let (lw, lh) = (wu.len(), wv.len());
+        // Along u for every row that v weights touch (cells −1 .. h): ext rows 1 .. h + 3.
         let rows = self.h + 2;
         let mut hpass = vec![[0f32; 4]; lw * rows];
-        for (jr, hrow) in hpass.chunks_exact_mut(lw).enumerate() {
-            let j = jr as isize - 1;
-            for (x, (first, ws)) in wu.iter().enumerate() {
+        for (hrow, row) in hpass
+            .chunks_exact_mut(lw)
+            .zip(self.data.chunks_exact(self.stride).skip(RING - 1))
+        {
+            for (x, h) in hrow.iter_mut().enumerate() {
+                let (first, ws) = wu.get(x);
+                // Cell `first` is ext column first + RING (≥ 1: first ≥ −1).
+                let src = &row[(first + RING as isize) as usize..][..ws.len()];
                 let mut acc = [0f32; 4];
-                for (k, &wt) in ws.iter().enumerate() {
-                    add(&mut acc, self.at(first + k as isize, j), wt);
+                for (p, &wt) in src.iter().zip(ws) {
+                    add(&mut acc, *p, wt);
                 }
-                hrow[x] = acc;
+                *h = acc;
             }
         }
         let mut out = vec![[0f32; 4]; lw * lh];
-        for (y, (first, ws)) in wv.iter().enumerate() {
-            let dst = &mut out[y * lw..(y + 1) * lw];
+        for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
+            let (first, ws) = wv.get(y);
             for (k, &wt) in ws.iter().enumerate() {
                 let jr = (first + k as isize + 1) as usize;
                 let src = &hpass[jr * lw..(jr + 1) * lw];
-                for (d, s) in dst.iter_mut().zip(src) {
-                    add(d, *s, wt);
-                }
+                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
             }
         }
         out
+    }
+}
+
+/// Per level texel along one axis: the first cell index (cells −1 .. n) and the weights of
+/// cells first.., flat.
+#[derive(Debug, Clone)]
+pub struct AxisWeights {
+    /// (first cell, start in `w`, end in `w`) per level texel.
+    taps: Vec<(isize, usize, usize)>,
+    w: Vec<f32>,
+}
+
+impl AxisWeights {
+    /// The weights of `levels` level texels over n cells through mapping `m`.
+    pub fn new(n: usize, m: AxisMap, levels: usize) -> Self {
+        let mut taps = Vec::with_capacity(levels);
+        let mut w = Vec::new();
+        for j in 0..levels {
+            let c = ((j as f32 + 0.5) * m.nb / levels as f32 - m.off) / m.ne;
+            let half = 0.5 * m.nb / (levels as f32 * m.ne);
+            let (lo, hi) = ((c - half).max(0.0), (c + half).min(1.0));
+            // Cell coordinates: cell i's centre at x = i.
+            let (a, b) = (lo * n as f32 - 0.5, hi * n as f32 - 0.5);
+            let first = ((a.floor() as isize) - 1).max(-1);
+            let last = ((b.ceil() as isize) + 1).min(n as isize);
+            let start = w.len();
+            w.extend((first..=last).map(|i| {
+                let i = i as f32;
+                if b > a {
+                    (hat_cdf(b - i) - hat_cdf(a - i)) / (b - a)
+                } else {
+                    (1.0 - (a - i).abs()).max(0.0)
+                }
+            }));
+            let ws = &mut w[start..];
+            let s: f32 = ws.iter().sum();
+            if s > 0.0 {
+                ws.iter_mut().for_each(|x| *x /= s);
+            }
+            taps.push((first, start, w.len()));
+        }
+        Self { taps, w }
+    }
+
+    /// Level texels.
+    pub fn len(&self) -> usize {
+        self.taps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.taps.is_empty()
+    }
+
+    #[inline]
+    fn get(&self, j: usize) -> (isize, &[f32]) {
+        let (first, a, b) = self.taps[j];
+        (first, &self.w[a..b])
     }
 }
 
@@ -291,36 +369,6 @@ fn hat_cdf(x: f32) -> f32 {
     } else {
         1.0
     }
-}
-
-/// Per level texel: first cell index and the weights of cells first.. (cells −1 .. n).
-fn axis_weights(n: usize, m: AxisMap, levels: usize) -> Vec<(isize, Vec<f32>)> {
-    (0..levels)
-        .map(|j| {
-            let c = ((j as f32 + 0.5) * m.nb / levels as f32 - m.off) / m.ne;
-            let half = 0.5 * m.nb / (levels as f32 * m.ne);
-            let (lo, hi) = ((c - half).max(0.0), (c + half).min(1.0));
-            // Cell coordinates: cell i's centre at x = i.
-            let (a, b) = (lo * n as f32 - 0.5, hi * n as f32 - 0.5);
-            let first = ((a.floor() as isize) - 1).max(-1);
-            let last = ((b.ceil() as isize) + 1).min(n as isize);
-            let mut ws: Vec<f32> = (first..=last)
-                .map(|i| {
-                    let i = i as f32;
-                    if b > a {
-                        (hat_cdf(b - i) - hat_cdf(a - i)) / (b - a)
-                    } else {
-                        (1.0 - (a - i).abs()).max(0.0)
-                    }
-                })
-                .collect();
-            let s: f32 = ws.iter().sum();
-            if s > 0.0 {
-                ws.iter_mut().for_each(|x| *x /= s);
-            }
-            (first, ws)
-        })
-        .collect()
 }
 
 /// The area average beyond edge `e` of face `f` over the footprint [x0,x1]×[y0,y1] (in f's
