@@ -290,6 +290,20 @@ impl Decoder {
         out
     }
 
+    /// Appends the texels of `d` (whole native texels) to `out`, as [`rgba`](Self::rgba) each;
+    /// the format test is made once, not per texel.
+    pub fn extend_rgba(&self, d: &[u8], out: &mut Vec<[f32; 4]>) {
+        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
+            let l = &self.lut8;
+            out.extend(
+                d.chunks_exact(3)
+                    .map(|p| [l[p[0] as usize], l[p[1] as usize], l[p[2] as usize], 1.0]),
+            );
+        } else {
+            out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p)));
+        }
+    }
+
     pub fn pixel_size(&self) -> usize {
         self.nch * self.dt.size()
     }

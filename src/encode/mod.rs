@@ -334,7 +334,11 @@ struct Ctx<'a> {
 }
 
 /// The mapped-level weight tables every class needs.
-fn class_weights(plan: &Plan, corner: bool, bordered: bool) -> HashMap<(bool, usize, usize), AxisWeights> {
+fn class_weights(
+    plan: &Plan,
+    corner: bool,
+    bordered: bool,
+) -> HashMap<(bool, usize, usize), AxisWeights> {
     let mut m = HashMap::new();
     for c in &plan.classes {
         for n in [c.res.u(), c.res.v()] {
@@ -363,7 +367,12 @@ fn class_weights(plan: &Plan, corner: bool, bordered: bool) -> HashMap<(bool, us
 
 impl Ctx<'_> {
     /// The weights of one mapped level's axis (from the table, or made here).
-    fn axis_weights(&self, bordered: bool, n: usize, len: usize) -> std::borrow::Cow<'_, AxisWeights> {
+    fn axis_weights(
+        &self,
+        bordered: bool,
+        n: usize,
+        len: usize,
+    ) -> std::borrow::Cow<'_, AxisWeights> {
         match self.weights.get(&(bordered, n, len)) {
             Some(w) => std::borrow::Cow::Borrowed(w),
             None => {

@@ -80,7 +80,7 @@ pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
             let inv = 1.0 / (bx * by) as f32;
             let mut out = Vec::with_capacity(w * h);
             if bx == 1 && by == 1 {
-                out.extend(d.chunks_exact(ps).map(|p| dec.rgba(p)));
+                dec.extend_rgba(d, &mut out);
                 return out;
             }
             for j in 0..h {
