@@ -6,7 +6,7 @@
 
 use crate::faceset::FaceSet;
 use crate::ptex::format::{DataType, Res};
-use crate::settings::{FloatFormat, Settings};
+use crate::settings::{FloatFormat, Runtime, Settings};
 
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.
 pub const MAX_PLANNED_TEXELS: usize = 1 << 26;
@@ -18,6 +18,16 @@ pub enum PlanError {
         path: String,
         face: usize,
         res: String,
+        limit: usize,
+    },
+    /// The naive atlas's pages are square and at least as wide as the longest face side, so a
+    /// long strip (e.g. 2^15 × 1, valid Ptex) would need a page of 2^30 texels.
+    #[error("{path}: face {face}: {res} texels needs a naive atlas page of {side}x{side} texels, over the converter's limit of {limit} texels per page (use --max-res, or leave out the naive runtime)")]
+    NaivePage {
+        path: String,
+        face: usize,
+        res: String,
+        side: usize,
         limit: usize,
     },
     #[error("{0}")]
@@ -236,6 +246,23 @@ impl Plan {
                     res: r.to_string(),
                     limit: MAX_PLANNED_TEXELS,
                 });
+            }
+        }
+
+        if settings.wants(Runtime::Naive) {
+            // Bounds the page allocation of `encode::tables::pack_pages` (side ≥ the longest
+            // face side): square faces are already within MAX_PLANNED_TEXELS, strips are not.
+            for (face, r) in res.iter().enumerate() {
+                let side = r.u().max(r.v());
+                if side * side > MAX_PLANNED_TEXELS {
+                    return Err(PlanError::NaivePage {
+                        path: set.source.path().display().to_string(),
+                        face,
+                        res: r.to_string(),
+                        side,
+                        limit: MAX_PLANNED_TEXELS,
+                    });
+                }
             }
         }
 
