@@ -56,7 +56,7 @@ fn filter_matches_reference_samples() {
             "{name}: premultiply flag"
         );
         let ptx = path.with_file_name(reference["file"].as_str().unwrap());
-        let ours = run_filter_samples(&ptx, &path, &text, premult)
+        let ours = run_filter_samples(&ptx, path, &text, premult)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let rs = reference["samples"].as_array().unwrap();
         let os = ours["samples"].as_array().unwrap();

@@ -306,7 +306,8 @@ fn exr_files_round_trip_and_are_identical_at_one_and_two_threads() {
     // Zero interior error: every edge pixel's ratio is undefined and skipped.
     assert!(m.edge_pixels > 0 && m.face_normalised_seam_excess.is_none());
     let (hw, hh, _) = image_io::read_mask_png(&heat).unwrap();
-    assert_eq!((hw, hh), (48 + 16, 40));
+    // Image, colour bar, and a label column of 7 glyphs of 3+1 px (+1) at this height.
+    assert_eq!((hw, hh), (48 + 16 + 29, 40));
     let json = serde_json::to_string(&m).unwrap();
     assert!(json.contains("\"seam_excess\""));
     assert!(m.to_string().contains("p99.9"));

@@ -388,7 +388,14 @@ fn ramp(t: f64) -> [u8; 3] {
 pub fn heatmap(map: &ErrorMap, scale: f64) -> (Vec<u8>, usize) {
     let (w, h) = (map.width, map.height);
     let bar = 16;
-    let ww = w + bar;
+    // Tick labels need 5 rows each at 5 ticks; smaller images keep the bare bar.
+    let labels = h >= 5 * (GLYPH_H + 1);
+    let label_w = if labels {
+        1 + LABEL_CHARS * (GLYPH_W + 1)
+    } else {
+        0
+    };
+    let ww = w + bar + label_w;
     let mut rgb = vec![0u8; 3 * ww * h];
     for y in 0..h {
         for x in 0..w {
@@ -405,8 +412,8 @@ pub fn heatmap(map: &ErrorMap, scale: f64) -> (Vec<u8>, usize) {
             1.0
         };
         let tick = h > 4 && (0..=4).any(|k| y == (k * (h - 1)) / 4);
-        for x in w + 4..ww {
-            let c = if tick && x >= ww - 4 {
+        for x in w + 4..w + bar {
+            let c = if tick && x >= w + bar - 4 {
                 [255, 255, 255]
             } else {
                 ramp(t)
@@ -414,7 +421,71 @@ pub fn heatmap(map: &ErrorMap, scale: f64) -> (Vec<u8>, usize) {
             rgb[3 * (y * ww + x)..3 * (y * ww + x) + 3].copy_from_slice(&c);
         }
     }
+    if labels {
+        for k in 0..=4usize {
+            let y_tick = (k * (h - 1)) / 4;
+            let value = scale * (1.0 - k as f64 / 4.0);
+            // Centred on the tick, kept inside the image.
+            let top = y_tick.saturating_sub(GLYPH_H / 2).min(h - GLYPH_H);
+            draw_text(&mut rgb, ww, w + bar + 1, top, &tick_label(value));
+        }
+    }
     (rgb, ww)
+}
+
+const GLYPH_W: usize = 3;
+const GLYPH_H: usize = 5;
+const LABEL_CHARS: usize = 7;
+
+/// A tick value in at most `LABEL_CHARS` characters: fixed point where it fits, else `1e-6`.
+fn tick_label(v: f64) -> String {
+    let fixed = format!("{v:.4}");
+    let fixed = fixed.trim_end_matches('0').trim_end_matches('.');
+    let fixed = if fixed.is_empty() { "0" } else { fixed };
+    if fixed.len() <= LABEL_CHARS && (v == 0.0 || v >= 1e-3) {
+        fixed.to_string()
+    } else {
+        let e = format!("{v:.0e}");
+        e.chars().take(LABEL_CHARS).collect()
+    }
+}
+
+/// 3×5 bitmap glyphs (rows top to bottom, bit 2 = left column) for the tick labels.
+fn glyph(c: char) -> [u8; GLYPH_H] {
+    match c {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 7, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 1, 1],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        '.' => [0, 0, 0, 0, 2],
+        '-' => [0, 0, 7, 0, 0],
+        'e' => [0, 7, 7, 4, 7],
+        _ => [0; GLYPH_H],
+    }
+}
+
+fn draw_text(rgb: &mut [u8], stride: usize, x0: usize, y0: usize, text: &str) {
+    for (i, c) in text.chars().enumerate() {
+        for (row, bits) in glyph(c).iter().enumerate() {
+            for col in 0..GLYPH_W {
+                if bits & (4 >> col) != 0 {
+                    let (x, y) = (x0 + i * (GLYPH_W + 1) + col, y0 + row);
+                    if x < stride {
+                        let o = 3 * (y * stride + x);
+                        if let Some(px) = rgb.get_mut(o..o + 3) {
+                            px.copy_from_slice(&[255, 255, 255]);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// `ptexpack compare TEST.exr REFERENCE.exr [--edges MASK.png] [--heatmap OUT.png]`: the first
@@ -555,5 +626,20 @@ impl fmt::Display for CompareReport {
             write!(f, "\nheatmap: {} (colour bar 0..{s:.6})", p.display())?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod heatmap_tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_fit() {
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(0.059417), "0.0594");
+        assert_eq!(tick_label(0.25), "0.25");
+        assert_eq!(tick_label(12.5), "12.5");
+        assert_eq!(tick_label(2.4e-5), "2e-5");
+        assert!(tick_label(123456.0).len() <= super::LABEL_CHARS);
     }
 }
