@@ -6,15 +6,9 @@ use std::io::Cursor;
 use exr::prelude::f16;
 use ptexpack::output::{debug_images, TexelFormat, TextureArray};
 
-fn pattern(n: usize, seed: u32) -> Vec<u8> {
-    let mut x = seed.wrapping_mul(2654435761).wrapping_add(99);
-    (0..n)
-        .map(|_| {
-            x = x.wrapping_mul(1664525).wrapping_add(1013904223);
-            (x >> 24) as u8
-        })
-        .collect()
-}
+#[path = "support/pattern.rs"]
+mod pattern;
+use pattern::pattern;
 
 fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u32) -> TextureArray {
     let mut t = TextureArray {

@@ -5,16 +5,9 @@ use ptexpack::output::{
     write_ktx2, Ktx2Options, OutputErrorKind, Supercompression, TexelFormat, TextureArray,
 };
 
-/// Deterministic bytes that differ from texel to texel, level to level and layer to layer.
-fn pattern(n: usize, seed: u32) -> Vec<u8> {
-    let mut x = seed.wrapping_mul(2654435761).wrapping_add(12345);
-    (0..n)
-        .map(|_| {
-            x = x.wrapping_mul(1664525).wrapping_add(1013904223);
-            (x >> 24) as u8
-        })
-        .collect()
-}
+#[path = "support/pattern.rs"]
+mod pattern;
+use pattern::pattern;
 
 fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u32) -> TextureArray {
     let mut t = TextureArray {
