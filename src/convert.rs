@@ -217,7 +217,11 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
             cov += total;
             continue;
         }
-        let l0 = a.levels.first().map_or(0, |l| l.len() as u64);
+        let l0 = if a.levels.is_empty() {
+            0
+        } else {
+            a.level_len(0) as u64
+        };
         mips += total - l0;
         // The faces' own texels at level 0; the rest of level 0 is border or padding.
         let own: u64 = match a.class {
@@ -380,6 +384,88 @@ fn manifest(
     })
 }
 
+/// A KTX2 file being written from the encoder's batches.
+struct Staged {
+    file: std::fs::File,
+    target: PathBuf,
+    level_offsets: Vec<u64>,
+    total: u64,
+}
+
+/// Puts the streamed arrays' levels at their places in their staged KTX2 files.
+struct KtxSink<'d> {
+    dir: &'d mut OutputDir,
+    premultiplied: bool,
+    /// Per array: its file when streamed.
+    files: Vec<Option<Staged>>,
+}
+
+impl encode::LevelSink for KtxSink<'_> {
+    fn open(&mut self, arrays: &[TextureArray]) -> Result<(), OutputError> {
+        use std::os::unix::fs::FileExt;
+        for a in arrays {
+            if !a.streamed {
+                self.files.push(None);
+                continue;
+            }
+            let shape = output::TextureArray {
+                format: output_format(a.format),
+                width: a.width,
+                height: a.height,
+                layers: a.layers,
+                alpha_premultiplied: self.premultiplied
+                    && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
+                levels: vec![Vec::new(); a.levels.len()],
+            };
+            let name = format!("{}.ktx2", a.name);
+            let layout = output::ktx2_layout(&shape).map_err(|e| e.in_file(&name))?;
+            let (file, target) = self.dir.create(&name)?;
+            let io = |e| {
+                OutputError::from(output::OutputErrorKind::io(
+                    "cannot write the staged file",
+                    e,
+                ))
+                .in_file(&target)
+            };
+            file.write_all_at(&layout.head, 0).map_err(io)?;
+            // The padding between the levels reads as zeros.
+            file.set_len(layout.total).map_err(io)?;
+            self.files.push(Some(Staged {
+                file,
+                target,
+                level_offsets: layout.level_offsets,
+                total: layout.total,
+            }));
+        }
+        Ok(())
+    }
+
+    fn put(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) -> Result<(), OutputError> {
+        use std::os::unix::fs::FileExt;
+        let Some(Some(s)) = self.files.get(array) else {
+            return Err(output::OutputErrorKind::InvalidTexture(format!(
+                "array {array} is not streamed"
+            ))
+            .into());
+        };
+        s.file
+            .write_all_at(bytes, s.level_offsets[level] + offset)
+            .map_err(|e| {
+                OutputError::from(output::OutputErrorKind::io(
+                    "cannot write the staged file",
+                    e,
+                ))
+                .in_file(&s.target)
+            })
+    }
+}
+
 /// Converts and writes `settings.out_dir`: every file or none (an existing directory keeps its
 /// other files).
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
@@ -396,10 +482,32 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
             Ok(v)
         },
-        || prepare(settings),
+        || -> Result<(Converted, Option<OutputDir>, Vec<Option<Staged>>), ConvertError> {
+            if settings.format != OutputFormat::Ktx2 || settings.zstd.is_some() {
+                return Ok((prepare(settings)?, None, Vec::new()));
+            }
+            // KTX2 without supercompression: the level offsets are known from the shapes, so
+            // the class arrays go to their files as they encode (no arrays in memory).
+            let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
+            let plan = Plan::new(&set, settings)?;
+            let mut dir = OutputDir::begin(&settings.out_dir)?;
+            let mut sink = KtxSink {
+                dir: &mut dir,
+                premultiplied: set.format.alpha.is_some(),
+                files: Vec::new(),
+            };
+            let pb = progress_bar(settings, &plan);
+            let encoded = encode::encode_streamed(&set, &plan, settings, &|| pb.inc(1), &mut sink)?;
+            pb.finish_and_clear();
+            let staged = std::mem::take(&mut sink.files);
+            Ok((Converted { set, plan, encoded }, Some(dir), staged))
+        },
     );
-    let (hashes, mut c) = (hashes?, c?);
-    let mut dir = OutputDir::begin(&settings.out_dir)?;
+    let (hashes, (mut c, dir, streamed)) = (hashes?, c?);
+    let mut dir = match dir {
+        Some(d) => d,
+        None => OutputDir::begin(&settings.out_dir)?,
+    };
     let mut files: Vec<FileEntry> = Vec::new();
     fn put(
         dir: &mut OutputDir,
@@ -417,6 +525,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         Ok(())
     }
     let premult = c.set.format.alpha.is_some();
+    let payloads: Vec<u64> = c.encoded.arrays.iter().map(|a| a.payload_bytes()).collect();
     // The levels move to the writer's type and back: no copy of the texels.
     let mut texs: Vec<output::TextureArray> = c
         .encoded
@@ -441,12 +550,13 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                 },
             };
             // Each file streams from its levels (no second copy of the output in memory),
-            // the files in parallel.
+            // the files in parallel; the streamed arrays are written already.
             let jobs: Vec<(String, _)> = c
                 .encoded
                 .arrays
                 .iter()
                 .zip(&texs)
+                .filter(|(a, _)| !a.streamed)
                 .map(|(a, tex)| {
                     let name = format!("{}.ktx2", a.name);
                     let opts = &opts;
@@ -457,13 +567,25 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                     (name, job)
                 })
                 .collect();
-            let names: Vec<String> = jobs.iter().map(|(n, _)| n.clone()).collect();
-            let sizes = dir.write_parallel(jobs)?;
-            for ((name, size), tex) in names.into_iter().zip(sizes).zip(&texs) {
+            let mut sizes = dir.write_parallel(jobs)?.into_iter();
+            let mut staged = streamed.into_iter();
+            for (a, &payload) in c.encoded.arrays.iter().zip(&payloads) {
+                let size = if a.streamed {
+                    match staged.next().flatten() {
+                        Some(s) => {
+                            dir.finish(s.file, &s.target)?;
+                            s.total
+                        }
+                        None => 0,
+                    }
+                } else {
+                    staged.next();
+                    sizes.next().unwrap_or(0)
+                };
                 files.push(FileEntry {
-                    file: name,
+                    file: format!("{}.ktx2", a.name),
                     file_bytes: size,
-                    payload_bytes: tex.levels.iter().map(|l| l.len() as u64).sum(),
+                    payload_bytes: payload,
                 });
             }
         }

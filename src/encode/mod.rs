@@ -71,7 +71,10 @@ pub struct TextureArray {
     pub height: u32,
     pub layers: u32,
     /// Level l: every layer's level-l image, layer after layer, v-major rows (row 0 = v 0).
+    /// Empty (one empty vector per level) when [`streamed`](Self::streamed).
     pub levels: Vec<Vec<u8>>,
+    /// The levels went to a [`LevelSink`] ([`encode_streamed`]) and are not held here.
+    pub streamed: bool,
 }
 
 impl TextureArray {
@@ -81,8 +84,15 @@ impl TextureArray {
             level_size(self.height as usize, l as u32),
         )
     }
+    /// Bytes of level `l` (all layers), held or streamed.
+    pub fn level_len(&self, l: usize) -> usize {
+        let (w, h) = self.level_dims(l);
+        w * h * self.layers as usize * self.format.bytes()
+    }
     pub fn payload_bytes(&self) -> u64 {
-        self.levels.iter().map(|l| l.len() as u64).sum()
+        (0..self.levels.len())
+            .map(|l| self.level_len(l) as u64)
+            .sum()
     }
     /// Texel (x, y) of `layer` at level `l` as f32 (channels of the format).
     pub fn texel(&self, l: usize, layer: usize, x: usize, y: usize) -> Px {
@@ -114,6 +124,76 @@ impl TextureArray {
             height: h as u32,
             layers: layers as u32,
             levels,
+            streamed: false,
+        }
+    }
+
+    /// The same array without its level data: streamed to a [`LevelSink`].
+    #[allow(clippy::too_many_arguments)]
+    fn new_streamed(
+        name: String,
+        kind: ArrayKind,
+        class: Option<u32>,
+        format: TexelFormat,
+        w: usize,
+        h: usize,
+        layers: usize,
+        levels: u32,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            class,
+            format,
+            width: w as u32,
+            height: h as u32,
+            layers: layers as u32,
+            levels: vec![Vec::new(); levels as usize],
+            streamed: true,
+        }
+    }
+}
+
+/// Where [`encode_streamed`] puts the level data of the corner-sampled, cell-centred and
+/// bordered arrays: `put(array, level, offset, bytes)` places `bytes` at byte `offset` of level
+/// `level` of the array at index `array` of [`Encoded::arrays`]. Each byte of every streamed
+/// level is put exactly once, in no particular order, from several threads.
+pub trait LevelSink: Sync {
+    /// Called once, before any `put`, with every array (those streamed without level data).
+    fn open(&mut self, arrays: &[TextureArray]) -> Result<(), crate::output::OutputError>;
+    fn put(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) -> Result<(), crate::output::OutputError>;
+}
+
+/// The first sink error in (array, level, offset) order, so that the error reported does not
+/// depend on the thread timing.
+#[derive(Default)]
+struct FirstError(std::sync::Mutex<Option<((usize, usize, u64), crate::output::OutputError)>>);
+
+impl FirstError {
+    fn failed(&self) -> bool {
+        self.0.lock().map_or(true, |e| e.is_some())
+    }
+    fn put(&self, sink: &dyn LevelSink, array: usize, level: usize, offset: u64, bytes: &[u8]) {
+        if let Err(e) = sink.put(array, level, offset, bytes) {
+            if let Ok(mut first) = self.0.lock() {
+                let key = (array, level, offset);
+                if first.as_ref().is_none_or(|(k, _)| key < *k) {
+                    *first = Some((key, e));
+                }
+            }
+        }
+    }
+    fn into_result(self) -> Result<(), crate::output::OutputError> {
+        match self.0.into_inner() {
+            Ok(Some((_, e))) => Err(e),
+            Ok(None) => Ok(()),
+            Err(p) => p.into_inner().take().map_or(Ok(()), |(_, e)| Err(e)),
         }
     }
 }
@@ -599,6 +679,164 @@ impl Ctx<'_> {
     }
 }
 
+impl Ctx<'_> {
+    /// Stores face f's agreed edge samples (pass 2) into its corner-sampled level 0 `buf`.
+    fn store_agreed(
+        &self,
+        f: usize,
+        boundaries: &[Option<Boundary>],
+        vals: &[Option<Px>],
+        buf: &mut [u8],
+    ) {
+        let Some(edges) = self.agreed_edges(f, boundaries, vals) else {
+            return;
+        };
+        let fmt = self.plan.format;
+        let res = self.plan.faces[f].res;
+        let b = fmt.bytes();
+        for (e, samples) in edges.iter().enumerate() {
+            for (i, p) in samples.iter().enumerate() {
+                let o = edge_sample_index(res, e, i) * b;
+                store(fmt, *p, self.alpha_one, &mut buf[o..o + b]);
+            }
+        }
+    }
+}
+
+/// One streamed level of one class array: (array index, level, kind, bytes per slice).
+type Part = (usize, usize, ArrayKind, usize);
+
+/// Pass 1 with the levels streamed to `sink`: per class, batches of slices are encoded into
+/// reused buffers, each batch written while the next one encodes. The corner-sampled level 0
+/// stays in memory (pass 2 changes its edges). Returns the boundaries as the in-memory pass.
+fn stream_pass1(
+    ctx: &Ctx<'_>,
+    arrays: &mut [TextureArray],
+    sink: &dyn LevelSink,
+    errors: &FirstError,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Option<Boundary>> {
+    /// Bytes of one batch's buffers.
+    const BATCH_BYTES: usize = 16 << 20;
+    let plan = ctx.plan;
+    let mut boundaries: Vec<Option<Boundary>> = (0..plan.faces.len()).map(|_| None).collect();
+    for (ci, class) in plan.classes.iter().enumerate() {
+        let n = class.faces.len();
+        let find = |k: ArrayKind| {
+            arrays
+                .iter()
+                .position(|a| a.kind == k && a.class == Some(ci as u32) && a.streamed)
+        };
+        let (ic, il, ib) = (
+            find(ArrayKind::Corner),
+            find(ArrayKind::Cell),
+            find(ArrayKind::Bordered),
+        );
+        let mut parts: Vec<Part> = Vec::new();
+        for i in [ic, il, ib].into_iter().flatten() {
+            let a = &arrays[i];
+            let first = usize::from(a.kind == ArrayKind::Corner);
+            for l in first..a.levels.len() {
+                parts.push((i, l, a.kind, a.level_len(l) / n));
+            }
+        }
+        if n == 0 || (parts.is_empty() && ic.is_none()) {
+            continue;
+        }
+        let per_slice: usize = parts.iter().map(|p| p.3).sum();
+        let batch = (BATCH_BYTES / per_slice.max(1)).clamp(1, n);
+        let mut bufs: [Vec<Vec<u8>>; 2] =
+            [0, 1].map(|_| parts.iter().map(|p| vec![0u8; p.3 * batch]).collect());
+        let mut l0 = ic.map_or(Vec::new(), |i| std::mem::take(&mut arrays[i].levels[0]));
+        let l0_slice = ic.map_or(0, |i| arrays[i].level_len(0) / n);
+        let write = |buf: &[Vec<u8>], s0: usize, m: usize| {
+            for (k, &(i, l, _, lb)) in parts.iter().enumerate() {
+                errors.put(sink, i, l, (s0 * lb) as u64, &buf[k][..m * lb]);
+            }
+        };
+        // The batch in bufs[1], written while bufs[0] encodes.
+        let mut pending: Option<(usize, usize)> = None;
+        for s0 in (0..n).step_by(batch) {
+            let s1 = (s0 + batch).min(n);
+            let [cur, prev] = &mut bufs;
+            let l0_part = &mut l0[s0 * l0_slice..s1 * l0_slice];
+            let (_, done) = rayon::join(
+                || {
+                    if let Some((p0, pm)) = pending {
+                        write(prev, p0, pm);
+                    }
+                },
+                || {
+                    encode_batch(
+                        ctx,
+                        &class.faces[s0..s1],
+                        cur,
+                        &parts,
+                        l0_part,
+                        l0_slice,
+                        progress,
+                    )
+                },
+            );
+            for (f, b) in done {
+                boundaries[f] = b;
+            }
+            pending = Some((s0, s1 - s0));
+            bufs.swap(0, 1);
+            if errors.failed() {
+                break;
+            }
+        }
+        if let Some((p0, pm)) = pending {
+            write(&bufs[1], p0, pm);
+        }
+        if let Some(i) = ic {
+            arrays[i].levels[0] = l0;
+        }
+    }
+    boundaries
+}
+
+/// Encodes the faces of one batch of slices into `bufs` (one per part, slice after slice) and
+/// their corner-sampled level 0 into `l0` (`l0_slice` bytes per slice, none without a corner
+/// array).
+fn encode_batch(
+    ctx: &Ctx<'_>,
+    faces: &[u32],
+    bufs: &mut [Vec<u8>],
+    parts: &[Part],
+    l0: &mut [u8],
+    l0_slice: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<(usize, Option<Boundary>)> {
+    let m = faces.len();
+    let mut per: Vec<Targets<'_>> = (0..m).map(|_| Targets::default()).collect();
+    if l0_slice > 0 {
+        for (t, chunk) in per.iter_mut().zip(l0.chunks_exact_mut(l0_slice)) {
+            t.corner.push(chunk);
+        }
+    }
+    // Parts are in level order per array, after the corner level 0: the targets' order.
+    for (buf, &(_, _, kind, lb)) in bufs.iter_mut().zip(parts) {
+        for (t, chunk) in per.iter_mut().zip(buf[..m * lb].chunks_exact_mut(lb)) {
+            match kind {
+                ArrayKind::Corner => t.corner.push(chunk),
+                ArrayKind::Cell => t.cell.push(chunk),
+                _ => t.bordered.push(chunk),
+            }
+        }
+    }
+    per.into_par_iter()
+        .zip(faces)
+        .map(|(mut t, &f)| {
+            let f = f as usize;
+            let b = ctx.encode_face(f, &mut t);
+            progress();
+            (f, b)
+        })
+        .collect()
+}
+
 fn mean(v: &[Px]) -> Option<Px> {
     if v.is_empty() {
         return None;
@@ -631,6 +869,36 @@ pub fn encode(
     settings: &Settings,
     progress: &(dyn Fn() + Sync),
 ) -> Encoded {
+    match encode_impl(set, plan, settings, progress, None) {
+        Ok(e) => e,
+        // Without a sink nothing can fail.
+        Err(_) => unreachable!("in-memory encoding does not fail"),
+    }
+}
+
+/// As [`encode`], but the corner-sampled, cell-centred and bordered arrays are not kept: their
+/// levels go to `sink` as they are made, once [`LevelSink::open`] has seen the arrays' shapes
+/// (those [`TextureArray::streamed`] without level data). Memory holds a few
+/// batches of faces and the corner-sampled level 0 (until pass 2 is done), not the arrays.
+/// The bytes put are exactly those [`encode`] holds. Errors: `open`'s or the sink's first.
+pub fn encode_streamed(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+    sink: &mut dyn LevelSink,
+) -> Result<Encoded, crate::output::OutputError> {
+    encode_impl(set, plan, settings, progress, Some(sink))
+}
+
+fn encode_impl(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+    mut sink: Option<&mut dyn LevelSink>,
+) -> Result<Encoded, crate::output::OutputError> {
+    let stream = sink.is_some();
     let rts = settings.runtime_set();
     let want_corner = rts.contains(&Runtime::Discard);
     let want_cell = rts.iter().any(|r| {
@@ -652,13 +920,21 @@ pub fn encode(
         weights: class_weights(plan, want_corner, want_bordered),
     };
 
+    // Streamed: the class arrays without their level data.
+    type Make =
+        fn(String, ArrayKind, Option<u32>, TexelFormat, usize, usize, usize, u32) -> TextureArray;
+    let make: Make = if stream {
+        TextureArray::new_streamed
+    } else {
+        TextureArray::new
+    };
     let mut arrays = Vec::new();
     for (ci, c) in plan.classes.iter().enumerate() {
         let (w, h, n) = (c.res.u(), c.res.v(), c.faces.len());
         let name = |k: ArrayKind, w: usize, h: usize| format!("{}_c{ci}_{w}x{h}", k.name());
         let ci = Some(ci as u32);
         if want_corner {
-            arrays.push(TextureArray::new(
+            arrays.push(make(
                 name(ArrayKind::Corner, w + 1, h + 1),
                 ArrayKind::Corner,
                 ci,
@@ -684,7 +960,7 @@ pub fn encode(
             }
         }
         if want_cell {
-            arrays.push(TextureArray::new(
+            arrays.push(make(
                 name(ArrayKind::Cell, w, h),
                 ArrayKind::Cell,
                 ci,
@@ -710,7 +986,7 @@ pub fn encode(
             }
         }
         if want_bordered {
-            arrays.push(TextureArray::new(
+            arrays.push(make(
                 name(ArrayKind::Bordered, w + 2, h + 2),
                 ArrayKind::Bordered,
                 ci,
@@ -723,64 +999,104 @@ pub fn encode(
         }
     }
 
+    if let Some(s) = sink.as_mut() {
+        s.open(&arrays)?;
+    }
+    let sink: Option<&dyn LevelSink> = sink.map(|s| &*s);
+    if sink.is_some() {
+        // Pass 2 needs the corner-sampled level 0 whole.
+        for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
+            a.levels[0] = vec![0u8; a.level_len(0)];
+        }
+    }
+
     // Pass 1: every face into its slices; the corner-sampled edges are kept for pass 2.
     let nf = set.faces.len();
-    let boundaries: Vec<Option<Boundary>> = {
-        let mut corner: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-        let mut cell: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-        let mut bordered: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-        for a in arrays.iter_mut() {
-            let dst = match a.kind {
-                ArrayKind::Corner => &mut corner,
-                ArrayKind::Cell => &mut cell,
-                ArrayKind::Bordered => &mut bordered,
-                _ => continue,
-            };
-            split_targets(a, plan, dst);
-        }
-        corner
-            .into_par_iter()
-            .zip(cell)
-            .zip(bordered)
-            .enumerate()
-            .map(|(f, ((corner, cell), bordered))| {
-                let mut t = Targets {
-                    corner,
-                    cell,
-                    bordered,
+    let errors = FirstError::default();
+    let boundaries: Vec<Option<Boundary>> = match &sink {
+        Some(sink) => stream_pass1(&ctx, &mut arrays, *sink, &errors, progress),
+        None => {
+            let mut corner: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+            let mut cell: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+            let mut bordered: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+            for a in arrays.iter_mut() {
+                let dst = match a.kind {
+                    ArrayKind::Corner => &mut corner,
+                    ArrayKind::Cell => &mut cell,
+                    ArrayKind::Bordered => &mut bordered,
+                    _ => continue,
                 };
-                let b = ctx.encode_face(f, &mut t);
-                progress();
-                b
-            })
-            .collect()
+                split_targets(a, plan, dst);
+            }
+            corner
+                .into_par_iter()
+                .zip(cell)
+                .zip(bordered)
+                .enumerate()
+                .map(|(f, ((corner, cell), bordered))| {
+                    let mut t = Targets {
+                        corner,
+                        cell,
+                        bordered,
+                    };
+                    let b = ctx.encode_face(f, &mut t);
+                    progress();
+                    b
+                })
+                .collect()
+        }
     };
+    if errors.failed() {
+        return Err(errors.into_result().err().unwrap_or_else(|| {
+            crate::output::OutputErrorKind::InvalidTexture("lost write error".into()).into()
+        }));
+    }
 
     // Pass 2: the agreed boundary samples of the corner-sampled level 0.
     if want_corner {
         let vals = ctx.group_values(&boundaries);
-        let mut level0: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-        for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
-            let class = &plan.classes[a.class.unwrap_or(0) as usize];
-            let lb = a.width as usize * a.height as usize * fmt.bytes();
-            for (slice, chunk) in a.levels[0].chunks_exact_mut(lb).enumerate() {
-                level0[class.faces[slice] as usize].push(chunk);
+        match &sink {
+            Some(sink) => {
+                for (i, a) in arrays.iter_mut().enumerate() {
+                    if a.kind != ArrayKind::Corner {
+                        continue;
+                    }
+                    let class = &plan.classes[a.class.unwrap_or(0) as usize];
+                    let lb = a.level_len(0) / a.layers as usize;
+                    let mut l0 = std::mem::take(&mut a.levels[0]);
+                    // Agreed, then written, a few MB at a time.
+                    let per_chunk = ((4 << 20) / lb).max(1);
+                    l0.par_chunks_mut(per_chunk * lb)
+                        .enumerate()
+                        .for_each(|(k, chunk)| {
+                            if errors.failed() {
+                                return;
+                            }
+                            for (j, buf) in chunk.chunks_exact_mut(lb).enumerate() {
+                                let f = class.faces[k * per_chunk + j] as usize;
+                                ctx.store_agreed(f, &boundaries, &vals, buf);
+                            }
+                            errors.put(*sink, i, 0, (k * per_chunk * lb) as u64, chunk);
+                        });
+                }
+                errors.into_result()?;
+            }
+            None => {
+                let mut level0: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
+                for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
+                    let class = &plan.classes[a.class.unwrap_or(0) as usize];
+                    let lb = a.width as usize * a.height as usize * fmt.bytes();
+                    for (slice, chunk) in a.levels[0].chunks_exact_mut(lb).enumerate() {
+                        level0[class.faces[slice] as usize].push(chunk);
+                    }
+                }
+                level0.into_par_iter().enumerate().for_each(|(f, mut out)| {
+                    if let Some(buf) = out.first_mut() {
+                        ctx.store_agreed(f, &boundaries, &vals, buf);
+                    }
+                });
             }
         }
-        level0.into_par_iter().enumerate().for_each(|(f, mut out)| {
-            let Some(edges) = ctx.agreed_edges(f, &boundaries, &vals) else {
-                return;
-            };
-            let Some(buf) = out.first_mut() else { return };
-            let res = plan.faces[f].res;
-            let b = fmt.bytes();
-            for (e, samples) in edges.iter().enumerate() {
-                for (i, p) in samples.iter().enumerate() {
-                    let o = edge_sample_index(res, e, i) * b;
-                    store(fmt, *p, ctx.alpha_one, &mut buf[o..o + b]);
-                }
-            }
-        });
     }
 
     // Naive pages.
@@ -882,10 +1198,10 @@ pub fn encode(
             }
         })
         .collect();
-    Encoded {
+    Ok(Encoded {
         arrays,
         tables: tabs,
         runtimes,
         page_size,
-    }
+    })
 }

@@ -169,6 +169,35 @@ impl OutputDir {
         Ok(sizes)
     }
 
+    /// Stages OUTDIR/`name` (as [`write`](Self::write)) as an empty file that the caller fills,
+    /// e.g. with positioned writes from several threads, then hands to
+    /// [`finish`](Self::finish). Returns the file and the final path (for errors).
+    pub fn create(&mut self, name: &str) -> Result<(File, PathBuf), OutputError> {
+        self.check_name(name, &[])?;
+        let target = self.root.join(name);
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(self.staging.join(name))
+            .map_err(|e| {
+                OutputError::from(OutputErrorKind::io("cannot create the staged file", e))
+                    .in_file(&target)
+            })?;
+        self.files.push(name.to_string());
+        Ok((file, target))
+    }
+
+    /// Ends a file from [`create`](Self::create): flushes it to disk with `sync`.
+    pub fn finish(&self, file: File, target: &Path) -> Result<(), OutputError> {
+        if self.sync {
+            file.sync_all().map_err(|e| {
+                OutputError::from(OutputErrorKind::io("cannot flush the staged file", e))
+                    .in_file(target)
+            })?;
+        }
+        Ok(())
+    }
+
     /// Checks that `name` is a plain file name not written before (nor in `batch`).
     fn check_name(&self, name: &str, batch: &[&str]) -> Result<(), OutputError> {
         let target = self.root.join(name);

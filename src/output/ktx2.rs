@@ -203,6 +203,19 @@ impl TextureArray {
     }
 }
 
+impl TextureArray {
+    fn clone_shape(&self) -> Self {
+        Self {
+            format: self.format,
+            width: self.width,
+            height: self.height,
+            layers: self.layers,
+            alpha_premultiplied: self.alpha_premultiplied,
+            levels: Vec::new(),
+        }
+    }
+}
+
 fn mip_extent(size: u32, level: u32) -> u32 {
     size.checked_shr(level).unwrap_or(0).max(1)
 }
@@ -294,58 +307,21 @@ impl<'a> Ktx2File<'a> {
             }
         };
 
-        let dfd = basic_dfd(format, texture.alpha_premultiplied);
-        let writer = [WRITER.as_bytes(), b"\0"].concat();
-        let kvd = key_value_data(&[("KTXorientation", b"ru\0"), ("KTXwriter", &writer)]);
-
-        let dfd_offset = HEADER_BYTES + LEVEL_INDEX_ENTRY_BYTES * level_count;
-        let kvd_offset = dfd_offset + dfd.len();
-        let mut offset = (kvd_offset + kvd.len()) as u64;
-
-        // Level placement, smallest level first in the file.
-        let alignment = match scheme {
-            SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
-            _ => 1,
-        };
-        let mut placed = vec![(0u64, 0u64); level_count];
-        for l in (0..level_count).rev() {
-            offset = offset.next_multiple_of(alignment);
-            placed[l] = (offset, payloads[l].len() as u64);
-            offset += payloads[l].len() as u64;
-        }
-        let total = usize::try_from(offset).map_err(|_| {
-            OutputErrorKind::InvalidTexture(format!("a {offset}-byte file does not fit in memory"))
-        })?;
-
-        let mut head = Vec::with_capacity(kvd_offset + kvd.len());
-        head.extend_from_slice(&IDENTIFIER);
-        for v in [
-            format.vk_format(),
-            format.component_bytes(), // typeSize
+        let lens: Vec<u64> = payloads.iter().map(|p| p.len() as u64).collect();
+        let uncompressed: Vec<u64> = texture.levels.iter().map(|l| l.len() as u64).collect();
+        let (head, placed, total) = lay_out(
+            format,
             texture.width,
             texture.height,
-            0, // pixelDepth: 2D
             texture.layers,
-            1, // faceCount
-            level_count as u32,
+            texture.alpha_premultiplied,
             scheme,
-            dfd_offset as u32,
-            dfd.len() as u32,
-            kvd_offset as u32,
-            kvd.len() as u32,
-        ] {
-            head.extend_from_slice(&v.to_le_bytes());
-        }
-        head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteOffset: no global data
-        head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
-        for (l, &(off, len)) in placed.iter().enumerate() {
-            let uncompressed = texture.levels[l].len() as u64;
-            for v in [off, len, uncompressed] {
-                head.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        head.extend_from_slice(&dfd);
-        head.extend_from_slice(&kvd);
+            &lens,
+            &uncompressed,
+        )?;
+        let total = usize::try_from(total).map_err(|_| {
+            OutputErrorKind::InvalidTexture(format!("a {total}-byte file does not fit in memory"))
+        })?;
         Ok(Self {
             head,
             payloads,
@@ -367,6 +343,133 @@ impl<'a> Ktx2File<'a> {
         debug_assert_eq!(at as usize, self.total);
         Ok(())
     }
+}
+
+/// Everything before the level data, the (byteOffset, byteLength) of each level and the file
+/// length, for levels of `payload_lens` bytes (`uncompressed` before supercompression).
+#[allow(clippy::too_many_arguments)]
+fn lay_out(
+    format: TexelFormat,
+    width: u32,
+    height: u32,
+    layers: u32,
+    premultiplied: bool,
+    scheme: u32,
+    payload_lens: &[u64],
+    uncompressed: &[u64],
+) -> Result<(Vec<u8>, Vec<(u64, u64)>, u64), OutputError> {
+    let level_count = payload_lens.len();
+    let dfd = basic_dfd(format, premultiplied);
+    let writer = [WRITER.as_bytes(), b"\0"].concat();
+    let kvd = key_value_data(&[("KTXorientation", b"ru\0"), ("KTXwriter", &writer)]);
+
+    let dfd_offset = HEADER_BYTES + LEVEL_INDEX_ENTRY_BYTES * level_count;
+    let kvd_offset = dfd_offset + dfd.len();
+    let mut offset = (kvd_offset + kvd.len()) as u64;
+
+    // Level placement, smallest level first in the file.
+    let alignment = match scheme {
+        SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
+        _ => 1,
+    };
+    let mut placed = vec![(0u64, 0u64); level_count];
+    for l in (0..level_count).rev() {
+        offset = offset.next_multiple_of(alignment);
+        placed[l] = (offset, payload_lens[l]);
+        offset += payload_lens[l];
+    }
+
+    let mut head = Vec::with_capacity(kvd_offset + kvd.len());
+    head.extend_from_slice(&IDENTIFIER);
+    for v in [
+        format.vk_format(),
+        format.component_bytes(), // typeSize
+        width,
+        height,
+        0, // pixelDepth: 2D
+        layers,
+        1, // faceCount
+        level_count as u32,
+        scheme,
+        dfd_offset as u32,
+        dfd.len() as u32,
+        kvd_offset as u32,
+        kvd.len() as u32,
+    ] {
+        head.extend_from_slice(&v.to_le_bytes());
+    }
+    head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteOffset: no global data
+    head.extend_from_slice(&0u64.to_le_bytes()); // sgdByteLength
+    for (l, &(off, len)) in placed.iter().enumerate() {
+        let uncompressed = uncompressed[l];
+        for v in [off, len, uncompressed] {
+            head.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    head.extend_from_slice(&dfd);
+    head.extend_from_slice(&kvd);
+    Ok((head, placed, offset))
+}
+
+/// Where the parts of a KTX2 file without supercompression go, for writing its levels as they
+/// are made (see [`ktx2_layout`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Ktx2Layout {
+    /// Bytes 0.. of the file: everything before the first level's padding.
+    pub head: Vec<u8>,
+    /// File offset of each level, level 0 first.
+    pub level_offsets: Vec<u64>,
+    /// File length. The bytes between the head and the levels (mipPadding) are zero.
+    pub total: u64,
+}
+
+/// The layout of the file [`write_ktx2`] makes without supercompression for `texture`'s shape:
+/// only its format, size, layers, alpha flag and level count are read (its levels may be
+/// empty). Errors: a shape [`TextureArray::validate`] refuses.
+pub fn ktx2_layout(texture: &TextureArray) -> Result<Ktx2Layout, OutputError> {
+    let shape = texture.clone_shape();
+    let lens: Vec<u64> = (0..texture.levels.len() as u32)
+        .map(|l| {
+            shape.level_bytes(l).ok_or_else(|| {
+                OutputError::from(OutputErrorKind::InvalidTexture(
+                    "a level of more than 2^64 bytes".to_string(),
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    // validate() on the shape with levels of the right lengths, without allocating them.
+    let max_levels = 32 - texture.width.max(texture.height).leading_zeros();
+    if texture.width == 0 || texture.height == 0 || texture.layers == 0 {
+        return Err(OutputErrorKind::InvalidTexture(format!(
+            "width {}, height {} and layers {} must all be at least 1",
+            texture.width, texture.height, texture.layers
+        ))
+        .into());
+    }
+    if lens.is_empty() || lens.len() > max_levels as usize {
+        return Err(OutputErrorKind::InvalidTexture(format!(
+            "{} levels given; a {}×{} texture has 1 to {max_levels}",
+            lens.len(),
+            texture.width,
+            texture.height
+        ))
+        .into());
+    }
+    let (head, placed, total) = lay_out(
+        texture.format,
+        texture.width,
+        texture.height,
+        texture.layers,
+        texture.alpha_premultiplied,
+        SCHEME_NONE,
+        &lens,
+        &lens,
+    )?;
+    Ok(Ktx2Layout {
+        head,
+        level_offsets: placed.iter().map(|p| p.0).collect(),
+        total,
+    })
 }
 
 fn lcm(a: u64, b: u64) -> u64 {
