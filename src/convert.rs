@@ -466,6 +466,9 @@ impl encode::LevelSink for KtxSink<'_> {
     }
 }
 
+/// The encoded data, the output directory when files were laid out up front, and those files.
+type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
+
 /// Converts and writes `settings.out_dir`: every file or none (an existing directory keeps its
 /// other files).
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
@@ -482,7 +485,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
             Ok(v)
         },
-        || -> Result<(Converted, Option<OutputDir>, Vec<Option<Staged>>), ConvertError> {
+        || -> Result<Prepared, ConvertError> {
             if settings.format != OutputFormat::Ktx2 || settings.zstd.is_some() {
                 return Ok((prepare(settings)?, None, Vec::new()));
             }

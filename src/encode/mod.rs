@@ -173,7 +173,10 @@ pub trait LevelSink: Sync {
 /// The first sink error in (array, level, offset) order, so that the error reported does not
 /// depend on the thread timing.
 #[derive(Default)]
-struct FirstError(std::sync::Mutex<Option<((usize, usize, u64), crate::output::OutputError)>>);
+struct FirstError(std::sync::Mutex<Option<(SinkKey, crate::output::OutputError)>>);
+
+/// Where a sink write went: (array, level, byte offset).
+type SinkKey = (usize, usize, u64);
 
 impl FirstError {
     fn failed(&self) -> bool {
@@ -193,7 +196,7 @@ impl FirstError {
         match self.0.into_inner() {
             Ok(Some((_, e))) => Err(e),
             Ok(None) => Ok(()),
-            Err(p) => p.into_inner().take().map_or(Ok(()), |(_, e)| Err(e)),
+            Err(p) => p.into_inner().map_or(Ok(()), |(_, e)| Err(e)),
         }
     }
 }

@@ -345,6 +345,9 @@ impl<'a> Ktx2File<'a> {
     }
 }
 
+/// The header bytes (up to the first level), each level's (offset, length), and the file length.
+type Layout = (Vec<u8>, Vec<(u64, u64)>, u64);
+
 /// Everything before the level data, the (byteOffset, byteLength) of each level and the file
 /// length, for levels of `payload_lens` bytes (`uncompressed` before supercompression).
 #[allow(clippy::too_many_arguments)]
@@ -357,7 +360,7 @@ fn lay_out(
     scheme: u32,
     payload_lens: &[u64],
     uncompressed: &[u64],
-) -> Result<(Vec<u8>, Vec<(u64, u64)>, u64), OutputError> {
+) -> Result<Layout, OutputError> {
     let level_count = payload_lens.len();
     let dfd = basic_dfd(format, premultiplied);
     let writer = [WRITER.as_bytes(), b"\0"].concat();
