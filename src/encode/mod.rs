@@ -112,20 +112,12 @@ impl TextureArray {
         layers: usize,
         levels: u32,
     ) -> Self {
-        let levels = (0..levels)
+        let mut a = Self::new_streamed(name, kind, class, format, w, h, layers, levels);
+        a.levels = (0..levels)
             .map(|l| vec![0u8; level_size(w, l) * level_size(h, l) * layers * format.bytes()])
             .collect();
-        Self {
-            name,
-            kind,
-            class,
-            format,
-            width: w as u32,
-            height: h as u32,
-            layers: layers as u32,
-            levels,
-            streamed: false,
-        }
+        a.streamed = false;
+        a
     }
 
     /// The same array without its level data: streamed to a [`LevelSink`].
