@@ -2,7 +2,7 @@
 //!
 //! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
-//! `settings` carries every conversion option; `faceset` joins mesh and texels, `plan`
+//! `settings` carries every conversion option (`srgb`: the sRGB transfer functions); `faceset` joins mesh and texels, `plan`
 //! budgets them, `encode` makes each runtime's data, `output` writes the containers (KTX2,
 //! glb, debug images) into the output directory and `convert` runs those stages in order;
 //! `reference` is the verifier's CPU ground truth (scenes, procedural textures, the
@@ -20,6 +20,7 @@ pub mod plan;
 pub mod ptex;
 pub mod reference;
 pub mod settings;
+pub mod srgb;
 pub mod synth;
 
 pub use atomic::write_atomic;
