@@ -75,6 +75,10 @@ struct ConvertArgs {
     /// Storage of 16-bit and float sources (8-bit sources stay RGBA8): f16 or f32.
     #[arg(long, default_value = "f16", value_parser = ["f16", "f32"])]
     float: String,
+    /// Encoding of the source's 8-bit colour channels: linear, or srgb (decoded to linear
+    /// for filtering, stored as RGBA8 sRGB; alpha stays linear). 8-bit sources only.
+    #[arg(long, default_value = "linear", value_name = "SPACE")]
+    color_space: ptexpack::settings::ColorSpace,
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL")]
     zstd: Option<i32>,
@@ -443,6 +447,7 @@ fn settings_of(a: ConvertArgs) -> ptexpack::Settings {
     } else {
         FloatFormat::F16
     };
+    s.color_space = a.color_space;
     s.zstd = a.zstd;
     s.report = a.report;
     s.progress = !a.quiet;

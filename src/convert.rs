@@ -175,6 +175,7 @@ fn sha256_file(path: &Path) -> Result<String, ConvertError> {
 fn output_format(f: TexelFormat) -> output::TexelFormat {
     match f {
         TexelFormat::Rgba8Unorm => output::TexelFormat::Rgba8Unorm,
+        TexelFormat::Rgba8Srgb => output::TexelFormat::Rgba8Srgb,
         TexelFormat::Rgba16Float => output::TexelFormat::Rgba16Float,
         TexelFormat::Rgba32Float => output::TexelFormat::Rgba32Float,
         TexelFormat::R8Unorm => output::TexelFormat::R8Unorm,
@@ -279,10 +280,11 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
     match settings.format {
         OutputFormat::Ktx2 => vec![format!("{}.ktx2", a.name)],
         OutputFormat::Png => {
-            let ext = if a.format == TexelFormat::Rgba8Unorm || a.format == TexelFormat::R8Unorm {
-                "png"
-            } else {
-                "exr"
+            // 8-bit arrays: PNG, the stored bytes as they are (sRGB ones need no conversion:
+            // PNG is sRGB by convention).
+            let ext = match a.format {
+                TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb | TexelFormat::R8Unorm => "png",
+                TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => "exr",
             };
             (0..a.levels.len())
                 .map(|l| format!("{}.level{l}.{ext}", a.name))
@@ -369,8 +371,11 @@ fn manifest(
             "runtimes": settings.runtime_set().iter().map(|r| r.name()).collect::<Vec<_>>(),
             "max_res": settings.max_res, "texel_density": settings.texel_density,
             "mip_levels": settings.mip_levels, "reconstruction": settings.reconstruction.name(),
-            "zstd": settings.zstd,
+            "zstd": settings.zstd, "color_space": settings.color_space.name(),
         },
+        // Of the colour channels (R, G, B) of 8-bit arrays; alpha, coverage and the one-arrays
+        // are linear in every case.
+        "color_space": settings.color_space.name(),
         "texel_format": c.plan.format.name(),
         "coverage": if c.plan.separate_coverage { "one-arrays" } else { "alpha" },
         "mesh_file": "mesh.glb",

@@ -14,6 +14,7 @@ use crate::ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
 use crate::ptex::read::PtexReader;
 use crate::ptex::utils::{half_to_f32, PixelFormat};
 use crate::ptex::PtexError;
+use crate::settings::ColorSpace;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FaceSetError {
@@ -205,8 +206,11 @@ impl FaceSet {
 }
 
 /// Native texels → linear RGBA f32 in [0, 1] units (u8 / 255, u16 / 65535, floats as they
-/// are), colour premultiplied by alpha where there is a real alpha channel. One colour channel
-/// is replicated to RGB; without alpha (and fewer than four channels) A is 1 — the coverage.
+/// are; 8-bit colour declared sRGB through the exact EOTF), colour premultiplied by alpha
+/// where there is a real alpha channel — after decoding, so in linear light, as blending
+/// expects. One colour channel is replicated to RGB; without alpha (and fewer than four
+/// channels) A is 1 — the coverage. A is never sRGB-decoded: an sRGB texture format stores A
+/// linearly (that holds for a fourth colour channel too, which lands in A).
 #[derive(Debug, Clone)]
 pub struct Decoder {
     dt: DataType,
@@ -215,11 +219,21 @@ pub struct Decoder {
     map: [Option<usize>; 4],
     gray: bool,
     premultiply: bool,
+    /// 8-bit colour (R, G, B) → linear.
     lut8: [f32; 256],
+    /// 8-bit A → linear (u8 / 255 always).
+    lut8_alpha: [f32; 256],
 }
 
 impl Decoder {
+    /// Linear 8-bit colour.
     pub fn new(pf: PixelFormat) -> Self {
+        Self::with_color_space(pf, ColorSpace::Linear)
+    }
+
+    /// 8-bit colour in `cs` (only 8-bit data has a colour space: the plan refuses sRGB for
+    /// others).
+    pub fn with_color_space(pf: PixelFormat, cs: ColorSpace) -> Self {
         let colour: Vec<usize> = (0..pf.nchannels).filter(|&c| Some(c) != pf.alpha).collect();
         let mut map = [None; 4];
         for (slot, &c) in colour.iter().take(4).enumerate() {
@@ -228,10 +242,14 @@ impl Decoder {
         if let Some(a) = pf.alpha {
             map[3] = Some(a);
         }
-        let mut lut8 = [0f32; 256];
-        for (i, v) in lut8.iter_mut().enumerate() {
+        let mut lut8_alpha = [0f32; 256];
+        for (i, v) in lut8_alpha.iter_mut().enumerate() {
             *v = i as f32 / 255.0;
         }
+        let lut8 = match cs {
+            ColorSpace::Linear => lut8_alpha,
+            ColorSpace::Srgb => crate::srgb::tables().decode,
+        };
         Self {
             dt: pf.data_type,
             nch: pf.nchannels,
@@ -239,12 +257,13 @@ impl Decoder {
             gray: colour.len() == 1,
             premultiply: pf.alpha.is_some(),
             lut8,
+            lut8_alpha,
         }
     }
 
-    fn channel(&self, px: &[u8], c: usize) -> f32 {
+    fn channel(&self, px: &[u8], c: usize, lut8: &[f32; 256]) -> f32 {
         match self.dt {
-            DataType::U8 => self.lut8[px[c] as usize],
+            DataType::U8 => lut8[px[c] as usize],
             DataType::U16 => u16::from_le_bytes([px[2 * c], px[2 * c + 1]]) as f32 / 65535.0,
             DataType::Half => half_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])),
             DataType::F32 => {
@@ -269,7 +288,12 @@ impl Decoder {
         let mut out = [0.0, 0.0, 0.0, 1.0];
         for (slot, m) in self.map.iter().enumerate() {
             if let Some(c) = *m {
-                out[slot] = self.channel(px, c);
+                let lut = if slot == 3 {
+                    &self.lut8_alpha
+                } else {
+                    &self.lut8
+                };
+                out[slot] = self.channel(px, c, lut);
             }
         }
         if self.gray {

@@ -6,7 +6,7 @@
 
 use crate::faceset::FaceSet;
 use crate::ptex::format::{DataType, Res};
-use crate::settings::{FloatFormat, Runtime, Settings};
+use crate::settings::{ColorSpace, FloatFormat, Runtime, Settings};
 
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.
 pub const MAX_PLANNED_TEXELS: usize = 1 << 26;
@@ -38,6 +38,8 @@ pub enum PlanError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TexelFormat {
     Rgba8Unorm,
+    /// RGB sRGB-encoded, A linear (VK_FORMAT_R8G8B8A8_SRGB).
+    Rgba8Srgb,
     Rgba16Float,
     Rgba32Float,
     /// Single-channel coverage ("one" arrays).
@@ -47,7 +49,7 @@ pub enum TexelFormat {
 impl TexelFormat {
     pub fn bytes(self) -> usize {
         match self {
-            TexelFormat::Rgba8Unorm => 4,
+            TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => 4,
             TexelFormat::Rgba16Float => 8,
             TexelFormat::Rgba32Float => 16,
             TexelFormat::R8Unorm => 1,
@@ -62,6 +64,7 @@ impl TexelFormat {
     pub fn name(self) -> &'static str {
         match self {
             TexelFormat::Rgba8Unorm => "rgba8unorm",
+            TexelFormat::Rgba8Srgb => "rgba8srgb",
             TexelFormat::Rgba16Float => "rgba16float",
             TexelFormat::Rgba32Float => "rgba32float",
             TexelFormat::R8Unorm => "r8unorm",
@@ -71,6 +74,15 @@ impl TexelFormat {
     pub fn unit(self, x: f32) -> f32 {
         match self {
             TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm => 1.0 / 255.0,
+            // The wider of the sRGB steps on either side of x's code (alpha's step, 1/255, at
+            // least: the unit does not know the channel).
+            TexelFormat::Rgba8Srgb => {
+                let d = &crate::srgb::tables().decode;
+                let s = crate::srgb::encode(x) as usize;
+                let up = d[(s + 1).min(255)] - d[s];
+                let down = d[s] - d[s.saturating_sub(1)];
+                up.max(down).max(1.0 / 255.0)
+            }
             TexelFormat::Rgba16Float => (x.abs().max(6.1e-5)) * (1.0 / 1024.0),
             TexelFormat::Rgba32Float => (x.abs().max(1e-30)) * f32::EPSILON,
         }
@@ -168,10 +180,22 @@ impl Plan {
                 "--mip-levels must be at least 1".into(),
             ));
         }
-        let format = match (set.format.data_type, settings.float_format) {
-            (DataType::U8, _) => TexelFormat::Rgba8Unorm,
-            (_, FloatFormat::F16) => TexelFormat::Rgba16Float,
-            (_, FloatFormat::F32) => TexelFormat::Rgba32Float,
+        let dt = set.format.data_type;
+        if settings.color_space == ColorSpace::Srgb && dt != DataType::U8 {
+            // sRGB is an 8-bit storage encoding; 16-bit and float Ptex data is linear by
+            // convention and goes to float arrays, where an sRGB declaration has no meaning.
+            return Err(PlanError::Settings(format!(
+                "--color-space srgb applies to 8-bit sources only; {} holds {} data (leave the \
+                 option out, or give --color-space linear)",
+                set.source.path().display(),
+                dt.name()
+            )));
+        }
+        let format = match (dt, settings.float_format, settings.color_space) {
+            (DataType::U8, _, ColorSpace::Srgb) => TexelFormat::Rgba8Srgb,
+            (DataType::U8, _, ColorSpace::Linear) => TexelFormat::Rgba8Unorm,
+            (_, FloatFormat::F16, _) => TexelFormat::Rgba16Float,
+            (_, FloatFormat::F32, _) => TexelFormat::Rgba32Float,
         };
         let px = format.bytes() as u64;
         let mip_cap = settings.mip_levels.unwrap_or(u32::MAX);

@@ -70,6 +70,37 @@ pub enum FloatFormat {
     F32,
 }
 
+/// How 8-bit colour channels are encoded in the source (`--color-space`). With
+/// [`Srgb`](ColorSpace::Srgb) they are decoded with the sRGB EOTF before any filtering and
+/// stored with the OETF into RGBA8 sRGB arrays; alpha (and coverage) is linear either way, as
+/// a GPU decodes only the RGB of an sRGB format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColorSpace {
+    #[default]
+    Linear,
+    Srgb,
+}
+
+impl ColorSpace {
+    pub fn name(self) -> &'static str {
+        match self {
+            ColorSpace::Linear => "linear",
+            ColorSpace::Srgb => "srgb",
+        }
+    }
+}
+
+impl FromStr for ColorSpace {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "linear" => Ok(ColorSpace::Linear),
+            "srgb" => Ok(ColorSpace::Srgb),
+            _ => Err(format!("unknown colour space {s:?} (one of: linear, srgb)")),
+        }
+    }
+}
+
 /// Texture container of the output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OutputFormat {
@@ -133,6 +164,8 @@ pub struct Settings {
     /// At most this many mip levels per texture (1 = level 0 only); `None`: full chains.
     pub mip_levels: Option<u32>,
     pub float_format: FloatFormat,
+    /// Encoding of 8-bit colour channels (sRGB is refused for other sources).
+    pub color_space: ColorSpace,
     pub format: OutputFormat,
     /// zstd supercompression level for KTX2 (`None`: none).
     pub zstd: Option<i32>,
@@ -155,6 +188,7 @@ impl Settings {
             texel_density: None,
             mip_levels: None,
             float_format: FloatFormat::F16,
+            color_space: ColorSpace::Linear,
             format: OutputFormat::Ktx2,
             zstd: None,
             report: None,

@@ -239,6 +239,13 @@ fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
                 out[c] = (p[c].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
             }
         }
+        TexelFormat::Rgba8Srgb => {
+            let t = crate::srgb::tables();
+            for c in 0..3 {
+                out[c] = t.encode(p[c]);
+            }
+            out[3] = (p[3].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        }
         TexelFormat::R8Unorm => out[0] = (p[0].clamp(0.0, 1.0) * 255.0 + 0.5) as u8,
         TexelFormat::Rgba16Float => {
             for c in 0..4 {
@@ -279,6 +286,15 @@ fn unorm8(x: f32) -> u8 {
 pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
     match fmt {
         TexelFormat::Rgba8Unorm => [0, 1, 2, 3].map(|c| b[c] as f32 / 255.0),
+        TexelFormat::Rgba8Srgb => {
+            let d = &crate::srgb::tables().decode;
+            [
+                d[b[0] as usize],
+                d[b[1] as usize],
+                d[b[2] as usize],
+                b[3] as f32 / 255.0,
+            ]
+        }
         TexelFormat::R8Unorm => [b[0] as f32 / 255.0, 0.0, 0.0, 1.0],
         TexelFormat::Rgba16Float => [0, 1, 2, 3]
             .map(|c| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * c], b[2 * c + 1]]))),
@@ -291,7 +307,9 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
 /// what the storage holds (a unorm store clamps, and clamping after a lerp breaks linearity).
 fn storable(fmt: TexelFormat, p: Px) -> Px {
     match fmt {
-        TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm => p.map(|x| x.clamp(0.0, 1.0)),
+        TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb | TexelFormat::R8Unorm => {
+            p.map(|x| x.clamp(0.0, 1.0))
+        }
         TexelFormat::Rgba16Float => p.map(|x| x.clamp(-65504.0, 65504.0)),
         TexelFormat::Rgba32Float => p,
     }
@@ -309,6 +327,16 @@ fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
                 for o in out.chunks_exact_mut(4) {
                     o[3] = 255;
                 }
+            }
+        }
+        TexelFormat::Rgba8Srgb => {
+            // The tables fetched once for the whole run of texels.
+            let t = crate::srgb::tables();
+            for (p, o) in src.iter().zip(out.chunks_exact_mut(4)) {
+                o[0] = t.encode(p[0]);
+                o[1] = t.encode(p[1]);
+                o[2] = t.encode(p[2]);
+                o[3] = if alpha_one { 255 } else { unorm8(p[3]) };
             }
         }
         _ => {
@@ -908,7 +936,7 @@ fn encode_impl(
     let ctx = Ctx {
         set,
         plan,
-        dec: Decoder::new(set.format),
+        dec: Decoder::with_color_space(set.format, settings.color_space),
         links: Links::build(&set.faces),
         settings,
         alpha_one: !sep,

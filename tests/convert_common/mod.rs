@@ -77,6 +77,7 @@ pub fn vk_format(f: ptexpack::plan::TexelFormat) -> u32 {
     match f {
         T::R8Unorm => 9,
         T::Rgba8Unorm => 37,
+        T::Rgba8Srgb => 43,
         T::Rgba16Float => 97,
         T::Rgba32Float => 109,
     }
