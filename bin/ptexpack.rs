@@ -57,6 +57,16 @@ struct ConvertArgs {
     /// Output directory (created; written all at once or not at all).
     #[arg(short, long)]
     out: PathBuf,
+    #[command(flatten)]
+    options: ConvertOptions,
+    /// Also write the report as JSON to this file.
+    #[arg(long, value_name = "R.json")]
+    report: Option<PathBuf>,
+}
+
+/// The conversion options `convert` and `batch` share (everything but the paths).
+#[derive(Args)]
+struct ConvertOptions {
     /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive.
     #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
     runtime: Vec<ptexpack::Runtime>,
@@ -82,9 +92,6 @@ struct ConvertArgs {
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL")]
     zstd: Option<i32>,
-    /// Also write the report as JSON to this file.
-    #[arg(long, value_name = "R.json")]
-    report: Option<PathBuf>,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -430,28 +437,29 @@ fn compare(a: CompareArgs) -> Outcome {
     }
 }
 
-fn settings_of(a: ConvertArgs) -> ptexpack::Settings {
-    use ptexpack::settings::{FloatFormat, OutputFormat};
-    let mut s = ptexpack::Settings::new(a.mesh, a.ptex, a.out);
-    s.runtimes = a.runtime;
-    s.max_res = a.max_res;
-    s.texel_density = a.texel_density;
-    s.mip_levels = a.mip_levels;
-    s.format = if a.format == "png" {
-        OutputFormat::Png
-    } else {
-        OutputFormat::Ktx2
-    };
-    s.float_format = if a.float == "f32" {
-        FloatFormat::F32
-    } else {
-        FloatFormat::F16
-    };
-    s.color_space = a.color_space;
-    s.zstd = a.zstd;
-    s.report = a.report;
-    s.progress = !a.quiet;
-    s
+impl ConvertOptions {
+    fn settings(self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
+        use ptexpack::settings::{FloatFormat, OutputFormat};
+        let mut s = ptexpack::Settings::new(mesh, ptex, out);
+        s.runtimes = self.runtime;
+        s.max_res = self.max_res;
+        s.texel_density = self.texel_density;
+        s.mip_levels = self.mip_levels;
+        s.format = if self.format == "png" {
+            OutputFormat::Png
+        } else {
+            OutputFormat::Ktx2
+        };
+        s.float_format = if self.float == "f32" {
+            FloatFormat::F32
+        } else {
+            FloatFormat::F16
+        };
+        s.color_space = self.color_space;
+        s.zstd = self.zstd;
+        s.progress = !self.quiet;
+        s
+    }
 }
 
 /// Which exit code a conversion failure earns: bad flags and an unusable output directory are
@@ -470,7 +478,8 @@ fn convert(a: ConvertArgs) -> Outcome {
         input_file(m)?;
     }
     input_file(&a.ptex)?;
-    let s = settings_of(a);
+    let mut s = a.options.settings(a.mesh, a.ptex, a.out);
+    s.report = a.report;
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     print(&report.to_string())
 }
