@@ -5,12 +5,14 @@
 //! `settings` carries every conversion option (`srgb`: the sRGB transfer functions);
 //! `faceset` joins mesh and texels, `plan` budgets them, `encode` makes each runtime's data,
 //! `output` writes the containers (KTX2, glb, debug images) into the output directory and
-//! `convert` runs those stages in order; `reference` is the verifier's CPU ground truth
+//! `convert` runs those stages in order; `batch` runs `convert` over many assets, each failing
+//! alone; `reference` is the verifier's CPU ground truth
 //! (scenes, procedural textures, the supersampled renderer, image metrics); `synth` makes
 //! inputs by code and `bench` measures the stages. A stage imports only stages before it in
 //! this list, with one exception: `encode` streams its levels through a sink that reports
 //! `output`'s error type.
 
+pub mod batch;
 pub mod bench;
 pub mod convert;
 pub mod encode;
