@@ -41,6 +41,9 @@ enum Command {
     /// Convert a mesh and its .ptx into what the real-time runtimes read (KTX2 arrays, tables,
     /// glb, manifest.json).
     Convert(ConvertArgs),
+    /// Convert many assets (.ptx files, directories, @lists) into OUTROOT/<stem>/ each; a bad
+    /// asset fails alone and the batch goes on.
+    Batch(BatchArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -95,6 +98,31 @@ struct ConvertOptions {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+}
+
+#[derive(Args)]
+struct BatchArgs {
+    /// Assets: .ptx files (mesh: a sibling STEM.obj/.gltf/.glb, else the file's meta keys),
+    /// directories (every .ptx below, sorted) and @LIST files (`PTEX` or `MESH PTEX` per line,
+    /// paths relative to the list).
+    #[arg(value_name = "INPUT")]
+    inputs: Vec<PathBuf>,
+    /// Output root: each asset goes to OUTROOT/<stem>/.
+    #[arg(short, long, value_name = "OUTROOT")]
+    out: PathBuf,
+    #[command(flatten)]
+    options: ConvertOptions,
+    /// Assets converted at once (each conversion is parallel inside); output is the same at
+    /// any N.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    jobs: usize,
+    /// Also write the batch summary (per asset: input, output, result, files, bytes, seconds)
+    /// as JSON to this file.
+    #[arg(long, value_name = "R.json")]
+    report: Option<PathBuf>,
+    /// Go on past a failed asset (the default; one bad asset fails alone).
+    #[arg(long)]
+    keep_going: bool,
 }
 
 #[derive(Args)]
@@ -258,6 +286,7 @@ fn main() -> ExitCode {
         Command::Reference(a) => reference(a),
         Command::Compare(a) => compare(a),
         Command::Convert(a) => convert(a),
+        Command::Batch(a) => batch(a),
         Command::Bench(b) => bench(b),
     };
     match result {
@@ -482,6 +511,57 @@ fn convert(a: ConvertArgs) -> Outcome {
     s.report = a.report;
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     print(&report.to_string())
+}
+
+fn batch(a: BatchArgs) -> Outcome {
+    use ptexpack::batch;
+    let usage = |e: batch::BatchError| {
+        if e.is_usage() {
+            Failure::Usage(e.into())
+        } else {
+            Failure::Input(e.into())
+        }
+    };
+    if a.jobs == 0 {
+        return Err(usage(batch::BatchError::Jobs));
+    }
+    if let Some(r) = &a.report {
+        let dir = match r.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(Failure::Usage(anyhow!(
+                "{}: the report's directory does not exist",
+                r.display()
+            )));
+        }
+    }
+    let assets = batch::collect(&a.inputs, &a.out).map_err(usage)?;
+    let created = batch::prepare_out_root(&a.out).map_err(usage)?;
+    let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
+    let summary = batch::run(&template, &assets, a.jobs, &|o| match o.error_line() {
+        Some(e) => eprintln!("ptexpack: {e}"),
+        None => {
+            let _ = print(&format!(
+                "{} -> {} ({:.2} MB, {:.2} s)\n",
+                o.asset.ptex.display(),
+                o.asset.out_dir.display(),
+                o.bytes() as f64 / 1e6,
+                o.seconds
+            ));
+        }
+    })
+    .map_err(usage)?;
+    if created && summary.converted() == 0 {
+        // Only succeeds when empty: nothing of a wholly failed batch is left behind.
+        let _ = std::fs::remove_dir(&a.out);
+    }
+    if let Some(r) = &a.report {
+        summary.write_report(r).map_err(usage)?;
+    }
+    print(&format!("{summary}\n"))?;
+    Ok(ExitCode::from(if summary.failed() == 0 { 0 } else { 1 }))
 }
 
 fn bench(b: BenchCommand) -> Outcome {

@@ -1,0 +1,282 @@
+//! `ptexpack batch` as a user meets it: a directory of good and bad assets (the bad ones fail
+//! alone, named on stderr, nothing left behind; the good ones byte-identical to a direct
+//! `convert`), the summary and the JSON report, `@list` input, usage errors, and `--jobs`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value;
+
+fn run(args: &[&Path]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .args(args)
+        .output()
+        .expect("run ptexpack")
+}
+
+fn p(s: &str) -> &Path {
+    Path::new(s)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "ptexpack-batch-{name}-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+fn manifest_dir() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// cube.ptx + cube.obj, gen.ptx (meta keys); with `bad`: a truncated .ptx and a triangle mesh.
+fn assets(bad: bool) -> PathBuf {
+    let dir = scratch("in");
+    let ex = manifest_dir().join("fixtures/example");
+    for f in ["cube.ptx", "cube.obj"] {
+        std::fs::copy(ex.join(f), dir.join(f)).expect("copy example");
+    }
+    let o = run(&[
+        p("bench"),
+        p("make-input"),
+        &dir.join("gen.ptx"),
+        p("--faces"),
+        p("16"),
+        p("--res"),
+        p("8"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    if bad {
+        let cube = std::fs::read(ex.join("cube.ptx")).expect("read cube");
+        std::fs::write(dir.join("bad.ptx"), &cube[..cube.len() / 2]).expect("write bad");
+        let tri = manifest_dir().join("../shared/fixtures/ptex/generated/icosphere_tri_rgb8.ptx");
+        std::fs::copy(tri, dir.join("tri.ptx")).expect("copy tri");
+    }
+    dir
+}
+
+/// Every file under `dir`, by relative path.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read_dir").flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).expect("under dir").to_path_buf();
+                out.insert(rel, std::fs::read(&path).expect("read"));
+            }
+        }
+    }
+    out
+}
+
+fn direct_convert(mesh: Option<&Path>, ptex: &Path, out: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut args: Vec<&Path> = vec![p("convert")];
+    args.extend(mesh);
+    args.extend([p("--ptex"), ptex, p("-o"), out]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    tree(out)
+}
+
+#[test]
+fn bad_assets_fail_alone() {
+    let input = assets(true);
+    let root = scratch("out");
+    let out = root.join("lib");
+    let report = root.join("r.json");
+    let o = run(&[p("batch"), &input, p("-o"), &out, p("--report"), &report]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+
+    // The bad ones: one line each naming the file, no output directory.
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 2, "{stderr}");
+    for name in ["bad", "tri"] {
+        let file = input.join(format!("{name}.ptx")).display().to_string();
+        assert!(
+            lines.iter().any(|l| l.contains(&file)),
+            "{name} not named: {stderr}"
+        );
+        assert!(!out.join(name).exists(), "{name} left an output dir");
+    }
+    assert!(stdout.contains("batch: converted 2, failed 2"), "{stdout}");
+
+    // The good ones: byte-identical to a direct convert of the same pair.
+    let direct = scratch("direct");
+    let cube = direct_convert(
+        Some(&input.join("cube.obj")),
+        &input.join("cube.ptx"),
+        &direct.join("cube"),
+    );
+    assert_eq!(tree(&out.join("cube")), cube);
+    let gen = direct_convert(None, &input.join("gen.ptx"), &direct.join("gen"));
+    assert_eq!(tree(&out.join("gen")), gen);
+    let dirs: Vec<_> = std::fs::read_dir(&out)
+        .expect("out")
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(dirs.len(), 2, "{dirs:?}");
+
+    // The report: input order (sorted), results, files and bytes that match the disk.
+    let r: Value = serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("json");
+    assert_eq!(r["converted"], 2);
+    assert_eq!(r["failed"], 2);
+    let a = r["assets"].as_array().expect("assets");
+    let names: Vec<&str> = a
+        .iter()
+        .map(|x| x["input"].as_str().expect("input"))
+        .collect();
+    let expect: Vec<String> = ["bad", "cube", "gen", "tri"]
+        .iter()
+        .map(|n| input.join(format!("{n}.ptx")).display().to_string())
+        .collect();
+    assert_eq!(names, expect);
+    let ok: Vec<bool> = a.iter().map(|x| x["ok"] == true).collect();
+    assert_eq!(ok, [false, true, true, false]);
+    assert_eq!(
+        a[1]["mesh"].as_str(),
+        Some(input.join("cube.obj").display().to_string().as_str()),
+        "the sibling mesh wins"
+    );
+    assert!(a[2]["mesh"].is_null());
+    let mut total = 0;
+    for (x, files) in [(&a[1], &cube), (&a[2], &gen)] {
+        let bytes: u64 = files.values().map(|v| v.len() as u64).sum();
+        assert_eq!(x["bytes"], bytes);
+        assert_eq!(x["files"].as_array().map(Vec::len), Some(files.len()));
+        assert!(x["error"].is_null());
+        total += bytes;
+    }
+    assert_eq!(r["bytes"], total);
+    assert!(stdout.contains(&format!("{total} bytes")), "{stdout}");
+    for x in [&a[0], &a[3]] {
+        assert_eq!(x["bytes"], 0);
+        let e = x["error"].as_str().expect("error message");
+        assert!(e.contains(x["input"].as_str().expect("input")), "{e}");
+    }
+    assert!(a[3]["error"]
+        .as_str()
+        .is_some_and(|e| e.contains("triangle")));
+}
+
+#[test]
+fn all_good_list_and_jobs() {
+    let input = assets(false);
+    let root = scratch("out");
+    // A directory, one after another.
+    let o = run(&[p("batch"), &input, p("-o"), &root.join("j1")]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("batch: converted 2, failed 0"));
+    // --jobs 2: the same bytes.
+    let o = run(&[
+        p("batch"),
+        &input,
+        p("-o"),
+        &root.join("j2"),
+        p("--jobs"),
+        p("2"),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(tree(&root.join("j1")), tree(&root.join("j2")));
+    let t = tree(&root.join("j1"));
+    for name in ["cube", "gen"] {
+        assert!(t.contains_key(&Path::new(name).join("manifest.json")));
+    }
+
+    // @list: paths relative to the list; `MESH PTEX` and `PTEX` lines.
+    let list = input.join("assets.txt");
+    std::fs::write(&list, "# the library\ncube.obj cube.ptx\n\ngen.ptx\n").expect("list");
+    let mut at = std::ffi::OsString::from("@");
+    at.push(&list);
+    let o = run(&[p("batch"), Path::new(&at), p("-o"), &root.join("l")]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut dirs: Vec<_> = std::fs::read_dir(root.join("l"))
+        .expect("out")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    dirs.sort();
+    assert_eq!(dirs, ["cube", "gen"]);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let root = scratch("usage");
+    // No inputs at all, and a directory without any .ptx.
+    let empty = root.join("empty");
+    std::fs::create_dir_all(&empty).expect("empty");
+    for args in [
+        vec![p("batch"), p("-o"), &root.join("o")],
+        vec![p("batch"), &empty, p("-o"), &root.join("o")],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("no inputs"));
+    }
+    // A missing input, --jobs 0, an output root that is a file: nothing runs.
+    let input = assets(false);
+    let file = root.join("file");
+    std::fs::write(&file, "x").expect("file");
+    for args in [
+        vec![
+            p("batch"),
+            &root.join("missing.ptx"),
+            p("-o"),
+            &root.join("o"),
+        ],
+        vec![
+            p("batch"),
+            &input,
+            p("-o"),
+            &root.join("o"),
+            p("--jobs"),
+            p("0"),
+        ],
+        vec![p("batch"), &input, p("-o"), &file],
+    ] {
+        let o = run(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(String::from_utf8_lossy(&o.stderr).lines().count(), 1);
+    }
+    assert!(!root.join("o").exists());
+    // Two assets bound for the same directory: named, before anything runs.
+    let other = root.join("other");
+    std::fs::create_dir_all(&other).expect("other");
+    std::fs::copy(input.join("gen.ptx"), other.join("gen.ptx")).expect("copy");
+    let o = run(&[p("batch"), &input, &other, p("-o"), &root.join("o")]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains(&other.join("gen.ptx").display().to_string()),
+        "{e}"
+    );
+    assert!(!root.join("o").exists());
+}
