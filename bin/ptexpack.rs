@@ -302,20 +302,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// The error chain joined into one line, so the file and the cause stay together; a cause
-/// whose text its wrapper already shows is not repeated.
+/// The error chain joined into one line, so the file and the cause stay together.
 fn one_line(e: &anyhow::Error) -> String {
-    let mut msg = String::new();
-    for c in e.chain() {
-        let t = c.to_string();
-        if !msg.contains(&t) {
-            if !msg.is_empty() {
-                msg.push_str(": ");
-            }
-            msg.push_str(&t);
-        }
-    }
-    msg.replace('\n', " ")
+    ptexpack::batch::error_line(e.as_ref())
 }
 
 /// A path the user named must be an existing file; anything else is a usage error.

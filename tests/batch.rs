@@ -170,6 +170,9 @@ fn bad_assets_fail_alone() {
     assert!(a[3]["error"]
         .as_str()
         .is_some_and(|e| e.contains("triangle")));
+    for d in [input, root, direct] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
 
 #[test]
@@ -220,6 +223,9 @@ fn all_good_list_and_jobs() {
         .collect();
     dirs.sort();
     assert_eq!(dirs, ["cube", "gen"]);
+    for d in [input, root] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
 
 #[test]
