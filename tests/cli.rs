@@ -6,6 +6,9 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+#[path = "support/fixtures.rs"]
+mod fixtures;
+
 fn exe() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
 }
@@ -20,28 +23,6 @@ fn run(args: &[&str]) -> Output {
 
 fn stderr_line(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn files_with(dir: &Path, suffix: &str) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for sub in ["generated", "disney", "openusd", "malformed"] {
-        let mut stack = vec![dir.join(sub)];
-        while let Some(d) = stack.pop() {
-            let Ok(rd) = std::fs::read_dir(&d) else {
-                continue;
-            };
-            for e in rd.flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.to_string_lossy().ends_with(suffix) {
-                    out.push(p);
-                }
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 /// Numbers compare as f32 (the dumps print 9 significant digits, which round-trips f32);
@@ -101,7 +82,7 @@ fn json_diff(path: &str, ours: &Value, reference: &Value, out: &mut Vec<String>)
 
 #[test]
 fn info_json_matches_every_reference_dump() {
-    let dumps = files_with(&fixtures(), ".dump.json");
+    let dumps = fixtures::ptex_files(&[".dump.json"]);
     assert!(
         dumps.len() >= 20,
         "expected the shared fixtures beside the checkout"
@@ -191,7 +172,7 @@ fn info_on_a_mesh_prints_its_statistics() {
 fn mesh_pairs() -> Vec<(PathBuf, PathBuf)> {
     let mut pairs = Vec::new();
     let gen = fixtures().join("generated");
-    for ptx in files_with(&fixtures(), ".ptx") {
+    for ptx in fixtures::ptex_files(&[".ptx"]) {
         let s = ptx.to_string_lossy().into_owned();
         if s.contains("/malformed/") || s.contains("force_tris") {
             continue;
@@ -292,7 +273,7 @@ fn bad_invocations_get_one_line_and_the_right_exit_code() {
         assert!(o.stdout.is_empty());
     }
     // Every malformed fixture: exit 1, one line naming the file.
-    for p in files_with(&fixtures(), ".ptx")
+    for p in fixtures::ptex_files(&[".ptx"])
         .into_iter()
         .filter(|p| p.to_string_lossy().contains("/malformed/"))
     {

@@ -7,25 +7,10 @@ use std::path::{Path, PathBuf};
 use ptexpack::ptex::filter::run_filter_samples;
 use serde_json::Value;
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
+#[path = "support/fixtures.rs"]
+mod fixtures;
 
-fn filter_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            filter_files(&p, out);
-        } else {
-            let n = p.file_name().unwrap().to_string_lossy().to_string();
-            if n.ends_with(".filter.json") || n.ends_with(".filter_premult.json") {
-                out.push(p);
-            }
-        }
-    }
-}
+const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
 
 /// Error of one value: absolute, or relative above 1 (the brief's tolerance rule).
 fn err(ours: f64, theirs: f64) -> f64 {
@@ -39,8 +24,7 @@ fn err(ours: f64, theirs: f64) -> f64 {
 
 #[test]
 fn filter_matches_reference_samples() {
-    let mut files = Vec::new();
-    filter_files(Path::new(FIXTURES), &mut files);
+    let files = fixtures::ptex_files(&[".filter.json", ".filter_premult.json"]);
     assert!(files.len() >= 26, "expected the 26 fixture filter files");
     let mut mismatches = Vec::new();
     let (mut total, mut exact_total) = (0usize, 0usize);
@@ -351,8 +335,7 @@ fn signal_is_continuous_across_edges_and_vertices() {
 /// (where the correction is 0 by construction) is reproduced bit for bit by the signal.
 #[test]
 fn signal_is_the_reference_bilinear_in_face_interiors() {
-    let mut files = Vec::new();
-    filter_files(Path::new(FIXTURES), &mut files);
+    let files = fixtures::ptex_files(&[".filter.json", ".filter_premult.json"]);
     let (mut checked, mut exact) = (0, 0);
     for path in &files {
         let reference: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();

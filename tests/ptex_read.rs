@@ -10,22 +10,10 @@ use ptexpack::ptex::utils::half_to_f32;
 use ptexpack::ptex::{PtexReader, ReadOptions};
 use serde_json::Value;
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
+#[path = "support/fixtures.rs"]
+mod fixtures;
 
-fn ptx_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            ptx_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "ptx") {
-            out.push(p);
-        }
-    }
-}
+const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
 
 fn dump_of(ptx: &Path) -> Option<PathBuf> {
     let d = ptx.with_extension("dump.json");
@@ -405,8 +393,7 @@ fn check_file(ptx: &Path, dump: &Path) -> (usize, Vec<String>) {
 
 #[test]
 fn every_fixture_matches_its_reference_dump() {
-    let mut files = Vec::new();
-    ptx_files(Path::new(FIXTURES), &mut files);
+    let files = fixtures::ptex_files(&[".ptx"]);
     let mut checked = 0;
     let mut total = 0;
     let mut report = String::new();

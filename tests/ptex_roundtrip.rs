@@ -2,30 +2,13 @@
 //! read, written again and read back; face info, meta data, full-resolution data and the
 //! reductions must survive (crc32 equal), and files without edits keep their level structure.
 
-use std::path::{Path, PathBuf};
-
 use ptexpack::inspect::dump_reductions;
 use ptexpack::ptex::format::{face_flags, MeshType};
 use ptexpack::ptex::write::{encode_ptex, FaceInput, TextureSpec};
 use ptexpack::ptex::{PtexReader, ReadOptions};
 
-fn all_ptx() -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex");
-    let mut out = Vec::new();
-    let mut stack = vec![root];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "ptx") {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
+#[path = "support/fixtures.rs"]
+mod fixtures;
 
 /// Re-encodes what `r` returns. Constant faces go in as constants (with their logical res),
 /// everything else as full-resolution texels.
@@ -59,7 +42,7 @@ fn every_readable_fixture_survives_write_and_read() {
     let mut checked = 0;
     let mut refused = Vec::new();
     let mut failures = Vec::new();
-    for path in all_ptx() {
+    for path in fixtures::ptex_files(&[".ptx"]) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let Ok(a) = PtexReader::open(&path) else {
             refused.push(name);
