@@ -2,7 +2,7 @@
 //! (`*.filter.json`, `*.filter_premult.json`), and the continuity of the continuous signal
 //! (`ptex::signal`) across every edge and around every vertex of the fixture meshes.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use ptexpack::ptex::filter::run_filter_samples;
 use serde_json::Value;
@@ -390,19 +390,7 @@ fn signal_is_the_reference_bilinear_in_face_interiors() {
 /// Nothing may panic; out-of-range faces write nothing.
 #[test]
 fn no_query_panics() {
-    let mut ptxs = Vec::new();
-    fn walk(d: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "ptx") {
-                out.push(p);
-            }
-        }
-    }
-    walk(Path::new(FIXTURES), &mut ptxs);
-    ptxs.sort();
+    let ptxs = fixtures::ptex_files(&[".ptx"]);
     let vals = [
         f32::NAN,
         f32::INFINITY,
