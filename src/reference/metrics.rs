@@ -546,17 +546,11 @@ pub fn compare_files(
 
 /// sRGB 8-bit encoding of a linear value (non-finite values become 0: FLIP sees them as black).
 fn srgb8(x: f32) -> u8 {
-    let x = if x.is_finite() {
-        x.clamp(0.0, 1.0)
+    if x.is_finite() {
+        crate::srgb::encode(x)
     } else {
-        0.0
-    };
-    let s = if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5) as u8
+        0
+    }
 }
 
 /// Mean LDR-FLIP of the RGB (already premultiplied over black) of two equal-size images.
