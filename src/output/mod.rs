@@ -8,6 +8,8 @@
 //!   face-frame uv and the Ptex face id.
 //! * [`images`]: PNG/EXR debug images of a texture array, one per level, slices stacked.
 //! * [`dir`]: the output directory transaction (staging, commit, clean-up on error).
+//! * [`manifest`]: the on-disk contract — `manifest.json` and the table records as typed
+//!   structs, written by the converter and read by the verifier and the tests.
 //!
 //! None of these files holds a timestamp or anything else that depends on the machine, the
 //! time or the thread count: same input, same bytes (DESIGN.md §5).
@@ -16,6 +18,7 @@ pub mod dir;
 pub mod glb;
 pub mod images;
 pub mod ktx2;
+pub mod manifest;
 
 use std::fmt;
 use std::path::PathBuf;

@@ -1,0 +1,1199 @@
+//! Output stage, **the on-disk contract** (DESIGN §5): `manifest.json` and the table records
+//! as typed structs, in one place — written by the converter, read by the verifier and the
+//! tests — as Ptex keeps its on-disk structs in one header. A change to a field here changes
+//! the writer and every reader at once; a reader of an older or newer output fails with an
+//! error that names the file instead of reading the wrong bytes.
+//!
+//! * [`Manifest`]: the JSON document. [`Manifest::to_json`] gives the bytes the converter
+//!   writes (keys sorted at every level, so the bytes depend on the values only);
+//!   [`Manifest::read`] parses and validates one, never panicking on a hostile file.
+//! * [`Record`]: a fixed-layout little-endian table record ([`FaceRecord`],
+//!   [`TraverseRecord`], [`CornersRecord`], [`NaiveRect`]); its layout ([`Record::fields`]) is
+//!   what the manifest lists, and [`Manifest::read_table`] refuses a file whose listed layout is
+//!   not the record's.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the manifest's schema; bumped on any incompatible change.
+pub const MANIFEST_VERSION: u32 = 1;
+/// The manifest's file name in the output directory.
+pub const MANIFEST_FILE: &str = "manifest.json";
+/// The manifest's `format` string.
+pub const MANIFEST_FORMAT: &str = "ptexpack-manifest";
+/// Largest manifest [`Manifest::read`] accepts. A real one holds a few entries per resolution
+/// class (at most 16 × 16 classes) and is well under a megabyte; the cap keeps a hostile file
+/// from taking all memory.
+pub const MAX_MANIFEST_BYTES: u64 = 64 << 20;
+
+/// Which program wrote the output.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Tool {
+    pub name: String,
+    pub version: String,
+}
+
+impl Tool {
+    /// This build of ptexpack.
+    pub fn current() -> Self {
+        Self {
+            name: "ptexpack".to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// One input file, by name and content hash: the same inputs give the same manifest from any
+/// working directory, and a user can check the hash with `sha256sum`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Input {
+    /// "ptex" or "mesh".
+    pub role: String,
+    /// The file name only (no directory).
+    pub file: String,
+    /// Lower-case hex SHA-256 of the file's bytes.
+    pub sha256: String,
+}
+
+/// The source's texels.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Source {
+    /// "uint8", "uint16", "float16", "float32".
+    pub data_type: String,
+    pub channels: u32,
+    /// Index of the real alpha channel, if there is one.
+    pub alpha_channel: Option<u32>,
+}
+
+/// The conversion options that shaped the output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ManifestSettings {
+    pub runtimes: Vec<String>,
+    pub max_res: Option<u32>,
+    pub texel_density: Option<f64>,
+    pub mip_levels: Option<u32>,
+    pub reconstruction: String,
+    pub zstd: Option<i32>,
+    pub color_space: String,
+}
+
+/// One resolution class: the faces stored in one texture array per runtime.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClassEntry {
+    /// Its position in [`Manifest::classes`] (what arrays and records call `class`).
+    pub index: u32,
+    pub ulog2: u32,
+    pub vlog2: u32,
+    /// Faces in the class (one array layer each).
+    pub slices: u32,
+    /// Mip levels of the cell-centred (2^u × 2^v) arrays.
+    pub levels: u32,
+    /// Mip levels of the corner-sampled ((2^u+1) × (2^v+1)) arrays.
+    pub corner_levels: u32,
+    /// Mip levels of the bordered ((2^u+2) × (2^v+2)) arrays.
+    pub bordered_levels: u32,
+}
+
+/// One file of an array (KTX2: one per array; debug images: one per level).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileRef {
+    pub file: String,
+    /// Bytes of the file on disk.
+    pub file_bytes: Option<u64>,
+    /// Texel bytes it holds, uncompressed.
+    pub payload_bytes: Option<u64>,
+}
+
+/// One texture array.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArrayEntry {
+    /// File stem, unique within the output.
+    pub name: String,
+    /// "corner", "cell", "bordered", "corner-one", "cell-one", "page".
+    pub kind: String,
+    /// What it holds, in words.
+    pub holds: String,
+    /// Resolution class (`None` for naive pages).
+    pub class: Option<u32>,
+    /// "rgba8unorm", "rgba8srgb", "rgba16float", "rgba32float", "r8unorm".
+    pub format: String,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    pub levels: u32,
+    pub corner_sampled: bool,
+    pub premultiplied_alpha: bool,
+    /// Texel bytes of every level and layer, uncompressed.
+    pub payload_bytes: u64,
+    pub files: Vec<FileRef>,
+}
+
+/// One field of a table record.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FieldEntry {
+    pub name: String,
+    /// "u8", "u16", "u32", "i32" ([`FieldType::name`]).
+    #[serde(rename = "type")]
+    pub ty: String,
+    /// Byte offset in the record.
+    pub offset: u32,
+}
+
+/// One table file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TableEntry {
+    /// [`Record::TABLE`].
+    pub name: String,
+    pub file: String,
+    pub records: u32,
+    pub record_size: u32,
+    /// "little".
+    pub endianness: String,
+    pub fields: Vec<FieldEntry>,
+    pub payload_bytes: u64,
+    /// What the records mean, in words.
+    pub notes: String,
+}
+
+/// What one runtime reads.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RuntimeEntry {
+    pub runtime: String,
+    /// Array names ([`ArrayEntry::name`]).
+    pub arrays: Vec<String>,
+    /// Table names ([`TableEntry::name`]).
+    pub tables: Vec<String>,
+}
+
+/// Memory of one runtime's data. (The field order is that of the `--report` JSON, which
+/// serializes this struct directly.)
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Memory {
+    pub runtime: String,
+    /// All texel bytes (every array, level and slice) the runtime reads.
+    pub texel_bytes: u64,
+    pub table_bytes: u64,
+    /// Parts of texel_bytes: level 0 of the faces' own texels, the border / corner-sample /
+    /// page padding beyond them, the mip levels, and the coverage ("one") arrays.
+    pub face_bytes: u64,
+    pub border_padding_bytes: u64,
+    pub mip_bytes: u64,
+    pub coverage_bytes: u64,
+    pub border_padding_share: f64,
+    pub mip_share: f64,
+}
+
+/// What one budgeting step bought, in texel bytes of the cell-centred layout with its mips.
+/// The manifest's own copy of `plan::Saving`, so that the contract does not depend on the
+/// planner's types.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Saving {
+    pub what: String,
+    pub faces_changed: u64,
+    pub bytes_before: u64,
+    pub bytes_after: u64,
+}
+
+/// `manifest.json` (DESIGN §5): everything a runtime loader needs to find and read the files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`MANIFEST_FORMAT`].
+    pub format: String,
+    /// [`MANIFEST_VERSION`].
+    pub version: u32,
+    pub tool: Tool,
+    pub inputs: Vec<Input>,
+    /// Where the mesh came from: "file" or "ptex meta data".
+    pub mesh: String,
+    pub faces: u32,
+    pub source: Source,
+    pub settings: ManifestSettings,
+    /// Of the colour channels (R, G, B) of 8-bit arrays; alpha, coverage and the one-arrays
+    /// are linear in every case.
+    pub color_space: String,
+    pub texel_format: String,
+    /// "alpha" (coverage in A) or "one-arrays" (A holds a real alpha; coverage in the
+    /// one-arrays).
+    pub coverage: String,
+    pub mesh_file: String,
+    pub classes: Vec<ClassEntry>,
+    pub arrays: Vec<ArrayEntry>,
+    pub tables: Vec<TableEntry>,
+    pub runtimes: Vec<RuntimeEntry>,
+    /// Naive atlas page size (texels per side); `None` without the naive runtime.
+    pub naive_page_size: Option<u32>,
+    pub memory: Vec<Memory>,
+    pub savings: Vec<Saving>,
+}
+
+/// A manifest or table that cannot be read, or does not hold together. Every variant names the
+/// file it concerns (`path`).
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    #[error("{}: {what}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        what: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: {bytes} bytes, over the limit of {limit} bytes for a manifest", path.display())]
+    TooLarge {
+        path: PathBuf,
+        bytes: u64,
+        limit: u64,
+    },
+    /// Not JSON, or JSON that is not a manifest; `field` is where it failed ("" at the top).
+    #[error("{}: {}{source}", path.display(), if field.is_empty() || field == "." { String::new() } else { format!("{field}: ") })]
+    Json {
+        path: PathBuf,
+        field: String,
+        #[source]
+        source: serde_json::Error,
+    },
+    #[error("{}: format is {found}, not \"{MANIFEST_FORMAT}\" (not a ptexpack manifest)", path.display())]
+    Format { path: PathBuf, found: String },
+    #[error("{}: manifest version {found}; this reader reads version {MANIFEST_VERSION}", path.display())]
+    Version { path: PathBuf, found: String },
+    /// Parses, but does not hold together.
+    #[error("{}: {what}", path.display())]
+    Invalid { path: PathBuf, what: String },
+    /// [`Manifest::read_table`] was asked for a table the manifest does not list.
+    #[error("{}: no table \"{table}\" is listed", path.display())]
+    MissingTable { path: PathBuf, table: &'static str },
+    /// The manifest's layout of a table is not the record type's.
+    #[error("{}: table \"{table}\": the listed layout is not this reader's: {what}", path.display())]
+    Layout {
+        path: PathBuf,
+        table: String,
+        what: String,
+    },
+    /// A table file's length is not records × record_size.
+    #[error("{}: {found} bytes, but the manifest lists {records} records of {record_size} bytes", path.display())]
+    TableLength {
+        path: PathBuf,
+        found: u64,
+        records: u32,
+        record_size: u32,
+    },
+}
+
+impl ManifestError {
+    /// The file this error concerns.
+    pub fn path(&self) -> &Path {
+        match self {
+            Self::Io { path, .. }
+            | Self::TooLarge { path, .. }
+            | Self::Json { path, .. }
+            | Self::Format { path, .. }
+            | Self::Version { path, .. }
+            | Self::Invalid { path, .. }
+            | Self::MissingTable { path, .. }
+            | Self::Layout { path, .. }
+            | Self::TableLength { path, .. } => path,
+        }
+    }
+}
+
+/// A name a manifest may give a file in (or next to) the output directory: a plain file name,
+/// so that a hostile manifest cannot send a reader outside the directory.
+fn plain_name(s: &str) -> bool {
+    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0'])
+}
+
+/// Reads `path` whole, refusing more than `limit` bytes (checked while reading too: the file
+/// may grow, or be a pipe).
+fn read_capped(path: &Path, limit: u64) -> Result<Vec<u8>, ManifestError> {
+    let io = |what, source| ManifestError::Io {
+        path: path.to_path_buf(),
+        what,
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(|e| io("cannot open", e))?;
+    let len = file.metadata().map_err(|e| io("cannot read", e))?.len();
+    if len > limit {
+        return Err(ManifestError::TooLarge {
+            path: path.to_path_buf(),
+            bytes: len,
+            limit,
+        });
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io("cannot read", e))?;
+    if bytes.len() as u64 > limit {
+        return Err(ManifestError::TooLarge {
+            path: path.to_path_buf(),
+            bytes: bytes.len() as u64,
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+impl Manifest {
+    /// Reads and validates `DIR/manifest.json` ([`Manifest::parse`]).
+    pub fn read(dir: &Path) -> Result<Manifest, ManifestError> {
+        let path = dir.join(MANIFEST_FILE);
+        let bytes = read_capped(&path, MAX_MANIFEST_BYTES)?;
+        Self::parse(&bytes, &path)
+    }
+
+    /// Parses and validates a manifest's bytes; errors name `path`. The format string and the
+    /// version are checked before the rest, so a file of another kind or version says so
+    /// instead of naming the first field this version does not know.
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<Manifest, ManifestError> {
+        /// The two keys that say what the rest means, of any JSON type.
+        #[derive(Deserialize)]
+        struct Probe {
+            format: Option<serde_json::Value>,
+            version: Option<serde_json::Value>,
+        }
+        let shown = |v: &Option<serde_json::Value>| match v {
+            Some(v) => v.to_string(),
+            None => "missing".to_string(),
+        };
+        // A document that is not a JSON object falls through to the full parse's error.
+        if let Ok(p) = serde_json::from_slice::<Probe>(bytes) {
+            if p.format.as_ref().and_then(|v| v.as_str()) != Some(MANIFEST_FORMAT) {
+                return Err(ManifestError::Format {
+                    path: path.to_path_buf(),
+                    found: shown(&p.format),
+                });
+            }
+            if p.version.as_ref().and_then(|v| v.as_u64()) != Some(MANIFEST_VERSION as u64) {
+                return Err(ManifestError::Version {
+                    path: path.to_path_buf(),
+                    found: shown(&p.version),
+                });
+            }
+        }
+        let de = &mut serde_json::Deserializer::from_slice(bytes);
+        let json = |field: String, source| ManifestError::Json {
+            path: path.to_path_buf(),
+            field,
+            source,
+        };
+        let m: Manifest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+            let field = e.path().to_string();
+            json(field, e.into_inner())
+        })?;
+        de.end().map_err(|e| json(String::new(), e))?;
+        m.validate(path)?;
+        Ok(m)
+    }
+
+    /// Checks that the manifest holds together: format and version, unique names, every
+    /// reference (a runtime's arrays and tables, an array's class, a memory figure's runtime)
+    /// resolves, class indices are positions, file names are plain names, table layouts fit
+    /// their records. Errors name `path`.
+    pub fn validate(&self, path: &Path) -> Result<(), ManifestError> {
+        let bad = |what: String| {
+            Err(ManifestError::Invalid {
+                path: path.to_path_buf(),
+                what,
+            })
+        };
+        if self.format != MANIFEST_FORMAT {
+            return Err(ManifestError::Format {
+                path: path.to_path_buf(),
+                found: format!("{:?}", self.format),
+            });
+        }
+        if self.version != MANIFEST_VERSION {
+            return Err(ManifestError::Version {
+                path: path.to_path_buf(),
+                found: self.version.to_string(),
+            });
+        }
+        fn duplicate<'a>(names: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+            let mut seen = std::collections::HashSet::new();
+            names.into_iter().find(|n| !seen.insert(*n))
+        }
+        let name_ok = |what: &str, file: &str| {
+            if plain_name(file) {
+                Ok(())
+            } else {
+                bad(format!("{what}: {file:?} is not a plain file name"))
+            }
+        };
+
+        if let Some(r) = duplicate(self.inputs.iter().map(|i| i.role.as_str())) {
+            return bad(format!("inputs: role {r:?} listed twice"));
+        }
+        for (k, i) in self.inputs.iter().enumerate() {
+            if i.role != "ptex" && i.role != "mesh" {
+                return bad(format!(
+                    "inputs[{k}]: role {:?} is neither \"ptex\" nor \"mesh\"",
+                    i.role
+                ));
+            }
+            name_ok(&format!("inputs[{k}].file"), &i.file)?;
+            if i.sha256.len() != 64 || !i.sha256.bytes().all(|b| b.is_ascii_hexdigit()) {
+                return bad(format!(
+                    "inputs[{k}].sha256: {:?} is not a SHA-256 in hex",
+                    i.sha256
+                ));
+            }
+        }
+        if self.input("ptex").is_none() {
+            return bad("inputs: no \"ptex\" input".to_string());
+        }
+        if self.coverage != "alpha" && self.coverage != "one-arrays" {
+            return bad(format!(
+                "coverage: {:?} is neither \"alpha\" nor \"one-arrays\"",
+                self.coverage
+            ));
+        }
+        name_ok("mesh_file", &self.mesh_file)?;
+
+        let mut slices = 0u64;
+        for (k, c) in self.classes.iter().enumerate() {
+            if c.index as usize != k {
+                return bad(format!("classes[{k}]: index {} is not {k}", c.index));
+            }
+            slices += c.slices as u64;
+        }
+        // Every face is one slice of one class.
+        if slices != self.faces as u64 {
+            return bad(format!(
+                "classes: {slices} slices in all, but {} faces",
+                self.faces
+            ));
+        }
+
+        if let Some(n) = duplicate(self.arrays.iter().map(|a| a.name.as_str())) {
+            return bad(format!("arrays: name {n:?} listed twice"));
+        }
+        for a in &self.arrays {
+            if let Some(c) = a.class {
+                if c as usize >= self.classes.len() {
+                    return bad(format!(
+                        "array {:?}: class {c} out of range ({} classes)",
+                        a.name,
+                        self.classes.len()
+                    ));
+                }
+            }
+            if a.files.is_empty() {
+                return bad(format!("array {:?}: no files", a.name));
+            }
+            for f in &a.files {
+                name_ok(&format!("array {:?}", a.name), &f.file)?;
+            }
+        }
+        if let Some(f) = duplicate(
+            self.arrays
+                .iter()
+                .flat_map(|a| a.files.iter().map(|f| f.file.as_str()))
+                .chain(self.tables.iter().map(|t| t.file.as_str()))
+                .chain([self.mesh_file.as_str(), MANIFEST_FILE]),
+        ) {
+            return bad(format!("file {f:?} listed twice"));
+        }
+
+        if let Some(n) = duplicate(self.tables.iter().map(|t| t.name.as_str())) {
+            return bad(format!("tables: name {n:?} listed twice"));
+        }
+        for t in &self.tables {
+            name_ok(&format!("table {:?}", t.name), &t.file)?;
+            if t.endianness != "little" {
+                return bad(format!(
+                    "table {:?}: endianness {:?}, not \"little\"",
+                    t.name, t.endianness
+                ));
+            }
+            if t.records as u64 * t.record_size as u64 != t.payload_bytes {
+                return bad(format!(
+                    "table {:?}: {} records of {} bytes are not its payload_bytes {}",
+                    t.name, t.records, t.record_size, t.payload_bytes
+                ));
+            }
+            if let Some(n) = duplicate(t.fields.iter().map(|f| f.name.as_str())) {
+                return bad(format!("table {:?}: field {n:?} listed twice", t.name));
+            }
+            let mut spans = Vec::with_capacity(t.fields.len());
+            for f in &t.fields {
+                let Some(ty) = FieldType::from_name(&f.ty) else {
+                    return bad(format!(
+                        "table {:?}: field {:?}: unknown type {:?}",
+                        t.name, f.name, f.ty
+                    ));
+                };
+                let end = f.offset as u64 + ty.size() as u64;
+                if end > t.record_size as u64 {
+                    return bad(format!(
+                        "table {:?}: field {:?} ends at byte {end}, past the {}-byte record",
+                        t.name, f.name, t.record_size
+                    ));
+                }
+                spans.push((f.offset as u64, end, &f.name));
+            }
+            spans.sort();
+            if let Some(w) = spans.windows(2).find(|w| w[1].0 < w[0].1) {
+                return bad(format!(
+                    "table {:?}: fields {:?} and {:?} overlap",
+                    t.name, w[0].2, w[1].2
+                ));
+            }
+        }
+
+        if let Some(r) = duplicate(self.runtimes.iter().map(|r| r.runtime.as_str())) {
+            return bad(format!("runtimes: {r:?} listed twice"));
+        }
+        for r in &self.runtimes {
+            if let Some(a) = r.arrays.iter().find(|a| self.array(a).is_none()) {
+                return bad(format!(
+                    "runtime {:?} lists array {a:?}, which is not in arrays",
+                    r.runtime
+                ));
+            }
+            if let Some(t) = r.tables.iter().find(|t| self.table(t).is_none()) {
+                return bad(format!(
+                    "runtime {:?} lists table {t:?}, which is not in tables",
+                    r.runtime
+                ));
+            }
+        }
+        if let Some(r) = duplicate(self.memory.iter().map(|m| m.runtime.as_str())) {
+            return bad(format!("memory: {r:?} listed twice"));
+        }
+        if let Some(m) = self
+            .memory
+            .iter()
+            .find(|m| self.runtime(&m.runtime).is_none())
+        {
+            return bad(format!(
+                "memory: runtime {:?} is not in runtimes",
+                m.runtime
+            ));
+        }
+        Ok(())
+    }
+
+    /// The JSON text the converter writes: pretty, keys sorted at every level, a trailing
+    /// newline. Sorting explicitly keeps the bytes the same even if a dependency turns on
+    /// serde_json's `preserve_order` (which would otherwise order keys as the structs do).
+    pub fn to_json(&self) -> String {
+        // Cannot fail: every key is a string and no Serialize impl here reports errors
+        // (non-finite floats become null).
+        let mut v = serde_json::to_value(self).expect("a manifest is plain data");
+        v.sort_all_objects();
+        let mut text = serde_json::to_string_pretty(&v).expect("a JSON value serializes");
+        text.push('\n');
+        text
+    }
+
+    pub fn runtime(&self, name: &str) -> Option<&RuntimeEntry> {
+        self.runtimes.iter().find(|r| r.runtime == name)
+    }
+    pub fn array(&self, name: &str) -> Option<&ArrayEntry> {
+        self.arrays.iter().find(|a| a.name == name)
+    }
+    pub fn table(&self, name: &str) -> Option<&TableEntry> {
+        self.tables.iter().find(|t| t.name == name)
+    }
+    pub fn memory_of(&self, runtime: &str) -> Option<&Memory> {
+        self.memory.iter().find(|m| m.runtime == runtime)
+    }
+    pub fn input(&self, role: &str) -> Option<&Input> {
+        self.inputs.iter().find(|i| i.role == role)
+    }
+
+    /// Reads `DIR/<table file>` as records of `R`: the table must be listed, its listed layout
+    /// (record size, field names, types and offsets, endianness) must be `R`'s — so a writer
+    /// change that breaks the layout fails here, loudly — and the file must be exactly
+    /// records × record_size bytes.
+    pub fn read_table<R: Record>(&self, dir: &Path) -> Result<Vec<R>, ManifestError> {
+        let mpath = dir.join(MANIFEST_FILE);
+        let t = self
+            .table(R::TABLE)
+            .ok_or_else(|| ManifestError::MissingTable {
+                path: mpath.clone(),
+                table: R::TABLE,
+            })?;
+        let layout = |what: String| ManifestError::Layout {
+            path: mpath.clone(),
+            table: t.name.clone(),
+            what,
+        };
+        if t.record_size as usize != R::SIZE {
+            return Err(layout(format!(
+                "record_size {}, not {}",
+                t.record_size,
+                R::SIZE
+            )));
+        }
+        if t.endianness != "little" {
+            return Err(layout(format!("endianness {:?}", t.endianness)));
+        }
+        let want = R::fields();
+        if t.fields != want {
+            let what = match t.fields.iter().zip(&want).find(|(a, b)| a != b) {
+                Some((a, b)) => format!(
+                    "field {:?} {} at {}, where this reader has {:?} {} at {}",
+                    a.name, a.ty, a.offset, b.name, b.ty, b.offset
+                ),
+                None => format!("{} fields, not {}", t.fields.len(), want.len()),
+            };
+            return Err(layout(what));
+        }
+        if !plain_name(&t.file) {
+            return Err(ManifestError::Invalid {
+                path: mpath,
+                what: format!("table {:?}: {:?} is not a plain file name", t.name, t.file),
+            });
+        }
+        let path = dir.join(&t.file);
+        let expected = t.records as u64 * t.record_size as u64;
+        let length = |found| ManifestError::TableLength {
+            path: path.clone(),
+            found,
+            records: t.records,
+            record_size: t.record_size,
+        };
+        // Checked before reading, so a claim of a huge table reads nothing.
+        let meta = std::fs::metadata(&path).map_err(|source| ManifestError::Io {
+            path: path.clone(),
+            what: "cannot open",
+            source,
+        })?;
+        if meta.len() != expected {
+            return Err(length(meta.len()));
+        }
+        let bytes = read_capped(&path, expected).map_err(|e| match e {
+            ManifestError::TooLarge { bytes, .. } => length(bytes),
+            e => e,
+        })?;
+        if bytes.len() as u64 != expected {
+            return Err(length(bytes.len() as u64));
+        }
+        Ok(bytes.chunks_exact(R::SIZE).map(R::read).collect())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Table records
+
+/// The type of a table field, as the manifest names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldType {
+    U8,
+    U16,
+    U32,
+    I32,
+}
+
+impl FieldType {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::U8 => "u8",
+            Self::U16 => "u16",
+            Self::U32 => "u32",
+            Self::I32 => "i32",
+        }
+    }
+    pub fn size(self) -> u32 {
+        match self {
+            Self::U8 => 1,
+            Self::U16 => 2,
+            Self::U32 | Self::I32 => 4,
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::U8, Self::U16, Self::U32, Self::I32]
+            .into_iter()
+            .find(|t| t.name() == s)
+    }
+}
+
+/// A fixed-layout little-endian table record; its layout is described once, here, by
+/// [`Record::fields`] beside the [`write`](Record::write) and [`read`](Record::read) that
+/// follow it (the unit tests check the three agree).
+pub trait Record: Sized {
+    /// The table's name ([`TableEntry::name`]; its file is `NAME.bin`).
+    const TABLE: &'static str;
+    /// Bytes per record.
+    const SIZE: usize;
+    /// The layout, for the manifest.
+    fn fields() -> Vec<FieldEntry>;
+    /// Appends the record's [`SIZE`](Record::SIZE) bytes.
+    fn write(&self, out: &mut Vec<u8>);
+    /// The record in `bytes`, which the caller guarantees to be [`SIZE`](Record::SIZE) bytes
+    /// long (bytes past a shorter slice's end read as zeros rather than panic).
+    fn read(bytes: &[u8]) -> Self;
+}
+
+/// The records' bytes, one after another.
+pub fn encode_records<R: Record>(records: &[R]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(records.len() * R::SIZE);
+    for r in records {
+        r.write(&mut out);
+    }
+    out
+}
+
+/// The records in `bytes`; `None` when its length is not a multiple of the record size.
+pub fn decode_records<R: Record>(bytes: &[u8]) -> Option<Vec<R>> {
+    if R::SIZE == 0 || bytes.len() % R::SIZE != 0 {
+        return None;
+    }
+    Some(bytes.chunks_exact(R::SIZE).map(R::read).collect())
+}
+
+/// Lists fields in record order, each at the end of the previous one.
+struct Layout {
+    fields: Vec<FieldEntry>,
+    end: u32,
+}
+
+impl Layout {
+    fn new() -> Self {
+        Self {
+            fields: Vec::new(),
+            end: 0,
+        }
+    }
+    fn field(&mut self, name: impl Into<String>, ty: FieldType) -> &mut Self {
+        self.fields.push(FieldEntry {
+            name: name.into(),
+            ty: ty.name().to_string(),
+            offset: self.end,
+        });
+        self.end += ty.size();
+        self
+    }
+    fn done(&mut self) -> Vec<FieldEntry> {
+        std::mem::take(&mut self.fields)
+    }
+}
+
+/// Reads little-endian fields in order.
+struct Cursor<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Cursor<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes, at: 0 }
+    }
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let mut b = [0u8; N];
+        if let Some(s) = self.bytes.get(self.at..self.at + N) {
+            b.copy_from_slice(s);
+        }
+        self.at += N;
+        b
+    }
+    fn u8(&mut self) -> u8 {
+        self.take::<1>()[0]
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_le_bytes(self.take())
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn i32(&mut self) -> i32 {
+        i32::from_le_bytes(self.take())
+    }
+}
+
+/// Face flags in the `faces` table.
+pub mod face_flags {
+    /// The face is a subface (one of the quads a non-quad polygon is split into).
+    pub const SUBFACE: u8 = 1;
+    /// Every texel of the face had the same value (it is stored at 1×1).
+    pub const CONSTANT: u8 = 2;
+}
+
+/// Edge flags in the `traverse` table.
+pub mod edge_flags {
+    /// The neighbour is a subface covering the first half of this (main-face) edge, from the
+    /// edge's start corner; the second half's subface is the neighbour's neighbour across its
+    /// edge (adjedge + 3) % 4. Across the edge, neighbour uv units are twice this face's.
+    pub const SUBFACE_HALF: u8 = 1;
+    /// This subface's edge is the first half of the (main) neighbour's edge (from the
+    /// neighbour edge's start corner); neighbour uv units are half this face's.
+    pub const FIRST_HALF_OF_NEIGHBOUR: u8 = 2;
+    /// ... the second half.
+    pub const SECOND_HALF_OF_NEIGHBOUR: u8 = 4;
+}
+
+/// `faces`, 12 bytes per face: class u32, slice u32, ulog2 u8, vlog2 u8, flags u8
+/// ([`face_flags`]), pad u8 (0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FaceRecord {
+    pub class: u32,
+    pub slice: u32,
+    pub ulog2: u8,
+    pub vlog2: u8,
+    pub flags: u8,
+}
+
+impl Record for FaceRecord {
+    const TABLE: &'static str = "faces";
+    const SIZE: usize = 12;
+    fn fields() -> Vec<FieldEntry> {
+        Layout::new()
+            .field("class", FieldType::U32)
+            .field("slice", FieldType::U32)
+            .field("ulog2", FieldType::U8)
+            .field("vlog2", FieldType::U8)
+            .field("flags", FieldType::U8)
+            .field("pad", FieldType::U8)
+            .done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.class.to_le_bytes());
+        out.extend_from_slice(&self.slice.to_le_bytes());
+        out.extend_from_slice(&[self.ulog2, self.vlog2, self.flags, 0]);
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        Self {
+            class: c.u32(),
+            slice: c.u32(),
+            ulog2: c.u8(),
+            vlog2: c.u8(),
+            flags: c.u8(),
+        }
+    }
+}
+
+/// One edge of a [`TraverseRecord`], 12 bytes: neighbour face i32 (−1: mesh border), its class
+/// u16, rotation k = (e′ − e + 2) mod 4 u8, flags u8 ([`edge_flags`]), its slice u32.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TraverseEdge {
+    pub face: i32,
+    pub class: u16,
+    pub rot: u8,
+    pub flags: u8,
+    pub slice: u32,
+}
+
+impl TraverseEdge {
+    /// An edge on the mesh border: no neighbour.
+    pub const BORDER: Self = Self {
+        face: -1,
+        class: 0,
+        rot: 0,
+        flags: 0,
+        slice: 0,
+    };
+}
+
+/// `traverse` (§4.3), 56 bytes per face: class u32, slice u32, then per edge e the
+/// [`TraverseEdge`] at 8 + 12e (fields named `edge{e}.face` ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TraverseRecord {
+    pub class: u32,
+    pub slice: u32,
+    pub edges: [TraverseEdge; 4],
+}
+
+impl Record for TraverseRecord {
+    const TABLE: &'static str = "traverse";
+    const SIZE: usize = 56;
+    fn fields() -> Vec<FieldEntry> {
+        let mut l = Layout::new();
+        l.field("class", FieldType::U32)
+            .field("slice", FieldType::U32);
+        for e in 0..4 {
+            l.field(format!("edge{e}.face"), FieldType::I32)
+                .field(format!("edge{e}.class"), FieldType::U16)
+                .field(format!("edge{e}.rot"), FieldType::U8)
+                .field(format!("edge{e}.flags"), FieldType::U8)
+                .field(format!("edge{e}.slice"), FieldType::U32);
+        }
+        l.done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.class.to_le_bytes());
+        out.extend_from_slice(&self.slice.to_le_bytes());
+        for e in &self.edges {
+            out.extend_from_slice(&e.face.to_le_bytes());
+            out.extend_from_slice(&e.class.to_le_bytes());
+            out.extend_from_slice(&[e.rot, e.flags]);
+            out.extend_from_slice(&e.slice.to_le_bytes());
+        }
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        let class = c.u32();
+        let slice = c.u32();
+        let edges = [(); 4].map(|_| TraverseEdge {
+            face: c.i32(),
+            class: c.u16(),
+            rot: c.u8(),
+            flags: c.u8(),
+            slice: c.u32(),
+        });
+        Self {
+            class,
+            slice,
+            edges,
+        }
+    }
+}
+
+/// One corner of a [`CornersRecord`], 12 bytes: the diagonal face i32 (−1 unless the vertex is
+/// regular valence 4), its class u16, rotation k u8 (quarter turns from this frame to the
+/// diagonal's), its corner at the vertex u8, its slice u32.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CornerLink {
+    pub face: i32,
+    pub class: u16,
+    pub rot: u8,
+    pub corner: u8,
+    pub slice: u32,
+}
+
+impl CornerLink {
+    /// A corner without a diagonal face.
+    pub const NONE: Self = Self {
+        face: -1,
+        class: 0,
+        rot: 0,
+        corner: 0,
+        slice: 0,
+    };
+}
+
+/// `corners`, 48 bytes per face: per corner c the [`CornerLink`] at 12c (fields named
+/// `corner{c}.face` ...). A point p beyond corner c maps to R_k(p − uv(c)) + uv(corner), R_k
+/// turning vectors (du, dv) → (−dv, du) k times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CornersRecord {
+    pub corners: [CornerLink; 4],
+}
+
+impl Record for CornersRecord {
+    const TABLE: &'static str = "corners";
+    const SIZE: usize = 48;
+    fn fields() -> Vec<FieldEntry> {
+        let mut l = Layout::new();
+        for c in 0..4 {
+            l.field(format!("corner{c}.face"), FieldType::I32)
+                .field(format!("corner{c}.class"), FieldType::U16)
+                .field(format!("corner{c}.rot"), FieldType::U8)
+                .field(format!("corner{c}.corner"), FieldType::U8)
+                .field(format!("corner{c}.slice"), FieldType::U32);
+        }
+        l.done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        for c in &self.corners {
+            out.extend_from_slice(&c.face.to_le_bytes());
+            out.extend_from_slice(&c.class.to_le_bytes());
+            out.extend_from_slice(&[c.rot, c.corner]);
+            out.extend_from_slice(&c.slice.to_le_bytes());
+        }
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        Self {
+            corners: [(); 4].map(|_| CornerLink {
+                face: c.i32(),
+                class: c.u16(),
+                rot: c.u8(),
+                corner: c.u8(),
+                slice: c.u32(),
+            }),
+        }
+    }
+}
+
+/// `naive_rects`, 20 bytes per face: its place in the naive atlas — page, x, y, w, h (u32
+/// texels; y = 0 is the first row, v = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NaiveRect {
+    pub page: u32,
+    pub x: u32,
+    pub y: u32,
+    pub w: u32,
+    pub h: u32,
+}
+
+impl Record for NaiveRect {
+    const TABLE: &'static str = "naive_rects";
+    const SIZE: usize = 20;
+    fn fields() -> Vec<FieldEntry> {
+        Layout::new()
+            .field("page", FieldType::U32)
+            .field("x", FieldType::U32)
+            .field("y", FieldType::U32)
+            .field("w", FieldType::U32)
+            .field("h", FieldType::U32)
+            .done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        for v in [self.page, self.x, self.y, self.w, self.h] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        Self {
+            page: c.u32(),
+            x: c.u32(),
+            y: c.u32(),
+            w: c.u32(),
+            h: c.u32(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Field `name` of `record`, read through the listed layout alone.
+    fn by_layout<R: Record>(record: &[u8], name: &str) -> i64 {
+        let f = R::fields().into_iter().find(|f| f.name == name).unwrap();
+        let o = f.offset as usize;
+        let b = &record[o..];
+        match FieldType::from_name(&f.ty).unwrap() {
+            FieldType::U8 => b[0] as i64,
+            FieldType::U16 => u16::from_le_bytes([b[0], b[1]]) as i64,
+            FieldType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
+            FieldType::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
+        }
+    }
+
+    /// The layout tiles the record exactly; write gives SIZE bytes that read takes back; and
+    /// each named value sits where the layout says (`want`: field name → value).
+    fn agree<R: Record + PartialEq + std::fmt::Debug>(r: R, want: &[(String, i64)]) {
+        let fields = R::fields();
+        let mut end = 0;
+        for f in &fields {
+            assert_eq!(f.offset, end, "{}: {} not packed", R::TABLE, f.name);
+            end += FieldType::from_name(&f.ty).unwrap().size();
+        }
+        assert_eq!(end as usize, R::SIZE, "{}", R::TABLE);
+        let bytes = encode_records(std::slice::from_ref(&r));
+        assert_eq!(bytes.len(), R::SIZE, "{}", R::TABLE);
+        assert_eq!(R::read(&bytes), r, "{}", R::TABLE);
+        for (name, v) in want {
+            assert_eq!(by_layout::<R>(&bytes, name), *v, "{}: {name}", R::TABLE);
+        }
+        // Every listed field but the padding is named in `want`.
+        let named = fields.iter().filter(|f| f.name != "pad").count();
+        assert_eq!(named, want.len(), "{}", R::TABLE);
+    }
+
+    fn s(name: &str, v: i64) -> (String, i64) {
+        (name.to_string(), v)
+    }
+
+    #[test]
+    fn record_layouts_agree_with_write_and_read() {
+        agree(
+            FaceRecord {
+                class: 70_000,
+                slice: 3,
+                ulog2: 4,
+                vlog2: 5,
+                flags: 2,
+            },
+            &[
+                s("class", 70_000),
+                s("slice", 3),
+                s("ulog2", 4),
+                s("vlog2", 5),
+                s("flags", 2),
+            ],
+        );
+        let edge = |e: i64| TraverseEdge {
+            face: if e == 2 { -1 } else { 100 + e as i32 },
+            class: 200 + e as u16,
+            rot: e as u8,
+            flags: 1 << e,
+            slice: 300_000 + e as u32,
+        };
+        let mut want = vec![s("class", 7), s("slice", 8)];
+        for e in 0..4 {
+            want.push(s(
+                &format!("edge{e}.face"),
+                if e == 2 { -1 } else { 100 + e },
+            ));
+            want.push(s(&format!("edge{e}.class"), 200 + e));
+            want.push(s(&format!("edge{e}.rot"), e));
+            want.push(s(&format!("edge{e}.flags"), 1 << e));
+            want.push(s(&format!("edge{e}.slice"), 300_000 + e));
+        }
+        agree(
+            TraverseRecord {
+                class: 7,
+                slice: 8,
+                edges: [edge(0), edge(1), edge(2), edge(3)],
+            },
+            &want,
+        );
+        let link = |c: i64| CornerLink {
+            face: if c == 1 { -1 } else { 10 + c as i32 },
+            class: 20 + c as u16,
+            rot: c as u8,
+            corner: 3 - c as u8,
+            slice: 40 + c as u32,
+        };
+        let mut want = Vec::new();
+        for c in 0..4 {
+            want.push(s(
+                &format!("corner{c}.face"),
+                if c == 1 { -1 } else { 10 + c },
+            ));
+            want.push(s(&format!("corner{c}.class"), 20 + c));
+            want.push(s(&format!("corner{c}.rot"), c));
+            want.push(s(&format!("corner{c}.corner"), 3 - c));
+            want.push(s(&format!("corner{c}.slice"), 40 + c));
+        }
+        agree(
+            CornersRecord {
+                corners: [link(0), link(1), link(2), link(3)],
+            },
+            &want,
+        );
+        agree(
+            NaiveRect {
+                page: 1,
+                x: 2,
+                y: 3,
+                w: 4,
+                h: 5,
+            },
+            &[s("page", 1), s("x", 2), s("y", 3), s("w", 4), s("h", 5)],
+        );
+    }
+
+    #[test]
+    fn short_bytes_read_as_zeros_without_panic() {
+        assert_eq!(
+            TraverseRecord::read(&[1, 0, 0]),
+            TraverseRecord {
+                class: 0,
+                slice: 0,
+                edges: [TraverseEdge::default(); 4],
+            }
+        );
+        assert!(decode_records::<NaiveRect>(&[0; 21]).is_none());
+        assert_eq!(
+            decode_records::<NaiveRect>(&[0; 40]).map(|v| v.len()),
+            Some(2)
+        );
+    }
+
+    #[test]
+    fn plain_names_only() {
+        for ok in ["faces.bin", "cube.ptx", "a b.obj", "..x"] {
+            assert!(plain_name(ok), "{ok}");
+        }
+        for bad in ["", ".", "..", "../x", "/etc/passwd", "a/b", "a\\b", "a\0b"] {
+            assert!(!plain_name(bad), "{bad:?}");
+        }
+    }
+}
