@@ -14,6 +14,7 @@ use sha2::{Digest, Sha256};
 
 use crate::encode::{self, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
+use crate::output::manifest::{NaiveRect, Record};
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::{Plan, PlanError, TexelFormat};
 use crate::settings::{OutputFormat, Settings};
@@ -234,17 +235,13 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
                 // A naive page: the faces placed on it.
                 let page = a.name.split('_').nth(1).and_then(|s| s.parse::<u32>().ok());
                 c.encoded
-                    .table("naive_rects")
-                    .map(|t| {
-                        (0..t.records as usize)
-                            .filter(|&i| t.get(i, "page").map(|p| p as u32) == page)
-                            .map(|i| {
-                                (t.get(i, "w").unwrap_or(0) * t.get(i, "h").unwrap_or(0)) as u64
-                                    * px
-                            })
-                            .sum()
-                    })
-                    .unwrap_or(0)
+                    .table(NaiveRect::TABLE)
+                    .and_then(|t| t.records::<NaiveRect>())
+                    .unwrap_or_default()
+                    .iter()
+                    .filter(|r| Some(r.page) == page)
+                    .map(|r| r.w as u64 * r.h as u64 * px)
+                    .sum()
             }
         };
         face += own;

@@ -9,8 +9,9 @@
 //! alone; `reference` is the verifier's CPU ground truth
 //! (scenes, procedural textures, the supersampled renderer, image metrics); `synth` makes
 //! inputs by code and `bench` measures the stages. A stage imports only stages before it in
-//! this list, with one exception: `encode` streams its levels through a sink that reports
-//! `output`'s error type.
+//! this list, with two exceptions: `encode` streams its levels through a sink that reports
+//! `output`'s error type, and builds its tables from `output::manifest`'s record types (the
+//! on-disk contract is written down once, with the manifest that lists it).
 
 pub mod batch;
 pub mod bench;

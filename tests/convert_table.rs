@@ -6,8 +6,8 @@
 mod convert_common;
 
 use convert_common::*;
-use ptexpack::encode::tables::edge_flags;
 use ptexpack::mesh::{self, Topology};
+use ptexpack::output::manifest::{edge_flags, CornersRecord, TraverseRecord};
 use ptexpack::settings::Runtime;
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -54,27 +54,34 @@ fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> (usize, usiz
     ));
     let m = mesh::load(&mesh_path).unwrap();
     let topo = Topology::quad(&m).unwrap();
-    let t = c.encoded.table("traverse").expect("traverse table");
-    let ct = c.encoded.table("corners").expect("corners table");
-    assert_eq!(t.records as usize, topo.faces.len());
+    let t: Vec<TraverseRecord> = c
+        .encoded
+        .table("traverse")
+        .and_then(|t| t.records())
+        .expect("traverse table");
+    let ct: Vec<CornersRecord> = c
+        .encoded
+        .table("corners")
+        .and_then(|t| t.records())
+        .expect("corners table");
+    assert_eq!(t.len(), topo.faces.len());
+    assert_eq!(ct.len(), topo.faces.len());
     let (mut edges, mut halves, mut diags) = (0, 0, 0);
     for (f, pf) in topo.faces.iter().enumerate() {
         let p = &c.plan.faces[f];
-        assert_eq!(t.get(f, "class"), Some(p.class as i64));
-        assert_eq!(t.get(f, "slice"), Some(p.slice as i64));
+        assert_eq!((t[f].class, t[f].slice), (p.class, p.slice));
         let size = dist(bilerp(&pf.corners, 0.0, 0.0), bilerp(&pf.corners, 1.0, 1.0));
         for e in 0..4 {
-            let g = t.get(f, &format!("edge{e}.face")).unwrap();
-            assert_eq!(g, pf.info.adjfaces[e] as i64, "face {f} edge {e}");
-            if g < 0 {
+            let r = t[f].edges[e];
+            assert_eq!(r.face, pf.info.adjfaces[e], "face {f} edge {e}");
+            if r.face < 0 {
                 continue;
             }
-            let g = g as usize;
+            let g = r.face as usize;
             let q = &c.plan.faces[g];
-            assert_eq!(t.get(f, &format!("edge{e}.class")), Some(q.class as i64));
-            assert_eq!(t.get(f, &format!("edge{e}.slice")), Some(q.slice as i64));
-            let k = t.get(f, &format!("edge{e}.rot")).unwrap() as usize;
-            let flags = t.get(f, &format!("edge{e}.flags")).unwrap() as u8;
+            assert_eq!((r.class as u32, r.slice), (q.class, q.slice));
+            let k = r.rot as usize;
+            let flags = r.flags;
             let e2 = (e + k + 2) % 4;
             for &tt in &[0.1, 0.3, 0.45, 0.7, 0.9] {
                 let pt = edge_point(e, tt);
@@ -131,13 +138,13 @@ fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> (usize, usiz
         // Diagonals: the diagonal face's corner is this corner, and a point just beyond the
         // corner maps inside it near the same 3-D position.
         for cc in 0..4 {
-            let d = ct.get(f, &format!("corner{cc}.face")).unwrap();
-            if d < 0 {
+            let link = ct[f].corners[cc];
+            if link.face < 0 {
                 continue;
             }
-            let d = d as usize;
-            let k = ct.get(f, &format!("corner{cc}.rot")).unwrap() as usize;
-            let dc = ct.get(f, &format!("corner{cc}.corner")).unwrap() as usize;
+            let d = link.face as usize;
+            let k = link.rot as usize;
+            let dc = link.corner as usize;
             let cuv = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
             let dcorn = &topo.faces[d].corners;
             let a = bilerp(&pf.corners, cuv[cc].0, cuv[cc].1);
