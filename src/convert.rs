@@ -9,18 +9,20 @@ use std::io::{IsTerminal, Read};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 
 use crate::encode::{self, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
-use crate::output::manifest::{NaiveRect, Record};
+use crate::output::manifest::{
+    self, ArrayEntry, ClassEntry, FileRef, Input, Manifest, ManifestSettings, NaiveRect, Record,
+    RuntimeEntry, Source, TableEntry, Tool, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION,
+};
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::{Plan, PlanError, TexelFormat};
 use crate::settings::{OutputFormat, Settings};
 
-/// Version of the manifest's schema; bumped on any incompatible change.
-pub const MANIFEST_VERSION: u32 = 1;
+// The manifest's memory figures are the report's.
+pub use crate::output::manifest::Memory;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ConvertError {
@@ -86,23 +88,6 @@ pub struct FileEntry {
     pub file_bytes: u64,
     /// Texel (or record) bytes it holds, uncompressed.
     pub payload_bytes: u64,
-}
-
-/// Memory of one runtime's data.
-#[derive(Debug, Clone, Serialize)]
-pub struct Memory {
-    pub runtime: String,
-    /// All texel bytes (every array, level and slice) the runtime reads.
-    pub texel_bytes: u64,
-    pub table_bytes: u64,
-    /// Parts of texel_bytes: level 0 of the faces' own texels, the border / corner-sample /
-    /// page padding beyond them, the mip levels, and the coverage ("one") arrays.
-    pub face_bytes: u64,
-    pub border_padding_bytes: u64,
-    pub mip_bytes: u64,
-    pub coverage_bytes: u64,
-    pub border_padding_share: f64,
-    pub mip_share: f64,
 }
 
 /// What a conversion did.
@@ -294,95 +279,154 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
 fn manifest(
     c: &Converted,
     settings: &Settings,
-    hashes: &[(String, String, String)],
+    inputs: Vec<Input>,
     files: &[FileEntry],
     memory: &[Memory],
-) -> Value {
+) -> Manifest {
     let e = &c.encoded;
-    let classes: Vec<Value> = c
+    let classes = c
         .plan
         .classes
         .iter()
         .enumerate()
-        .map(|(i, cl)| {
-            json!({
-                "index": i, "ulog2": cl.res.ulog2, "vlog2": cl.res.vlog2,
-                "slices": cl.faces.len(), "levels": cl.levels,
-                "corner_levels": cl.corner_levels, "bordered_levels": cl.bordered_levels,
-            })
+        .map(|(i, cl)| ClassEntry {
+            index: i as u32,
+            ulog2: cl.res.ulog2.max(0) as u32,
+            vlog2: cl.res.vlog2.max(0) as u32,
+            slices: cl.faces.len() as u32,
+            levels: cl.levels,
+            corner_levels: cl.corner_levels,
+            bordered_levels: cl.bordered_levels,
         })
         .collect();
     let file_of = |name: &str| files.iter().find(|f| f.file == name);
-    let arrays: Vec<Value> = e
+    let arrays = e
         .arrays
         .iter()
         .map(|a| {
-            let fs: Vec<Value> = array_files(a, settings)
-                .iter()
-                .map(|f| {
-                    let fe = file_of(f);
-                    json!({"file": f, "file_bytes": fe.map(|x| x.file_bytes), "payload_bytes": fe.map(|x| x.payload_bytes)})
-                })
-                .collect();
-            json!({
-                "name": a.name, "kind": a.kind.name(), "holds": holds(a.kind), "class": a.class,
-                "format": a.format.name(), "width": a.width, "height": a.height, "layers": a.layers,
-                "levels": a.levels.len(), "corner_sampled": a.kind == ArrayKind::Corner || a.kind == ArrayKind::CornerOne,
-                "premultiplied_alpha": c.set.format.alpha.is_some() && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
-                "payload_bytes": a.payload_bytes(), "files": fs,
-            })
+            let one = matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne);
+            ArrayEntry {
+                name: a.name.clone(),
+                kind: a.kind.name().to_string(),
+                holds: holds(a.kind).to_string(),
+                class: a.class,
+                format: a.format.name().to_string(),
+                width: a.width,
+                height: a.height,
+                layers: a.layers,
+                levels: a.levels.len() as u32,
+                corner_sampled: matches!(a.kind, ArrayKind::Corner | ArrayKind::CornerOne),
+                premultiplied_alpha: c.set.format.alpha.is_some() && !one,
+                payload_bytes: a.payload_bytes(),
+                files: array_files(a, settings)
+                    .into_iter()
+                    .map(|f| {
+                        let fe = file_of(&f);
+                        FileRef {
+                            file_bytes: fe.map(|x| x.file_bytes),
+                            payload_bytes: fe.map(|x| x.payload_bytes),
+                            file: f,
+                        }
+                    })
+                    .collect(),
+            }
         })
         .collect();
-    let tables: Vec<Value> = e
+    let tables = e
         .tables
         .iter()
-        .map(|t| {
-            json!({
-                "name": t.name, "file": format!("{}.bin", t.name), "records": t.records,
-                "record_size": t.record_size, "endianness": "little", "fields": t.fields,
-                "payload_bytes": t.bytes.len(), "notes": table_notes(&t.name),
-            })
+        .map(|t| TableEntry {
+            name: t.name.clone(),
+            file: format!("{}.bin", t.name),
+            records: t.records,
+            record_size: t.record_size,
+            endianness: "little".to_string(),
+            fields: t.fields.clone(),
+            payload_bytes: t.bytes.len() as u64,
+            notes: table_notes(&t.name).to_string(),
         })
         .collect();
-    let runtimes: Vec<Value> = e
+    let runtimes = e
         .runtimes
         .iter()
-        .map(|r| json!({"runtime": r.runtime.name(), "arrays": r.arrays, "tables": r.tables}))
+        .map(|r| RuntimeEntry {
+            runtime: r.runtime.name().to_string(),
+            arrays: r.arrays.clone(),
+            tables: r.tables.clone(),
+        })
         .collect();
-    let inputs: Vec<Value> = hashes
-        .iter()
-        .map(|(role, file, h)| json!({"role": role, "file": file, "sha256": h}))
-        .collect();
-    json!({
-        "format": "ptexpack-manifest",
-        "version": MANIFEST_VERSION,
-        "tool": {"name": "ptexpack", "version": env!("CARGO_PKG_VERSION")},
-        "inputs": inputs,
-        "mesh": match &c.set.mesh_source { MeshSource::File(_) => "file", MeshSource::PtexMeta => "ptex meta data" },
-        "faces": c.set.faces.len(),
-        "source": {
-            "data_type": c.set.format.data_type.name(), "channels": c.set.format.nchannels,
-            "alpha_channel": c.set.format.alpha,
+    Manifest {
+        format: MANIFEST_FORMAT.to_string(),
+        version: MANIFEST_VERSION,
+        tool: Tool::current(),
+        inputs,
+        mesh: match &c.set.mesh_source {
+            MeshSource::File(_) => "file",
+            MeshSource::PtexMeta => "ptex meta data",
+        }
+        .to_string(),
+        faces: c.set.faces.len() as u32,
+        source: Source {
+            data_type: c.set.format.data_type.name().to_string(),
+            channels: c.set.format.nchannels as u32,
+            alpha_channel: c.set.format.alpha.map(|a| a as u32),
         },
-        "settings": {
-            "runtimes": settings.runtime_set().iter().map(|r| r.name()).collect::<Vec<_>>(),
-            "max_res": settings.max_res, "texel_density": settings.texel_density,
-            "mip_levels": settings.mip_levels, "reconstruction": settings.reconstruction.name(),
-            "zstd": settings.zstd, "color_space": settings.color_space.name(),
+        settings: ManifestSettings {
+            runtimes: settings
+                .runtime_set()
+                .iter()
+                .map(|r| r.name().to_string())
+                .collect(),
+            max_res: settings.max_res,
+            texel_density: settings.texel_density,
+            mip_levels: settings.mip_levels,
+            reconstruction: settings.reconstruction.name().to_string(),
+            zstd: settings.zstd,
+            color_space: settings.color_space.name().to_string(),
         },
-        // Of the colour channels (R, G, B) of 8-bit arrays; alpha, coverage and the one-arrays
-        // are linear in every case.
-        "color_space": settings.color_space.name(),
-        "texel_format": c.plan.format.name(),
-        "coverage": if c.plan.separate_coverage { "one-arrays" } else { "alpha" },
-        "mesh_file": "mesh.glb",
-        "classes": classes,
-        "arrays": arrays,
-        "tables": tables,
-        "runtimes": runtimes,
-        "naive_page_size": e.page_size,
-        "memory": memory,
-        "savings": c.plan.savings,
+        color_space: settings.color_space.name().to_string(),
+        texel_format: c.plan.format.name().to_string(),
+        coverage: if c.plan.separate_coverage {
+            "one-arrays"
+        } else {
+            "alpha"
+        }
+        .to_string(),
+        mesh_file: "mesh.glb".to_string(),
+        classes,
+        arrays,
+        tables,
+        runtimes,
+        naive_page_size: e.page_size,
+        memory: memory.to_vec(),
+        savings: c
+            .plan
+            .savings
+            .iter()
+            .map(|s| manifest::Saving {
+                what: s.what.clone(),
+                faces_changed: s.faces_changed as u64,
+                bytes_before: s.bytes_before,
+                bytes_after: s.bytes_after,
+            })
+            .collect(),
+    }
+}
+
+/// An input as the manifest records it: by file name and content hash, not by the path as
+/// typed, so that the same inputs give the same manifest from any working directory.
+fn input(role: &str, path: &Path) -> Result<Input, ConvertError> {
+    let sha256 = sha256_file(path)?;
+    // A path without a file name ("..", "/") cannot be hashed as a file, so the fallback to
+    // the path as typed is never written; it only keeps this total.
+    let file = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string());
+    Ok(Input {
+        role: role.to_string(),
+        file,
+        sha256,
     })
 }
 
@@ -475,15 +519,11 @@ type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
 /// other files).
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     // Hash the inputs while the faces decode.
-    let (hashes, c) = rayon::join(
-        || -> Result<Vec<(String, String, String)>, ConvertError> {
-            let mut v = vec![(
-                "ptex".to_string(),
-                settings.ptex.display().to_string(),
-                sha256_file(&settings.ptex)?,
-            )];
+    let (inputs, c) = rayon::join(
+        || -> Result<Vec<Input>, ConvertError> {
+            let mut v = vec![input("ptex", &settings.ptex)?];
             if let Some(m) = &settings.mesh {
-                v.push(("mesh".to_string(), m.display().to_string(), sha256_file(m)?));
+                v.push(input("mesh", m)?);
             }
             Ok(v)
         },
@@ -508,7 +548,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             Ok((Converted { set, plan, encoded }, Some(dir), staged))
         },
     );
-    let (hashes, (mut c, dir, streamed)) = (hashes?, c?);
+    let (inputs, (mut c, dir, streamed)) = (inputs?, c?);
     let mut dir = match dir {
         Some(d) => d,
         None => OutputDir::begin(&settings.out_dir)?,
@@ -643,13 +683,11 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     )?;
 
     let memory: Vec<Memory> = c.encoded.runtimes.iter().map(|r| memory(&c, r)).collect();
-    let m = manifest(&c, settings, &hashes, &files, &memory);
-    let mut text = serde_json::to_string_pretty(&m).unwrap_or_default();
-    text.push('\n');
+    let text = manifest(&c, settings, inputs, &files, &memory).to_json();
     put(
         &mut dir,
         &mut files,
-        "manifest.json".to_string(),
+        MANIFEST_FILE.to_string(),
         text.as_bytes(),
         text.len() as u64,
     )?;
