@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use convert_common::*;
-use serde_json::Value;
+use ptexpack::output::manifest::{FaceRecord, Manifest};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
@@ -39,28 +39,24 @@ fn ok(o: &std::process::Output) {
     );
 }
 
-fn manifest(dir: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap()
+fn manifest(dir: &Path) -> Manifest {
+    Manifest::read(dir).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Every array file parses with the ktx2 crate as the manifest declares it, and its level data
 /// adds up to the manifest's payload figure; tables are record_size × records bytes.
-fn check_files(dir: &Path, m: &Value) -> u64 {
+fn check_files(dir: &Path, m: &Manifest) -> u64 {
     let mut total = 0;
-    for a in m["arrays"].as_array().unwrap() {
-        let f = a["files"][0]["file"].as_str().unwrap();
+    for a in &m.arrays {
+        let f = &a.files[0].file;
         let bytes = std::fs::read(dir.join(f)).unwrap();
         let r = ktx2::Reader::new(&bytes[..]).expect("ktx2 parses");
         let h = r.header();
-        assert_eq!(h.pixel_width as u64, a["width"].as_u64().unwrap(), "{f}");
-        assert_eq!(h.pixel_height as u64, a["height"].as_u64().unwrap(), "{f}");
-        assert_eq!(
-            h.layer_count.max(1) as u64,
-            a["layers"].as_u64().unwrap(),
-            "{f}"
-        );
-        assert_eq!(h.level_count as u64, a["levels"].as_u64().unwrap(), "{f}");
-        let fmt = match a["format"].as_str().unwrap() {
+        assert_eq!(h.pixel_width, a.width, "{f}");
+        assert_eq!(h.pixel_height, a.height, "{f}");
+        assert_eq!(h.layer_count.max(1), a.layers, "{f}");
+        assert_eq!(h.level_count, a.levels, "{f}");
+        let fmt = match a.format.as_str() {
             "rgba8unorm" => 37,
             "rgba16float" => 97,
             "rgba32float" => 109,
@@ -69,46 +65,23 @@ fn check_files(dir: &Path, m: &Value) -> u64 {
         };
         assert_eq!(h.format, ktx2::Format::new(fmt), "{f}");
         let payload: u64 = r.levels().map(|l| l.uncompressed_byte_length).sum();
-        assert_eq!(payload, a["payload_bytes"].as_u64().unwrap(), "{f}");
-        assert_eq!(
-            bytes.len() as u64,
-            a["files"][0]["file_bytes"].as_u64().unwrap()
-        );
+        assert_eq!(payload, a.payload_bytes, "{f}");
+        assert_eq!(Some(bytes.len() as u64), a.files[0].file_bytes, "{f}");
         total += payload;
     }
-    for t in m["tables"].as_array().unwrap() {
-        let len = std::fs::metadata(dir.join(t["file"].as_str().unwrap()))
-            .unwrap()
-            .len();
-        assert_eq!(
-            len,
-            t["record_size"].as_u64().unwrap() * t["records"].as_u64().unwrap()
-        );
+    for t in &m.tables {
+        let len = std::fs::metadata(dir.join(&t.file)).unwrap().len();
+        assert_eq!(len, t.record_size as u64 * t.records as u64, "{}", t.file);
     }
     // Per runtime: texel bytes = the payloads of the arrays it lists.
-    for r in m["memory"].as_array().unwrap() {
-        let name = r["runtime"].as_str().unwrap();
-        let rt = m["runtimes"]
-            .as_array()
-            .unwrap()
+    for r in &m.memory {
+        let rt = m.runtime(&r.runtime).unwrap();
+        let sum: u64 = rt
+            .arrays
             .iter()
-            .find(|x| x["runtime"] == name)
-            .unwrap();
-        let sum: u64 = rt["arrays"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|n| {
-                let a = m["arrays"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .find(|a| &a["name"] == n)
-                    .unwrap();
-                a["payload_bytes"].as_u64().unwrap()
-            })
+            .map(|n| m.array(n).unwrap().payload_bytes)
             .sum();
-        assert_eq!(sum, r["texel_bytes"].as_u64().unwrap(), "{name}");
+        assert_eq!(sum, r.texel_bytes, "{}", r.runtime);
     }
     total
 }
@@ -128,20 +101,12 @@ fn example_asset_manifest_and_files_agree() {
     );
     ok(&o);
     let m = manifest(&out);
-    assert_eq!(m["version"], 1);
-    assert_eq!(m["faces"], 6);
+    assert_eq!(m.version, 1);
+    assert_eq!(m.faces, 6);
     let total = check_files(&out, &m);
-    eprintln!(
-        "example: {} arrays, {total} texel bytes",
-        m["arrays"].as_array().unwrap().len()
-    );
+    eprintln!("example: {} arrays, {total} texel bytes", m.arrays.len());
     // Default runtimes only.
-    let rts: Vec<&str> = m["runtimes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["runtime"].as_str().unwrap())
-        .collect();
+    let rts: Vec<&str> = m.runtimes.iter().map(|r| r.runtime.as_str()).collect();
     assert_eq!(rts, ["discard", "traverse"]);
     // The mesh may come from the .ptx meta keys alone: same output but the manifest's inputs.
     let out2 = scratch("convert_output_example_meta");
@@ -246,25 +211,18 @@ fn max_res_caps_every_face_and_reports_real_bytes() {
         None,
     ));
     let m = manifest(&out);
-    for c in m["classes"].as_array().unwrap() {
-        assert!(
-            c["ulog2"].as_u64().unwrap() <= 4 && c["vlog2"].as_u64().unwrap() <= 4,
-            "{c}"
-        );
+    for c in &m.classes {
+        assert!(c.ulog2 <= 4 && c.vlog2 <= 4, "{c:?}");
     }
-    let faces = std::fs::read(out.join("faces.bin")).unwrap();
-    for rec in faces.chunks_exact(12) {
-        assert!(rec[8] <= 4 && rec[9] <= 4);
+    let faces: Vec<FaceRecord> = m.read_table(&out).unwrap();
+    assert_eq!(faces.len(), m.faces as usize);
+    for rec in &faces {
+        assert!(rec.ulog2 <= 4 && rec.vlog2 <= 4, "{rec:?}");
     }
     let total = check_files(&out, &m);
-    let s = m["savings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["what"] == "--max-res 16")
-        .unwrap();
-    assert!(s["bytes_after"].as_u64() < s["bytes_before"].as_u64());
-    eprintln!("--max-res 16: {total} texel bytes in all arrays; saving {s}");
+    let s = m.savings.iter().find(|s| s.what == "--max-res 16").unwrap();
+    assert!(s.bytes_after < s.bytes_before);
+    eprintln!("--max-res 16: {total} texel bytes in all arrays; saving {s:?}");
 }
 
 fn fails(args: &[&str], code: i32, needles: &[&str], out: &Path) {

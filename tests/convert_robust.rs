@@ -15,6 +15,9 @@ use convert_common::{have_shared, scratch, shared};
 use ptexpack::convert::{convert, prepare};
 use ptexpack::encode::ArrayKind;
 use ptexpack::mesh::{Mesh, Topology};
+use ptexpack::output::manifest::{
+    CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord,
+};
 use ptexpack::ptex::format::{DataType, MeshType, Res};
 use ptexpack::ptex::utils::f32_to_half;
 use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
@@ -62,30 +65,28 @@ fn guarded(s: &Settings) -> Result<Result<(), String>, String> {
     })
 }
 
-/// Every file of the manifest exists; KTX2 arrays parse with the `ktx2` crate as declared
-/// and their level bytes equal the manifest's payload figure; tables are records × size.
+/// The manifest reads and validates; every file it lists exists; KTX2 arrays parse with the
+/// `ktx2` crate as declared and their level bytes equal the manifest's payload figure; every
+/// table reads as its record type, one record per face.
 fn check_files(dir: &Path, ktx: bool) -> Result<(), String> {
-    let m: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(dir.join("manifest.json")).map_err(|e| format!("manifest: {e}"))?,
-    )
-    .map_err(|e| format!("manifest: {e}"))?;
-    for a in m["arrays"].as_array().ok_or("no arrays")? {
-        let files = a["files"].as_array().ok_or("no files")?;
+    // Reading validates the manifest itself (names, references, table layouts).
+    let m = Manifest::read(dir).map_err(|e| e.to_string())?;
+    for a in &m.arrays {
         let mut payload = 0;
-        for f in files {
-            let name = f["file"].as_str().ok_or("file name")?;
+        for f in &a.files {
+            let name = &f.file;
             let bytes = std::fs::read(dir.join(name)).map_err(|e| format!("{name}: {e}"))?;
-            if Some(bytes.len() as u64) != f["file_bytes"].as_u64() {
+            if Some(bytes.len() as u64) != f.file_bytes {
                 return Err(format!("{name}: file_bytes"));
             }
-            payload += f["payload_bytes"].as_u64().ok_or("payload")?;
+            payload += f.payload_bytes.ok_or("payload")?;
             if ktx {
                 let r = ktx2::Reader::new(&bytes[..]).map_err(|e| format!("{name}: {e:?}"))?;
                 let h = r.header();
-                if h.pixel_width as u64 != a["width"].as_u64().unwrap_or(0)
-                    || h.pixel_height as u64 != a["height"].as_u64().unwrap_or(0)
-                    || h.layer_count.max(1) as u64 != a["layers"].as_u64().unwrap_or(0)
-                    || h.level_count as u64 != a["levels"].as_u64().unwrap_or(0)
+                if h.pixel_width != a.width
+                    || h.pixel_height != a.height
+                    || h.layer_count.max(1) != a.layers
+                    || h.level_count != a.levels
                 {
                     return Err(format!("{name}: header disagrees with the manifest"));
                 }
@@ -95,17 +96,26 @@ fn check_files(dir: &Path, ktx: bool) -> Result<(), String> {
                 }
             }
         }
-        if Some(payload) != a["payload_bytes"].as_u64() {
-            return Err(format!("{}: payload sum", a["name"]));
+        if payload != a.payload_bytes {
+            return Err(format!("{}: payload sum", a.name));
         }
     }
-    for t in m["tables"].as_array().ok_or("no tables")? {
-        let name = t["file"].as_str().ok_or("table file")?;
-        let len = std::fs::metadata(dir.join(name))
-            .map_err(|e| format!("{name}: {e}"))?
-            .len();
-        if len != t["record_size"].as_u64().unwrap_or(0) * t["records"].as_u64().unwrap_or(0) {
-            return Err(format!("{name}: size"));
+    // Every table reads as its record type (layout and length as listed), one per face.
+    fn count<R: Record>(m: &Manifest, dir: &Path) -> Result<usize, String> {
+        m.read_table::<R>(dir)
+            .map(|v| v.len())
+            .map_err(|e| e.to_string())
+    }
+    for t in &m.tables {
+        let len = match t.name.as_str() {
+            FaceRecord::TABLE => count::<FaceRecord>(&m, dir)?,
+            TraverseRecord::TABLE => count::<TraverseRecord>(&m, dir)?,
+            CornersRecord::TABLE => count::<CornersRecord>(&m, dir)?,
+            NaiveRect::TABLE => count::<NaiveRect>(&m, dir)?,
+            other => return Err(format!("table {other:?} of no known record type")),
+        };
+        if len != m.faces as usize {
+            return Err(format!("{}: {len} records for {} faces", t.file, m.faces));
         }
     }
     Ok(())

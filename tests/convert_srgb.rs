@@ -267,14 +267,13 @@ fn files_and_manifest_declare_srgb() {
         assert_eq!((t[0], t[1], t[3]), (want[0], want[1], alpha), "texel {i}");
     }
 
-    let text = std::fs::read_to_string(s.out_dir.join("manifest.json")).unwrap();
-    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(m["color_space"], "srgb");
-    assert_eq!(m["settings"]["color_space"], "srgb");
-    assert_eq!(m["texel_format"], "rgba8srgb");
-    for a in m["arrays"].as_array().unwrap() {
-        let one = a["kind"].as_str().unwrap().ends_with("-one");
-        assert_eq!(a["format"], if one { "r8unorm" } else { "rgba8srgb" });
+    let m = ptexpack::output::manifest::Manifest::read(&s.out_dir).unwrap();
+    assert_eq!(m.color_space, "srgb");
+    assert_eq!(m.settings.color_space, "srgb");
+    assert_eq!(m.texel_format, "rgba8srgb");
+    for a in &m.arrays {
+        let one = a.kind.ends_with("-one");
+        assert_eq!(a.format, if one { "r8unorm" } else { "rgba8srgb" });
     }
     assert!(rep.files.iter().any(|f| f.file.ends_with(".ktx2")));
 
