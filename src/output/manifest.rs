@@ -346,42 +346,41 @@ impl Manifest {
     /// version are checked before the rest, so a file of another kind or version says so
     /// instead of naming the first field this version does not know.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Manifest, ManifestError> {
-        /// The two keys that say what the rest means, of any JSON type.
-        #[derive(Deserialize)]
-        struct Probe {
-            format: Option<serde_json::Value>,
-            version: Option<serde_json::Value>,
-        }
-        let shown = |v: &Option<serde_json::Value>| match v {
-            Some(v) => v.to_string(),
-            None => "missing".to_string(),
-        };
-        // A document that is not a JSON object falls through to the full parse's error.
-        if let Ok(p) = serde_json::from_slice::<Probe>(bytes) {
-            if p.format.as_ref().and_then(|v| v.as_str()) != Some(MANIFEST_FORMAT) {
-                return Err(ManifestError::Format {
-                    path: path.to_path_buf(),
-                    found: shown(&p.format),
-                });
-            }
-            if p.version.as_ref().and_then(|v| v.as_u64()) != Some(MANIFEST_VERSION as u64) {
-                return Err(ManifestError::Version {
-                    path: path.to_path_buf(),
-                    found: shown(&p.version),
-                });
-            }
-        }
-        let de = &mut serde_json::Deserializer::from_slice(bytes);
         let json = |field: String, source| ManifestError::Json {
             path: path.to_path_buf(),
             field,
             source,
         };
-        let m: Manifest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let value: serde_json::Value =
+            serde_json::from_slice(bytes).map_err(|e| json(String::new(), e))?;
+        let Some(top) = value.as_object() else {
+            return Err(ManifestError::Invalid {
+                path: path.to_path_buf(),
+                what: "not a JSON object".to_string(),
+            });
+        };
+        let shown = |key: &str| match top.get(key) {
+            Some(v) => v.to_string(),
+            None => "missing".to_string(),
+        };
+        if top.get("format").and_then(|v| v.as_str()) != Some(MANIFEST_FORMAT) {
+            return Err(ManifestError::Format {
+                path: path.to_path_buf(),
+                found: shown("format"),
+            });
+        }
+        if top.get("version").and_then(|v| v.as_u64()) != Some(MANIFEST_VERSION as u64) {
+            return Err(ManifestError::Version {
+                path: path.to_path_buf(),
+                found: shown("version"),
+            });
+        }
+        // Through the path-tracking deserializer, so an error names the field
+        // ("arrays[3].width: invalid type ...").
+        let m: Manifest = serde_path_to_error::deserialize(value).map_err(|e| {
             let field = e.path().to_string();
             json(field, e.into_inner())
         })?;
-        de.end().map_err(|e| json(String::new(), e))?;
         m.validate(path)?;
         Ok(m)
     }
