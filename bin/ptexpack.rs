@@ -47,6 +47,49 @@ enum Command {
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Render every runtime from converted files on the GPU (wgpu) at MSAA 1/2/4/8 and measure
+    /// each against the CPU reference: a table, REPORTDIR/report.json, renders and heatmaps.
+    #[cfg(feature = "verify")]
+    Verify(VerifyArgs),
+}
+
+#[cfg(feature = "verify")]
+#[derive(Args)]
+struct VerifyArgs {
+    /// Procedural presets (plane, magnify, minify, grazing, cube, sphere, torus, stretched) or
+    /// scene JSON files: each is written as an asset, converted and verified. Default: every
+    /// preset, unless --asset is given.
+    #[arg(long, value_delimiter = ',')]
+    scene: Vec<String>,
+    /// A converted output directory to verify from its asset's orbit views.
+    #[arg(long, value_name = "OUTDIR", requires = "ptex")]
+    asset: Option<PathBuf>,
+    /// The .ptx the --asset was converted from (checked against the manifest's sha256): the
+    /// reference signal.
+    #[arg(long, value_name = "FILE.ptx", requires = "asset")]
+    ptex: Option<PathBuf>,
+    /// The mesh the --asset was converted with (default: the .ptx's mesh meta keys).
+    #[arg(long, requires = "asset")]
+    mesh: Option<PathBuf>,
+    /// Orbit views of --asset (0-3).
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2,3")]
+    views: Vec<usize>,
+    /// Runtimes: naive, bordered, traverse, traverse-corners, discard-plain, discard (default:
+    /// all; for --asset, those it was converted for).
+    #[arg(long, value_delimiter = ',')]
+    runtime: Vec<String>,
+    /// MSAA rates; a rate the adapter lacks is reported as skipped.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
+    msaa: Vec<u32>,
+    /// Image size, WIDTHxHEIGHT (default: the scene's, 256x256 for the presets).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Reference samples per pixel axis (n of n x n).
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    /// Report directory: report.json, images/, and the presets' converted assets in assets/.
+    #[arg(short, long, value_name = "REPORTDIR")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -288,6 +331,8 @@ fn main() -> ExitCode {
         Command::Convert(a) => convert(a),
         Command::Batch(a) => batch(a),
         Command::Bench(b) => bench(b),
+        #[cfg(feature = "verify")]
+        Command::Verify(a) => verify(a),
     };
     match result {
         Ok(code) => code,
@@ -603,4 +648,97 @@ fn bench(b: BenchCommand) -> Outcome {
             ))
         }
     }
+}
+
+#[cfg(feature = "verify")]
+fn verify(a: VerifyArgs) -> Outcome {
+    use ptexpack::suite::{self, AssetInput, SuiteOptions};
+    use ptexpack::verify::{self, Gpu, RuntimeKind};
+    let usage = |m: String| Failure::Usage(anyhow!(m));
+    let runtimes = if a.runtime.is_empty() {
+        None
+    } else {
+        Some(
+            a.runtime
+                .iter()
+                .map(|r| {
+                    RuntimeKind::parse(r).ok_or_else(|| {
+                        let names: Vec<&str> =
+                            verify::ALL_RUNTIMES.iter().map(|r| r.name()).collect();
+                        usage(format!(
+                            "unknown runtime {r:?} (one of: {})",
+                            names.join(", ")
+                        ))
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+        )
+    };
+    if let Some(m) = a.msaa.iter().find(|&&m| !matches!(m, 1 | 2 | 4 | 8 | 16)) {
+        return Err(usage(format!("--msaa {m}: rates are 1, 2, 4, 8 or 16")));
+    }
+    if a.spp == 0 || a.spp > ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS {
+        return Err(usage(format!(
+            "--spp {}: must be in 1..={}",
+            a.spp,
+            ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS
+        )));
+    }
+    if let Some(v) = a.views.iter().find(|&&v| v > 3) {
+        return Err(usage(format!("--views {v}: orbit views are 0-3")));
+    }
+    let asset = match (a.asset, a.ptex) {
+        (Some(out_dir), Some(ptex)) => {
+            input_file(&ptex)?;
+            if let Some(m) = &a.mesh {
+                input_file(m)?;
+            }
+            if !out_dir.join("manifest.json").is_file() {
+                return Err(usage(format!(
+                    "{}: not a converted output directory (no manifest.json)",
+                    out_dir.display()
+                )));
+            }
+            Some(AssetInput {
+                out_dir,
+                ptex,
+                mesh: a.mesh,
+                views: a.views,
+            })
+        }
+        _ => None,
+    };
+    let scenes = if a.scene.is_empty() && asset.is_none() {
+        ptexpack::reference::scene::PRESETS
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        a.scene
+    };
+    let opts = SuiteOptions {
+        scenes,
+        asset,
+        verify: verify::Options {
+            runtimes,
+            msaa: a.msaa,
+            spp: a.spp,
+            images: None,
+        },
+        size: a.size,
+        report_dir: a.out,
+    };
+    let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
+    let report = suite::run(&gpu, &opts).map_err(|e| {
+        if e.is_usage() {
+            Failure::Usage(e.into())
+        } else {
+            Failure::Input(e.into())
+        }
+    })?;
+    print(&format!(
+        "{}report: {}",
+        report.table(),
+        opts.report_dir.join("report.json").display()
+    ))
 }

@@ -26,7 +26,11 @@ pub mod ptex;
 pub mod reference;
 pub mod settings;
 pub mod srgb;
+#[cfg(feature = "verify")]
+pub mod suite;
 pub mod synth;
+#[cfg(feature = "verify")]
+pub mod verify;
 
 pub use atomic::write_atomic;
 pub use convert::{convert, ConvertError, Report};

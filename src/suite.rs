@@ -1,0 +1,140 @@
+//! `ptexpack verify` end to end, above both the converter and the verifier: each procedural
+//! preset is written as a real asset (welded .obj + baked .ptx), converted for the asked
+//! runtimes like any user asset, loaded back from its files and verified; or a converted
+//! asset the user names is verified from its four orbit views. The verifier itself
+//! (`crate::verify`) sees only the output directory.
+
+use std::path::{Path, PathBuf};
+
+use crate::reference::{self, Scene};
+use crate::settings::{Runtime, Settings};
+use crate::verify::{self, Asset, Gpu, Report, RuntimeKind, VerifyError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum SuiteError {
+    #[error(transparent)]
+    Verify(#[from] VerifyError),
+    #[error(transparent)]
+    Convert(#[from] crate::ConvertError),
+    #[error(transparent)]
+    Reference(#[from] crate::reference::ReferenceError),
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl SuiteError {
+    pub fn is_usage(&self) -> bool {
+        match self {
+            SuiteError::Usage(_) => true,
+            SuiteError::Verify(e) => e.is_usage(),
+            SuiteError::Reference(e) => matches!(e, crate::reference::ReferenceError::Usage(_)),
+            SuiteError::Convert(e) => e.is_usage(),
+        }
+    }
+}
+
+/// A converted asset to verify from its orbit views.
+#[derive(Debug, Clone)]
+pub struct AssetInput {
+    pub out_dir: PathBuf,
+    pub ptex: PathBuf,
+    /// The mesh it was converted with, when not the .ptx's meta keys.
+    pub mesh: Option<PathBuf>,
+    /// Orbit views (0..4) to render.
+    pub views: Vec<usize>,
+}
+
+#[derive(Debug, Clone)]
+pub struct SuiteOptions {
+    /// Preset names (or scene JSON files) to write, convert and verify.
+    pub scenes: Vec<String>,
+    pub asset: Option<AssetInput>,
+    pub verify: verify::Options,
+    /// Image size override.
+    pub size: Option<(u32, u32)>,
+    /// Where report.json, the images and the scenes' converted assets go.
+    pub report_dir: PathBuf,
+}
+
+/// The converter's runtime for a verifier runtime (the same names).
+fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
+    Runtime::ALL.into_iter().find(|x| x.name() == r.name())
+}
+
+/// Writes `scene` as an asset under `dir` and converts it for `runtimes`; returns the
+/// output directory and the .ptx.
+pub fn convert_scene(
+    scene: &Scene,
+    dir: &Path,
+    runtimes: &[RuntimeKind],
+) -> Result<(PathBuf, PathBuf), SuiteError> {
+    let written = reference::asset::write_scene_asset(
+        scene,
+        dir,
+        &reference::procedural::BakeSettings::default(),
+    )?;
+    let out = dir.join("converted");
+    let mut s = Settings::new(Some(written.obj.clone()), written.ptx.clone(), out.clone());
+    s.runtimes = runtimes
+        .iter()
+        .filter_map(|&r| settings_runtime(r))
+        .collect();
+    crate::convert(&s)?;
+    Ok((out, written.ptx))
+}
+
+/// Runs the whole suite on `gpu`: every scene and the asset views; writes report.json.
+pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
+    let dir = &opts.report_dir;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| VerifyError::file(dir, format!("cannot create the report directory: {e}")))?;
+    let mut report = Report::new(gpu);
+    let runtimes = opts
+        .verify
+        .runtimes
+        .clone()
+        .unwrap_or_else(|| verify::ALL_RUNTIMES.to_vec());
+    let mut vopts = opts.verify.clone();
+    vopts.runtimes = Some(runtimes.clone());
+    if vopts.images.is_none() {
+        vopts.images = Some(dir.join("images"));
+    }
+    for name in &opts.scenes {
+        let mut scene = Scene::load(name)?;
+        if let Some((w, h)) = opts.size {
+            scene.width = w;
+            scene.height = h;
+        }
+        let label = scene.name.clone();
+        let work = dir.join("assets").join(&label);
+        let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
+        let asset = Asset::load(&out)?;
+        verify::check_source(&asset, &ptx)?;
+        scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx };
+        report
+            .runs
+            .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+    }
+    if let Some(a) = &opts.asset {
+        let asset = Asset::load(&a.out_dir)?;
+        verify::check_source(&asset, &a.ptex)?;
+        let stem = a
+            .ptex
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "asset".into());
+        for &v in &a.views {
+            let mut scene = reference::asset::asset_scene(&a.ptex, a.mesh.as_deref(), v)?;
+            if let Some((w, h)) = opts.size {
+                scene.width = w;
+                scene.height = h;
+            }
+            let label = format!("{stem}:{v}");
+            report
+                .runs
+                .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+        }
+    }
+    report.write(dir)?;
+    Ok(report)
+}

@@ -1,0 +1,205 @@
+//! The wgpu device the verifier renders on, and what that adapter can do: the least setup that
+//! works headless (no surface), on whatever adapter there is — lavapipe in CI.
+
+use serde::Serialize;
+
+use super::error::VerifyError;
+
+/// The adapter as `report.json` names it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AdapterReport {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    /// Anisotropy of every sampler, and why it is not [`ANISOTROPY`] where it is not.
+    pub anisotropy: u16,
+    pub anisotropy_note: Option<String>,
+    /// How face uv is interpolated: "centroid" (DESIGN §4.1), or "sample" where the adapter's
+    /// centroid is unusable (`interpolation_note` says why).
+    pub interpolation: String,
+    pub interpolation_note: Option<String>,
+}
+
+/// What the runtimes need of the adapter, queried once.
+#[derive(Debug, Clone)]
+pub struct Caps {
+    /// `AddressMode::ClampToBorder` with a transparent-black border (discard, traverse).
+    pub clamp_to_border: bool,
+    /// Rgba32Float arrays can be filtered (float sources stored as f32).
+    pub float32_filterable: bool,
+    /// Sampled textures one fragment stage may bind (traverse binds every class).
+    pub max_sampled_textures: u32,
+    pub max_texture_layers: u32,
+    pub max_texture_side: u32,
+    /// Largest storage buffer binding (the tables).
+    pub max_storage_binding: u64,
+    pub anisotropy: u16,
+    /// Face uv at the centroid of the covered samples (false: at each sample).
+    pub centroid: bool,
+}
+
+/// Anisotropy of the samplers (DESIGN §4: "anisotropy as configured").
+pub const ANISOTROPY: u16 = 16;
+
+/// The anisotropy to use on this adapter and, where it is lowered, why. Mesa 22.3's llvmpipe
+/// (Debian 12, the CI driver) returns all-zero texels for some 2x2 pixel quads when a sampler
+/// with anisotropy > 1 is used with explicit gradients (measured: 128 black pixels of a
+/// 128x128 plane at every anisotropy from 2 to 16, none at 1), which would read as black holes
+/// in every runtime; there the samplers are isotropic. `PTEXPACK_ANISOTROPY` overrides.
+fn anisotropy_for(info: &wgpu::AdapterInfo) -> (u16, Option<String>) {
+    if let Some(a) = std::env::var("PTEXPACK_ANISOTROPY")
+        .ok()
+        .and_then(|s| s.parse::<u16>().ok())
+        .filter(|a| (1..=16).contains(a))
+    {
+        return (a, Some("set by PTEXPACK_ANISOTROPY".into()));
+    }
+    if info.driver == "llvmpipe" && info.driver_info.contains("Mesa 22.") {
+        return (
+            1,
+            Some(format!(
+                "{}: anisotropic sampling with explicit gradients returns zero texels for some \
+                 pixel quads on this driver, so the samplers are isotropic",
+                info.driver_info
+            )),
+        );
+    }
+    (ANISOTROPY, None)
+}
+
+/// Whether face uv can be centroid-interpolated here, and if not, why. Mesa 22.3's llvmpipe
+/// evaluates centroid inputs of partly covered pixels at a wrong place: at 4x every runtime
+/// shows a line of error along each quad's diagonal (where two triangles of one face share
+/// pixels and the signal is the same on both sides), and the seam excess of discard on the
+/// `plane` scene reads 1.79 where per-sample shading gives 1.16. Per-sample interpolation keeps
+/// what centroid is for — no sample is evaluated outside its primitive — at the cost of shading
+/// every sample. `PTEXPACK_INTERPOLATION=centroid|sample` overrides.
+fn centroid_for(info: &wgpu::AdapterInfo) -> (bool, Option<String>) {
+    match std::env::var("PTEXPACK_INTERPOLATION").as_deref() {
+        Ok("centroid") => return (true, Some("set by PTEXPACK_INTERPOLATION".into())),
+        Ok("sample") => return (false, Some("set by PTEXPACK_INTERPOLATION".into())),
+        _ => {}
+    }
+    if info.driver == "llvmpipe" && info.driver_info.contains("Mesa 22.") {
+        return (
+            false,
+            Some(format!(
+                "{}: centroid interpolation of partly covered pixels is wrong on this driver \
+                 (errors along every quad diagonal at 4x), so uv is interpolated per sample",
+                info.driver_info
+            )),
+        );
+    }
+    (true, None)
+}
+
+pub struct Gpu {
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub caps: Caps,
+    pub report: AdapterReport,
+}
+
+/// Colour target of every render: 16-bit float (no 8-bit quantisation of the result), which
+/// every adapter can multisample and resolve.
+pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl Gpu {
+    /// The default adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and friends are honoured).
+    pub fn new() -> Result<Gpu, VerifyError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| {
+            VerifyError::Gpu(format!(
+                "no GPU adapter ({e}); on Debian install mesa-vulkan-drivers for the software \
+                 Vulkan driver"
+            ))
+        })?;
+        let have = adapter.features();
+        let wanted = wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
+            | wgpu::Features::FLOAT32_FILTERABLE
+            | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
+        let features = have & wanted;
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("ptexpack verify"),
+            required_features: features,
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| VerifyError::Gpu(format!("cannot open the adapter's device: {e}")))?;
+        let info = adapter.get_info();
+        let (anisotropy, anisotropy_note) = anisotropy_for(&info);
+        let (centroid, interpolation_note) = centroid_for(&info);
+        let caps = Caps {
+            clamp_to_border: features.contains(wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER),
+            float32_filterable: features.contains(wgpu::Features::FLOAT32_FILTERABLE),
+            max_sampled_textures: limits.max_sampled_textures_per_shader_stage,
+            max_texture_layers: limits.max_texture_array_layers,
+            max_texture_side: limits.max_texture_dimension_2d,
+            max_storage_binding: limits.max_storage_buffer_binding_size as u64,
+            anisotropy,
+            centroid,
+        };
+        let report = AdapterReport {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend).to_lowercase(),
+            device_type: format!("{:?}", info.device_type).to_lowercase(),
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
+            anisotropy,
+            anisotropy_note,
+            interpolation: if centroid { "centroid" } else { "sample" }.to_string(),
+            interpolation_note,
+        };
+        Ok(Gpu {
+            adapter,
+            device,
+            queue,
+            caps,
+            report,
+        })
+    }
+
+    /// Why `samples` per pixel cannot be rendered here, or `None` when it can: the colour
+    /// target must multisample and resolve at that count and the depth target multisample.
+    pub fn msaa_unsupported(&self, samples: u32) -> Option<String> {
+        if samples == 1 {
+            return None;
+        }
+        let colour = self.adapter.get_texture_format_features(TARGET_FORMAT);
+        let depth = self.adapter.get_texture_format_features(DEPTH_FORMAT);
+        let ok = colour.flags.sample_count_supported(samples)
+            && colour
+                .flags
+                .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+            && depth.flags.sample_count_supported(samples);
+        (!ok).then(|| {
+            format!(
+                "{samples}x MSAA is not supported by {} (it offers {:?})",
+                self.report.name,
+                colour.flags.supported_sample_counts()
+            )
+        })
+    }
+
+    /// Runs `f` inside a validation error scope and turns a captured error into ours.
+    pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, VerifyError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = f();
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(VerifyError::Gpu(format!("{what}: {e}"))),
+            None => Ok(out),
+        }
+    }
+}

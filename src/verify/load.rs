@@ -1,0 +1,571 @@
+//! Loads an output directory as an engine would: the typed manifest, the KTX2 arrays through the
+//! `ktx2` reader (a reader this project did not write), the tables as the raw little-endian
+//! bytes a shader reads (checked against the manifest's layout through the typed records), and
+//! `mesh.glb` through `gltf`. Every size is checked against the manifest before it is trusted,
+//! so a writer bug shows up here or in the renders, and a hostile directory is an error, never
+//! a panic or an allocation sized by an unchecked field.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::output::manifest::{
+    ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord,
+};
+
+use super::error::{Result, VerifyError};
+
+/// Storage format of an array, from the manifest's name (checked against the KTX2 header).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArrayFormat {
+    Rgba8Unorm,
+    Rgba8Srgb,
+    Rgba16Float,
+    Rgba32Float,
+    R8Unorm,
+}
+
+impl ArrayFormat {
+    pub fn parse(name: &str) -> Option<ArrayFormat> {
+        Some(match name {
+            "rgba8unorm" => ArrayFormat::Rgba8Unorm,
+            "rgba8srgb" | "rgba8unorm-srgb" => ArrayFormat::Rgba8Srgb,
+            "rgba16float" => ArrayFormat::Rgba16Float,
+            "rgba32float" => ArrayFormat::Rgba32Float,
+            "r8unorm" => ArrayFormat::R8Unorm,
+            _ => return None,
+        })
+    }
+    pub fn bytes(self) -> usize {
+        match self {
+            ArrayFormat::R8Unorm => 1,
+            ArrayFormat::Rgba8Unorm | ArrayFormat::Rgba8Srgb => 4,
+            ArrayFormat::Rgba16Float => 8,
+            ArrayFormat::Rgba32Float => 16,
+        }
+    }
+    /// The Vulkan format number a KTX2 file of this format carries.
+    pub fn vk(self) -> u32 {
+        match self {
+            ArrayFormat::R8Unorm => 9,
+            ArrayFormat::Rgba8Unorm => 37,
+            ArrayFormat::Rgba8Srgb => 43,
+            ArrayFormat::Rgba16Float => 97,
+            ArrayFormat::Rgba32Float => 109,
+        }
+    }
+    pub fn wgpu(self) -> wgpu::TextureFormat {
+        match self {
+            ArrayFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
+            ArrayFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+            ArrayFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
+            ArrayFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+            ArrayFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        }
+    }
+}
+
+/// One texture array, every level, as read from its KTX2 file.
+#[derive(Debug, Clone)]
+pub struct ArrayData {
+    pub entry: ArrayEntry,
+    pub format: ArrayFormat,
+    /// Level l: all layers' level-l images, layer after layer, rows of v (row 0 = v 0).
+    pub levels: Vec<Vec<u8>>,
+}
+
+impl ArrayData {
+    pub fn level_dims(&self, l: usize) -> (u32, u32) {
+        (
+            (self.entry.width >> l).max(1),
+            (self.entry.height >> l).max(1),
+        )
+    }
+    pub fn bytes(&self) -> u64 {
+        self.levels.iter().map(|l| l.len() as u64).sum()
+    }
+}
+
+/// The drawable mesh of `mesh.glb`: per-face vertices with the face-frame uv and the face id.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    pub positions: Vec<[f32; 3]>,
+    pub uvs: Vec<[f32; 2]>,
+    /// `_FACEID` as stored (FLOAT); checked integral and below the face count.
+    pub face_ids: Vec<f32>,
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// The face id of triangle t (its first vertex's; the loader checked all three agree).
+    pub fn triangle_face(&self, t: usize) -> u32 {
+        self.face_ids[self.indices[3 * t] as usize] as u32
+    }
+    pub fn triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+}
+
+/// A converted asset, loaded from its output directory.
+pub struct Asset {
+    pub dir: PathBuf,
+    pub manifest: Manifest,
+    pub mesh: Mesh,
+    pub arrays: BTreeMap<String, ArrayData>,
+    /// Raw table bytes by table name (what the shaders bind).
+    pub tables: BTreeMap<String, Vec<u8>>,
+    pub faces: Option<Vec<FaceRecord>>,
+    pub traverse: Option<Vec<TraverseRecord>>,
+    pub corners: Option<Vec<CornersRecord>>,
+    pub naive_rects: Option<Vec<NaiveRect>>,
+}
+
+/// Largest texture side or layer count the loader accepts before asking the GPU (wgpu's own
+/// limits are checked again at upload).
+const MAX_SIDE: u32 = 1 << 15;
+const MAX_LAYERS: u32 = 1 << 16;
+
+impl Asset {
+    /// Loads everything the manifest's runtimes read.
+    pub fn load(dir: &Path) -> Result<Asset> {
+        let manifest = Manifest::read(dir)?;
+        let mesh = read_glb(&dir.join(&manifest.mesh_file), manifest.faces)?;
+        let mut arrays = BTreeMap::new();
+        let mut tables = BTreeMap::new();
+        for rt in &manifest.runtimes {
+            for name in &rt.arrays {
+                if arrays.contains_key(name) {
+                    continue;
+                }
+                let entry = manifest.array(name).ok_or_else(|| {
+                    VerifyError::file(
+                        dir.join("manifest.json"),
+                        format!(
+                            "runtime {} lists array {name}, which is not there",
+                            rt.runtime
+                        ),
+                    )
+                })?;
+                arrays.insert(name.clone(), read_array(dir, entry)?);
+            }
+            for name in &rt.tables {
+                if tables.contains_key(name) {
+                    continue;
+                }
+                let entry = manifest.table(name).ok_or_else(|| {
+                    VerifyError::file(
+                        dir.join("manifest.json"),
+                        format!(
+                            "runtime {} lists table {name}, which is not there",
+                            rt.runtime
+                        ),
+                    )
+                })?;
+                let path = dir.join(&entry.file);
+                let bytes = std::fs::read(&path)
+                    .map_err(|e| VerifyError::file(&path, format!("cannot read: {e}")))?;
+                tables.insert(name.clone(), bytes);
+            }
+        }
+        // The typed records: the layout check (manifest fields = the record's) happens here.
+        let typed = |name: &str| tables.contains_key(name);
+        let faces = typed(FaceRecord::TABLE)
+            .then(|| manifest.read_table::<FaceRecord>(dir))
+            .transpose()?;
+        let traverse = typed(TraverseRecord::TABLE)
+            .then(|| manifest.read_table::<TraverseRecord>(dir))
+            .transpose()?;
+        let corners = typed(CornersRecord::TABLE)
+            .then(|| manifest.read_table::<CornersRecord>(dir))
+            .transpose()?;
+        let naive_rects = typed(NaiveRect::TABLE)
+            .then(|| manifest.read_table::<NaiveRect>(dir))
+            .transpose()?;
+        let asset = Asset {
+            dir: dir.to_path_buf(),
+            manifest,
+            mesh,
+            arrays,
+            tables,
+            faces,
+            traverse,
+            corners,
+            naive_rects,
+        };
+        asset.check_records()?;
+        Ok(asset)
+    }
+
+    fn manifest_path(&self) -> PathBuf {
+        self.dir.join("manifest.json")
+    }
+
+    /// Every record's class, slice, page and rectangle points inside what was loaded, so a
+    /// shader never reads out of range.
+    fn check_records(&self) -> Result<()> {
+        let n = self.manifest.faces as usize;
+        let classes = &self.manifest.classes;
+        let bad = |table: &str, i: usize, msg: String| {
+            VerifyError::file(
+                self.dir.join(format!("{table}.bin")),
+                format!("record {i}: {msg}"),
+            )
+        };
+        let slot = |class: u32, slice: u32| -> std::result::Result<(), String> {
+            let c = classes
+                .get(class as usize)
+                .ok_or_else(|| format!("class {class} of {}", classes.len()))?;
+            if slice >= c.slices {
+                return Err(format!("slice {slice} of class {class}'s {}", c.slices));
+            }
+            Ok(())
+        };
+        let count = |table: &str, len: usize| {
+            if len != n {
+                Err(VerifyError::file(
+                    self.dir.join(format!("{table}.bin")),
+                    format!("{len} records for {n} faces"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        if let Some(t) = &self.faces {
+            count("faces", t.len())?;
+            for (i, r) in t.iter().enumerate() {
+                slot(r.class, r.slice).map_err(|m| bad("faces", i, m))?;
+            }
+        }
+        if let Some(t) = &self.traverse {
+            count("traverse", t.len())?;
+            for (i, r) in t.iter().enumerate() {
+                slot(r.class, r.slice).map_err(|m| bad("traverse", i, m))?;
+                for (e, x) in r.edges.iter().enumerate() {
+                    if x.face < 0 {
+                        continue;
+                    }
+                    if x.face as usize >= n {
+                        return Err(bad("traverse", i, format!("edge {e}: face {}", x.face)));
+                    }
+                    slot(x.class as u32, x.slice)
+                        .map_err(|m| bad("traverse", i, format!("edge {e}: {m}")))?;
+                }
+            }
+        }
+        if let Some(t) = &self.corners {
+            count("corners", t.len())?;
+            for (i, r) in t.iter().enumerate() {
+                for (c, x) in r.corners.iter().enumerate() {
+                    if x.face < 0 {
+                        continue;
+                    }
+                    if x.face as usize >= n || x.corner > 3 {
+                        return Err(bad("corners", i, format!("corner {c}: face {}", x.face)));
+                    }
+                    slot(x.class as u32, x.slice)
+                        .map_err(|m| bad("corners", i, format!("corner {c}: {m}")))?;
+                }
+            }
+        }
+        if let Some(t) = &self.naive_rects {
+            count("naive_rects", t.len())?;
+            let p = self.manifest.naive_page_size.ok_or_else(|| {
+                VerifyError::file(self.manifest_path(), "naive_rects without naive_page_size")
+            })?;
+            for (i, r) in t.iter().enumerate() {
+                let inside = r.x.checked_add(r.w).is_some_and(|x| x <= p)
+                    && r.y.checked_add(r.h).is_some_and(|y| y <= p)
+                    && r.w > 0
+                    && r.h > 0;
+                if !inside {
+                    return Err(bad(
+                        "naive_rects",
+                        i,
+                        format!("rectangle {r:?} is not inside the {p}x{p} page"),
+                    ));
+                }
+                if self.page_array(r.page).is_none() {
+                    return Err(bad(
+                        "naive_rects",
+                        i,
+                        format!("page {} has no array", r.page),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The naive runtime's page array `page`.
+    pub fn page_array(&self, page: u32) -> Option<&ArrayData> {
+        let rt = self.manifest.runtime("naive")?;
+        rt.arrays
+            .iter()
+            .filter_map(|a| self.arrays.get(a))
+            .find(|a| a.entry.kind == "page" && page_index(&a.entry.name) == Some(page))
+    }
+
+    /// The arrays of `runtime` of kind `kind` by class index.
+    pub fn class_arrays(&self, runtime: &str, kind: &str) -> Result<Vec<&ArrayData>> {
+        let rt = self.manifest.runtime(runtime).ok_or_else(|| {
+            VerifyError::Usage(format!(
+                "{} was not converted for runtime {runtime} (it has {})",
+                self.dir.display(),
+                self.manifest
+                    .runtimes
+                    .iter()
+                    .map(|r| r.runtime.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        let mut out: Vec<Option<&ArrayData>> = vec![None; self.manifest.classes.len()];
+        for a in rt.arrays.iter().filter_map(|a| self.arrays.get(a)) {
+            if a.entry.kind != kind {
+                continue;
+            }
+            let c = a.entry.class.ok_or_else(|| {
+                VerifyError::file(
+                    self.manifest_path(),
+                    format!("array {} has no class", a.entry.name),
+                )
+            })? as usize;
+            let Some(slot) = out.get_mut(c) else {
+                return Err(VerifyError::file(
+                    self.manifest_path(),
+                    format!("array {}: class {c} out of range", a.entry.name),
+                ));
+            };
+            *slot = Some(a);
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(c, a)| {
+                a.ok_or_else(|| {
+                    VerifyError::file(
+                        self.manifest_path(),
+                        format!("runtime {runtime} has no {kind} array for class {c}"),
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// Texel and table bytes `runtime` puts on the GPU (what its arrays and tables hold).
+    pub fn runtime_bytes(&self, runtime: &str) -> u64 {
+        let Some(rt) = self.manifest.runtime(runtime) else {
+            return 0;
+        };
+        let texels: u64 = rt
+            .arrays
+            .iter()
+            .filter_map(|a| self.arrays.get(a))
+            .map(|a| a.bytes())
+            .sum();
+        let tables: u64 = rt
+            .tables
+            .iter()
+            .filter_map(|t| self.tables.get(t))
+            .map(|t| t.len() as u64)
+            .sum();
+        texels + tables
+    }
+}
+
+/// `page_P_SxS` → P.
+fn page_index(name: &str) -> Option<u32> {
+    name.strip_prefix("page_")?.split('_').next()?.parse().ok()
+}
+
+/// Reads one KTX2 array and checks it against its manifest entry.
+fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
+    let file = entry
+        .files
+        .first()
+        .map(|f| f.file.as_str())
+        .ok_or_else(|| {
+            VerifyError::file(
+                dir.join("manifest.json"),
+                format!("array {} lists no file", entry.name),
+            )
+        })?;
+    let path = dir.join(file);
+    if !file.ends_with(".ktx2") {
+        return Err(VerifyError::file(
+            &path,
+            "not a KTX2 file: the verifier reads --format ktx2 outputs",
+        ));
+    }
+    let bad = |msg: String| VerifyError::file(&path, msg);
+    let format = ArrayFormat::parse(&entry.format)
+        .ok_or_else(|| bad(format!("unknown array format {:?}", entry.format)))?;
+    if entry.width == 0
+        || entry.height == 0
+        || entry.layers == 0
+        || entry.width > MAX_SIDE
+        || entry.height > MAX_SIDE
+        || entry.layers > MAX_LAYERS
+    {
+        return Err(bad(format!(
+            "manifest size {}x{}x{} is out of range",
+            entry.width, entry.height, entry.layers
+        )));
+    }
+    let full = 32 - entry.width.max(entry.height).leading_zeros();
+    if entry.levels == 0 || entry.levels > full {
+        return Err(bad(format!(
+            "{} levels for {}x{}",
+            entry.levels, entry.width, entry.height
+        )));
+    }
+    let bytes = std::fs::read(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let reader = ktx2::Reader::new(&bytes[..]).map_err(|e| bad(format!("not KTX2: {e}")))?;
+    let h = reader.header();
+    let vk = h.format.map(|f| f.value()).unwrap_or(0);
+    if vk != format.vk() {
+        return Err(bad(format!(
+            "vkFormat {vk}, the manifest says {} ({})",
+            entry.format,
+            format.vk()
+        )));
+    }
+    let layers = h.layer_count.max(1);
+    if (h.pixel_width, h.pixel_height, layers, h.level_count.max(1))
+        != (entry.width, entry.height, entry.layers, entry.levels)
+        || h.pixel_depth != 0
+        || h.face_count != 1
+    {
+        return Err(bad(format!(
+            "header {}x{} x {} layers, {} levels (depth {}, faces {}); the manifest says {}x{} x {}, {}",
+            h.pixel_width,
+            h.pixel_height,
+            layers,
+            h.level_count,
+            h.pixel_depth,
+            h.face_count,
+            entry.width,
+            entry.height,
+            entry.layers,
+            entry.levels
+        )));
+    }
+    let mut levels = Vec::with_capacity(entry.levels as usize);
+    for (l, level) in reader.levels().enumerate() {
+        let (w, hh) = (
+            (entry.width >> l).max(1) as u64,
+            (entry.height >> l).max(1) as u64,
+        );
+        let want = w * hh * entry.layers as u64 * format.bytes() as u64;
+        let data = match h.supercompression_scheme {
+            None => level.data.to_vec(),
+            Some(ktx2::SupercompressionScheme::Zstandard) => {
+                if level.uncompressed_byte_length != want {
+                    return Err(bad(format!(
+                        "level {l}: {} bytes uncompressed, {want} expected",
+                        level.uncompressed_byte_length
+                    )));
+                }
+                zstd::bulk::decompress(level.data, want as usize)
+                    .map_err(|e| bad(format!("level {l}: zstd: {e}")))?
+            }
+            Some(s) => return Err(bad(format!("unsupported supercompression {s:?}"))),
+        };
+        if data.len() as u64 != want {
+            return Err(bad(format!(
+                "level {l}: {} bytes, {want} expected for {w}x{hh} x {} layers",
+                data.len(),
+                entry.layers
+            )));
+        }
+        levels.push(data);
+    }
+    Ok(ArrayData {
+        entry: entry.clone(),
+        format,
+        levels,
+    })
+}
+
+/// Reads `mesh.glb`: one triangle primitive with POSITION, TEXCOORD_0 and `_FACEID`.
+fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
+    let bad = |msg: String| VerifyError::file(path, msg);
+    let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let (doc, buffers, _) = gltf::import_slice(&bytes).map_err(|e| bad(format!("glTF: {e}")))?;
+    let mut mesh = Mesh::default();
+    for m in doc.meshes() {
+        for prim in m.primitives() {
+            if prim.mode() != gltf::mesh::Mode::Triangles {
+                return Err(bad(format!(
+                    "primitive mode {:?}, not triangles",
+                    prim.mode()
+                )));
+            }
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let base = mesh.positions.len() as u32;
+            let pos: Vec<[f32; 3]> = reader
+                .read_positions()
+                .ok_or_else(|| bad("no POSITION".into()))?
+                .collect();
+            let uv: Vec<[f32; 2]> = reader
+                .read_tex_coords(0)
+                .ok_or_else(|| bad("no TEXCOORD_0 (face-frame uv)".into()))?
+                .into_f32()
+                .collect();
+            let acc = prim
+                .attributes()
+                .find(|(s, _)| *s == gltf::Semantic::Extras("FACEID".into()))
+                .map(|(_, a)| a)
+                .ok_or_else(|| bad("no _FACEID attribute".into()))?;
+            if acc.data_type() != gltf::accessor::DataType::F32
+                || acc.dimensions() != gltf::accessor::Dimensions::Scalar
+            {
+                return Err(bad("_FACEID is not a FLOAT SCALAR".into()));
+            }
+            let ids: Vec<f32> =
+                gltf::accessor::Iter::<f32>::new(acc, |b| buffers.get(b.index()).map(|d| &d.0[..]))
+                    .ok_or_else(|| bad("_FACEID cannot be read".into()))?
+                    .collect();
+            if uv.len() != pos.len() || ids.len() != pos.len() {
+                return Err(bad(format!(
+                    "{} positions, {} uvs, {} face ids",
+                    pos.len(),
+                    uv.len(),
+                    ids.len()
+                )));
+            }
+            if let Some(id) = ids
+                .iter()
+                .find(|&&f| !(f >= 0.0 && f < faces as f32 && f.fract() == 0.0))
+            {
+                return Err(bad(format!("_FACEID {id} is not a face id below {faces}")));
+            }
+            let idx: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..pos.len() as u32).collect(),
+            };
+            if idx.len() % 3 != 0 {
+                return Err(bad(format!("{} indices, not whole triangles", idx.len())));
+            }
+            if let Some(i) = idx.iter().find(|&&i| i as usize >= pos.len()) {
+                return Err(bad(format!("index {i} past {} vertices", pos.len())));
+            }
+            for t in idx.chunks_exact(3) {
+                if ids[t[0] as usize] != ids[t[1] as usize]
+                    || ids[t[0] as usize] != ids[t[2] as usize]
+                {
+                    return Err(bad(format!(
+                        "a triangle's vertices carry face ids {}, {}, {}",
+                        ids[t[0] as usize], ids[t[1] as usize], ids[t[2] as usize]
+                    )));
+                }
+            }
+            mesh.indices.extend(idx.iter().map(|i| i + base));
+            mesh.positions.extend(pos);
+            mesh.uvs.extend(uv);
+            mesh.face_ids.extend(ids);
+        }
+    }
+    if mesh.indices.is_empty() {
+        return Err(bad("no triangles".into()));
+    }
+    Ok(mesh)
+}

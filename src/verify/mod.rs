@@ -1,0 +1,447 @@
+//! The GPU verifier (DESIGN.md §7): renders each runtime's data from an output directory with
+//! wgpu, at MSAA 1/2/4/8 where the adapter has the rate, and measures it against the CPU
+//! reference of the same scene with `reference::metrics`.
+//!
+//! It is a client of the files on disk, as an engine is: [`load`] reads OUTDIR through the
+//! typed manifest (KTX2 through the `ktx2` reader, the tables, `mesh.glb` through `gltf`), so a
+//! writer bug shows in its renders. It uses nothing of the converter (`encode`, `plan`,
+//! `faceset`, `convert`) nor of the Ptex filters; the reference of an asset is its continuous
+//! signal (`reference::asset`), so an error measured here is the runtime's, not the bake's.
+//!
+//! - [`gpu`]: the device and what the adapter can do;
+//! - [`load`]: the output directory as typed, checked data;
+//! - [`render`]: one runtime's resources, shaders and draws (the `.wgsl` files beside it);
+//! - this file: a scene's runs — reference, renders, metrics, images — and `report.json`.
+
+pub mod error;
+pub mod gpu;
+pub mod load;
+pub mod render;
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::reference::metrics::{self, Annotations};
+use crate::reference::{image_io, RenderSettings, Scene};
+
+pub use error::VerifyError;
+pub use gpu::{AdapterReport, Gpu};
+pub use load::Asset;
+pub use render::{Prepare, Prepared, RuntimeKind, View, ALL_RUNTIMES};
+
+/// MSAA rates the verifier asks for by default.
+pub const DEFAULT_MSAA: [u32; 4] = [1, 2, 4, 8];
+
+/// A pixel is a black hole where the render is below this and the reference above
+/// [`BLACK_REFERENCE`] (max over RGB, linear).
+pub const BLACK_RENDER: f32 = 0.05;
+pub const BLACK_REFERENCE: f32 = 0.3;
+
+/// What to render and where the images go.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Runtimes to render (`None`: every runtime the asset was converted for).
+    pub runtimes: Option<Vec<RuntimeKind>>,
+    pub msaa: Vec<u32>,
+    /// n of the reference's n×n samples per pixel.
+    pub spp: u32,
+    /// Write renders (PNG, sRGB-encoded for viewing), heatmaps and the reference here.
+    pub images: Option<PathBuf>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            runtimes: None,
+            msaa: DEFAULT_MSAA.to_vec(),
+            spp: crate::reference::conventions::DEFAULT_SAMPLES_PER_AXIS,
+            images: None,
+        }
+    }
+}
+
+/// One runtime at one rate on one scene: the contract of `report.json`'s `runs`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Run {
+    pub scene: String,
+    pub runtime: String,
+    pub msaa: u32,
+    /// "ok" or "skipped".
+    pub status: String,
+    pub skip_reason: Option<String>,
+    pub width: u32,
+    pub height: u32,
+    /// Pixels measured (covered whole by the surface in the reference, finite in both) and
+    /// the seam pixels among them (samples of more than one face).
+    pub pixels: usize,
+    pub seam_pixels: usize,
+    pub mean: Option<f64>,
+    pub rmse: Option<f64>,
+    pub p99: Option<f64>,
+    pub p999: Option<f64>,
+    pub max: Option<f64>,
+    pub psnr_db: Option<f64>,
+    pub flip: Option<f64>,
+    pub seam_excess: Option<f64>,
+    pub face_seam_excess: Option<f64>,
+    pub step_ratio: Option<f64>,
+    /// Pixels with a NaN / an Inf in any channel.
+    pub nan: usize,
+    pub inf: usize,
+    /// Pixels below [`BLACK_RENDER`] where the reference is above [`BLACK_REFERENCE`].
+    pub black: usize,
+    /// Texel and table bytes the runtime put on the GPU.
+    pub gpu_bytes: u64,
+    /// The manifest's figure for the runtime (texel_bytes + table_bytes), to compare.
+    pub manifest_bytes: u64,
+    /// Mean error by distance from the nearest face edge (DESIGN §7.3 bins).
+    pub profile: Vec<metrics::ProfileBin>,
+    /// Files written for this run, relative to the report directory.
+    pub render_png: Option<String>,
+    pub heatmap_png: Option<String>,
+}
+
+impl Run {
+    fn skipped(scene: &str, runtime: &str, msaa: u32, w: u32, h: u32, why: String) -> Run {
+        Run {
+            scene: scene.to_string(),
+            runtime: runtime.to_string(),
+            msaa,
+            status: "skipped".into(),
+            skip_reason: Some(why),
+            width: w,
+            height: h,
+            pixels: 0,
+            seam_pixels: 0,
+            mean: None,
+            rmse: None,
+            p99: None,
+            p999: None,
+            max: None,
+            psnr_db: None,
+            flip: None,
+            seam_excess: None,
+            face_seam_excess: None,
+            step_ratio: None,
+            nan: 0,
+            inf: 0,
+            black: 0,
+            gpu_bytes: 0,
+            manifest_bytes: 0,
+            profile: Vec::new(),
+            render_png: None,
+            heatmap_png: None,
+        }
+    }
+}
+
+/// `report.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub tool: String,
+    pub adapter: AdapterReport,
+    pub runs: Vec<Run>,
+}
+
+impl Report {
+    pub fn new(gpu: &Gpu) -> Report {
+        Report {
+            tool: format!("ptexpack {}", env!("CARGO_PKG_VERSION")),
+            adapter: gpu.report.clone(),
+            runs: Vec::new(),
+        }
+    }
+
+    /// The runs as an aligned text table.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "adapter: {} ({}, {}, {})\n{:<22} {:<16} {:>4} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
+            self.adapter.name,
+            self.adapter.backend,
+            self.adapter.device_type,
+            self.adapter.driver,
+            "scene",
+            "runtime",
+            "msaa",
+            "mean",
+            "p99.9",
+            "max",
+            "seam",
+            "fseam",
+            "step",
+            "bad",
+            "gpu bytes"
+        );
+        let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
+        for r in &self.runs {
+            if r.status != "ok" {
+                s.push_str(&format!(
+                    "{:<22} {:<16} {:>3}x skipped: {}\n",
+                    r.scene,
+                    r.runtime,
+                    r.msaa,
+                    r.skip_reason.as_deref().unwrap_or("")
+                ));
+                continue;
+            }
+            s.push_str(&format!(
+                "{:<22} {:<16} {:>3}x {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
+                r.scene,
+                r.runtime,
+                r.msaa,
+                opt(r.mean, 6),
+                opt(r.p999, 5),
+                opt(r.max, 4),
+                opt(r.seam_excess, 3),
+                opt(r.face_seam_excess, 3),
+                opt(r.step_ratio, 3),
+                r.nan + r.inf + r.black,
+                r.gpu_bytes
+            ));
+        }
+        s
+    }
+
+    /// Writes `DIR/report.json` atomically.
+    pub fn write(&self, dir: &Path) -> Result<PathBuf, VerifyError> {
+        let path = dir.join("report.json");
+        let mut text = serde_json::to_string_pretty(self)
+            .map_err(|e| VerifyError::file(&path, format!("cannot serialise: {e}")))?;
+        text.push('\n');
+        crate::write_atomic(&path, text.as_bytes(), false)
+            .map_err(|e| VerifyError::file(&path, format!("cannot write: {e}")))?;
+        Ok(path)
+    }
+}
+
+/// sha256 of a file, hex.
+pub fn sha256_hex(path: &Path) -> Result<String, VerifyError> {
+    use sha2::{Digest, Sha256};
+    use std::io::Read;
+    let io = |e: std::io::Error| VerifyError::file(path, format!("cannot read: {e}"));
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buf).map_err(io)?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// Checks that `ptx` is the .ptx the asset was converted from (the manifest's sha256).
+pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
+    let input = asset.manifest.input("ptex").ok_or_else(|| {
+        VerifyError::file(
+            asset.dir.join("manifest.json"),
+            "no ptex input recorded".to_string(),
+        )
+    })?;
+    let have = sha256_hex(ptx)?;
+    if have != input.sha256 {
+        return Err(VerifyError::Usage(format!(
+            "{} (sha256 {have}) is not the .ptx {} was converted from ({} sha256 {})",
+            ptx.display(),
+            asset.dir.display(),
+            input.file,
+            input.sha256
+        )));
+    }
+    Ok(())
+}
+
+fn srgb_png(rgba: &[f32], w: usize, h: usize) -> Vec<u8> {
+    let t = crate::srgb::tables();
+    let mut rgb = Vec::with_capacity(3 * w * h);
+    for p in rgba.chunks_exact(4) {
+        for &c in &p[..3] {
+            rgb.push(t.encode(if c.is_finite() { c } else { 0.0 }));
+        }
+    }
+    rgb
+}
+
+fn file_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Renders `scene` (its camera and size; its texture is the asset's .ptx, the reference
+/// signal) with every asked runtime and rate from `asset`, and measures each against the
+/// reference. `label` names the scene in the runs and the image files.
+pub fn verify_scene(
+    gpu: &Gpu,
+    asset: &Asset,
+    scene: &Scene,
+    label: &str,
+    opts: &Options,
+) -> Result<Vec<Run>, VerifyError> {
+    let settings = RenderSettings {
+        samples_per_axis: opts.spp,
+        seed: None,
+    };
+    settings.validate()?;
+    let rendered = crate::reference::asset::render_scene(scene, &settings)?;
+    let mut reference = image_io::FloatImage::from_rendered(&rendered);
+    let faces = rendered.dominant_faces();
+    // The measured pixels are those the surface covers whole: at a silhouette the error is the
+    // MSAA coverage estimate (4 samples against the reference's n²), the same for every
+    // runtime, and it would swamp the seams. Seams are the pixels where faces meet.
+    let cov = &rendered.coverage;
+    let inside: Vec<bool> = (0..faces.len()).map(|i| cov.background(i) == 0).collect();
+    let seams: Vec<bool> = (0..faces.len())
+        .map(|i| inside[i] && cov.pixel(i).len() > 1)
+        .collect();
+    let measured = |rgba: &[f32]| -> Vec<f32> {
+        let mut m = rgba.to_vec();
+        for (p, &keep) in m.chunks_exact_mut(4).zip(&inside) {
+            if !keep {
+                p.fill(0.0);
+            }
+        }
+        m
+    };
+    let reference_full = reference.rgba.clone();
+    reference.rgba = measured(&reference_full);
+    let (w, h) = (scene.width, scene.height);
+    let view = View {
+        view_proj: scene.camera.view_projection(w as f64 / h as f64),
+        width: w,
+        height: h,
+    };
+    if let Some(dir) = &opts.images {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| VerifyError::file(dir, format!("cannot create: {e}")))?;
+        let p = dir.join(format!("{}_reference.png", file_safe(label)));
+        image_io::write_rgb_png(
+            &p,
+            w as usize,
+            h as usize,
+            &srgb_png(&reference.rgba, w as usize, h as usize),
+        )?;
+    }
+    let runtimes: Vec<RuntimeKind> = match &opts.runtimes {
+        Some(r) => r.clone(),
+        None => ALL_RUNTIMES
+            .into_iter()
+            .filter(|r| asset.manifest.runtime(r.name()).is_some())
+            .collect(),
+    };
+    let mut runs = Vec::new();
+    for rt in runtimes {
+        let manifest_bytes = asset
+            .manifest
+            .memory_of(rt.name())
+            .map_or(0, |m| m.texel_bytes + m.table_bytes);
+        let prepared = Prepared::new(gpu, asset, rt)?;
+        for &samples in &opts.msaa {
+            let p = match &prepared {
+                Prepare::Skipped(why) => {
+                    runs.push(Run::skipped(label, rt.name(), samples, w, h, why.clone()));
+                    continue;
+                }
+                Prepare::Ready(p) => p,
+            };
+            if let Some(why) = gpu.msaa_unsupported(samples) {
+                runs.push(Run::skipped(label, rt.name(), samples, w, h, why));
+                continue;
+            }
+            let img = p.render(&view, samples)?;
+            let test = image_io::FloatImage {
+                width: w as usize,
+                height: h as usize,
+                rgba: measured(&img.rgba),
+                has_alpha: true,
+                face: None,
+                edge: None,
+            };
+            let (cmp, map) = metrics::compare(
+                &test,
+                &reference,
+                Annotations {
+                    edges: Some(&seams),
+                    faces: Some(&faces),
+                },
+            );
+            // NaN, Inf and black holes count over the whole image, silhouettes included.
+            let nan = img
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p.iter().any(|x| x.is_nan()))
+                .count();
+            let inf = img
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p.iter().any(|x| x.is_infinite()))
+                .count();
+            let black = img
+                .rgba
+                .chunks_exact(4)
+                .zip(reference_full.chunks_exact(4))
+                .filter(|(t, r)| {
+                    let tm = t[..3].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                    let rm = r[..3].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                    rm > BLACK_REFERENCE && !(tm >= BLACK_RENDER)
+                })
+                .count();
+            let mut run = Run {
+                scene: label.to_string(),
+                runtime: rt.name().to_string(),
+                msaa: samples,
+                status: "ok".into(),
+                skip_reason: None,
+                width: w,
+                height: h,
+                pixels: cmp.pixels,
+                seam_pixels: cmp.edge_pixels,
+                mean: Some(cmp.mean),
+                rmse: Some(cmp.rmse),
+                p99: Some(cmp.p99),
+                p999: Some(cmp.p999),
+                max: Some(cmp.max),
+                psnr_db: (cmp.rmse > 0.0).then(|| -20.0 * cmp.rmse.log10()),
+                flip: cmp.flip_mean,
+                seam_excess: cmp.seam_excess,
+                face_seam_excess: cmp.face_normalised_seam_excess,
+                step_ratio: cmp.step_ratio,
+                nan,
+                inf,
+                black,
+                gpu_bytes: p.gpu_bytes,
+                manifest_bytes,
+                profile: cmp.profile.clone(),
+                render_png: None,
+                heatmap_png: None,
+            };
+            if let Some(dir) = &opts.images {
+                let stem = format!("{}_{}_{}x", file_safe(label), rt.name(), samples);
+                let render = format!("{stem}.png");
+                image_io::write_rgb_png(
+                    &dir.join(&render),
+                    w as usize,
+                    h as usize,
+                    &srgb_png(&img.rgba, w as usize, h as usize),
+                )?;
+                let heat = format!("{stem}_error.png");
+                let scale = cmp.p999.max(1e-6);
+                let (rgb, hw) = metrics::heatmap(&map, scale);
+                image_io::write_rgb_png(&dir.join(&heat), hw, h as usize, &rgb)?;
+                run.render_png = Some(render);
+                run.heatmap_png = Some(heat);
+            }
+            runs.push(run);
+        }
+    }
+    Ok(runs)
+}

@@ -1,0 +1,869 @@
+//! Renders one runtime of a loaded asset: uploads its arrays and table as an engine would,
+//! binds them to that runtime's WGSL (one `.wgsl` file per runtime in `shaders/`, after the
+//! shared `common.wgsl`), draws `mesh.glb` and reads the resolved image back as linear f32.
+//!
+//! Per-class runtimes (discard, discard-plain, bordered) and naive (per page) draw their faces
+//! grouped, one bind group per class or page, so any class count works. Traverse reads
+//! neighbours of other classes: every class array is bound at once through generated
+//! bindings and a switch (the CI driver has no binding arrays); an asset with more classes
+//! than the adapter's sampled-texture limit is an error that names both numbers.
+
+use std::fmt::Write as _;
+
+use wgpu::util::DeviceExt;
+
+use super::error::{Result, VerifyError};
+use super::gpu::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
+use super::load::{ArrayData, ArrayFormat, Asset};
+
+const COMMON: &str = include_str!("shaders/common.wgsl");
+
+/// Coverage below which a runtime falls back to a clamp-to-edge sample (DESIGN §4.1).
+pub const W_MIN: f32 = 1.0 / 64.0;
+
+/// The runtimes the verifier renders, by their manifest names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum RuntimeKind {
+    Naive,
+    Bordered,
+    Traverse,
+    TraverseCorners,
+    DiscardPlain,
+    Discard,
+}
+
+pub const ALL_RUNTIMES: [RuntimeKind; 6] = [
+    RuntimeKind::Naive,
+    RuntimeKind::Bordered,
+    RuntimeKind::Traverse,
+    RuntimeKind::TraverseCorners,
+    RuntimeKind::DiscardPlain,
+    RuntimeKind::Discard,
+];
+
+impl RuntimeKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            RuntimeKind::Naive => "naive",
+            RuntimeKind::Bordered => "bordered",
+            RuntimeKind::Traverse => "traverse",
+            RuntimeKind::TraverseCorners => "traverse-corners",
+            RuntimeKind::DiscardPlain => "discard-plain",
+            RuntimeKind::Discard => "discard",
+        }
+    }
+    pub fn parse(s: &str) -> Option<RuntimeKind> {
+        ALL_RUNTIMES.into_iter().find(|r| r.name() == s)
+    }
+    fn shader(self) -> &'static str {
+        match self {
+            RuntimeKind::Naive => include_str!("shaders/naive.wgsl"),
+            RuntimeKind::Bordered => include_str!("shaders/bordered.wgsl"),
+            RuntimeKind::Traverse | RuntimeKind::TraverseCorners => {
+                include_str!("shaders/traverse.wgsl")
+            }
+            RuntimeKind::DiscardPlain => include_str!("shaders/discard_plain.wgsl"),
+            RuntimeKind::Discard => include_str!("shaders/discard.wgsl"),
+        }
+    }
+    /// The array kind (manifest `kind`) holding the runtime's colour.
+    fn colour_kind(self) -> &'static str {
+        match self {
+            RuntimeKind::Naive => "page",
+            RuntimeKind::Bordered => "bordered",
+            RuntimeKind::Discard => "corner",
+            _ => "cell",
+        }
+    }
+    fn coverage_kind(self) -> Option<&'static str> {
+        match self {
+            RuntimeKind::Discard => Some("corner-one"),
+            RuntimeKind::DiscardPlain | RuntimeKind::Traverse | RuntimeKind::TraverseCorners => {
+                Some("cell-one")
+            }
+            _ => None,
+        }
+    }
+    /// The table the shader reads at group 0, binding 3.
+    fn table(self) -> &'static str {
+        match self {
+            RuntimeKind::Naive => "naive_rects",
+            RuntimeKind::Traverse | RuntimeKind::TraverseCorners => "traverse",
+            _ => "faces",
+        }
+    }
+    fn needs_border(self) -> bool {
+        !matches!(self, RuntimeKind::Naive | RuntimeKind::Bordered)
+    }
+    fn is_traverse(self) -> bool {
+        matches!(self, RuntimeKind::Traverse | RuntimeKind::TraverseCorners)
+    }
+}
+
+/// A camera and an image size to render.
+#[derive(Debug, Clone, Copy)]
+pub struct View {
+    /// Row-major clip-from-world matrix (`reference::Camera::view_projection`).
+    pub view_proj: [[f64; 4]; 4],
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A render's result: RGBA f32 per pixel (row 0 at the top), premultiplied by coverage.
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<f32>,
+}
+
+/// One runtime of one asset, on the GPU, ready to render at any view and sample count.
+pub struct Prepared<'g> {
+    gpu: &'g Gpu,
+    pub runtime: RuntimeKind,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    constants: Vec<(&'static str, f64)>,
+    frame: wgpu::Buffer,
+    group0: wgpu::BindGroup,
+    /// (bind group, index range) per draw.
+    draws: Vec<(wgpu::BindGroup, std::ops::Range<u32>)>,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    /// Texel and table bytes this runtime put on the GPU.
+    pub gpu_bytes: u64,
+    pipelines: std::cell::RefCell<Vec<(u32, wgpu::RenderPipeline)>>,
+}
+
+/// Why a runtime cannot be rendered on this adapter, or the prepared runtime.
+pub enum Prepare<'g> {
+    Ready(Box<Prepared<'g>>),
+    Skipped(String),
+}
+
+fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn storage_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn sampler(gpu: &Gpu, mode: wgpu::AddressMode, label: &str) -> wgpu::Sampler {
+    gpu.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some(label),
+        address_mode_u: mode,
+        address_mode_v: mode,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        anisotropy_clamp: gpu.caps.anisotropy,
+        border_color: (mode == wgpu::AddressMode::ClampToBorder)
+            .then_some(wgpu::SamplerBorderColor::TransparentBlack),
+        ..Default::default()
+    })
+}
+
+/// Uploads one array with all its levels.
+fn upload(gpu: &Gpu, a: &ArrayData) -> wgpu::TextureView {
+    let tex = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(&a.entry.name),
+        size: wgpu::Extent3d {
+            width: a.entry.width,
+            height: a.entry.height,
+            depth_or_array_layers: a.entry.layers,
+        },
+        mip_level_count: a.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: a.format.wgpu(),
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+        texture_binding_view_dimension: Some(wgpu::TextureViewDimension::D2Array),
+    });
+    for (l, data) in a.levels.iter().enumerate() {
+        let (w, h) = a.level_dims(l);
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &tex,
+                mip_level: l as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(w * a.format.bytes() as u32),
+                rows_per_image: Some(h),
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: a.entry.layers,
+            },
+        );
+    }
+    tex.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    })
+}
+
+/// Why the adapter cannot hold `a`, if it cannot.
+fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
+    let c = &gpu.caps;
+    if a.entry.width > c.max_texture_side || a.entry.height > c.max_texture_side {
+        return Some(format!(
+            "array {} is {}x{}, above the adapter's {} texels",
+            a.entry.name, a.entry.width, a.entry.height, c.max_texture_side
+        ));
+    }
+    if a.entry.layers > c.max_texture_layers {
+        return Some(format!(
+            "array {} has {} layers, above the adapter's {}",
+            a.entry.name, a.entry.layers, c.max_texture_layers
+        ));
+    }
+    if a.format == ArrayFormat::Rgba32Float && !c.float32_filterable {
+        return Some(format!(
+            "array {} is rgba32float and {} cannot filter it",
+            a.entry.name, gpu.report.name
+        ));
+    }
+    None
+}
+
+/// The switch over per-class bindings that traverse's shader calls (group 1: the class
+/// arrays at 0..n, their one-arrays at n..2n when coverage is separate).
+fn traverse_bindings(classes: usize, separate: bool) -> String {
+    let mut s = String::from("// Generated by src/verify/render.rs: one binding per class.\n");
+    for k in 0..classes {
+        let _ = writeln!(
+            s,
+            "@group(1) @binding({k}) var class{k}: texture_2d_array<f32>;"
+        );
+        if separate {
+            let _ = writeln!(
+                s,
+                "@group(1) @binding({}) var one{k}: texture_2d_array<f32>;",
+                classes + k
+            );
+        }
+    }
+    let switch = |s: &mut String, sig: &str, body: &dyn Fn(usize) -> String, default: &str| {
+        let _ = writeln!(s, "{sig} {{\n    switch c {{");
+        for k in 0..classes {
+            let _ = writeln!(s, "        case {k}u: {{ return {}; }}", body(k));
+        }
+        let _ = writeln!(s, "        default: {{ return {default}; }}\n    }}\n}}");
+    };
+    switch(
+        &mut s,
+        "fn class_sample(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32>",
+        &|k| format!("textureSampleGrad(class{k}, samp_border, p, slice, dx, dy)"),
+        "vec4<f32>(0.0)",
+    );
+    switch(
+        &mut s,
+        "fn class_sample_edge(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32>",
+        &|k| format!("textureSampleGrad(class{k}, samp_edge, p, slice, dx, dy)"),
+        "vec4<f32>(0.0)",
+    );
+    switch(
+        &mut s,
+        "fn class_cover(c: u32, p: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32",
+        &|k| {
+            if separate {
+                format!("textureSampleGrad(one{k}, samp_border, p, 0, dx, dy).r")
+            } else {
+                format!("textureSampleGrad(class{k}, samp_border, p, 0, dx, dy).a")
+            }
+        },
+        "0.0",
+    );
+    switch(
+        &mut s,
+        "fn class_size(c: u32) -> vec2<f32>",
+        &|k| format!("vec2<f32>(textureDimensions(class{k}, 0))"),
+        "vec2<f32>(1.0)",
+    );
+    s
+}
+
+impl<'g> Prepared<'g> {
+    /// Uploads what `runtime` reads from `asset` and builds its bind groups and draws.
+    pub fn new(gpu: &'g Gpu, asset: &Asset, runtime: RuntimeKind) -> Result<Prepare<'g>> {
+        let name = runtime.name();
+        if asset.manifest.runtime(name).is_none() {
+            return Ok(Prepare::Skipped(format!(
+                "the asset was not converted for {name}"
+            )));
+        }
+        if runtime.needs_border() && !gpu.caps.clamp_to_border {
+            return Ok(Prepare::Skipped(format!(
+                "{} has no clamp-to-border sampling (ADDRESS_MODE_CLAMP_TO_BORDER)",
+                gpu.report.name
+            )));
+        }
+        let separate = asset.manifest.coverage == "one-arrays" && runtime.coverage_kind().is_some();
+        // The arrays, per class (or per page for naive).
+        let colour: Vec<&ArrayData> = if runtime == RuntimeKind::Naive {
+            let pages = asset
+                .naive_rects
+                .as_ref()
+                .map(|r| r.iter().map(|r| r.page).max().map_or(0, |p| p + 1))
+                .unwrap_or(0);
+            (0..pages)
+                .map(|p| {
+                    asset.page_array(p).ok_or_else(|| {
+                        VerifyError::file(
+                            asset.dir.join("manifest.json"),
+                            format!("naive page {p} has no array"),
+                        )
+                    })
+                })
+                .collect::<Result<_>>()?
+        } else {
+            asset.class_arrays(name, runtime.colour_kind())?
+        };
+        let coverage: Vec<&ArrayData> = match (separate, runtime.coverage_kind()) {
+            (true, Some(k)) => asset.class_arrays(name, k)?,
+            _ => Vec::new(),
+        };
+        for a in colour.iter().chain(&coverage) {
+            if let Some(why) = unfit(gpu, a) {
+                return Ok(Prepare::Skipped(why));
+            }
+        }
+        if runtime.is_traverse() {
+            let need = colour.len() * if separate { 2 } else { 1 };
+            if need as u32 > gpu.caps.max_sampled_textures {
+                return Err(VerifyError::Usage(format!(
+                    "{name}: the asset has {} resolution classes ({need} sampled textures with \
+                     coverage), above the {} sampled textures per shader stage of {} (and it \
+                     has no binding arrays)",
+                    colour.len(),
+                    gpu.caps.max_sampled_textures,
+                    gpu.report.name
+                )));
+            }
+        }
+        let table = asset.tables.get(runtime.table()).ok_or_else(|| {
+            VerifyError::file(
+                asset.dir.join("manifest.json"),
+                format!("runtime {name} has no {} table", runtime.table()),
+            )
+        })?;
+        let corners = if runtime == RuntimeKind::TraverseCorners {
+            Some(asset.tables.get("corners").ok_or_else(|| {
+                VerifyError::file(
+                    asset.dir.join("manifest.json"),
+                    "runtime traverse-corners has no corners table",
+                )
+            })?)
+        } else {
+            None
+        };
+        for t in std::iter::once(table).chain(corners) {
+            if t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding {
+                return Ok(Prepare::Skipped(format!(
+                    "a {}-byte table does not fit a storage binding of {}",
+                    t.len(),
+                    gpu.report.name
+                )));
+            }
+        }
+
+        gpu.scoped(&format!("preparing {name}"), || {
+            Self::build(
+                gpu, asset, runtime, separate, &colour, &coverage, table, corners,
+            )
+        })?
+        .map(|p| Prepare::Ready(Box::new(p)))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        gpu: &'g Gpu,
+        asset: &Asset,
+        runtime: RuntimeKind,
+        separate: bool,
+        colour: &[&ArrayData],
+        coverage: &[&ArrayData],
+        table: &[u8],
+        corners: Option<&Vec<u8>>,
+    ) -> Result<Prepared<'g>> {
+        let dev = &gpu.device;
+        let interpolation = if gpu.caps.centroid {
+            "centroid"
+        } else {
+            "sample"
+        };
+        let mut source = COMMON.replace("INTERPOLATION", interpolation);
+        if runtime.is_traverse() {
+            source.push_str(&traverse_bindings(colour.len(), separate));
+        }
+        source.push_str(runtime.shader());
+        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(runtime.name()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+
+        let mut g0 = vec![
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            storage_entry(3),
+        ];
+        if runtime.is_traverse() {
+            g0.push(storage_entry(4));
+        }
+        let layout0 = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &g0,
+        });
+        let g1_count = match runtime {
+            RuntimeKind::Naive | RuntimeKind::Bordered => 1,
+            RuntimeKind::Discard | RuntimeKind::DiscardPlain => 2,
+            _ => colour.len() * if separate { 2 } else { 1 },
+        };
+        let g1: Vec<_> = (0..g1_count as u32).map(texture_entry).collect();
+        let layout1 = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("arrays"),
+            entries: &g1,
+        });
+        let layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(runtime.name()),
+            bind_group_layouts: &[Some(&layout0), Some(&layout1)],
+            immediate_size: 0,
+        });
+
+        let frame = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: 80,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let edge = sampler(gpu, wgpu::AddressMode::ClampToEdge, "clamp-to-edge");
+        let border = if gpu.caps.clamp_to_border {
+            sampler(gpu, wgpu::AddressMode::ClampToBorder, "clamp-to-border")
+        } else {
+            // Only the baselines run without it, and they never use binding 1.
+            sampler(gpu, wgpu::AddressMode::ClampToEdge, "clamp-to-edge")
+        };
+        let table_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(runtime.table()),
+            contents: table,
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let corner_buf = corners.map(|c| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("corners"),
+                contents: c,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        });
+        let mut e0 = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&border),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(&edge),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: table_buf.as_entire_binding(),
+            },
+        ];
+        if runtime.is_traverse() {
+            // Plain traverse never reads binding 4; the traverse table stands in for it.
+            e0.push(wgpu::BindGroupEntry {
+                binding: 4,
+                resource: corner_buf
+                    .as_ref()
+                    .unwrap_or(&table_buf)
+                    .as_entire_binding(),
+            });
+        }
+        let group0 = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &layout0,
+            entries: &e0,
+        });
+
+        let views: Vec<wgpu::TextureView> = colour.iter().map(|a| upload(gpu, a)).collect();
+        let cover_views: Vec<wgpu::TextureView> = coverage.iter().map(|a| upload(gpu, a)).collect();
+        let mut gpu_bytes: u64 = colour.iter().chain(coverage).map(|a| a.bytes()).sum();
+        gpu_bytes += table.len() as u64 + corners.map_or(0, |c| c.len() as u64);
+
+        // Triangles grouped by class (or page); traverse draws everything in one group.
+        let mesh = &asset.mesh;
+        let key = |t: usize| -> usize {
+            let f = mesh.triangle_face(t) as usize;
+            match runtime {
+                RuntimeKind::Naive => asset
+                    .naive_rects
+                    .as_ref()
+                    .and_then(|r| r.get(f))
+                    .map_or(0, |r| r.page as usize),
+                RuntimeKind::Traverse | RuntimeKind::TraverseCorners => 0,
+                _ => asset
+                    .faces
+                    .as_ref()
+                    .and_then(|r| r.get(f))
+                    .map_or(0, |r| r.class as usize),
+            }
+        };
+        let groups = if runtime.is_traverse() {
+            1
+        } else {
+            colour.len()
+        };
+        let mut by_group: Vec<Vec<u32>> = vec![Vec::new(); groups];
+        for t in 0..mesh.triangles() {
+            if let Some(g) = by_group.get_mut(key(t)) {
+                g.extend_from_slice(&mesh.indices[3 * t..3 * t + 3]);
+            }
+        }
+        let mut indices = Vec::with_capacity(mesh.indices.len());
+        let mut draws = Vec::new();
+        for (g, idx) in by_group.iter().enumerate() {
+            if idx.is_empty() {
+                continue;
+            }
+            let start = indices.len() as u32;
+            indices.extend_from_slice(idx);
+            let range = start..indices.len() as u32;
+            let entries: Vec<wgpu::BindGroupEntry> = match runtime {
+                RuntimeKind::Naive | RuntimeKind::Bordered => vec![wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&views[g]),
+                }],
+                RuntimeKind::Discard | RuntimeKind::DiscardPlain => vec![
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&views[g]),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(
+                            cover_views.get(g).unwrap_or(&views[g]),
+                        ),
+                    },
+                ],
+                _ => views
+                    .iter()
+                    .chain(&cover_views)
+                    .enumerate()
+                    .map(|(b, v)| wgpu::BindGroupEntry {
+                        binding: b as u32,
+                        resource: wgpu::BindingResource::TextureView(v),
+                    })
+                    .collect(),
+            };
+            let bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("arrays"),
+                layout: &layout1,
+                entries: &entries,
+            });
+            draws.push((bg, range));
+        }
+        let mut vdata: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
+        for i in 0..mesh.positions.len() {
+            vdata.extend_from_slice(&mesh.positions[i]);
+            vdata.extend_from_slice(&mesh.uvs[i]);
+            vdata.push(mesh.face_ids[i]);
+        }
+        let vertices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(&vdata),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let mut constants = Vec::new();
+        if runtime.coverage_kind().is_some() {
+            constants.push(("SEPARATE_COVERAGE", if separate { 1.0 } else { 0.0 }));
+        }
+        if runtime.is_traverse() {
+            let corners = runtime == RuntimeKind::TraverseCorners;
+            constants.push(("CORNERS", if corners { 1.0 } else { 0.0 }));
+        }
+        Ok(Prepared {
+            gpu,
+            runtime,
+            module,
+            layout,
+            constants,
+            frame,
+            group0,
+            draws,
+            vertices,
+            indices,
+            gpu_bytes,
+            pipelines: std::cell::RefCell::new(Vec::new()),
+        })
+    }
+
+    fn pipeline(&self, samples: u32) -> wgpu::RenderPipeline {
+        if let Some((_, p)) = self.pipelines.borrow().iter().find(|(s, _)| *s == samples) {
+            return p.clone();
+        }
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32];
+        let options = wgpu::PipelineCompilationOptions {
+            constants: &self.constants,
+            ..Default::default()
+        };
+        let p = self
+            .gpu
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(self.runtime.name()),
+                layout: Some(&self.layout),
+                vertex: wgpu::VertexState {
+                    module: &self.module,
+                    entry_point: Some("vs"),
+                    compilation_options: options.clone(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: 24,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attrs,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.module,
+                    entry_point: Some("fs"),
+                    compilation_options: options,
+                    targets: &[Some(TARGET_FORMAT.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+        self.pipelines.borrow_mut().push((samples, p.clone()));
+        p
+    }
+
+    /// Renders `view` with `samples` per pixel, resolves and reads back.
+    pub fn render(&self, view: &View, samples: u32) -> Result<Image> {
+        let gpu = self.gpu;
+        let (w, h) = (view.width, view.height);
+        if w == 0 || h == 0 || w > gpu.caps.max_texture_side || h > gpu.caps.max_texture_side {
+            return Err(VerifyError::Usage(format!(
+                "image size {w}x{h} is outside 1..={}",
+                gpu.caps.max_texture_side
+            )));
+        }
+        let mut uniform = [0f32; 20];
+        for (col, chunk) in uniform[..16].chunks_exact_mut(4).enumerate() {
+            for (row, v) in chunk.iter_mut().enumerate() {
+                *v = view.view_proj[row][col] as f32;
+            }
+        }
+        uniform[16] = W_MIN;
+        let bpr = (w * 8).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = gpu.scoped(&format!("rendering {}", self.runtime.name()), || {
+            gpu.queue
+                .write_buffer(&self.frame, 0, bytemuck::cast_slice(&uniform));
+            let pipeline = self.pipeline(samples);
+            let extent = wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            };
+            let target = |format, samples, usage| {
+                gpu.device.create_texture(&wgpu::TextureDescriptor {
+                    label: None,
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                    texture_binding_view_dimension: None,
+                })
+            };
+            let resolved = target(
+                TARGET_FORMAT,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            );
+            let msaa = (samples > 1).then(|| {
+                target(
+                    TARGET_FORMAT,
+                    samples,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT,
+                )
+            });
+            let depth = target(
+                DEPTH_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            );
+            let resolved_view = resolved.create_view(&Default::default());
+            let msaa_view = msaa.as_ref().map(|t| t.create_view(&Default::default()));
+            let depth_view = depth.create_view(&Default::default());
+            let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: bpr as u64 * h as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let mut enc = gpu.device.create_command_encoder(&Default::default());
+            {
+                let (view, resolve_target) = match &msaa_view {
+                    Some(m) => (m, Some(&resolved_view)),
+                    None => (&resolved_view, None),
+                };
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(self.runtime.name()),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: if resolve_target.is_some() {
+                                wgpu::StoreOp::Discard
+                            } else {
+                                wgpu::StoreOp::Store
+                            },
+                        },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &depth_view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Discard,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &self.group0, &[]);
+                pass.set_vertex_buffer(0, self.vertices.slice(..));
+                pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+                for (bg, range) in &self.draws {
+                    pass.set_bind_group(1, bg, &[]);
+                    pass.draw_indexed(range.clone(), 0, 0..1);
+                }
+            }
+            enc.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &resolved,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &buf,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(bpr),
+                        rows_per_image: Some(h),
+                    },
+                },
+                extent,
+            );
+            gpu.queue.submit([enc.finish()]);
+            buf
+        })?;
+        let (tx, rx) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| VerifyError::Gpu(format!("waiting for the render: {e}")))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(VerifyError::Gpu(format!("reading the image back: {e}"))),
+            Err(_) => return Err(VerifyError::Gpu("the readback never completed".into())),
+        }
+        let mapped = readback
+            .get_mapped_range(..)
+            .map_err(|e| VerifyError::Gpu(format!("reading the image back: {e}")))?;
+        let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h as usize {
+            let row = &mapped[y * bpr as usize..y * bpr as usize + w as usize * 8];
+            rgba.extend(
+                row.chunks_exact(2)
+                    .map(|b| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[0], b[1]]))),
+            );
+        }
+        drop(mapped);
+        readback.unmap();
+        Ok(Image {
+            width: w,
+            height: h,
+            rgba,
+        })
+    }
+}

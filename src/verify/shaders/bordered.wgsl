@@ -1,0 +1,17 @@
+// bordered (McDonald & Burley 2011): per-class arrays of (2^u+2) x (2^v+2) with a one-texel
+// border copied from the neighbours, clamp-to-edge, s = (u*2^u + 1)/(2^u + 2). One lookup, no
+// normalisation (the border is the neighbours' colour). Bound per class; table: faces.bin.
+
+@group(1) @binding(0) var colour: texture_2d_array<f32>;
+
+@fragment
+fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    let n = vec2<f32>(textureDimensions(colour, 0));
+    let k = (n - 2.0) / n;
+    let s = in.uv * k + 1.0 / n;
+    let dx = dpdx(in.uv_grad) * k;
+    let dy = dpdy(in.uv_grad) * k;
+    let slice = i32(word(in.face, 3u, 1u));
+    let c = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
+    return shade(c.rgb);
+}

@@ -1,0 +1,30 @@
+// discard-plain (Toth 2013 without boundary data): the face's own cell-centred slice through a
+// zero border, divided by the filtered coverage. Magnified, two faces meet with a step: the
+// method's Achilles heel, kept to show it. Bound per class; table: faces.bin.
+
+@group(1) @binding(0) var colour: texture_2d_array<f32>;
+@group(1) @binding(1) var one: texture_2d_array<f32>;
+
+override SEPARATE_COVERAGE: bool = false;
+
+@fragment
+fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    let s = in.uv;
+    let dx = dpdx(in.uv_grad);
+    let dy = dpdy(in.uv_grad);
+    let slice = i32(word(in.face, 3u, 1u));
+    let c = textureSampleGrad(colour, samp_border, s, slice, dx, dy);
+    var w = c.a;
+    if SEPARATE_COVERAGE {
+        w = textureSampleGrad(one, samp_border, s, 0, dx, dy).r;
+    }
+    if w < w_min() {
+        let e = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
+        var we = e.a;
+        if SEPARATE_COVERAGE {
+            we = 1.0;
+        }
+        return shade(e.rgb / max(we, 1e-6));
+    }
+    return shade(c.rgb / w);
+}

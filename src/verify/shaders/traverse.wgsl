@@ -1,0 +1,187 @@
+// traverse (McDonald 2013, "borderless Ptex"): the own face's cell-centred slice through a zero
+// border, plus each edge neighbour the filter footprint reaches, sampled at the point mapped
+// into its frame with rotated (and, across subface halves, scaled) gradients; colour and
+// coverage are summed and divided. traverse-corners (CORNERS) also adds the diagonal face at
+// regular valence-4 corners. Every class is reachable from one draw: the verifier generates
+// `class_sample`, `class_sample_edge`, `class_cover` and `class_size` (a switch over per-class
+// bindings) in front of this file.
+//
+// Tables: traverse.bin (56 bytes, 14 words: class, slice, then per edge e at word 2 + 3e:
+// neighbour face i32 (-1: border), class u16 | rot u8 << 16 | flags u8 << 24, slice) and, for
+// CORNERS, corners.bin (48 bytes, 12 words: per corner c at word 3c: diagonal face i32,
+// class u16 | rot u8 << 16 | corner u8 << 24, slice).
+
+@group(0) @binding(4) var<storage, read> corners: array<u32>;
+
+override SEPARATE_COVERAGE: bool = false;
+override CORNERS: bool = false;
+
+const TRAVERSE_WORDS: u32 = 14u;
+const SUBFACE_HALF: u32 = 1u;
+const FIRST_HALF_OF_NEIGHBOUR: u32 = 2u;
+const SECOND_HALF_OF_NEIGHBOUR: u32 = 4u;
+
+// Edge e of the unit face frame: its start corner, its direction, the inward normal.
+fn edge_start(e: u32) -> vec2<f32> {
+    switch e {
+        case 0u: { return vec2<f32>(0.0, 0.0); }
+        case 1u: { return vec2<f32>(1.0, 0.0); }
+        case 2u: { return vec2<f32>(1.0, 1.0); }
+        default: { return vec2<f32>(0.0, 1.0); }
+    }
+}
+fn edge_dir(e: u32) -> vec2<f32> {
+    switch e {
+        case 0u: { return vec2<f32>(1.0, 0.0); }
+        case 1u: { return vec2<f32>(0.0, 1.0); }
+        case 2u: { return vec2<f32>(-1.0, 0.0); }
+        default: { return vec2<f32>(0.0, -1.0); }
+    }
+}
+fn edge_in(e: u32) -> vec2<f32> {
+    switch e {
+        case 0u: { return vec2<f32>(0.0, 1.0); }
+        case 1u: { return vec2<f32>(-1.0, 0.0); }
+        case 2u: { return vec2<f32>(0.0, -1.0); }
+        default: { return vec2<f32>(1.0, 0.0); }
+    }
+}
+
+// (du, dv) -> (-dv, du), k times: the quarter turns of DESIGN §3.2 applied to a vector.
+fn turn(v: vec2<f32>, k: u32) -> vec2<f32> {
+    var r = v;
+    for (var i = 0u; i < (k & 3u); i++) {
+        r = vec2<f32>(-r.y, r.x);
+    }
+    return r;
+}
+
+// Colour (premultiplied where there is alpha) and coverage of class `c`, slice `slice`.
+fn tap(c: u32, slice: i32, p: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {
+    let s = class_sample(c, p, slice, dx, dy);
+    var w = s.a;
+    if SEPARATE_COVERAGE {
+        w = class_cover(c, p, dx, dy);
+    }
+    return vec4<f32>(s.rgb, w);
+}
+
+// A texel of class `c` across its edge `e`, in uv units of that face.
+fn texel_across(c: u32, e: u32) -> f32 {
+    let n = class_size(c);
+    if (e & 1u) == 0u {
+        return 1.0 / n.y;
+    }
+    return 1.0 / n.x;
+}
+
+fn rec(f: u32, w: u32) -> u32 {
+    return table[f * TRAVERSE_WORDS + w];
+}
+
+@fragment
+fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    let uv = in.uv;
+    let dx = dpdx(in.uv_grad);
+    let dy = dpdy(in.uv_grad);
+    let f = in.face;
+    let own_class = rec(f, 0u);
+    let own_slice = i32(rec(f, 1u));
+    var acc = tap(own_class, own_slice, uv, dx, dy);
+    // Outward distance beyond each edge (negative inside) and the footprint's reach across it.
+    var out_d: array<f32, 4>;
+    var reach: array<f32, 4>;
+    for (var e = 0u; e < 4u; e++) {
+        let b = edge_in(e);
+        out_d[e] = -dot(uv - edge_start(e), b);
+        // The footprint across the edge plus one texel of the own level 0; neighbours add theirs.
+        reach[e] = 2.0 * (abs(dot(dx, b)) + abs(dot(dy, b))) + texel_across(own_class, e);
+    }
+    for (var e = 0u; e < 4u; e++) {
+        let nf = bitcast<i32>(rec(f, 2u + 3u * e));
+        if nf < 0 {
+            continue;
+        }
+        let packed = rec(f, 3u + 3u * e);
+        var cls = packed & 0xffffu;
+        let rot = byte_of(packed, 2u);
+        let flags = byte_of(packed, 3u);
+        var slice = i32(rec(f, 4u + 3u * e));
+        var edge = (e + rot + 2u) & 3u;
+        let a = edge_dir(e);
+        let t = dot(uv - edge_start(e), a);
+        // Neighbour uv units per own unit, and the position along the neighbour's edge.
+        var sc = 1.0;
+        var t2 = 1.0 - t;
+        if (flags & SUBFACE_HALF) != 0u {
+            sc = 2.0;
+            t2 = 1.0 - 2.0 * t;
+            if t > 0.5 {
+                // The second half: the first subface's neighbour across its edge (e' + 3) mod 4;
+                // the edge facing us follows the shared one (subface rule, DESIGN §3.3).
+                let g = u32(nf);
+                let eg = (edge + 3u) & 3u;
+                let hf = bitcast<i32>(rec(g, 2u + 3u * eg));
+                if hf < 0 {
+                    continue;
+                }
+                let hp = rec(g, 3u + 3u * eg);
+                cls = hp & 0xffffu;
+                slice = i32(rec(g, 4u + 3u * eg));
+                let ehg = (eg + byte_of(hp, 2u) + 2u) & 3u;
+                edge = (ehg + 3u) & 3u;
+                t2 = 2.0 - 2.0 * t;
+            }
+        } else if (flags & FIRST_HALF_OF_NEIGHBOUR) != 0u {
+            sc = 0.5;
+            t2 = 0.5 * (1.0 - t);
+        } else if (flags & SECOND_HALF_OF_NEIGHBOUR) != 0u {
+            sc = 0.5;
+            t2 = 1.0 - 0.5 * t;
+        }
+        let r = reach[e] + texel_across(cls, edge) / sc;
+        if -out_d[e] > r {
+            continue;
+        }
+        let b = edge_in(e);
+        let a2 = edge_dir(edge);
+        let b2 = edge_in(edge);
+        let p = edge_start(edge) + t2 * a2 + (sc * out_d[e]) * b2;
+        // Along the edge the direction reverses; across it our outward is their inward.
+        let gx = -sc * dot(dx, a) * a2 - sc * dot(dx, b) * b2;
+        let gy = -sc * dot(dy, a) * a2 - sc * dot(dy, b) * b2;
+        acc += tap(cls, slice, p, gx, gy);
+    }
+    if CORNERS {
+        for (var c = 0u; c < 4u; c++) {
+            let df = bitcast<i32>(corners[f * 12u + 3u * c]);
+            if df < 0 {
+                continue;
+            }
+            let packed = corners[f * 12u + 3u * c + 1u];
+            let cls = packed & 0xffffu;
+            let rot = byte_of(packed, 2u);
+            let dc = byte_of(packed, 3u);
+            let slice = i32(corners[f * 12u + 3u * c + 2u]);
+            // Corner c is where edge (c + 3) mod 4 ends and edge c starts.
+            let ea = c;
+            let eb = (c + 3u) & 3u;
+            let ra = reach[ea] + texel_across(cls, 0u) + texel_across(cls, 1u);
+            let rb = reach[eb] + texel_across(cls, 0u) + texel_across(cls, 1u);
+            if -out_d[ea] > ra || -out_d[eb] > rb {
+                continue;
+            }
+            let p = turn(uv - edge_start(c), rot) + edge_start(dc);
+            acc += tap(cls, slice, p, turn(dx, rot), turn(dy, rot));
+        }
+    }
+    if acc.a < w_min() {
+        let e = class_sample_edge(own_class, uv, own_slice, dx, dy);
+        var we = e.a;
+        if SEPARATE_COVERAGE {
+            we = 1.0;
+        }
+        return shade(e.rgb / max(we, 1e-6));
+    }
+    return shade(acc.rgb / acc.a);
+}
