@@ -89,7 +89,9 @@ pub struct Run {
     /// Pixels with a NaN / an Inf in any channel.
     pub nan: usize,
     pub inf: usize,
-    /// Pixels below [`BLACK_RENDER`] where the reference is above [`BLACK_REFERENCE`].
+    /// Black holes: pixels the surface covers whole, below [`BLACK_RENDER`] in every channel,
+    /// where the reference is above [`BLACK_REFERENCE`] across the pixel (in some channel, its
+    /// mean less two standard deviations of its samples).
     pub black: usize,
     /// Texel and table bytes the runtime put on the GPU.
     pub gpu_bytes: u64,
@@ -277,6 +279,45 @@ fn file_safe(s: &str) -> String {
         .collect()
 }
 
+/// Pixels within one pixel of a face edge inside the surface: those whose reference samples
+/// hit more than one face, and the two pixels on either side of an edge that runs exactly
+/// along a pixel border (which no sample of either crosses: straight-on views of grids put
+/// edges there, and without them a broken edge can go unmeasured).
+pub fn seam_mask(r: &crate::reference::Rendered, inside: &[bool]) -> Vec<bool> {
+    let (w, h) = (r.width as usize, r.height as usize);
+    let cov = &r.coverage;
+    let single = |i: usize| -> Option<u32> {
+        let p = cov.pixel(i);
+        (inside[i] && p.len() == 1).then(|| p[0].face)
+    };
+    (0..w * h)
+        .map(|i| {
+            if !inside[i] {
+                return false;
+            }
+            if cov.pixel(i).len() > 1 {
+                return true;
+            }
+            let (x, y) = (i % w, i / w);
+            let own = single(i);
+            let mut nb = [None; 4];
+            if x > 0 {
+                nb[0] = single(i - 1);
+            }
+            if x + 1 < w {
+                nb[1] = single(i + 1);
+            }
+            if y > 0 {
+                nb[2] = single(i - w);
+            }
+            if y + 1 < h {
+                nb[3] = single(i + w);
+            }
+            nb.iter().flatten().any(|&f| Some(f) != own)
+        })
+        .collect()
+}
+
 /// Renders `scene` (its camera and size; its texture is the asset's .ptx, the reference
 /// signal) with every asked runtime and rate from `asset`, and measures each against the
 /// reference. `label` names the scene in the runs and the image files.
@@ -300,9 +341,7 @@ pub fn verify_scene(
     // runtime, and it would swamp the seams. Seams are the pixels where faces meet.
     let cov = &rendered.coverage;
     let inside: Vec<bool> = (0..faces.len()).map(|i| cov.background(i) == 0).collect();
-    let seams: Vec<bool> = (0..faces.len())
-        .map(|i| inside[i] && cov.pixel(i).len() > 1)
-        .collect();
+    let seams = seam_mask(&rendered, &inside);
     let measured = |rgba: &[f32]| -> Vec<f32> {
         let mut m = rgba.to_vec();
         for (p, &keep) in m.chunks_exact_mut(4).zip(&inside) {
@@ -385,14 +424,21 @@ pub fn verify_scene(
                 .chunks_exact(4)
                 .filter(|p| p.iter().any(|x| x.is_infinite()))
                 .count();
-            let black = img
-                .rgba
-                .chunks_exact(4)
-                .zip(reference_full.chunks_exact(4))
-                .filter(|(t, r)| {
-                    let tm = t[..3].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-                    let rm = r[..3].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-                    rm > BLACK_REFERENCE && !(tm >= BLACK_RENDER)
+            // Black holes: black where the surface covers the whole pixel and the reference
+            // signal is bright across it (mean less two standard deviations of its samples
+            // above the threshold): a pixel that straddles a sharp dark edge is an aliasing
+            // estimate, not a hole.
+            let black = (0..inside.len())
+                .filter(|&i| inside[i])
+                .filter(|&i| {
+                    let t = &img.rgba[4 * i..4 * i + 3];
+                    let bright = (0..3).any(|c| {
+                        let m = reference_full[4 * i + c];
+                        let sd = rendered.sample_variance[3 * i + c].max(0.0).sqrt();
+                        m - 2.0 * sd > BLACK_REFERENCE
+                    });
+                    let tm = t.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                    bright && !(tm >= BLACK_RENDER)
                 })
                 .count();
             let mut run = Run {
