@@ -303,15 +303,22 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
     }
 }
 
-/// Clamps to what the format stores, so that values interpolated between clamped knots are
-/// what the storage holds (a unorm store clamps, and clamping after a lerp breaks linearity).
-fn storable(fmt: TexelFormat, p: Px) -> Px {
+/// What the format holds for `p`, read back: [`store`]'s clamp and rounding. The agreed
+/// boundary knots are made of these values, so that the finer side of a mixed-resolution edge
+/// interpolates exactly what the coarser side stores. Interpolating the unrounded knots let
+/// the knots' own rounding (up to half a step at each end) add to the rounding of the finer
+/// sample, up to a whole step apart; with stored knots only the finer sample's own rounding
+/// (at most half a step) is left. Clamping first matters too: a unorm store clamps, and
+/// clamping after a lerp breaks linearity.
+fn stored(fmt: TexelFormat, p: Px) -> Px {
+    let mut b = [0u8; 16];
+    let n = fmt.bytes();
+    store(fmt, p, false, &mut b[..n]);
+    let q = load(fmt, &b[..n]);
     match fmt {
-        TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb | TexelFormat::R8Unorm => {
-            p.map(|x| x.clamp(0.0, 1.0))
-        }
-        TexelFormat::Rgba16Float => p.map(|x| x.clamp(-65504.0, 65504.0)),
-        TexelFormat::Rgba32Float => p,
+        // One channel stored; the others are not the format's to round.
+        TexelFormat::R8Unorm => [q[0], p[1], p[2], p[3]],
+        _ => q,
     }
 }
 
@@ -609,7 +616,7 @@ impl Ctx<'_> {
                         return None; // filled below
                     }
                 }
-                mean(&sig).map(|v| storable(self.plan.format, v))
+                mean(&sig).map(|v| stored(self.plan.format, v))
             })
             .collect();
         for (gi, g) in l.groups.iter().enumerate() {
@@ -619,7 +626,9 @@ impl Ctx<'_> {
                     let a = vals[l.corner_group[f][e] as usize];
                     let c = vals[l.corner_group[f][(e + 1) % 4] as usize];
                     if let (Some(a), Some(c)) = (a, c) {
-                        vals[gi] = Some([0, 1, 2, 3].map(|k| 0.5 * (a[k] + c[k])));
+                        // The main face's linear edge between its two stored corners, stored.
+                        let m = [0, 1, 2, 3].map(|k| 0.5 * (a[k] + c[k]));
+                        vals[gi] = Some(stored(self.plan.format, m));
                     }
                 }
             }
@@ -628,8 +637,8 @@ impl Ctx<'_> {
     }
 
     /// Face f's final edge samples (§4.2): agreed knots at the coarser side's positions, the
-    /// finer side's others interpolated linearly, corners from the vertex groups; on a mesh
-    /// border the face's own signal.
+    /// finer side's others interpolated linearly between those knots as stored (see
+    /// [`stored`]), corners from the vertex groups; on a mesh border the face's own signal.
     #[allow(clippy::needless_range_loop)]
     fn agreed_edges(
         &self,
@@ -672,7 +681,7 @@ impl Ctx<'_> {
                     let ib = ((s.s0 + tau * (s.s1 - s.s0)) * ng as f32).round() as usize;
                     let (pa, pb) = (own[e][ia], gb[s.edge as usize][ib]);
                     let m = [0, 1, 2, 3].map(|c| (pa[c] + pb[c]) * 0.5);
-                    knots.push(storable(self.plan.format, m));
+                    knots.push(stored(self.plan.format, m));
                 }
                 knots.push(v1);
                 // The own samples inside the segment (dyadic positions: exact).

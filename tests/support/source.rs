@@ -1,0 +1,113 @@
+//! Test inputs made here: a flat grid of unit quads whose faces start their vertex lists at
+//! different corners (so that neighbours meet in every rotation of §3.2), and a .ptx writer for
+//! 8-bit, 16-bit and float sources from a function of the texel.
+
+#![allow(dead_code)] // each test binary uses part of this
+
+use std::path::{Path, PathBuf};
+
+use ptexpack::mesh::{Mesh, Topology};
+use ptexpack::ptex::format::{DataType, MeshType, Res};
+use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+
+/// A `w × h` grid of quads over [0, w/h'] × [0, 1]-ish (side 1/max(w, h)) in z = 0; face
+/// f = x + w·y lists its vertices counter-clockwise starting at corner `rot(f)` of
+/// (bottom-left, bottom-right, top-right, top-left).
+pub fn rotated_grid(w: usize, h: usize, rot: &dyn Fn(usize) -> usize) -> Mesh {
+    let s = 1.0 / w.max(h) as f32;
+    let mut positions = Vec::new();
+    for y in 0..=h {
+        for x in 0..=w {
+            positions.push([x as f32 * s, y as f32 * s, 0.0]);
+        }
+    }
+    let vid = |x: usize, y: usize| (y * (w + 1) + x) as u32;
+    let polygons: Vec<Vec<u32>> = (0..w * h)
+        .map(|f| {
+            let (x, y) = (f % w, f / w);
+            let ccw = [vid(x, y), vid(x + 1, y), vid(x + 1, y + 1), vid(x, y + 1)];
+            (0..4).map(|k| ccw[(k + rot(f)) % 4]).collect()
+        })
+        .collect();
+    Mesh::from_polygons(positions, &polygons).expect("grid mesh")
+}
+
+/// The bilinear map of a face's corners, extended linearly outside [0, 1]².
+pub fn point(c: &[[f32; 3]; 4], u: f64, v: f64) -> [f64; 3] {
+    let mut p = [0f64; 3];
+    for (k, pk) in p.iter_mut().enumerate() {
+        let (a, b, cc, d) = (
+            c[0][k] as f64,
+            c[1][k] as f64,
+            c[2][k] as f64,
+            c[3][k] as f64,
+        );
+        let bottom = a + (b - a) * u;
+        let top = d + (cc - d) * u;
+        *pk = bottom + (top - bottom) * v;
+    }
+    p
+}
+
+/// The value of a texel: `(face, i, j, uv of the texel centre, 3-D point there)` → RGB.
+pub type TexelFn<'a> = dyn Fn(usize, usize, usize, [f64; 2], [f64; 3]) -> [f64; 3] + 'a;
+
+/// Writes `mesh` as an RGB .ptx of data type `dt` (U8, U16: values in [0, 1] scaled and
+/// rounded; F32 as they are) with face f at resolution `res[f]`, texel (i, j) = `f(...)` at
+/// its centre; returns the path `dir/name`.
+pub fn write_source(
+    dir: &Path,
+    name: &str,
+    mesh: &Mesh,
+    res: &[Res],
+    dt: DataType,
+    f: &TexelFn<'_>,
+) -> PathBuf {
+    let topo = Topology::quad(mesh).expect("topology");
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(fi, face)| {
+            let mut info = face.info;
+            info.res = res[fi];
+            let (w, h) = (info.res.u(), info.res.v());
+            let mut data = Vec::new();
+            for j in 0..h {
+                for i in 0..w {
+                    let uv = [(i as f64 + 0.5) / w as f64, (j as f64 + 0.5) / h as f64];
+                    for x in f(fi, i, j, uv, point(&face.corners, uv[0], uv[1])) {
+                        match dt {
+                            DataType::U8 => data.push((x.clamp(0.0, 1.0) * 255.0).round() as u8),
+                            DataType::U16 => data.extend_from_slice(
+                                &((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes(),
+                            ),
+                            DataType::F32 => data.extend_from_slice(&(x as f32).to_le_bytes()),
+                            DataType::Half => panic!("write_source: no half sources here"),
+                        }
+                    }
+                }
+            }
+            FaceInput::texels(info, data)
+        })
+        .collect();
+    let path = dir.join(name);
+    let mut spec = TextureSpec::new(MeshType::Quad, dt, 3);
+    spec.mipmaps = false;
+    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write .ptx");
+    path
+}
+
+/// Deterministic noise in [−1, 1] per (face, i, j, channel): an integer hash, no RNG state.
+pub fn noise(f: usize, i: usize, j: usize, c: usize) -> f64 {
+    let mut h = (f as u32).wrapping_mul(0x9E37_79B1)
+        ^ (i as u32).wrapping_mul(0x85EB_CA77)
+        ^ (j as u32).wrapping_mul(0xC2B2_AE3D)
+        ^ (c as u32).wrapping_mul(0x27D4_EB2F);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    h = h.wrapping_mul(0x297A_2D39);
+    h ^= h >> 15;
+    h as f64 / u32::MAX as f64 * 2.0 - 1.0
+}
