@@ -21,7 +21,7 @@ use rayon::prelude::*;
 
 use crate::faceset::{Decoder, FaceSet};
 use crate::plan::{full_levels, level_size, Plan, TexelFormat};
-use crate::ptex::format::Res;
+use crate::ptex::format::{DataType, Res};
 use crate::ptex::utils::f32_to_half;
 use crate::settings::{Runtime, Settings};
 use links::Links;
@@ -322,6 +322,18 @@ fn stored(fmt: TexelFormat, p: Px) -> Px {
     }
 }
 
+/// Clamps to [0, 1]: for an integer source, whose every value lies there, a reconstruction
+/// outside it is wrong by at least the clamp's change, so the clamp only brings it nearer.
+/// Needed where a float format would store it as it is: the ghosts beyond a mesh border and
+/// the diagonal ones are linear extrapolations, which at a hard 0/1 step reach −1 and 2 (and
+/// the kernels and box filters carry that into the samples) while every tap is in range
+/// elsewhere.
+fn clamp_unit(px: &mut [Px]) {
+    for x in px.as_flattened_mut() {
+        *x = x.clamp(0.0, 1.0);
+    }
+}
+
 fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
     // The format test is hoisted out of the texel loop: this is the converter's hottest store.
     match fmt {
@@ -438,6 +450,8 @@ struct Ctx<'a> {
     links: Links,
     settings: &'a Settings,
     alpha_one: bool,
+    /// The source holds integers, i.e. values in [0, 1] (premultiplied colour included).
+    unit_range: bool,
     /// Mapped-level weights by (bordered, cells, level texels): the same for every face of a
     /// class, so made once (they were a per-face, per-level cost).
     weights: HashMap<(bool, usize, usize), AxisWeights>,
@@ -520,7 +534,10 @@ impl Ctx<'_> {
         let mut boundary = None;
         if let Some(ext) = &ext {
             if !t.corner.is_empty() {
-                let grid = ext.corner_grid(self.settings.reconstruction.weights());
+                let mut grid = ext.corner_grid(self.settings.reconstruction.weights());
+                if self.unit_range {
+                    clamp_unit(&mut grid);
+                }
                 let b: Boundary = [0, 1, 2, 3].map(|e| {
                     (0..=edge_len(res, e))
                         .map(|i| grid[edge_sample_index(res, e, i)])
@@ -534,7 +551,10 @@ impl Ctx<'_> {
                         self.axis_weights(false, w, lw),
                         self.axis_weights(false, h, lh),
                     );
-                    let lv = ext.mapped_level_with(&wu, &wv);
+                    let mut lv = ext.mapped_level_with(&wu, &wv);
+                    if self.unit_range {
+                        clamp_unit(&mut lv);
+                    }
                     store_all(fmt, &lv, self.alpha_one, out);
                 }
             }
@@ -574,6 +594,9 @@ impl Ctx<'_> {
                         img[y * bw + x] = v;
                     }
                 }
+                if self.unit_range {
+                    clamp_unit(&mut img);
+                }
                 store_all(fmt, &img, self.alpha_one, t.bordered[0]);
                 for (l, out) in t.bordered.iter_mut().enumerate().skip(1) {
                     let (lw, lh) = (level_size(bw, l as u32), level_size(bh, l as u32));
@@ -581,7 +604,10 @@ impl Ctx<'_> {
                         self.axis_weights(true, w, lw),
                         self.axis_weights(true, h, lh),
                     );
-                    let lv = ext.mapped_level_with(&wu, &wv);
+                    let mut lv = ext.mapped_level_with(&wu, &wv);
+                    if self.unit_range {
+                        clamp_unit(&mut lv);
+                    }
                     store_all(fmt, &lv, self.alpha_one, out);
                 }
             }
@@ -949,6 +975,7 @@ fn encode_impl(
         links: Links::build(&set.faces),
         settings,
         alpha_one: !sep,
+        unit_range: matches!(set.format.data_type, DataType::U8 | DataType::U16),
         weights: class_weights(plan, want_corner, want_bordered),
     };
 

@@ -23,6 +23,22 @@ fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     }
 }
 
+/// d = min(d, s) elementwise.
+#[inline]
+fn min_into(d: &mut [f32], s: &[f32]) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d = d.min(*s);
+    }
+}
+
+/// d = max(d, s) elementwise.
+#[inline]
+fn max_into(d: &mut [f32], s: &[f32]) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d = d.max(*s);
+    }
+}
+
 #[inline]
 fn add(a: &mut Px, b: Px, w: f32) {
     for c in 0..4 {
@@ -193,7 +209,14 @@ impl Extended {
     }
 
     /// The corner-sampled grid ((U+1) × (V+1), sample (i, j) at uv (i/U, j/V)) by the
-    /// separable 4-tap kernel `w` at the half-texel positions.
+    /// separable 4-tap kernel `w` at the half-texel positions, each sample clamped to the range
+    /// of the cells it was made from (the 4 × 4 taps of non-zero weight). The sharper kernels
+    /// have negative lobes: at a hard step they overshoot past both sides (cells 1, 0, 0, 0
+    /// give −1/12 with the cell-average kernel, per axis), ringing that a float format would
+    /// store as it is, below 0 for a source that has no negative values. A smooth signal's
+    /// sample leaves its taps' range only near an extremum, where the point value rightly
+    /// exceeds the cell averages around it; there the clamp costs a little accuracy (the mean
+    /// error of tests/convert_reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
         let (cw, ch) = (self.w + 1, self.h + 1);
         let rows = self.h + 2 * RING;
@@ -206,23 +229,48 @@ impl Extended {
             .filter(|(_, &wt)| wt != 0.0)
             .map(|(t, &wt)| (t, wt))
             .collect();
-        // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3.
+        // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range
+        // is separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of
+        // each row's min (max).
         let mut hpass = vec![[0f32; 4]; cw * rows];
-        for (row, hrow) in self
-            .data
-            .chunks_exact(self.stride)
-            .zip(hpass.chunks_exact_mut(cw))
-        {
-            let hrow = hrow.as_flattened_mut();
+        let mut hmin = vec![[f32::INFINITY; 4]; cw * rows];
+        let mut hmax = vec![[f32::NEG_INFINITY; 4]; cw * rows];
+        for (k, row) in self.data.chunks_exact(self.stride).enumerate() {
+            let span = k * cw..(k + 1) * cw;
+            let hrow = hpass[span.clone()].as_flattened_mut();
             for &(t, wt) in &taps {
                 axpy(hrow, row[t..t + cw].as_flattened(), wt);
             }
+            for &(t, _) in &taps {
+                let src = row[t..t + cw].as_flattened();
+                min_into(hmin[span.clone()].as_flattened_mut(), src);
+                max_into(hmax[span.clone()].as_flattened_mut(), src);
+            }
         }
         let mut out = vec![[0f32; 4]; cw * ch];
+        let mut lo = vec![[f32::INFINITY; 4]; cw];
+        let mut hi = vec![[f32::NEG_INFINITY; 4]; cw];
         for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
+            lo.fill([f32::INFINITY; 4]);
+            hi.fill([f32::NEG_INFINITY; 4]);
             for &(t, wt) in &taps {
-                let src = &hpass[(j + t) * cw..(j + t + 1) * cw];
-                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                let span = (j + t) * cw..(j + t + 1) * cw;
+                axpy(
+                    dst.as_flattened_mut(),
+                    hpass[span.clone()].as_flattened(),
+                    wt,
+                );
+                min_into(lo.as_flattened_mut(), hmin[span.clone()].as_flattened());
+                max_into(hi.as_flattened_mut(), hmax[span].as_flattened());
+            }
+            for ((d, l), h) in dst
+                .as_flattened_mut()
+                .iter_mut()
+                .zip(lo.as_flattened())
+                .zip(hi.as_flattened())
+            {
+                // max then min: the same as clamp for the never-empty range, without its assert.
+                *d = d.max(*l).min(*h);
             }
         }
         out
