@@ -15,6 +15,7 @@ pub mod links;
 pub mod signal;
 pub mod tables;
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 use rayon::prelude::*;
@@ -452,9 +453,36 @@ struct Ctx<'a> {
     alpha_one: bool,
     /// The source holds integers, i.e. values in [0, 1] (premultiplied colour included).
     unit_range: bool,
-    /// Mapped-level weights by (bordered, cells, level texels): the same for every face of a
-    /// class, so made once (they were a per-face, per-level cost).
-    weights: HashMap<(bool, usize, usize), AxisWeights>,
+    /// Mapped-level weights by (layout, cells, level texels): the same for every face of a
+    /// class (and set of linked sides), so made once (they were a per-face, per-level cost).
+    weights: HashMap<(Layout, usize, usize), AxisWeights>,
+}
+
+/// Which mapped levels an axis's weights are for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Layout {
+    /// Corner-sampled: every box clipped to the face (§4.2).
+    Corner,
+    /// Bordered: a box reaches past the face's low (`open[0]`) or high (`open[1]`) end
+    /// where a neighbour lies beyond it, into the ghost cells (the neighbour's signal), and
+    /// stops at the face on a mesh border, where the ghosts are only extrapolations (§4.4).
+    Bordered { open: [bool; 2] },
+}
+
+impl Layout {
+    /// The weights of `len` level texels along an axis of n cells.
+    fn weights(self, n: usize, len: usize) -> AxisWeights {
+        match self {
+            Layout::Corner => AxisWeights::new(n, AxisMap::corner(n), len),
+            Layout::Bordered { open } => {
+                // The texture's outer texel edges lie one cell beyond the face (s = 0 and 1).
+                let beyond = 1.0 / n as f32;
+                let lo = if open[0] { -beyond } else { 0.0 };
+                let hi = if open[1] { 1.0 + beyond } else { 1.0 };
+                AxisWeights::within(n, AxisMap::bordered(n), len, lo, hi)
+            }
+        }
+    }
 }
 
 /// The mapped-level weight tables every class needs.
@@ -462,27 +490,25 @@ fn class_weights(
     plan: &Plan,
     corner: bool,
     bordered: bool,
-) -> HashMap<(bool, usize, usize), AxisWeights> {
+) -> HashMap<(Layout, usize, usize), AxisWeights> {
     let mut m = HashMap::new();
+    let open = [[false, false], [false, true], [true, false], [true, true]];
     for c in &plan.classes {
         for n in [c.res.u(), c.res.v()] {
-            let mut add = |b: bool, levels: u32| {
-                let (map, size) = if b {
-                    (AxisMap::bordered(n), n + 2)
-                } else {
-                    (AxisMap::corner(n), n + 1)
-                };
+            let mut add = |layout: Layout, size: usize, levels: u32| {
                 for l in 1..levels {
                     let len = level_size(size, l);
-                    m.entry((b, n, len))
-                        .or_insert_with(|| AxisWeights::new(n, map, len));
+                    m.entry((layout, n, len))
+                        .or_insert_with(|| layout.weights(n, len));
                 }
             };
             if corner {
-                add(false, c.corner_levels);
+                add(Layout::Corner, n + 1, c.corner_levels);
             }
             if bordered {
-                add(true, c.bordered_levels);
+                for open in open {
+                    add(Layout::Bordered { open }, n + 2, c.bordered_levels);
+                }
             }
         }
     }
@@ -491,22 +517,10 @@ fn class_weights(
 
 impl Ctx<'_> {
     /// The weights of one mapped level's axis (from the table, or made here).
-    fn axis_weights(
-        &self,
-        bordered: bool,
-        n: usize,
-        len: usize,
-    ) -> std::borrow::Cow<'_, AxisWeights> {
-        match self.weights.get(&(bordered, n, len)) {
-            Some(w) => std::borrow::Cow::Borrowed(w),
-            None => {
-                let map = if bordered {
-                    AxisMap::bordered(n)
-                } else {
-                    AxisMap::corner(n)
-                };
-                std::borrow::Cow::Owned(AxisWeights::new(n, map, len))
-            }
+    fn axis_weights(&self, layout: Layout, n: usize, len: usize) -> Cow<'_, AxisWeights> {
+        match self.weights.get(&(layout, n, len)) {
+            Some(w) => Cow::Borrowed(w),
+            None => Cow::Owned(layout.weights(n, len)),
         }
     }
 
@@ -523,16 +537,155 @@ impl Ctx<'_> {
         box_average(&self.set.faces[g], &self.dec, u0, u0 + du, v0, v0 + dv)
     }
 
+    /// The bordered texel at corner c of face f (§4.4): the diagonal face's corner cell at a
+    /// regular valence-4 vertex, else the mean of the other faces' corner cells at that
+    /// vertex; `None` where f is alone there.
+    fn corner_value(&self, f: usize, c: usize) -> Option<Px> {
+        if let Some(d) = self.links.diagonals[f][c] {
+            return self.corner_cell(d.face as usize, d.corner as usize);
+        }
+        let g = &self.links.groups[self.links.corner_group[f][c] as usize];
+        let others: Vec<Px> = g
+            .members
+            .iter()
+            .filter(|&&(m, _)| m as usize != f)
+            .filter_map(|&(m, mc)| self.corner_cell(m as usize, mc as usize))
+            .collect();
+        mean(&others)
+    }
+
+    /// Face f's bordered array levels (§4.4) from its extended cells. Level 0: the cells, the
+    /// ghost ring as the border (the neighbours' texels) and the corner values. Levels ≥ 1
+    /// (McDonald & Burley fill every level's border from the neighbours at that level): each
+    /// texel box-filters the extended signal over its footprint through the shared mapping,
+    /// and the outer texels' footprints reach up to one cell past the face, where the ghosts
+    /// hold the neighbour's texels in f's frame (§3.2 rotations, T-junction halves, and a
+    /// neighbour of another resolution area-averaged onto f's cells). So across an edge
+    /// between faces of one resolution, a texel reaching past the edge and the neighbour's
+    /// texel over the same surface hold the same value: at level 1, whose outer texels are
+    /// centred on the edges (from level 2 on, floor((2^u+2)/2^L) texels through one mapping
+    /// no longer line up across an edge, and each side filters the same signal over its own
+    /// footprints). Before, the boxes stopped at the face, so the outer texels of every level
+    /// held the face's own texels only. The diagonal ghost blocks are made
+    /// as level 0's corners are (see [`diagonal_ghosts`](Self::diagonal_ghosts)) — this
+    /// changes `ext`, so it comes last.
+    fn encode_bordered(&self, f: usize, ext: &mut Extended, out: &mut [&mut [u8]]) {
+        let res = self.plan.faces[f].res;
+        let (w, h) = (res.u(), res.v());
+        let fmt = self.plan.format;
+        let (bw, bh) = (w + 2, h + 2);
+        let mut img = Vec::with_capacity(bw * bh);
+        for j in -1..=h as isize {
+            for i in -1..=w as isize {
+                img.push(ext.at(i, j));
+            }
+        }
+        for c in 0..4 {
+            if let Some(v) = self.corner_value(f, c) {
+                let (x, y) = [(0, 0), (bw - 1, 0), (bw - 1, bh - 1), (0, bh - 1)][c];
+                img[y * bw + x] = v;
+            }
+        }
+        if self.unit_range {
+            clamp_unit(&mut img);
+        }
+        let Some((first, rest)) = out.split_first_mut() else {
+            return;
+        };
+        store_all(fmt, &img, self.alpha_one, first);
+        if rest.is_empty() {
+            return;
+        }
+        // A side reaches into the ghosts only where a neighbour lies beyond it.
+        let linked = [0, 1, 2, 3].map(|e| !self.links.segments[f][e].is_empty());
+        self.diagonal_ghosts(f, ext, linked);
+        let (open_u, open_v) = ([linked[3], linked[1]], [linked[0], linked[2]]);
+        for (l, out) in rest.iter_mut().enumerate() {
+            let l = l as u32 + 1;
+            let (wu, wv) = (
+                self.axis_weights(Layout::Bordered { open: open_u }, w, level_size(bw, l)),
+                self.axis_weights(Layout::Bordered { open: open_v }, h, level_size(bh, l)),
+            );
+            let mut lv = ext.mapped_level_with(&wu, &wv);
+            if self.unit_range {
+                clamp_unit(&mut lv);
+            }
+            store_all(fmt, &lv, self.alpha_one, out);
+        }
+    }
+
+    /// Replaces face f's 2 × 2 diagonal ghost blocks, at corners whose both sides are linked,
+    /// with what lies beyond the vertex as level 0's corners take it: at a regular valence-4
+    /// vertex the diagonal face's source texels area-averaged over each ghost cell's
+    /// footprint, carried into the diagonal face's frame by its rotation about the shared
+    /// corner; elsewhere (no one face there) the mean of the other faces' corner cells. The
+    /// extrapolation [`Extended::build`] leaves there (g(i,j) = g(i,j') + g(i',j) − g(i',j'))
+    /// knows nothing of the diagonal face and reaches −1 and 2 at a hard step. Corners with an
+    /// open side keep it: the boxes stop at the face there, and the extrapolation is what
+    /// level 0's border holds along that side.
+    fn diagonal_ghosts(&self, f: usize, ext: &mut Extended, linked: [bool; 4]) {
+        let res = self.plan.faces[f].res;
+        let (w, h) = (res.u() as isize, res.v() as isize);
+        for c in 0..4 {
+            // Corner c lies between edges c − 1 and c (§3.2: edge c starts at corner c).
+            if !(linked[(c + 3) % 4] && linked[c]) {
+                continue;
+            }
+            let is = if c == 0 || c == 3 {
+                [-2, -1]
+            } else {
+                [w, w + 1]
+            };
+            let js = if c < 2 { [-2, -1] } else { [h, h + 1] };
+            match self.links.diagonals[f][c] {
+                Some(d) => {
+                    let (cu, cv) = links::corner_uv(c);
+                    let (du, dv) = links::corner_uv(d.corner as usize);
+                    // Offsets from the shared vertex turn with the frames (a quarter turn
+                    // takes (x, y) to (−y, x), §3.2).
+                    let to_d = |u: f32, v: f32| {
+                        let (mut x, mut y) = (u - cu, v - cv);
+                        for _ in 0..d.rot {
+                            (x, y) = (-y, x);
+                        }
+                        (du + x, dv + y)
+                    };
+                    let g = &self.set.faces[d.face as usize];
+                    for j in js {
+                        for i in is {
+                            let (a0, b0) = to_d(i as f32 / w as f32, j as f32 / h as f32);
+                            let (a1, b1) =
+                                to_d((i + 1) as f32 / w as f32, (j + 1) as f32 / h as f32);
+                            let (u0, u1, v0, v1) = (a0.min(a1), a0.max(a1), b0.min(b1), b0.max(b1));
+                            if let Some(p) = box_average(g, &self.dec, u0, u1, v0, v1) {
+                                ext.set(i, j, p);
+                            }
+                        }
+                    }
+                }
+                None => {
+                    if let Some(p) = self.corner_value(f, c) {
+                        for j in js {
+                            for i in is {
+                                ext.set(i, j, p);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {
         let face = &self.set.faces[f];
         let res = self.plan.faces[f].res;
         let (w, h) = (res.u(), res.v());
         let fmt = self.plan.format;
         let cells = planned_cells(face, &self.dec, res);
-        let ext = (!t.corner.is_empty() || !t.bordered.is_empty())
+        let mut ext = (!t.corner.is_empty() || !t.bordered.is_empty())
             .then(|| Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells));
         let mut boundary = None;
-        if let Some(ext) = &ext {
+        if let Some(ext) = &mut ext {
             if !t.corner.is_empty() {
                 let mut grid = ext.corner_grid(self.settings.reconstruction.weights());
                 if self.unit_range {
@@ -548,8 +701,8 @@ impl Ctx<'_> {
                 for (l, out) in t.corner.iter_mut().enumerate().skip(1) {
                     let (lw, lh) = (level_size(w + 1, l as u32), level_size(h + 1, l as u32));
                     let (wu, wv) = (
-                        self.axis_weights(false, w, lw),
-                        self.axis_weights(false, h, lh),
+                        self.axis_weights(Layout::Corner, w, lw),
+                        self.axis_weights(Layout::Corner, h, lh),
                     );
                     let mut lv = ext.mapped_level_with(&wu, &wv);
                     if self.unit_range {
@@ -559,57 +712,7 @@ impl Ctx<'_> {
                 }
             }
             if !t.bordered.is_empty() {
-                let (bw, bh) = (w + 2, h + 2);
-                let mut img = Vec::with_capacity(bw * bh);
-                for j in -1..=h as isize {
-                    for i in -1..=w as isize {
-                        img.push(ext.at(i, j));
-                    }
-                }
-                // Corners: the diagonal face at a regular valence-4 vertex, else the mean of
-                // the other faces' corner texels at that vertex.
-                for c in 0..4 {
-                    let v = match self.links.diagonals[f][c] {
-                        Some(d) => self.corner_cell(d.face as usize, d.corner as usize),
-                        None => {
-                            let g = &self.links.groups[self.links.corner_group[f][c] as usize];
-                            let mut acc = [0f32; 4];
-                            let mut n = 0;
-                            for &(m, mc) in &g.members {
-                                if m as usize == f {
-                                    continue;
-                                }
-                                if let Some(p) = self.corner_cell(m as usize, mc as usize) {
-                                    for k in 0..4 {
-                                        acc[k] += p[k];
-                                    }
-                                    n += 1;
-                                }
-                            }
-                            (n > 0).then(|| acc.map(|a| a / n as f32))
-                        }
-                    };
-                    if let Some(v) = v {
-                        let (x, y) = [(0, 0), (bw - 1, 0), (bw - 1, bh - 1), (0, bh - 1)][c];
-                        img[y * bw + x] = v;
-                    }
-                }
-                if self.unit_range {
-                    clamp_unit(&mut img);
-                }
-                store_all(fmt, &img, self.alpha_one, t.bordered[0]);
-                for (l, out) in t.bordered.iter_mut().enumerate().skip(1) {
-                    let (lw, lh) = (level_size(bw, l as u32), level_size(bh, l as u32));
-                    let (wu, wv) = (
-                        self.axis_weights(true, w, lw),
-                        self.axis_weights(true, h, lh),
-                    );
-                    let mut lv = ext.mapped_level_with(&wu, &wv);
-                    if self.unit_range {
-                        clamp_unit(&mut lv);
-                    }
-                    store_all(fmt, &lv, self.alpha_one, out);
-                }
+                self.encode_bordered(f, ext, &mut t.bordered);
             }
         }
         if !t.cell.is_empty() {

@@ -132,6 +132,12 @@ impl Extended {
         self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize]
     }
 
+    /// Replaces cell (i, j), i ∈ [−2, U+2), j ∈ [−2, V+2).
+    #[inline]
+    pub fn set(&mut self, i: isize, j: isize, p: Px) {
+        self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize] = p;
+    }
+
     /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells; ghosts
     /// come from the neighbours' source texels through `links`. Beyond a mesh border the
     /// edge cells are extrapolated linearly; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
@@ -291,16 +297,17 @@ impl Extended {
     /// class, not per face).
     pub fn mapped_level_with(&self, wu: &AxisWeights, wv: &AxisWeights) -> Vec<Px> {
         let (lw, lh) = (wu.len(), wv.len());
-        // Along u for every row that v weights touch (cells −1 .. h): ext rows 1 .. h + 3.
-        let rows = self.h + 2;
+        // Along u for every row the v weights may touch (cells −RING .. h + RING: the boxes of
+        // the bordered levels reach past the face).
+        let rows = self.h + 2 * RING;
         let mut hpass = vec![[0f32; 4]; lw * rows];
         for (hrow, row) in hpass
             .chunks_exact_mut(lw)
-            .zip(self.data.chunks_exact(self.stride).skip(RING - 1))
+            .zip(self.data.chunks_exact(self.stride))
         {
             for (x, h) in hrow.iter_mut().enumerate() {
                 let (first, ws) = wu.get(x);
-                // Cell `first` is ext column first + RING (≥ 1: first ≥ −1).
+                // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
                 let src = &row[(first + RING as isize) as usize..][..ws.len()];
                 let mut acc = [0f32; 4];
                 for (p, &wt) in src.iter().zip(ws) {
@@ -313,7 +320,7 @@ impl Extended {
         for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
             let (first, ws) = wv.get(y);
             for (k, &wt) in ws.iter().enumerate() {
-                let jr = (first + k as isize + 1) as usize;
+                let jr = (first + k as isize + RING as isize) as usize;
                 let src = &hpass[jr * lw..(jr + 1) * lw];
                 axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
             }
@@ -332,18 +339,29 @@ pub struct AxisWeights {
 }
 
 impl AxisWeights {
-    /// The weights of `levels` level texels over n cells through mapping `m`.
+    /// The weights of `levels` level texels over n cells through mapping `m`, each texel's box
+    /// clipped to the face.
     pub fn new(n: usize, m: AxisMap, levels: usize) -> Self {
+        Self::within(n, m, levels, 0.0, 1.0)
+    }
+
+    /// As [`new`](Self::new), with the boxes clipped to [lo, hi] of face uv instead, at most
+    /// one cell beyond the face on either side (the ghost rings hold the signal there).
+    pub fn within(n: usize, m: AxisMap, levels: usize, lo: f32, hi: f32) -> Self {
+        let nf = n as f32;
+        // The cells whose hats reach [lo, hi] (−1 .. n for the face itself).
+        let first_cell = ((lo * nf - 0.5).floor() as isize).max(-(RING as isize));
+        let last_cell = ((hi * nf - 0.5).ceil() as isize).min((n + RING - 1) as isize);
         let mut taps = Vec::with_capacity(levels);
         let mut w = Vec::new();
         for j in 0..levels {
             let c = ((j as f32 + 0.5) * m.nb / levels as f32 - m.off) / m.ne;
             let half = 0.5 * m.nb / (levels as f32 * m.ne);
-            let (lo, hi) = ((c - half).max(0.0), (c + half).min(1.0));
+            let (lo, hi) = ((c - half).max(lo), (c + half).min(hi));
             // Cell coordinates: cell i's centre at x = i.
-            let (a, b) = (lo * n as f32 - 0.5, hi * n as f32 - 0.5);
-            let first = ((a.floor() as isize) - 1).max(-1);
-            let last = ((b.ceil() as isize) + 1).min(n as isize);
+            let (a, b) = (lo * nf - 0.5, hi * nf - 0.5);
+            let first = ((a.floor() as isize) - 1).max(first_cell);
+            let last = ((b.ceil() as isize) + 1).min(last_cell);
             let start = w.len();
             w.extend((first..=last).map(|i| {
                 let i = i as f32;
