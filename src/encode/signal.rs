@@ -23,20 +23,123 @@ fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     }
 }
 
-/// d = min(d, s) elementwise.
+/// The along-u pass of the corner-sample kernel over N taps (N known at compile time, so that
+/// the tap loop unrolls and the element loop vectorises): out[k] = Σ_t s_t[k]·w_t, summed from
+/// zero in tap order (the float operations of one axpy per tap), and the taps' range,
+/// lo[k] = min_t s_t[k], hi[k] = max_t s_t[k]. The comparisons are selects rather than
+/// `f32::min`, whose NaN rule costs blends (the values are finite).
 #[inline]
-fn min_into(d: &mut [f32], s: &[f32]) {
-    for (d, s) in d.iter_mut().zip(s) {
-        *d = d.min(*s);
+fn taps_u<const N: usize>(
+    s: [&[f32]; N],
+    w: [f32; N],
+    out: &mut [f32],
+    lo: &mut [f32],
+    hi: &mut [f32],
+) {
+    let n = out.len();
+    let (s, lo, hi) = (s.map(|x| &x[..n]), &mut lo[..n], &mut hi[..n]);
+    for k in 0..n {
+        let mut acc = 0f32;
+        let (mut l, mut h) = (s[0][k], s[0][k]);
+        for t in 0..N {
+            let x = s[t][k];
+            acc += x * w[t];
+            l = if x < l { x } else { l };
+            h = if x > h { x } else { h };
+        }
+        out[k] = acc;
+        lo[k] = l;
+        hi[k] = h;
     }
 }
 
-/// d = max(d, s) elementwise.
+/// The along-v pass: out[k] = Σ_t s_t[k]·w_t (as [`taps_u`]) clamped to [min_t lo_t[k],
+/// max_t hi_t[k]], the range of all the taps behind it.
 #[inline]
-fn max_into(d: &mut [f32], s: &[f32]) {
-    for (d, s) in d.iter_mut().zip(s) {
-        *d = d.max(*s);
+fn taps_v<const N: usize>(
+    s: [&[f32]; N],
+    lo: [&[f32]; N],
+    hi: [&[f32]; N],
+    w: [f32; N],
+    out: &mut [f32],
+) {
+    let n = out.len();
+    let (s, lo, hi) = (s.map(|x| &x[..n]), lo.map(|x| &x[..n]), hi.map(|x| &x[..n]));
+    for k in 0..n {
+        let mut acc = 0f32;
+        let (mut l, mut h) = (lo[0][k], hi[0][k]);
+        for t in 0..N {
+            acc += s[t][k] * w[t];
+            l = if lo[t][k] < l { lo[t][k] } else { l };
+            h = if hi[t][k] > h { hi[t][k] } else { h };
+        }
+        // Clamped by selects too (l ≤ h: the range is never empty).
+        let x = if acc < l { l } else { acc };
+        out[k] = if x > h { h } else { x };
     }
+}
+
+/// The slices of the taps (offset, weight) as an array, source `f(offset)`.
+fn tap_slices<'a, const N: usize>(
+    taps: &[(usize, f32)],
+    f: impl Fn(usize) -> &'a [f32],
+) -> [&'a [f32]; N] {
+    std::array::from_fn(|t| f(taps[t].0))
+}
+
+/// Rows j + offset (of width `cw`) of a row-major grid, one per tap.
+fn tap_rows<'a, const N: usize>(
+    a: &'a [Px],
+    taps: &[(usize, f32)],
+    j: usize,
+    cw: usize,
+) -> [&'a [f32]; N] {
+    tap_slices::<N>(taps, |t| a[(j + t) * cw..(j + t + 1) * cw].as_flattened())
+}
+
+fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
+    std::array::from_fn(|t| taps[t].1)
+}
+
+/// [`corner_grid`](Extended::corner_grid) with N non-zero taps.
+fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<Px> {
+    let (cw, ch) = (ext.w + 1, ext.h + 1);
+    let rows = ext.h + 2 * RING;
+    let w = tap_weights::<N>(taps);
+    // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range is
+    // separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of each
+    // row's min (max), kept beside the sums.
+    let mut hpass = vec![[0f32; 4]; cw * rows];
+    let mut hmin = vec![[0f32; 4]; cw * rows];
+    let mut hmax = vec![[0f32; 4]; cw * rows];
+    for (((row, hrow), lo), hi) in ext
+        .data
+        .chunks_exact(ext.stride)
+        .zip(hpass.chunks_exact_mut(cw))
+        .zip(hmin.chunks_exact_mut(cw))
+        .zip(hmax.chunks_exact_mut(cw))
+    {
+        let s = tap_slices::<N>(taps, |t| row[t..t + cw].as_flattened());
+        taps_u(
+            s,
+            w,
+            hrow.as_flattened_mut(),
+            lo.as_flattened_mut(),
+            hi.as_flattened_mut(),
+        );
+    }
+    // Along v, each sample clamped to the range of its taps.
+    let mut out = vec![[0f32; 4]; cw * ch];
+    for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
+        // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = rows.
+        let (s, lo, hi) = (
+            tap_rows::<N>(&hpass, taps, j, cw),
+            tap_rows::<N>(&hmin, taps, j, cw),
+            tap_rows::<N>(&hmax, taps, j, cw),
+        );
+        taps_v(s, lo, hi, w, dst.as_flattened_mut());
+    }
+    out
 }
 
 #[inline]
@@ -224,62 +327,21 @@ impl Extended {
     /// exceeds the cell averages around it; there the clamp costs a little accuracy (the mean
     /// error of tests/convert_reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
-        let (cw, ch) = (self.w + 1, self.h + 1);
-        let rows = self.h + 2 * RING;
-        // Taps outermost, so that the inner loops run over contiguous slices (vectorised, no
-        // bounds checks); each output still sums its taps in order t = 0..4 from zero, the
-        // same float operations as one tap loop per output.
+        // Each output sums its non-zero taps in order t = 0..4 from zero.
         let taps: Vec<(usize, f32)> = w
             .iter()
             .enumerate()
             .filter(|(_, &wt)| wt != 0.0)
             .map(|(t, &wt)| (t, wt))
             .collect();
-        // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range
-        // is separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of
-        // each row's min (max).
-        let mut hpass = vec![[0f32; 4]; cw * rows];
-        let mut hmin = vec![[f32::INFINITY; 4]; cw * rows];
-        let mut hmax = vec![[f32::NEG_INFINITY; 4]; cw * rows];
-        for (k, row) in self.data.chunks_exact(self.stride).enumerate() {
-            let span = k * cw..(k + 1) * cw;
-            let hrow = hpass[span.clone()].as_flattened_mut();
-            for &(t, wt) in &taps {
-                axpy(hrow, row[t..t + cw].as_flattened(), wt);
-            }
-            for &(t, _) in &taps {
-                let src = row[t..t + cw].as_flattened();
-                min_into(hmin[span.clone()].as_flattened_mut(), src);
-                max_into(hmax[span.clone()].as_flattened_mut(), src);
-            }
+        match taps.len() {
+            // An all-zero kernel: nothing to sum, no range to clamp to.
+            0 => vec![[0f32; 4]; (self.w + 1) * (self.h + 1)],
+            1 => corner_grid_n::<1>(self, &taps),
+            2 => corner_grid_n::<2>(self, &taps),
+            3 => corner_grid_n::<3>(self, &taps),
+            _ => corner_grid_n::<4>(self, &taps),
         }
-        let mut out = vec![[0f32; 4]; cw * ch];
-        let mut lo = vec![[f32::INFINITY; 4]; cw];
-        let mut hi = vec![[f32::NEG_INFINITY; 4]; cw];
-        for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
-            lo.fill([f32::INFINITY; 4]);
-            hi.fill([f32::NEG_INFINITY; 4]);
-            for &(t, wt) in &taps {
-                let span = (j + t) * cw..(j + t + 1) * cw;
-                axpy(
-                    dst.as_flattened_mut(),
-                    hpass[span.clone()].as_flattened(),
-                    wt,
-                );
-                min_into(lo.as_flattened_mut(), hmin[span.clone()].as_flattened());
-                max_into(hi.as_flattened_mut(), hmax[span].as_flattened());
-            }
-            for ((d, l), h) in dst
-                .as_flattened_mut()
-                .iter_mut()
-                .zip(lo.as_flattened())
-                .zip(hi.as_flattened())
-            {
-                // max then min: the same as clamp for the never-empty range, without its assert.
-                *d = d.max(*l).min(*h);
-            }
-        }
-        out
     }
 
     /// One mip level baked through a texture-to-face mapping: per axis, level texel j of
