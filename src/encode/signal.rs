@@ -23,6 +23,125 @@ fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     }
 }
 
+/// The along-u pass of the corner-sample kernel over N taps (N known at compile time, so that
+/// the tap loop unrolls and the element loop vectorises): out[k] = Σ_t s_t[k]·w_t, summed from
+/// zero in tap order (the float operations of one axpy per tap), and the taps' range,
+/// lo[k] = min_t s_t[k], hi[k] = max_t s_t[k]. The comparisons are selects rather than
+/// `f32::min`, whose NaN rule costs blends (the values are finite).
+#[inline]
+fn taps_u<const N: usize>(
+    s: [&[f32]; N],
+    w: [f32; N],
+    out: &mut [f32],
+    lo: &mut [f32],
+    hi: &mut [f32],
+) {
+    let n = out.len();
+    let (s, lo, hi) = (s.map(|x| &x[..n]), &mut lo[..n], &mut hi[..n]);
+    for k in 0..n {
+        let mut acc = 0f32;
+        let (mut l, mut h) = (s[0][k], s[0][k]);
+        for t in 0..N {
+            let x = s[t][k];
+            acc += x * w[t];
+            l = if x < l { x } else { l };
+            h = if x > h { x } else { h };
+        }
+        out[k] = acc;
+        lo[k] = l;
+        hi[k] = h;
+    }
+}
+
+/// The along-v pass: out[k] = Σ_t s_t[k]·w_t (as [`taps_u`]) clamped to [min_t lo_t[k],
+/// max_t hi_t[k]], the range of all the taps behind it.
+#[inline]
+fn taps_v<const N: usize>(
+    s: [&[f32]; N],
+    lo: [&[f32]; N],
+    hi: [&[f32]; N],
+    w: [f32; N],
+    out: &mut [f32],
+) {
+    let n = out.len();
+    let (s, lo, hi) = (s.map(|x| &x[..n]), lo.map(|x| &x[..n]), hi.map(|x| &x[..n]));
+    for k in 0..n {
+        let mut acc = 0f32;
+        let (mut l, mut h) = (lo[0][k], hi[0][k]);
+        for t in 0..N {
+            acc += s[t][k] * w[t];
+            l = if lo[t][k] < l { lo[t][k] } else { l };
+            h = if hi[t][k] > h { hi[t][k] } else { h };
+        }
+        // Clamped by selects too (l ≤ h: the range is never empty).
+        let x = if acc < l { l } else { acc };
+        out[k] = if x > h { h } else { x };
+    }
+}
+
+/// The slices of the taps (offset, weight) as an array, source `f(offset)`.
+fn tap_slices<'a, const N: usize>(
+    taps: &[(usize, f32)],
+    f: impl Fn(usize) -> &'a [f32],
+) -> [&'a [f32]; N] {
+    std::array::from_fn(|t| f(taps[t].0))
+}
+
+/// Rows j + offset (of width `cw`) of a row-major grid, one per tap.
+fn tap_rows<'a, const N: usize>(
+    a: &'a [Px],
+    taps: &[(usize, f32)],
+    j: usize,
+    cw: usize,
+) -> [&'a [f32]; N] {
+    tap_slices::<N>(taps, |t| a[(j + t) * cw..(j + t + 1) * cw].as_flattened())
+}
+
+fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
+    std::array::from_fn(|t| taps[t].1)
+}
+
+/// [`corner_grid`](Extended::corner_grid) with N non-zero taps.
+fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<Px> {
+    let (cw, ch) = (ext.w + 1, ext.h + 1);
+    let rows = ext.h + 2 * RING;
+    let w = tap_weights::<N>(taps);
+    // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range is
+    // separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of each
+    // row's min (max), kept beside the sums.
+    let mut hpass = vec![[0f32; 4]; cw * rows];
+    let mut hmin = vec![[0f32; 4]; cw * rows];
+    let mut hmax = vec![[0f32; 4]; cw * rows];
+    for (((row, hrow), lo), hi) in ext
+        .data
+        .chunks_exact(ext.stride)
+        .zip(hpass.chunks_exact_mut(cw))
+        .zip(hmin.chunks_exact_mut(cw))
+        .zip(hmax.chunks_exact_mut(cw))
+    {
+        let s = tap_slices::<N>(taps, |t| row[t..t + cw].as_flattened());
+        taps_u(
+            s,
+            w,
+            hrow.as_flattened_mut(),
+            lo.as_flattened_mut(),
+            hi.as_flattened_mut(),
+        );
+    }
+    // Along v, each sample clamped to the range of its taps.
+    let mut out = vec![[0f32; 4]; cw * ch];
+    for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
+        // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = rows.
+        let (s, lo, hi) = (
+            tap_rows::<N>(&hpass, taps, j, cw),
+            tap_rows::<N>(&hmin, taps, j, cw),
+            tap_rows::<N>(&hmax, taps, j, cw),
+        );
+        taps_v(s, lo, hi, w, dst.as_flattened_mut());
+    }
+    out
+}
+
 #[inline]
 fn add(a: &mut Px, b: Px, w: f32) {
     for c in 0..4 {
@@ -116,6 +235,12 @@ impl Extended {
         self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize]
     }
 
+    /// Replaces cell (i, j), i ∈ [−2, U+2), j ∈ [−2, V+2).
+    #[inline]
+    pub fn set(&mut self, i: isize, j: isize, p: Px) {
+        self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize] = p;
+    }
+
     /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells; ghosts
     /// come from the neighbours' source texels through `links`. Beyond a mesh border the
     /// edge cells are extrapolated linearly; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
@@ -193,39 +318,30 @@ impl Extended {
     }
 
     /// The corner-sampled grid ((U+1) × (V+1), sample (i, j) at uv (i/U, j/V)) by the
-    /// separable 4-tap kernel `w` at the half-texel positions.
+    /// separable 4-tap kernel `w` at the half-texel positions, each sample clamped to the range
+    /// of the cells it was made from (the 4 × 4 taps of non-zero weight). The sharper kernels
+    /// have negative lobes: at a hard step they overshoot past both sides (cells 1, 0, 0, 0
+    /// give −1/12 with the cell-average kernel, per axis), ringing that a float format would
+    /// store as it is, below 0 for a source that has no negative values. A smooth signal's
+    /// sample leaves its taps' range only near an extremum, where the point value rightly
+    /// exceeds the cell averages around it; there the clamp costs a little accuracy (the mean
+    /// error of tests/convert_reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
-        let (cw, ch) = (self.w + 1, self.h + 1);
-        let rows = self.h + 2 * RING;
-        // Taps outermost, so that the inner loops run over contiguous slices (vectorised, no
-        // bounds checks); each output still sums its taps in order t = 0..4 from zero, the
-        // same float operations as one tap loop per output.
+        // Each output sums its non-zero taps in order t = 0..4 from zero.
         let taps: Vec<(usize, f32)> = w
             .iter()
             .enumerate()
             .filter(|(_, &wt)| wt != 0.0)
             .map(|(t, &wt)| (t, wt))
             .collect();
-        // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3.
-        let mut hpass = vec![[0f32; 4]; cw * rows];
-        for (row, hrow) in self
-            .data
-            .chunks_exact(self.stride)
-            .zip(hpass.chunks_exact_mut(cw))
-        {
-            let hrow = hrow.as_flattened_mut();
-            for &(t, wt) in &taps {
-                axpy(hrow, row[t..t + cw].as_flattened(), wt);
-            }
+        match taps.len() {
+            // An all-zero kernel: nothing to sum, no range to clamp to.
+            0 => vec![[0f32; 4]; (self.w + 1) * (self.h + 1)],
+            1 => corner_grid_n::<1>(self, &taps),
+            2 => corner_grid_n::<2>(self, &taps),
+            3 => corner_grid_n::<3>(self, &taps),
+            _ => corner_grid_n::<4>(self, &taps),
         }
-        let mut out = vec![[0f32; 4]; cw * ch];
-        for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
-            for &(t, wt) in &taps {
-                let src = &hpass[(j + t) * cw..(j + t + 1) * cw];
-                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
-            }
-        }
-        out
     }
 
     /// One mip level baked through a texture-to-face mapping: per axis, level texel j of
@@ -243,16 +359,17 @@ impl Extended {
     /// class, not per face).
     pub fn mapped_level_with(&self, wu: &AxisWeights, wv: &AxisWeights) -> Vec<Px> {
         let (lw, lh) = (wu.len(), wv.len());
-        // Along u for every row that v weights touch (cells −1 .. h): ext rows 1 .. h + 3.
-        let rows = self.h + 2;
+        // Along u for every row the v weights may touch (cells −RING .. h + RING: the boxes of
+        // the bordered levels reach past the face).
+        let rows = self.h + 2 * RING;
         let mut hpass = vec![[0f32; 4]; lw * rows];
         for (hrow, row) in hpass
             .chunks_exact_mut(lw)
-            .zip(self.data.chunks_exact(self.stride).skip(RING - 1))
+            .zip(self.data.chunks_exact(self.stride))
         {
             for (x, h) in hrow.iter_mut().enumerate() {
                 let (first, ws) = wu.get(x);
-                // Cell `first` is ext column first + RING (≥ 1: first ≥ −1).
+                // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
                 let src = &row[(first + RING as isize) as usize..][..ws.len()];
                 let mut acc = [0f32; 4];
                 for (p, &wt) in src.iter().zip(ws) {
@@ -265,7 +382,7 @@ impl Extended {
         for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
             let (first, ws) = wv.get(y);
             for (k, &wt) in ws.iter().enumerate() {
-                let jr = (first + k as isize + 1) as usize;
+                let jr = (first + k as isize + RING as isize) as usize;
                 let src = &hpass[jr * lw..(jr + 1) * lw];
                 axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
             }
@@ -284,18 +401,29 @@ pub struct AxisWeights {
 }
 
 impl AxisWeights {
-    /// The weights of `levels` level texels over n cells through mapping `m`.
+    /// The weights of `levels` level texels over n cells through mapping `m`, each texel's box
+    /// clipped to the face.
     pub fn new(n: usize, m: AxisMap, levels: usize) -> Self {
+        Self::within(n, m, levels, 0.0, 1.0)
+    }
+
+    /// As [`new`](Self::new), with the boxes clipped to [lo, hi] of face uv instead, at most
+    /// one cell beyond the face on either side (the ghost rings hold the signal there).
+    pub fn within(n: usize, m: AxisMap, levels: usize, lo: f32, hi: f32) -> Self {
+        let nf = n as f32;
+        // The cells whose hats reach [lo, hi] (−1 .. n for the face itself).
+        let first_cell = ((lo * nf - 0.5).floor() as isize).max(-(RING as isize));
+        let last_cell = ((hi * nf - 0.5).ceil() as isize).min((n + RING - 1) as isize);
         let mut taps = Vec::with_capacity(levels);
         let mut w = Vec::new();
         for j in 0..levels {
             let c = ((j as f32 + 0.5) * m.nb / levels as f32 - m.off) / m.ne;
             let half = 0.5 * m.nb / (levels as f32 * m.ne);
-            let (lo, hi) = ((c - half).max(0.0), (c + half).min(1.0));
+            let (lo, hi) = ((c - half).max(lo), (c + half).min(hi));
             // Cell coordinates: cell i's centre at x = i.
-            let (a, b) = (lo * n as f32 - 0.5, hi * n as f32 - 0.5);
-            let first = ((a.floor() as isize) - 1).max(-1);
-            let last = ((b.ceil() as isize) + 1).min(n as isize);
+            let (a, b) = (lo * nf - 0.5, hi * nf - 0.5);
+            let first = ((a.floor() as isize) - 1).max(first_cell);
+            let last = ((b.ceil() as isize) + 1).min(last_cell);
             let start = w.len();
             w.extend((first..=last).map(|i| {
                 let i = i as f32;
