@@ -998,6 +998,57 @@ fn encode_batch(
         .collect()
 }
 
+/// Fills the texels of a naive page that no face covers by extending the faces into them
+/// (down then up each column, then across from the nearest filled column), as atlas tools
+/// dilate: the page's mips then blend a face with faces, never with black padding. Unfilled
+/// space read as black holes where a thin face (a 2^10 x 1 strip) met it at minification.
+/// Deterministic: a fixed sweep order.
+fn fill_unused(img: &mut [Px], covered: &[bool], p: usize) {
+    let mut filled = covered.to_vec();
+    for x in 0..p {
+        let mut last: Option<Px> = None;
+        for y in 0..p {
+            let i = y * p + x;
+            if filled[i] {
+                last = Some(img[i]);
+            } else if let Some(v) = last {
+                img[i] = v;
+                filled[i] = true;
+            }
+        }
+        let mut next: Option<Px> = None;
+        for y in (0..p).rev() {
+            let i = y * p + x;
+            if filled[i] {
+                next = Some(img[i]);
+            } else if let Some(v) = next {
+                img[i] = v;
+                filled[i] = true;
+            }
+        }
+    }
+    // Columns with no face at all take the nearest filled column to their left, else right.
+    let full: Vec<bool> = (0..p).map(|x| filled[x]).collect();
+    let copy_col = |img: &mut [Px], from: usize, to: usize| {
+        for y in 0..p {
+            img[y * p + to] = img[y * p + from];
+        }
+    };
+    let mut src = None;
+    for x in 0..p {
+        if full[x] {
+            src = Some(x);
+        } else if let Some(f) = src {
+            copy_col(img, f, x);
+        }
+    }
+    if let Some(first) = full.iter().position(|&c| c) {
+        for x in 0..first {
+            copy_col(img, first, x);
+        }
+    }
+}
+
 fn mean(v: &[Px]) -> Option<Px> {
     if v.is_empty() {
         return None;
@@ -1277,6 +1328,7 @@ fn encode_impl(
             .into_par_iter()
             .map(|pg| {
                 let mut img = vec![[0f32; 4]; p * p];
+                let mut covered = vec![false; p * p];
                 for (f, r) in placed
                     .iter()
                     .enumerate()
@@ -1287,8 +1339,10 @@ fn encode_impl(
                     for j in 0..h {
                         let o = (r.y as usize + j) * p + r.x as usize;
                         img[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
+                        covered[o..o + w].fill(true);
                     }
                 }
+                fill_unused(&mut img, &covered, p);
                 let mut a = TextureArray::new(
                     format!("page_{pg}_{p}x{p}"),
                     ArrayKind::Page,
@@ -1301,7 +1355,7 @@ fn encode_impl(
                 );
                 let mut outs: Vec<&mut [u8]> =
                     a.levels.iter_mut().map(|l| l.as_mut_slice()).collect();
-                // Naive: no normalisation; A is the source alpha, or 1 inside faces and 0 between.
+                // Naive: no normalisation; A is the source alpha, or 1.
                 store_chain(fmt, img, p, p, false, &mut outs);
                 a
             })
