@@ -716,6 +716,16 @@ fn verify(a: VerifyArgs) -> Outcome {
     } else {
         a.scene
     };
+    // A scene that does not load is a usage error before any device or conversion work.
+    for s in &scenes {
+        ptexpack::reference::Scene::load(s).map_err(|e| {
+            if matches!(e, ptexpack::reference::ReferenceError::Usage(_)) {
+                Failure::Usage(e.into())
+            } else {
+                Failure::Input(e.into())
+            }
+        })?;
+    }
     let opts = SuiteOptions {
         scenes,
         asset,
