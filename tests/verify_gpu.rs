@@ -496,11 +496,11 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
         RuntimeKind::Bordered,
     ] {
         assert!(matches!(
-            verify::Prepared::new(gpu, &asset, rt),
+            verify::Prepared::prepare(gpu, &asset, rt),
             Ok(verify::Prepare::Ready(_))
         ));
     }
-    match verify::Prepared::new(gpu, &asset, RuntimeKind::Traverse) {
+    match verify::Prepared::prepare(gpu, &asset, RuntimeKind::Traverse) {
         Err(e) if limit < 49 => {
             let m = e.to_string();
             assert!(

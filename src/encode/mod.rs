@@ -425,7 +425,7 @@ struct Targets<'a> {
 type Boundary = [Vec<Px>; 4];
 
 fn edge_len(res: Res, e: usize) -> usize {
-    if e % 2 == 0 {
+    if e.is_multiple_of(2) {
         res.u()
     } else {
         res.v()
@@ -1035,8 +1035,8 @@ fn fill_unused(img: &mut [Px], covered: &[bool], p: usize) {
         }
     };
     let mut src = None;
-    for x in 0..p {
-        if full[x] {
+    for (x, &has) in full.iter().enumerate() {
+        if has {
             src = Some(x);
         } else if let Some(f) = src {
             copy_col(img, f, x);

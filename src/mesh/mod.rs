@@ -208,7 +208,7 @@ impl Mesh {
         vert_positions: &[f32],
     ) -> Result<Self, MeshError> {
         let meta = |msg: String| MeshError::from(MeshErrorKind::Meta(msg));
-        if vert_positions.len() % 3 != 0 {
+        if !vert_positions.len().is_multiple_of(3) {
             return Err(meta(format!(
                 "PtexVertPositions has {} values, not a multiple of 3 (x, y, z per vertex)",
                 vert_positions.len()

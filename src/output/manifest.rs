@@ -737,7 +737,7 @@ pub fn encode_records<R: Record>(records: &[R]) -> Vec<u8> {
 
 /// The records in `bytes`; `None` when its length is not a multiple of the record size.
 pub fn decode_records<R: Record>(bytes: &[u8]) -> Option<Vec<R>> {
-    if R::SIZE == 0 || bytes.len() % R::SIZE != 0 {
+    if R::SIZE == 0 || !bytes.len().is_multiple_of(R::SIZE) {
         return None;
     }
     Some(bytes.chunks_exact(R::SIZE).map(R::read).collect())

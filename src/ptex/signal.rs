@@ -411,7 +411,7 @@ impl<'a> AssetSignal<'a> {
 
 /// Texels along edge e (u res for edges 0 and 2, v res for 1 and 3).
 fn res_along(fi: &FaceInfo, e: usize) -> f32 {
-    if e % 2 == 0 {
+    if e.is_multiple_of(2) {
         fi.res.u() as f32
     } else {
         fi.res.v() as f32
@@ -420,7 +420,11 @@ fn res_along(fi: &FaceInfo, e: usize) -> f32 {
 
 /// The correction band of edge e: half a texel of the face across the edge.
 fn band(fi: &FaceInfo, e: usize) -> f32 {
-    let r = if e % 2 == 0 { fi.res.v() } else { fi.res.u() } as f32;
+    let r = if e.is_multiple_of(2) {
+        fi.res.v()
+    } else {
+        fi.res.u()
+    } as f32;
     (0.5 / r).min(0.5)
 }
 

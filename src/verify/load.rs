@@ -542,7 +542,7 @@ fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
                 Some(i) => i.into_u32().collect(),
                 None => (0..pos.len() as u32).collect(),
             };
-            if idx.len() % 3 != 0 {
+            if !idx.len().is_multiple_of(3) {
                 return Err(bad(format!("{} indices, not whole triangles", idx.len())));
             }
             if let Some(i) = idx.iter().find(|&&i| i as usize >= pos.len()) {

@@ -383,7 +383,7 @@ pub fn verify_scene(
             .manifest
             .memory_of(rt.name())
             .map_or(0, |m| m.texel_bytes + m.table_bytes);
-        let prepared = Prepared::new(gpu, asset, rt)?;
+        let prepared = Prepared::prepare(gpu, asset, rt)?;
         for &samples in &opts.msaa {
             let p = match &prepared {
                 Prepare::Skipped(why) => {
@@ -438,7 +438,8 @@ pub fn verify_scene(
                         m - 2.0 * sd > BLACK_REFERENCE
                     });
                     let tm = t.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-                    bright && !(tm >= BLACK_RENDER)
+                    // NaN counts as black (a NaN pixel is never bright).
+                    bright && (tm.is_nan() || tm < BLACK_RENDER)
                 })
                 .count();
             let mut run = Run {

@@ -310,7 +310,7 @@ fn traverse_bindings(classes: usize, separate: bool) -> String {
 
 impl<'g> Prepared<'g> {
     /// Uploads what `runtime` reads from `asset` and builds its bind groups and draws.
-    pub fn new(gpu: &'g Gpu, asset: &Asset, runtime: RuntimeKind) -> Result<Prepare<'g>> {
+    pub fn prepare(gpu: &'g Gpu, asset: &Asset, runtime: RuntimeKind) -> Result<Prepare<'g>> {
         let name = runtime.name();
         if asset.manifest.runtime(name).is_none() {
             return Ok(Prepare::Skipped(format!(
