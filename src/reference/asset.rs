@@ -39,7 +39,8 @@ use serde::Deserialize;
 use super::error::{ReferenceError, Result};
 use super::procedural::{bake, BakeSettings, Signal, SurfacePoint, TextureDesc};
 use super::raster::{render, RenderSettings, Rendered};
-use super::scene::{add, dot, scale, scene_origin, sub, Camera, Face, Scene};
+use super::scene::{scene_origin, Camera, Face, Scene, PRESETS};
+use super::vec::{add, dot, scale, sub};
 use crate::mesh::{self, Mesh, Topology};
 use crate::ptex::format::{MeshType, MetaValue};
 use crate::ptex::read::{PtexReader, ReadOptions};
@@ -341,7 +342,7 @@ struct AssetSceneFile {
 }
 
 /// True when `text` is a scene whose texture is a Ptex file (the asset form).
-pub(crate) fn is_asset_json(text: &str) -> bool {
+fn is_asset_json(text: &str) -> bool {
     // Only the texture type matters; anything unparsable goes the procedural way and gets
     // that parser's error message.
     serde_json::from_str::<serde_json::Value>(text)
@@ -357,7 +358,7 @@ pub(crate) fn is_asset_json(text: &str) -> bool {
 
 /// Parses the asset form of a scene file; `origin` is the file (relative paths start at its
 /// directory) and is named in errors.
-pub(crate) fn asset_scene_from_json(text: &str, origin: &Path) -> Result<Scene> {
+fn asset_scene_from_json(text: &str, origin: &Path) -> Result<Scene> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let f: AssetSceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
@@ -420,6 +421,44 @@ pub(crate) fn asset_scene_from_json(text: &str, origin: &Path) -> Result<Scene> 
     };
     scene.validate(origin)?;
     Ok(scene)
+}
+
+// Loading by name or file. Defined here rather than beside `Scene` because a name or file can
+// be either form and only this module knows the asset form; `scene` stays below this module,
+// so the imports run one way.
+impl Scene {
+    /// A preset by name, an asset view `asset:PTX[:VIEW]` ([`asset_scene_from_spec`]), or a
+    /// JSON file (either form) when `name_or_path` names an existing file or ends in `.json`.
+    pub fn load(name_or_path: &str) -> Result<Scene> {
+        if let Some(spec) = name_or_path.strip_prefix("asset:") {
+            return asset_scene_from_spec(spec);
+        }
+        let path = Path::new(name_or_path);
+        if name_or_path.ends_with(".json") || path.is_file() {
+            return Scene::from_json_file(path);
+        }
+        Scene::preset(name_or_path).ok_or_else(|| {
+            ReferenceError::Usage(format!(
+                "unknown scene {name_or_path:?}: not a file, and the presets are {} and \
+                 asset:PATH.ptx[:VIEW]",
+                PRESETS.join(", ")
+            ))
+        })
+    }
+
+    pub fn from_json_file(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| ReferenceError::io(path, e))?;
+        Scene::from_json_str(&text, path)
+    }
+
+    /// Parses and validates either form of a scene file; errors name `origin` and the field.
+    pub fn from_json_str(text: &str, origin: &Path) -> Result<Scene> {
+        // A Ptex texture makes it an asset scene: faces from the mesh, camera from a view.
+        if is_asset_json(text) {
+            return asset_scene_from_json(text, origin);
+        }
+        Scene::from_procedural_json_str(text, origin)
+    }
 }
 
 /// A Ptex asset's continuous signal as the renderer's [`Signal`]: channels mapped to RGB and

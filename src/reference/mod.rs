@@ -1,21 +1,27 @@
 //! CPU reference renderer and image metrics: the ground truth and the rulers of the verifier
 //! (DESIGN.md §7.2, §7.3). CPU only, deterministic at any thread count, no GPU needed.
 //!
-//! One stage per file, in data-flow order:
-//! - [`conventions`]: the camera, raster and face-frame rules, fixed once and shared with the
-//!   GPU path;
-//! - [`scene`]: the scene description (camera, image size, Ptex quad faces, texture) as JSON
-//!   and as the built-in presets of §7.1;
+//! One stage per file, in data-flow order; each file imports only the files above it (and the
+//! leaves), so there is no import cycle:
+//! - leaves, importing no stage: [`conventions`] (the camera, raster and face-frame rules,
+//!   fixed once and shared with the GPU path), [`error`], `vec` (3-vector helpers), `rng`;
+//! - [`scene`]: the scene description (camera, image size, Ptex quad faces, and the texture
+//!   as a pure description, [`scene::TextureDesc`]) in its procedural JSON form and as the
+//!   built-in presets of §7.1;
 //! - [`procedural`]: the [`Signal`] seam (what the renderer evaluates at a surface point),
-//!   the analytic textures, and their bake into per-face texels;
+//!   the analytic textures (`TextureDesc::build`), and their bake into per-face texels;
 //! - [`raster`]: the stratified-supersampling rasteriser (image, coverage, face-edge mask);
+//! - [`image_io`]: EXR and PNG reading and writing (of [`Rendered`] images);
 //! - [`metrics`]: error statistics, seam excess, step ratio, error-by-distance profile,
-//!   heatmaps;
-//! - [`image_io`]: EXR and PNG reading and writing;
+//!   heatmaps (on [`image_io`]'s images);
 //! - [`asset`]: asset scenes (a mesh and a .ptx, the asset's continuous signal as the
-//!   [`Signal`]) and procedural scenes written out as real assets.
+//!   [`Signal`]), procedural scenes written out as real assets, and loading a scene by name
+//!   or file ([`Scene::load`], [`Scene::from_json_str`]: presets, `asset:PTX[:VIEW]`, both
+//!   JSON forms), which needs both forms and so sits above them;
+//! - this file: `ptexpack reference` (load, render, write).
 //!
-//! Only [`asset`] reads Ptex files or mesh topology; the renderer sees a [`Signal`].
+//! So `scene` → `procedural` → `raster` → `asset`, read "is imported by". Only [`asset`]
+//! reads Ptex files or mesh topology; the renderer sees a [`Signal`].
 
 pub mod asset;
 pub mod conventions;
@@ -26,6 +32,7 @@ pub mod procedural;
 pub mod raster;
 mod rng;
 pub mod scene;
+mod vec;
 
 pub use error::{ReferenceError, Result};
 pub use procedural::{Signal, SurfacePoint};

@@ -1,5 +1,6 @@
 //! What the reference evaluates at a surface point, and the analytic textures of the
-//! procedural scenes; plus their bake into per-face Ptex texels.
+//! procedural scenes (evaluating [`TextureDesc`], which [`super::scene`] defines); plus their
+//! bake into per-face Ptex texels.
 //!
 //! The seam: the renderer asks a [`Signal`] for the linear RGB at a [`SurfacePoint`] (face
 //! id, face-local uv, 3-D point). The procedural textures here depend on the 3-D point (or,
@@ -10,10 +11,14 @@
 //! §3.1), integrated with an n×n Gauss–Legendre or midpoint rule per texel.
 
 use super::rng::SplitMix64;
-use super::scene::{dot, Face};
+use super::scene::Face;
+use super::vec::dot;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
+
+// The description of a texture (what a scene file names) lives with the scene, which must not
+// depend on this evaluator; re-exported so `procedural::TextureDesc` keeps working.
+pub use super::scene::{Space, TextureDesc, Wave, MAX_NOISE_WAVES};
 
 /// A point on the surface where the signal is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,137 +45,9 @@ impl<F: Fn(&SurfacePoint) -> [f64; 3] + Sync> Signal for F {
     }
 }
 
-/// Which coordinates a procedural texture reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Space {
-    /// The world-space point: continuous across face edges.
-    #[default]
-    World,
-    /// Face uv as the point (u, v, 0): shows each face's frame; discontinuous across edges.
-    Uv,
-}
-
-/// One sinusoid: `amplitude[c] · sin(2π k·x + phase)` added to channel c.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Wave {
-    /// Wave vector in cycles per unit.
-    pub k: [f64; 3],
-    #[serde(default)]
-    pub phase: f64,
-    pub amplitude: [f64; 3],
-}
-
-/// A procedural texture as the scene file names it (`"type": ...`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum TextureDesc {
-    Constant {
-        color: [f64; 3],
-    },
-    /// `base[c] + gradient[c] · x`.
-    Linear {
-        base: [f64; 3],
-        gradient: [[f64; 3]; 3],
-        #[serde(default)]
-        space: Space,
-    },
-    /// `base + Σ waves`.
-    Sines {
-        base: [f64; 3],
-        waves: Vec<Wave>,
-        #[serde(default)]
-        space: Space,
-    },
-    /// Cells of side 1/frequency, alternating `colors[0]`, `colors[1]`. Cell boundaries sit a
-    /// quarter cell off the integer lattice, so planes at integer coordinates (the presets'
-    /// z = 0, the cube's sides) do not lie on a discontinuity.
-    Checker {
-        frequency: f64,
-        colors: [[f64; 3]; 2],
-        #[serde(default)]
-        space: Space,
-    },
-    /// Band-limited noise: per channel `waves` sinusoids with random directions, |k| in
-    /// [cutoff/4, cutoff] cycles per unit, random phases, amplitudes summing to at most
-    /// `amplitude`, from a deterministic `seed`.
-    Noise {
-        seed: u64,
-        cutoff: f64,
-        waves: u32,
-        base: [f64; 3],
-        amplitude: f64,
-        #[serde(default)]
-        space: Space,
-    },
-    /// A Ptex asset's continuous signal (`file`: the .ptx; relative to the scene file in
-    /// JSON). Not procedural: it is evaluated through [`super::asset`], which owns the reader.
-    Ptex {
-        file: std::path::PathBuf,
-    },
-}
-
-/// Largest number of noise waves per channel accepted.
-pub const MAX_NOISE_WAVES: u32 = 256;
-
+// Defined here, not beside the type in `scene`: building needs the evaluator (`Procedural`),
+// and `scene` sits below this module.
 impl TextureDesc {
-    /// Checks the numbers; the error starts with the field name.
-    pub fn validate(&self) -> Result<(), String> {
-        let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        match self {
-            TextureDesc::Constant { color } if !fin(color) => Err("color: must be finite".into()),
-            TextureDesc::Linear { base, gradient, .. }
-                if !fin(base) || !gradient.iter().all(|g| fin(g)) =>
-            {
-                Err("base/gradient: must be finite".into())
-            }
-            TextureDesc::Sines { base, waves, .. } => {
-                if !fin(base) {
-                    return Err("base: must be finite".into());
-                }
-                for (i, w) in waves.iter().enumerate() {
-                    if !fin(&w.k) || !w.phase.is_finite() || !fin(&w.amplitude) {
-                        return Err(format!("waves[{i}]: must be finite"));
-                    }
-                }
-                Ok(())
-            }
-            TextureDesc::Checker {
-                frequency, colors, ..
-            } => {
-                if !(*frequency > 0.0 && frequency.is_finite()) {
-                    Err("frequency: must be finite and > 0".into())
-                } else if !colors.iter().all(|c| fin(c)) {
-                    Err("colors: must be finite".into())
-                } else {
-                    Ok(())
-                }
-            }
-            TextureDesc::Noise {
-                cutoff,
-                waves,
-                base,
-                amplitude,
-                ..
-            } => {
-                if !(*cutoff >= 0.0 && cutoff.is_finite()) {
-                    Err("cutoff: must be finite and >= 0".into())
-                } else if *waves > MAX_NOISE_WAVES {
-                    Err(format!("waves: {waves} is above {MAX_NOISE_WAVES}"))
-                } else if !fin(base) || !amplitude.is_finite() {
-                    Err("base/amplitude: must be finite".into())
-                } else {
-                    Ok(())
-                }
-            }
-            TextureDesc::Ptex { file } if file.as_os_str().is_empty() => {
-                Err("file: must name a .ptx file".into())
-            }
-            _ => Ok(()),
-        }
-    }
-
     /// The evaluable texture (noise waves drawn here, once). A `Ptex` texture has no analytic
     /// function: it builds an all-NaN signal (loud in every metric); render it with
     /// [`super::asset::render_scene`].

@@ -12,11 +12,16 @@
 //!   "texture": { "type": "noise", "seed": 1, "cutoff": 8, "waves": 6,
 //!                "base": [0.5,0.5,0.5], "amplitude": 0.4 } }
 //! ```
-//! Texture types are those of [`TextureDesc`](super::procedural::TextureDesc).
+//! Texture types are those of [`TextureDesc`]: a pure description, evaluated by
+//! [`super::procedural`] (`TextureDesc::build`) or, for a Ptex file, by [`super::asset`].
+//!
+//! This module knows only the procedural form; loading by name or file (presets,
+//! `asset:PTX[:VIEW]`, either JSON form) is [`Scene::load`], defined in [`super::asset`] so that
+//! imports run one way (module comment of [`super`]).
 
 use super::conventions::{CORNER_UV, MAX_IMAGE_SIDE, NO_FACE};
 use super::error::{ReferenceError, Result};
-use super::procedural::TextureDesc;
+use super::vec::{add, cross, dot, finite3, normalize, scale, sub};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::f64::consts::PI;
@@ -62,6 +67,140 @@ pub struct Scene {
     pub texture: TextureDesc,
 }
 
+/// Which coordinates a procedural texture reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Space {
+    /// The world-space point: continuous across face edges.
+    #[default]
+    World,
+    /// Face uv as the point (u, v, 0): shows each face's frame; discontinuous across edges.
+    Uv,
+}
+
+/// One sinusoid: `amplitude[c] · sin(2π k·x + phase)` added to channel c.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wave {
+    /// Wave vector in cycles per unit.
+    pub k: [f64; 3],
+    #[serde(default)]
+    pub phase: f64,
+    pub amplitude: [f64; 3],
+}
+
+/// A texture as the scene file names it (`"type": ...`): data only, checked by
+/// [`TextureDesc::validate`]; `TextureDesc::build` (in [`super::procedural`]) makes it
+/// evaluable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TextureDesc {
+    Constant {
+        color: [f64; 3],
+    },
+    /// `base[c] + gradient[c] · x`.
+    Linear {
+        base: [f64; 3],
+        gradient: [[f64; 3]; 3],
+        #[serde(default)]
+        space: Space,
+    },
+    /// `base + Σ waves`.
+    Sines {
+        base: [f64; 3],
+        waves: Vec<Wave>,
+        #[serde(default)]
+        space: Space,
+    },
+    /// Cells of side 1/frequency, alternating `colors[0]`, `colors[1]`. Cell boundaries sit a
+    /// quarter cell off the integer lattice, so planes at integer coordinates (the presets'
+    /// z = 0, the cube's sides) do not lie on a discontinuity.
+    Checker {
+        frequency: f64,
+        colors: [[f64; 3]; 2],
+        #[serde(default)]
+        space: Space,
+    },
+    /// Band-limited noise: per channel `waves` sinusoids with random directions, |k| in
+    /// [cutoff/4, cutoff] cycles per unit, random phases, amplitudes summing to at most
+    /// `amplitude`, from a deterministic `seed`.
+    Noise {
+        seed: u64,
+        cutoff: f64,
+        waves: u32,
+        base: [f64; 3],
+        amplitude: f64,
+        #[serde(default)]
+        space: Space,
+    },
+    /// A Ptex asset's continuous signal (`file`: the .ptx; relative to the scene file in
+    /// JSON). Not procedural: it is evaluated through [`super::asset`], which owns the reader.
+    Ptex {
+        file: std::path::PathBuf,
+    },
+}
+
+/// Largest number of noise waves per channel accepted.
+pub const MAX_NOISE_WAVES: u32 = 256;
+
+impl TextureDesc {
+    /// Checks the numbers; the error starts with the field name.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        match self {
+            TextureDesc::Constant { color } if !fin(color) => Err("color: must be finite".into()),
+            TextureDesc::Linear { base, gradient, .. }
+                if !fin(base) || !gradient.iter().all(|g| fin(g)) =>
+            {
+                Err("base/gradient: must be finite".into())
+            }
+            TextureDesc::Sines { base, waves, .. } => {
+                if !fin(base) {
+                    return Err("base: must be finite".into());
+                }
+                for (i, w) in waves.iter().enumerate() {
+                    if !fin(&w.k) || !w.phase.is_finite() || !fin(&w.amplitude) {
+                        return Err(format!("waves[{i}]: must be finite"));
+                    }
+                }
+                Ok(())
+            }
+            TextureDesc::Checker {
+                frequency, colors, ..
+            } => {
+                if !(*frequency > 0.0 && frequency.is_finite()) {
+                    Err("frequency: must be finite and > 0".into())
+                } else if !colors.iter().all(|c| fin(c)) {
+                    Err("colors: must be finite".into())
+                } else {
+                    Ok(())
+                }
+            }
+            TextureDesc::Noise {
+                cutoff,
+                waves,
+                base,
+                amplitude,
+                ..
+            } => {
+                if !(*cutoff >= 0.0 && cutoff.is_finite()) {
+                    Err("cutoff: must be finite and >= 0".into())
+                } else if *waves > MAX_NOISE_WAVES {
+                    Err(format!("waves: {waves} is above {MAX_NOISE_WAVES}"))
+                } else if !fin(base) || !amplitude.is_finite() {
+                    Err("base/amplitude: must be finite".into())
+                } else {
+                    Ok(())
+                }
+            }
+            TextureDesc::Ptex { file } if file.as_os_str().is_empty() => {
+                Err("file: must name a .ptx file".into())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// The built-in scenes of DESIGN.md §7.1 (the asset scenes are `asset:PTX[:VIEW]`, made by
 /// [`super::asset::asset_scene`]).
 pub const PRESETS: [&str; 8] = [
@@ -74,33 +213,6 @@ pub const PRESETS: [&str; 8] = [
     "torus",
     "stretched",
 ];
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = dot(a, a).sqrt();
-    scale(a, 1.0 / l)
-}
-fn finite3(a: &[f64; 3]) -> bool {
-    a.iter().all(|x| x.is_finite())
-}
 
 impl Camera {
     /// Row-major 4×4 matrix M with clip = M · (x, y, z, 1): right-handed look-at view followed
@@ -199,37 +311,11 @@ impl Face {
 }
 
 impl Scene {
-    /// A preset by name, or a JSON file when `name_or_path` names an existing file or ends in
-    /// `.json`.
-    pub fn load(name_or_path: &str) -> Result<Scene> {
-        // `asset:PTX[:VIEW]`: an orbit view of a real asset (super::asset).
-        if let Some(spec) = name_or_path.strip_prefix("asset:") {
-            return super::asset::asset_scene_from_spec(spec);
-        }
-        let path = Path::new(name_or_path);
-        if name_or_path.ends_with(".json") || path.is_file() {
-            return Scene::from_json_file(path);
-        }
-        Scene::preset(name_or_path).ok_or_else(|| {
-            ReferenceError::Usage(format!(
-                "unknown scene {name_or_path:?}: not a file, and the presets are {} and \
-                 asset:PATH.ptx[:VIEW]",
-                PRESETS.join(", ")
-            ))
-        })
-    }
-
-    pub fn from_json_file(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| ReferenceError::io(path, e))?;
-        Scene::from_json_str(&text, path)
-    }
-
-    /// Parses and validates; errors name `origin` and the field.
-    pub fn from_json_str(text: &str, origin: &Path) -> Result<Scene> {
-        // A Ptex texture makes it an asset scene: faces from the mesh, camera from a view.
-        if super::asset::is_asset_json(text) {
-            return super::asset::asset_scene_from_json(text, origin);
-        }
+    /// Parses and validates the procedural form of a scene file (module comment: every field
+    /// given); errors name `origin` and the field. Callers go through
+    /// [`Scene::from_json_str`], which is defined in [`super::asset`] because it also
+    /// recognises the asset form, and this module sits below that one.
+    pub(super) fn from_procedural_json_str(text: &str, origin: &Path) -> Result<Scene> {
         let de = &mut serde_json::Deserializer::from_str(text);
         let mut scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
             let field = e.path().to_string();
