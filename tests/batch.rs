@@ -9,6 +9,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
+#[path = "support/fixtures.rs"]
+mod fixtures;
+
 fn run(args: &[&Path]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
         .args(args)
@@ -56,7 +59,7 @@ fn assets(bad: bool) -> PathBuf {
     if bad {
         let cube = std::fs::read(ex.join("cube.ptx")).expect("read cube");
         std::fs::write(dir.join("bad.ptx"), &cube[..cube.len() / 2]).expect("write bad");
-        let tri = manifest_dir().join("../shared/fixtures/ptex/generated/icosphere_tri_rgb8.ptx");
+        let tri = fixtures::ptex_dir().join("generated/icosphere_tri_rgb8.ptx");
         std::fs::copy(tri, dir.join("tri.ptx")).expect("copy tri");
     }
     dir
@@ -91,6 +94,9 @@ fn direct_convert(mesh: Option<&Path>, ptex: &Path, out: &Path) -> BTreeMap<Path
 
 #[test]
 fn bad_assets_fail_alone() {
+    if fixtures::shared_fixtures("the triangle-mesh asset is a reference-library file").is_none() {
+        return;
+    }
     let input = assets(true);
     let root = scratch("out");
     let out = root.join("lib");

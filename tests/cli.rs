@@ -13,10 +13,6 @@ fn exe() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
 }
 
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex")
-}
-
 fn run(args: &[&str]) -> Output {
     exe().args(args).output().expect("run ptexpack")
 }
@@ -82,6 +78,9 @@ fn json_diff(path: &str, ours: &Value, reference: &Value, out: &mut Vec<String>)
 
 #[test]
 fn info_json_matches_every_reference_dump() {
+    if fixtures::shared_fixtures("compares with the reference library's dumps").is_none() {
+        return;
+    }
     let dumps = fixtures::ptex_files(&[".dump.json"]);
     assert!(
         dumps.len() >= 20,
@@ -124,9 +123,15 @@ fn info_json_matches_every_reference_dump() {
 
 #[test]
 fn info_json_omits_texels_unless_asked() {
+    if fixtures::shared_fixtures("reads a reference-library cube").is_none() {
+        return;
+    }
     let o = run(&[
         "info",
-        fixtures().join("generated/cube_rgb8.ptx").to_str().unwrap(),
+        fixtures::ptex_dir()
+            .join("generated/cube_rgb8.ptx")
+            .to_str()
+            .unwrap(),
         "--json",
     ]);
     assert!(o.status.success());
@@ -158,8 +163,10 @@ fn info_text_summary_of_the_example_asset() {
 
 #[test]
 fn info_on_a_mesh_prints_its_statistics() {
-    let m =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex/generated/house.obj");
+    if fixtures::shared_fixtures("reads the reference house mesh").is_none() {
+        return;
+    }
+    let m = fixtures::ptex_dir().join("generated/house.obj");
     let o = run(&["info", m.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr_line(&o));
     let s = String::from_utf8(o.stdout).unwrap();
@@ -171,7 +178,7 @@ fn info_on_a_mesh_prints_its_statistics() {
 /// real files their `.obj` and `.from_metadata.obj`.
 fn mesh_pairs() -> Vec<(PathBuf, PathBuf)> {
     let mut pairs = Vec::new();
-    let gen = fixtures().join("generated");
+    let gen = fixtures::ptex_dir().join("generated");
     for ptx in fixtures::ptex_files(&[".ptx"]) {
         let s = ptx.to_string_lossy().into_owned();
         if s.contains("/malformed/") || s.contains("force_tris") {
@@ -199,6 +206,9 @@ fn mesh_pairs() -> Vec<(PathBuf, PathBuf)> {
 
 #[test]
 fn check_agrees_for_every_shipped_mesh_and_texture() {
+    if fixtures::shared_fixtures("checks every reference mesh/texture pair").is_none() {
+        return;
+    }
     let pairs = mesh_pairs();
     assert!(pairs.len() >= 20, "found only {} pairs", pairs.len());
     let mut failures = Vec::new();
@@ -226,8 +236,11 @@ fn check_agrees_for_every_shipped_mesh_and_texture() {
 
 #[test]
 fn check_reports_differences_with_exit_1() {
+    if fixtures::shared_fixtures("mismatches reference meshes and textures").is_none() {
+        return;
+    }
     // The cube mesh against the grid texture: a face-count mismatch.
-    let gen = fixtures().join("generated");
+    let gen = fixtures::ptex_dir().join("generated");
     let o = exe()
         .arg("check")
         .arg(gen.join("cube.obj"))
@@ -273,7 +286,11 @@ fn bad_invocations_get_one_line_and_the_right_exit_code() {
         assert!(o.stdout.is_empty());
     }
     // Every malformed fixture: exit 1, one line naming the file.
-    for p in fixtures::ptex_files(&[".ptx"])
+    let malformed = match fixtures::shared_fixtures("the malformed files are reference fixtures") {
+        Some(_) => fixtures::ptex_files(&[".ptx"]),
+        None => Vec::new(),
+    };
+    for p in malformed
         .into_iter()
         .filter(|p| p.to_string_lossy().contains("/malformed/"))
     {
@@ -411,7 +428,10 @@ fn reference_and_compare_from_the_command_line() {
 
 #[test]
 fn filter_fills_in_reference_results() {
-    let gen = fixtures().join("generated");
+    if fixtures::shared_fixtures("compares with the reference library's filter results").is_none() {
+        return;
+    }
+    let gen = fixtures::ptex_dir().join("generated");
     for (ptx, samples, premult) in [
         ("cube_rgb8.ptx", "cube_rgb8.filter.json", false),
         (

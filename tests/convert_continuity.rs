@@ -226,7 +226,7 @@ fn report(name: &str, s: &Stats) {
 
 #[test]
 fn generated_fixtures_are_continuous() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference-library fixtures").is_none() {
         return;
     }
     for (mesh, ptx) in [
@@ -242,7 +242,7 @@ fn generated_fixtures_are_continuous() {
 
 #[test]
 fn disney_fixtures_are_continuous() {
-    if !have_shared() {
+    if shared_fixtures("converts the Disney sample files").is_none() {
         return;
     }
     for d in ["nonquad", "teapot"] {
@@ -257,7 +257,7 @@ fn disney_fixtures_are_continuous() {
 
 #[test]
 fn budgeted_and_float_outputs_are_continuous() {
-    if !have_shared() {
+    if shared_fixtures("converts reference-library fixtures under budgets").is_none() {
         return;
     }
     // Planned resolutions below the source's (ghosts from finer source texels), and a half

@@ -88,7 +88,7 @@ fn check(arrays: Vec<&TextureArray>, ch: usize) -> (usize, usize, f64) {
 
 #[test]
 fn coverage_in_alpha_is_the_footprint_fraction() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference cube").is_none() {
         return;
     }
     let c = run(&settings(
@@ -109,7 +109,7 @@ fn coverage_in_alpha_is_the_footprint_fraction() {
 
 #[test]
 fn coverage_from_one_arrays_with_real_alpha() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference f16 cube with alpha").is_none() {
         return;
     }
     let c = run(&settings(

@@ -186,7 +186,7 @@ fn dir_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn same_bytes_at_any_thread_count() {
     let mut cases = vec![(example("cube.obj"), example("cube.ptx"))];
-    if have_shared() {
+    if shared_fixtures("the reference f16 cube and subface house cases").is_some() {
         cases.push((generated("cube.obj"), generated("cube_rgba_f16.ptx")));
         cases.push((generated("house.obj"), generated("house_subfaces_rgb8.ptx")));
     }
@@ -227,7 +227,7 @@ fn same_bytes_at_any_thread_count() {
 
 #[test]
 fn max_res_caps_every_face_and_reports_real_bytes() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference grid").is_none() {
         return;
     }
     let out = scratch("convert_output_maxres");
@@ -302,7 +302,7 @@ fn bad_input_fails_cleanly() {
         &out,
     );
     // Face count mismatch.
-    if have_shared() {
+    if shared_fixtures("the mismatched reference mesh/texture case").is_some() {
         fails(
             &[
                 generated("grid5.obj").to_str().unwrap(),

@@ -39,7 +39,7 @@ fn texel_density_caps_by_world_size() {
 
 #[test]
 fn constant_faces_collapse_and_mips_stop_where_asked() {
-    if !have_shared() {
+    if shared_fixtures("plans the reference constant-tiled grid").is_none() {
         return;
     }
     let mut s = settings(

@@ -11,7 +11,7 @@ mod convert_common;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use convert_common::{have_shared, scratch, shared};
+use convert_common::{scratch, shared, shared_fixtures};
 use ptexpack::convert::{convert, prepare};
 use ptexpack::encode::ArrayKind;
 use ptexpack::mesh::{Mesh, Topology};
@@ -560,7 +560,7 @@ fn constant_regions_and_special_meshes() {
     );
     expect_ok("pole64", None, &p, &mut failures);
 
-    if have_shared() {
+    if shared_fixtures("the OpenSubdiv pole mesh case").is_some() {
         // catmark_pole8.obj (triangles → subfaces) with its own .ptx.
         let obj = shared().join("meshes/opensubdiv/catmark_pole8.obj");
         let m = ptexpack::mesh::load(&obj).unwrap();
@@ -579,7 +579,7 @@ fn constant_regions_and_special_meshes() {
 
 #[test]
 fn shared_fixtures_with_edits_and_subfaces() {
-    if !have_shared() {
+    if shared_fixtures("converts every reference-library fixture").is_none() {
         return;
     }
     let mut failures = Vec::new();
@@ -615,7 +615,7 @@ fn shared_fixtures_with_edits_and_subfaces() {
 
 #[test]
 fn triangle_meshes_are_a_clear_error() {
-    if !have_shared() {
+    if shared_fixtures("the triangle-mesh textures are reference files").is_none() {
         return;
     }
     let gen = shared().join("ptex/generated");
@@ -644,7 +644,7 @@ fn triangle_meshes_are_a_clear_error() {
 
 #[test]
 fn malformed_files_never_panic() {
-    if !have_shared() {
+    if shared_fixtures("the malformed files are reference fixtures").is_none() {
         return;
     }
     let mut failures = Vec::new();

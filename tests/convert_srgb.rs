@@ -151,7 +151,7 @@ fn mips_average_in_linear_light() {
 /// and all corner samples at a vertex are the same bytes.
 #[test]
 fn corner_samples_agree_byte_exactly() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference 8-bit cube").is_none() {
         return;
     }
     let (mesh_path, ptx) = (generated("cube.obj"), generated("cube_rgb8.ptx"));
@@ -303,7 +303,7 @@ fn srgb_is_refused_for_non_8_bit_sources() {
         ptexpack::Settings::new(None, "x".into(), "y".into()).color_space,
         ColorSpace::Linear
     );
-    if !have_shared() {
+    if shared_fixtures("the non-8-bit source is the reference f16 cube").is_none() {
         return;
     }
     let mut s = srgb_settings(generated("cube_rgba_f16.ptx"), &[Runtime::Discard]);

@@ -168,7 +168,7 @@ fn check(mesh_path: std::path::PathBuf, ptx: std::path::PathBuf) -> (usize, usiz
 
 #[test]
 fn traverse_records_match_the_mesh() {
-    if !have_shared() {
+    if shared_fixtures("checks the tables of reference meshes").is_none() {
         return;
     }
     for (name, mesh, ptx) in [
@@ -208,7 +208,7 @@ fn traverse_records_match_the_mesh() {
 
 #[test]
 fn corner_table_only_for_the_corner_variant() {
-    if !have_shared() {
+    if shared_fixtures("converts the reference cube").is_none() {
         return;
     }
     let c = run(&settings(

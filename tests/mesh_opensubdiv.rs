@@ -5,7 +5,7 @@
 
 mod mesh_common;
 
-use mesh_common::{assert_adjacency_properties, fixtures};
+use mesh_common::{assert_adjacency_properties, fixtures, shared_fixtures};
 use ptexpack::mesh::obj::load_obj;
 use ptexpack::mesh::{MeshErrorKind, Topology};
 
@@ -132,6 +132,9 @@ fn parse_index() -> Vec<Row> {
 
 #[test]
 fn opensubdiv_meshes_match_index() {
+    if shared_fixtures("loads the OpenSubdiv meshes listed in their INDEX.md").is_none() {
+        return;
+    }
     let rows = parse_index();
     assert_eq!(rows.len(), 91);
     let dir = fixtures().join("meshes/opensubdiv");

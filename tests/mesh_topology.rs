@@ -7,7 +7,7 @@ mod mesh_common;
 
 use std::path::Path;
 
-use mesh_common::{assert_adjacency_properties, fixtures, read_json};
+use mesh_common::{assert_adjacency_properties, fixtures, read_json, shared_fixtures};
 use ptexpack::mesh::obj::{load_obj, parse_obj};
 use ptexpack::mesh::{
     BadEdgeKind, DegeneratePolicy, Mesh, MeshErrorKind, Topology, TopologyOptions, VertexKind,
@@ -66,6 +66,9 @@ fn compare_with_dump(name: &str, t: &Topology, dump: &Value) -> usize {
 
 #[test]
 fn generated_meshes_match_mesh_json() {
+    if shared_fixtures("compares with the reference meshes and their JSON").is_none() {
+        return;
+    }
     let dir = fixtures().join("ptex/generated");
     let mut checked = 0;
     let mut entries: Vec<_> = std::fs::read_dir(&dir)
@@ -219,6 +222,9 @@ const SHIPPED: &[(&str, &[&str])] = &[
 
 #[test]
 fn shipped_meshes_match_ptx_adjacency() {
+    if shared_fixtures("compares with the adjacency of reference .ptx dumps").is_none() {
+        return;
+    }
     let root = fixtures().join("ptex");
     let mut faces = 0;
     let mut pairs = 0;
@@ -284,6 +290,9 @@ fn dumps() -> Vec<std::path::PathBuf> {
 /// triangle mesh (as a quad mesh its 4 triangles would be 12 subfaces, not its 4 faces).
 #[test]
 fn meta_data_meshes_match_ptx_adjacency() {
+    if shared_fixtures("compares with the meta-data meshes of reference dumps").is_none() {
+        return;
+    }
     let mut checked = 0;
     for path in dumps() {
         let dump = read_json(&path);
@@ -322,6 +331,9 @@ fn meta_data_meshes_match_ptx_adjacency() {
 /// the 9 printed digits), same polygons.
 #[test]
 fn from_metadata_obj_equals_meta_keys() {
+    if shared_fixtures("compares reference .obj files with their dumps").is_none() {
+        return;
+    }
     let root = fixtures().join("ptex");
     for (obj, dumps) in SHIPPED.iter().filter(|(o, _)| o.contains("from_metadata")) {
         let from_obj = load_obj(root.join(obj)).unwrap_or_else(|e| panic!("{e}"));
@@ -360,6 +372,9 @@ fn from_metadata_obj_equals_meta_keys() {
 /// in uv order (unshared vertices, so no adjacency to derive): they must be our corners.
 #[test]
 fn subface_corners_match_the_subfaces_objs() {
+    if shared_fixtures("compares with the reference subface .obj files").is_none() {
+        return;
+    }
     for name in ["house", "pyramid"] {
         let dir = fixtures().join("ptex/generated");
         let t = Topology::quad(&load_obj(dir.join(format!("{name}.obj"))).unwrap()).unwrap();
@@ -383,6 +398,9 @@ fn subface_corners_match_the_subfaces_objs() {
 
 #[test]
 fn house_subfaces_follow_section_15_2() {
+    if shared_fixtures("reads the reference house mesh").is_none() {
+        return;
+    }
     // House: poly 0 is the floor quad, polys 1 and 2 the pentagon gables (faces 1-5, 6-10).
     let mesh = load_obj(fixtures().join("ptex/generated/house.obj")).unwrap();
     let t = Topology::quad(&mesh).unwrap();
@@ -410,6 +428,9 @@ fn house_subfaces_follow_section_15_2() {
 
 #[test]
 fn catmark_car_derives_every_face() {
+    if shared_fixtures("reads the OpenSubdiv car mesh").is_none() {
+        return;
+    }
     let path = fixtures().join("meshes/opensubdiv/catmark_car.obj");
     let mesh = load_obj(&path).unwrap();
     let t = Topology::quad(&mesh).unwrap();
@@ -630,6 +651,9 @@ fn bow_tie_vertex_is_non_manifold_but_usable() {
 
 #[test]
 fn info_summary_reads_well() {
+    if shared_fixtures("summarises the OpenSubdiv non-quad mesh").is_none() {
+        return;
+    }
     let path = fixtures().join("meshes/opensubdiv/catmark_nonquads.obj");
     let t = Topology::quad(&load_obj(&path).unwrap()).unwrap();
     let s = t.to_string();

@@ -2,15 +2,11 @@
 //! (`*.filter.json`, `*.filter_premult.json`), and the continuity of the continuous signal
 //! (`ptex::signal`) across every edge and around every vertex of the fixture meshes.
 
-use std::path::Path;
-
 use ptexpack::ptex::filter::run_filter_samples;
 use serde_json::Value;
 
 #[path = "support/fixtures.rs"]
 mod fixtures;
-
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
 
 /// Error of one value: absolute, or relative above 1 (the brief's tolerance rule).
 fn err(ours: f64, theirs: f64) -> f64 {
@@ -24,6 +20,9 @@ fn err(ours: f64, theirs: f64) -> f64 {
 
 #[test]
 fn filter_matches_reference_samples() {
+    if fixtures::shared_fixtures("compares with the reference library's filter results").is_none() {
+        return;
+    }
     let files = fixtures::ptex_files(&[".filter.json", ".filter_premult.json"]);
     assert!(files.len() >= 26, "expected the 26 fixture filter files");
     let mut mismatches = Vec::new();
@@ -156,8 +155,8 @@ struct Sample {
 /// test has teeth). Returns (pairs compared, pairs over 1e-5, worst difference, worst inside
 /// step as a fraction of its bound, first failure).
 fn continuity(ptx: &str, obj: &str, raw: bool) -> (usize, usize, f32, f32, String) {
-    let tex = PtexReader::open(format!("{FIXTURES}/{ptx}")).unwrap();
-    let mesh = mesh::load(Path::new(&format!("{FIXTURES}/{obj}"))).unwrap();
+    let tex = PtexReader::open(fixtures::ptex_dir().join(ptx)).unwrap();
+    let mesh = mesh::load(&fixtures::ptex_dir().join(obj)).unwrap();
     let topo = Topology::quad(&mesh).unwrap();
     assert_eq!(
         topo.face_count(),
@@ -308,6 +307,9 @@ const MESHES: [(&str, &str); 5] = [
 
 #[test]
 fn signal_is_continuous_across_edges_and_vertices() {
+    if fixtures::shared_fixtures("samples reference meshes and textures").is_none() {
+        return;
+    }
     let mut failures = Vec::new();
     for (ptx, obj) in MESHES {
         let (pairs, bad, worst, worst_in, first) = continuity(ptx, obj, false);
@@ -335,6 +337,9 @@ fn signal_is_continuous_across_edges_and_vertices() {
 /// (where the correction is 0 by construction) is reproduced bit for bit by the signal.
 #[test]
 fn signal_is_the_reference_bilinear_in_face_interiors() {
+    if fixtures::shared_fixtures("compares with the reference library's filter results").is_none() {
+        return;
+    }
     let files = fixtures::ptex_files(&[".filter.json", ".filter_premult.json"]);
     let (mut checked, mut exact) = (0, 0);
     for path in &files {
@@ -390,6 +395,9 @@ fn signal_is_the_reference_bilinear_in_face_interiors() {
 /// Nothing may panic; out-of-range faces write nothing.
 #[test]
 fn no_query_panics() {
+    if fixtures::shared_fixtures("queries every reference fixture").is_none() {
+        return;
+    }
     let ptxs = fixtures::ptex_files(&[".ptx"]);
     let vals = [
         f32::NAN,

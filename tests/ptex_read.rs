@@ -13,8 +13,6 @@ use serde_json::Value;
 #[path = "support/fixtures.rs"]
 mod fixtures;
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
-
 fn dump_of(ptx: &Path) -> Option<PathBuf> {
     let d = ptx.with_extension("dump.json");
     d.exists().then_some(d)
@@ -393,6 +391,9 @@ fn check_file(ptx: &Path, dump: &Path) -> (usize, Vec<String>) {
 
 #[test]
 fn every_fixture_matches_its_reference_dump() {
+    if fixtures::shared_fixtures("compares with the reference library's dumps").is_none() {
+        return;
+    }
     let files = fixtures::ptex_files(&[".ptx"]);
     let mut checked = 0;
     let mut total = 0;
@@ -424,7 +425,10 @@ fn every_fixture_matches_its_reference_dump() {
 /// The same data through the in-memory source and the parallel decoder.
 #[test]
 fn memory_source_and_parallel_read_agree_with_file_reads() {
-    let ptx = Path::new(FIXTURES).join("generated/grid5_edits_rgb8.ptx");
+    if fixtures::shared_fixtures("reads a reference fixture with edits").is_none() {
+        return;
+    }
+    let ptx = fixtures::ptex_dir().join("generated/grid5_edits_rgb8.ptx");
     let r = PtexReader::open(&ptx).unwrap();
     let m = PtexReader::from_bytes(
         "mem.ptx",
@@ -456,7 +460,10 @@ fn reader_is_send_and_sync() {
 /// there is a valid file identical to Disney's.
 #[test]
 fn malformed_fixtures_give_one_line_errors() {
-    let dir = Path::new(FIXTURES).join("malformed");
+    if fixtures::shared_fixtures("the malformed files are reference fixtures").is_none() {
+        return;
+    }
+    let dir = fixtures::ptex_dir().join("malformed");
     let cases = [
         ("truncated-header.ptx", "too small"),
         ("bad-magic.ptx", "magic"),
@@ -489,7 +496,7 @@ fn malformed_fixtures_give_one_line_errors() {
     }
     let tri = PtexReader::open(dir.join("triangle.ptx")).unwrap();
     let disney =
-        PtexReader::open(Path::new(FIXTURES).join("disney/triangle/triangle.ptx")).unwrap();
+        PtexReader::open(fixtures::ptex_dir().join("disney/triangle/triangle.ptx")).unwrap();
     assert_eq!(
         tri.read_all_faces().unwrap(),
         disney.read_all_faces().unwrap()
@@ -500,7 +507,10 @@ fn malformed_fixtures_give_one_line_errors() {
 /// reductions): it must be refused cleanly.
 #[test]
 fn non_square_triangle_faces_are_refused() {
-    let p = Path::new(FIXTURES)
+    if fixtures::shared_fixtures("reads a reference triangle file").is_none() {
+        return;
+    }
+    let p = fixtures::ptex_dir()
         .join("openusd/imaging__hdSt__testHdStPtexTetrahedron__tetrahedron_quads_force_tris.ptx");
     let msg = PtexReader::open(&p).err().expect("must fail").to_string();
     assert!(msg.contains("not square"), "{msg}");
@@ -509,12 +519,15 @@ fn non_square_triangle_faces_are_refused() {
 
 #[test]
 fn usage_errors_are_reported_not_panicked() {
-    let r = PtexReader::open(Path::new(FIXTURES).join("generated/cube_rgb8.ptx")).unwrap();
+    if fixtures::shared_fixtures("reads reference cube and triangle files").is_none() {
+        return;
+    }
+    let r = PtexReader::open(fixtures::ptex_dir().join("generated/cube_rgb8.ptx")).unwrap();
     assert!(r.face_data(6).is_err());
     assert!(r.face_data_at(0, Res::new(4, 3)).is_err()); // enlargement of an 8×8 face
     assert!(r.face_data_at(0, Res::new(-1, 0)).is_err());
     assert!(r.constant_value(99).is_empty());
-    let t = PtexReader::open(Path::new(FIXTURES).join("disney/triangle/triangle.ptx")).unwrap();
+    let t = PtexReader::open(fixtures::ptex_dir().join("disney/triangle/triangle.ptx")).unwrap();
     let fr = t.face_infos()[0].res;
     assert!(t.face_data_at(0, Res::new(fr.ulog2 - 1, fr.vlog2)).is_err());
 }

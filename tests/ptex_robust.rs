@@ -7,7 +7,6 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::io::{Read, Write};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
 
 use ptexpack::ptex::format::{FaceInfo, Header, MeshType, Res, FACE_INFO_SIZE, HEADER_SIZE};
 use ptexpack::ptex::{FaceData, PtexReader, ReadOptions};
@@ -70,7 +69,8 @@ fn peak_of(f: impl FnOnce()) -> usize {
     (PEAK.with(|p| p.get()) - base).max(0) as usize
 }
 
-const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures/ptex");
+#[path = "support/fixtures.rs"]
+mod fixtures;
 
 /// xorshift64*: deterministic, no dependency.
 struct Rng(u64);
@@ -191,7 +191,7 @@ fn run(name: &str, orig: &[u8], case: String, bytes: Vec<u8>, premult: bool, st:
 }
 
 fn fuzz_file(rel: &str, seed: u64) -> Stats {
-    let orig = std::fs::read(Path::new(FIXTURES).join(rel)).unwrap();
+    let orig = std::fs::read(fixtures::ptex_dir().join(rel)).unwrap();
     let mut rng = Rng(seed);
     let mut st = Stats::default();
     let n = orig.len();
@@ -243,6 +243,9 @@ fn fuzz_file(rel: &str, seed: u64) -> Stats {
 
 #[test]
 fn truncated_and_corrupted_files_never_panic_and_stay_bounded() {
+    if fixtures::shared_fixtures("damages copies of reference fixtures").is_none() {
+        return;
+    }
     let files = [
         ("generated/cube_rgb8.ptx", 1),
         ("generated/cube_rgba_f16.ptx", 2),
@@ -259,7 +262,7 @@ fn truncated_and_corrupted_files_never_panic_and_stay_bounded() {
             "{rel}: {} cases, {} opened; peak reading the original {:.1}× file size, worst case {:.1}×: {}",
             st.cases,
             st.opened,
-            st.original_peak as f64 / std::fs::metadata(Path::new(FIXTURES).join(rel)).unwrap().len() as f64,
+            st.original_peak as f64 / std::fs::metadata(fixtures::ptex_dir().join(rel)).unwrap().len() as f64,
             st.worst_ratio,
             st.worst_case
         );
@@ -302,7 +305,10 @@ fn with_face_info(orig: &[u8], edit: impl FnOnce(&mut [FaceInfo])) -> Vec<u8> {
 /// A constant face claiming 32768×16384 stays one pixel until expanded on purpose.
 #[test]
 fn huge_constant_faces_stay_compact() {
-    let orig = std::fs::read(Path::new(FIXTURES).join("generated/cube_rgb8_nomip.ptx")).unwrap();
+    if fixtures::shared_fixtures("edits a reference cube").is_none() {
+        return;
+    }
+    let orig = std::fs::read(fixtures::ptex_dir().join("generated/cube_rgb8_nomip.ptx")).unwrap();
     let file = with_face_info(&orig, |fis| {
         fis[0].res = Res::new(15, 14);
         fis[0].flags |= 1;
@@ -342,7 +348,10 @@ fn huge_constant_faces_stay_compact() {
 /// Adjacency, resolution and tile checks name the face and the problem.
 #[test]
 fn face_info_validation_names_the_face() {
-    let orig = std::fs::read(Path::new(FIXTURES).join("generated/cube_rgb8.ptx")).unwrap();
+    if fixtures::shared_fixtures("edits a reference cube").is_none() {
+        return;
+    }
+    let orig = std::fs::read(fixtures::ptex_dir().join("generated/cube_rgb8.ptx")).unwrap();
     type Edit = fn(&mut [FaceInfo]);
     let cases: [(Edit, &str); 3] = [
         (

@@ -39,6 +39,9 @@ fn rewrite(r: &PtexReader) -> Vec<u8> {
 
 #[test]
 fn every_readable_fixture_survives_write_and_read() {
+    if fixtures::shared_fixtures("round-trips every reference fixture").is_none() {
+        return;
+    }
     let mut checked = 0;
     let mut refused = Vec::new();
     let mut failures = Vec::new();

@@ -298,12 +298,11 @@ fn parse_small_meta(raw: &[u8]) -> Vec<MetaEntry> {
 // ---------------------------------------------------------------------------------------------
 // Reference fixtures
 
-fn fixtures_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex")
-}
+#[path = "support/fixtures.rs"]
+mod fixtures;
 
 fn fixture(name: &str) -> PathBuf {
-    fixtures_root().join("generated").join(name)
+    fixtures::ptex_dir().join("generated").join(name)
 }
 
 fn pixel_format(h: &Header) -> PixelFormat {
@@ -441,6 +440,10 @@ fn check_against_dump(dump_path: &Path, p: &Parsed) {
 
 /// Re-encodes a reference file from its decoded content and compares every inflated block.
 fn roundtrip_fixture(name: &str, expand_constants: bool) {
+    // Here rather than in each `reference_*` test: those are this call and nothing else.
+    if fixtures::shared_fixtures("round-trips a reference-library file").is_none() {
+        return;
+    }
     roundtrip_file(&fixture(&format!("{name}.ptx")), expand_constants);
 }
 
@@ -599,6 +602,9 @@ fn reference_wtest_test_u16() {
 
 #[test]
 fn reference_real_files_written_by_older_writers() {
+    if fixtures::shared_fixtures("round-trips the Disney and OpenUSD sample files").is_none() {
+        return;
+    }
     // Minor-version-3 files from Disney's samples and OpenUSD's tests: subfaces (nonquad,
     // pentagon, hdSt test.ptx: 68 subfaces), constant subfaces (tetrahedron_quads), a triangle
     // mesh without mips or meta data, many tiled faces. They re-encode identically too.
@@ -614,12 +620,15 @@ fn reference_real_files_written_by_older_writers() {
         "openusd/imaging__hdSt__testHdStPtexTetrahedron__tetrahedron_quads.ptx",
         "openusd/usdImaging__usdImagingGL__testUsdImagingGLInstancing__test.ptx",
     ] {
-        roundtrip_file(&fixtures_root().join(f), false);
+        roundtrip_file(&fixtures::ptex_dir().join(f), false);
     }
 }
 
 #[test]
 fn reference_dumps_agree_with_reference_files() {
+    if fixtures::shared_fixtures("compares with the reference library's dumps").is_none() {
+        return;
+    }
     // Sanity of the test parser itself: the reference files decode to the dumps' values.
     for name in [
         "cube_rgb8",
@@ -634,6 +643,9 @@ fn reference_dumps_agree_with_reference_files() {
 
 #[test]
 fn grid5_nbconstant_and_constant_faces() {
+    if fixtures::shared_fixtures("re-encodes the reference constant-tiled grid").is_none() {
+        return;
+    }
     let r = parse(&std::fs::read(fixture("grid5_const_tiled_rgb8.ptx")).unwrap());
     let ours = parse(&encode_ptex(&spec_of(&r), &inputs_of(&r, true), &meta_of(&r)).unwrap());
     let nb: Vec<usize> = (0..25)
@@ -833,6 +845,9 @@ fn flags_are_masked_and_one_texel_faces_are_constant() {
 
 #[test]
 fn nbconstant_on_a_mesh_with_subfaces() {
+    if fixtures::shared_fixtures("re-encodes the reference subface house").is_none() {
+        return;
+    }
     // No fixture has constant subfaces with a constant neighbourhood, so check the properties
     // every walk must have on house_subfaces (quads, subfaces, T-vertices, borders).
     let r = parse(&std::fs::read(fixture("house_subfaces_rgb8.ptx")).unwrap());
@@ -867,6 +882,9 @@ fn nbconstant_on_a_mesh_with_subfaces() {
 
 #[test]
 fn output_does_not_depend_on_thread_count() {
+    if fixtures::shared_fixtures("re-encodes the reference constant-tiled grid").is_none() {
+        return;
+    }
     let r = parse(&std::fs::read(fixture("grid5_const_tiled_rgb8.ptx")).unwrap());
     let (spec, faces, meta) = (spec_of(&r), inputs_of(&r, true), meta_of(&r));
     let run = |n: usize| {

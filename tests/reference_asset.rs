@@ -17,11 +17,14 @@ use ptexpack::reference::asset::{
 use ptexpack::reference::procedural::{BakeSettings, Space, TextureDesc, Wave};
 use ptexpack::reference::{Camera, Face, RenderSettings, Rendered, Scene};
 
+#[path = "support/fixtures.rs"]
+mod fixtures;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 fn generated(name: &str) -> PathBuf {
-    root().join("../shared/fixtures/ptex/generated").join(name)
+    fixtures::ptex_dir().join("generated").join(name)
 }
 fn example_ptx() -> PathBuf {
     root().join("fixtures/example/cube.ptx")
@@ -197,6 +200,9 @@ fn covered(img: &Rendered) -> usize {
 
 #[test]
 fn fixture_cube_with_obj_from_scene_json_matches_the_signal_at_interior_pixels() {
+    if fixtures::shared_fixtures("renders the reference cube with its .obj").is_none() {
+        return;
+    }
     // A scene file next to its asset, paths relative to it.
     let dir = scratch("json");
     for f in ["cube_rgb8.ptx", "cube.obj"] {
@@ -459,6 +465,9 @@ fn every_preset_writes_a_consistent_asset() {
 
 #[test]
 fn asset_render_is_identical_at_one_and_two_threads() {
+    if fixtures::shared_fixtures("renders the reference cube with its .obj").is_none() {
+        return;
+    }
     let scene = sized(
         asset_scene(&generated("cube_rgb8.ptx"), Some(&generated("cube.obj")), 1).unwrap(),
         64,
@@ -478,6 +487,9 @@ fn asset_render_is_identical_at_one_and_two_threads() {
 
 #[test]
 fn alpha_texture_renders_premultiplied_rgb() {
+    if fixtures::shared_fixtures("renders the reference f16 cube with alpha").is_none() {
+        return;
+    }
     let ptx = generated("cube_rgba_f16.ptx");
     let scene = sized(asset_scene(&ptx, None, 0).unwrap(), 48);
     let img = render_scene(&scene, &settings()).unwrap();
@@ -511,24 +523,32 @@ fn err_text<T: std::fmt::Debug>(r: ptexpack::reference::Result<T>) -> String {
 
 #[test]
 fn mismatched_or_missing_inputs_are_errors_naming_the_files() {
-    let (cube, grid) = (
-        generated("cube.obj"),
-        generated("grid5_const_tiled_rgb8.ptx"),
-    );
-    let e = err_text(asset_faces(&grid, Some(&cube)));
-    assert!(
-        e.contains(&grid.display().to_string()) && e.contains(&cube.display().to_string()),
-        "{e}"
-    );
-    assert!(e.contains("face count"), "{e}");
-    // Missing texture, missing mesh.
+    // The cases on reference files first, so that the rest runs without them.
+    if fixtures::shared_fixtures("the mismatched pair and the triangle texture").is_some() {
+        let (cube, grid) = (
+            generated("cube.obj"),
+            generated("grid5_const_tiled_rgb8.ptx"),
+        );
+        let e = err_text(asset_faces(&grid, Some(&cube)));
+        assert!(
+            e.contains(&grid.display().to_string()) && e.contains(&cube.display().to_string()),
+            "{e}"
+        );
+        assert!(e.contains("face count"), "{e}");
+        // A missing mesh beside a real texture.
+        let e = err_text(asset_faces(
+            &generated("cube_rgb8.ptx"),
+            Some(Path::new("no/such.obj")),
+        ));
+        assert!(e.contains("no/such.obj"), "{e}");
+        // A triangle-mesh texture has no quad faces to draw.
+        let tri = fixtures::ptex_dir().join("malformed/triangle.ptx");
+        let e = err_text(asset_scene(&tri, None, 0));
+        assert!(e.contains("triangle.ptx") && e.contains("quad"), "{e}");
+    }
+    // Missing texture.
     let e = err_text(asset_scene(Path::new("no/such.ptx"), None, 0));
     assert!(e.contains("no/such.ptx"), "{e}");
-    let e = err_text(asset_faces(
-        &generated("cube_rgb8.ptx"),
-        Some(Path::new("no/such.obj")),
-    ));
-    assert!(e.contains("no/such.obj"), "{e}");
     // Bad view, in the asset: syntax and in JSON.
     let e = err_text(Scene::load(&format!("asset:{}:4", example_ptx().display())));
     assert!(e.contains("view 4"), "{e}");
@@ -557,10 +577,6 @@ fn mismatched_or_missing_inputs_are_errors_naming_the_files() {
     .unwrap();
     let e = err_text(Scene::load(json.to_str().unwrap()));
     assert!(e.contains("bad.json") && e.contains("colour"), "{e}");
-    // A triangle-mesh texture has no quad faces to draw.
-    let tri = root().join("../shared/fixtures/ptex/malformed/triangle.ptx");
-    let e = err_text(asset_scene(&tri, None, 0));
-    assert!(e.contains("triangle.ptx") && e.contains("quad"), "{e}");
     // Writing an asset scene as an asset is refused.
     let scene = asset_scene(&ptx, None, 0).unwrap();
     let e = err_text(write_scene_asset(&scene, &dir, &BakeSettings::default()));

@@ -8,12 +8,17 @@ use ptexpack::convert::{prepare, Converted};
 use ptexpack::encode::{load, ArrayKind, TextureArray};
 use ptexpack::settings::{Runtime, Settings};
 
-pub fn shared() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures")
+#[path = "../support/fixtures.rs"]
+mod fixtures;
+/// A test that reads `shared()` calls this first: `None` (after a line saying the test skips)
+/// where the fixtures are missing; a panic instead under CI.
+pub fn shared_fixtures(why: &str) -> Option<PathBuf> {
+    fixtures::shared_fixtures(why)
 }
 
-pub fn have_shared() -> bool {
-    shared().is_dir()
+/// `../shared/fixtures`; see [`shared_fixtures`].
+pub fn shared() -> PathBuf {
+    fixtures::shared_dir()
 }
 
 pub fn generated(name: &str) -> PathBuf {

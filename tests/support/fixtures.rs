@@ -1,18 +1,79 @@
-//! The shared reference fixtures (`../shared/fixtures/ptex`), walked the same way by every test.
+//! The shared reference fixtures (`../shared/fixtures`: files written by the reference Ptex
+//! library, their dumps, the OpenSubdiv meshes), walked the same way by every test.
+//!
+//! A fresh clone has no `../shared` beside it, so every test (or part of a test) that reads it
+//! starts with
+//!
+//! ```ignore
+//! if fixtures::shared_fixtures("what the test checks with them").is_none() {
+//!     return;
+//! }
+//! ```
+//!
+//! Without the fixtures that prints one line naming the test and the reason, and the test
+//! passes as skipped; under CI (`CI` set, not `false`) it panics instead, so CI cannot pass
+//! by skipping. The path helpers below only build paths (and [`ptex_files`] panics on a
+//! missing directory rather than return nothing): call `shared_fixtures` first.
 
 #![allow(dead_code)] // each test binary uses part of this
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// `../shared/fixtures` beside the checkout, whether it exists or not.
+pub fn shared_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures")
+}
+
+/// True under CI: the same rule as the glTF validator's (`CI` set, not empty, not `false`).
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false")
+}
+
+/// `../shared/fixtures`, or `None` when it is missing: then one line on stderr says which test
+/// skips (all of itself, or the part that needs the fixtures) and `why` it needed them. Under
+/// CI a missing directory panics instead.
+pub fn shared_fixtures(why: &str) -> Option<PathBuf> {
+    let dir = shared_dir();
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    // libtest names each test's thread after the test.
+    let thread = std::thread::current();
+    let test = thread.name().unwrap_or("a test");
+    if in_ci() {
+        panic!(
+            "{test}: {} is missing, and under CI (CI={:?}) that is a failure, not a skip; \
+             check the shared fixtures out beside the repository ({why})",
+            dir.display(),
+            std::env::var("CI").unwrap_or_default()
+        );
+    }
+    // Straight to stderr: libtest captures `eprintln!` of passing tests, and a skip nobody
+    // sees is a silent one.
+    let _ = writeln!(
+        std::io::stderr(),
+        "{test}: skipping what needs ../shared/fixtures (not beside the checkout): {why}"
+    );
+    None
+}
 
 /// `../shared/fixtures/ptex` beside the checkout.
 pub fn ptex_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/ptex")
+    shared_dir().join("ptex")
 }
 
 /// Every file below the Ptex fixtures whose name ends with one of `suffixes`, sorted by path.
+/// Panics when the directory is missing: an empty list would let a test pass checking nothing.
 pub fn ptex_files(suffixes: &[&str]) -> Vec<PathBuf> {
+    let root = ptex_dir();
+    assert!(
+        root.is_dir(),
+        "{} is missing: call shared_fixtures first",
+        root.display()
+    );
     let mut out = Vec::new();
-    let mut stack = vec![ptex_dir()];
+    let mut stack = vec![root];
     while let Some(dir) = stack.pop() {
         let Ok(entries) = std::fs::read_dir(&dir) else {
             continue;
