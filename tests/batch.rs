@@ -291,4 +291,7 @@ fn usage_errors_exit_2() {
         "{e}"
     );
     assert!(!root.join("o").exists());
+    for d in [input, root] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
