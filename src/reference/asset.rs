@@ -3,6 +3,10 @@
 //! ([`AssetSignal`]); and the reverse, every procedural scene
 //! written out as a real asset (`NAME.obj` + `NAME.ptx`) so the converter can be run on it.
 //!
+//! **Loading.** [`Scene::load`], [`Scene::from_json_file`] and [`Scene::from_json_str`] are
+//! defined here, not in [`super::scene`]: a name or file may be a preset, `asset:PTX[:VIEW]`
+//! or either JSON form, and only this module knows the asset form.
+//!
 //! **Channels → RGB.** The colour channels are the texture's channels without its alpha
 //! channel; 1 colour channel renders grey (c, c, c), 2 render (c0, c1, 0), 3 or more the first
 //! three. Integer data is normalised as the signal returns it (uint8 → [0, 1]). A texture with
