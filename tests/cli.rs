@@ -268,6 +268,12 @@ fn check_reports_differences_with_exit_1() {
 
 #[test]
 fn bad_invocations_get_one_line_and_the_right_exit_code() {
+    // Asked before the scratch dir exists: under CI a missing fixture set panics here, and
+    // there is nothing to leave behind yet.
+    let malformed = match fixtures::shared_fixtures("the malformed files are reference fixtures") {
+        Some(_) => fixtures::ptex_files(&[".ptx"]),
+        None => Vec::new(),
+    };
     let tmp = std::env::temp_dir().join(format!("ptexpack-cli-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let not_ptex = tmp.join("notes.ptx");
@@ -286,10 +292,6 @@ fn bad_invocations_get_one_line_and_the_right_exit_code() {
         assert!(o.stdout.is_empty());
     }
     // Every malformed fixture: exit 1, one line naming the file.
-    let malformed = match fixtures::shared_fixtures("the malformed files are reference fixtures") {
-        Some(_) => fixtures::ptex_files(&[".ptx"]),
-        None => Vec::new(),
-    };
     for p in malformed
         .into_iter()
         .filter(|p| p.to_string_lossy().contains("/malformed/"))
