@@ -8,7 +8,10 @@
 //! `convert` runs those stages in order; `batch` runs `convert` over many assets, each failing
 //! alone; `reference` is the verifier's CPU ground truth
 //! (scenes, procedural textures, the supersampled renderer, image metrics); `synth` makes
-//! inputs by code and `bench` measures the stages. A stage imports only stages before it in
+//! inputs by code and `bench` measures the stages; `verify` (feature `verify`, on by default)
+//! renders an output directory's runtimes with wgpu and measures them against `reference`,
+//! reading only the files (never `encode`, `plan`, `faceset` or `convert`), and `suite` runs
+//! scenes through `convert` and `verify`. A stage imports only stages before it in
 //! this list, with two exceptions: `encode` streams its levels through a sink that reports
 //! `output`'s error type, and builds its tables from `output::manifest`'s record types (the
 //! on-disk contract is written down once, with the manifest that lists it).

@@ -305,7 +305,7 @@ fn levels_reproduce_a_linear_function_across_edges() {
             let e2 = face.info.adjedge(e);
             let k = (e2 + 6 - e) % 4;
             let (u, v) = (res[g].u(), res[g].v());
-            let (gu, gv) = if k % 2 == 0 { (u, v) } else { (v, u) };
+            let (gu, gv) = if k.is_multiple_of(2) { (u, v) } else { (v, u) };
             gu >= w && gv >= h
         };
         for l in 1..levels(&c, f) {

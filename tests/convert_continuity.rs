@@ -101,8 +101,16 @@ fn check_with(
     // edge e2 over [1, 0] (reversed): the shared positions must match.
     let mut piece = |f: usize, e: usize, a: f64, b: f64, g: usize, e2: usize| {
         let (fi, gi) = (&imgs[f], &imgs[g]);
-        let nf = if e % 2 == 0 { fi.w - 1 } else { fi.h - 1 };
-        let ng = if e2 % 2 == 0 { gi.w - 1 } else { gi.h - 1 };
+        let nf = if e.is_multiple_of(2) {
+            fi.w - 1
+        } else {
+            fi.h - 1
+        };
+        let ng = if e2.is_multiple_of(2) {
+            gi.w - 1
+        } else {
+            gi.h - 1
+        };
         // Intervals of each side within the piece.
         let (pf, pg) = (nf as f64 * (b - a), ng as f64);
         let coarse = pf.min(pg);

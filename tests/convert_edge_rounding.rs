@@ -22,7 +22,7 @@ use source::*;
 /// (t = i/n from the edge's start corner, §3.2 frame).
 fn edge_row(img: &FaceImage, e: usize) -> Vec<[f32; 4]> {
     let (w, h) = (img.w - 1, img.h - 1);
-    let n = if e % 2 == 0 { w } else { h };
+    let n = if e.is_multiple_of(2) { w } else { h };
     (0..=n)
         .map(|i| {
             let (x, y) = match e {

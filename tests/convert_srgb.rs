@@ -184,7 +184,7 @@ fn corner_samples_agree_byte_exactly() {
             let (a, b) = (&imgs[f], &imgs[g]);
             let (wa, ha, wb, hb) = (a.w - 1, a.h - 1, b.w - 1, b.h - 1);
             let na = if e % 2 == 0 { wa } else { ha };
-            let nb = if e2 % 2 == 0 { wb } else { hb };
+            let nb = if e2.is_multiple_of(2) { wb } else { hb };
             let k = na.min(nb);
             for q in 0..=k {
                 // Dyadic sizes: the coarser positions are exact on both sides; g runs the
