@@ -5,11 +5,10 @@
 //! as one transaction, and returns the [`Report`].
 
 use std::fmt;
-use std::io::{IsTerminal, Read};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use sha2::{Digest, Sha256};
 
 use crate::encode::{self, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
@@ -141,21 +140,10 @@ impl fmt::Display for Report {
 }
 
 fn sha256_file(path: &Path) -> Result<String, ConvertError> {
-    let io = |source| ConvertError::Io {
+    output::manifest::sha256_file(path).map_err(|source| ConvertError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let mut file = std::fs::File::open(path).map_err(io)?;
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buf).map_err(io)?;
-        if n == 0 {
-            break;
-        }
-        h.update(&buf[..n]);
-    }
-    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+    })
 }
 
 fn output_format(f: TexelFormat) -> output::TexelFormat {

@@ -217,24 +217,6 @@ impl Report {
     }
 }
 
-/// sha256 of a file, hex.
-pub fn sha256_hex(path: &Path) -> Result<String, VerifyError> {
-    use sha2::{Digest, Sha256};
-    use std::io::Read;
-    let io = |e: std::io::Error| VerifyError::file(path, format!("cannot read: {e}"));
-    let mut file = std::fs::File::open(path).map_err(io)?;
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buf).map_err(io)?;
-        if n == 0 {
-            break;
-        }
-        h.update(&buf[..n]);
-    }
-    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
-}
-
 /// Checks that `ptx` is the .ptx the asset was converted from (the manifest's sha256).
 pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
     let input = asset.manifest.input("ptex").ok_or_else(|| {
@@ -243,7 +225,8 @@ pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
             "no ptex input recorded".to_string(),
         )
     })?;
-    let have = sha256_hex(ptx)?;
+    let have = crate::output::manifest::sha256_file(ptx)
+        .map_err(|e| VerifyError::file(ptx, format!("cannot read: {e}")))?;
     if have != input.sha256 {
         return Err(VerifyError::Usage(format!(
             "{} (sha256 {have}) is not the .ptx {} was converted from ({} sha256 {})",

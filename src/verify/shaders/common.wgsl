@@ -70,3 +70,31 @@ fn word(r: u32, words: u32, w: u32) -> u32 {
 fn byte_of(x: u32, b: u32) -> u32 {
     return (x >> (8u * b)) & 0xffu;
 }
+
+// The discard runtimes' lookup (Toth 2013): the own face's slice through the zero border,
+// divided by the filtered coverage — in A, or from the class's one-array when `separate` —
+// and where that coverage is below W_min a clamp-to-edge sample of the own face instead.
+fn divided(
+    colour: texture_2d_array<f32>,
+    one: texture_2d_array<f32>,
+    separate: bool,
+    s: vec2<f32>,
+    slice: i32,
+    dx: vec2<f32>,
+    dy: vec2<f32>,
+) -> vec4<f32> {
+    let c = textureSampleGrad(colour, samp_border, s, slice, dx, dy);
+    var w = c.a;
+    if separate {
+        w = textureSampleGrad(one, samp_border, s, 0, dx, dy).r;
+    }
+    if w < w_min() {
+        let e = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
+        var we = e.a;
+        if separate {
+            we = 1.0;
+        }
+        return shade(e.rgb / max(we, 1e-6));
+    }
+    return shade(c.rgb / w);
+}

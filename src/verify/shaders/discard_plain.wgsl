@@ -13,18 +13,5 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let dx = dpdx(in.uv_grad);
     let dy = dpdy(in.uv_grad);
     let slice = i32(word(in.face, 3u, 1u));
-    let c = textureSampleGrad(colour, samp_border, s, slice, dx, dy);
-    var w = c.a;
-    if SEPARATE_COVERAGE {
-        w = textureSampleGrad(one, samp_border, s, 0, dx, dy).r;
-    }
-    if w < w_min() {
-        let e = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
-        var we = e.a;
-        if SEPARATE_COVERAGE {
-            we = 1.0;
-        }
-        return shade(e.rgb / max(we, 1e-6));
-    }
-    return shade(c.rgb / w);
+    return divided(colour, one, SEPARATE_COVERAGE, s, slice, dx, dy);
 }
