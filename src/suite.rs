@@ -106,7 +106,8 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             scene.height = h;
         }
         let label = scene.name.clone();
-        let work = dir.join("assets").join(&label);
+        // The scene name is the user's (a JSON file may say "../x"): a safe file name only.
+        let work = dir.join("assets").join(verify::file_safe(&label));
         let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, &ptx)?;

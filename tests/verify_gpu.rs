@@ -289,6 +289,32 @@ fn the_verifier_catches_a_wrong_rotation_and_a_zeroed_boundary_row() {
     eprintln!("traverse seam excess: {good:.3} as written, {bad:.3} with one rotation changed");
     assert!(good <= 1.2 && bad > 1.2, "{good} -> {bad}");
 
+    // traverse-corners: one diagonal's rotation turned by a half turn.
+    let good = seam(
+        &runs_of(gpu, &c.out, &c.ptx, &s, &[4]),
+        RuntimeKind::TraverseCorners,
+        4,
+    )
+    .expect("good");
+    let corner_dir = c._dir.0.join("tampered-corner");
+    copy_dir(&c.out, &corner_dir);
+    let path = corner_dir.join("corners.bin");
+    let mut t = std::fs::read(&path).expect("corners.bin");
+    let at = face * 48 + 6; // corner 0's rotation byte
+    assert!(i32::from_le_bytes(t[face * 48..face * 48 + 4].try_into().expect("4")) >= 0);
+    t[at] = (t[at] + 2) % 4;
+    std::fs::write(&path, &t).expect("write");
+    let bad = seam(
+        &runs_of(gpu, &corner_dir, &c.ptx, &s, &[4]),
+        RuntimeKind::TraverseCorners,
+        4,
+    )
+    .expect("bad");
+    eprintln!(
+        "traverse-corners seam excess: {good:.3} as written, {bad:.3} with one diagonal turned"
+    );
+    assert!(good <= 1.2 && bad > good * 1.1, "{good} -> {bad}");
+
     // Discard: the colour of the v = 0 boundary row of the face under the magnify camera set to
     // zero (coverage kept: a zeroed coverage would be divided out).
     let s = preset("magnify", 128, true);
@@ -313,7 +339,9 @@ fn the_verifier_catches_a_wrong_rotation_and_a_zeroed_boundary_row() {
     let path = bad_dir.join(&array.files[0].file);
     let mut k = std::fs::read(&path).expect("ktx2");
     let level0 = u64::from_le_bytes(k[80..88].try_into().expect("8 bytes")) as usize;
-    let texel = 8; // rgba16float
+    let texel = verify::load::ArrayFormat::parse(&array.format)
+        .expect("format")
+        .bytes();
     let row = array.width as usize * texel;
     let slice = level0 + rec.slice as usize * array.height as usize * row;
     for t in k[slice..slice + row].chunks_exact_mut(texel) {

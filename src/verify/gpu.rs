@@ -177,6 +177,17 @@ impl Gpu {
         if samples == 1 {
             return None;
         }
+        // Without adapter-specific format features the device allows WebGPU's 1 and 4 only.
+        let specific = self
+            .device
+            .features()
+            .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+        if !specific && samples != 4 {
+            return Some(format!(
+                "{samples}x MSAA needs adapter-specific format features, which {} lacks",
+                self.report.name
+            ));
+        }
         let colour = self.adapter.get_texture_format_features(TARGET_FORMAT);
         let depth = self.adapter.get_texture_format_features(DEPTH_FORMAT);
         let ok = colour.flags.sample_count_supported(samples)
@@ -193,11 +204,15 @@ impl Gpu {
         })
     }
 
-    /// Runs `f` inside a validation error scope and turns a captured error into ours.
+    /// Runs `f` inside validation and out-of-memory error scopes and turns a captured error
+    /// into ours (uncaptured, wgpu's default handler would panic).
     pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, VerifyError> {
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let out = f();
-        match pollster::block_on(scope.pop()) {
+        let v = pollster::block_on(validation.pop());
+        let o = pollster::block_on(oom.pop());
+        match v.or(o) {
             Some(e) => Err(VerifyError::Gpu(format!("{what}: {e}"))),
             None => Ok(out),
         }

@@ -161,8 +161,8 @@ impl Asset {
                     )
                 })?;
                 let path = dir.join(&entry.file);
-                let bytes = std::fs::read(&path)
-                    .map_err(|e| VerifyError::file(&path, format!("cannot read: {e}")))?;
+                let want = entry.records as u64 * entry.record_size as u64;
+                let bytes = read_sized(&path, want, want)?;
                 tables.insert(name.clone(), bytes);
             }
         }
@@ -349,26 +349,32 @@ impl Asset {
             })
             .collect()
     }
+}
 
-    /// Texel and table bytes `runtime` puts on the GPU (what its arrays and tables hold).
-    pub fn runtime_bytes(&self, runtime: &str) -> u64 {
-        let Some(rt) = self.manifest.runtime(runtime) else {
-            return 0;
-        };
-        let texels: u64 = rt
-            .arrays
-            .iter()
-            .filter_map(|a| self.arrays.get(a))
-            .map(|a| a.bytes())
-            .sum();
-        let tables: u64 = rt
-            .tables
-            .iter()
-            .filter_map(|t| self.tables.get(t))
-            .map(|t| t.len() as u64)
-            .sum();
-        texels + tables
+/// Largest texel payload of one array the verifier loads (4 GiB), and of `mesh.glb`.
+const MAX_ARRAY_BYTES: u64 = 1 << 32;
+const MAX_GLB_BYTES: u64 = 1 << 32;
+/// Bytes of a KTX2 file beyond its level data: header and indices, data format descriptor,
+/// key/value data, level alignment padding.
+const KTX2_OVERHEAD: u64 = 1 << 20;
+
+/// Reads a regular file whose length must lie in `min..=max` (checked before reading, so a
+/// device file or an oversized file is an error, not an unbounded read).
+fn read_sized(path: &Path, min: u64, max: u64) -> Result<Vec<u8>> {
+    let bad = |msg: String| VerifyError::file(path, msg);
+    let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(bad("not a regular file".into()));
     }
+    let len = meta.len();
+    if len < min || len > max {
+        return Err(bad(if min == max {
+            format!("{len} bytes, the manifest says {min}")
+        } else {
+            format!("{len} bytes, outside the {min}..={max} its manifest entry allows")
+        }));
+    }
+    std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))
 }
 
 /// `page_P_SxS` → P.
@@ -417,7 +423,22 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
             entry.levels, entry.width, entry.height
         )));
     }
-    let bytes = std::fs::read(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let payload: u64 = (0..entry.levels)
+        .map(|l| {
+            ((entry.width >> l).max(1) as u64)
+                * ((entry.height >> l).max(1) as u64)
+                * entry.layers as u64
+                * format.bytes() as u64
+        })
+        .sum();
+    if payload > MAX_ARRAY_BYTES {
+        return Err(bad(format!(
+            "{payload} bytes of texels, above the verifier's {MAX_ARRAY_BYTES}"
+        )));
+    }
+    // A KTX2 file holds at most the payload plus its header, indices, data format descriptor
+    // and key/value data, and the level alignment.
+    let bytes = read_sized(&path, 80, payload + KTX2_OVERHEAD)?;
     let reader = ktx2::Reader::new(&bytes[..]).map_err(|e| bad(format!("not KTX2: {e}")))?;
     let h = reader.header();
     let vk = h.format.map(|f| f.value()).unwrap_or(0);
@@ -464,8 +485,16 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
                         level.uncompressed_byte_length
                     )));
                 }
-                zstd::bulk::decompress(level.data, want as usize)
+                // Streamed through a reader that stops one byte past the expected size: the
+                // memory follows the data, not a field.
+                use std::io::Read;
+                let mut out = Vec::new();
+                zstd::stream::read::Decoder::new(level.data)
                     .map_err(|e| bad(format!("level {l}: zstd: {e}")))?
+                    .take(want + 1)
+                    .read_to_end(&mut out)
+                    .map_err(|e| bad(format!("level {l}: zstd: {e}")))?;
+                out
             }
             Some(s) => return Err(bad(format!("unsupported supercompression {s:?}"))),
         };
@@ -488,8 +517,14 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
 /// Reads `mesh.glb`: one triangle primitive with POSITION, TEXCOORD_0 and `_FACEID`.
 fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
     let bad = |msg: String| VerifyError::file(path, msg);
-    let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let (doc, buffers, _) = gltf::import_slice(&bytes).map_err(|e| bad(format!("glTF: {e}")))?;
+    let bytes = read_sized(path, 12, MAX_GLB_BYTES)?;
+    // Buffers only: images (which the verifier never uses) are not decoded.
+    let gltf::Gltf {
+        document: doc,
+        blob,
+    } = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(format!("glTF: {e}")))?;
+    let buffers =
+        gltf::import_buffers(&doc, None, blob).map_err(|e| bad(format!("glTF buffers: {e}")))?;
     let mut mesh = Mesh::default();
     for m in doc.meshes() {
         for prim in m.primitives() {

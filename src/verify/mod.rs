@@ -239,9 +239,9 @@ pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
     Ok(())
 }
 
-fn srgb_png(rgba: &[f32], w: usize, h: usize) -> Vec<u8> {
+fn srgb_png(rgba: &[f32]) -> Vec<u8> {
     let t = crate::srgb::tables();
-    let mut rgb = Vec::with_capacity(3 * w * h);
+    let mut rgb = Vec::with_capacity(rgba.len() / 4 * 3);
     for p in rgba.chunks_exact(4) {
         for &c in &p[..3] {
             rgb.push(t.encode(if c.is_finite() { c } else { 0.0 }));
@@ -250,7 +250,8 @@ fn srgb_png(rgba: &[f32], w: usize, h: usize) -> Vec<u8> {
     rgb
 }
 
-fn file_safe(s: &str) -> String {
+/// `s` with every character but ASCII letters, digits, `-` and `_` replaced by `_`.
+pub fn file_safe(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
@@ -346,12 +347,7 @@ pub fn verify_scene(
         std::fs::create_dir_all(dir)
             .map_err(|e| VerifyError::file(dir, format!("cannot create: {e}")))?;
         let p = dir.join(format!("{}_reference.png", file_safe(label)));
-        image_io::write_rgb_png(
-            &p,
-            w as usize,
-            h as usize,
-            &srgb_png(&reference.rgba, w as usize, h as usize),
-        )?;
+        image_io::write_rgb_png(&p, w as usize, h as usize, &srgb_png(&reference_full))?;
     }
     let runtimes: Vec<RuntimeKind> = match &opts.runtimes {
         Some(r) => r.clone(),
@@ -461,7 +457,7 @@ pub fn verify_scene(
                     &dir.join(&render),
                     w as usize,
                     h as usize,
-                    &srgb_png(&img.rgba, w as usize, h as usize),
+                    &srgb_png(&img.rgba),
                 )?;
                 let heat = format!("{stem}_error.png");
                 let scale = cmp.p999.max(1e-6);

@@ -289,12 +289,13 @@ fn traverse_bindings(classes: usize, separate: bool) -> String {
     );
     switch(
         &mut s,
-        "fn class_cover(c: u32, p: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32",
+        "fn class_cover(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> f32",
         &|k| {
             if separate {
+                // One slice of ones serves the whole class.
                 format!("textureSampleGrad(one{k}, samp_border, p, 0, dx, dy).r")
             } else {
-                format!("textureSampleGrad(class{k}, samp_border, p, 0, dx, dy).a")
+                format!("textureSampleGrad(class{k}, samp_border, p, slice, dx, dy).a")
             }
         },
         "0.0",
@@ -850,7 +851,7 @@ impl<'g> Prepared<'g> {
         let mapped = readback
             .get_mapped_range(..)
             .map_err(|e| VerifyError::Gpu(format!("reading the image back: {e}")))?;
-        let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+        let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
         for y in 0..h as usize {
             let row = &mapped[y * bpr as usize..y * bpr as usize + w as usize * 8];
             rgba.extend(

@@ -89,12 +89,17 @@ fn divided(
         w = textureSampleGrad(one, samp_border, s, 0, dx, dy).r;
     }
     if w < w_min() {
-        let e = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
-        var we = e.a;
-        if separate {
-            we = 1.0;
-        }
-        return shade(e.rgb / max(we, 1e-6));
+        return edge_fallback(textureSampleGrad(colour, samp_edge, s, slice, dx, dy), separate);
     }
     return shade(c.rgb / w);
+}
+
+// Where the filtered coverage is below W_min: the clamp-to-edge sample `e` of the own face
+// (its coverage is 1 there, or A where coverage is in alpha).
+fn edge_fallback(e: vec4<f32>, separate: bool) -> vec4<f32> {
+    var we = e.a;
+    if separate {
+        we = 1.0;
+    }
+    return shade(e.rgb / max(we, 1e-6));
 }

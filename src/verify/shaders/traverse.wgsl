@@ -61,7 +61,7 @@ fn tap(c: u32, slice: i32, p: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f
     let s = class_sample(c, p, slice, dx, dy);
     var w = s.a;
     if SEPARATE_COVERAGE {
-        w = class_cover(c, p, dx, dy);
+        w = class_cover(c, p, slice, dx, dy);
     }
     return vec4<f32>(s.rgb, w);
 }
@@ -94,8 +94,10 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     for (var e = 0u; e < 4u; e++) {
         let b = edge_in(e);
         out_d[e] = -dot(uv - edge_start(e), b);
-        // The footprint across the edge plus one texel of the own level 0; neighbours add theirs.
-        reach[e] = 2.0 * (abs(dot(dx, b)) + abs(dot(dy, b))) + texel_across(own_class, e);
+        // The footprint plus one texel of the own level 0 (neighbours add theirs). The mip
+        // level follows the longer gradient, so a footprint along the edge still reaches
+        // across it by that much.
+        reach[e] = 2.0 * max(length(dx), length(dy)) + texel_across(own_class, e);
     }
     for (var e = 0u; e < 4u; e++) {
         let nf = bitcast<i32>(rec(f, 2u + 3u * e));
@@ -176,12 +178,7 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
         }
     }
     if acc.a < w_min() {
-        let e = class_sample_edge(own_class, uv, own_slice, dx, dy);
-        var we = e.a;
-        if SEPARATE_COVERAGE {
-            we = 1.0;
-        }
-        return shade(e.rgb / max(we, 1e-6));
+        return edge_fallback(class_sample_edge(own_class, uv, own_slice, dx, dy), SEPARATE_COVERAGE);
     }
     return shade(acc.rgb / acc.a);
 }
