@@ -1047,6 +1047,24 @@ impl Record for NaiveRect {
     }
 }
 
+/// The sha256 of a file's bytes, lowercase hex (what `sha256sum` prints): how `inputs` name
+/// their content, computed the same way by the converter that records it and the verifier
+/// that checks it.
+pub fn sha256_file(path: &Path) -> std::io::Result<String> {
+    use sha2::{Digest, Sha256};
+    let mut file = std::fs::File::open(path)?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1195,22 +1213,4 @@ mod tests {
             assert!(!plain_name(bad), "{bad:?}");
         }
     }
-}
-
-/// The sha256 of a file's bytes, lowercase hex (what `sha256sum` prints): how `inputs` name
-/// their content, computed the same way by the converter that records it and the verifier
-/// that checks it.
-pub fn sha256_file(path: &Path) -> std::io::Result<String> {
-    use sha2::{Digest, Sha256};
-    let mut file = std::fs::File::open(path)?;
-    let mut h = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buf)?;
-        if n == 0 {
-            break;
-        }
-        h.update(&buf[..n]);
-    }
-    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
