@@ -256,105 +256,121 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// `rt`'s seam excess at 4x on `s` as converted, and on a copy of the output whose `file` was
+/// changed by `edit`.
+fn tampered_seam(
+    gpu: &Gpu,
+    s: &Scene,
+    tag: &str,
+    rt: RuntimeKind,
+    file: &dyn Fn(&Asset) -> String,
+    edit: &dyn Fn(&Asset, &mut Vec<u8>),
+) -> (f64, f64) {
+    let c = convert(s, tag);
+    let good = seam(&runs_of(gpu, &c.out, &c.ptx, s, &[4]), rt, 4).expect("measured");
+    let asset = Asset::load(&c.out).expect("loads");
+    let bad_dir = c._dir.0.join("tampered");
+    copy_dir(&c.out, &bad_dir);
+    let path = bad_dir.join(file(&asset));
+    let mut bytes = std::fs::read(&path).expect("read");
+    edit(&asset, &mut bytes);
+    std::fs::write(&path, &bytes).expect("write");
+    let bad = seam(&runs_of(gpu, &bad_dir, &c.ptx, s, &[4]), rt, 4).expect("measured");
+    eprintln!(
+        "{tag}: {} seam excess {good:.3} as written, {bad:.3} tampered",
+        rt.name()
+    );
+    (good, bad)
+}
+
+/// An interior face of the 8x8 preset grids.
+const INTERIOR_FACE: usize = 27;
+
 #[test]
-fn the_verifier_catches_a_wrong_rotation_and_a_zeroed_boundary_row() {
+fn the_verifier_catches_a_wrong_traverse_rotation() {
     let Some(gpu) = gpu() else { return };
     if gpu.msaa_unsupported(4).is_some() {
         eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
         return;
     }
-    // Traverse: one rotation of an interior face's edge turned by a half turn.
-    let s = uniform("plane", 128, 5);
-    let c = convert(&s, "tamper-rot");
-    let good = seam(
-        &runs_of(gpu, &c.out, &c.ptx, &s, &[4]),
+    // Edge 0's rotation byte (record of 56 bytes, edges at 8 + 12e, rot at +6), a half turn.
+    let (good, bad) = tampered_seam(
+        gpu,
+        &uniform("plane", 128, 5),
+        "tamper-rot",
         RuntimeKind::Traverse,
-        4,
-    )
-    .expect("good");
-    let bad_dir = c._dir.0.join("tampered");
-    copy_dir(&c.out, &bad_dir);
-    let path = bad_dir.join("traverse.bin");
-    let mut t = std::fs::read(&path).expect("traverse.bin");
-    let face = 27; // interior of the 8x8 grid
-    let at = face * 56 + 8 + 6; // edge 0's rotation byte
-    t[at] = (t[at] + 2) % 4;
-    std::fs::write(&path, &t).expect("write");
-    let bad = seam(
-        &runs_of(gpu, &bad_dir, &c.ptx, &s, &[4]),
-        RuntimeKind::Traverse,
-        4,
-    )
-    .expect("bad");
-    eprintln!("traverse seam excess: {good:.3} as written, {bad:.3} with one rotation changed");
+        &|_| "traverse.bin".into(),
+        &|_, t| {
+            let at = INTERIOR_FACE * 56 + 8 + 6;
+            t[at] = (t[at] + 2) % 4;
+        },
+    );
     assert!(good <= 1.2 && bad > 1.2, "{good} -> {bad}");
+}
 
-    // traverse-corners: one diagonal's rotation turned by a half turn.
-    let good = seam(
-        &runs_of(gpu, &c.out, &c.ptx, &s, &[4]),
+#[test]
+fn the_verifier_catches_a_wrong_diagonal() {
+    let Some(gpu) = gpu() else { return };
+    if gpu.msaa_unsupported(4).is_some() {
+        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
+        return;
+    }
+    // Corner 0's rotation byte (record of 48 bytes, corners at 12c, rot at +6), a half turn.
+    let (good, bad) = tampered_seam(
+        gpu,
+        &uniform("plane", 128, 5),
+        "tamper-corner",
         RuntimeKind::TraverseCorners,
-        4,
-    )
-    .expect("good");
-    let corner_dir = c._dir.0.join("tampered-corner");
-    copy_dir(&c.out, &corner_dir);
-    let path = corner_dir.join("corners.bin");
-    let mut t = std::fs::read(&path).expect("corners.bin");
-    let at = face * 48 + 6; // corner 0's rotation byte
-    assert!(i32::from_le_bytes(t[face * 48..face * 48 + 4].try_into().expect("4")) >= 0);
-    t[at] = (t[at] + 2) % 4;
-    std::fs::write(&path, &t).expect("write");
-    let bad = seam(
-        &runs_of(gpu, &corner_dir, &c.ptx, &s, &[4]),
-        RuntimeKind::TraverseCorners,
-        4,
-    )
-    .expect("bad");
-    eprintln!(
-        "traverse-corners seam excess: {good:.3} as written, {bad:.3} with one diagonal turned"
+        &|_| "corners.bin".into(),
+        &|_, t| {
+            let r = INTERIOR_FACE * 48;
+            assert!(i32::from_le_bytes(t[r..r + 4].try_into().expect("4")) >= 0);
+            t[r + 6] = (t[r + 6] + 2) % 4;
+        },
     );
     assert!(good <= 1.2 && bad > good * 1.1, "{good} -> {bad}");
+}
 
-    // Discard: the colour of the v = 0 boundary row of the face under the magnify camera set to
-    // zero (coverage kept: a zeroed coverage would be divided out).
-    let s = preset("magnify", 128, true);
-    let c = convert(&s, "tamper-row");
-    let good = seam(
-        &runs_of(gpu, &c.out, &c.ptx, &s, &[4]),
-        RuntimeKind::Discard,
-        4,
-    )
-    .expect("good");
-    let bad_dir = c._dir.0.join("tampered");
-    copy_dir(&c.out, &bad_dir);
-    let asset = Asset::load(&c.out).expect("loads");
-    let face = 36; // (4, 4): x, y in [0, 0.25], frame unrotated; its edge 0 is in view
-    let rec = asset.faces.as_ref().expect("faces table")[face];
-    let array = asset
-        .manifest
-        .arrays
-        .iter()
-        .find(|a| a.kind == "corner" && a.class == Some(rec.class))
-        .expect("the face's corner array");
-    let path = bad_dir.join(&array.files[0].file);
-    let mut k = std::fs::read(&path).expect("ktx2");
-    let level0 = u64::from_le_bytes(k[80..88].try_into().expect("8 bytes")) as usize;
-    let texel = verify::load::ArrayFormat::parse(&array.format)
-        .expect("format")
-        .bytes();
-    let row = array.width as usize * texel;
-    let slice = level0 + rec.slice as usize * array.height as usize * row;
-    for t in k[slice..slice + row].chunks_exact_mut(texel) {
-        t[..6].fill(0);
+#[test]
+fn the_verifier_catches_a_zeroed_boundary_row() {
+    let Some(gpu) = gpu() else { return };
+    if gpu.msaa_unsupported(4).is_some() {
+        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
+        return;
     }
-    std::fs::write(&path, &k).expect("write");
-    let bad = seam(
-        &runs_of(gpu, &bad_dir, &c.ptx, &s, &[4]),
+    // The colour of the v = 0 boundary row of face (4, 4) of magnify (x, y in [0, 0.25],
+    // frame unrotated, that edge in view) set to zero; coverage kept, since a zeroed coverage
+    // would be divided out.
+    const FACE: usize = 36;
+    let corner_array = |a: &Asset| {
+        let class = a.faces.as_ref().expect("faces table")[FACE].class;
+        a.manifest
+            .arrays
+            .iter()
+            .find(|x| x.kind == "corner" && x.class == Some(class))
+            .expect("the face's corner array")
+            .clone()
+    };
+    let (good, bad) = tampered_seam(
+        gpu,
+        &preset("magnify", 128, true),
+        "tamper-row",
         RuntimeKind::Discard,
-        4,
-    )
-    .expect("bad");
-    eprintln!("discard seam excess: {good:.3} as written, {bad:.3} with a boundary row zeroed");
+        &|a| corner_array(a).files[0].file.clone(),
+        &|a, k| {
+            let array = corner_array(a);
+            let slice = a.faces.as_ref().expect("faces")[FACE].slice as usize;
+            let level0 = u64::from_le_bytes(k[80..88].try_into().expect("8 bytes")) as usize;
+            let texel = verify::load::ArrayFormat::parse(&array.format)
+                .expect("format")
+                .bytes();
+            let row = array.width as usize * texel;
+            let at = level0 + slice * array.height as usize * row;
+            for t in k[at..at + row].chunks_exact_mut(texel) {
+                t[..3 * texel / 4].fill(0);
+            }
+        },
+    );
     assert!(good <= 1.3 && bad > 1.3, "{good} -> {bad}");
 }
 

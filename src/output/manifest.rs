@@ -1071,10 +1071,13 @@ mod tests {
 
     /// Field `name` of `record`, read through the listed layout alone.
     fn by_layout<R: Record>(record: &[u8], name: &str) -> i64 {
-        let f = R::fields().into_iter().find(|f| f.name == name).unwrap();
+        let f = R::fields()
+            .into_iter()
+            .find(|f| f.name == name)
+            .expect("the record lists the field");
         let o = f.offset as usize;
         let b = &record[o..];
-        match FieldType::from_name(&f.ty).unwrap() {
+        match FieldType::from_name(&f.ty).expect("the record lists the field") {
             FieldType::U8 => b[0] as i64,
             FieldType::U16 => u16::from_le_bytes([b[0], b[1]]) as i64,
             FieldType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
@@ -1089,7 +1092,9 @@ mod tests {
         let mut end = 0;
         for f in &fields {
             assert_eq!(f.offset, end, "{}: {} not packed", R::TABLE, f.name);
-            end += FieldType::from_name(&f.ty).unwrap().size();
+            end += FieldType::from_name(&f.ty)
+                .expect("the record lists the field")
+                .size();
         }
         assert_eq!(end as usize, R::SIZE, "{}", R::TABLE);
         let bytes = encode_records(std::slice::from_ref(&r));
