@@ -87,6 +87,12 @@ struct VerifyArgs {
     /// Reference samples per pixel axis (n of n x n).
     #[arg(long, default_value_t = 16)]
     spp: u32,
+    /// Timed frames per run, after 3 warm-up frames (median, min, max; 0: no timing).
+    #[arg(long, default_value_t = ptexpack::verify::DEFAULT_FRAMES)]
+    frames: u32,
+    /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
+    #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
+    time_size: (u32, u32),
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -734,6 +740,8 @@ fn verify(a: VerifyArgs) -> Outcome {
             msaa: a.msaa,
             spp: a.spp,
             images: None,
+            frames: a.frames,
+            time_size: a.time_size,
         },
         size: a.size,
         report_dir: a.out,

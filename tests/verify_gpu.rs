@@ -90,6 +90,9 @@ fn runs_of(gpu: &Gpu, out: &Path, ptx: &Path, scene: &Scene, msaa: &[u32]) -> Ve
         runtimes: None,
         msaa: msaa.to_vec(),
         spp: 8,
+        // Timing is checked through the command (verify_command_writes_...).
+        frames: 0,
+        time_size: (64, 64),
         images: std::env::var("VERIFY_TEST_IMAGES").ok().map(|d| {
             PathBuf::from(d)
                 .join(out.file_name().unwrap_or_default())
@@ -178,6 +181,15 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
             match gpu.msaa_unsupported(m) {
                 Some(_) => assert_eq!(r.status, "skipped", "{r:?}"),
                 None => {
+                    // Lookups per shaded sample, counted on the GPU: one for the single-lookup
+                    // runtimes (coverage in A, no W < W_min fallback on a plane seen whole),
+                    // one to five for traverse, up to nine with the diagonals.
+                    let f = r.fetches_per_sample.expect("counted");
+                    match rt {
+                        RuntimeKind::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
+                        RuntimeKind::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
+                        _ => assert!((f - 1.0).abs() < 1e-9, "{}: {f}", rt.name()),
+                    }
                     let max = r.max.expect("measured");
                     assert!(r.pixels > 1000, "{r:?}");
                     assert!(max <= 1e-3, "{} {}x: max error {max}", rt.name(), m);
@@ -573,6 +585,7 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
     let report = dir.0.join("report");
     let out = bin()
         .args(["verify", "--scene", "cube", "--size", "48x48", "--spp", "4"])
+        .args(["--frames", "2", "--time-size", "64x64"])
         .args(["--msaa", "1,2,4", "--runtime", "discard,traverse", "-o"])
         .arg(&report)
         .output()
@@ -632,6 +645,16 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
         };
         assert_eq!(r["status"], expect, "{r}");
         if expect == "ok" {
+            let t = r["time_ms"].as_f64().expect("timed");
+            let (lo, hi) = (r["time_ms_min"].as_f64(), r["time_ms_max"].as_f64());
+            assert!(
+                lo.is_some_and(|lo| lo <= t) && hi.is_some_and(|hi| hi >= t),
+                "{r}"
+            );
+            assert!(t > 0.0 && t < 60_000.0, "{r}");
+            let timer = r["timer"].as_str().expect("timer");
+            assert!(timer == "gpu-timestamp" || timer == "cpu", "{r}");
+            assert_eq!(r["frames"], 2);
             let png = report
                 .join("images")
                 .join(r["render_png"].as_str().expect("render png"));

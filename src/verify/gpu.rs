@@ -37,6 +37,8 @@ pub struct Caps {
     pub anisotropy: u16,
     /// Face uv at the centroid of the covered samples (false: at each sample).
     pub centroid: bool,
+    /// GPU timestamp queries around a pass.
+    pub timestamps: bool,
 }
 
 /// Anisotropy of the samplers (DESIGN §4: "anisotropy as configured").
@@ -126,6 +128,7 @@ impl Gpu {
         })?;
         let have = adapter.features();
         let wanted = wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
+            | wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::FLOAT32_FILTERABLE
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let features = have & wanted;
@@ -149,6 +152,7 @@ impl Gpu {
             max_storage_binding: limits.max_storage_buffer_binding_size as u64,
             anisotropy,
             centroid,
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
         };
         let report = AdapterReport {
             name: info.name.clone(),
@@ -202,6 +206,28 @@ impl Gpu {
                 colour.flags.supported_sample_counts()
             )
         })
+    }
+
+    /// Maps `buf` (MAP_READ, its commands submitted), waits, and copies its bytes out.
+    pub fn read_buffer(&self, buf: &wgpu::Buffer) -> Result<Vec<u8>, VerifyError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        buf.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| VerifyError::Gpu(format!("waiting for the GPU: {e}")))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(VerifyError::Gpu(format!("reading back: {e}"))),
+            Err(_) => return Err(VerifyError::Gpu("the readback never completed".into())),
+        }
+        let bytes = buf
+            .get_mapped_range(..)
+            .map_err(|e| VerifyError::Gpu(format!("reading back: {e}")))?
+            .to_vec();
+        buf.unmap();
+        Ok(bytes)
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes and turns a captured error

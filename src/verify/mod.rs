@@ -48,7 +48,17 @@ pub struct Options {
     pub spp: u32,
     /// Write renders (PNG, sRGB-encoded for viewing), heatmaps and the reference here.
     pub images: Option<PathBuf>,
+    /// Timed frames per run after [`WARMUP_FRAMES`] (0: no timing).
+    pub frames: u32,
+    /// Image size of the timed frames (separate from the accuracy size).
+    pub time_size: (u32, u32),
 }
+
+/// Frames rendered and thrown away before a run is timed (pipeline compilation, caches).
+pub const WARMUP_FRAMES: u32 = 3;
+/// Defaults of `--frames` and `--time-size`.
+pub const DEFAULT_FRAMES: u32 = 10;
+pub const DEFAULT_TIME_SIZE: (u32, u32) = (1024, 1024);
 
 impl Default for Options {
     fn default() -> Self {
@@ -57,6 +67,8 @@ impl Default for Options {
             msaa: DEFAULT_MSAA.to_vec(),
             spp: crate::reference::conventions::DEFAULT_SAMPLES_PER_AXIS,
             images: None,
+            frames: DEFAULT_FRAMES,
+            time_size: DEFAULT_TIME_SIZE,
         }
     }
 }
@@ -97,6 +109,19 @@ pub struct Run {
     pub gpu_bytes: u64,
     /// The manifest's figure for the runtime (texel_bytes + table_bytes), to compare.
     pub manifest_bytes: u64,
+    /// Frame time at `time_width` x `time_height`: median, min and max of `frames` frames
+    /// (after the warm-up), from GPU timestamps around the pass or CPU time around submit and
+    /// wait (`timer`: "gpu-timestamp" | "cpu"); `None` when not timed.
+    pub time_ms: Option<f64>,
+    pub time_ms_min: Option<f64>,
+    pub time_ms_max: Option<f64>,
+    pub timer: Option<String>,
+    pub frames: u32,
+    pub time_width: u32,
+    pub time_height: u32,
+    /// Texture lookups per shaded sample (fragment invocation) at the accuracy view, counted
+    /// by the instrumented shader.
+    pub fetches_per_sample: Option<f64>,
     /// Mean error by distance from the nearest face edge (DESIGN §7.3 bins).
     pub profile: Vec<metrics::ProfileBin>,
     /// Files written for this run, relative to the report directory.
@@ -131,6 +156,14 @@ impl Run {
             black: 0,
             gpu_bytes: 0,
             manifest_bytes: 0,
+            time_ms: None,
+            time_ms_min: None,
+            time_ms_max: None,
+            timer: None,
+            frames: 0,
+            time_width: 0,
+            time_height: 0,
+            fetches_per_sample: None,
             profile: Vec::new(),
             render_png: None,
             heatmap_png: None,
@@ -158,7 +191,7 @@ impl Report {
     /// The runs as an aligned text table.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "adapter: {} ({}, {}, {})\n{:<22} {:<16} {:>4} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
+            "adapter: {} ({}, {}, {})\n{:<22} {:<16} {:>4} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
             self.adapter.name,
             self.adapter.backend,
             self.adapter.device_type,
@@ -173,7 +206,9 @@ impl Report {
             "fseam",
             "step",
             "bad",
-            "gpu bytes"
+            "gpu bytes",
+            "time ms",
+            "fetch"
         );
         let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
         for r in &self.runs {
@@ -188,7 +223,7 @@ impl Report {
                 continue;
             }
             s.push_str(&format!(
-                "{:<22} {:<16} {:>3}x {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
+                "{:<22} {:<16} {:>3}x {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
                 r.scene,
                 r.runtime,
                 r.msaa,
@@ -199,7 +234,9 @@ impl Report {
                 opt(r.face_seam_excess, 3),
                 opt(r.step_ratio, 3),
                 r.nan + r.inf + r.black,
-                r.gpu_bytes
+                r.gpu_bytes,
+                opt(r.time_ms, 3),
+                opt(r.fetches_per_sample, 2)
             ));
         }
         s
@@ -343,6 +380,12 @@ pub fn verify_scene(
         width: w,
         height: h,
     };
+    let (tw, th) = opts.time_size;
+    let time_view = View {
+        view_proj: scene.camera.view_projection(tw as f64 / th.max(1) as f64),
+        width: tw,
+        height: th,
+    };
     if let Some(dir) = &opts.images {
         std::fs::create_dir_all(dir)
             .map_err(|e| VerifyError::file(dir, format!("cannot create: {e}")))?;
@@ -376,6 +419,12 @@ pub fn verify_scene(
                 continue;
             }
             let img = p.render(&view, samples)?;
+            let fetches = p.fetches_per_sample(&view, samples)?;
+            let timing = if opts.frames > 0 {
+                Some(p.time(&time_view, samples, WARMUP_FRAMES, opts.frames)?)
+            } else {
+                None
+            };
             let test = image_io::FloatImage {
                 width: w as usize,
                 height: h as usize,
@@ -446,6 +495,18 @@ pub fn verify_scene(
                 black,
                 gpu_bytes: p.gpu_bytes,
                 manifest_bytes,
+                time_ms: timing.map(|t| t.median_ms),
+                time_ms_min: timing.map(|t| t.min_ms),
+                time_ms_max: timing.map(|t| t.max_ms),
+                timer: timing.map(|t| t.timer.to_string()),
+                frames: timing.map_or(0, |t| t.frames),
+                time_width: if timing.is_some() { time_view.width } else { 0 },
+                time_height: if timing.is_some() {
+                    time_view.height
+                } else {
+                    0
+                },
+                fetches_per_sample: Some(fetches),
                 profile: cmp.profile.clone(),
                 render_png: None,
                 heatmap_png: None,

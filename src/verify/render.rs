@@ -18,6 +18,14 @@ use super::load::{ArrayData, ArrayFormat, Asset};
 
 const COMMON: &str = include_str!("shaders/common.wgsl");
 
+/// What `COUNTERS_PRELUDE` in common.wgsl becomes: nothing counted (what is timed and shown),
+/// or every lookup and invocation added to a storage buffer (the instrumented variant).
+const NO_COUNTERS: &str = "fn count_fetch() {}\nfn count_invocation() {}\n";
+const COUNTERS: &str =
+    "@group(2) @binding(0) var<storage, read_write> counters: array<atomic<u32>, 2>;\n\
+fn count_fetch() { atomicAdd(&counters[0], 1u); }\n\
+fn count_invocation() { atomicAdd(&counters[1], 1u); }\n";
+
 /// Coverage below which a runtime falls back to a clamp-to-edge sample (DESIGN §4.1).
 pub const W_MIN: f32 = 1.0 / 64.0;
 
@@ -131,7 +139,12 @@ pub struct Prepared<'g> {
     indices: wgpu::Buffer,
     /// Texel and table bytes this runtime put on the GPU.
     pub gpu_bytes: u64,
-    pipelines: std::cell::RefCell<Vec<(u32, wgpu::RenderPipeline)>>,
+    /// Built pipelines by (samples, counted).
+    pipelines: std::cell::RefCell<Vec<((u32, bool), wgpu::RenderPipeline)>>,
+    /// The instrumented variant: the same shader counting lookups into group 2.
+    module_counted: wgpu::ShaderModule,
+    layout_counted: wgpu::PipelineLayout,
+    counter_layout: wgpu::BindGroupLayout,
 }
 
 /// Why a runtime cannot be rendered on this adapter, or the prepared runtime.
@@ -418,15 +431,21 @@ impl<'g> Prepared<'g> {
         } else {
             "sample"
         };
-        let mut source = COMMON.replace("INTERPOLATION", interpolation);
-        if runtime.is_traverse() {
-            source.push_str(&traverse_bindings(colour.len(), separate));
-        }
-        source.push_str(runtime.shader());
-        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(runtime.name()),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        let module_with = |counters: &str| {
+            let mut source = COMMON
+                .replace("INTERPOLATION", interpolation)
+                .replace("COUNTERS_PRELUDE", counters);
+            if runtime.is_traverse() {
+                source.push_str(&traverse_bindings(colour.len(), separate));
+            }
+            source.push_str(runtime.shader());
+            dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(runtime.name()),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            })
+        };
+        let module = module_with(NO_COUNTERS);
+        let module_counted = module_with(COUNTERS);
 
         let mut g0 = vec![
             wgpu::BindGroupLayoutEntry {
@@ -473,6 +492,24 @@ impl<'g> Prepared<'g> {
         let layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(runtime.name()),
             bind_group_layouts: &[Some(&layout0), Some(&layout1)],
+            immediate_size: 0,
+        });
+        let counter_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("counters"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let layout_counted = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("counted"),
+            bind_group_layouts: &[Some(&layout0), Some(&layout1), Some(&counter_layout)],
             immediate_size: 0,
         });
 
@@ -649,13 +686,24 @@ impl<'g> Prepared<'g> {
             indices,
             gpu_bytes,
             pipelines: std::cell::RefCell::new(Vec::new()),
+            module_counted,
+            layout_counted,
+            counter_layout,
         })
     }
 
-    fn pipeline(&self, samples: u32) -> wgpu::RenderPipeline {
-        if let Some((_, p)) = self.pipelines.borrow().iter().find(|(s, _)| *s == samples) {
+    /// The pipeline at `samples` per pixel; `counted`: the instrumented variant whose shader
+    /// counts lookups and invocations (group 2).
+    fn pipeline(&self, samples: u32, counted: bool) -> wgpu::RenderPipeline {
+        let key = (samples, counted);
+        if let Some((_, p)) = self.pipelines.borrow().iter().find(|(k, _)| *k == key) {
             return p.clone();
         }
+        let (module, layout) = if counted {
+            (&self.module_counted, &self.layout_counted)
+        } else {
+            (&self.module, &self.layout)
+        };
         let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32];
         let options = wgpu::PipelineCompilationOptions {
             constants: &self.constants,
@@ -666,9 +714,9 @@ impl<'g> Prepared<'g> {
             .device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(self.runtime.name()),
-                layout: Some(&self.layout),
+                layout: Some(layout),
                 vertex: wgpu::VertexState {
-                    module: &self.module,
+                    module,
                     entry_point: Some("vs"),
                     compilation_options: options.clone(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
@@ -695,7 +743,7 @@ impl<'g> Prepared<'g> {
                     alpha_to_coverage_enabled: false,
                 },
                 fragment: Some(wgpu::FragmentState {
-                    module: &self.module,
+                    module,
                     entry_point: Some("fs"),
                     compilation_options: options,
                     targets: &[Some(TARGET_FORMAT.into())],
@@ -703,20 +751,12 @@ impl<'g> Prepared<'g> {
                 multiview_mask: None,
                 cache: None,
             });
-        self.pipelines.borrow_mut().push((samples, p.clone()));
+        self.pipelines.borrow_mut().push((key, p.clone()));
         p
     }
 
-    /// Renders `view` with `samples` per pixel, resolves and reads back.
-    pub fn render(&self, view: &View, samples: u32) -> Result<Image> {
-        let gpu = self.gpu;
-        let (w, h) = (view.width, view.height);
-        if w == 0 || h == 0 || w > gpu.caps.max_texture_side || h > gpu.caps.max_texture_side {
-            return Err(VerifyError::Usage(format!(
-                "image size {w}x{h} is outside 1..={}",
-                gpu.caps.max_texture_side
-            )));
-        }
+    /// Writes `view`'s camera into the frame uniform.
+    fn set_view(&self, view: &View) {
         let mut uniform = [0f32; 20];
         for (col, chunk) in uniform[..16].chunks_exact_mut(4).enumerate() {
             for (row, v) in chunk.iter_mut().enumerate() {
@@ -724,50 +764,130 @@ impl<'g> Prepared<'g> {
             }
         }
         uniform[16] = W_MIN;
+        self.gpu
+            .queue
+            .write_buffer(&self.frame, 0, bytemuck::cast_slice(&uniform));
+    }
+
+    fn targets(&self, w: u32, h: u32, samples: u32) -> Result<Targets> {
+        let gpu = self.gpu;
+        if w == 0 || h == 0 || w > gpu.caps.max_texture_side || h > gpu.caps.max_texture_side {
+            return Err(VerifyError::Usage(format!(
+                "image size {w}x{h} is outside 1..={}",
+                gpu.caps.max_texture_side
+            )));
+        }
+        let extent = wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        };
+        let target = |format, samples, usage| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: None,
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+                texture_binding_view_dimension: None,
+            })
+        };
+        let resolved = target(
+            TARGET_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let msaa = (samples > 1).then(|| {
+            target(
+                TARGET_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+        });
+        let depth = target(
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        Ok(Targets {
+            extent,
+            resolved_view: resolved.create_view(&Default::default()),
+            msaa_view: msaa.as_ref().map(|t| t.create_view(&Default::default())),
+            depth_view: depth.create_view(&Default::default()),
+            resolved,
+        })
+    }
+
+    /// Records one frame: clear, draw every group, resolve.
+    fn encode_pass(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        t: &Targets,
+        pipeline: &wgpu::RenderPipeline,
+        timestamps: Option<&wgpu::QuerySet>,
+        counters: Option<&wgpu::BindGroup>,
+    ) {
+        let (view, resolve_target) = match &t.msaa_view {
+            Some(m) => (m, Some(&t.resolved_view)),
+            None => (&t.resolved_view, None),
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(self.runtime.name()),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: if resolve_target.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &t.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps.map(|q| wgpu::RenderPassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: Some(0),
+                end_of_pass_write_index: Some(1),
+            }),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.group0, &[]);
+        if let Some(c) = counters {
+            pass.set_bind_group(2, c, &[]);
+        }
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for (bg, range) in &self.draws {
+            pass.set_bind_group(1, bg, &[]);
+            pass.draw_indexed(range.clone(), 0, 0..1);
+        }
+    }
+
+    /// Renders `view` with `samples` per pixel, resolves and reads back.
+    pub fn render(&self, view: &View, samples: u32) -> Result<Image> {
+        let gpu = self.gpu;
+        let (w, h) = (view.width, view.height);
         let bpr = (w * 8).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = gpu.scoped(&format!("rendering {}", self.runtime.name()), || {
-            gpu.queue
-                .write_buffer(&self.frame, 0, bytemuck::cast_slice(&uniform));
-            let pipeline = self.pipeline(samples);
-            let extent = wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            };
-            let target = |format, samples, usage| {
-                gpu.device.create_texture(&wgpu::TextureDescriptor {
-                    label: None,
-                    size: extent,
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                    texture_binding_view_dimension: None,
-                })
-            };
-            let resolved = target(
-                TARGET_FORMAT,
-                1,
-                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            );
-            let msaa = (samples > 1).then(|| {
-                target(
-                    TARGET_FORMAT,
-                    samples,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT,
-                )
-            });
-            let depth = target(
-                DEPTH_FORMAT,
-                samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            );
-            let resolved_view = resolved.create_view(&Default::default());
-            let msaa_view = msaa.as_ref().map(|t| t.create_view(&Default::default()));
-            let depth_view = depth.create_view(&Default::default());
+            self.set_view(view);
+            let pipeline = self.pipeline(samples, false);
+            let t = self.targets(w, h, samples)?;
             let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback"),
                 size: bpr as u64 * h as u64,
@@ -775,50 +895,10 @@ impl<'g> Prepared<'g> {
                 mapped_at_creation: false,
             });
             let mut enc = gpu.device.create_command_encoder(&Default::default());
-            {
-                let (view, resolve_target) = match &msaa_view {
-                    Some(m) => (m, Some(&resolved_view)),
-                    None => (&resolved_view, None),
-                };
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some(self.runtime.name()),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view,
-                        depth_slice: None,
-                        resolve_target,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: if resolve_target.is_some() {
-                                wgpu::StoreOp::Discard
-                            } else {
-                                wgpu::StoreOp::Store
-                            },
-                        },
-                    })],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &depth_view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Discard,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_pipeline(&pipeline);
-                pass.set_bind_group(0, &self.group0, &[]);
-                pass.set_vertex_buffer(0, self.vertices.slice(..));
-                pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for (bg, range) in &self.draws {
-                    pass.set_bind_group(1, bg, &[]);
-                    pass.draw_indexed(range.clone(), 0, 0..1);
-                }
-            }
+            self.encode_pass(&mut enc, &t, &pipeline, None, None);
             enc.copy_texture_to_buffer(
                 wgpu::TexelCopyTextureInfo {
-                    texture: &resolved,
+                    texture: &t.resolved,
                     mip_level: 0,
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
@@ -831,40 +911,163 @@ impl<'g> Prepared<'g> {
                         rows_per_image: Some(h),
                     },
                 },
-                extent,
+                t.extent,
             );
             gpu.queue.submit([enc.finish()]);
-            buf
-        })?;
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        gpu.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| VerifyError::Gpu(format!("waiting for the render: {e}")))?;
-        match rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(VerifyError::Gpu(format!("reading the image back: {e}"))),
-            Err(_) => return Err(VerifyError::Gpu("the readback never completed".into())),
-        }
-        let mapped = readback
-            .get_mapped_range(..)
-            .map_err(|e| VerifyError::Gpu(format!("reading the image back: {e}")))?;
+            Ok::<_, VerifyError>(buf)
+        })??;
+        let bytes = gpu.read_buffer(&readback)?;
         let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
         for y in 0..h as usize {
-            let row = &mapped[y * bpr as usize..y * bpr as usize + w as usize * 8];
+            let row = &bytes[y * bpr as usize..y * bpr as usize + w as usize * 8];
             rgba.extend(
                 row.chunks_exact(2)
                     .map(|b| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[0], b[1]]))),
             );
         }
-        drop(mapped);
-        readback.unmap();
         Ok(Image {
             width: w,
             height: h,
             rgba,
         })
     }
+
+    /// Frame time of `view` at `samples`: `warmup` frames, then the median, min and max of
+    /// `frames`, from GPU timestamps around the pass where the device has them, else CPU time
+    /// around submit and wait.
+    pub fn time(&self, view: &View, samples: u32, warmup: u32, frames: u32) -> Result<Timing> {
+        let gpu = self.gpu;
+        let gpu_timer = gpu.caps.timestamps;
+        let mut ms: Vec<f64> = Vec::with_capacity(frames as usize);
+        gpu.scoped(&format!("timing {}", self.runtime.name()), || {
+            self.set_view(view);
+            let pipeline = self.pipeline(samples, false);
+            let t = self.targets(view.width, view.height, samples)?;
+            let queries = gpu_timer.then(|| {
+                gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("pass time"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 2,
+                })
+            });
+            let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamps"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            for i in 0..warmup + frames {
+                let read = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps read"),
+                    size: 16,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
+                let mut enc = gpu.device.create_command_encoder(&Default::default());
+                self.encode_pass(&mut enc, &t, &pipeline, queries.as_ref(), None);
+                if let Some(q) = &queries {
+                    enc.resolve_query_set(q, 0..2, &resolve, 0);
+                    enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, 16);
+                }
+                let start = std::time::Instant::now();
+                gpu.queue.submit([enc.finish()]);
+                gpu.device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| VerifyError::Gpu(format!("waiting for a frame: {e}")))?;
+                let cpu = start.elapsed().as_secs_f64() * 1e3;
+                if i < warmup {
+                    continue;
+                }
+                if gpu_timer {
+                    let b = gpu.read_buffer(&read)?;
+                    let t0 = u64::from_le_bytes(b[0..8].try_into().unwrap_or_default());
+                    let t1 = u64::from_le_bytes(b[8..16].try_into().unwrap_or_default());
+                    let period = gpu.queue.get_timestamp_period() as f64;
+                    ms.push(t1.saturating_sub(t0) as f64 * period * 1e-6);
+                } else {
+                    ms.push(cpu);
+                }
+            }
+            Ok::<_, VerifyError>(())
+        })??;
+        ms.sort_by(f64::total_cmp);
+        let (Some(&min), Some(&max)) = (ms.first(), ms.last()) else {
+            return Err(VerifyError::Usage("timing needs at least one frame".into()));
+        };
+        Ok(Timing {
+            median_ms: ms[ms.len() / 2],
+            min_ms: min,
+            max_ms: max,
+            timer: if gpu_timer { "gpu-timestamp" } else { "cpu" },
+            frames,
+        })
+    }
+
+    /// Texture lookups per shaded sample (fragment invocation), counted by the instrumented
+    /// variant of the runtime's shader: every lookup and every invocation adds to a
+    /// storage-buffer counter.
+    pub fn fetches_per_sample(&self, view: &View, samples: u32) -> Result<f64> {
+        let gpu = self.gpu;
+        let dev = &gpu.device;
+        let read = gpu.scoped(
+            &format!("counting {}'s lookups", self.runtime.name()),
+            || {
+                self.set_view(view);
+                let pipeline = self.pipeline(samples, true);
+                let t = self.targets(view.width, view.height, samples)?;
+                let counters = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("counters"),
+                    contents: &[0u8; 8],
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                });
+                let group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("counters"),
+                    layout: &self.counter_layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: counters.as_entire_binding(),
+                    }],
+                });
+                let read = dev.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("counters read"),
+                    size: 8,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
+                let mut enc = dev.create_command_encoder(&Default::default());
+                self.encode_pass(&mut enc, &t, &pipeline, None, Some(&group));
+                enc.copy_buffer_to_buffer(&counters, 0, &read, 0, 8);
+                gpu.queue.submit([enc.finish()]);
+                Ok::<_, VerifyError>(read)
+            },
+        )??;
+        let b = gpu.read_buffer(&read)?;
+        let fetches = u32::from_le_bytes(b[0..4].try_into().unwrap_or_default());
+        let invocations = u32::from_le_bytes(b[4..8].try_into().unwrap_or_default());
+        Ok(if invocations == 0 {
+            0.0
+        } else {
+            fetches as f64 / invocations as f64
+        })
+    }
+}
+
+/// A runtime's frame time (`report.json`: `time_ms`, `time_ms_min`, `time_ms_max`, `timer`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    pub median_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+    /// "gpu-timestamp" or "cpu".
+    pub timer: &'static str,
+    pub frames: u32,
+}
+
+/// The render targets of one frame size and sample count.
+struct Targets {
+    extent: wgpu::Extent3d,
+    resolved: wgpu::Texture,
+    resolved_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
 }

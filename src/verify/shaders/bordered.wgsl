@@ -6,6 +6,7 @@
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    count_invocation();
     let n = vec2<f32>(textureDimensions(colour, 0));
     let k = (n - 2.0) / n;
     let s = in.uv * k + 1.0 / n;
@@ -13,5 +14,6 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let dy = dpdy(in.uv_grad) * k;
     let slice = i32(word(in.face, 3u, 1u));
     let c = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
+    count_fetch();
     return shade(c.rgb);
 }

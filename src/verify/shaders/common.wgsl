@@ -46,6 +46,10 @@ fn vs(v: VsIn) -> VsOut {
     return o;
 }
 
+// Lookup and invocation counters of the instrumented variant (render.rs fills this in: empty
+// functions in the timed and measured variant).
+COUNTERS_PRELUDE
+
 fn w_min() -> f32 {
     return frame.params.x;
 }
@@ -84,11 +88,14 @@ fn divided(
     dy: vec2<f32>,
 ) -> vec4<f32> {
     let c = textureSampleGrad(colour, samp_border, s, slice, dx, dy);
+    count_fetch();
     var w = c.a;
     if separate {
         w = textureSampleGrad(one, samp_border, s, 0, dx, dy).r;
+        count_fetch();
     }
     if w < w_min() {
+        count_fetch();
         return edge_fallback(textureSampleGrad(colour, samp_edge, s, slice, dx, dy), separate);
     }
     return shade(c.rgb / w);

@@ -11,6 +11,7 @@ override SEPARATE_COVERAGE: bool = false;
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    count_invocation();
     // Corner-sampled level 0: N = 2^u + 1 samples, uv 0 and 1 on texel centres (DESIGN §4.2).
     let n = vec2<f32>(textureDimensions(colour, 0));
     let k = (n - 1.0) / n;

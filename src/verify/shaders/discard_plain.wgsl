@@ -9,6 +9,7 @@ override SEPARATE_COVERAGE: bool = false;
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    count_invocation();
     let s = in.uv;
     let dx = dpdx(in.uv_grad);
     let dy = dpdy(in.uv_grad);

@@ -7,6 +7,7 @@
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    count_invocation();
     let size = vec2<f32>(textureDimensions(page, 0));
     let origin = vec2<f32>(f32(word(in.face, 5u, 1u)), f32(word(in.face, 5u, 2u)));
     let extent = vec2<f32>(f32(word(in.face, 5u, 3u)), f32(word(in.face, 5u, 4u)));
@@ -15,5 +16,6 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let dx = dpdx(in.uv_grad) * k;
     let dy = dpdy(in.uv_grad) * k;
     let c = textureSampleGrad(page, samp_edge, s, 0, dx, dy);
+    count_fetch();
     return shade(c.rgb);
 }

@@ -59,9 +59,11 @@ fn turn(v: vec2<f32>, k: u32) -> vec2<f32> {
 // Colour (premultiplied where there is alpha) and coverage of class `c`, slice `slice`.
 fn tap(c: u32, slice: i32, p: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {
     let s = class_sample(c, p, slice, dx, dy);
+    count_fetch();
     var w = s.a;
     if SEPARATE_COVERAGE {
         w = class_cover(c, p, slice, dx, dy);
+        count_fetch();
     }
     return vec4<f32>(s.rgb, w);
 }
@@ -81,6 +83,7 @@ fn rec(f: u32, w: u32) -> u32 {
 
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
+    count_invocation();
     let uv = in.uv;
     let dx = dpdx(in.uv_grad);
     let dy = dpdy(in.uv_grad);
@@ -178,6 +181,7 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
         }
     }
     if acc.a < w_min() {
+        count_fetch();
         return edge_fallback(class_sample_edge(own_class, uv, own_slice, dx, dy), SEPARATE_COVERAGE);
     }
     return shade(acc.rgb / acc.a);
