@@ -755,8 +755,9 @@ fn verify(a: VerifyArgs) -> Outcome {
         }
     })?;
     print(&format!(
-        "{}report: {}",
+        "{}{}report: {}",
         report.table(),
+        report.summary(),
         opts.report_dir.join("report.json").display()
     ))
 }

@@ -136,6 +136,7 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
                 .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
         }
     }
+    report.summarise();
     report.write(dir)?;
     Ok(report)
 }

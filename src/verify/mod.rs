@@ -17,6 +17,7 @@ pub mod error;
 pub mod gpu;
 pub mod load;
 pub mod render;
+pub mod tradeoff;
 
 use std::path::{Path, PathBuf};
 
@@ -177,6 +178,10 @@ pub struct Report {
     pub tool: String,
     pub adapter: AdapterReport,
     pub runs: Vec<Run>,
+    /// Per scene, the Pareto front of (frame time, p99.9) and of (frame time, mean).
+    pub pareto: Vec<tradeoff::Front>,
+    /// Per scene, each runtime's lowest p99.9 within the time of traverse at 1x.
+    pub iso_time: Vec<tradeoff::IsoTime>,
 }
 
 impl Report {
@@ -185,7 +190,15 @@ impl Report {
             tool: format!("ptexpack {}", env!("CARGO_PKG_VERSION")),
             adapter: gpu.report.clone(),
             runs: Vec::new(),
+            pareto: Vec::new(),
+            iso_time: Vec::new(),
         }
+    }
+
+    /// Derives the Pareto fronts and the iso-time table from the runs.
+    pub fn summarise(&mut self) {
+        self.pareto = tradeoff::fronts(&self.runs);
+        self.iso_time = tradeoff::iso_time(&self.runs);
     }
 
     /// The runs as an aligned text table.
@@ -238,6 +251,40 @@ impl Report {
                 opt(r.time_ms, 3),
                 opt(r.fetches_per_sample, 2)
             ));
+        }
+        s
+    }
+
+    /// The Pareto fronts and the iso-time table as text.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        for f in &self.pareto {
+            s.push_str(&format!(
+                "pareto {} (time, {}): {}\n",
+                f.scene,
+                f.error,
+                f.runs.join(", ")
+            ));
+        }
+        for t in &self.iso_time {
+            s.push_str(&format!(
+                "within traverse 1x ({:.3} ms) on {}:",
+                t.budget_ms, t.scene
+            ));
+            for e in &t.entries {
+                match (e.msaa, e.p999) {
+                    (Some(m), Some(p)) => s.push_str(&format!(" {}@{m}x p99.9 {p:.4};", e.runtime)),
+                    _ => s.push_str(&format!(" {} none;", e.runtime)),
+                }
+            }
+            if let (Some(tr), Some(er)) =
+                (t.discard4_vs_traverse1_time, t.discard4_vs_traverse1_p999)
+            {
+                s.push_str(&format!(
+                    " discard 4x / traverse 1x: time {tr:.2}, p99.9 {er:.2}"
+                ));
+            }
+            s.push('\n');
         }
         s
     }
