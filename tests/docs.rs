@@ -1,0 +1,159 @@
+//! docs/output-format.md against the code, where that is cheap and independent of the prose:
+//! the table layouts it lists must be the typed records' layouts, and the manifest keys it
+//! describes must be the keys a fresh conversion writes. An integrator builds a loader from the
+//! doc, so a layout change that forgets the doc must fail here rather than in their engine.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ptexpack::output::manifest::{
+    CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord,
+};
+
+fn doc() -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/output-format.md");
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The cells of the data rows of the first markdown table after line `start` (header and
+/// separator rows dropped), cells trimmed and stripped of backticks.
+fn table_after(lines: &[&str], start: usize) -> Vec<Vec<String>> {
+    let rows: Vec<&str> = lines[start + 1..]
+        .iter()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .copied()
+        .collect();
+    rows.iter()
+        .skip(2)
+        .map(|r| {
+            r.trim()
+                .trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().replace('`', ""))
+                .collect()
+        })
+        .collect()
+}
+
+/// Per "### Table `NAME` (`Type`, N bytes)" heading: (name, record size, fields).
+fn doc_tables(doc: &str) -> Vec<(String, usize, Vec<FieldEntry>)> {
+    let lines: Vec<&str> = doc.lines().collect();
+    let mut out = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        let Some(rest) = l.strip_prefix("### Table `") else {
+            continue;
+        };
+        let name = rest.split('`').next().unwrap().to_string();
+        let size: usize = rest
+            .split(", ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("heading without a record size: {l}"));
+        let fields = table_after(&lines, i)
+            .into_iter()
+            .map(|c| FieldEntry {
+                offset: c[0]
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{name}: offset {:?}", c[0])),
+                name: c[1].clone(),
+                ty: c[2].clone(),
+            })
+            .collect();
+        out.push((name, size, fields));
+    }
+    out
+}
+
+fn layout<R: Record>() -> (String, usize, Vec<FieldEntry>) {
+    (R::TABLE.to_string(), R::SIZE, R::fields())
+}
+
+#[test]
+fn table_layouts_in_the_doc_are_the_records() {
+    let documented = doc_tables(&doc());
+    let code = vec![
+        layout::<FaceRecord>(),
+        layout::<TraverseRecord>(),
+        layout::<CornersRecord>(),
+        layout::<NaiveRect>(),
+    ];
+    assert_eq!(documented, code);
+}
+
+/// Removes the scratch directory however the test ends.
+struct Scratch(PathBuf);
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn keys_below(v: &serde_json::Value, out: &mut BTreeSet<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                out.insert(k.clone());
+                keys_below(x, out);
+            }
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| keys_below(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn manifest_keys_in_the_doc_are_the_written_ones() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = Scratch(std::env::temp_dir().join(format!("ptexpack-docs-{}", std::process::id())));
+    let out = tmp.0.join("out");
+    let st = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .arg("convert")
+        .arg(root.join("fixtures/example/cube.obj"))
+        .arg("--ptex")
+        .arg(root.join("fixtures/example/cube.ptx"))
+        .arg("-o")
+        .arg(&out)
+        .args([
+            "--runtime",
+            "discard,discard-plain,traverse,traverse-corners,bordered,naive",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+
+    // The top-level keys are exactly the rows of the key table in §3.
+    let doc = doc();
+    let lines: Vec<&str> = doc.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("## 3. `manifest.json`"))
+        .expect("doc has the manifest section");
+    let documented: BTreeSet<String> = table_after(&lines, at)
+        .into_iter()
+        .map(|c| c[0].clone())
+        .collect();
+    let written: BTreeSet<String> = v.as_object().unwrap().keys().cloned().collect();
+    assert_eq!(documented, written, "top-level keys of manifest.json");
+
+    // Every key at any depth is named somewhere in the doc.
+    let mut all = BTreeSet::new();
+    keys_below(&v, &mut all);
+    let missing: Vec<&String> = all
+        .iter()
+        .filter(|k| !doc.contains(&format!("`{k}`")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "manifest keys the doc does not name: {missing:?}"
+    );
+}
