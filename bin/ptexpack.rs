@@ -275,19 +275,21 @@ enum BenchCommand {
         /// Samples per pixel axis.
         #[arg(long, default_value_t = 16)]
         spp: u32,
+        /// Timed runs per scene (the median is reported, min and max beside it).
         #[arg(long, default_value_t = 3)]
         runs: usize,
     },
     /// Decode every face at full resolution and report MB/s of texel data.
     Read {
+        /// The .ptx file to decode.
         file: PathBuf,
         /// Timed runs (the median is reported, min and max beside it).
         #[arg(long, default_value_t = 5)]
         runs: usize,
     },
-    /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
     /// Convert FILE (mesh from its meta keys) and decode it, in one run: medians and ratio.
     Convert {
+        /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
         file: PathBuf,
         /// Timed runs of each.
         #[arg(long, default_value_t = 3)]
@@ -296,8 +298,11 @@ enum BenchCommand {
         #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
         runtime: Vec<ptexpack::Runtime>,
     },
+    /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
     MakeInput {
+        /// The .ptx file to write (with the standard mesh meta keys).
         out: PathBuf,
+        /// Number of faces (on a near-square grid).
         #[arg(long, default_value_t = 4096)]
         faces: usize,
         /// Face resolution (a power of two).
