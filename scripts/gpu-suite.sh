@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The verifier's full suite on whatever adapter this machine has (a real GPU where there is
+# one): every preset at full size with the default reference sampling, every runtime at MSAA
+# 1/2/4/8, timed at 1024x1024. Writes REPORTDIR (default gpu-report/) with report.json and the
+# images, and prints the table. Usage: scripts/gpu-suite.sh [REPORTDIR] [extra verify flags...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-gpu-report}
+shift || true
+cargo build --release --locked
+# Mesa's device-select layer complains without a Wayland socket; harmless, silenced.
+export NODEVICE_SELECT=${NODEVICE_SELECT:-1}
+exec target/release/ptexpack verify --msaa 1,2,4,8 --frames 20 --time-size 1024x1024 -o "$out" "$@"
