@@ -670,6 +670,37 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
                 .is_some_and(|s| s.contains(&format!("{rate}x"))));
         }
     }
+    // The fronts name timed runs of the scene, and no run on a front is dominated by another.
+    let fronts = json["pareto"].as_array().expect("pareto");
+    assert_eq!(fronts.len(), 2, "p99.9 and mean fronts of the one scene");
+    for f in fronts {
+        let key = if f["error"] == "p999" { "p999" } else { "mean" };
+        let point = |name: &str| {
+            let r = runs
+                .iter()
+                .find(|r| format!("{}@{}x", r["runtime"].as_str().unwrap_or(""), r["msaa"]) == name)
+                .expect("a front names a run");
+            (
+                r["time_ms"].as_f64().expect("t"),
+                r[key].as_f64().expect("e"),
+            )
+        };
+        let names = f["runs"].as_array().expect("runs");
+        assert!(!names.is_empty());
+        for n in names {
+            let (t, e) = point(n.as_str().expect("name"));
+            for r in runs.iter().filter(|r| r["status"] == "ok") {
+                let (t2, e2) = (
+                    r["time_ms"].as_f64().expect("t"),
+                    r[key].as_f64().expect("e"),
+                );
+                assert!(
+                    !(t2 <= t && e2 <= e && (t2 < t || e2 < e)),
+                    "{n} is dominated by {r}"
+                );
+            }
+        }
+    }
     // The converted scene verified as a user asset: its .ptx is checked by sha256.
     let converted = report.join("assets/cube/converted");
     let ptx = report.join("assets/cube/cube.ptx");
