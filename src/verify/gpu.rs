@@ -19,6 +19,8 @@ pub struct AdapterReport {
     /// centroid is unusable (`interpolation_note` says why).
     pub interpolation: String,
     pub interpolation_note: Option<String>,
+    /// How traverse reaches the classes: "binding-array" or "switch".
+    pub class_bindings: String,
 }
 
 /// What the runtimes need of the adapter, queried once.
@@ -39,7 +41,15 @@ pub struct Caps {
     pub centroid: bool,
     /// GPU timestamp queries around a pass.
     pub timestamps: bool,
+    /// Traverse reaches every class through one binding array (non-uniformly indexed) rather
+    /// than per-class bindings and a switch.
+    pub binding_arrays: bool,
+    pub max_binding_array_elements: u32,
 }
+
+/// What traverse's binding-array form needs (DESIGN §4.3).
+const BINDING_ARRAYS: wgpu::Features = wgpu::Features::TEXTURE_BINDING_ARRAY
+    .union(wgpu::Features::SAMPLED_TEXTURE_AND_STORAGE_BUFFER_ARRAY_NON_UNIFORM_INDEXING);
 
 /// Anisotropy of the samplers (DESIGN §4: "anisotropy as configured").
 pub const ANISOTROPY: u16 = 16;
@@ -129,6 +139,7 @@ impl Gpu {
         let have = adapter.features();
         let wanted = wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
             | wgpu::Features::TIMESTAMP_QUERY
+            | BINDING_ARRAYS
             | wgpu::Features::FLOAT32_FILTERABLE
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let features = have & wanted;
@@ -153,6 +164,9 @@ impl Gpu {
             anisotropy,
             centroid,
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+            binding_arrays: features.contains(BINDING_ARRAYS)
+                && std::env::var("PTEXPACK_BINDING_ARRAYS").as_deref() != Ok("0"),
+            max_binding_array_elements: limits.max_binding_array_elements_per_shader_stage,
         };
         let report = AdapterReport {
             name: info.name.clone(),
@@ -165,6 +179,12 @@ impl Gpu {
             anisotropy_note,
             interpolation: if centroid { "centroid" } else { "sample" }.to_string(),
             interpolation_note,
+            class_bindings: if caps.binding_arrays {
+                "binding-array"
+            } else {
+                "switch"
+            }
+            .to_string(),
         };
         Ok(Gpu {
             adapter,
