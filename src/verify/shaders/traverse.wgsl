@@ -81,6 +81,35 @@ fn rec(f: u32, w: u32) -> u32 {
     return table[f * TRAVERSE_WORDS + w];
 }
 
+// The neighbour across our edge `e` (class `c`, `slice`, its edge `edge`) at the point `t2`
+// along its edge, `sc` of its uv units per own unit, for a point `out_d` beyond our edge
+// (negative inside): zero when the footprint (`reach`) does not get across.
+fn across(
+    e: u32,
+    c: u32,
+    slice: i32,
+    edge: u32,
+    t2: f32,
+    sc: f32,
+    out_d: f32,
+    reach: f32,
+    dx: vec2<f32>,
+    dy: vec2<f32>,
+) -> vec4<f32> {
+    if -out_d > reach {
+        return vec4<f32>(0.0);
+    }
+    let a = edge_dir(e);
+    let b = edge_in(e);
+    let a2 = edge_dir(edge);
+    let b2 = edge_in(edge);
+    let p = edge_start(edge) + t2 * a2 + (sc * out_d) * b2;
+    // Along the edge the direction reverses; across it our outward is their inward.
+    let gx = -sc * dot(dx, a) * a2 - sc * dot(dx, b) * b2;
+    let gy = -sc * dot(dy, a) * a2 - sc * dot(dy, b) * b2;
+    return tap(c, slice, p, gx, gy);
+}
+
 @fragment
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     count_invocation();
@@ -108,54 +137,45 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
             continue;
         }
         let packed = rec(f, 3u + 3u * e);
-        var cls = packed & 0xffffu;
+        let cls = packed & 0xffffu;
         let rot = byte_of(packed, 2u);
         let flags = byte_of(packed, 3u);
-        var slice = i32(rec(f, 4u + 3u * e));
-        var edge = (e + rot + 2u) & 3u;
-        let a = edge_dir(e);
-        let t = dot(uv - edge_start(e), a);
-        // Neighbour uv units per own unit, and the position along the neighbour's edge.
-        var sc = 1.0;
-        var t2 = 1.0 - t;
+        let slice = i32(rec(f, 4u + 3u * e));
+        let edge = (e + rot + 2u) & 3u;
+        let t = dot(uv - edge_start(e), edge_dir(e));
         if (flags & SUBFACE_HALF) != 0u {
-            sc = 2.0;
-            t2 = 1.0 - 2.0 * t;
-            if t > 0.5 {
-                // The second half: the first subface's neighbour across its edge (e' + 3) mod 4;
-                // the edge facing us follows the shared one (subface rule, DESIGN §3.3).
+            // Two subfaces cover this edge, each half of it at twice our uv units. Near the
+            // midpoint the footprint reaches both, so each is sampled where it can reach.
+            let r = reach[e] + texel_across(cls, edge) / 2.0;
+            if t <= 0.5 + r {
+                acc += across(e, cls, slice, edge, 1.0 - 2.0 * t, 2.0, out_d[e], r, dx, dy);
+            }
+            if t >= 0.5 - r {
+                // The second half: the first subface's neighbour across its edge (e' + 3) mod
+                // 4; the edge facing us follows the shared one (subface rule, DESIGN §3.3).
                 let g = u32(nf);
                 let eg = (edge + 3u) & 3u;
                 let hf = bitcast<i32>(rec(g, 2u + 3u * eg));
-                if hf < 0 {
-                    continue;
+                if hf >= 0 {
+                    let hp = rec(g, 3u + 3u * eg);
+                    let ehg = (eg + byte_of(hp, 2u) + 2u) & 3u;
+                    let hs = i32(rec(g, 4u + 3u * eg));
+                    let he = (ehg + 3u) & 3u;
+                    let hc = hp & 0xffffu;
+                    let hr = reach[e] + texel_across(hc, he) / 2.0;
+                    acc += across(e, hc, hs, he, 2.0 - 2.0 * t, 2.0, out_d[e], hr, dx, dy);
                 }
-                let hp = rec(g, 3u + 3u * eg);
-                cls = hp & 0xffffu;
-                slice = i32(rec(g, 4u + 3u * eg));
-                let ehg = (eg + byte_of(hp, 2u) + 2u) & 3u;
-                edge = (ehg + 3u) & 3u;
-                t2 = 2.0 - 2.0 * t;
             }
         } else if (flags & FIRST_HALF_OF_NEIGHBOUR) != 0u {
-            sc = 0.5;
-            t2 = 0.5 * (1.0 - t);
+            let r = reach[e] + texel_across(cls, edge) / 0.5;
+            acc += across(e, cls, slice, edge, 0.5 * (1.0 - t), 0.5, out_d[e], r, dx, dy);
         } else if (flags & SECOND_HALF_OF_NEIGHBOUR) != 0u {
-            sc = 0.5;
-            t2 = 1.0 - 0.5 * t;
+            let r = reach[e] + texel_across(cls, edge) / 0.5;
+            acc += across(e, cls, slice, edge, 1.0 - 0.5 * t, 0.5, out_d[e], r, dx, dy);
+        } else {
+            let r = reach[e] + texel_across(cls, edge);
+            acc += across(e, cls, slice, edge, 1.0 - t, 1.0, out_d[e], r, dx, dy);
         }
-        let r = reach[e] + texel_across(cls, edge) / sc;
-        if -out_d[e] > r {
-            continue;
-        }
-        let b = edge_in(e);
-        let a2 = edge_dir(edge);
-        let b2 = edge_in(edge);
-        let p = edge_start(edge) + t2 * a2 + (sc * out_d[e]) * b2;
-        // Along the edge the direction reverses; across it our outward is their inward.
-        let gx = -sc * dot(dx, a) * a2 - sc * dot(dx, b) * b2;
-        let gy = -sc * dot(dy, a) * a2 - sc * dot(dy, b) * b2;
-        acc += tap(cls, slice, p, gx, gy);
     }
     if CORNERS {
         for (var c = 0u; c < 4u; c++) {
