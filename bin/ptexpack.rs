@@ -100,7 +100,8 @@ struct ConvertArgs {
     /// The per-face texels.
     #[arg(long)]
     ptex: PathBuf,
-    /// Output directory (created; written all at once or not at all).
+    /// Output directory: replaced whole at the end, or left as it was. Skipped ("up to date")
+    /// when it already holds this output; see --force.
     #[arg(short, long)]
     out: PathBuf,
     #[command(flatten)]
@@ -141,6 +142,11 @@ struct ConvertOptions {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// Convert even when the output directory already holds this output (same inputs,
+    /// settings and ptexpack version), and replace a non-empty output directory that ptexpack
+    /// did not write.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -320,7 +326,44 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 
 type Outcome = Result<ExitCode, Failure>;
 
+/// SIGINT and SIGTERM go to one thread (blocked everywhere else; threads inherit the mask, so
+/// this runs before any other thread exists) that removes the output staging directories and
+/// then ends the process by the same signal, as if there were no handler. Without it a Ctrl-C
+/// would leave a staging directory as large as the output behind.
+fn clean_up_on_signals() {
+    // SAFETY: sigset_t is plain data that sigemptyset initialises; the calls only read and
+    // write that set and this thread's signal mask.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGINT);
+        libc::sigaddset(&mut set, libc::SIGTERM);
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        let spawned = std::thread::Builder::new()
+            .name("signals".into())
+            .spawn(move || {
+                let mut sig: libc::c_int = 0;
+                if libc::sigwait(&set, &mut sig) != 0 {
+                    return;
+                }
+                ptexpack::output::dir::remove_live_staging();
+                libc::signal(sig, libc::SIG_DFL);
+                libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+                libc::raise(sig);
+                // Not reached; in case the signal is ignored after all.
+                libc::_exit(128 + sig);
+            });
+        if spawned.is_err() {
+            // No handler thread: let the signals act as they would without one.
+            libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    clean_up_on_signals();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(a) => info(a),
@@ -521,6 +564,8 @@ impl ConvertOptions {
         s.color_space = self.color_space;
         s.zstd = self.zstd;
         s.progress = !self.quiet;
+        s.force = self.force;
+        s.incremental = !self.force;
         s
     }
 }
@@ -576,6 +621,9 @@ fn batch(a: BatchArgs) -> Outcome {
     let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
     let summary = batch::run(&template, &assets, a.jobs, &|o| match o.error_line() {
         Some(e) => eprintln!("ptexpack: {e}"),
+        None if o.up_to_date() => {
+            let _ = print(&format!("{}: up to date\n", o.asset.out_dir.display()));
+        }
         None => {
             let _ = print(&format!(
                 "{} -> {} ({:.2} MB, {:.2} s)\n",
@@ -587,7 +635,7 @@ fn batch(a: BatchArgs) -> Outcome {
         }
     })
     .map_err(usage)?;
-    if created && summary.converted() == 0 {
+    if created && summary.converted() + summary.up_to_date() == 0 {
         // Only succeeds when empty: nothing of a wholly failed batch is left behind.
         let _ = std::fs::remove_dir(&a.out);
     }

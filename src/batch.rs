@@ -293,6 +293,11 @@ impl Outcome {
     }
 
     /// The failure as one line that names the input.
+    /// Skipped: the asset's OUTDIR already held this output.
+    pub fn up_to_date(&self) -> bool {
+        self.result.as_ref().is_ok_and(|r| r.up_to_date)
+    }
+
     pub fn error_line(&self) -> Option<String> {
         let e = self.result.as_ref().err()?;
         let msg = error_line(e);
@@ -314,10 +319,17 @@ pub struct Summary {
 
 impl Summary {
     pub fn converted(&self) -> usize {
-        self.outcomes.iter().filter(|o| o.result.is_ok()).count()
+        self.outcomes
+            .iter()
+            .filter(|o| o.result.is_ok() && !o.up_to_date())
+            .count()
+    }
+    /// Assets skipped because their OUTDIR already held this output.
+    pub fn up_to_date(&self) -> usize {
+        self.outcomes.iter().filter(|o| o.up_to_date()).count()
     }
     pub fn failed(&self) -> usize {
-        self.outcomes.len() - self.converted()
+        self.outcomes.len() - self.converted() - self.up_to_date()
     }
     pub fn bytes(&self) -> u64 {
         self.outcomes.iter().map(Outcome::bytes).sum()
@@ -339,6 +351,7 @@ impl Summary {
                     "mesh": o.asset.mesh.as_ref().map(|m| m.display().to_string()),
                     "out_dir": o.asset.out_dir.display().to_string(),
                     "ok": o.result.is_ok(),
+                    "up_to_date": o.up_to_date(),
                     "error": o.error_line(),
                     "files": files,
                     "bytes": o.bytes(),
@@ -348,6 +361,7 @@ impl Summary {
             .collect();
         json!({
             "converted": self.converted(),
+            "up_to_date": self.up_to_date(),
             "failed": self.failed(),
             "bytes": self.bytes(),
             "seconds": self.seconds,
@@ -370,9 +384,10 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "batch: converted {}, failed {}, {} bytes ({:.2} MB), {:.2} s",
+            "batch: converted {}, failed {}, up to date {}, {} bytes ({:.2} MB), {:.2} s",
             self.converted(),
             self.failed(),
+            self.up_to_date(),
             self.bytes(),
             self.bytes() as f64 / 1e6,
             self.seconds

@@ -18,7 +18,7 @@ use crate::output::manifest::{
 };
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::{Plan, PlanError, TexelFormat};
-use crate::settings::{OutputFormat, Settings};
+use crate::settings::{FloatFormat, OutputFormat, Settings};
 
 // The manifest's memory figures are the report's.
 pub use crate::output::manifest::Memory;
@@ -98,10 +98,16 @@ pub struct Report {
     pub files: Vec<FileEntry>,
     pub memory: Vec<Memory>,
     pub savings: Vec<crate::plan::Saving>,
+    /// Nothing was converted: OUTDIR already held this output (see [`Settings::incremental`]);
+    /// the figures are its manifest's.
+    pub up_to_date: bool,
 }
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.up_to_date {
+            return writeln!(f, "{}: up to date", self.out_dir.display());
+        }
         let total: u64 = self.files.iter().map(|e| e.file_bytes).sum();
         writeln!(
             f,
@@ -264,6 +270,38 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
 }
 
 /// The manifest (DESIGN §5): everything a runtime loader needs to find and read the files.
+/// The options that shape the files, as the manifest records them (and an incremental run
+/// compares them).
+fn manifest_settings(settings: &Settings) -> ManifestSettings {
+    ManifestSettings {
+        runtimes: settings
+            .runtime_set()
+            .iter()
+            .map(|r| r.name().to_string())
+            .collect(),
+        max_res: settings.max_res,
+        texel_density: settings.texel_density,
+        mip_levels: settings.mip_levels,
+        reconstruction: settings.reconstruction.name().to_string(),
+        zstd: settings.zstd,
+        color_space: settings.color_space.name().to_string(),
+        float: Some(
+            match settings.float_format {
+                FloatFormat::F16 => "f16",
+                FloatFormat::F32 => "f32",
+            }
+            .to_string(),
+        ),
+        container: Some(
+            match settings.format {
+                OutputFormat::Ktx2 => "ktx2",
+                OutputFormat::Png => "png",
+            }
+            .to_string(),
+        ),
+    }
+}
+
 fn manifest(
     c: &Converted,
     settings: &Settings,
@@ -359,19 +397,7 @@ fn manifest(
             channels: c.set.format.nchannels as u32,
             alpha_channel: c.set.format.alpha.map(|a| a as u32),
         },
-        settings: ManifestSettings {
-            runtimes: settings
-                .runtime_set()
-                .iter()
-                .map(|r| r.name().to_string())
-                .collect(),
-            max_res: settings.max_res,
-            texel_density: settings.texel_density,
-            mip_levels: settings.mip_levels,
-            reconstruction: settings.reconstruction.name().to_string(),
-            zstd: settings.zstd,
-            color_space: settings.color_space.name().to_string(),
-        },
+        settings: manifest_settings(settings),
         color_space: settings.color_space.name().to_string(),
         texel_format: c.plan.format.name().to_string(),
         coverage: if c.plan.separate_coverage {
@@ -503,17 +529,27 @@ impl encode::LevelSink for KtxSink<'_> {
 /// The encoded data, the output directory when files were laid out up front, and those files.
 type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
 
-/// Converts and writes `settings.out_dir`: every file or none (an existing directory keeps its
-/// other files).
+/// Converts and writes `settings.out_dir`, replacing it whole or not at all (see
+/// [`OutputDir`]); with [`Settings::incremental`], returns at once (`up_to_date`) when it
+/// already holds this output.
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
-    // Hash the inputs while the faces decode.
-    let (inputs, c) = rayon::join(
-        || -> Result<Vec<Input>, ConvertError> {
-            let mut v = vec![input("ptex", &settings.ptex)?];
-            if let Some(m) = &settings.mesh {
-                v.push(input("mesh", m)?);
+    // A directory we may not replace is refused before any work.
+    output::dir::preflight(&settings.out_dir, settings.force)?;
+    let mut hashed = None;
+    if settings.incremental {
+        match existing(settings)? {
+            Existing::Current(report) => {
+                write_report(settings, &report)?;
+                return Ok(report);
             }
-            Ok(v)
+            Existing::Stale(inputs) => hashed = inputs,
+        }
+    }
+    // Hash the inputs while the faces decode (unless that was done already).
+    let (inputs, c) = rayon::join(
+        || match hashed.take() {
+            Some(v) => Ok(v),
+            None => hash_inputs(settings),
         },
         || -> Result<Prepared, ConvertError> {
             if settings.format != OutputFormat::Ktx2 || settings.zstd.is_some() {
@@ -523,7 +559,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             // the class arrays go to their files as they encode (no arrays in memory).
             let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
             let plan = Plan::new(&set, settings)?;
-            let mut dir = OutputDir::begin(&settings.out_dir)?;
+            let mut dir = OutputDir::begin_with(&settings.out_dir, settings.force)?;
             let mut sink = KtxSink {
                 dir: &mut dir,
                 premultiplied: set.format.alpha.is_some(),
@@ -539,7 +575,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     let (inputs, (mut c, dir, streamed)) = (inputs?, c?);
     let mut dir = match dir {
         Some(d) => d,
-        None => OutputDir::begin(&settings.out_dir)?,
+        None => OutputDir::begin_with(&settings.out_dir, settings.force)?,
     };
     let mut files: Vec<FileEntry> = Vec::new();
     fn put(
@@ -687,7 +723,14 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         files,
         memory,
         savings: c.plan.savings.clone(),
+        up_to_date: false,
     };
+    write_report(settings, &report)?;
+    Ok(report)
+}
+
+/// Writes the report as JSON where `--report` asks.
+fn write_report(settings: &Settings, report: &Report) -> Result<(), ConvertError> {
     if let Some(p) = &settings.report {
         let mut s = serde_json::to_string_pretty(&report).unwrap_or_default();
         s.push('\n');
@@ -696,5 +739,84 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             source,
         })?;
     }
-    Ok(report)
+    Ok(())
+}
+
+/// The inputs as the manifest records them.
+fn hash_inputs(settings: &Settings) -> Result<Vec<Input>, ConvertError> {
+    let mut v = vec![input("ptex", &settings.ptex)?];
+    if let Some(m) = &settings.mesh {
+        v.push(input("mesh", m)?);
+    }
+    Ok(v)
+}
+
+/// What an incremental run found in OUTDIR.
+enum Existing {
+    /// OUTDIR holds this very output: the report from its manifest.
+    Current(Report),
+    /// Something else (or nothing); the inputs' hashes where they were computed on the way.
+    Stale(Option<Vec<Input>>),
+}
+
+/// Whether OUTDIR's manifest records the same tool version, settings and input hashes, and
+/// every file it lists is there with its listed size. The cheap checks come first, so the
+/// inputs are hashed only when the rest matches.
+fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
+    let dir = &settings.out_dir;
+    // Missing, unreadable or another version's manifest: not this output.
+    let Ok(m) = Manifest::read(dir) else {
+        return Ok(Existing::Stale(None));
+    };
+    if m.tool != Tool::current() || m.settings != manifest_settings(settings) {
+        return Ok(Existing::Stale(None));
+    }
+    let mut files = Vec::new();
+    for (name, size) in m.listed_files() {
+        let on_disk = match std::fs::metadata(dir.join(name)) {
+            Ok(md) if md.is_file() => md.len(),
+            _ => return Ok(Existing::Stale(None)),
+        };
+        if size.is_some_and(|s| s != on_disk) {
+            return Ok(Existing::Stale(None));
+        }
+        files.push(FileEntry {
+            file: name.to_string(),
+            file_bytes: on_disk,
+            payload_bytes: on_disk,
+        });
+    }
+    let inputs = hash_inputs(settings)?;
+    if inputs != m.inputs {
+        return Ok(Existing::Stale(Some(inputs)));
+    }
+    // The payloads the manifest records, where it does.
+    for a in &m.arrays {
+        for fr in &a.files {
+            if let (Some(p), Some(e)) = (
+                fr.payload_bytes,
+                files.iter_mut().find(|e| e.file == fr.file),
+            ) {
+                e.payload_bytes = p;
+            }
+        }
+    }
+    Ok(Existing::Current(Report {
+        out_dir: dir.clone(),
+        faces: m.faces as usize,
+        classes: m.classes.len(),
+        files,
+        memory: m.memory.clone(),
+        savings: m
+            .savings
+            .iter()
+            .map(|s| crate::plan::Saving {
+                what: s.what.clone(),
+                faces_changed: s.faces_changed as usize,
+                bytes_before: s.bytes_before,
+                bytes_after: s.bytes_after,
+            })
+            .collect(),
+        up_to_date: true,
+    }))
 }

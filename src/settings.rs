@@ -174,6 +174,11 @@ pub struct Settings {
     pub reconstruction: Reconstruction,
     /// Show a progress bar on stderr when it is a terminal and the job is long.
     pub progress: bool,
+    /// Replace a non-empty output directory that ptexpack did not write.
+    pub force: bool,
+    /// Skip the conversion when the output directory's manifest records the same inputs,
+    /// settings and tool version (the CLI's default; `--force` turns it off).
+    pub incremental: bool,
 }
 
 impl Settings {
@@ -194,6 +199,8 @@ impl Settings {
             report: None,
             reconstruction: Reconstruction::default(),
             progress: false,
+            force: false,
+            incremental: false,
         }
     }
 

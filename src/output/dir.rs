@@ -1,30 +1,225 @@
-//! Output stage, **output directory transaction**: the converter's files appear in OUTDIR all
-//! together at the end, or not at all.
+//! Output stage, **output directory transaction**: OUTDIR is replaced whole, at one moment, or
+//! not at all.
 //!
-//! [`OutputDir::begin`] creates OUTDIR where needed and a hidden staging directory inside it
-//! (same file system, so the final renames are atomic); [`OutputDir::write`] puts each file
-//! into the staging directory; [`OutputDir::commit`] renames them into OUTDIR in the order they
-//! were written and removes the staging directory. Dropped without a commit (an error on the
-//! way), it removes the staging directory and every directory `begin` created, so OUTDIR is as
-//! it was. Files already in OUTDIR under another name are never touched; one under the same
-//! name is replaced by the commit, atomically (a reader sees the old file or the new one).
+//! [`OutputDir::begin`] creates a hidden staging directory beside OUTDIR
+//! (`<parent>/.<name>.ptexpack-staging.<pid>`: same file system, so the final rename is
+//! atomic, and outside OUTDIR, so OUTDIR never shows a half-written state); [`OutputDir::write`]
+//! puts each file into it; [`OutputDir::commit`] swaps the staging directory and OUTDIR in one
+//! `renameat2(RENAME_EXCHANGE)` (or renames it into place where OUTDIR did not exist) and then
+//! removes the old tree. A process killed at any moment leaves OUTDIR as the old complete
+//! output or the new one; the staging directory it leaves behind is removed by the next run
+//! into the same OUTDIR (its pid is no longer a live process). Dropped without a commit (an
+//! error on the way), it removes the staging directory and every parent directory `begin`
+//! created, so everything is as it was.
 //!
-//! A commit renames file after file, so a reader watching OUTDIR during a commit can see some
-//! new files beside old ones: write the manifest last, and it appears last.
+//! Because the commit deletes OUTDIR's old contents, `begin` refuses a non-empty OUTDIR that
+//! ptexpack did not write (no `manifest.json` of format "ptexpack-manifest") unless forced.
 
+use std::ffi::OsStr;
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
+use super::manifest::{MANIFEST_FILE, MANIFEST_FORMAT, MAX_MANIFEST_BYTES};
 use super::{OutputError, OutputErrorKind};
 
-/// Prefix of the staging directory's name inside OUTDIR.
-pub const STAGING_PREFIX: &str = ".ptexpack-staging";
+/// Tag in a staging directory's name: `.<name>.ptexpack-staging.<pid>[.<n>]`.
+pub const STAGING_TAG: &str = "ptexpack-staging";
+/// Tag in the name of an old OUTDIR moved aside on a file system without
+/// `RENAME_EXCHANGE`: `.<name>.ptexpack-trash.<pid>[.<n>]`.
+pub const TRASH_TAG: &str = "ptexpack-trash";
+
+/// Staging and trash directories of this process that still exist: what a SIGINT/SIGTERM
+/// handler removes ([`remove_live_staging`]). The commit holds the lock while it swaps, so a
+/// signal's clean-up never runs between the two halves of a swap.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A panic elsewhere while holding the lock leaves a list that is still right.
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn unregister(list: &mut Vec<PathBuf>, p: &Path) {
+    list.retain(|q| q != p);
+}
+
+/// Removes this process's staging (and trash) directories; for a signal handler that is about
+/// to end the process. Takes the lock for good, so no commit starts afterwards.
+pub fn remove_live_staging() {
+    let mut list = live();
+    for p in list.drain(..) {
+        // A worker thread may still be creating files there: try again a few times.
+        for _ in 0..3 {
+            if fs::remove_dir_all(&p).is_ok() || !p.exists() {
+                break;
+            }
+        }
+    }
+    // Keep the lock: the process is about to exit, and a commit must not start now.
+    std::mem::forget(list);
+}
+
+/// The sibling names that belong to OUTDIR `name`: `.<name>.<tag>.`.
+fn sibling_prefix(name: &OsStr, tag: &str) -> String {
+    format!(".{}.{tag}.", name.to_string_lossy())
+}
+
+/// Whether `pid` is a live process (one we may not even signal is live too).
+fn alive(pid: i32) -> bool {
+    if pid <= 0 {
+        return false;
+    }
+    // SAFETY: kill with signal 0 only checks that the process exists; it sends nothing.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+}
+
+/// Whether `dir` holds a manifest that ptexpack wrote (any version: an older output is ours
+/// to replace too). A file too large to be a manifest is not one.
+fn written_by_ptexpack(dir: &Path) -> bool {
+    let path = dir.join(MANIFEST_FILE);
+    match fs::metadata(&path) {
+        Ok(m) if m.is_file() && m.len() <= MAX_MANIFEST_BYTES => {}
+        _ => return false,
+    }
+    let Ok(bytes) = fs::read(&path) else {
+        return false;
+    };
+    serde_json::from_slice::<serde_json::Value>(&bytes)
+        .ok()
+        .and_then(|v| v.get("format")?.as_str().map(|f| f == MANIFEST_FORMAT))
+        .unwrap_or(false)
+}
+
+/// Swaps two existing paths atomically. `Unsupported` where the system or the file system
+/// cannot (the caller falls back to two renames).
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = |p: &Path| {
+            std::ffi::CString::new(p.as_os_str().as_bytes())
+                .map_err(|_| std::io::Error::from(std::io::ErrorKind::InvalidInput))
+        };
+        let (ca, cb) = (c(a)?, c(b)?);
+        // SAFETY: two NUL-terminated paths that outlive the call; no memory is handed over.
+        let r = unsafe {
+            libc::renameat2(
+                libc::AT_FDCWD,
+                ca.as_ptr(),
+                libc::AT_FDCWD,
+                cb.as_ptr(),
+                libc::RENAME_EXCHANGE,
+            )
+        };
+        if r == 0 {
+            return Ok(());
+        }
+        let e = std::io::Error::last_os_error();
+        match e.raw_os_error() {
+            Some(libc::EINVAL) | Some(libc::ENOSYS) | Some(libc::ENOTSUP) => {
+                Err(std::io::ErrorKind::Unsupported.into())
+            }
+            _ => Err(e),
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = (a, b);
+        Err(std::io::ErrorKind::Unsupported.into())
+    }
+}
+
+/// Creates a fresh sibling directory `<prefix><pid>[.<n>]` in `parent`.
+fn create_sibling(parent: &Path, prefix: &str) -> std::io::Result<PathBuf> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let pid = std::process::id();
+    loop {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let name = if n == 0 {
+            format!("{prefix}{pid}")
+        } else {
+            format!("{prefix}{pid}.{n}")
+        };
+        let p = parent.join(name);
+        // create_dir (not _all) never reuses a stranger's directory.
+        match fs::create_dir(&p) {
+            Ok(()) => return Ok(p),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// The pid in a sibling's name after its prefix (`<pid>` or `<pid>.<n>`).
+fn sibling_pid(rest: &str) -> Option<i32> {
+    rest.split('.').next()?.parse().ok()
+}
+
+/// Removes the staging and trash siblings of OUTDIR left by processes that are gone. A trash
+/// directory is an old complete output moved aside by a run killed before it put the new one
+/// in place: where OUTDIR is missing it goes back.
+fn clean_stale(parent: &Path, root: &Path, name: &OsStr) {
+    let Ok(rd) = fs::read_dir(parent) else {
+        return;
+    };
+    let staging = sibling_prefix(name, STAGING_TAG);
+    let trash = sibling_prefix(name, TRASH_TAG);
+    for e in rd.flatten() {
+        let file_name = e.file_name();
+        let n = file_name.to_string_lossy();
+        let (rest, is_trash) = if let Some(r) = n.strip_prefix(&staging) {
+            (r, false)
+        } else if let Some(r) = n.strip_prefix(&trash) {
+            (r, true)
+        } else {
+            continue;
+        };
+        match sibling_pid(rest) {
+            Some(pid) if !alive(pid) => {}
+            _ => continue,
+        }
+        let p = e.path();
+        if is_trash && fs::symlink_metadata(root).is_err() && fs::rename(&p, root).is_ok() {
+            continue;
+        }
+        let _ = fs::remove_dir_all(&p);
+    }
+}
+
+/// Refuses an `outdir` that [`OutputDir::begin_with`] would refuse, without creating
+/// anything: one that is not a directory, or (without `force`) a non-empty one that ptexpack
+/// did not write. A missing `outdir` is fine. For a caller that wants to say so before any work.
+pub fn preflight(outdir: &Path, force: bool) -> Result<(), OutputError> {
+    let fail = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(outdir);
+    match fs::metadata(outdir) {
+        Ok(m) if m.is_dir() => {
+            let nonempty = fs::read_dir(outdir)
+                .map_err(|e| fail("cannot read the output directory", e))?
+                .next()
+                .is_some();
+            if nonempty && !force && !written_by_ptexpack(outdir) {
+                return Err(OutputError::from(OutputErrorKind::NotOurs).in_file(outdir));
+            }
+            Ok(())
+        }
+        Ok(_) => Err(fail(
+            "exists and is not a directory",
+            std::io::ErrorKind::AlreadyExists.into(),
+        )),
+        // Missing, or a parent is not a directory: creating it says which.
+        Err(_) => Ok(()),
+    }
+}
 
 /// An output directory being written; see the module documentation.
 #[derive(Debug)]
 pub struct OutputDir {
+    /// OUTDIR as given (for [`path`](Self::path) and errors).
+    shown: PathBuf,
+    /// The directory that is swapped: OUTDIR, or what it links to.
     root: PathBuf,
     staging: PathBuf,
     /// Directories that `begin` created, outermost first: removed (deepest first) on abort.
@@ -36,18 +231,44 @@ pub struct OutputDir {
 }
 
 impl OutputDir {
-    /// Starts writing into `outdir`, creating it (and missing parents) where needed. Errors
-    /// name `outdir`: it exists but is not a directory, it cannot be created (a parent is a
-    /// regular file, a read-only or virtual file system), or nothing can be created inside it.
+    /// Starts writing `outdir` (see [`begin_with`](Self::begin_with)), refusing a non-empty
+    /// directory that ptexpack did not write.
     pub fn begin(outdir: impl AsRef<Path>) -> Result<Self, OutputError> {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let root = outdir.as_ref().to_path_buf();
-        let err = |what: &str, e: std::io::Error| OutputError::from(OutputErrorKind::io(what, e));
-        let fail = |what: &str, e| err(what, e).in_file(&root);
+        Self::begin_with(outdir, false)
+    }
 
-        // Missing directories, outermost first, to undo exactly what we did.
+    /// Starts writing `outdir`, creating missing parents. With `force`, a non-empty `outdir`
+    /// that ptexpack did not write is replaced too. Errors name `outdir`: it exists but is not
+    /// a directory, it is not ours ([`OutputErrorKind::NotOurs`]), or nothing can be created
+    /// beside it (a parent is a regular file, a read-only or virtual file system).
+    pub fn begin_with(outdir: impl AsRef<Path>, force: bool) -> Result<Self, OutputError> {
+        let shown = outdir.as_ref().to_path_buf();
+        let err = |what: &str, e: std::io::Error| OutputError::from(OutputErrorKind::io(what, e));
+        let fail = |what: &str, e| err(what, e).in_file(&shown);
+
+        // A symlink OUTDIR keeps pointing where it points: the directory it names is swapped.
+        // A path without a last name (".", "..") is swapped under its real name.
+        let root = match fs::symlink_metadata(&shown) {
+            Ok(m) if m.file_type().is_symlink() => fs::canonicalize(&shown)
+                .map_err(|e| fail("cannot resolve the output directory", e))?,
+            _ if shown.file_name().is_none() => fs::canonicalize(&shown)
+                .map_err(|e| fail("cannot resolve the output directory", e))?,
+            _ => shown.clone(),
+        };
+        let Some(name) = root.file_name().map(OsStr::to_os_string) else {
+            return Err(fail(
+                "cannot replace the root directory",
+                std::io::ErrorKind::InvalidInput.into(),
+            ));
+        };
+        let parent = match root.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+
+        // Missing parents, outermost first, to undo exactly what we did.
         let mut created = Vec::new();
-        let mut p = root.as_path();
+        let mut p = parent.as_path();
         loop {
             match fs::symlink_metadata(p) {
                 Ok(_) => break,
@@ -56,45 +277,34 @@ impl OutputDir {
                 Err(_) => break,
             }
             match p.parent() {
-                Some(parent) if !parent.as_os_str().is_empty() => p = parent,
+                Some(q) if !q.as_os_str().is_empty() => p = q,
                 _ => break,
             }
         }
         created.reverse();
-        // A symlink to a directory is fine; anything else that is not a directory is not.
-        match fs::metadata(&root) {
-            Ok(m) if m.is_dir() => {}
-            Ok(_) => {
-                return Err(fail(
-                    "exists and is not a directory",
-                    std::io::ErrorKind::AlreadyExists.into(),
-                ))
-            }
-            Err(_) => {
-                if let Err(e) = fs::create_dir_all(&root) {
-                    // Undo the part that was created before the failure.
-                    for d in created.iter().rev() {
-                        let _ = fs::remove_dir(d);
-                    }
-                    return Err(fail("cannot create the output directory", e));
-                }
-            }
-        }
-
-        // pid + counter keep concurrent conversions apart; create_dir (not _all) never
-        // reuses a stranger's directory.
-        let staging = root.join(format!(
-            "{STAGING_PREFIX}.{}.{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        if let Err(e) = fs::create_dir(&staging) {
+        let undo = |created: &[PathBuf]| {
             for d in created.iter().rev() {
                 let _ = fs::remove_dir(d);
             }
-            return Err(fail("cannot write into the output directory", e));
+        };
+
+        preflight(&shown, force)?;
+        if let Err(e) = fs::create_dir_all(&parent) {
+            undo(&created);
+            return Err(fail("cannot create the output directory", e));
         }
+        clean_stale(&parent, &root, &name);
+
+        let staging = match create_sibling(&parent, &sibling_prefix(&name, STAGING_TAG)) {
+            Ok(s) => s,
+            Err(e) => {
+                undo(&created);
+                return Err(fail("cannot create the output directory", e));
+            }
+        };
+        live().push(staging.clone());
         Ok(Self {
+            shown,
             root,
             staging,
             created,
@@ -104,8 +314,8 @@ impl OutputDir {
         })
     }
 
-    /// With `sync`, each file is flushed to disk before the commit renames it, and OUTDIR
-    /// after the renames (slower; for outputs that must survive a power cut).
+    /// With `sync`, each file is flushed to disk before the commit swaps the directories, and
+    /// the parent after the swap (slower; for outputs that must survive a power cut).
     pub fn with_sync(mut self, sync: bool) -> Self {
         self.sync = sync;
         self
@@ -113,7 +323,7 @@ impl OutputDir {
 
     /// OUTDIR as given to [`begin`](Self::begin).
     pub fn path(&self) -> &Path {
-        &self.root
+        &self.shown
     }
 
     /// The names written so far, in order.
@@ -174,7 +384,7 @@ impl OutputDir {
     /// [`finish`](Self::finish). Returns the file and the final path (for errors).
     pub fn create(&mut self, name: &str) -> Result<(File, PathBuf), OutputError> {
         self.check_name(name, &[])?;
-        let target = self.root.join(name);
+        let target = self.shown.join(name);
         let file = File::options()
             .write(true)
             .create_new(true)
@@ -200,7 +410,7 @@ impl OutputDir {
 
     /// Checks that `name` is a plain file name not written before (nor in `batch`).
     fn check_name(&self, name: &str, batch: &[&str]) -> Result<(), OutputError> {
-        let target = self.root.join(name);
+        let target = self.shown.join(name);
         let invalid = |why: &str| {
             OutputError::from(OutputErrorKind::InvalidName(format!("{name:?} {why}")))
                 .in_file(&target)
@@ -226,7 +436,7 @@ impl OutputDir {
     where
         F: FnOnce(&mut dyn Write) -> Result<u64, OutputError>,
     {
-        let target = self.root.join(name);
+        let target = self.shown.join(name);
         let staged = self.staging.join(name);
         let io = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(&target);
         let mut file = File::options()
@@ -242,38 +452,84 @@ impl OutputDir {
         Ok(n)
     }
 
-    /// Renames every staged file into OUTDIR, in the order written, and removes the staging
-    /// directory. Returns the final paths. On an error (naming the file) the files not yet
-    /// renamed are dropped with the staging directory.
+    /// Puts the staged directory in OUTDIR's place in one step and removes the old tree.
+    /// Returns the final paths. On an error (naming OUTDIR) OUTDIR is as it was and the staged
+    /// files are dropped with the staging directory.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
-        let mut out = Vec::with_capacity(self.files.len());
-        for name in &self.files {
-            let target = self.root.join(name);
-            fs::rename(self.staging.join(name), &target).map_err(|e| {
-                OutputError::from(OutputErrorKind::io("cannot move the file into place", e))
-                    .in_file(&target)
-            })?;
-            out.push(target);
-            // From the first rename on, OUTDIR holds output: never remove it on a later error.
-            self.created.clear();
-        }
-        fs::remove_dir(&self.staging).map_err(|e| {
-            OutputError::from(OutputErrorKind::io(
-                "cannot remove the staging directory",
-                e,
-            ))
-            .in_file(&self.staging)
-        })?;
-        self.done = true;
+        let io =
+            |what: &str, e, p: &Path| OutputError::from(OutputErrorKind::io(what, e)).in_file(p);
         if self.sync {
-            File::open(&self.root)
+            File::open(&self.staging)
                 .and_then(|d| d.sync_all())
-                .map_err(|e| {
-                    OutputError::from(OutputErrorKind::io("cannot flush the directory", e))
-                        .in_file(&self.root)
-                })?;
+                .map_err(|e| io("cannot flush the directory", e, &self.staging))?;
         }
-        Ok(out)
+        let old = {
+            let mut list = live();
+            let old = if fs::symlink_metadata(&self.root).is_err() {
+                fs::rename(&self.staging, &self.root)
+                    .map_err(|e| io("cannot move the output into place", e, &self.shown))?;
+                unregister(&mut list, &self.staging);
+                None
+            } else {
+                match exchange(&self.staging, &self.root) {
+                    // The staging path now holds the old tree (still listed: removed below).
+                    Ok(()) => Some(self.staging.clone()),
+                    Err(e) if e.kind() == std::io::ErrorKind::Unsupported => {
+                        Some(self.swap_by_two_renames(&mut list)?)
+                    }
+                    Err(e) => return Err(io("cannot move the output into place", e, &self.shown)),
+                }
+            };
+            // From here OUTDIR holds the new output: never remove it or its parents.
+            self.done = true;
+            self.created.clear();
+            old
+        };
+        if self.sync {
+            let parent = match self.root.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            File::open(parent)
+                .and_then(|d| d.sync_all())
+                .map_err(|e| io("cannot flush the directory", e, parent))?;
+        }
+        if let Some(old) = old {
+            // A failure leaves garbage, not a wrong output: the next run into OUTDIR removes
+            // it (this pid is gone by then), so it is not an error of this conversion.
+            let _ = fs::remove_dir_all(&old);
+            unregister(&mut live(), &old);
+        }
+        Ok(self.files.iter().map(|n| self.shown.join(n)).collect())
+    }
+
+    /// The swap where the file system has no `RENAME_EXCHANGE`: OUTDIR to a trash sibling,
+    /// the staging directory to OUTDIR. A kill between the two leaves OUTDIR missing and the
+    /// old output in the trash, which the next run puts back ([`clean_stale`]). Returns the
+    /// trash directory.
+    fn swap_by_two_renames(&self, list: &mut Vec<PathBuf>) -> Result<PathBuf, OutputError> {
+        let io =
+            |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(&self.shown);
+        let parent = self.staging.parent().unwrap_or(Path::new("."));
+        let name = self.root.file_name().unwrap_or(OsStr::new("out"));
+        // A fresh name (created, then replaced by the rename: renaming a directory onto an
+        // empty one is allowed).
+        let trash = create_sibling(parent, &sibling_prefix(name, TRASH_TAG))
+            .map_err(|e| io("cannot move the old output aside", e))?;
+        list.push(trash.clone());
+        if let Err(e) = fs::rename(&self.root, &trash) {
+            let _ = fs::remove_dir(&trash);
+            unregister(list, &trash);
+            return Err(io("cannot move the old output aside", e));
+        }
+        if let Err(e) = fs::rename(&self.staging, &self.root) {
+            // Put the old output back: OUTDIR is as it was.
+            let _ = fs::rename(&trash, &self.root);
+            unregister(list, &trash);
+            return Err(io("cannot move the output into place", e));
+        }
+        unregister(list, &self.staging);
+        Ok(trash)
     }
 }
 
@@ -283,6 +539,7 @@ impl Drop for OutputDir {
             return;
         }
         let _ = fs::remove_dir_all(&self.staging);
+        unregister(&mut live(), &self.staging);
         // remove_dir only removes empty directories: whatever else appeared there stays.
         for d in self.created.iter().rev() {
             let _ = fs::remove_dir(d);

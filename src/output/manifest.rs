@@ -77,6 +77,13 @@ pub struct ManifestSettings {
     pub reconstruction: String,
     pub zstd: Option<i32>,
     pub color_space: String,
+    /// Storage of 16-bit and float sources ("f16", "f32") and the texture container ("ktx2",
+    /// "png"): they shape the files too, so an incremental run compares them. Missing in
+    /// manifests written before they were recorded (such an output is reconverted).
+    #[serde(default)]
+    pub float: Option<String>,
+    #[serde(default)]
+    pub container: Option<String>,
 }
 
 /// One resolution class: the faces stored in one texture array per runtime.
@@ -584,6 +591,23 @@ impl Manifest {
         let mut text = serde_json::to_string_pretty(&v).expect("a JSON value serializes");
         text.push('\n');
         text
+    }
+
+    /// Every file the manifest lists (arrays' files, tables, the mesh; not the manifest
+    /// itself), with its size where the manifest records one: what a complete output holds.
+    pub fn listed_files(&self) -> Vec<(&str, Option<u64>)> {
+        let mut v: Vec<(&str, Option<u64>)> = Vec::new();
+        for a in &self.arrays {
+            v.extend(a.files.iter().map(|f| (f.file.as_str(), f.file_bytes)));
+        }
+        for t in &self.tables {
+            v.push((
+                t.file.as_str(),
+                Some(t.records as u64 * t.record_size as u64),
+            ));
+        }
+        v.push((self.mesh_file.as_str(), None));
+        v
     }
 
     pub fn runtime(&self, name: &str) -> Option<&RuntimeEntry> {

@@ -90,6 +90,14 @@ pub enum OutputErrorKind {
     InvalidName(String),
     #[error("{0}")]
     Io(String, #[source] std::io::Error),
+    /// A non-empty output directory without a ptexpack manifest: replacing it whole would
+    /// delete files that ptexpack did not write.
+    #[error(
+        "is not empty and was not written by ptexpack (no manifest.json of format \"{}\"); \
+         give --force to replace it whole",
+        manifest::MANIFEST_FORMAT
+    )]
+    NotOurs,
     #[error("zstd compression failed")]
     Zstd(#[source] std::io::Error),
     #[error("image encoding failed")]
