@@ -771,6 +771,20 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
     if m.tool != Tool::current() || m.settings != manifest_settings(settings) {
         return Ok(Existing::Stale(None));
     }
+    // An input touched since the manifest was written is converted again, as make expects
+    // (it would otherwise run the rule on every build); the hashes below catch the changes
+    // that keep an old mtime (a checkout, a copy with -p).
+    let written = std::fs::metadata(dir.join(MANIFEST_FILE)).and_then(|m| m.modified());
+    let inputs_paths = std::iter::once(&settings.ptex).chain(settings.mesh.as_ref());
+    for p in inputs_paths {
+        let newer = match (&written, std::fs::metadata(p).and_then(|m| m.modified())) {
+            (Ok(w), Ok(t)) => t > *w,
+            _ => true,
+        };
+        if newer {
+            return Ok(Existing::Stale(None));
+        }
+    }
     let mut files = Vec::new();
     for (name, size) in m.listed_files() {
         let on_disk = match std::fs::metadata(dir.join(name)) {

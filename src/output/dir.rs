@@ -189,11 +189,42 @@ fn clean_stale(parent: &Path, root: &Path, name: &OsStr) {
     }
 }
 
+/// The directory that is swapped for `shown`, its parent and its name. A symlink OUTDIR
+/// keeps pointing where it points: the directory it names is swapped. A path without a last
+/// name (".", "..") is swapped under its real name.
+fn locate(shown: &Path) -> Result<(PathBuf, PathBuf, std::ffi::OsString), OutputError> {
+    let fail = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(shown);
+    let root =
+        match fs::symlink_metadata(shown) {
+            Ok(m) if m.file_type().is_symlink() => fs::canonicalize(shown)
+                .map_err(|e| fail("cannot resolve the output directory", e))?,
+            _ if shown.file_name().is_none() => fs::canonicalize(shown)
+                .map_err(|e| fail("cannot resolve the output directory", e))?,
+            _ => shown.to_path_buf(),
+        };
+    let Some(name) = root.file_name().map(OsStr::to_os_string) else {
+        return Err(fail(
+            "cannot replace the root directory",
+            std::io::ErrorKind::InvalidInput.into(),
+        ));
+    };
+    let parent = match root.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((root, parent, name))
+}
+
 /// Refuses an `outdir` that [`OutputDir::begin_with`] would refuse, without creating
 /// anything: one that is not a directory, or (without `force`) a non-empty one that ptexpack
-/// did not write. A missing `outdir` is fine. For a caller that wants to say so before any work.
+/// did not write. A missing `outdir` is fine. For a caller that wants to say so before any work
+/// (and may then find nothing to do): it also removes the stale siblings of `outdir` that
+/// dead runs left (see [`clean_stale`]).
 pub fn preflight(outdir: &Path, force: bool) -> Result<(), OutputError> {
     let fail = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(outdir);
+    if let Ok((root, parent, name)) = locate(outdir) {
+        clean_stale(&parent, &root, &name);
+    }
     match fs::metadata(outdir) {
         Ok(m) if m.is_dir() => {
             let nonempty = fs::read_dir(outdir)
@@ -246,25 +277,7 @@ impl OutputDir {
         let err = |what: &str, e: std::io::Error| OutputError::from(OutputErrorKind::io(what, e));
         let fail = |what: &str, e| err(what, e).in_file(&shown);
 
-        // A symlink OUTDIR keeps pointing where it points: the directory it names is swapped.
-        // A path without a last name (".", "..") is swapped under its real name.
-        let root = match fs::symlink_metadata(&shown) {
-            Ok(m) if m.file_type().is_symlink() => fs::canonicalize(&shown)
-                .map_err(|e| fail("cannot resolve the output directory", e))?,
-            _ if shown.file_name().is_none() => fs::canonicalize(&shown)
-                .map_err(|e| fail("cannot resolve the output directory", e))?,
-            _ => shown.clone(),
-        };
-        let Some(name) = root.file_name().map(OsStr::to_os_string) else {
-            return Err(fail(
-                "cannot replace the root directory",
-                std::io::ErrorKind::InvalidInput.into(),
-            ));
-        };
-        let parent = match root.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let (root, parent, name) = locate(&shown)?;
 
         // Missing parents, outermost first, to undo exactly what we did.
         let mut created = Vec::new();
@@ -293,7 +306,6 @@ impl OutputDir {
             undo(&created);
             return Err(fail("cannot create the output directory", e));
         }
-        clean_stale(&parent, &root, &name);
 
         let staging = match create_sibling(&parent, &sibling_prefix(&name, STAGING_TAG)) {
             Ok(s) => s,
