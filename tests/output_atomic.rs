@@ -287,17 +287,15 @@ fn a_foreign_directory_is_refused_with_exit_2_unless_forced() {
     fs::write(out.join("holiday.jpg"), b"mine").expect("write");
     let (ptx, out_s) = (example(), out.to_str().expect("utf-8"));
     let ptx_s = ptx.to_str().expect("utf-8");
-    for cmd in [&["convert", "--ptex", ptx_s, "-o", out_s][..]] {
-        let o = ptexpack(cmd);
-        assert_eq!(o.status.code(), Some(2), "{o:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(
-            err.contains(out_s) && err.contains("not written by ptexpack"),
-            "{err}"
-        );
-        assert!(err.contains("--force"), "{err}");
-    }
+    let o = ptexpack(&["convert", "--ptex", ptx_s, "-o", out_s]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains(out_s) && err.contains("not written by ptexpack"),
+        "{err}"
+    );
+    assert!(err.contains("--force"), "{err}");
     assert_eq!(names(&out), ["holiday.jpg"]);
     // batch honours it too: OUTROOT/<stem>/ foreign, the asset fails and is left alone.
     let root = s.0.join("root");
