@@ -535,6 +535,7 @@ type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     // A directory we may not replace is refused before any work.
     output::dir::preflight(&settings.out_dir, settings.force)?;
+    refuse_outdir_holding_inputs(settings)?;
     let mut hashed = None;
     if settings.incremental {
         match existing(settings)? {
@@ -738,6 +739,32 @@ fn write_report(settings: &Settings, report: &Report) -> Result<(), ConvertError
             path: p.clone(),
             source,
         })?;
+    }
+    Ok(())
+}
+
+/// Refuses an OUTDIR that holds an input or the current directory: the commit replaces
+/// OUTDIR whole (even with `force`), which would delete them. A missing OUTDIR holds nothing.
+fn refuse_outdir_holding_inputs(settings: &Settings) -> Result<(), ConvertError> {
+    let Ok(out) = std::fs::canonicalize(&settings.out_dir) else {
+        return Ok(());
+    };
+    let mut held: Vec<(String, PathBuf)> = vec![(
+        format!("the input {}", settings.ptex.display()),
+        settings.ptex.clone(),
+    )];
+    if let Some(m) = &settings.mesh {
+        held.push((format!("the input {}", m.display()), m.clone()));
+    }
+    if let Ok(cwd) = std::env::current_dir() {
+        held.push(("the current directory".to_string(), cwd));
+    }
+    for (what, p) in held {
+        if std::fs::canonicalize(&p).is_ok_and(|p| p.starts_with(&out)) {
+            return Err(OutputError::from(output::OutputErrorKind::HoldsInput(what))
+                .in_file(&settings.out_dir)
+                .into());
+        }
     }
     Ok(())
 }
