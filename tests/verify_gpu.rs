@@ -30,6 +30,16 @@ fn gpu() -> Option<&'static Gpu> {
     .as_ref()
 }
 
+/// The adapter, where it renders 4x MSAA (the seam bounds are at 4x); else says why not.
+fn gpu_with_4x() -> Option<&'static Gpu> {
+    let gpu = gpu()?;
+    if let Some(why) = gpu.msaa_unsupported(4) {
+        eprintln!("skipped: {why}");
+        return None;
+    }
+    Some(gpu)
+}
+
 /// A scratch directory removed when dropped.
 struct Scratch(PathBuf);
 impl Scratch {
@@ -201,11 +211,7 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
 
 #[test]
 fn seams_where_each_method_is_expected_to_show_them() {
-    let Some(gpu) = gpu() else { return };
-    if gpu.msaa_unsupported(4).is_some() {
-        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
-        return;
-    }
+    let Some(gpu) = gpu_with_4x() else { return };
     // plane and minify at the presets' own size and texel densities (1:1, minified);
     // magnify at 128 px with the view narrowed to keep its magnification.
     let mut found = Vec::new();
@@ -246,11 +252,7 @@ fn seams_where_each_method_is_expected_to_show_them() {
 
 #[test]
 fn traverse_is_seamless_where_neighbours_share_a_resolution() {
-    let Some(gpu) = gpu() else { return };
-    if gpu.msaa_unsupported(4).is_some() {
-        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
-        return;
-    }
+    let Some(gpu) = gpu_with_4x() else { return };
     let s = uniform("plane", 128, 5);
     let c = convert(&s, "uniform");
     let runs = runs_of(gpu, &c.out, &c.ptx, &s, &[4]);
@@ -300,11 +302,7 @@ const INTERIOR_FACE: usize = 27;
 
 #[test]
 fn the_verifier_catches_a_wrong_traverse_rotation() {
-    let Some(gpu) = gpu() else { return };
-    if gpu.msaa_unsupported(4).is_some() {
-        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
-        return;
-    }
+    let Some(gpu) = gpu_with_4x() else { return };
     // Edge 0's rotation byte (record of 56 bytes, edges at 8 + 12e, rot at +6), a half turn.
     let (good, bad) = tampered_seam(
         gpu,
@@ -322,11 +320,7 @@ fn the_verifier_catches_a_wrong_traverse_rotation() {
 
 #[test]
 fn the_verifier_catches_a_wrong_diagonal() {
-    let Some(gpu) = gpu() else { return };
-    if gpu.msaa_unsupported(4).is_some() {
-        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
-        return;
-    }
+    let Some(gpu) = gpu_with_4x() else { return };
     // Corner 0's rotation byte (record of 48 bytes, corners at 12c, rot at +6), a half turn.
     let (good, bad) = tampered_seam(
         gpu,
@@ -345,11 +339,7 @@ fn the_verifier_catches_a_wrong_diagonal() {
 
 #[test]
 fn the_verifier_catches_a_zeroed_boundary_row() {
-    let Some(gpu) = gpu() else { return };
-    if gpu.msaa_unsupported(4).is_some() {
-        eprintln!("skipped: no 4x MSAA on {}", gpu.report.name);
-        return;
-    }
+    let Some(gpu) = gpu_with_4x() else { return };
     // The colour of the v = 0 boundary row of face (4, 4) of magnify (x, y in [0, 0.25],
     // frame unrotated, that edge in view) set to zero; coverage kept, since a zeroed coverage
     // would be divided out.

@@ -78,10 +78,7 @@ fn timed(r: &Run) -> Option<(f64, f64, f64)> {
 pub fn fronts(runs: &[Run]) -> Vec<Front> {
     let mut out = Vec::new();
     for scene in scenes(runs) {
-        let rs: Vec<&Run> = runs
-            .iter()
-            .filter(|r| r.scene == scene && timed(r).is_some())
-            .collect();
+        let rs = timed_runs(runs, &scene);
         for (name, pick) in [("p999", 1usize), ("mean", 2)] {
             let pts: Vec<(f64, f64)> = rs
                 .iter()
@@ -102,6 +99,13 @@ pub fn fronts(runs: &[Run]) -> Vec<Front> {
     out
 }
 
+/// The runs of `scene` that were timed and measured.
+fn timed_runs<'a>(runs: &'a [Run], scene: &str) -> Vec<&'a Run> {
+    runs.iter()
+        .filter(|r| r.scene == scene && timed(r).is_some())
+        .collect()
+}
+
 fn scenes(runs: &[Run]) -> Vec<String> {
     let mut s: Vec<String> = Vec::new();
     for r in runs {
@@ -116,10 +120,7 @@ fn scenes(runs: &[Run]) -> Vec<String> {
 pub fn iso_time(runs: &[Run]) -> Vec<IsoTime> {
     let mut out = Vec::new();
     for scene in scenes(runs) {
-        let rs: Vec<&Run> = runs
-            .iter()
-            .filter(|r| r.scene == scene && timed(r).is_some())
-            .collect();
+        let rs = timed_runs(runs, &scene);
         let find = |rt: &str, m: u32| rs.iter().find(|r| r.runtime == rt && r.msaa == m);
         let Some(t1) = find("traverse", 1).and_then(|r| timed(r)) else {
             continue;
