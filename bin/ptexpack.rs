@@ -122,8 +122,8 @@ struct ConvertOptions {
     /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive.
     #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
     runtime: Vec<ptexpack::Runtime>,
-    /// No face gets more than N texels on a side.
-    #[arg(long, value_name = "N")]
+    /// No face gets more than N texels on a side (a power of two).
+    #[arg(long, value_name = "N", value_parser = parse_power_of_two)]
     max_res: Option<u32>,
     /// No face gets more than D texels per world unit along its sides.
     #[arg(long, value_name = "D")]
@@ -142,7 +142,7 @@ struct ConvertOptions {
     #[arg(long, default_value = "linear", value_name = "SPACE")]
     color_space: ptexpack::settings::ColorSpace,
     /// zstd supercompression of the KTX2 levels at this level (1-22).
-    #[arg(long, value_name = "LEVEL")]
+    #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
     zstd: Option<i32>,
     /// No progress bar.
     #[arg(short, long)]
@@ -197,8 +197,9 @@ struct ReferenceArgs {
     /// Output EXR (channels R, G, B, A = coverage, face = dominant face id, edge = edge mask).
     #[arg(short, long)]
     out: PathBuf,
-    /// Stratified samples per pixel axis (n of n x n; default 16).
-    #[arg(long)]
+    /// Stratified samples per pixel axis (n of n x n, 1-64; default 16).
+    #[arg(long, value_parser = clap::value_parser!(u32)
+        .range(1..=i64::from(ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS)))]
     spp: Option<u32>,
     /// Jitter seed (default: a regular n x n grid).
     #[arg(long)]
@@ -245,6 +246,28 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
             .ok_or(format!("bad size {s:?}"))
     };
     Ok((p(w)?, p(h)?))
+}
+
+/// A face resolution limit: a power of two, never rounded silently.
+fn parse_power_of_two(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number (a power of two, e.g. 512)"))?;
+    if n.is_power_of_two() {
+        return Ok(n);
+    }
+    if n == 0 {
+        return Err("0 is not a power of two (the smallest is 1)".into());
+    }
+    let below = 1u32 << (31 - n.leading_zeros());
+    match below.checked_mul(2) {
+        Some(above) => Err(format!(
+            "{n} is not a power of two (the nearest are {below} and {above})"
+        )),
+        None => Err(format!(
+            "{n} is not a power of two (the nearest is {below})"
+        )),
+    }
 }
 
 #[derive(Args)]
@@ -363,6 +386,60 @@ fn one_line(e: &anyhow::Error) -> String {
     ptexpack::batch::error_line(e.as_ref())
 }
 
+/// A file the command is to write: its directory must exist and take a new file, the path
+/// must not be a directory, and its extension must be `ext` (when given). Checked before any
+/// work, so a usage error costs nothing and leaves nothing behind.
+fn output_file(p: &Path, flag: &str, ext: Option<&str>) -> Result<(), Failure> {
+    let usage = |m: String| Err(Failure::Usage(anyhow!("{}: {m}", p.display())));
+    if let Some(ext) = ext {
+        let has = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if has.as_deref() != Some(ext) {
+            return usage(format!(
+                "{flag} writes .{ext}; give a file name ending in .{ext}"
+            ));
+        }
+    }
+    if p.is_dir() {
+        return usage(format!("{flag}: is a directory"));
+    }
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return usage(format!(
+            "{flag}: the directory {} does not exist",
+            dir.display()
+        ));
+    }
+    // Outputs are written to a temporary file beside the target and renamed: the directory
+    // must take a new file.
+    let probe = dir.join(format!(".ptexpack-probe.{}", std::process::id()));
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => usage(format!("{flag}: cannot write in {}: {e}", dir.display())),
+    }
+}
+
+/// Which exit code a reference-layer failure earns: a request no file is to blame for
+/// (unknown preset, bad view, bad render settings) is a usage error.
+fn reference_failure(e: ptexpack::reference::ReferenceError) -> Failure {
+    match e {
+        ptexpack::reference::ReferenceError::Usage(_) => Failure::Usage(e.into()),
+        e => Failure::Input(e.into()),
+    }
+}
+
 /// A path the user named must be an existing file; anything else is a usage error.
 fn input_file(p: &Path) -> Result<(), Failure> {
     match std::fs::metadata(p) {
@@ -479,6 +556,12 @@ fn filter(a: FilterArgs) -> Outcome {
 }
 
 fn reference(a: ReferenceArgs) -> Outcome {
+    output_file(&a.out, "-o", Some("exr"))?;
+    if let Some(p) = &a.edges_png {
+        output_file(p, "--edges-png", Some("png"))?;
+    }
+    // An unknown preset or view is refused before the asset is written or anything rendered.
+    ptexpack::reference::Scene::load(&a.scene).map_err(reference_failure)?;
     let opts = ptexpack::reference::ReferenceOptions {
         samples_per_axis: a.spp,
         seed: a.seed,
@@ -488,22 +571,28 @@ fn reference(a: ReferenceArgs) -> Outcome {
     // The asset first: a scene that cannot be written as one (an asset scene) fails before
     // anything is rendered.
     if let Some(dir) = &a.write_asset {
-        let w = ptexpack::reference::asset::write_named_scene_asset(&a.scene, dir)?;
+        let w = ptexpack::reference::asset::write_named_scene_asset(&a.scene, dir)
+            .map_err(reference_failure)?;
         print(&format!("{w}\n"))?;
     }
-    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)?;
+    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)
+        .map_err(reference_failure)?;
     print(&format!("{rep}\n"))
 }
 
 fn compare(a: CompareArgs) -> Outcome {
     input_file(&a.test)?;
     input_file(&a.reference)?;
+    if let Some(p) = &a.heatmap {
+        output_file(p, "--heatmap", Some("png"))?;
+    }
     let opts = ptexpack::reference::metrics::CompareOptions {
         edges: a.edges,
         heatmap: a.heatmap,
         heatmap_scale: a.heatmap_scale,
     };
-    let rep = ptexpack::reference::metrics::compare_files(&a.test, &a.reference, &opts)?;
+    let rep = ptexpack::reference::metrics::compare_files(&a.test, &a.reference, &opts)
+        .map_err(reference_failure)?;
     if a.json {
         print(&format!("{}\n", serde_json::to_string_pretty(&rep)?))
     } else {
@@ -552,6 +641,9 @@ fn convert(a: ConvertArgs) -> Outcome {
         input_file(m)?;
     }
     input_file(&a.ptex)?;
+    if let Some(r) = &a.report {
+        output_file(r, "--report", None)?;
+    }
     let mut s = a.options.settings(a.mesh, a.ptex, a.out);
     s.report = a.report;
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
