@@ -134,6 +134,12 @@ pub enum MeshErrorKind {
     ObjParserFailed,
     #[error("OBJ: {0}")]
     ObjContent(String),
+    /// A statement of an OBJ file that cannot be right; `line` is 1-based, as editors count.
+    #[error("OBJ line {line}: {msg}")]
+    ObjLine { line: usize, msg: String },
+    /// A file that parsed but holds no polygon at all (text that is not a mesh, say).
+    #[error("the file has no polygons (no OBJ `f` line, no glTF triangle)")]
+    NoPolygons,
     #[error("glTF: {0}")]
     Gltf(#[source] ::gltf::Error),
     #[error("glTF: {0}")]

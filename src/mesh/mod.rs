@@ -33,13 +33,18 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
+    let mesh = match ext.as_deref() {
         Some("obj") => obj::load_obj(path),
         Some("gltf" | "glb") => {
             gltf::load_gltf(path, &gltf::GltfOptions::default()).map(|i| i.mesh)
         }
         _ => Err(MeshError::from(MeshErrorKind::UnknownFormat).with_path(Some(path))),
+    }?;
+    // A file named as a mesh that holds none is its own error, not "0 Ptex faces" later.
+    if mesh.polygon_count() == 0 {
+        return Err(MeshError::from(MeshErrorKind::NoPolygons).with_path(Some(path)));
     }
+    Ok(mesh)
 }
 
 /// A polygon mesh: vertex positions and polygons as vertex index lists, in input order.

@@ -36,6 +36,7 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
 /// whatever its group or material. Non-UTF-8 bytes (in comments or names) are tolerated.
 pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     let text = String::from_utf8_lossy(bytes);
+    check_lines(&text)?;
     let kept = text.lines().filter(|line| {
         let first = line.split_whitespace().next().unwrap_or("");
         !DROPPED.contains(&first)
@@ -109,6 +110,58 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
         arities[nverts..].to_vec(),
         m.indices[nverts..].to_vec(),
     )
+}
+
+/// What `tobj` cannot say: the line. Every `f` line's vertex references must be integers
+/// that name a vertex of the file (absolute: 1..=the file's vertex count; relative: −1 is
+/// the latest `v` so far), and a polygon needs three of them. `tobj` would refuse the same
+/// files, without a line number.
+fn check_lines(text: &str) -> Result<(), MeshError> {
+    let total = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("v"))
+        .count() as i64;
+    let mut seen = 0i64;
+    let mut polygon = 0usize;
+    for (i, line) in text.lines().enumerate() {
+        let err = |msg: String| Err(MeshError::from(MeshErrorKind::ObjLine { line: i + 1, msg }));
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => seen += 1,
+            Some("f") => {
+                let refs: Vec<&str> = words.take_while(|w| !w.starts_with('#')).collect();
+                if refs.len() < 3 {
+                    return err(format!(
+                        "polygon {polygon} has {} vertices; a polygon needs at least 3",
+                        refs.len()
+                    ));
+                }
+                for r in refs {
+                    let v = r.split('/').next().unwrap_or("");
+                    let Ok(k) = v.parse::<i64>() else {
+                        return err(format!(
+                            "polygon {polygon}: face vertex {r:?} is not a vertex number"
+                        ));
+                    };
+                    let resolved = if k < 0 { seen + k + 1 } else { k };
+                    if resolved < 1 || resolved > total {
+                        return err(format!(
+                            "polygon {polygon}: vertex index {k} is out of bounds (the file has \
+                             {total} vertices{})",
+                            if k < 0 {
+                                format!(", {seen} of them before this line")
+                            } else {
+                                String::new()
+                            }
+                        ));
+                    }
+                }
+                polygon += 1;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// OBJ text of a polygon mesh with per-corner `vt` giving the Ptex face frame of quads.
