@@ -508,13 +508,11 @@ fn check(a: CheckArgs) -> Outcome {
     input_file(&a.ptex)?;
     let r = PtexReader::open(&a.ptex)?;
     let m = mesh::load(&a.mesh)?;
-    let topo = mesh::Topology::build(
-        &m,
-        &mesh::TopologyOptions {
-            mesh_type: r.info().mesh_type,
-            ..Default::default()
-        },
-    )?;
+    let options = mesh::TopologyOptions {
+        mesh_type: r.info().mesh_type,
+        ..Default::default()
+    };
+    let topo = mesh::Topology::build(&m, &options)?;
     let diffs = inspect::compare_topology(&topo, &r);
     if diffs.is_empty() {
         print(&format!(
@@ -531,8 +529,11 @@ fn check(a: CheckArgs) -> Outcome {
             diffs.len(),
             if diffs.len() == 1 { "" } else { "s" }
         );
-        for d in &diffs {
+        for d in inspect::capped_differences(&diffs) {
             s.push_str(&format!("  {d}\n"));
+        }
+        if inspect::reversed_winding_matches(&m, &options, &r) {
+            s.push_str(&format!("hint: {}\n", inspect::REVERSED_WINDING_HINT));
         }
         print(&s)?;
         Ok(ExitCode::from(1))

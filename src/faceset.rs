@@ -22,12 +22,22 @@ pub enum FaceSetError {
     Ptex(#[from] PtexError),
     #[error(transparent)]
     Mesh(#[from] MeshError),
-    /// The mesh's derived adjacency and the file's face info disagree.
-    #[error("{mesh} and {ptex} disagree ({} difference{}): {}", diffs.len(), if diffs.len() == 1 { "" } else { "s" }, diffs.join("; "))]
+    /// The mesh's derived adjacency and the file's face info disagree. One line: the first
+    /// [`inspect::LISTED_DIFFERENCES`] differences, a count of the rest, and a hint when the
+    /// mesh matches with its winding reversed.
+    #[error(
+        "{mesh} and {ptex} disagree ({} difference{}): {}{}",
+        diffs.len(),
+        if diffs.len() == 1 { "" } else { "s" },
+        inspect::capped_differences(diffs).join("; "),
+        if *reversed_winding { format!("; hint: {}", inspect::REVERSED_WINDING_HINT) } else { String::new() }
+    )]
     Adjacency {
         mesh: String,
         ptex: PathBuf,
         diffs: Vec<String>,
+        /// [`inspect::reversed_winding_matches`].
+        reversed_winding: bool,
     },
     #[error("{path}: {what}")]
     Unsupported { path: PathBuf, what: String },
@@ -145,23 +155,22 @@ impl FaceSet {
                 ),
             });
         }
-        let topo = Topology::build(
-            &mesh,
-            &TopologyOptions {
-                mesh_type: info.mesh_type,
-                ..Default::default()
-            },
-        )?;
+        let options = TopologyOptions {
+            mesh_type: info.mesh_type,
+            ..Default::default()
+        };
+        let topo = Topology::build(&mesh, &options)?;
         let diffs = inspect::compare_topology(&topo, &r);
         if !diffs.is_empty() {
-            let mesh = match &mesh_source {
+            let name = match &mesh_source {
                 MeshSource::File(p) => p.display().to_string(),
                 MeshSource::PtexMeta => format!("the mesh meta data of {}", ptex.display()),
             };
             return Err(FaceSetError::Adjacency {
-                mesh,
+                mesh: name,
                 ptex: ptex.to_path_buf(),
                 diffs,
+                reversed_winding: inspect::reversed_winding_matches(&mesh, &options, &r),
             });
         }
         let ps = pf.pixel_size();

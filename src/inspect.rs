@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use crate::mesh::Topology;
+use crate::mesh::{Mesh, Topology, TopologyOptions};
 use crate::ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
 use crate::ptex::read::PtexReader;
 use crate::ptex::PtexError;
@@ -415,4 +415,52 @@ pub fn compare_topology(topo: &Topology, r: &PtexReader) -> Vec<String> {
         }
     }
     diffs
+}
+
+/// How many differences a report lists before it says "… and N more".
+pub const LISTED_DIFFERENCES: usize = 20;
+
+/// The first [`LISTED_DIFFERENCES`] differences, then "… and N more" for the rest.
+pub fn capped_differences(diffs: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = diffs.iter().take(LISTED_DIFFERENCES).cloned().collect();
+    if diffs.len() > LISTED_DIFFERENCES {
+        out.push(format!("… and {} more", diffs.len() - LISTED_DIFFERENCES));
+    }
+    out
+}
+
+/// The hint for [`reversed_winding_matches`].
+pub const REVERSED_WINDING_HINT: &str = "with every polygon's vertex order reversed the mesh \
+    matches the file: the mesh's winding is reversed (flip its faces back)";
+
+/// Whether the mesh matches the file once every polygon's vertex order is reversed — the
+/// signature of a mesh whose faces were flipped after the texture was made. Independent of
+/// the differences themselves: it derives the adjacency again from the reversed polygons and
+/// compares it face by face, trying both common reversals (keeping the first vertex,
+/// `a b c d → a d c b`, and the plain reversal `d c b a`). One more topology build each,
+/// made only when the mesh already disagrees.
+pub fn reversed_winding_matches(mesh: &Mesh, options: &TopologyOptions, r: &PtexReader) -> bool {
+    let reversed = |keep_first: bool| {
+        let mut indices = Vec::with_capacity(mesh.face_vertex_indices().len());
+        for p in mesh.polygons() {
+            match p.split_first() {
+                Some((first, rest)) if keep_first => {
+                    indices.push(*first);
+                    indices.extend(rest.iter().rev());
+                }
+                _ => indices.extend(p.iter().rev()),
+            }
+        }
+        Mesh::new(
+            mesh.positions().to_vec(),
+            mesh.face_vertex_counts().to_vec(),
+            indices,
+        )
+    };
+    [true, false].into_iter().any(|keep_first| {
+        reversed(keep_first)
+            .ok()
+            .and_then(|m| Topology::build(&m, options).ok())
+            .is_some_and(|t| compare_topology(&t, r).is_empty())
+    })
 }
