@@ -115,6 +115,10 @@ struct ConvertArgs {
     /// Also write the report as JSON to this file.
     #[arg(long, value_name = "R.json")]
     report: Option<PathBuf>,
+    /// Also write a Make/Ninja depfile here (after a conversion or an up-to-date skip): the
+    /// target OUTDIR/manifest.json, the prerequisites every file read (the .ptx, the mesh).
+    #[arg(long, value_name = "OUT.d")]
+    depfile: Option<PathBuf>,
 }
 
 /// The conversion options `convert` and `batch` share (everything but the paths).
@@ -178,6 +182,10 @@ struct BatchArgs {
     /// Go on past a failed asset (the default; one bad asset fails alone).
     #[arg(long)]
     keep_going: bool,
+    /// Convert nothing; write a ninja file with one edge per asset (target
+    /// OUTROOT/<stem>/manifest.json, the same convert flags, a depfile and restat).
+    #[arg(long, value_name = "build.ninja")]
+    emit_ninja: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -415,6 +423,22 @@ fn input_file(p: &Path) -> Result<(), Failure> {
     }
 }
 
+/// An output file's directory must exist, checked before any work (a usage error).
+fn writable_dir_of(p: &Path, what: &str) -> Result<(), Failure> {
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(Failure::Usage(anyhow!(
+            "{}: the {what}'s directory does not exist",
+            p.display()
+        )))
+    }
+}
+
 fn is_mesh(p: &Path) -> bool {
     matches!(
         p.extension()
@@ -555,6 +579,32 @@ fn compare(a: CompareArgs) -> Outcome {
 }
 
 impl ConvertOptions {
+    /// These options as `convert` flags again, for the commands a build file runs.
+    fn to_args(&self) -> Vec<String> {
+        let names: Vec<&str> = self.runtime.iter().map(|r| r.name()).collect();
+        let mut v = vec!["--runtime".to_string(), names.join(",")];
+        let mut opt = |flag: &str, value: Option<String>| {
+            if let Some(x) = value {
+                v.push(flag.to_string());
+                v.push(x);
+            }
+        };
+        opt("--max-res", self.max_res.map(|x| x.to_string()));
+        opt("--texel-density", self.texel_density.map(|x| x.to_string()));
+        opt("--mip-levels", self.mip_levels.map(|x| x.to_string()));
+        opt("--format", Some(self.format.clone()));
+        opt("--float", Some(self.float.clone()));
+        opt("--color-space", Some(self.color_space.name().to_string()));
+        opt("--zstd", self.zstd.map(|x| x.to_string()));
+        if self.quiet {
+            v.push("--quiet".to_string());
+        }
+        if self.force {
+            v.push("--force".to_string());
+        }
+        v
+    }
+
     fn settings(self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
         use ptexpack::settings::{FloatFormat, OutputFormat};
         let mut s = ptexpack::Settings::new(mesh, ptex, out);
@@ -597,9 +647,27 @@ fn convert(a: ConvertArgs) -> Outcome {
         input_file(m)?;
     }
     input_file(&a.ptex)?;
+    let read: Vec<PathBuf> = std::iter::once(a.ptex.clone())
+        .chain(a.mesh.clone())
+        .collect();
+    let target = a.out.join(ptexpack::output::manifest::MANIFEST_FILE);
+    if let Some(d) = &a.depfile {
+        // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
+        // need not exist yet.
+        if d.parent() != Some(a.out.as_path()) {
+            writable_dir_of(d, "depfile")?;
+        }
+    }
     let mut s = a.options.settings(a.mesh, a.ptex, a.out);
     s.report = a.report;
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
+    if let Some(d) = &a.depfile {
+        // Also on an up-to-date skip: a build system that lost its deps log still learns them.
+        let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
+        let text = ptexpack::buildsys::depfile(&target, &read);
+        ptexpack::write_atomic(d, text.as_bytes(), false)
+            .with_context(|| format!("{}: writing the depfile", d.display()))?;
+    }
     print(&report.to_string())
 }
 
@@ -616,18 +684,27 @@ fn batch(a: BatchArgs) -> Outcome {
         return Err(usage(batch::BatchError::Jobs));
     }
     if let Some(r) = &a.report {
-        let dir = match r.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        if !dir.is_dir() {
-            return Err(Failure::Usage(anyhow!(
-                "{}: the report's directory does not exist",
-                r.display()
-            )));
-        }
+        writable_dir_of(r, "report")?;
+    }
+    if let Some(n) = &a.emit_ninja {
+        writable_dir_of(n, "ninja file")?;
     }
     let assets = batch::collect(&a.inputs, &a.out).map_err(usage)?;
+    if let Some(n) = &a.emit_ninja {
+        let exe = std::env::current_exe().context("the path of the running ptexpack")?;
+        let edges: Vec<ptexpack::buildsys::NinjaEdge> = assets
+            .iter()
+            .map(|x| ptexpack::buildsys::NinjaEdge {
+                mesh: x.mesh.as_deref(),
+                ptex: &x.ptex,
+                out_dir: &x.out_dir,
+            })
+            .collect();
+        let text = ptexpack::buildsys::ninja_file(&exe, &a.options.to_args(), &edges);
+        ptexpack::write_atomic(n, text.as_bytes(), false)
+            .with_context(|| format!("{}: writing the ninja file", n.display()))?;
+        return print(&format!("{}: {} build edges\n", n.display(), edges.len()));
+    }
     let created = batch::prepare_out_root(&a.out).map_err(usage)?;
     let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
     let summary = batch::run(&template, &assets, a.jobs, &|o| match o.error_line() {

@@ -18,6 +18,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod buildsys;
 pub mod convert;
 pub mod encode;
 pub mod faceset;

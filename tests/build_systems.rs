@@ -1,0 +1,230 @@
+//! ptexpack under real build systems: a Makefile rule with `convert --depfile` (GNU make) and
+//! `batch --emit-ninja` (ninja). Two assets each: the first build converts both, touching one
+//! input rebuilds exactly that asset, and a build with nothing changed does nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, SystemTime};
+
+const EXE: &str = env!("CARGO_BIN_EXE_ptexpack");
+
+/// Whether `tool` runs; without it the test prints one line and passes, except under CI=true,
+/// where .ci/run installs it and a missing tool is a failure.
+fn have(tool: &str) -> bool {
+    let ok = Command::new(tool)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{tool} is missing under CI=true (.ci/run installs it)"
+        );
+        println!("skipped: {tool} is not installed");
+    }
+    ok
+}
+
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// cube.ptx + cube.obj (copied from the example) and gen.ptx (mesh in its meta keys).
+fn assets(name: &str) -> Scratch {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "ptexpack-build-{name}-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example");
+    for f in ["cube.ptx", "cube.obj"] {
+        std::fs::copy(ex.join(f), d.join(f)).expect("copy example");
+    }
+    let o = Command::new(EXE)
+        .args([
+            "bench",
+            "make-input",
+            "gen.ptx",
+            "--faces",
+            "16",
+            "--res",
+            "8",
+        ])
+        .current_dir(&d)
+        .output()
+        .expect("run ptexpack");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    Scratch(d)
+}
+
+fn ok(o: Output, what: &str) -> String {
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{what}: {}\n{out}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+fn in_dir(dir: &Path, prog: &str, args: &[&str]) -> Output {
+    Command::new(prog)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("run {prog}: {e}"))
+}
+
+fn mtime(p: &Path) -> SystemTime {
+    std::fs::metadata(p)
+        .and_then(|m| m.modified())
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Both manifests' mtimes.
+fn stamps(dir: &Path) -> [SystemTime; 2] {
+    ["cube", "gen"].map(|a| mtime(&dir.join("out").join(a).join("manifest.json")))
+}
+
+/// Marks `file` modified now, past the manifests' mtimes (a short pause first, so the
+/// clock has moved on even where its steps are coarse).
+fn touch(file: &Path) {
+    std::thread::sleep(Duration::from_millis(50));
+    std::fs::File::options()
+        .append(true)
+        .open(file)
+        .and_then(|f| f.set_modified(SystemTime::now()))
+        .expect("touch");
+}
+
+/// The README's Makefile rule (with the binary under test).
+const MAKEFILE: &str = "\
+ASSETS := cube gen
+all: $(ASSETS:%=out/%/manifest.json)
+out/%/manifest.json: %.ptx
+\t$(PTEXPACK) convert $(wildcard $*.obj) --ptex $< -o $(@D) --depfile $@.d --quiet
+-include $(ASSETS:%=out/%/manifest.json.d)
+";
+
+#[test]
+fn make_rebuilds_exactly_the_touched_asset() {
+    if !have("make") {
+        return;
+    }
+    let s = assets("make");
+    let d = &s.0;
+    std::fs::write(d.join("Makefile"), MAKEFILE).expect("write Makefile");
+    let var = format!("PTEXPACK={EXE}");
+    ok(in_dir(d, "make", &[&var]), "first make");
+    // The depfile names what convert read: the mesh is a prerequisite make did not know.
+    let dep = std::fs::read_to_string(d.join("out/cube/manifest.json.d")).expect("depfile");
+    assert_eq!(
+        dep,
+        "out/cube/manifest.json: \\\n  cube.ptx \\\n  cube.obj\n"
+    );
+    assert!(in_dir(d, "make", &["-q", &var]).status.success());
+    // An up-to-date skip writes the depfile too (a build that lost it learns it again).
+    std::fs::remove_file(d.join("out/cube/manifest.json.d")).expect("rm depfile");
+    let args = [
+        "convert",
+        "cube.obj",
+        "--ptex",
+        "cube.ptx",
+        "-o",
+        "out/cube",
+        "--depfile",
+        "out/cube/manifest.json.d",
+    ];
+    let out = ok(in_dir(d, EXE, &args), "convert again");
+    assert!(out.contains("up to date"), "{out}");
+    let again = std::fs::read_to_string(d.join("out/cube/manifest.json.d")).expect("depfile");
+    assert_eq!(again, dep);
+
+    let before = stamps(d);
+    touch(&d.join("cube.obj"));
+    assert_eq!(in_dir(d, "make", &["-q", &var]).status.code(), Some(1));
+    let out = ok(in_dir(d, "make", &[&var]), "make after touch");
+    assert!(
+        out.contains("--ptex cube.ptx") && !out.contains("gen.ptx"),
+        "{out}"
+    );
+    let after = stamps(d);
+    assert!(after[0] > before[0], "cube was not rebuilt");
+    assert_eq!(after[1], before[1], "gen was rebuilt");
+    assert!(
+        in_dir(d, "make", &["-q", &var]).status.success(),
+        "make has work left after a build"
+    );
+}
+
+#[test]
+fn ninja_rebuilds_exactly_the_touched_asset() {
+    if !have("ninja") {
+        return;
+    }
+    let s = assets("ninja");
+    let d = &s.0;
+    let out = ok(
+        in_dir(
+            d,
+            EXE,
+            &[
+                "batch",
+                "cube.ptx",
+                "gen.ptx",
+                "-o",
+                "out",
+                "--runtime",
+                "discard",
+                "--quiet",
+                "--emit-ninja",
+                "build.ninja",
+            ],
+        ),
+        "emit-ninja",
+    );
+    assert!(out.contains("2 build edges"), "{out}");
+    assert!(!d.join("out").exists(), "--emit-ninja converted something");
+    let ninja = std::fs::read_to_string(d.join("build.ninja")).expect("build.ninja");
+    for want in [
+        "depfile = $out.d",
+        "deps = gcc",
+        "restat = 1",
+        "build out/cube/manifest.json: ptexpack cube.ptx | cube.obj",
+        "build out/gen/manifest.json: ptexpack gen.ptx\n",
+        "--runtime discard",
+    ] {
+        assert!(ninja.contains(want), "no {want:?} in\n{ninja}");
+    }
+    // The binary that wrote the file, by absolute path: the build needs no PATH set-up.
+    let exe = std::fs::canonicalize(EXE).expect("exe");
+    assert!(ninja.contains(&*exe.to_string_lossy()), "{ninja}");
+
+    ok(in_dir(d, "ninja", &[]), "first ninja");
+    let m = std::fs::read_to_string(d.join("out/cube/manifest.json")).expect("manifest");
+    assert!(m.contains("\"discard\"") && !m.contains("\"traverse\""));
+    let dry = ok(in_dir(d, "ninja", &["-n"]), "ninja -n");
+    assert!(dry.contains("no work to do"), "{dry}");
+
+    let before = stamps(d);
+    touch(&d.join("gen.ptx"));
+    let out = ok(in_dir(d, "ninja", &[]), "ninja after touch");
+    assert!(out.contains("[1/1] ptexpack out/gen"), "{out}");
+    let after = stamps(d);
+    assert_eq!(after[0], before[0], "cube was rebuilt");
+    assert!(after[1] > before[1], "gen was not rebuilt");
+    // The mesh came from convert's depfile (the deps log), not from the build line alone.
+    let deps = ok(in_dir(d, "ninja", &["-t", "deps"]), "ninja -t deps");
+    assert!(deps.contains("cube.obj"), "{deps}");
+    let dry = ok(in_dir(d, "ninja", &["-n"]), "ninja -n");
+    assert!(dry.contains("no work to do"), "{dry}");
+}
