@@ -186,6 +186,10 @@ struct BatchArgs {
     /// OUTROOT/<stem>/manifest.json, the same convert flags, a depfile and restat).
     #[arg(long, value_name = "build.ninja")]
     emit_ninja: Option<PathBuf>,
+    /// Convert only shard I of N (0 <= I < N): N runs with the same inputs, one per machine,
+    /// cover every asset once. An asset's shard follows from its name alone.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<ptexpack::batch::Shard>,
 }
 
 #[derive(Args)]
@@ -689,7 +693,12 @@ fn batch(a: BatchArgs) -> Outcome {
     if let Some(n) = &a.emit_ninja {
         writable_dir_of(n, "ninja file")?;
     }
-    let assets = batch::collect(&a.inputs, &a.out).map_err(usage)?;
+    let mut assets = batch::collect(&a.inputs, &a.out).map_err(usage)?;
+    if let Some(sh) = a.shard {
+        // Collected (and checked for clashes) whole first, so every shard refuses the same
+        // bad inputs; a shard may end up empty, which is success.
+        assets.retain(|x| sh.holds(x));
+    }
     if let Some(n) = &a.emit_ninja {
         let exe = std::env::current_exe().context("the path of the running ptexpack")?;
         let edges: Vec<ptexpack::buildsys::NinjaEdge> = assets

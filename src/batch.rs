@@ -92,6 +92,55 @@ pub struct Asset {
     pub out_dir: PathBuf,
 }
 
+/// `--shard I/N`: this run's share of the assets, one of N disjoint shares that together
+/// cover them all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("{s:?} is not I/N (shard I of N, 0 <= I < N)");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: u64 = i.trim().parse().map_err(|_| bad())?;
+        let count: u64 = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 {
+            return Err(format!("{s:?}: the shard count N must be at least 1"));
+        }
+        if index >= count {
+            return Err(format!(
+                "{s:?}: the shard index must be below {count} (shards are 0 to {})",
+                count - 1
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// Whether `asset` belongs to this shard: FNV-1a (64-bit) of its output directory's name
+    /// (the `<stem>` of OUTROOT/<stem>, unique within a batch), modulo N. A hash of the name
+    /// rather than a position in the list, so an asset keeps its shard when the library grows
+    /// or shrinks (a machine's own OUTROOT stays up to date) and whatever directory the
+    /// library is mounted at on each machine; FNV rather than std's hasher, whose algorithm
+    /// may change between Rust releases and so between machines.
+    pub fn holds(&self, asset: &Asset) -> bool {
+        let name = asset
+            .out_dir
+            .file_name()
+            .unwrap_or(asset.out_dir.as_os_str());
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in name.as_encoded_bytes() {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h % self.count == self.index
+    }
+}
+
 /// The sibling mesh of a .ptx, if any ([`SIBLING_MESHES`] order).
 pub fn sibling_mesh(ptex: &Path) -> Option<PathBuf> {
     SIBLING_MESHES

@@ -295,3 +295,73 @@ fn usage_errors_exit_2() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+#[test]
+fn shards_together_are_one_batch() {
+    // cube + gen, and six more generated assets, so that each of three shards gets some.
+    let input = assets(false);
+    for (i, faces) in [4, 6, 8, 10, 12, 14].iter().enumerate() {
+        let f = faces.to_string();
+        let o = run(&[
+            p("bench"),
+            p("make-input"),
+            &input.join(format!("g{i}.ptx")),
+            p("--faces"),
+            p(&f),
+            p("--res"),
+            p("8"),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let root = scratch("shards");
+    let whole = root.join("whole");
+    let o = run(&[p("batch"), &input, p("-o"), &whole, p("--quiet")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let want = tree(&whole);
+
+    let mut union = BTreeMap::new();
+    let mut sizes = Vec::new();
+    for i in 0..3 {
+        let out = root.join(format!("s{i}"));
+        let shard = format!("{i}/3");
+        let o = run(&[
+            p("batch"),
+            &input,
+            p("-o"),
+            &out,
+            p("--quiet"),
+            p("--shard"),
+            p(&shard),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // An empty shard leaves no OUTROOT (as a batch that converted nothing).
+        let t = if out.exists() {
+            tree(&out)
+        } else {
+            BTreeMap::new()
+        };
+        let assets: std::collections::BTreeSet<_> =
+            t.keys().filter_map(|k| k.iter().next()).collect();
+        sizes.push(assets.len());
+        for (k, v) in t {
+            assert!(union.insert(k.clone(), v).is_none(), "{k:?} in two shards");
+        }
+    }
+    assert_eq!(union, want, "the shards differ from one batch");
+    println!("assets per shard: {sizes:?}");
+    assert_eq!(sizes.iter().sum::<usize>(), 8, "{sizes:?}");
+    assert!(sizes.iter().filter(|&&n| n > 0).count() > 1, "{sizes:?}");
+
+    // Out-of-range and malformed shards: usage errors before any work.
+    for bad in ["3/3", "0/0", "1", "a/2", "1/x"] {
+        let out = root.join("bad");
+        let o = run(&[p("batch"), &input, p("-o"), &out, p("--shard"), p(bad)]);
+        assert_eq!(o.status.code(), Some(2), "--shard {bad}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains("--shard"), "{bad}: {e}");
+        assert!(!out.exists(), "--shard {bad} made {}", out.display());
+    }
+    for d in [&input, &root] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
