@@ -1,4 +1,5 @@
-//! ptexpack under real build systems: a Makefile rule with `convert --depfile` (GNU make) and
+//! ptexpack under real build systems: the README's Makefile rule and CMake rule with
+//! `convert --depfile` (GNU make; CMake with its Ninja and Makefile generators) and
 //! `batch --emit-ninja` (ninja). Two assets each: the first build converts both, touching one
 //! input rebuilds exactly that asset, and a build with nothing changed does nothing.
 
@@ -106,14 +107,18 @@ fn touch(file: &Path) {
         .expect("touch");
 }
 
-/// The README's Makefile rule (with the binary under test).
-const MAKEFILE: &str = "\
-ASSETS := cube gen
-all: $(ASSETS:%=out/%/manifest.json)
-out/%/manifest.json: %.ptx
-\t$(PTEXPACK) convert $(wildcard $*.obj) --ptex $< -o $(@D) --depfile $@.d --quiet
--include $(ASSETS:%=out/%/manifest.json.d)
-";
+/// The first ```LANG block of the README, so the rules tested are the ones users copy.
+fn readme_block(lang: &str) -> String {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+        .expect("README.md");
+    let open = format!("```{lang}\n");
+    let start = readme
+        .find(&open)
+        .unwrap_or_else(|| panic!("no {open} in README"))
+        + open.len();
+    let len = readme[start..].find("```").expect("closing fence");
+    readme[start..start + len].to_string()
+}
 
 #[test]
 fn make_rebuilds_exactly_the_touched_asset() {
@@ -122,7 +127,7 @@ fn make_rebuilds_exactly_the_touched_asset() {
     }
     let s = assets("make");
     let d = &s.0;
-    std::fs::write(d.join("Makefile"), MAKEFILE).expect("write Makefile");
+    std::fs::write(d.join("Makefile"), readme_block("make")).expect("write Makefile");
     let var = format!("PTEXPACK={EXE}");
     ok(in_dir(d, "make", &[&var]), "first make");
     // The depfile names what convert read: the mesh is a prerequisite make did not know.
@@ -227,4 +232,55 @@ fn ninja_rebuilds_exactly_the_touched_asset() {
     assert!(deps.contains("cube.obj"), "{deps}");
     let dry = ok(in_dir(d, "ninja", &["-n"]), "ninja -n");
     assert!(dry.contains("no work to do"), "{dry}");
+}
+
+#[test]
+fn cmake_rebuilds_exactly_the_touched_asset() {
+    if !have("cmake") || !have("make") {
+        return;
+    }
+    let s = assets("cmake");
+    let src = s.0.join("src");
+    std::fs::create_dir_all(&src).expect("src");
+    for f in ["cube.ptx", "cube.obj", "gen.ptx"] {
+        std::fs::rename(s.0.join(f), src.join(f)).expect("move asset");
+    }
+    std::fs::write(src.join("CMakeLists.txt"), readme_block("cmake")).expect("CMakeLists");
+    let mut generators = vec!["Unix Makefiles"];
+    if Command::new("ninja").arg("--version").output().is_ok() {
+        generators.push("Ninja");
+    }
+    for g in generators {
+        let b = s.0.join(format!("build-{}", g.replace(' ', "-")));
+        let exe = format!("-DPTEXPACK={EXE}");
+        let src_s = src.to_string_lossy().into_owned();
+        let b_s = b.to_string_lossy().into_owned();
+        let cfg = [
+            "-S",
+            src_s.as_str(),
+            "-B",
+            b_s.as_str(),
+            "-G",
+            g,
+            exe.as_str(),
+        ];
+        ok(in_dir(&s.0, "cmake", &cfg), g);
+        let build = || ok(in_dir(&s.0, "cmake", &["--build", b_s.as_str()]), g);
+        build();
+        let before = stamps(&b);
+        // The mesh is known to CMake only through the depfile.
+        touch(&src.join("cube.obj"));
+        let out = build();
+        // The line the second build must not print.
+        assert!(out.contains("Generating"), "{g}: {out}");
+        let after = stamps(&b);
+        assert!(after[0] > before[0], "{g}: cube was not rebuilt");
+        assert_eq!(after[1], before[1], "{g}: gen was rebuilt");
+        let out = build();
+        assert!(
+            !out.contains("Generating"),
+            "{g}: a second build ran:\n{out}"
+        );
+        assert_eq!(stamps(&b), after, "{g}: a second build touched a manifest");
+    }
 }
