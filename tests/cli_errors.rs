@@ -70,7 +70,8 @@ fn one_line(o: &Output) {
     assert!(err.starts_with("ptexpack: "), "{err:?}");
 }
 
-/// The plane preset as an asset (64 quads on an 8 × 8 grid): plane.obj and plane.ptx.
+/// The plane preset as an asset (64 quads on an 8 × 8 grid): plane.obj and plane.ptx, and its
+/// 8 × 8 reference render plane.exr.
 fn plane_asset(dir: &Scratch) -> (PathBuf, PathBuf) {
     let o = exe()
         .args([
@@ -356,22 +357,9 @@ fn reference_usage_errors_exit_2_before_any_work() {
 #[test]
 fn compare_and_report_outputs_are_checked_first() {
     let dir = Scratch::new("compare");
-    let exr = dir.join("a.exr");
-    let o = exe()
-        .args([
-            "reference",
-            "--scene",
-            "plane",
-            "--spp",
-            "1",
-            "--size",
-            "8x8",
-            "-o",
-        ])
-        .arg(&exr)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    plane_asset(&dir);
+    let exr = dir.join("plane.exr");
+    let before = dir.entries();
     for (heatmap, needles) in [
         (
             PathBuf::from("/nonexistent/dir/h.png"),
@@ -390,7 +378,7 @@ fn compare_and_report_outputs_are_checked_first() {
         fails(&o, 2, &needles);
         one_line(&o);
         assert!(o.stdout.is_empty());
-        assert_eq!(dir.entries(), ["a.exr"]);
+        assert_eq!(dir.entries(), before);
     }
     // convert --report to a directory that does not exist: refused before converting.
     let outdir = dir.join("out");

@@ -96,16 +96,7 @@ fn sigkill_at_any_moment_leaves_the_old_output_or_the_new_one() {
     fs::create_dir(&input).expect("mkdir");
     let ptx = input.join("big.ptx");
     let ptx_s = ptx.to_str().expect("utf-8 path");
-    let made = ptexpack(&[
-        "bench",
-        "make-input",
-        ptx_s,
-        "--faces",
-        "2048",
-        "--res",
-        "64",
-    ]);
-    assert!(made.status.success(), "{made:?}");
+    make_big_input(ptx_s);
     let parent = s.0.join("outs");
     fs::create_dir(&parent).expect("mkdir");
     let out = parent.join("out");
@@ -204,16 +195,7 @@ fn sigterm_removes_the_staging_directory() {
     let s = Scratch::new();
     let ptx = s.0.join("big.ptx");
     let ptx_s = ptx.to_str().expect("utf-8 path");
-    let made = ptexpack(&[
-        "bench",
-        "make-input",
-        ptx_s,
-        "--faces",
-        "2048",
-        "--res",
-        "64",
-    ]);
-    assert!(made.status.success(), "{made:?}");
+    make_big_input(ptx_s);
     let parent = s.0.join("outs");
     let out = parent.join("out");
     let mut child = Command::new(BIN)
@@ -490,4 +472,11 @@ fn an_outdir_holding_an_input_or_the_working_directory_is_refused() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("holds the current directory"), "{err}");
     assert_eq!(names(&out), ["cube.ptx"]);
+}
+
+/// A benchmark input that converts in about a second (2048 faces of 64x64): long enough to be
+/// interrupted at many points.
+fn make_big_input(ptx: &str) {
+    let made = ptexpack(&["bench", "make-input", ptx, "--faces", "2048", "--res", "64"]);
+    assert!(made.status.success(), "{made:?}");
 }

@@ -631,6 +631,13 @@ impl Manifest {
     /// change that breaks the layout fails here, loudly — and the file must be exactly
     /// records × record_size bytes.
     pub fn read_table<R: Record>(&self, dir: &Path) -> Result<Vec<R>, ManifestError> {
+        let bytes = self.read_table_bytes::<R>(dir)?;
+        Ok(bytes.chunks_exact(R::SIZE).map(R::read).collect())
+    }
+
+    /// The bytes of R's table file after the checks of [`read_table`](Self::read_table): what a
+    /// runtime uploads as it is.
+    pub fn read_table_bytes<R: Record>(&self, dir: &Path) -> Result<Vec<u8>, ManifestError> {
         let mpath = dir.join(MANIFEST_FILE);
         let t = self
             .table(R::TABLE)
@@ -694,7 +701,7 @@ impl Manifest {
         if bytes.len() as u64 != expected {
             return Err(length(bytes.len() as u64));
         }
-        Ok(bytes.chunks_exact(R::SIZE).map(R::read).collect())
+        Ok(bytes)
     }
 }
 

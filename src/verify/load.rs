@@ -9,7 +9,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::output::manifest::{
-    ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord,
+    decode_records, ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record,
+    TraverseRecord,
 };
 
 use super::error::{Result, VerifyError};
@@ -151,35 +152,39 @@ impl Asset {
                 if tables.contains_key(name) {
                     continue;
                 }
-                let entry = manifest.table(name).ok_or_else(|| {
-                    VerifyError::file(
+                if manifest.table(name).is_none() {
+                    return Err(VerifyError::file(
                         dir.join("manifest.json"),
                         format!(
                             "runtime {} lists table {name}, which is not there",
                             rt.runtime
                         ),
-                    )
-                })?;
-                let path = dir.join(&entry.file);
-                let want = entry.records as u64 * entry.record_size as u64;
-                let bytes = read_sized(&path, want, want)?;
+                    ));
+                }
+                // Read once, after the manifest's layout of the table is checked against the
+                // record type; these are the bytes the shaders bind.
+                let bytes = match name.as_str() {
+                    FaceRecord::TABLE => manifest.read_table_bytes::<FaceRecord>(dir)?,
+                    TraverseRecord::TABLE => manifest.read_table_bytes::<TraverseRecord>(dir)?,
+                    CornersRecord::TABLE => manifest.read_table_bytes::<CornersRecord>(dir)?,
+                    NaiveRect::TABLE => manifest.read_table_bytes::<NaiveRect>(dir)?,
+                    other => {
+                        return Err(VerifyError::file(
+                            dir.join("manifest.json"),
+                            format!("table {other} is not one this verifier reads"),
+                        ))
+                    }
+                };
                 tables.insert(name.clone(), bytes);
             }
         }
-        // The typed records: the layout check (manifest fields = the record's) happens here.
-        let typed = |name: &str| tables.contains_key(name);
-        let faces = typed(FaceRecord::TABLE)
-            .then(|| manifest.read_table::<FaceRecord>(dir))
-            .transpose()?;
-        let traverse = typed(TraverseRecord::TABLE)
-            .then(|| manifest.read_table::<TraverseRecord>(dir))
-            .transpose()?;
-        let corners = typed(CornersRecord::TABLE)
-            .then(|| manifest.read_table::<CornersRecord>(dir))
-            .transpose()?;
-        let naive_rects = typed(NaiveRect::TABLE)
-            .then(|| manifest.read_table::<NaiveRect>(dir))
-            .transpose()?;
+        fn typed<R: Record>(tables: &BTreeMap<String, Vec<u8>>) -> Option<Vec<R>> {
+            tables.get(R::TABLE).and_then(|b| decode_records::<R>(b))
+        }
+        let faces = typed::<FaceRecord>(&tables);
+        let traverse = typed::<TraverseRecord>(&tables);
+        let corners = typed::<CornersRecord>(&tables);
+        let naive_rects = typed::<NaiveRect>(&tables);
         let asset = Asset {
             dir: dir.to_path_buf(),
             manifest,
