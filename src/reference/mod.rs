@@ -14,6 +14,8 @@
 //! - [`image_io`]: EXR and PNG reading and writing (of [`Rendered`] images);
 //! - [`metrics`]: error statistics, seam excess, step ratio, error-by-distance profile,
 //!   heatmaps (on [`image_io`]'s images);
+//! - [`views`]: VIEWS.json, the cameras (with image sizes) a scene will be seen from — what
+//!   `convert --views` budgets from and `verify` renders;
 //! - [`asset`]: asset scenes (a mesh and a .ptx, the asset's continuous signal as the
 //!   [`Signal`]), procedural scenes written out as real assets, and loading a scene by name
 //!   or file ([`Scene::load`], [`Scene::from_json_str`]: presets, `asset:PTX[:VIEW]`, both
@@ -33,6 +35,7 @@ pub mod raster;
 mod rng;
 pub mod scene;
 mod vec;
+pub mod views;
 
 pub use error::{ReferenceError, Result};
 pub use procedural::{Signal, SurfacePoint};

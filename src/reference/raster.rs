@@ -15,6 +15,10 @@
 //! the pixel, as resolved by its n×n samples. (An edge that runs exactly along a pixel border
 //! marks no pixel; one that crosses a pixel between two sample rows is missed; both are below
 //! the sample spacing 1/n.)
+//!
+//! [`visit_samples`] runs the same rasterisation without shading: per sample, the nearest face
+//! and its uv with the screen-space derivatives (what the view budget of `crate::budget`
+//! measures footprints from).
 
 use super::conventions::{
     CORNER_UV, GUARD_BAND, MAX_SAMPLES_PER_AXIS, NO_FACE, QUAD_TRIANGLES, SUBPIXEL_STEPS,
@@ -355,25 +359,7 @@ pub fn render(scene: &Scene, signal: &dyn Signal, settings: &RenderSettings) -> 
     let (w, h) = (scene.width as usize, scene.height as usize);
     let n = settings.samples_per_axis as usize;
     let tris = build_triangles(scene);
-    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let tile_px = TILE as i64 * SUBPIXEL_STEPS;
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
-    for (ti, t) in tris.iter().enumerate() {
-        let clampx = |v: i64| v.div_euclid(tile_px).clamp(0, tx as i64 - 1) as usize;
-        let clampy = |v: i64| v.div_euclid(tile_px).clamp(0, ty as i64 - 1) as usize;
-        if t.bbox[2] < 0
-            || t.bbox[3] < 0
-            || t.bbox[0] >= (w as i64) * SUBPIXEL_STEPS
-            || t.bbox[1] >= (h as i64) * SUBPIXEL_STEPS
-        {
-            continue;
-        }
-        for by in clampy(t.bbox[1])..=clampy(t.bbox[3]) {
-            for bx in clampx(t.bbox[0])..=clampx(t.bbox[2]) {
-                bins[by * tx + bx].push(ti as u32);
-            }
-        }
-    }
+    let (tx, ty, bins) = bin_triangles(&tris, w, h);
     let rows: Vec<RowOut> = (0..ty)
         .into_par_iter()
         .map(|row| {
@@ -422,6 +408,189 @@ pub fn render(scene: &Scene, signal: &dyn Signal, settings: &RenderSettings) -> 
     })
 }
 
+/// The pixels of one tile: columns `x0..x1`, rows `y0..y1`.
+#[derive(Clone, Copy)]
+struct TileRect {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+}
+
+/// Depth-tests the tile's triangles (`bin`, in scene order) at its samples (`pos`, `spp` per
+/// pixel, row-major): `hit[s]` becomes the triangle nearest at sample s (`u32::MAX`: none).
+fn depth_pass(
+    tris: &[ScreenTri],
+    bin: &[u32],
+    tile: &TileRect,
+    spp: usize,
+    pos: &[[i64; 2]],
+    depth: &mut [f64],
+    hit: &mut [u32],
+) {
+    let TileRect { x0, x1, y0, y1 } = *tile;
+    let tw = x1 - x0;
+    let count = tw * (y1 - y0) * spp;
+    depth[..count].fill(f64::INFINITY);
+    hit[..count].fill(u32::MAX);
+    let inv = 1.0 / SUBPIXEL_STEPS as f64;
+    for &ti in bin {
+        let t = &tris[ti as usize];
+        let pxr = |v: i64| v.div_euclid(SUBPIXEL_STEPS);
+        let (bx0, bx1) = (
+            pxr(t.bbox[0]).max(x0 as i64),
+            pxr(t.bbox[2]).min(x1 as i64 - 1),
+        );
+        let (by0, by1) = (
+            pxr(t.bbox[1]).max(y0 as i64),
+            pxr(t.bbox[3]).min(y1 as i64 - 1),
+        );
+        for py in by0..=by1 {
+            for px in bx0..=bx1 {
+                let base = (((py as usize - y0) * tw) + (px as usize - x0)) * spp;
+                for s in base..base + spp {
+                    let [sx, sy] = pos[s];
+                    if !t.covers(sx, sy) {
+                        continue;
+                    }
+                    let z = t.attr(0, sx as f64 * inv, sy as f64 * inv);
+                    // Far plane: a GPU clips at depth 1; nearest wins, ties keep the earlier.
+                    if z <= 1.0 && z < depth[s] {
+                        depth[s] = z;
+                        hit[s] = ti;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Bins the triangles into TILE×TILE-pixel tiles by bounding box: (tiles across, tiles down,
+/// per tile the triangle indices in scene order).
+fn bin_triangles(tris: &[ScreenTri], w: usize, h: usize) -> (usize, usize, Vec<Vec<u32>>) {
+    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    let tile_px = TILE as i64 * SUBPIXEL_STEPS;
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
+    for (ti, t) in tris.iter().enumerate() {
+        let clampx = |v: i64| v.div_euclid(tile_px).clamp(0, tx as i64 - 1) as usize;
+        let clampy = |v: i64| v.div_euclid(tile_px).clamp(0, ty as i64 - 1) as usize;
+        if t.bbox[2] < 0
+            || t.bbox[3] < 0
+            || t.bbox[0] >= (w as i64) * SUBPIXEL_STEPS
+            || t.bbox[1] >= (h as i64) * SUBPIXEL_STEPS
+        {
+            continue;
+        }
+        for by in clampy(t.bbox[1])..=clampy(t.bbox[3]) {
+            for bx in clampx(t.bbox[0])..=clampx(t.bbox[2]) {
+                bins[by * tx + bx].push(ti as u32);
+            }
+        }
+    }
+    (tx, ty, bins)
+}
+
+/// What one sample sees (from [`visit_samples`]): the nearest face and its uv there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvSample {
+    /// The pixel (row 0 at the top).
+    pub x: u32,
+    pub y: u32,
+    /// Index of the face in the scene's `faces`.
+    pub face_index: u32,
+    /// Face uv at the sample (perspective-correct, clamped to the face as the renderer does).
+    pub uv: [f64; 2],
+    /// ∂(u, v)/∂x and ∂(u, v)/∂y at the sample, in face uv per pixel: the exact derivatives of
+    /// the triangle's perspective-correct interpolation (what a GPU's screen-space derivatives
+    /// of the interpolated uv approximate).
+    pub duv_dx: [f64; 2],
+    pub duv_dy: [f64; 2],
+}
+
+/// Rasterises `scene`'s geometry (its texture is not read) with the renderer's rules — the
+/// same triangles, snapping, fill rule and depth test as [`render`], at a regular n×n grid of
+/// samples per pixel — and calls `visit` for every sample that hits a face, with the face
+/// nearest there (so a face behind another is not visited where it is hidden). Rows of tiles
+/// run in parallel, each with its own accumulator from `init`, visited tile by tile, pixel by
+/// pixel, sample by sample; the accumulators come back in row order, so a caller that merges
+/// them in that order gets the same result at any thread count.
+pub fn visit_samples<A: Send>(
+    scene: &Scene,
+    samples_per_axis: u32,
+    init: impl Fn() -> A + Sync,
+    visit: impl Fn(&mut A, &UvSample) + Sync,
+) -> Result<Vec<A>> {
+    scene.validate(&scene_origin(scene))?;
+    let settings = RenderSettings {
+        samples_per_axis,
+        seed: None,
+    };
+    settings.validate()?;
+    let (w, h) = (scene.width as usize, scene.height as usize);
+    let n = samples_per_axis as usize;
+    let spp = n * n;
+    let tris = build_triangles(scene);
+    let (tx, ty, bins) = bin_triangles(&tris, w, h);
+    let inv = 1.0 / SUBPIXEL_STEPS as f64;
+    Ok((0..ty)
+        .into_par_iter()
+        .map(|row| {
+            let mut acc = init();
+            let (y0, y1) = (row * TILE, ((row + 1) * TILE).min(h));
+            let mut pos = Vec::with_capacity(TILE * TILE * spp);
+            let mut depth = vec![f64::INFINITY; TILE * TILE * spp];
+            let mut hit = vec![u32::MAX; TILE * TILE * spp];
+            for (col, bin) in bins[row * tx..(row + 1) * tx].iter().enumerate() {
+                if bin.is_empty() {
+                    continue;
+                }
+                let (x0, x1) = (col * TILE, ((col + 1) * TILE).min(w));
+                let tw = x1 - x0;
+                pos.clear();
+                for py in y0..y1 {
+                    for px in x0..x1 {
+                        sample_positions(px, py, n, None, &mut pos);
+                    }
+                }
+                let tile = TileRect { x0, x1, y0, y1 };
+                depth_pass(&tris, bin, &tile, spp, &pos, &mut depth, &mut hit);
+                for ly in 0..y1 - y0 {
+                    for lx in 0..tw {
+                        let base = (ly * tw + lx) * spp;
+                        for s in base..base + spp {
+                            let ti = hit[s];
+                            if ti == u32::MAX {
+                                continue;
+                            }
+                            let t = &tris[ti as usize];
+                            let [sx, sy] = pos[s];
+                            let (fx, fy) = (sx as f64 * inv, sy as f64 * inv);
+                            // a = (a/w) / (1/w); ∂a/∂x = (∂(a/w)/∂x − a ∂(1/w)/∂x) / (1/w).
+                            let iw = t.attr(1, fx, fy);
+                            let (u, v) = (t.attr(2, fx, fy) / iw, t.attr(3, fx, fy) / iw);
+                            let d = |k: usize, a: f64, axis: usize| {
+                                (t.planes[k][axis] - a * t.planes[1][axis]) / iw
+                            };
+                            visit(
+                                &mut acc,
+                                &UvSample {
+                                    x: (x0 + lx) as u32,
+                                    y: (y0 + ly) as u32,
+                                    face_index: t.face_index,
+                                    uv: [u.clamp(0.0, 1.0), v.clamp(0.0, 1.0)],
+                                    duv_dx: [d(2, u, 1), d(3, v, 1)],
+                                    duv_dy: [d(2, u, 2), d(3, v, 2)],
+                                },
+                            );
+                        }
+                    }
+                }
+            }
+            acc
+        })
+        .collect())
+}
+
 fn render_tile_row(
     scene: &Scene,
     signal: &dyn Signal,
@@ -453,39 +622,9 @@ fn render_tile_row(
                 sample_positions(px, py, n, settings.seed, &mut pos);
             }
         }
-        let count = tw * rows * spp;
-        depth[..count].fill(f64::INFINITY);
-        hit[..count].fill(u32::MAX);
+        let tile = TileRect { x0, x1, y0, y1 };
+        depth_pass(tris, bin, &tile, spp, &pos, &mut depth, &mut hit);
         let inv = 1.0 / SUBPIXEL_STEPS as f64;
-        for &ti in bin {
-            let t = &tris[ti as usize];
-            let pxr = |v: i64| v.div_euclid(SUBPIXEL_STEPS);
-            let (bx0, bx1) = (
-                pxr(t.bbox[0]).max(x0 as i64),
-                pxr(t.bbox[2]).min(x1 as i64 - 1),
-            );
-            let (by0, by1) = (
-                pxr(t.bbox[1]).max(y0 as i64),
-                pxr(t.bbox[3]).min(y1 as i64 - 1),
-            );
-            for py in by0..=by1 {
-                for px in bx0..=bx1 {
-                    let base = (((py as usize - y0) * tw) + (px as usize - x0)) * spp;
-                    for s in base..base + spp {
-                        let [sx, sy] = pos[s];
-                        if !t.covers(sx, sy) {
-                            continue;
-                        }
-                        let z = t.attr(0, sx as f64 * inv, sy as f64 * inv);
-                        // Far plane: a GPU clips at depth 1; nearest wins, ties keep the earlier.
-                        if z <= 1.0 && z < depth[s] {
-                            depth[s] = z;
-                            hit[s] = ti;
-                        }
-                    }
-                }
-            }
-        }
         // Shade and resolve.
         for ly in 0..rows {
             for lx in 0..tw {

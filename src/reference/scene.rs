@@ -246,7 +246,9 @@ impl Camera {
         m
     }
 
-    fn validate(&self, origin: &Path) -> Result<()> {
+    /// Checks the camera (finite vectors, a view direction and an up that are not zero nor
+    /// parallel, fov in (0, 180), 0 < near < far); errors name `origin` and the field.
+    pub fn validate(&self, origin: &Path) -> Result<()> {
         let bad = |field: &str, msg: &str| {
             ReferenceError::scene(origin, format!("camera.{field}: {msg}"))
         };
@@ -271,7 +273,10 @@ impl Camera {
         let f = sub(self.target, self.position);
         let fl = dot(f, f).sqrt();
         if fl.is_nan() || fl <= 0.0 {
-            return Err(bad("target", "equals position"));
+            return Err(bad(
+                "target",
+                "equals position (a zero-length view direction)",
+            ));
         }
         let ul = dot(self.up, self.up).sqrt();
         let c = cross(f, self.up);
