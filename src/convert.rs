@@ -1,5 +1,5 @@
-//! The `convert` verb: mesh + texels → face set → plan → encode → write, driven by one
-//! [`Settings`] value. [`prepare`] runs the stages in memory (what the tests inspect);
+//! The `convert` verb: mesh + texels → face set → (view budget) → plan → encode → write,
+//! driven by one [`Settings`] value. [`prepare`] runs the stages in memory (what the tests inspect);
 //! [`convert`] also writes the output directory — KTX2 (or PNG/EXR debug images) per array,
 //! the tables as little-endian `.bin` files, the mesh as `.glb`, and `manifest.json` last —
 //! as one transaction, and returns the [`Report`].
@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::budget::{self, BudgetError, BudgetReport, ViewBudget};
 use crate::encode::{self, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::manifest::{
@@ -30,6 +31,8 @@ pub enum ConvertError {
     #[error(transparent)]
     Plan(#[from] PlanError),
     #[error(transparent)]
+    Budget(#[from] BudgetError),
+    #[error(transparent)]
     Output(#[from] OutputError),
     #[error("{path}: {source}")]
     Io {
@@ -42,15 +45,45 @@ pub enum ConvertError {
 impl ConvertError {
     /// Bad flags (as opposed to bad input files or a failed write).
     pub fn is_usage(&self) -> bool {
-        matches!(self, ConvertError::Plan(PlanError::Settings(_)))
+        match self {
+            ConvertError::Plan(PlanError::Settings(_)) => true,
+            ConvertError::Budget(e) => e.is_usage(),
+            _ => false,
+        }
     }
 }
 
 /// The stages' results in memory.
 pub struct Converted {
     pub set: FaceSet,
+    /// What the views need (with `--views`).
+    pub budget: Option<ViewBudget>,
     pub plan: Plan,
     pub encoded: Encoded,
+}
+
+/// The views of `--views`, read and checked before any other work.
+fn load_views(settings: &Settings) -> Result<Option<crate::reference::views::Views>, ConvertError> {
+    Ok(settings.views.as_ref().map(budget::load).transpose()?)
+}
+
+/// The face set's view budget and plan.
+fn plan_faces(
+    set: &FaceSet,
+    settings: &Settings,
+    views: Option<&crate::reference::views::Views>,
+) -> Result<(Option<ViewBudget>, Plan), ConvertError> {
+    let vb = match (&settings.views, views) {
+        (Some(vs), Some(v)) => Some(ViewBudget::compute(
+            set,
+            v,
+            vs.texels_per_pixel,
+            vs.anisotropy,
+        )?),
+        _ => None,
+    };
+    let plan = Plan::new(set, settings, vb.as_ref())?;
+    Ok((vb, plan))
 }
 
 /// Shows progress over faces on stderr when asked, stderr is a terminal and the job is long.
@@ -71,12 +104,25 @@ fn progress_bar(settings: &Settings, plan: &Plan) -> indicatif::ProgressBar {
 
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
+    let views = load_views(settings)?;
+    prepare_with(settings, views.as_ref())
+}
+
+fn prepare_with(
+    settings: &Settings,
+    views: Option<&crate::reference::views::Views>,
+) -> Result<Converted, ConvertError> {
     let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
-    let plan = Plan::new(&set, settings)?;
+    let (budget, plan) = plan_faces(&set, settings, views)?;
     let pb = progress_bar(settings, &plan);
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
     pb.finish_and_clear();
-    Ok(Converted { set, plan, encoded })
+    Ok(Converted {
+        set,
+        budget,
+        plan,
+        encoded,
+    })
 }
 
 /// One written file.
@@ -98,6 +144,9 @@ pub struct Report {
     pub files: Vec<FileEntry>,
     pub memory: Vec<Memory>,
     pub savings: Vec<crate::plan::Saving>,
+    /// The view budget (`--views`): its figures and the per-face table; `None` without
+    /// `--views`, and for an up-to-date OUTDIR (the manifest keeps the savings, not the table).
+    pub view_budget: Option<BudgetReport>,
     /// Nothing was converted: OUTDIR already held this output (see [`Settings::incremental`]);
     /// the figures are its manifest's.
     pub up_to_date: bool,
@@ -127,6 +176,19 @@ impl fmt::Display for Report {
                 100.0 * m.border_padding_share,
                 100.0 * m.mip_share,
                 m.table_bytes
+            )?;
+        }
+        if let Some(b) = &self.view_budget {
+            writeln!(
+                f,
+                "  views: {} view{} of {}: {} faces seen, {} reached across edges ({} capped by their footprint), {} neither (1x1)",
+                b.views,
+                if b.views == 1 { "" } else { "s" },
+                b.views_file,
+                b.faces_seen,
+                b.faces_reached,
+                b.faces_capped,
+                b.faces_unseen
             )?;
         }
         for s in &self.savings {
@@ -281,6 +343,8 @@ fn manifest_settings(settings: &Settings) -> ManifestSettings {
             .collect(),
         max_res: settings.max_res,
         texel_density: settings.texel_density,
+        texels_per_pixel: settings.views.as_ref().map(|v| v.texels_per_pixel),
+        anisotropy: settings.views.as_ref().map(|v| v.anisotropy),
         mip_levels: settings.mip_levels,
         reconstruction: settings.reconstruction.name().to_string(),
         zstd: settings.zstd,
@@ -536,6 +600,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     // A directory we may not replace is refused before any work.
     output::dir::preflight(&settings.out_dir, settings.force)?;
     refuse_outdir_holding_inputs(settings)?;
+    let views = load_views(settings)?;
     let mut hashed = None;
     if settings.incremental {
         match existing(settings)? {
@@ -554,12 +619,12 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         },
         || -> Result<Prepared, ConvertError> {
             if settings.format != OutputFormat::Ktx2 || settings.zstd.is_some() {
-                return Ok((prepare(settings)?, None, Vec::new()));
+                return Ok((prepare_with(settings, views.as_ref())?, None, Vec::new()));
             }
             // KTX2 without supercompression: the level offsets are known from the shapes, so
             // the class arrays go to their files as they encode (no arrays in memory).
             let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
-            let plan = Plan::new(&set, settings)?;
+            let (budget, plan) = plan_faces(&set, settings, views.as_ref())?;
             let mut dir = OutputDir::begin_with(&settings.out_dir, settings.force)?;
             let mut sink = KtxSink {
                 dir: &mut dir,
@@ -570,7 +635,16 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             let encoded = encode::encode_streamed(&set, &plan, settings, &|| pb.inc(1), &mut sink)?;
             pb.finish_and_clear();
             let staged = std::mem::take(&mut sink.files);
-            Ok((Converted { set, plan, encoded }, Some(dir), staged))
+            Ok((
+                Converted {
+                    set,
+                    budget,
+                    plan,
+                    encoded,
+                },
+                Some(dir),
+                staged,
+            ))
         },
     );
     let (inputs, (mut c, dir, streamed)) = (inputs?, c?);
@@ -724,6 +798,14 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         files,
         memory,
         savings: c.plan.savings.clone(),
+        view_budget: match (&c.budget, &settings.views) {
+            (Some(b), Some(vs)) => {
+                let source: Vec<_> = c.set.faces.iter().map(|f| f.res).collect();
+                let planned: Vec<_> = c.plan.faces.iter().map(|f| f.res).collect();
+                Some(BudgetReport::new(b, &vs.file, &source, &planned))
+            }
+            _ => None,
+        },
         up_to_date: false,
     };
     write_report(settings, &report)?;
@@ -756,6 +838,9 @@ fn refuse_outdir_holding_inputs(settings: &Settings) -> Result<(), ConvertError>
     if let Some(m) = &settings.mesh {
         held.push((format!("the input {}", m.display()), m.clone()));
     }
+    if let Some(v) = &settings.views {
+        held.push((format!("the input {}", v.file.display()), v.file.clone()));
+    }
     if let Ok(cwd) = std::env::current_dir() {
         held.push(("the current directory".to_string(), cwd));
     }
@@ -774,6 +859,9 @@ fn hash_inputs(settings: &Settings) -> Result<Vec<Input>, ConvertError> {
     let mut v = vec![input("ptex", &settings.ptex)?];
     if let Some(m) = &settings.mesh {
         v.push(input("mesh", m)?);
+    }
+    if let Some(views) = &settings.views {
+        v.push(input("views", &views.file)?);
     }
     Ok(v)
 }
@@ -802,7 +890,9 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
     // (it would otherwise run the rule on every build); the hashes below catch the changes
     // that keep an old mtime (a checkout, a copy with -p).
     let written = std::fs::metadata(dir.join(MANIFEST_FILE)).and_then(|m| m.modified());
-    let inputs_paths = std::iter::once(&settings.ptex).chain(settings.mesh.as_ref());
+    let inputs_paths = std::iter::once(&settings.ptex)
+        .chain(settings.mesh.as_ref())
+        .chain(settings.views.as_ref().map(|v| &v.file));
     for p in inputs_paths {
         let newer = match (&written, std::fs::metadata(p).and_then(|m| m.modified())) {
             (Ok(w), Ok(t)) => t > *w,
@@ -858,6 +948,7 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
                 bytes_after: s.bytes_after,
             })
             .collect(),
+        view_budget: None,
         up_to_date: true,
     }))
 }

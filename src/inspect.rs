@@ -1,6 +1,7 @@
 //! Describing inputs (`ptexpack info`, `ptexpack check`): a readable summary and a JSON dump
-//! of a .ptx file in the schema of the reference dumps (fixtures' `*.dump.json`), and the
-//! face-by-face comparison of a mesh's derived adjacency with a file's.
+//! of a .ptx file in the schema of the reference dumps (fixtures' `*.dump.json`), the
+//! face-by-face comparison of a mesh's derived adjacency with a file's, and a summary of a
+//! converted output directory's manifest (what was budgeted, and what it bought).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -463,4 +464,66 @@ pub fn reversed_winding_matches(mesh: &Mesh, options: &TopologyOptions, r: &Ptex
             .and_then(|m| Topology::build(&m, options).ok())
             .is_some_and(|t| compare_topology(&t, r).is_empty())
     })
+}
+
+/// `ptexpack info OUTDIR`: a converted output's inputs, budget settings, classes, memory per
+/// runtime and what each budgeting step bought (`dir` names it in the first line).
+pub fn manifest_summary(m: &crate::output::manifest::Manifest, dir: &std::path::Path) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: ptexpack output ({} {}), {} faces in {} resolution classes, {} texels",
+        dir.display(),
+        m.tool.name,
+        m.tool.version,
+        m.faces,
+        m.classes.len(),
+        m.texel_format
+    );
+    for i in &m.inputs {
+        let _ = writeln!(s, "  input {:<6} {} (sha256 {})", i.role, i.file, i.sha256);
+    }
+    let st = &m.settings;
+    let opt = |x: Option<String>| x.unwrap_or_else(|| "-".to_string());
+    let _ = writeln!(
+        s,
+        "  budget: max-res {}, texel-density {}, views {}, mip-levels {}",
+        opt(st.max_res.map(|x| x.to_string())),
+        opt(st.texel_density.map(|x| x.to_string())),
+        match (m.input("views"), st.texels_per_pixel, st.anisotropy) {
+            (Some(v), Some(k), Some(a)) =>
+                format!("{} ({k} texels per pixel, anisotropy {a})", v.file),
+            _ => "-".to_string(),
+        },
+        opt(st.mip_levels.map(|x| x.to_string()))
+    );
+    for mem in &m.memory {
+        let _ = writeln!(
+            s,
+            "  {:<16} {:>10.3} MB texels, {} B tables",
+            mem.runtime,
+            mem.texel_bytes as f64 / 1e6,
+            mem.table_bytes
+        );
+    }
+    for sv in &m.savings {
+        let ratio = if sv.bytes_before > 0 {
+            format!(
+                " ({:.1}% of before)",
+                100.0 * sv.bytes_after as f64 / sv.bytes_before as f64
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            s,
+            "  saving: {}: {} face{} capped, {} B -> {} B{ratio}",
+            sv.what,
+            sv.faces_changed,
+            if sv.faces_changed == 1 { "" } else { "s" },
+            sv.bytes_before,
+            sv.bytes_after
+        );
+    }
+    s
 }

@@ -3,7 +3,8 @@
 //! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
 //! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
 //! `settings` carries every conversion option (`srgb`: the sRGB transfer functions);
-//! `faceset` joins mesh and texels, `plan` budgets them, `encode` makes each runtime's data,
+//! `faceset` joins mesh and texels, `budget` measures what the views need of each face,
+//! `plan` budgets them, `encode` makes each runtime's data,
 //! `output` writes the containers (KTX2, glb, debug images) into the output directory and
 //! `convert` runs those stages in order; `batch` runs `convert` over many assets, each failing
 //! alone; `reference` is the verifier's CPU ground truth
@@ -12,12 +13,15 @@
 //! renders an output directory's runtimes with wgpu and measures them against `reference`,
 //! reading only the files (never `encode`, `plan`, `faceset` or `convert`), and `suite` runs
 //! scenes through `convert` and `verify`. A stage imports only stages before it in
-//! this list, with two exceptions: `encode` streams its levels through a sink that reports
+//! this list, with three exceptions: `encode` streams its levels through a sink that reports
 //! `output`'s error type, and builds its tables from `output::manifest`'s record types (the
-//! on-disk contract is written down once, with the manifest that lists it).
+//! on-disk contract is written down once, with the manifest that lists it); and `budget`
+//! rasterises the views with `reference`'s cameras and rasteriser (the conventions the
+//! verifier renders by; `reference` imports nothing of the pipeline).
 
 pub mod batch;
 pub mod bench;
+pub mod budget;
 pub mod buildsys;
 pub mod convert;
 pub mod encode;

@@ -1,9 +1,11 @@
 //! Stage **plan** (DESIGN §2, §6): decides what is emitted before anything is encoded — each
 //! face's resolution after budgeting (`--max-res`, `--texel-density` from the face's size in
-//! world units, constant faces to 1×1), the resolution classes (ulog2, vlog2) with one array
+//! world units, constant faces to 1×1, `--views`: what the views need, measured by
+//! [`crate::budget`]), the resolution classes (ulog2, vlog2) with one array
 //! slice per face, the mip counts (only as far as asked), the output texel format, and what
 //! each saving bought in bytes.
 
+use crate::budget::ViewBudget;
 use crate::faceset::FaceSet;
 use crate::ptex::format::{DataType, Res};
 use crate::settings::{ColorSpace, FloatFormat, Runtime, Settings};
@@ -162,7 +164,13 @@ fn floor_log2(x: f64) -> i8 {
 }
 
 impl Plan {
-    pub fn new(set: &FaceSet, settings: &Settings) -> Result<Self, PlanError> {
+    /// The plan of `set` under `settings`; `views` is what the views need
+    /// ([`ViewBudget::compute`]) when `settings.views` asks for a view budget.
+    pub fn new(
+        set: &FaceSet,
+        settings: &Settings,
+        views: Option<&ViewBudget>,
+    ) -> Result<Self, PlanError> {
         if let Some(m) = settings.max_res {
             if m == 0 {
                 return Err(PlanError::Settings("--max-res must be at least 1".into()));
@@ -252,6 +260,47 @@ impl Plan {
                     r.vlog2.min(floor_log2(d * lv)),
                 )
             });
+        }
+        if settings.views.is_some() && views.is_none() {
+            return Err(PlanError::Settings(
+                "--views: the view budget was not computed (budget::ViewBudget::compute)".into(),
+            ));
+        }
+        if let (Some(vs), Some(vb)) = (&settings.views, views) {
+            if vb.faces.len() != res.len() {
+                return Err(PlanError::Settings(format!(
+                    "the view budget has {} faces, the asset {}",
+                    vb.faces.len(),
+                    res.len()
+                )));
+            }
+            let name = vs
+                .file
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            step(
+                format!("--views {name}: faces no view sees nor reaches to 1x1"),
+                &mut res,
+                &|i, r| {
+                    if vb.faces[i].decider.is_none() {
+                        Res::new(0, 0)
+                    } else {
+                        r
+                    }
+                },
+            );
+            step(
+                format!(
+                    "--views {name}: footprints at {} texels per pixel, anisotropy {}",
+                    vs.texels_per_pixel, vs.anisotropy
+                ),
+                &mut res,
+                &|i, r| {
+                    let n = vb.faces[i].res;
+                    Res::new(r.ulog2.min(n.ulog2), r.vlog2.min(n.vlog2))
+                },
+            );
         }
         if let Some(m) = settings.mip_levels {
             let before = bytes(&res, false);

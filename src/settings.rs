@@ -145,6 +145,34 @@ impl Reconstruction {
     }
 }
 
+/// `--texels-per-pixel` unless given.
+pub const DEFAULT_TEXELS_PER_PIXEL: f64 = 1.0;
+/// `--anisotropy` unless given: what the runtimes' samplers use (DESIGN §4).
+pub const DEFAULT_ANISOTROPY: u32 = 16;
+
+/// The budget from the views the scene will be seen from (`--views`, `crate::budget`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewBudgetSettings {
+    /// VIEWS.json (`crate::reference::views`).
+    pub file: PathBuf,
+    /// Texels per pixel kept along each pixel's probe (`--texels-per-pixel`, default 1).
+    pub texels_per_pixel: f64,
+    /// Anisotropy of the runtimes' samplers (`--anisotropy`, default 16; 1: isotropic, where
+    /// the footprint's major axis decides).
+    pub anisotropy: u32,
+}
+
+impl ViewBudgetSettings {
+    /// The defaults: 1 texel per pixel, anisotropy 16.
+    pub fn new(file: PathBuf) -> Self {
+        Self {
+            file,
+            texels_per_pixel: DEFAULT_TEXELS_PER_PIXEL,
+            anisotropy: DEFAULT_ANISOTROPY,
+        }
+    }
+}
+
 /// Every option of a conversion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -161,6 +189,8 @@ pub struct Settings {
     pub max_res: Option<u32>,
     /// Cap in texels per world unit along each face axis.
     pub texel_density: Option<f64>,
+    /// Cap each face at what the views need (`None`: no view budget).
+    pub views: Option<ViewBudgetSettings>,
     /// At most this many mip levels per texture (1 = level 0 only); `None`: full chains.
     pub mip_levels: Option<u32>,
     pub float_format: FloatFormat,
@@ -191,6 +221,7 @@ impl Settings {
             runtimes: vec![Runtime::Discard, Runtime::Traverse],
             max_res: None,
             texel_density: None,
+            views: None,
             mip_levels: None,
             float_format: FloatFormat::F16,
             color_space: ColorSpace::Linear,

@@ -49,7 +49,7 @@ impl Tool {
 /// working directory, and a user can check the hash with `sha256sum`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Input {
-    /// "ptex" or "mesh".
+    /// "ptex", "mesh" or "views" (the VIEWS.json of a view budget).
     pub role: String,
     /// The file name only (no directory).
     pub file: String,
@@ -73,6 +73,12 @@ pub struct ManifestSettings {
     pub runtimes: Vec<String>,
     pub max_res: Option<u32>,
     pub texel_density: Option<f64>,
+    /// The view budget's texels per pixel and sampler anisotropy (`--views`; the views file
+    /// itself is the "views" input). Missing in manifests written before the view budget.
+    #[serde(default)]
+    pub texels_per_pixel: Option<f64>,
+    #[serde(default)]
+    pub anisotropy: Option<u32>,
     pub mip_levels: Option<u32>,
     pub reconstruction: String,
     pub zstd: Option<i32>,
@@ -431,9 +437,9 @@ impl Manifest {
             return bad(format!("inputs: role {r:?} listed twice"));
         }
         for (k, i) in self.inputs.iter().enumerate() {
-            if i.role != "ptex" && i.role != "mesh" {
+            if !matches!(i.role.as_str(), "ptex" | "mesh" | "views") {
                 return bad(format!(
-                    "inputs[{k}]: role {:?} is neither \"ptex\" nor \"mesh\"",
+                    "inputs[{k}]: role {:?} is not \"ptex\", \"mesh\" or \"views\"",
                     i.role
                 ));
             }
