@@ -28,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Summarise a .ptx file (or a mesh: .obj, .gltf, .glb).
+    /// Summarise a .ptx file, a mesh (.obj, .gltf, .glb), or a converted output directory.
     Info(InfoArgs),
     /// Compare a mesh's derived Ptex faces and adjacency with a .ptx file's, face by face.
     Check(CheckArgs),
@@ -71,9 +71,10 @@ struct VerifyArgs {
     /// The mesh the --asset was converted with (default: the .ptx's mesh meta keys).
     #[arg(long, requires = "asset")]
     mesh: Option<PathBuf>,
-    /// Orbit views of --asset (0-3).
-    #[arg(long, value_delimiter = ',', default_value = "0,1,2,3")]
-    views: Vec<usize>,
+    /// Views of --asset: orbit views (a list of 0-3, default all four), or a VIEWS.json file
+    /// (the form `convert --views` reads; each view renders at its own size).
+    #[arg(long, value_name = "LIST|VIEWS.json")]
+    views: Option<String>,
     /// Runtimes: naive, bordered, traverse, traverse-corners, discard-plain, discard (default:
     /// all; for --asset, those it was converted for).
     #[arg(long, value_delimiter = ',')]
@@ -112,7 +113,18 @@ struct ConvertArgs {
     out: PathBuf,
     #[command(flatten)]
     options: ConvertOptions,
-    /// Also write the report as JSON to this file.
+    /// Cap each face at what these views need (VIEWS.json: cameras in the reference
+    /// renderer's form with their image sizes); faces no view sees become 1x1.
+    #[arg(long, value_name = "VIEWS.json")]
+    views: Option<PathBuf>,
+    /// With --views: keep at least K texels per pixel along each pixel's filter probe.
+    #[arg(long, value_name = "K", requires = "views")]
+    texels_per_pixel: Option<f64>,
+    /// With --views: the runtimes' sampler anisotropy (1-16; 1: isotropic, where the
+    /// footprint's major axis decides the level).
+    #[arg(long, value_name = "N", requires = "views")]
+    anisotropy: Option<u32>,
+    /// Also write the report as JSON to this file (with --views: a per-face table).
     #[arg(long, value_name = "R.json")]
     report: Option<PathBuf>,
     /// Also write a Make/Ninja depfile here (after a conversion or an up-to-date skip): the
@@ -290,7 +302,8 @@ fn parse_power_of_two(s: &str) -> Result<u32, String> {
 
 #[derive(Args)]
 struct InfoArgs {
-    /// A .ptx file, or a mesh (.obj, .gltf, .glb).
+    /// A .ptx file, a mesh (.obj, .gltf, .glb), or a converted output directory (or its
+    /// manifest.json).
     file: PathBuf,
     /// Print the reference dump schema (fields of the fixtures' *.dump.json) instead.
     #[arg(long)]
@@ -569,6 +582,38 @@ fn print(s: &str) -> Outcome {
 }
 
 fn info(a: InfoArgs) -> Outcome {
+    let manifest_dir = if a.file.is_dir() {
+        if !a
+            .file
+            .join(ptexpack::output::manifest::MANIFEST_FILE)
+            .is_file()
+        {
+            return Err(Failure::Usage(anyhow!(
+                "{}: is a directory, not a converted output (no manifest.json)",
+                a.file.display()
+            )));
+        }
+        Some(a.file.clone())
+    } else if a.file.file_name().and_then(|n| n.to_str())
+        == Some(ptexpack::output::manifest::MANIFEST_FILE)
+    {
+        Some(match a.file.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        })
+    } else {
+        None
+    };
+    if let Some(dir) = manifest_dir {
+        if a.json {
+            return Err(Failure::Usage(anyhow!(
+                "{}: --json dumps a .ptx file; the manifest is JSON already",
+                a.file.display()
+            )));
+        }
+        let m = ptexpack::output::manifest::Manifest::read(&dir)?;
+        return print(&inspect::manifest_summary(&m, &dir));
+    }
     input_file(&a.file)?;
     if is_mesh(&a.file) {
         let m = mesh::load(&a.file)?;
@@ -774,6 +819,7 @@ fn convert(a: ConvertArgs) -> Outcome {
     }
     let read: Vec<PathBuf> = std::iter::once(a.ptex.clone())
         .chain(a.mesh.clone())
+        .chain(a.views.clone())
         .collect();
     let target = a.out.join(ptexpack::output::manifest::MANIFEST_FILE);
     if let Some(d) = &a.depfile {
@@ -785,6 +831,12 @@ fn convert(a: ConvertArgs) -> Outcome {
     }
     let mut s = a.options.settings(a.mesh, a.ptex, a.out);
     s.report = a.report;
+    if let Some(file) = a.views {
+        let mut v = ptexpack::settings::ViewBudgetSettings::new(file);
+        v.texels_per_pixel = a.texels_per_pixel.unwrap_or(v.texels_per_pixel);
+        v.anisotropy = a.anisotropy.unwrap_or(v.anisotropy);
+        s.views = Some(v);
+    }
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     if let Some(d) = &a.depfile {
         // Also on an up-to-date skip: a build system that lost its deps log still learns them.
@@ -950,9 +1002,45 @@ fn verify(a: VerifyArgs) -> Outcome {
             ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS
         )));
     }
-    if let Some(v) = a.views.iter().find(|&&v| v > 3) {
-        return Err(usage(format!("--views {v}: orbit views are 0-3")));
-    }
+    // --views: orbit view numbers, or a VIEWS.json file (checked before any work).
+    let (orbit, cameras) = match a.views.as_deref() {
+        None => (vec![0, 1, 2, 3], None),
+        Some(list)
+            if !list.is_empty()
+                && list
+                    .split(',')
+                    .all(|v| !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit())) =>
+        {
+            let views: Vec<usize> = list
+                .split(',')
+                .map(|v| v.parse::<usize>().unwrap_or(usize::MAX))
+                .collect();
+            if let Some(v) = views.iter().find(|&&v| v > 3) {
+                let v = if *v == usize::MAX {
+                    list.to_string()
+                } else {
+                    v.to_string()
+                };
+                return Err(usage(format!("--views {v}: orbit views are 0-3")));
+            }
+            (views, None)
+        }
+        Some(file) => {
+            if a.asset.is_none() {
+                return Err(usage(format!(
+                    "--views {file}: a views file is rendered for --asset OUTDIR"
+                )));
+            }
+            if a.size.is_some() {
+                return Err(usage(format!(
+                    "--views {file}: the views carry their image sizes; leave out --size"
+                )));
+            }
+            let v = ptexpack::reference::views::Views::read(Path::new(file))
+                .map_err(|e| Failure::Usage(e.into()))?;
+            (Vec::new(), Some(v))
+        }
+    };
     let asset = match (a.asset, a.ptex) {
         (Some(out_dir), Some(ptex)) => {
             input_file(&ptex)?;
@@ -969,7 +1057,8 @@ fn verify(a: VerifyArgs) -> Outcome {
                 out_dir,
                 ptex,
                 mesh: a.mesh,
-                views: a.views,
+                views: orbit,
+                cameras,
             })
         }
         _ => None,

@@ -1,8 +1,10 @@
 //! `ptexpack verify` end to end, above both the converter and the verifier: each procedural
 //! preset is written as a real asset (welded .obj + baked .ptx), converted for the asked
 //! runtimes like any user asset, loaded back from its files and verified; or a converted
-//! asset the user names is verified from its four orbit views. The verifier itself
-//! (`crate::verify`) sees only the output directory.
+//! asset the user names is verified from its four orbit views, or from the views of a
+//! VIEWS.json (those a view budget was made for). The views of every scene and of the asset
+//! are written in that form (`views.json`), so they can be handed to `convert --views`. The
+//! verifier itself (`crate::verify`) sees only the output directory.
 
 use std::path::{Path, PathBuf};
 
@@ -42,6 +44,25 @@ pub struct AssetInput {
     pub mesh: Option<PathBuf>,
     /// Orbit views (0..4) to render.
     pub views: Vec<usize>,
+    /// Render these views instead of the orbit views (each at its own size).
+    pub cameras: Option<reference::views::Views>,
+}
+
+/// Writes `views` as `path` (VIEWS.json form).
+fn write_views(path: &Path, views: Vec<reference::views::ViewSpec>) -> Result<(), SuiteError> {
+    let text = reference::views::Views { views }.to_json();
+    crate::write_atomic(path, text.as_bytes(), false)
+        .map_err(|e| VerifyError::file(path, format!("cannot write: {e}")))?;
+    Ok(())
+}
+
+/// A scene's camera and size as a view.
+fn view_of(scene: &Scene) -> reference::views::ViewSpec {
+    reference::views::ViewSpec {
+        camera: scene.camera.clone(),
+        width: scene.width,
+        height: scene.height,
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -109,6 +130,7 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         // The scene name is the user's (a JSON file may say "../x"): a safe file name only.
         let work = dir.join("assets").join(verify::file_safe(&label));
         let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
+        write_views(&work.join("views.json"), vec![view_of(&scene)])?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, &ptx)?;
         scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx };
@@ -124,16 +146,33 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "asset".into());
-        for &v in &a.views {
-            let mut scene = reference::asset::asset_scene(&a.ptex, a.mesh.as_deref(), v)?;
-            if let Some((w, h)) = opts.size {
-                scene.width = w;
-                scene.height = h;
+        let mut scenes = Vec::new();
+        if let Some(views) = &a.cameras {
+            let base = reference::asset::asset_scene(&a.ptex, a.mesh.as_deref(), 0)?;
+            for (i, v) in views.views.iter().enumerate() {
+                let mut scene = base.clone();
+                scene.camera = v.camera.clone();
+                (scene.width, scene.height) = (v.width, v.height);
+                scenes.push((format!("{stem}:view{i}"), scene));
             }
-            let label = format!("{stem}:{v}");
+        } else {
+            for &v in &a.views {
+                let mut scene = reference::asset::asset_scene(&a.ptex, a.mesh.as_deref(), v)?;
+                if let Some((w, h)) = opts.size {
+                    scene.width = w;
+                    scene.height = h;
+                }
+                scenes.push((format!("{stem}:{v}"), scene));
+            }
+        }
+        write_views(
+            &dir.join("views.json"),
+            scenes.iter().map(|(_, s)| view_of(s)).collect(),
+        )?;
+        for (label, scene) in &scenes {
             report
                 .runs
-                .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+                .extend(verify::verify_scene(gpu, &asset, scene, label, &vopts)?);
         }
     }
     report.summarise();
