@@ -1,7 +1,10 @@
 //! Reconstruction accuracy of the corner-sampled level 0 (DESIGN §4.2): faces baked from a
 //! known smooth function (texel = area average) are converted, and the corner samples' error
 //! against the function's point values at the sample positions is measured for each kernel.
-//! The default must be at most half the error of the 2×2-average construction.
+//! The default must be at most half the error of the 2×2-average construction. Samples on the
+//! mesh border are left out: there the samples keep the Ptex border rule (the asset's signal is
+//! flat across the outer half texel), not the baking function's continuation
+//! (tests/convert_border_rule.rs checks them against the Ptex signal).
 
 mod convert_common;
 
@@ -20,8 +23,8 @@ fn signal(p: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Mean and max absolute error of the corner samples (all channels, all faces), and the mean
-/// over interior samples only.
+/// Mean and max absolute error of the corner samples off the mesh border (all channels, all
+/// faces), and the mean over interior samples only.
 fn error(k: Reconstruction, ptx: &std::path::Path) -> (f64, f64, f64) {
     let mut s = settings(None, ptx.to_path_buf(), &[Runtime::Discard]);
     s.float_format = FloatFormat::F32;
@@ -39,6 +42,10 @@ fn error(k: Reconstruction, ptx: &std::path::Path) -> (f64, f64, f64) {
                     x as f64 / w as f64,
                     y as f64 / h as f64,
                 );
+                // The grid covers [0, 1]²: its border is the mesh border.
+                if p[..2].iter().any(|&c| c.abs() < 1e-9 || (c - 1.0).abs() < 1e-9) {
+                    continue;
+                }
                 let want = signal(p);
                 let got = im.at(x, y);
                 for q in 0..3 {

@@ -227,6 +227,8 @@ pub struct Extended {
     pub h: usize,
     pub stride: usize,
     pub data: Vec<Px>,
+    /// Edge e (0: v = 0, 1: u = 1, 2: v = 1, 3: u = 0) has ghosts beyond a mesh border.
+    pub border: [bool; 4],
 }
 
 impl Extended {
@@ -260,7 +262,14 @@ impl Extended {
             let o = (j + RING) * stride + RING;
             data[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
         }
-        let mut ext = Self { w, h, stride, data };
+        let mut border = [false; 4];
+        let mut ext = Self {
+            w,
+            h,
+            stride,
+            data,
+            border,
+        };
         let (wi, hi) = (w as isize, h as isize);
         let r = RING as isize;
         let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
@@ -283,38 +292,49 @@ impl Extended {
                 };
                 let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
                 let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-                let v = across(faces, dec, links, f, e, x0, x1, y0, y1).unwrap_or_else(|| {
-                    // Mesh border: linear extrapolation of the two edge cells (exact for
-                    // linear signals), or the edge cell of a one-cell-wide face.
-                    let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
-                    let (di, dj) = ((i - ic).signum(), (j - jc).signum());
-                    let (i2, j2) = (ic - di, jc - dj);
-                    let a = ext.data[idx(ic, jc)];
-                    if i2 < 0 || i2 >= wi || j2 < 0 || j2 >= hi {
-                        return a;
+                let v = match across(faces, dec, links, f, e, x0, x1, y0, y1) {
+                    Some(v) => v,
+                    None => {
+                        // Mesh border: linear extrapolation of the two edge cells (exact for
+                        // linear signals: what the mapped levels' boxes reach), or the edge
+                        // cell of a one-cell-wide face. [`corner_grid`](Self::corner_grid)
+                        // keeps the Ptex border rule on the border itself.
+                        border[e] = true;
+                        let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
+                        let (di, dj) = ((i - ic).signum(), (j - jc).signum());
+                        let (i2, j2) = (ic - di, jc - dj);
+                        let a = ext.data[idx(ic, jc)];
+                        if i2 < 0 || i2 >= wi || j2 < 0 || j2 >= hi {
+                            a
+                        } else {
+                            let b = ext.data[idx(i2, j2)];
+                            let k = ((i - ic).abs() + (j - jc).abs()) as f32;
+                            [0, 1, 2, 3].map(|q| a[q] + (a[q] - b[q]) * k)
+                        }
                     }
-                    let b = ext.data[idx(i2, j2)];
-                    let k = ((i - ic).abs() + (j - jc).abs()) as f32;
-                    [0, 1, 2, 3].map(|q| a[q] + (a[q] - b[q]) * k)
-                });
+                };
                 ext.data[idx(i, j)] = v;
             }
         }
-        // Diagonal ghosts.
+        ext.border = border;
+        ext.extrapolate_diagonals();
+        ext
+    }
+
+    /// Fills the diagonal ghost blocks from the edge ghosts: g(i,j) = g(i,j') + g(i',j) −
+    /// g(i',j') with i', j' clamped into the face (exact for bilinear signals).
+    fn extrapolate_diagonals(&mut self) {
+        let (wi, hi) = (self.w as isize, self.h as isize);
+        let r = RING as isize;
         for j in -r..hi + r {
             for i in -r..wi + r {
                 if (i < 0 || i >= wi) && (j < 0 || j >= hi) {
                     let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
-                    let (a, b, c) = (
-                        ext.data[idx(i, jc)],
-                        ext.data[idx(ic, j)],
-                        ext.data[idx(ic, jc)],
-                    );
-                    ext.data[idx(i, j)] = [0, 1, 2, 3].map(|k| a[k] + b[k] - c[k]);
+                    let (a, b, c) = (self.at(i, jc), self.at(ic, j), self.at(ic, jc));
+                    self.set(i, j, [0, 1, 2, 3].map(|k| a[k] + b[k] - c[k]));
                 }
             }
         }
-        ext
     }
 
     /// The corner-sampled grid ((U+1) × (V+1), sample (i, j) at uv (i/U, j/V)) by the
@@ -326,7 +346,79 @@ impl Extended {
     /// sample leaves its taps' range only near an extremum, where the point value rightly
     /// exceeds the cell averages around it; there the clamp costs a little accuracy (the mean
     /// error of tests/convert_reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
+    ///
+    /// On a mesh border the samples keep the Ptex border rule: the Ptex filters drop the part
+    /// of a kernel beyond a border and renormalise, so the asset's signal is flat across the
+    /// outer half texel and equals the edge cells' along the border (ptex::signal: E = S_F
+    /// there). Those samples are the kernel along the border over the edge row alone (a mesh
+    /// corner: its corner cell). The 2-D kernel reached into the linearly extrapolated ghosts
+    /// there and landed half a texel's slope off the signal (16× the interior samples'
+    /// error on a smooth source; tests/convert_border_rule.rs). Inside the face the
+    /// extrapolation stays: one texel in, the signal no longer sees the border.
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
+        let mut grid = self.corner_grid_inner(w);
+        if self.border.iter().any(|&b| b) {
+            self.border_samples(w, &mut grid);
+        }
+        grid
+    }
+
+    /// Overwrites the samples on mesh-border edges (see [`corner_grid`](Self::corner_grid)).
+    fn border_samples(&self, w: [f32; 4], grid: &mut [Px]) {
+        let (wi, hi) = (self.w as isize, self.h as isize);
+        let cw = self.w + 1;
+        // The kernel along a line of cells at the interface before cell k, clamped to the
+        // range of its taps (as the 2-D kernel is to its 4 × 4).
+        let along = |cell: &dyn Fn(isize) -> Px, k: isize| -> Px {
+            let mut acc = [0f32; 4];
+            let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+            for (t, &wt) in w.iter().enumerate() {
+                if wt == 0.0 {
+                    continue;
+                }
+                let c = cell(k - 2 + t as isize);
+                for q in 0..4 {
+                    acc[q] += c[q] * wt;
+                    lo[q] = lo[q].min(c[q]);
+                    hi[q] = hi[q].max(c[q]);
+                }
+            }
+            if lo[0] > hi[0] {
+                return acc; // an all-zero kernel
+            }
+            [0, 1, 2, 3].map(|q| acc[q].clamp(lo[q], hi[q]))
+        };
+        for e in 0..4 {
+            if !self.border[e] {
+                continue;
+            }
+            match e {
+                0 | 2 => {
+                    let (row, gj) = if e == 0 { (0, 0) } else { (hi - 1, self.h) };
+                    for i in 0..=self.w {
+                        grid[gj * cw + i] = along(&|k| self.at(k, row), i as isize);
+                    }
+                }
+                _ => {
+                    let (col, gi) = if e == 3 { (0, 0) } else { (wi - 1, self.w) };
+                    for j in 0..=self.h {
+                        grid[j * cw + gi] = along(&|k| self.at(col, k), j as isize);
+                    }
+                }
+            }
+        }
+        // Corner c lies between edges c − 1 and c; with both on the border, its cell.
+        for c in 0..4 {
+            if self.border[(c + 3) % 4] && self.border[c] {
+                let (i, j) = [(0, 0), (wi - 1, 0), (wi - 1, hi - 1), (0, hi - 1)][c];
+                let (gi, gj) = [(0, 0), (self.w, 0), (self.w, self.h), (0, self.h)][c];
+                grid[gj * cw + gi] = self.at(i, j);
+            }
+        }
+    }
+
+    /// [`corner_grid`](Self::corner_grid) before the mesh-border samples.
+    fn corner_grid_inner(&self, w: [f32; 4]) -> Vec<Px> {
         // Each output sums its non-zero taps in order t = 0..4 from zero.
         let taps: Vec<(usize, f32)> = w
             .iter()
