@@ -32,6 +32,8 @@ use serde_json::{json, Value};
 use crate::convert::{ConvertError, Report};
 use crate::settings::Settings;
 
+pub mod progress;
+
 /// Mesh extensions looked for beside a .ptx, in order of preference.
 pub const SIBLING_MESHES: [&str; 3] = ["obj", "gltf", "glb"];
 
@@ -341,12 +343,12 @@ impl Outcome {
         }
     }
 
-    /// The failure as one line that names the input.
     /// Skipped: the asset's OUTDIR already held this output.
     pub fn up_to_date(&self) -> bool {
         self.result.as_ref().is_ok_and(|r| r.up_to_date)
     }
 
+    /// The failure as one line that names the input.
     pub fn error_line(&self) -> Option<String> {
         let e = self.result.as_ref().err()?;
         let msg = error_line(e);
@@ -446,6 +448,9 @@ impl std::fmt::Display for Summary {
 
 /// Converts every asset with `template`'s options (its paths and report replaced per asset),
 /// `jobs` at a time; `on_done` sees each outcome as it finishes. A failed asset fails alone.
+/// With `template.progress`, a terminal on stderr shows the batch's progress
+/// ([`progress::BatchProgress`]; each conversion's own face bar is off then), and what
+/// `on_done` prints goes out with that display taken down.
 pub fn run(
     template: &Settings,
     assets: &[Asset],
@@ -456,13 +461,16 @@ pub fn run(
         return Err(BatchError::Jobs);
     }
     let start = Instant::now();
+    let display = progress::BatchProgress::new(assets, template.progress);
     let one = |a: &Asset| {
         let mut s = template.clone();
         s.mesh = a.mesh.clone();
         s.ptex = a.ptex.clone();
         s.out_dir = a.out_dir.clone();
         s.report = None;
-        s.progress = template.progress && jobs == 1;
+        // One display on the terminal: the batch's.
+        s.progress = false;
+        let spinner = display.start(a);
         let t = Instant::now();
         let result = crate::convert(&s);
         let o = Outcome {
@@ -470,7 +478,8 @@ pub fn run(
             result,
             seconds: t.elapsed().as_secs_f64(),
         };
-        on_done(&o);
+        display.finish(a, spinner);
+        display.suspend(|| on_done(&o));
         o
     };
     let outcomes: Vec<Outcome> = if jobs == 1 {
@@ -498,6 +507,7 @@ pub fn run(
             .flatten()
             .collect()
     };
+    display.clear();
     Ok(Summary {
         outcomes,
         seconds: start.elapsed().as_secs_f64(),

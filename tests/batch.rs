@@ -365,3 +365,266 @@ fn shards_together_are_one_batch() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// Modification times of every file under `dir`, by relative path.
+fn mtimes(dir: &Path) -> BTreeMap<PathBuf, std::time::SystemTime> {
+    tree(dir)
+        .into_keys()
+        .map(|k| {
+            let t = std::fs::metadata(dir.join(&k))
+                .and_then(|m| m.modified())
+                .expect("mtime");
+            (k, t)
+        })
+        .collect()
+}
+
+fn set_mtime(path: &Path, t: std::time::SystemTime) {
+    let f = std::fs::File::options()
+        .append(true)
+        .open(path)
+        .expect("open");
+    f.set_modified(t).expect("set mtime");
+}
+
+/// Issue 9's batch acceptance on a small library of reference-library files (meta-key meshes,
+/// subfaces, a sibling .obj) and one malformed asset: the good ones convert and the bad one is
+/// named (exit 1); `--jobs 1` and `--jobs 2` write the same bytes; a second run converts
+/// nothing; a touched input (mtime, then content under an old mtime) reconverts that asset
+/// alone, the others' files untouched.
+#[test]
+fn a_fixture_library_converts_once_and_then_per_touched_input() {
+    let Some(shared) =
+        fixtures::shared_fixtures("the library is copies of reference-library .ptx files")
+    else {
+        return;
+    };
+    let src = shared.join("ptex");
+    let input = scratch("fixlib");
+    for f in [
+        "generated/cube_rgb8.ptx",
+        "generated/grid3_border_black_periodic_rgb8.ptx",
+        "generated/house_subfaces_rgb8.ptx",
+        "disney/teapot/teapot.ptx",
+        "disney/teapot/teapot.obj",
+    ] {
+        let from = src.join(f);
+        let name = from.file_name().expect("name").to_owned();
+        std::fs::copy(&from, input.join(name)).expect("copy fixture");
+    }
+    std::fs::copy(
+        src.join("malformed/bad-magic.ptx"),
+        input.join("broken.ptx"),
+    )
+    .expect("copy malformed");
+    let good = [
+        "cube_rgb8",
+        "grid3_border_black_periodic_rgb8",
+        "house_subfaces_rgb8",
+        "teapot",
+    ];
+    let broken = input.join("broken.ptx").display().to_string();
+
+    let root = scratch("fixout");
+    let (out, out2, report) = (root.join("j1"), root.join("j2"), root.join("r.json"));
+    let o = run(&[p("batch"), &input, p("-o"), &out, p("--report"), &report]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains(&broken), "{stderr}");
+    assert!(
+        stdout.contains("batch: converted 4, failed 1, up to date 0"),
+        "{stdout}"
+    );
+    assert!(!out.join("broken").exists());
+    for name in good {
+        let m = ptexpack::output::manifest::Manifest::read(&out.join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(m.faces > 0, "{name}");
+    }
+    let r: Value = serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("json");
+    let bad: Vec<&Value> = r["assets"]
+        .as_array()
+        .expect("assets")
+        .iter()
+        .filter(|a| a["ok"] == false)
+        .collect();
+    assert_eq!(bad.len(), 1, "{r}");
+    assert_eq!(bad[0]["input"].as_str(), Some(broken.as_str()));
+    assert!(bad[0]["error"]
+        .as_str()
+        .is_some_and(|e| e.contains(&broken)));
+
+    // Two at once: the same tree.
+    let o = run(&[p("batch"), &input, p("-o"), &out2, p("--jobs"), p("2")]);
+    assert_eq!(o.status.code(), Some(1));
+    let first = tree(&out);
+    assert_eq!(first, tree(&out2), "--jobs 2 wrote other bytes");
+    assert_eq!(
+        first
+            .keys()
+            .filter(|k| k.ends_with("manifest.json"))
+            .count(),
+        4
+    );
+
+    // Again: nothing converted, nothing rewritten (a coarse clock would hide a rewrite).
+    let before = mtimes(&out);
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    let again = |want: &str| {
+        let o = run(&[p("batch"), &input, p("-o"), &out]);
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert_eq!(o.status.code(), Some(1), "{stdout}");
+        assert!(stdout.contains(want), "{stdout}");
+        stdout
+    };
+    let stdout = again("batch: converted 0, failed 1, up to date 4");
+    for name in good {
+        let line = format!("{}: up to date", out.join(name).display());
+        assert!(stdout.lines().any(|l| l == line), "{name}: {stdout}");
+    }
+    assert_eq!(mtimes(&out), before);
+
+    // Touch the teapot's mesh (a sibling .obj): the teapot alone converts again, to the same
+    // bytes; the others' files keep their mtimes.
+    let touched = std::time::SystemTime::now();
+    set_mtime(&input.join("teapot.obj"), touched);
+    let stdout = again("batch: converted 1, failed 1, up to date 3");
+    assert!(
+        stdout.contains(&format!(
+            "{} -> {}",
+            input.join("teapot.ptx").display(),
+            out.join("teapot").display()
+        )),
+        "{stdout}"
+    );
+    let after = mtimes(&out);
+    for (k, t) in &before {
+        if !k.starts_with("teapot") {
+            assert_eq!(after[k], *t, "{k:?} rewritten");
+        }
+    }
+    assert!(after[Path::new("teapot/manifest.json")] > before[Path::new("teapot/manifest.json")]);
+    assert_eq!(
+        tree(&out),
+        first,
+        "a reconversion of the same input changed bytes"
+    );
+
+    // New content under an old mtime (the hash tells): the cube alone, now other bytes.
+    let cube = input.join("cube_rgb8.ptx");
+    let old = std::fs::metadata(&cube)
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    std::fs::copy(src.join("generated/cube_rgb8_nomip.ptx"), &cube).expect("replace");
+    set_mtime(&cube, old);
+    let before = mtimes(&out);
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    let stdout = again("batch: converted 1, failed 1, up to date 3");
+    assert!(
+        stdout.contains(&format!("{} ->", cube.display())),
+        "{stdout}"
+    );
+    let after = mtimes(&out);
+    let now = tree(&out);
+    for (k, t) in &before {
+        if k.starts_with("cube_rgb8") {
+            continue;
+        }
+        assert_eq!(after[k], *t, "{k:?} rewritten");
+        assert_eq!(now[k], first[k], "{k:?} changed");
+    }
+    assert_ne!(
+        now[Path::new("cube_rgb8/manifest.json")],
+        first[Path::new("cube_rgb8/manifest.json")]
+    );
+    for d in [input, root] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// `s` quoted for `sh -c`.
+fn sh_quote(s: &Path) -> String {
+    format!("'{}'", s.display().to_string().replace('\'', r"'\''"))
+}
+
+/// `ptexpack ARGS` with a pseudo-terminal as stdin, stdout and stderr (util-linux `script`,
+/// in every Debian install): the transcript and the exit code.
+fn on_terminal(args: &[&Path]) -> (String, Option<i32>) {
+    let mut cmd = sh_quote(Path::new(env!("CARGO_BIN_EXE_ptexpack")));
+    for a in args {
+        cmd.push(' ');
+        cmd.push_str(&sh_quote(a));
+    }
+    let o = Command::new("script")
+        .args(["-q", "-e", "-c", &cmd, "/dev/null"])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run util-linux `script` (the pseudo-terminal for this test)");
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        o.status.code(),
+    )
+}
+
+/// The report without its timings.
+fn untimed(report: &Path) -> Value {
+    let mut r: Value =
+        serde_json::from_slice(&std::fs::read(report).expect("report")).expect("json");
+    r["seconds"] = Value::Null;
+    for a in r["assets"].as_array_mut().expect("assets") {
+        a["seconds"] = Value::Null;
+    }
+    r
+}
+
+/// On a terminal the batch shows its progress (assets done of total, MB/s of input, a
+/// labelled ETA); `-q` or a non-terminal stderr shows none; the files and the report are the
+/// same in every case.
+#[test]
+fn progress_on_a_terminal_only_and_the_same_output() {
+    let input = assets(false);
+    let root = scratch("tty");
+    let (tty, pipe, quiet) = (root.join("tty"), root.join("pipe"), root.join("quiet"));
+    let (rt, rp) = (root.join("rt.json"), root.join("rp.json"));
+
+    let (shown, code) = on_terminal(&[p("batch"), &input, p("-o"), &tty, p("--report"), &rt]);
+    assert_eq!(code, Some(0), "{shown}");
+    assert!(shown.contains("batch 0/2 assets"), "{shown}");
+    assert!(shown.contains("MB/s input, ETA"), "{shown}");
+    assert!(shown.contains("batch: converted 2, failed 0"), "{shown}");
+
+    let o = run(&[p("batch"), &input, p("-o"), &pipe, p("--report"), &rp]);
+    assert!(o.status.success());
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!stdout.contains("ETA"), "{stdout}");
+    assert_eq!(stdout.lines().count(), 3, "{stdout}");
+
+    let (silent, code) = on_terminal(&[p("batch"), &input, p("-o"), &quiet, p("-q")]);
+    assert_eq!(code, Some(0), "{silent}");
+    assert!(!silent.contains("ETA"), "{silent}");
+    assert!(silent.contains("batch: converted 2, failed 0"), "{silent}");
+
+    let want = tree(&pipe);
+    assert_eq!(tree(&tty), want);
+    assert_eq!(tree(&quiet), want);
+    let (mut a, b) = (untimed(&rt), untimed(&rp));
+    // Each report names its own OUTROOT.
+    let (ts, ps) = (tty.display().to_string(), pipe.display().to_string());
+    for x in a["assets"].as_array_mut().expect("assets") {
+        let d = x["out_dir"].as_str().expect("out_dir").replace(&ts, &ps);
+        x["out_dir"] = Value::String(d);
+    }
+    assert_eq!(a, b);
+    for d in [input, root] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
