@@ -44,6 +44,12 @@ enum Command {
     /// Convert many assets (.ptx files, directories, @lists) into OUTROOT/<stem>/ each; a bad
     /// asset fails alone and the batch goes on.
     Batch(BatchArgs),
+    /// Write one image per face of a .ptx into a new directory: ID.png (8/16-bit) or ID.exr
+    /// (half/float), the bottom row v = 0, and faces.json (data type, alpha, mesh type, borders).
+    Export(ExportArgs),
+    /// Write a .ptx from a mesh and per-face images (the export --faces layout): adjacency and
+    /// the standard mesh meta keys from the mesh.
+    Pack(PackArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -104,8 +110,12 @@ struct ConvertArgs {
     /// keys (PtexFaceVertCounts, PtexFaceVertIndices, PtexVertPositions).
     mesh: Option<PathBuf>,
     /// The per-face texels.
-    #[arg(long)]
-    ptex: PathBuf,
+    #[arg(long, required_unless_present = "faces")]
+    ptex: Option<PathBuf>,
+    /// Per-face images instead of a .ptx (the layout `export --faces` writes: ID.png or
+    /// ID.exr per face, bottom row v = 0); needs MESH.
+    #[arg(long, value_name = "DIR", conflicts_with = "ptex", requires = "mesh")]
+    faces: Option<PathBuf>,
     /// Output directory: replaced whole at the end, or left as it was. Skipped ("up to date")
     /// when it already holds this output; see --force.
     #[arg(short, long)]
@@ -157,6 +167,27 @@ struct ConvertOptions {
     /// did not write.
     #[arg(long)]
     force: bool,
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The texture.
+    file: PathBuf,
+    /// The directory to create (it must not exist, or be empty).
+    #[arg(long, value_name = "DIR")]
+    faces: PathBuf,
+}
+
+#[derive(Args)]
+struct PackArgs {
+    /// The mesh (.obj, .gltf, .glb): face count and adjacency (N-gons become subfaces).
+    mesh: PathBuf,
+    /// The per-face images (ID.png or ID.exr, bottom row v = 0; faces.json optional).
+    #[arg(long, value_name = "DIR")]
+    faces: PathBuf,
+    /// The .ptx to write (atomically).
+    #[arg(short, long, value_name = "OUT.ptx")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -422,6 +453,8 @@ fn main() -> ExitCode {
         Command::Compare(a) => compare(a),
         Command::Convert(a) => convert(a),
         Command::Batch(a) => batch(a),
+        Command::Export(a) => export(a),
+        Command::Pack(a) => pack(a),
         Command::Bench(b) => bench(b),
         #[cfg(feature = "verify")]
         Command::Verify(a) => verify(a),
@@ -528,6 +561,18 @@ fn input_file(p: &Path) -> Result<(), Failure> {
     match std::fs::metadata(p) {
         Ok(m) if m.is_dir() => Err(Failure::Usage(anyhow!("{}: is a directory", p.display()))),
         Ok(_) => Ok(()),
+        Err(e) => Err(Failure::Usage(anyhow!("{}: {e}", p.display()))),
+    }
+}
+
+/// A directory the user named must exist; anything else is a usage error.
+fn input_dir(p: &Path) -> Result<(), Failure> {
+    match std::fs::metadata(p) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(Failure::Usage(anyhow!(
+            "{}: is not a directory",
+            p.display()
+        ))),
         Err(e) => Err(Failure::Usage(anyhow!("{}: {e}", p.display()))),
     }
 }
@@ -768,13 +813,15 @@ fn convert(a: ConvertArgs) -> Outcome {
     if let Some(m) = &a.mesh {
         input_file(m)?;
     }
-    input_file(&a.ptex)?;
+    if let Some(p) = &a.ptex {
+        input_file(p)?;
+    }
+    if let Some(d) = &a.faces {
+        input_dir(d)?;
+    }
     if let Some(r) = &a.report {
         output_file(r, "--report", None)?;
     }
-    let read: Vec<PathBuf> = std::iter::once(a.ptex.clone())
-        .chain(a.mesh.clone())
-        .collect();
     let target = a.out.join(ptexpack::output::manifest::MANIFEST_FILE);
     if let Some(d) = &a.depfile {
         // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
@@ -783,11 +830,15 @@ fn convert(a: ConvertArgs) -> Outcome {
             writable_dir_of(d, "depfile")?;
         }
     }
-    let mut s = a.options.settings(a.mesh, a.ptex, a.out);
+    let mut s = a
+        .options
+        .settings(a.mesh, a.ptex.unwrap_or_default(), a.out);
+    s.faces = a.faces;
     s.report = a.report;
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     if let Some(d) = &a.depfile {
         // Also on an up-to-date skip: a build system that lost its deps log still learns them.
+        let read = ptexpack::convert::input_files(&s).map_err(convert_failure)?;
         let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
         let text = ptexpack::buildsys::depfile(&target, &read);
         ptexpack::write_atomic(d, text.as_bytes(), false)
@@ -862,6 +913,39 @@ fn batch(a: BatchArgs) -> Outcome {
     }
     print(&format!("{summary}\n"))?;
     Ok(ExitCode::from(if summary.failed() == 0 { 0 } else { 1 }))
+}
+
+fn export(a: ExportArgs) -> Outcome {
+    use ptexpack::faces_io::{self, FacesError};
+    input_file(&a.file)?;
+    faces_io::check_out_dir(&a.faces).map_err(|e| Failure::Usage(e.into()))?;
+    let r = faces_io::export(&a.file, &a.faces).map_err(|e| match e {
+        FacesError::Output { .. } => Failure::Usage(e.into()),
+        e => Failure::Input(e.into()),
+    })?;
+    print(&format!(
+        "{}: {} faces as .{} ({:.2} MB)\n",
+        a.faces.display(),
+        r.faces,
+        r.extension,
+        r.bytes as f64 / 1e6
+    ))
+}
+
+fn pack(a: PackArgs) -> Outcome {
+    input_file(&a.mesh)?;
+    input_dir(&a.faces)?;
+    output_file(&a.out, "-o", Some("ptx"))?;
+    let r = ptexpack::faces_io::pack(&a.mesh, &a.faces, &a.out)
+        .map_err(|e| Failure::Input(e.into()))?;
+    print(&format!(
+        "{}: {} faces, {} x{}, {} bytes\n",
+        a.out.display(),
+        r.faces,
+        r.spec.data_type.name(),
+        r.spec.nchannels,
+        r.bytes
+    ))
 }
 
 fn bench(b: BenchCommand) -> Outcome {

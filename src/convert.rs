@@ -71,7 +71,7 @@ fn progress_bar(settings: &Settings, plan: &Plan) -> indicatif::ProgressBar {
 
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
-    let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
+    let set = FaceSet::load_for(settings)?;
     let plan = Plan::new(&set, settings)?;
     let pb = progress_bar(settings, &plan);
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
@@ -558,7 +558,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
             // KTX2 without supercompression: the level offsets are known from the shapes, so
             // the class arrays go to their files as they encode (no arrays in memory).
-            let set = FaceSet::load(settings.mesh.as_deref(), &settings.ptex)?;
+            let set = FaceSet::load_for(settings)?;
             let plan = Plan::new(&set, settings)?;
             let mut dir = OutputDir::begin_with(&settings.out_dir, settings.force)?;
             let mut sink = KtxSink {
@@ -749,10 +749,9 @@ fn refuse_outdir_holding_inputs(settings: &Settings) -> Result<(), ConvertError>
     let Ok(out) = std::fs::canonicalize(&settings.out_dir) else {
         return Ok(());
     };
-    let mut held: Vec<(String, PathBuf)> = vec![(
-        format!("the input {}", settings.ptex.display()),
-        settings.ptex.clone(),
-    )];
+    let texels = settings.faces.as_ref().unwrap_or(&settings.ptex);
+    let mut held: Vec<(String, PathBuf)> =
+        vec![(format!("the input {}", texels.display()), texels.clone())];
     if let Some(m) = &settings.mesh {
         held.push((format!("the input {}", m.display()), m.clone()));
     }
@@ -769,9 +768,59 @@ fn refuse_outdir_holding_inputs(settings: &Settings) -> Result<(), ConvertError>
     Ok(())
 }
 
+/// Every file a conversion reads: the .ptx, or the face images and `faces.json` of
+/// `--faces`; then the mesh. What a depfile lists and the incremental check compares mtimes of.
+pub fn input_files(settings: &Settings) -> Result<Vec<PathBuf>, ConvertError> {
+    let mut v = match &settings.faces {
+        None => vec![settings.ptex.clone()],
+        Some(dir) => face_files(dir)?,
+    };
+    v.extend(settings.mesh.clone());
+    Ok(v)
+}
+
+/// The image files of a faces directory in id order, then its `faces.json` if any.
+fn face_files(dir: &Path) -> Result<Vec<PathBuf>, ConvertError> {
+    let list = crate::faces_io::list(dir).map_err(FaceSetError::from)?;
+    let mut v: Vec<PathBuf> = list.into_values().collect();
+    let spec = dir.join(crate::faces_io::SPEC_FILE);
+    if spec.is_file() {
+        v.push(spec);
+    }
+    Ok(v)
+}
+
+/// The `faces` input of the manifest: the directory's name, and one SHA-256 over its files
+/// (in [`face_files`] order) as the text `NAME\0SHA256\n` per file, so that any changed,
+/// added, removed or renamed image changes it.
+fn faces_input(dir: &Path) -> Result<Input, ConvertError> {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for f in face_files(dir)? {
+        let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+        h.update(name.unwrap_or_default().as_bytes());
+        h.update(b"\0");
+        h.update(sha256_file(&f)?.as_bytes());
+        h.update(b"\n");
+    }
+    let hex: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    let file = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string());
+    Ok(Input {
+        role: "faces".to_string(),
+        file,
+        sha256: hex,
+    })
+}
+
 /// The inputs as the manifest records them.
 fn hash_inputs(settings: &Settings) -> Result<Vec<Input>, ConvertError> {
-    let mut v = vec![input("ptex", &settings.ptex)?];
+    let mut v = match &settings.faces {
+        None => vec![input("ptex", &settings.ptex)?],
+        Some(dir) => vec![faces_input(dir)?],
+    };
     if let Some(m) = &settings.mesh {
         v.push(input("mesh", m)?);
     }
@@ -802,8 +851,7 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
     // (it would otherwise run the rule on every build); the hashes below catch the changes
     // that keep an old mtime (a checkout, a copy with -p).
     let written = std::fs::metadata(dir.join(MANIFEST_FILE)).and_then(|m| m.modified());
-    let inputs_paths = std::iter::once(&settings.ptex).chain(settings.mesh.as_ref());
-    for p in inputs_paths {
+    for p in &input_files(settings)? {
         let newer = match (&written, std::fs::metadata(p).and_then(|m| m.modified())) {
             (Ok(w), Ok(t)) => t > *w,
             _ => true,

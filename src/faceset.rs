@@ -1,8 +1,8 @@
 //! Stage **face set** (DESIGN §2): what the later stages know about every Ptex face — its
 //! resolution, its texels (still in the source's data type; converted only at encode), the
 //! constant flag, its adjacency and its corners in 3-D. Built from a mesh and a .ptx whose
-//! adjacency must agree with the mesh's; per-face images (`--faces DIR`) are the second texel
-//! source to come ([`TexelSource`]).
+//! adjacency must agree with the mesh's, or from a mesh and its per-face images (`--faces
+//! DIR`, [`crate::faces_io`]), whose adjacency is the mesh's own ([`TexelSource`]).
 
 use std::path::{Path, PathBuf};
 
@@ -41,6 +41,8 @@ pub enum FaceSetError {
     },
     #[error("{path}: {what}")]
     Unsupported { path: PathBuf, what: String },
+    #[error(transparent)]
+    Faces(#[from] crate::faces_io::FacesError),
 }
 
 /// Where the texels come from.
@@ -48,15 +50,31 @@ pub enum FaceSetError {
 pub enum TexelSource {
     /// A .ptx file.
     Ptex(PathBuf),
-    // FaceImages(PathBuf): one image per face, to come (`--faces DIR`).
+    /// A directory of per-face images ([`crate::faces_io`]).
+    FaceImages(PathBuf),
 }
 
 impl TexelSource {
     pub fn path(&self) -> &Path {
         match self {
-            TexelSource::Ptex(p) => p,
+            TexelSource::Ptex(p) | TexelSource::FaceImages(p) => p,
         }
     }
+}
+
+/// Refuses pixel formats the outputs (RGBA) cannot hold.
+fn check_channels(pf: PixelFormat, path: &Path) -> Result<(), FaceSetError> {
+    let colour = pf.nchannels - usize::from(pf.alpha.is_some());
+    if pf.nchannels == 0 || colour > 4 || (pf.alpha.is_some() && colour > 3) {
+        return Err(FaceSetError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!(
+                "{} channels (alpha {:?}): the outputs are RGBA",
+                pf.nchannels, pf.alpha
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// A face's texels in the source's native type (little-endian, channel-interleaved, v-major).
@@ -145,16 +163,7 @@ impl FaceSet {
             });
         }
         let pf = r.pixel_format();
-        let colour = pf.nchannels - usize::from(pf.alpha.is_some());
-        if pf.nchannels == 0 || colour > 4 || (pf.alpha.is_some() && colour > 3) {
-            return Err(FaceSetError::Unsupported {
-                path: ptex.to_path_buf(),
-                what: format!(
-                    "{} channels (alpha {:?}): the outputs are RGBA",
-                    pf.nchannels, pf.alpha
-                ),
-            });
-        }
+        check_channels(pf, ptex)?;
         let options = TopologyOptions {
             mesh_type: info.mesh_type,
             ..Default::default()
@@ -202,6 +211,63 @@ impl FaceSet {
         Ok(Self {
             source: TexelSource::Ptex(ptex.to_path_buf()),
             mesh_source,
+            format: pf,
+            faces,
+        })
+    }
+
+    /// The texels `settings` names: its per-face images (with its mesh) where it has them,
+    /// else its .ptx.
+    pub fn load_for(settings: &crate::settings::Settings) -> Result<Self, FaceSetError> {
+        match (&settings.faces, &settings.mesh) {
+            (None, mesh) => Self::load(mesh.as_deref(), &settings.ptex),
+            (Some(dir), Some(mesh)) => Self::load_faces(mesh, dir),
+            (Some(dir), None) => Err(FaceSetError::Unsupported {
+                path: dir.clone(),
+                what: "per-face images need the mesh (give it as MESH)".into(),
+            }),
+        }
+    }
+
+    /// Loads the mesh and its per-face images ([`crate::faces_io`]); the adjacency is the
+    /// mesh's. A face whose texels are all equal becomes a constant face, as the .ptx that
+    /// `pack` writes from the same images would hold it, so both convert alike.
+    pub fn load_faces(mesh_path: &Path, dir: &Path) -> Result<Self, FaceSetError> {
+        let (images, topo, _) = crate::faces_io::load(mesh_path, dir)?;
+        if images.spec.mesh_type != MeshType::Quad {
+            return Err(FaceSetError::Unsupported {
+                path: dir.to_path_buf(),
+                what: "triangle-mesh Ptex is not supported by the converter's runtimes".into(),
+            });
+        }
+        let pf = images.spec.pixel_format();
+        check_channels(pf, dir)?;
+        let ps = pf.pixel_size();
+        let faces = images
+            .faces
+            .into_par_iter()
+            .zip(topo.faces.par_iter())
+            .map(|((res, data), f)| {
+                let constant = crate::ptex::utils::is_constant(&data, ps);
+                let texels = if constant {
+                    Texels::Constant(data[..ps.min(data.len())].to_vec())
+                } else {
+                    Texels::Full(data)
+                };
+                let mut info = f.info;
+                info.res = res;
+                Face {
+                    res,
+                    texels,
+                    constant,
+                    info,
+                    corners: f.corners,
+                }
+            })
+            .collect();
+        Ok(Self {
+            source: TexelSource::FaceImages(dir.to_path_buf()),
+            mesh_source: MeshSource::File(mesh_path.to_path_buf()),
             format: pf,
             faces,
         })

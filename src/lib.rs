@@ -21,6 +21,7 @@ pub mod bench;
 pub mod buildsys;
 pub mod convert;
 pub mod encode;
+pub mod faces_io;
 pub mod faceset;
 pub mod inspect;
 pub mod mesh;

@@ -172,6 +172,9 @@ pub struct Settings {
     /// Also write the report as JSON here.
     pub report: Option<PathBuf>,
     pub reconstruction: Reconstruction,
+    /// Per-face images ([`crate::faces_io`]) to read instead of `ptex` (which is then
+    /// unused); they need `mesh`.
+    pub faces: Option<PathBuf>,
     /// Show a progress bar on stderr when it is a terminal and the job is long.
     pub progress: bool,
     /// Replace a non-empty output directory that ptexpack did not write.
@@ -198,6 +201,7 @@ impl Settings {
             zstd: None,
             report: None,
             reconstruction: Reconstruction::default(),
+            faces: None,
             progress: false,
             force: false,
             incremental: false,

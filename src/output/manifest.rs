@@ -49,11 +49,12 @@ impl Tool {
 /// working directory, and a user can check the hash with `sha256sum`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Input {
-    /// "ptex" or "mesh".
+    /// "ptex", "faces" (per-face images, `convert --faces DIR`) or "mesh".
     pub role: String,
-    /// The file name only (no directory).
+    /// The file (or, for "faces", directory) name only.
     pub file: String,
-    /// Lower-case hex SHA-256 of the file's bytes.
+    /// Lower-case hex SHA-256 of the file's bytes; for "faces", of the text `NAME\0SHA256\n`
+    /// per file of the directory (face images in id order, then `faces.json`).
     pub sha256: String,
 }
 
@@ -431,9 +432,9 @@ impl Manifest {
             return bad(format!("inputs: role {r:?} listed twice"));
         }
         for (k, i) in self.inputs.iter().enumerate() {
-            if i.role != "ptex" && i.role != "mesh" {
+            if !["ptex", "faces", "mesh"].contains(&i.role.as_str()) {
                 return bad(format!(
-                    "inputs[{k}]: role {:?} is neither \"ptex\" nor \"mesh\"",
+                    "inputs[{k}]: role {:?} is not \"ptex\", \"faces\" or \"mesh\"",
                     i.role
                 ));
             }
@@ -445,8 +446,8 @@ impl Manifest {
                 ));
             }
         }
-        if self.input("ptex").is_none() {
-            return bad("inputs: no \"ptex\" input".to_string());
+        if self.input("ptex").is_some() == self.input("faces").is_some() {
+            return bad("inputs: not exactly one \"ptex\" or \"faces\" input".to_string());
         }
         if self.coverage != "alpha" && self.coverage != "one-arrays" {
             return bad(format!(
