@@ -32,6 +32,10 @@ use crate::ptex::read::PtexReader;
 use crate::ptex::write::{write_ptex, FaceInput, TextureSpec};
 use crate::ptex::PtexError;
 
+/// The most bytes one face image may decode to: the `image` crate's default allocation limit
+/// for PNG, applied to EXR too.
+const MAX_DECODED_BYTES: u64 = 512 << 20;
+
 /// The side file of a faces directory.
 pub const SPEC_FILE: &str = "faces.json";
 const SPEC_FORMAT: &str = "ptexpack-faces";
@@ -344,6 +348,20 @@ fn decode_exr(path: &Path, bytes: &[u8]) -> Result<Decoded, FacesError> {
         log2_side(path, "width", size.width())?,
         log2_side(path, "height", size.height())?,
     );
+    // The header's sizes are only checked against Ptex's limits, which allow 16 GiB of float
+    // texels; refuse to decode past the PNG decoder's own default limit.
+    let decoded = size.area() as u64 * header.channels.list.len() as u64 * 4;
+    if decoded > MAX_DECODED_BYTES {
+        return Err(bad(
+            path,
+            format!(
+                "{}x{} with {} channels decodes to {decoded} bytes, over the {MAX_DECODED_BYTES}-byte limit of a face image",
+                size.width(),
+                size.height(),
+                header.channels.list.len()
+            ),
+        ));
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

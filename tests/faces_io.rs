@@ -435,3 +435,45 @@ fn bad_face_images_name_the_file_and_write_nothing() {
     let o = ptexpack(&[p("convert"), p("--faces"), &good, p("-o"), &s.0.join("x")]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
 }
+
+/// An EXR whose header claims a 32768x32768 face (a few hundred bytes on disk) is refused
+/// from its header, naming it, before anything is allocated for it.
+#[test]
+fn a_huge_exr_header_is_refused_before_decoding() {
+    use exr::prelude::*;
+    let s = Scratch::new("huge");
+    let obj = s.0.join("quad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").expect("obj");
+    let dir = s.0.join("faces");
+    std::fs::create_dir(&dir).expect("mkdir");
+    let img = Image::from_channels(
+        (1, 1),
+        SpecificChannels::rgb(|_: Vec2<usize>| (1.0f32, 0.5f32, 0.25f32)),
+    );
+    let exr = dir.join("0.exr");
+    img.write().to_file(&exr).expect("exr");
+    // Both windows' max corner (after the attribute's name, type and 4-byte size) → 32767.
+    let mut bytes = std::fs::read(&exr).expect("read");
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = bytes
+            .windows(name.len())
+            .position(|w| w == name)
+            .expect("window attribute")
+            + name.len()
+            + 4;
+        for k in [8, 12] {
+            bytes[at + k..at + k + 4].copy_from_slice(&32767i32.to_le_bytes());
+        }
+    }
+    std::fs::write(&exr, &bytes).expect("write");
+    let out = s.0.join("out.ptx");
+    let o = ptexpack(&[p("pack"), &obj, p("--faces"), &dir, p("-o"), &out]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(&exr.display().to_string()), "{err}");
+    assert!(
+        err.contains("32768x32768") && err.contains("limit"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
