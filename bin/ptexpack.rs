@@ -93,6 +93,10 @@ struct VerifyArgs {
     /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
     #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
     time_size: (u32, u32),
+    /// Budget sweep: convert each scene again at each --max-res N (powers of two) and verify
+    /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
+    #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
+    sweep_max_res: Vec<u32>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -992,6 +996,12 @@ fn verify(a: VerifyArgs) -> Outcome {
             }
         })?;
     }
+    if !a.sweep_max_res.is_empty() && scenes.is_empty() {
+        return Err(usage(
+            "--sweep-max-res converts the --scene presets again; there are none with --asset alone"
+                .into(),
+        ));
+    }
     let opts = SuiteOptions {
         scenes,
         asset,
@@ -1005,6 +1015,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         },
         size: a.size,
         report_dir: a.out,
+        sweep_max_res: a.sweep_max_res,
     };
     let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(|e| {
@@ -1015,9 +1026,10 @@ fn verify(a: VerifyArgs) -> Outcome {
         }
     })?;
     print(&format!(
-        "{}{}report: {}",
+        "{}{}report: {}\npage: {}\n",
         report.table(),
         report.summary(),
-        opts.report_dir.join("report.json").display()
+        opts.report_dir.join("report.json").display(),
+        opts.report_dir.join("index.html").display()
     ))
 }

@@ -32,6 +32,8 @@ pub mod settings;
 pub mod srgb;
 #[cfg(feature = "verify")]
 pub mod suite;
+#[cfg(feature = "verify")]
+pub mod sweep;
 pub mod synth;
 #[cfg(feature = "verify")]
 pub mod verify;

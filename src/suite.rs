@@ -1,8 +1,9 @@
 //! `ptexpack verify` end to end, above both the converter and the verifier: each procedural
 //! preset is written as a real asset (welded .obj + baked .ptx), converted for the asked
 //! runtimes like any user asset, loaded back from its files and verified; or a converted
-//! asset the user names is verified from its four orbit views. The verifier itself
-//! (`crate::verify`) sees only the output directory.
+//! asset the user names is verified from its four orbit views; `crate::sweep` adds the budget
+//! sweep. The verifier itself (`crate::verify`) sees only the output directory. Last come
+//! report.json, the charts and index.html.
 
 use std::path::{Path, PathBuf};
 
@@ -54,10 +55,12 @@ pub struct SuiteOptions {
     pub size: Option<(u32, u32)>,
     /// Where report.json, the images and the scenes' converted assets go.
     pub report_dir: PathBuf,
+    /// Budget sweep: each scene converted again at each of these `--max-res` (empty: none).
+    pub sweep_max_res: Vec<u32>,
 }
 
 /// The converter's runtime for a verifier runtime (the same names).
-fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
+pub(crate) fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
     Runtime::ALL.into_iter().find(|x| x.name() == r.name())
 }
 
@@ -111,10 +114,24 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, &ptx)?;
-        scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx };
+        scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
         report
             .runs
             .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+        report
+            .memory
+            .extend(verify::tradeoff::memory(&asset, &label, &runtimes));
+        if !opts.sweep_max_res.is_empty() {
+            report.sweep.extend(crate::sweep::sweep_scene(
+                gpu,
+                &scene,
+                &label,
+                &ptx,
+                &work.join("sweep"),
+                &vopts,
+                &opts.sweep_max_res,
+            )?);
+        }
     }
     if let Some(a) = &opts.asset {
         let asset = Asset::load(&a.out_dir)?;
@@ -134,9 +151,13 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             report
                 .runs
                 .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+            report
+                .memory
+                .extend(verify::tradeoff::memory(&asset, &label, &runtimes));
         }
     }
     report.summarise();
     report.write(dir)?;
+    verify::html::write_all(dir, &report)?;
     Ok(report)
 }

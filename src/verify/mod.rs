@@ -11,10 +11,14 @@
 //! - [`gpu`]: the device and what the adapter can do;
 //! - [`load`]: the output directory as typed, checked data;
 //! - [`render`]: one runtime's resources, shaders and draws (the `.wgsl` files beside it);
-//! - this file: a scene's runs — reference, renders, metrics, images — and `report.json`.
+//! - this file: a scene's runs — reference, renders, metrics, images — and `report.json`;
+//! - [`tradeoff`]: Pareto fronts, iso-time, memory split and budget-sweep points;
+//! - [`chart`] and [`html`]: the report's SVG charts and `index.html`.
 
+pub mod chart;
 pub mod error;
 pub mod gpu;
+pub mod html;
 pub mod load;
 pub mod render;
 pub mod tradeoff;
@@ -125,7 +129,7 @@ pub struct Run {
     pub fetches_per_sample: Option<f64>,
     /// Mean error by distance from the nearest face edge (DESIGN §7.3 bins).
     pub profile: Vec<metrics::ProfileBin>,
-    /// Files written for this run, relative to the report directory.
+    /// Files written for this run, relative to the images directory.
     pub render_png: Option<String>,
     pub heatmap_png: Option<String>,
 }
@@ -182,6 +186,10 @@ pub struct Report {
     pub pareto: Vec<tradeoff::Front>,
     /// Per scene, each runtime's lowest p99.9 within the time of traverse at 1x.
     pub iso_time: Vec<tradeoff::IsoTime>,
+    /// Per scene, each runtime's GPU memory by part (the manifest's split).
+    pub memory: Vec<tradeoff::RuntimeMemory>,
+    /// Budget sweep (`--sweep-max-res`): per scene, max-res, runtime and rate.
+    pub sweep: Vec<tradeoff::SweepPoint>,
 }
 
 impl Report {
@@ -192,6 +200,8 @@ impl Report {
             runs: Vec::new(),
             pareto: Vec::new(),
             iso_time: Vec::new(),
+            memory: Vec::new(),
+            sweep: Vec::new(),
         }
     }
 
@@ -286,6 +296,31 @@ impl Report {
             }
             s.push('\n');
         }
+        let mut lines: Vec<(String, String, u32)> = Vec::new();
+        for p in &self.sweep {
+            let k = (p.scene.clone(), p.runtime.clone(), p.msaa);
+            if !lines.contains(&k) {
+                lines.push(k);
+            }
+        }
+        for (scene, rt, m) in lines {
+            s.push_str(&format!("sweep {scene} {rt}@{m}x (max-res: GPU bytes, p99.9):"));
+            for p in self
+                .sweep
+                .iter()
+                .filter(|p| p.scene == scene && p.runtime == rt && p.msaa == m)
+            {
+                match p.p999 {
+                    Some(e) => s.push_str(&format!(
+                        " {}: {}, {e:.4};",
+                        p.max_res,
+                        chart::fmt_bytes(p.gpu_bytes as f64)
+                    )),
+                    None => s.push_str(&format!(" {}: skipped;", p.max_res)),
+                }
+            }
+            s.push('\n');
+        }
         s
     }
 
@@ -332,6 +367,11 @@ fn srgb_png(rgba: &[f32]) -> Vec<u8> {
         }
     }
     rgb
+}
+
+/// The reference image of scene `label` in the images directory.
+pub fn reference_png(label: &str) -> String {
+    format!("{}_reference.png", file_safe(label))
 }
 
 /// `s` with every character but ASCII letters, digits, `-` and `_` replaced by `_`.
@@ -436,7 +476,7 @@ pub fn verify_scene(
     if let Some(dir) = &opts.images {
         std::fs::create_dir_all(dir)
             .map_err(|e| VerifyError::file(dir, format!("cannot create: {e}")))?;
-        let p = dir.join(format!("{}_reference.png", file_safe(label)));
+        let p = dir.join(reference_png(label));
         image_io::write_rgb_png(&p, w as usize, h as usize, &srgb_png(&reference_full))?;
     }
     let runtimes: Vec<RuntimeKind> = match &opts.runtimes {

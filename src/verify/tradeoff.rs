@@ -1,9 +1,11 @@
-//! Speed against accuracy over a scene's runs: the Pareto front of (frame time, error) and the
-//! iso-time table (the lowest error each runtime reaches within the time of traverse at 1x).
+//! Speed and memory against accuracy over a scene's runs: the Pareto front of (frame time,
+//! error), the iso-time table (the lowest error each runtime reaches within the time of
+//! traverse at 1x), each runtime's GPU memory by part (from the manifest), and the points of a
+//! budget sweep (error against GPU bytes).
 
 use serde::Serialize;
 
-use super::Run;
+use super::{Asset, Run, RuntimeKind};
 
 /// Indices of the points on the Pareto front of `(time, error)`, both minimised, in order of
 /// time (then error, then index). A point is on the front when no other point is at least as
@@ -106,7 +108,8 @@ fn timed_runs<'a>(runs: &'a [Run], scene: &str) -> Vec<&'a Run> {
         .collect()
 }
 
-fn scenes(runs: &[Run]) -> Vec<String> {
+/// The scenes of `runs` in order of first appearance.
+pub fn scenes(runs: &[Run]) -> Vec<String> {
     let mut s: Vec<String> = Vec::new();
     for r in runs {
         if !s.contains(&r.scene) {
@@ -160,6 +163,79 @@ pub fn iso_time(runs: &[Run]) -> Vec<IsoTime> {
         });
     }
     out
+}
+
+/// One runtime's GPU memory on one scene, by part: the manifest's split of its texel bytes
+/// plus its tables (the parts sum to `total_bytes`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RuntimeMemory {
+    pub scene: String,
+    pub runtime: String,
+    /// Level 0 of the faces' own texels.
+    pub face_bytes: u64,
+    /// Borders, corner samples and page padding beyond the faces' texels.
+    pub border_padding_bytes: u64,
+    pub mip_bytes: u64,
+    /// The coverage ("one") arrays.
+    pub coverage_bytes: u64,
+    pub table_bytes: u64,
+    pub total_bytes: u64,
+}
+
+/// The memory split of each of `runtimes` that `asset` was converted for, labelled `scene`.
+pub fn memory(asset: &Asset, scene: &str, runtimes: &[RuntimeKind]) -> Vec<RuntimeMemory> {
+    runtimes
+        .iter()
+        .filter_map(|r| asset.manifest.memory_of(r.name()))
+        .map(|m| RuntimeMemory {
+            scene: scene.to_string(),
+            runtime: m.runtime.clone(),
+            face_bytes: m.face_bytes,
+            border_padding_bytes: m.border_padding_bytes,
+            mip_bytes: m.mip_bytes,
+            coverage_bytes: m.coverage_bytes,
+            table_bytes: m.table_bytes,
+            total_bytes: m.texel_bytes + m.table_bytes,
+        })
+        .collect()
+}
+
+/// One point of a budget sweep: a scene converted with `--max-res max_res`, one runtime at one
+/// rate, what it put on the GPU and the error it reached (untimed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPoint {
+    pub scene: String,
+    pub max_res: u32,
+    pub runtime: String,
+    pub msaa: u32,
+    /// "ok" or "skipped" (`skip_reason` says why).
+    pub status: String,
+    pub skip_reason: Option<String>,
+    pub gpu_bytes: u64,
+    pub mean: Option<f64>,
+    pub p99: Option<f64>,
+    pub p999: Option<f64>,
+    pub max: Option<f64>,
+    pub seam_excess: Option<f64>,
+}
+
+impl SweepPoint {
+    pub fn of(run: &Run, max_res: u32) -> SweepPoint {
+        SweepPoint {
+            scene: run.scene.clone(),
+            max_res,
+            runtime: run.runtime.clone(),
+            msaa: run.msaa,
+            status: run.status.clone(),
+            skip_reason: run.skip_reason.clone(),
+            gpu_bytes: run.gpu_bytes,
+            mean: run.mean,
+            p99: run.p99,
+            p999: run.p999,
+            max: run.max,
+            seam_excess: run.seam_excess,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,463 @@
+//! `REPORTDIR/index.html`: the report for a browser — adapter and driver, the runs table, the
+//! stability matrix (scene × runtime × MSAA: NaN, Inf, black holes), the iso-time table and
+//! Pareto fronts, the budget sweep, and per scene the charts and each run's render and heatmap
+//! beside the reference.
+//!
+//! One static file: no script, no external resource, every link relative (`images/`,
+//! `charts/`), so it works opened from disk and moved with its directory. Every string from
+//! the report (scene names come from user JSON files) goes through [`esc`].
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::chart::{fmt_bytes, Chart};
+use super::{file_safe, reference_png, Report, Run, VerifyError};
+
+/// The images' directory inside the report directory (where the suite writes them).
+pub const IMAGE_DIR: &str = "images";
+
+/// `s` escaped for HTML text and attribute values.
+pub fn esc(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&#39;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+fn opt(x: Option<f64>, p: usize) -> String {
+    x.map_or("–".to_string(), |v| format!("{v:.p$}"))
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em}
+th,td{border:1px solid #ccc;padding:2px 6px;font-size:13px}
+td.n{text-align:right;font-variant-numeric:tabular-nums}
+tr.skipped td{color:#888}
+td.ok{background:#e6f4e6}td.bad{background:#f8d0d0;font-weight:bold}td.skip{color:#888}
+img.px{height:128px;image-rendering:pixelated;border:1px solid #ccc}
+img.chart{max-width:100%;display:block;margin:0.5em 0}
+table.images td{vertical-align:top;font-size:12px}
+";
+
+fn heading(h: &mut String, id: &str, title: &str) {
+    let _ = writeln!(h, "<h2 id=\"{}\">{}</h2>", esc(id), esc(title));
+}
+
+fn adapter(h: &mut String, report: &Report) {
+    let a = &report.adapter;
+    heading(h, "adapter", "Adapter and driver");
+    let mut timers: Vec<&str> = report.runs.iter().filter_map(|r| r.timer.as_deref()).collect();
+    timers.sort_unstable();
+    timers.dedup();
+    let note = |n: &Option<String>| n.as_ref().map_or(String::new(), |n| format!(" ({n})"));
+    let rows = [
+        ("name", a.name.clone()),
+        ("backend", a.backend.clone()),
+        ("device type", a.device_type.clone()),
+        ("driver", a.driver.clone()),
+        ("anisotropy", format!("{}{}", a.anisotropy, note(&a.anisotropy_note))),
+        (
+            "interpolation",
+            format!("{}{}", a.interpolation, note(&a.interpolation_note)),
+        ),
+        ("traverse class bindings", a.class_bindings.clone()),
+        (
+            "timer",
+            if timers.is_empty() {
+                "not timed".to_string()
+            } else {
+                timers.join(", ")
+            },
+        ),
+        ("tool", report.tool.clone()),
+    ];
+    h.push_str("<table id=\"adapter-table\"><tbody>\n");
+    for (k, v) in rows {
+        let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(&v));
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+fn runs_table(h: &mut String, report: &Report) {
+    heading(h, "runs-heading", "Runs");
+    let cols = [
+        "scene", "runtime", "msaa", "status", "mean", "p99.9", "max", "seam", "face seam",
+        "step", "NaN", "Inf", "black", "GPU bytes", "time ms", "min–max ms", "timer",
+        "lookups/sample", "note",
+    ];
+    h.push_str("<table id=\"runs\"><thead><tr>");
+    for c in cols {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for r in &report.runs {
+        let ok = r.status == "ok";
+        let cells: Vec<(bool, String)> = vec![
+            (false, r.scene.clone()),
+            (false, r.runtime.clone()),
+            (true, format!("{}x", r.msaa)),
+            (false, r.status.clone()),
+            (true, opt(r.mean, 6)),
+            (true, opt(r.p999, 5)),
+            (true, opt(r.max, 4)),
+            (true, opt(r.seam_excess, 3)),
+            (true, opt(r.face_seam_excess, 3)),
+            (true, opt(r.step_ratio, 3)),
+            (true, if ok { r.nan.to_string() } else { "–".into() }),
+            (true, if ok { r.inf.to_string() } else { "–".into() }),
+            (true, if ok { r.black.to_string() } else { "–".into() }),
+            (true, if ok { r.gpu_bytes.to_string() } else { "–".into() }),
+            (true, opt(r.time_ms, 3)),
+            (
+                true,
+                match (r.time_ms_min, r.time_ms_max) {
+                    (Some(a), Some(b)) => format!("{a:.3}–{b:.3}"),
+                    _ => "–".into(),
+                },
+            ),
+            (false, r.timer.clone().unwrap_or_else(|| "–".into())),
+            (true, opt(r.fetches_per_sample, 2)),
+            (false, r.skip_reason.clone().unwrap_or_default()),
+        ];
+        let _ = write!(h, "<tr class=\"{}\">", if ok { "ok" } else { "skipped" });
+        for (num, v) in cells {
+            let _ = write!(h, "<td{}>{}</td>", if num { " class=\"n\"" } else { "" }, esc(&v));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+/// The rates of `runs` in ascending order.
+fn rates(runs: &[Run]) -> Vec<u32> {
+    let mut m: Vec<u32> = runs.iter().map(|r| r.msaa).collect();
+    m.sort_unstable();
+    m.dedup();
+    m
+}
+
+/// (scene, runtime) pairs in order of first appearance.
+fn pairs(runs: &[Run]) -> Vec<(String, String)> {
+    let mut p: Vec<(String, String)> = Vec::new();
+    for r in runs {
+        let k = (r.scene.clone(), r.runtime.clone());
+        if !p.contains(&k) {
+            p.push(k);
+        }
+    }
+    p
+}
+
+fn stability(h: &mut String, report: &Report) {
+    heading(h, "stability", "Stability: NaN, Inf and black holes");
+    let rates = rates(&report.runs);
+    h.push_str("<table id=\"stability-matrix\"><thead><tr><th>scene</th><th>runtime</th>");
+    for m in &rates {
+        let _ = write!(h, "<th>{m}x</th>");
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for (scene, rt) in pairs(&report.runs) {
+        let _ = write!(h, "<tr><td>{}</td><td>{}</td>", esc(&scene), esc(&rt));
+        for m in &rates {
+            let r = report
+                .runs
+                .iter()
+                .find(|r| r.scene == scene && r.runtime == rt && r.msaa == *m);
+            let (class, text) = match r {
+                None => ("skip", "–".to_string()),
+                Some(r) if r.status != "ok" => ("skip", "skipped".to_string()),
+                Some(r) if r.nan + r.inf + r.black == 0 => ("ok", "0".to_string()),
+                Some(r) => (
+                    "bad",
+                    format!("NaN {} · Inf {} · black {}", r.nan, r.inf, r.black),
+                ),
+            };
+            let title = r.and_then(|r| r.skip_reason.clone()).unwrap_or_default();
+            let _ = write!(
+                h,
+                "<td class=\"{class}\" title=\"{}\">{}</td>",
+                esc(&title),
+                esc(&text)
+            );
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+fn iso_time(h: &mut String, report: &Report) {
+    heading(h, "iso-time", "Iso-time: the lowest p99.9 within traverse 1x's time");
+    if report.iso_time.is_empty() {
+        h.push_str("<p>No scene has a timed traverse 1x run.</p>\n");
+        return;
+    }
+    h.push_str(
+        "<table id=\"iso-time-table\"><thead><tr><th>scene</th><th>budget ms</th><th>runtime</th>\
+         <th>best rate</th><th>time ms</th><th>p99.9</th><th>mean</th></tr></thead><tbody>\n",
+    );
+    for t in &report.iso_time {
+        for e in &t.entries {
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td class=\"n\">{:.3}</td><td>{}</td><td class=\"n\">{}</td>\
+                 <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
+                esc(&t.scene),
+                t.budget_ms,
+                esc(&e.runtime),
+                e.msaa.map_or("none within".to_string(), |m| format!("{m}x")),
+                opt(e.time_ms, 3),
+                opt(e.p999, 5),
+                opt(e.mean, 6)
+            );
+        }
+    }
+    h.push_str("</tbody></table>\n");
+    h.push_str(
+        "<table id=\"discard-traverse\"><thead><tr><th>scene</th><th>discard 4x / traverse 1x time\
+         </th><th>discard 4x / traverse 1x p99.9</th></tr></thead><tbody>\n",
+    );
+    for t in &report.iso_time {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
+            esc(&t.scene),
+            opt(t.discard4_vs_traverse1_time, 3),
+            opt(t.discard4_vs_traverse1_p999, 3)
+        );
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+fn pareto(h: &mut String, report: &Report) {
+    heading(h, "pareto", "Pareto fronts (frame time against error)");
+    if report.pareto.is_empty() {
+        h.push_str("<p>No timed runs.</p>\n");
+        return;
+    }
+    h.push_str(
+        "<table id=\"pareto-table\"><thead><tr><th>scene</th><th>error</th><th>front, fastest \
+         first</th></tr></thead><tbody>\n",
+    );
+    for f in &report.pareto {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&f.scene),
+            esc(&f.error),
+            esc(&f.runs.join(", "))
+        );
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+fn sweep(h: &mut String, report: &Report) {
+    if report.sweep.is_empty() {
+        return;
+    }
+    heading(h, "sweep", "Budget sweep (--sweep-max-res)");
+    h.push_str(
+        "<table id=\"sweep-table\"><thead><tr><th>scene</th><th>max-res</th><th>runtime</th>\
+         <th>msaa</th><th>GPU bytes</th><th>mean</th><th>p99.9</th><th>seam</th><th>note</th>\
+         </tr></thead><tbody>\n",
+    );
+    for p in &report.sweep {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td class=\"n\">{}</td><td>{}</td><td class=\"n\">{}x</td>\
+             <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+             <td class=\"n\">{}</td><td>{}</td></tr>",
+            esc(&p.scene),
+            p.max_res,
+            esc(&p.runtime),
+            p.msaa,
+            if p.status == "ok" {
+                p.gpu_bytes.to_string()
+            } else {
+                "–".into()
+            },
+            opt(p.mean, 6),
+            opt(p.p999, 5),
+            opt(p.seam_excess, 3),
+            esc(p.skip_reason.as_deref().unwrap_or(""))
+        );
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+fn img(h: &mut String, src: &str, alt: &str) {
+    let _ = write!(
+        h,
+        "<img class=\"px\" src=\"{}\" alt=\"{}\">",
+        esc(src),
+        esc(alt)
+    );
+}
+
+fn scene_section(h: &mut String, dir: &Path, report: &Report, scene: &str, charts: &[Chart]) {
+    heading(h, &format!("scene-{}", file_safe(scene)), &format!("Scene {scene}"));
+    for c in charts {
+        let _ = writeln!(
+            h,
+            "<img class=\"chart\" src=\"{}\" alt=\"{}\">",
+            esc(&c.file),
+            esc(&c.title)
+        );
+    }
+    let mem: Vec<_> = report.memory.iter().filter(|m| m.scene == scene).collect();
+    if !mem.is_empty() {
+        h.push_str(
+            "<table class=\"memory\"><thead><tr><th>runtime</th><th>face texels</th>\
+             <th>borders / padding</th><th>mips</th><th>coverage</th><th>tables</th>\
+             <th>total</th></tr></thead><tbody>\n",
+        );
+        for m in mem {
+            let b = |v: u64| format!("<td class=\"n\">{}</td>", esc(&fmt_bytes(v as f64)));
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td>{}{}{}{}{}{}</tr>",
+                esc(&m.runtime),
+                b(m.face_bytes),
+                b(m.border_padding_bytes),
+                b(m.mip_bytes),
+                b(m.coverage_bytes),
+                b(m.table_bytes),
+                b(m.total_bytes)
+            );
+        }
+        h.push_str("</tbody></table>\n");
+    }
+    let runs: Vec<&Run> = report.runs.iter().filter(|r| r.scene == scene).collect();
+    let with_images = runs.iter().any(|r| r.render_png.is_some());
+    if !with_images {
+        return;
+    }
+    let reference = reference_png(scene);
+    let has_ref = dir.join(IMAGE_DIR).join(&reference).is_file();
+    let rates = {
+        let mut m: Vec<u32> = runs.iter().map(|r| r.msaa).collect();
+        m.sort_unstable();
+        m.dedup();
+        m
+    };
+    h.push_str("<table class=\"images\"><thead><tr><th>runtime</th><th>reference</th>");
+    for m in &rates {
+        let _ = write!(h, "<th>{m}x render</th><th>{m}x error (top: p99.9)</th>");
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    let mut rts: Vec<&str> = Vec::new();
+    for r in &runs {
+        if !rts.contains(&r.runtime.as_str()) {
+            rts.push(&r.runtime);
+        }
+    }
+    for rt in rts {
+        let _ = write!(h, "<tr><th>{}</th><td>", esc(rt));
+        if has_ref {
+            img(h, &format!("{IMAGE_DIR}/{reference}"), &format!("{scene} reference"));
+        }
+        h.push_str("</td>");
+        for m in &rates {
+            let r = runs.iter().find(|r| r.runtime == rt && r.msaa == *m);
+            match r.map(|r| (r, &r.render_png, &r.heatmap_png)) {
+                Some((r, Some(render), Some(heat))) => {
+                    h.push_str("<td>");
+                    img(
+                        h,
+                        &format!("{IMAGE_DIR}/{render}"),
+                        &format!("{scene} {rt} {m}x render"),
+                    );
+                    h.push_str("</td><td>");
+                    img(
+                        h,
+                        &format!("{IMAGE_DIR}/{heat}"),
+                        &format!("{scene} {rt} {m}x error"),
+                    );
+                    let _ = write!(h, "<br>{}</td>", esc(&opt(r.p999, 4)));
+                }
+                Some((r, _, _)) => {
+                    let _ = write!(
+                        h,
+                        "<td colspan=\"2\" class=\"skip\">{}</td>",
+                        esc(r.skip_reason.as_deref().unwrap_or(&r.status))
+                    );
+                }
+                None => h.push_str("<td colspan=\"2\"></td>"),
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+}
+
+/// The page for `report` whose files are under `dir` (`images/`, `charts/`).
+pub fn page(dir: &Path, report: &Report, charts: &[(String, Vec<Chart>)]) -> String {
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
+    let _ = writeln!(h, "<title>{} verify report</title>", esc(&report.tool));
+    let _ = writeln!(h, "<style>\n{STYLE}</style>\n</head>\n<body>");
+    let _ = writeln!(h, "<h1>{} verify report</h1>", esc(&report.tool));
+    h.push_str(
+        "<p>Errors are per pixel, the largest channel error in linear units, over the pixels the \
+         surface covers whole; the data is <a href=\"report.json\">report.json</a>.</p>\n<ul>",
+    );
+    for (scene, _) in charts {
+        let _ = write!(
+            h,
+            "<li><a href=\"#scene-{}\">{}</a></li>",
+            esc(&file_safe(scene)),
+            esc(scene)
+        );
+    }
+    h.push_str("</ul>\n");
+    adapter(&mut h, report);
+    runs_table(&mut h, report);
+    stability(&mut h, report);
+    iso_time(&mut h, report);
+    pareto(&mut h, report);
+    sweep(&mut h, report);
+    for (scene, cs) in charts {
+        scene_section(&mut h, dir, report, scene, cs);
+    }
+    h.push_str("</body>\n</html>\n");
+    h
+}
+
+/// Writes `DIR/index.html` atomically.
+pub fn write(
+    dir: &Path,
+    report: &Report,
+    charts: &[(String, Vec<Chart>)],
+) -> Result<PathBuf, VerifyError> {
+    let path = dir.join("index.html");
+    crate::write_atomic(&path, page(dir, report, charts).as_bytes(), false)
+        .map_err(|e| VerifyError::file(&path, format!("cannot write: {e}")))?;
+    Ok(path)
+}
+
+/// Writes the charts (`DIR/charts/`) and `DIR/index.html` of `report`.
+pub fn write_all(dir: &Path, report: &Report) -> Result<PathBuf, VerifyError> {
+    let charts = super::chart::write_all(dir, report)?;
+    write(dir, report, &charts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::esc;
+
+    #[test]
+    fn escapes_markup_and_quotes() {
+        assert_eq!(
+            esc(r#"<a href="x">'&'</a>"#),
+            "&lt;a href=&quot;x&quot;&gt;&#39;&amp;&#39;&lt;/a&gt;"
+        );
+        assert_eq!(esc("plain-name_1"), "plain-name_1");
+    }
+}
