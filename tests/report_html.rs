@@ -38,7 +38,10 @@ fn chromium() -> Option<PathBuf> {
     if p.is_file() {
         Some(p)
     } else {
-        skip(format!("no Chromium at {} (Debian package chromium)", p.display()));
+        skip(format!(
+            "no Chromium at {} (Debian package chromium)",
+            p.display()
+        ));
         None
     }
 }
@@ -207,7 +210,13 @@ fn index_html_loads_in_headless_chromium() {
         .arg(&scene_file)
         .args(["--size", "64x64", "--spp", "2", "--frames", "2"])
         .args(["--time-size", "64x64", "--msaa", "1,4"])
-        .args(["--runtime", "discard,traverse", "--sweep-max-res", "8,4096", "-o"])
+        .args([
+            "--runtime",
+            "discard,traverse",
+            "--sweep-max-res",
+            "8,4096",
+            "-o",
+        ])
         .arg(&report)
         .output()
         .expect("verify runs");
@@ -236,7 +245,9 @@ fn index_html_loads_in_headless_chromium() {
         let at = |n: u64| {
             sweep
                 .iter()
-                .find(|p| p["max_res"] == n && p["runtime"] == r["runtime"] && p["msaa"] == r["msaa"])
+                .find(|p| {
+                    p["max_res"] == n && p["runtime"] == r["runtime"] && p["msaa"] == r["msaa"]
+                })
                 .unwrap_or_else(|| panic!("no sweep point {n} for {r}"))
         };
         let full = at(4096);
@@ -279,7 +290,10 @@ fn index_html_loads_in_headless_chromium() {
             "not a relative link: {l}"
         );
         let file = l.split('#').next().unwrap_or("");
-        assert!(file.is_empty() || report.join(file).is_file(), "{l} missing");
+        assert!(
+            file.is_empty() || report.join(file).is_file(),
+            "{l} missing"
+        );
     }
     let charts: Vec<String> = ["time", "msaa", "memory", "sweep"]
         .iter()
@@ -289,7 +303,10 @@ fn index_html_loads_in_headless_chromium() {
         let svg = std::fs::read_to_string(report.join(c)).expect("a chart");
         assert!(svg.starts_with("<svg") && svg.contains("width=\""), "{c}");
         // The legend names the runtimes; the title is the escaped scene name.
-        assert!(svg.contains("\ndiscard") && svg.contains("\ntraverse"), "{c}");
+        assert!(
+            svg.contains("\ndiscard") && svg.contains("\ntraverse"),
+            "{c}"
+        );
         assert!(svg.contains("&lt;b&gt;plane") && !svg.contains(name), "{c}");
     }
 
@@ -312,7 +329,10 @@ fn index_html_loads_in_headless_chromium() {
         );
     }
     for s in seen.check["svgs"].as_array().expect("svgs") {
-        assert!(s["w"].as_f64() > Some(0.0) && s["h"].as_f64() > Some(0.0), "{s}");
+        assert!(
+            s["w"].as_f64() > Some(0.0) && s["h"].as_f64() > Some(0.0),
+            "{s}"
+        );
     }
     assert_eq!(seen.check["errors"], serde_json::json!([]), "page errors");
     assert!(seen.console.is_empty(), "console: {:?}", seen.console);
@@ -321,7 +341,11 @@ fn index_html_loads_in_headless_chromium() {
     // The control: one image broken and a console error; the check must see both.
     let broken = instrumented(&html)
         .replacen(&charts[0], "charts/missing.svg", 1)
-        .replacen("</body>", "<script>console.error('control')</script></body>", 1);
+        .replacen(
+            "</body>",
+            "<script>console.error('control')</script></body>",
+            1,
+        );
     let page = report.join("broken.html");
     std::fs::write(&page, broken).expect("write");
     let seen = open(&chromium, &page, &dir.0.join("profile2"));
@@ -339,4 +363,51 @@ fn index_html_loads_in_headless_chromium() {
         "{:?}",
         seen.console
     );
+}
+
+#[test]
+fn sweep_usage_errors_exit_2_before_any_work() {
+    let dir = Scratch::new("usage");
+    // An output directory and a .ptx that pass the --asset checks, so that the sweep's is the
+    // one that fails.
+    std::fs::write(dir.0.join("manifest.json"), "{}").expect("write");
+    let ptx = dir.0.join("a.ptx");
+    std::fs::write(&ptx, b"x").expect("write");
+    let report = dir.0.join("report");
+    let cases: [(Vec<std::ffi::OsString>, &str); 3] = [
+        (
+            vec!["--sweep-max-res".into(), "8,12".into()],
+            "12 is not a power of two",
+        ),
+        (
+            vec!["--sweep-max-res".into(), "0".into()],
+            "0 is not a power of two",
+        ),
+        (
+            vec![
+                "--sweep-max-res".into(),
+                "8".into(),
+                "--asset".into(),
+                dir.0.clone().into(),
+                "--ptex".into(),
+                ptx.clone().into(),
+            ],
+            "--sweep-max-res",
+        ),
+    ];
+    for (args, says) in cases {
+        let out = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+            .env("NODEVICE_SELECT", "1")
+            .arg("verify")
+            .args(&args)
+            .arg("-o")
+            .arg(&report)
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!report.exists(), "{args:?} wrote the report directory");
+    }
 }

@@ -93,7 +93,9 @@ fn legend(area: &Area, entries: &[(String, Key)]) -> Result<(), DrawError> {
     for (i, (text, key)) in entries.iter().enumerate() {
         let y = 44 + 18 * i as i32;
         match *key {
-            Key::Fill(c) => area.draw(&Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()))?,
+            Key::Fill(c) => {
+                area.draw(&Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()))?
+            }
             Key::Line(c) => area.draw(&PathElement::new(
                 vec![(x, y), (x + 14, y)],
                 c.stroke_width(2),
@@ -174,7 +176,11 @@ fn log_range(v: impl Iterator<Item = f64>) -> (f64, f64, f64) {
     let pos = v.iter().cloned().filter(|&x| x > 0.0);
     let lo = pos.clone().fold(f64::INFINITY, f64::min);
     let hi = pos.fold(0.0f64, f64::max);
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1e-6, 1e-6) };
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (1e-6, 1e-6)
+    };
     // Zeros sit at the floor, a step below the smallest positive value.
     let floor = if v.contains(&0.0) { lo / 4.0 } else { lo };
     let (mut a, mut b) = (floor / 1.3, hi * 1.3);
@@ -225,7 +231,10 @@ fn decimal_axis(lo: f64, hi: f64) -> Axis {
 }
 
 fn binary_axis(lo: f64, hi: f64) -> Axis {
-    (lo..hi).log_scale().base(2.0).with_key_points(binary_ticks(lo, hi))
+    (lo..hi)
+        .log_scale()
+        .base(2.0)
+        .with_key_points(binary_ticks(lo, hi))
 }
 
 fn error_of(r: &Run, measure: &str) -> Option<f64> {
@@ -447,7 +456,11 @@ fn msaa_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
 fn parts(m: &RuntimeMemory) -> [(&'static str, RGBColor, u64); 5] {
     [
         ("face texels", RGBColor(31, 119, 180), m.face_bytes),
-        ("borders / padding", RGBColor(255, 127, 14), m.border_padding_bytes),
+        (
+            "borders / padding",
+            RGBColor(255, 127, 14),
+            m.border_padding_bytes,
+        ),
         ("mips", RGBColor(44, 160, 44), m.mip_bytes),
         ("coverage", RGBColor(148, 103, 189), m.coverage_bytes),
         ("tables", RGBColor(214, 39, 40), m.table_bytes),
@@ -475,7 +488,7 @@ fn memory_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawErro
         .collect();
     let title = format!("{scene}: GPU memory per runtime");
     let svg = svg(&title, 2, 1, &keys, |_, body| {
-        let mut chart = ChartBuilder::on(&body)
+        let mut chart = ChartBuilder::on(body)
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(70)
@@ -548,13 +561,20 @@ fn sweep_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError
         .iter()
         .map(|&(rt, m)| {
             let c = runtime_colour(rt);
-            let k = if m == lowest { Key::Line(c) } else { Key::Dashed(c) };
+            let k = if m == lowest {
+                Key::Line(c)
+            } else {
+                Key::Dashed(c)
+            };
             (format!("{rt} {m}x"), k)
         })
         .collect();
     keys.extend(rate_keys(pts.iter().map(|p| p.msaa)));
     let (x0, x1, _) = log_range(pts.iter().map(|p| p.gpu_bytes as f64));
-    let title = format!("{scene}: error against GPU bytes, --max-res {}", res.join(","));
+    let title = format!(
+        "{scene}: error against GPU bytes, --max-res {}",
+        res.join(",")
+    );
     let svg = svg(&title, 2, 2, &keys, |i, panel| {
         let (measure, axis) = MEASURES[i];
         let (y0, y1, floor) = log_range(pts.iter().filter_map(|p| sweep_error_of(p, measure)));
@@ -598,7 +618,11 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)
         ("time", "error against frame time", time_chart),
         ("msaa", "error against MSAA rate", msaa_chart),
         ("memory", "GPU memory per runtime", memory_chart),
-        ("sweep", "error against GPU bytes (budget sweep)", sweep_chart),
+        (
+            "sweep",
+            "error against GPU bytes (budget sweep)",
+            sweep_chart,
+        ),
     ];
     let mut scenes = super::tradeoff::scenes(&report.runs);
     for p in &report.sweep {
@@ -651,7 +675,10 @@ mod tests {
     #[test]
     fn log_ranges_hold_every_point_and_a_floor_for_zeros() {
         let (a, b, floor) = log_range([0.01, 0.1, 0.0].into_iter());
-        assert!(a > 0.0 && a < floor && floor < 0.01 && b > 0.1, "{a} {b} {floor}");
+        assert!(
+            a > 0.0 && a < floor && floor < 0.01 && b > 0.1,
+            "{a} {b} {floor}"
+        );
         // One value: a range around it at least a factor of 4 wide.
         let (a, b, floor) = log_range([2.0].into_iter());
         assert!(a < 2.0 && b > 2.0 && b / a >= 4.0 - 1e-9 && floor == 2.0);

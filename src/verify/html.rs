@@ -54,7 +54,11 @@ fn heading(h: &mut String, id: &str, title: &str) {
 fn adapter(h: &mut String, report: &Report) {
     let a = &report.adapter;
     heading(h, "adapter", "Adapter and driver");
-    let mut timers: Vec<&str> = report.runs.iter().filter_map(|r| r.timer.as_deref()).collect();
+    let mut timers: Vec<&str> = report
+        .runs
+        .iter()
+        .filter_map(|r| r.timer.as_deref())
+        .collect();
     timers.sort_unstable();
     timers.dedup();
     let note = |n: &Option<String>| n.as_ref().map_or(String::new(), |n| format!(" ({n})"));
@@ -63,7 +67,10 @@ fn adapter(h: &mut String, report: &Report) {
         ("backend", a.backend.clone()),
         ("device type", a.device_type.clone()),
         ("driver", a.driver.clone()),
-        ("anisotropy", format!("{}{}", a.anisotropy, note(&a.anisotropy_note))),
+        (
+            "anisotropy",
+            format!("{}{}", a.anisotropy, note(&a.anisotropy_note)),
+        ),
         (
             "interpolation",
             format!("{}{}", a.interpolation, note(&a.interpolation_note)),
@@ -89,9 +96,25 @@ fn adapter(h: &mut String, report: &Report) {
 fn runs_table(h: &mut String, report: &Report) {
     heading(h, "runs-heading", "Runs");
     let cols = [
-        "scene", "runtime", "msaa", "status", "mean", "p99.9", "max", "seam", "face seam",
-        "step", "NaN", "Inf", "black", "GPU bytes", "time ms", "min–max ms", "timer",
-        "lookups/sample", "note",
+        "scene",
+        "runtime",
+        "msaa",
+        "status",
+        "mean",
+        "p99.9",
+        "max",
+        "seam",
+        "face seam",
+        "step",
+        "NaN",
+        "Inf",
+        "black",
+        "GPU bytes",
+        "time ms",
+        "min–max ms",
+        "timer",
+        "lookups/sample",
+        "note",
     ];
     h.push_str("<table id=\"runs\"><thead><tr>");
     for c in cols {
@@ -113,8 +136,22 @@ fn runs_table(h: &mut String, report: &Report) {
             (true, opt(r.step_ratio, 3)),
             (true, if ok { r.nan.to_string() } else { "–".into() }),
             (true, if ok { r.inf.to_string() } else { "–".into() }),
-            (true, if ok { r.black.to_string() } else { "–".into() }),
-            (true, if ok { r.gpu_bytes.to_string() } else { "–".into() }),
+            (
+                true,
+                if ok {
+                    r.black.to_string()
+                } else {
+                    "–".into()
+                },
+            ),
+            (
+                true,
+                if ok {
+                    r.gpu_bytes.to_string()
+                } else {
+                    "–".into()
+                },
+            ),
             (true, opt(r.time_ms, 3)),
             (
                 true,
@@ -129,7 +166,12 @@ fn runs_table(h: &mut String, report: &Report) {
         ];
         let _ = write!(h, "<tr class=\"{}\">", if ok { "ok" } else { "skipped" });
         for (num, v) in cells {
-            let _ = write!(h, "<td{}>{}</td>", if num { " class=\"n\"" } else { "" }, esc(&v));
+            let _ = write!(
+                h,
+                "<td{}>{}</td>",
+                if num { " class=\"n\"" } else { "" },
+                esc(&v)
+            );
         }
         h.push_str("</tr>\n");
     }
@@ -194,7 +236,11 @@ fn stability(h: &mut String, report: &Report) {
 }
 
 fn iso_time(h: &mut String, report: &Report) {
-    heading(h, "iso-time", "Iso-time: the lowest p99.9 within traverse 1x's time");
+    heading(
+        h,
+        "iso-time",
+        "Iso-time: the lowest p99.9 within traverse 1x's time",
+    );
     if report.iso_time.is_empty() {
         h.push_str("<p>No scene has a timed traverse 1x run.</p>\n");
         return;
@@ -212,7 +258,8 @@ fn iso_time(h: &mut String, report: &Report) {
                 esc(&t.scene),
                 t.budget_ms,
                 esc(&e.runtime),
-                e.msaa.map_or("none within".to_string(), |m| format!("{m}x")),
+                e.msaa
+                    .map_or("none within".to_string(), |m| format!("{m}x")),
                 opt(e.time_ms, 3),
                 opt(e.p999, 5),
                 opt(e.mean, 6)
@@ -302,7 +349,11 @@ fn img(h: &mut String, src: &str, alt: &str) {
 }
 
 fn scene_section(h: &mut String, dir: &Path, report: &Report, scene: &str, charts: &[Chart]) {
-    heading(h, &format!("scene-{}", file_safe(scene)), &format!("Scene {scene}"));
+    heading(
+        h,
+        &format!("scene-{}", file_safe(scene)),
+        &format!("Scene {scene}"),
+    );
     for c in charts {
         let _ = writeln!(
             h,
@@ -361,7 +412,11 @@ fn scene_section(h: &mut String, dir: &Path, report: &Report, scene: &str, chart
     for rt in rts {
         let _ = write!(h, "<tr><th>{}</th><td>", esc(rt));
         if has_ref {
-            img(h, &format!("{IMAGE_DIR}/{reference}"), &format!("{scene} reference"));
+            img(
+                h,
+                &format!("{IMAGE_DIR}/{reference}"),
+                &format!("{scene} reference"),
+            );
         }
         h.push_str("</td>");
         for m in &rates {

@@ -304,7 +304,9 @@ impl Report {
             }
         }
         for (scene, rt, m) in lines {
-            s.push_str(&format!("sweep {scene} {rt}@{m}x (max-res: GPU bytes, p99.9):"));
+            s.push_str(&format!(
+                "sweep {scene} {rt}@{m}x (max-res: GPU bytes, p99.9):"
+            ));
             for p in self
                 .sweep
                 .iter()
