@@ -48,7 +48,8 @@ enum Command {
     #[command(subcommand)]
     Bench(BenchCommand),
     /// Render every runtime from converted files on the GPU (wgpu) at MSAA 1/2/4/8 and measure
-    /// each against the CPU reference: a table, REPORTDIR/report.json, renders and heatmaps.
+    /// each against the CPU reference: a table, REPORTDIR/report.json, renders, heatmaps, SVG
+    /// charts and REPORTDIR/index.html.
     #[cfg(feature = "verify")]
     Verify(VerifyArgs),
 }
