@@ -54,7 +54,8 @@ enum Command {
     #[command(subcommand)]
     Bench(BenchCommand),
     /// Render every runtime from converted files on the GPU (wgpu) at MSAA 1/2/4/8 and measure
-    /// each against the CPU reference: a table, REPORTDIR/report.json, renders and heatmaps.
+    /// each against the CPU reference: a table, REPORTDIR/report.json, renders, heatmaps, SVG
+    /// charts and REPORTDIR/index.html.
     #[cfg(feature = "verify")]
     Verify(VerifyArgs),
 }
@@ -99,6 +100,10 @@ struct VerifyArgs {
     /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
     #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
     time_size: (u32, u32),
+    /// Budget sweep: convert each scene again at each --max-res N (powers of two) and verify
+    /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
+    #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
+    sweep_max_res: Vec<u32>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -1076,6 +1081,12 @@ fn verify(a: VerifyArgs) -> Outcome {
             }
         })?;
     }
+    if !a.sweep_max_res.is_empty() && scenes.is_empty() {
+        return Err(usage(
+            "--sweep-max-res converts the --scene presets again; there are none with --asset alone"
+                .into(),
+        ));
+    }
     let opts = SuiteOptions {
         scenes,
         asset,
@@ -1089,6 +1100,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         },
         size: a.size,
         report_dir: a.out,
+        sweep_max_res: a.sweep_max_res,
     };
     let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(|e| {
@@ -1099,9 +1111,10 @@ fn verify(a: VerifyArgs) -> Outcome {
         }
     })?;
     print(&format!(
-        "{}{}report: {}",
+        "{}{}report: {}\npage: {}\n",
         report.table(),
         report.summary(),
-        opts.report_dir.join("report.json").display()
+        opts.report_dir.join("report.json").display(),
+        opts.report_dir.join("index.html").display()
     ))
 }
