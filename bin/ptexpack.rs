@@ -376,6 +376,18 @@ enum BenchCommand {
         #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
         runtime: Vec<ptexpack::Runtime>,
     },
+    /// Convert the long-strip asset (2^LOG2 x 1 beside 1 x 2^LOG2) with each runtime alone.
+    Strips {
+        /// log2 of the strips' length (1 to 15).
+        #[arg(long, default_value_t = 15)]
+        log2: i8,
+        /// Timed runs per runtime.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Runtimes, each converted alone.
+        #[arg(long, value_delimiter = ',', default_value = "discard,bordered")]
+        runtime: Vec<ptexpack::Runtime>,
+    },
     /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
     MakeInput {
         /// The .ptx file to write (with the standard mesh meta keys).
@@ -386,6 +398,9 @@ enum BenchCommand {
         /// Face resolution (a power of two).
         #[arg(long, default_value_t = 128)]
         res: usize,
+        /// Write the long-strip asset instead: 2^LOG2 x 1 beside 1 x 2^LOG2 (1 to 15).
+        #[arg(long, value_name = "LOG2", conflicts_with_all = ["faces", "res"])]
+        strips: Option<i8>,
     },
 }
 
@@ -985,7 +1000,43 @@ fn bench(b: BenchCommand) -> Outcome {
             let rep = ptexpack::bench::convert(&file, runs, &runtime).map_err(convert_failure)?;
             print(&format!("{rep}\n"))
         }
-        BenchCommand::MakeInput { out, faces, res } => {
+        BenchCommand::Strips {
+            log2,
+            runs,
+            runtime,
+        } => {
+            if !(1..=15).contains(&log2) || runs == 0 {
+                return Err(Failure::Usage(anyhow!(
+                    "--log2 must be 1 to 15 and --runs at least 1"
+                )));
+            }
+            let lines: Vec<String> = ptexpack::bench::strips(log2, runs, &runtime)
+                .map_err(convert_failure)?
+                .iter()
+                .map(|t| t.to_string())
+                .collect();
+            print(&format!(
+                "strips 2^{log2} x 1 beside 1 x 2^{log2}:\n{}\n",
+                lines.join("\n")
+            ))
+        }
+        BenchCommand::MakeInput {
+            out,
+            strips: Some(log2),
+            ..
+        } => {
+            if !(1..=15).contains(&log2) {
+                return Err(Failure::Usage(anyhow!("--strips must be 1 to 15")));
+            }
+            let bytes = ptexpack::synth::write_strip_asset(&out, log2)?;
+            print(&format!(
+                "{}: 2^{log2} x 1 beside 1 x 2^{log2} RGB8, {bytes} bytes\n",
+                out.display()
+            ))
+        }
+        BenchCommand::MakeInput {
+            out, faces, res, ..
+        } => {
             if faces == 0 || !res.is_power_of_two() || res > 1 << 15 {
                 return Err(Failure::Usage(anyhow!(
                     "--faces must be at least 1 and --res a power of two up to 32768"

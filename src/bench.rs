@@ -257,3 +257,75 @@ pub fn reference(
         })
         .collect()
 }
+
+/// Median of sorted `seconds` (NaN when empty).
+fn median_of(seconds: &[f64]) -> f64 {
+    let n = seconds.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => seconds[n / 2],
+        _ => 0.5 * (seconds[n / 2 - 1] + seconds[n / 2]),
+    }
+}
+
+/// One runtime's conversion times of the long-strip asset (`ptexpack bench strips`).
+#[derive(Debug, Clone)]
+pub struct StripTiming {
+    pub runtime: String,
+    /// Seconds per conversion (open, decode, encode, write, commit), sorted.
+    pub seconds: Vec<f64>,
+}
+
+impl fmt::Display for StripTiming {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.seconds.len();
+        write!(
+            f,
+            "{:<14} median {:.1} ms (min {:.1}, max {:.1}, {n} runs)",
+            self.runtime,
+            median_of(&self.seconds) * 1e3,
+            self.seconds[0] * 1e3,
+            self.seconds[n - 1] * 1e3
+        )
+    }
+}
+
+/// Writes the long-strip asset (2^`log2` × 1 beside 1 × 2^`log2`, [`synth::write_strip_asset`])
+/// to a scratch directory and converts it `runs` times for each runtime alone: the case whose
+/// boundary averages were quadratic in the strip length.
+pub fn strips(
+    log2: i8,
+    runs: usize,
+    runtimes: &[crate::Runtime],
+) -> Result<Vec<StripTiming>, crate::ConvertError> {
+    let dir = std::env::temp_dir().join(format!("ptexpack-bench-strips-{}", std::process::id()));
+    let result = (|| {
+        std::fs::create_dir_all(&dir).map_err(|source| crate::ConvertError::Io {
+            path: dir.clone(),
+            source,
+        })?;
+        let ptx = dir.join("strips.ptx");
+        synth::write_strip_asset(&ptx, log2).map_err(|e| crate::ConvertError::Input(e.into()))?;
+        let mut s = crate::Settings::new(None, ptx, dir.join("out"));
+        s.force = true;
+        runtimes
+            .iter()
+            .map(|&r| {
+                s.runtimes = vec![r];
+                let mut seconds = Vec::with_capacity(runs.max(1));
+                for _ in 0..runs.max(1) {
+                    let t = Instant::now();
+                    crate::convert(&s)?;
+                    seconds.push(t.elapsed().as_secs_f64());
+                }
+                seconds.sort_by(f64::total_cmp);
+                Ok(StripTiming {
+                    runtime: r.name().to_string(),
+                    seconds,
+                })
+            })
+            .collect()
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}

@@ -1,4 +1,4 @@
-//! Synthetic inputs made by code: the benchmark grid and the project's example asset
+//! Synthetic inputs made by code: the benchmark grid, the long-strip asset and the project's example asset
 //! (`fixtures/example/`). Meshes go through the same topology stage as user meshes, and
 //! textures through the project's .ptx writer, so these are real assets on disk.
 
@@ -122,6 +122,22 @@ pub fn write_grid_asset(path: &Path, faces: usize, res: usize) -> Result<u64, Pt
     let topo = Topology::quad(&mesh).map_err(bad)?;
     let l = res.trailing_zeros() as i8;
     let inputs = paint_faces(&topo, |_| Res::new(l, l), 6.0);
+    write::write_ptex(path, &rgb8_spec(), &inputs, &mesh.ptex_meta())?;
+    std::fs::metadata(path)
+        .map(|m| m.len())
+        .map_err(|e| PtexError::io(path, e))
+}
+
+/// The long-strip asset: two unit quads side by side, face 0 of 2^`log2` × 1 texels beside
+/// face 1 of 1 × 2^`log2`, so that each of face 1's 2^`log2` ghost cells along the shared edge
+/// reaches across the whole length of face 0 (the worst case of the boundary area averages).
+/// Returns the file size.
+pub fn write_strip_asset(path: &Path, log2: i8) -> Result<u64, PtexError> {
+    let bad = |e: MeshError| PtexError::usage(path, format!("strip mesh: {e}"));
+    let mesh = grid_mesh(2).map_err(bad)?;
+    let topo = Topology::quad(&mesh).map_err(bad)?;
+    let res = [Res::new(log2, 0), Res::new(0, log2)];
+    let inputs = paint_faces(&topo, |f| res[f], 6.0);
     write::write_ptex(path, &rgb8_spec(), &inputs, &mesh.ptex_meta())?;
     std::fs::metadata(path)
         .map(|m| m.len())

@@ -786,3 +786,45 @@ fn longest_strips() {
     check_continuity(&s).unwrap();
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The long-strip asset (2^15 × 1 beside 1 × 2^15: each of the tall face's 2^15 ghosts along
+/// the shared edge spans the whole wide face) converts with every runtime that can hold it
+/// (naive only under --max-res: a 2^15-wide face needs a 2^15² page), its files agree with the
+/// manifest, and the discard level 0 is continuous across the seam. Its timing is
+/// `ptexpack bench strips`.
+#[test]
+fn long_strips() {
+    let dir = scratch("robust-strips");
+    let ptx = dir.join("strips15.ptx");
+    ptexpack::synth::write_strip_asset(&ptx, 15).unwrap();
+    let mut failures = Vec::new();
+    let all_but_naive: Vec<Runtime> = Runtime::ALL
+        .iter()
+        .copied()
+        .filter(|&r| r != Runtime::Naive)
+        .collect();
+    for (runtimes, max_res) in [
+        (all_but_naive, None),
+        (Runtime::ALL.to_vec(), Some(1 << 10)),
+    ] {
+        let out = out_dir("strips");
+        let mut s = base_settings(None, &ptx, out.clone());
+        s.runtimes = runtimes;
+        s.max_res = max_res;
+        let what = format!("strips (max-res {max_res:?})");
+        match guarded(&s) {
+            Err(p) => failures.push(format!("{what}: PANIC {p}")),
+            Ok(Err(e)) => failures.push(format!("{what}: error {e}")),
+            Ok(Ok(())) => {
+                if let Err(e) = check_files(&out, true) {
+                    failures.push(format!("{what}: {e}"));
+                }
+                if let Err(e) = check_continuity(&s) {
+                    failures.push(format!("{what}: {e}"));
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    report(failures);
+}

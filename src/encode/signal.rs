@@ -187,6 +187,170 @@ pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f3
     (total > 0.0).then(|| acc.map(|a| a / total))
 }
 
+/// Boxes reaching more source texels than this along one axis, while at most [`THIN`] across
+/// and mostly outside the texels they touch (a ghost cell of a long thin face meeting a face
+/// of the other orientation), are summed from [`LineSums`]: summing them directly makes that
+/// pair's ghosts quadratic in the strip length. Every other box is summed directly, texel by
+/// texel, as before (so the bytes of ordinary inputs do not change).
+const LONG_RUN: usize = 256;
+/// See [`LONG_RUN`].
+const THIN: usize = 4;
+/// Cached prefix-sum entries per [`LineSums`] (32 bytes each): 8 MiB, then the cache restarts.
+const LINE_CACHE_ENTRIES: usize = 1 << 18;
+
+/// Running sums (f64) along single rows or columns of faces' source texels, built on first
+/// use, so that a long run of a line sums in O(1): what turns the long-strip ghosts linear.
+/// Local to one face's [`Extended::build`] (no sharing between threads: deterministic).
+#[derive(Default)]
+pub struct LineSums {
+    lines: Vec<Line>,
+    held: usize,
+}
+
+struct Line {
+    face: usize,
+    along_v: bool,
+    index: usize,
+    /// sums[k] = texels 0..k of the line; `finite` false when one of them is not finite (the
+    /// decoder maps those to 0 already; a guard, since a difference of sums would spread a NaN
+    /// or Inf to boxes that do not hold it: such lines are summed directly).
+    sums: Vec<[f64; 4]>,
+    finite: bool,
+}
+
+impl LineSums {
+    /// Column `index` (`along_v`) or row `index` of face `id`'s full-resolution texels.
+    fn line(
+        &mut self,
+        id: usize,
+        data: &[u8],
+        res: Res,
+        dec: &Decoder,
+        along_v: bool,
+        index: usize,
+    ) -> &Line {
+        if let Some(k) = self
+            .lines
+            .iter()
+            .rposition(|l| l.face == id && l.along_v == along_v && l.index == index)
+        {
+            return &self.lines[k];
+        }
+        let (w, n) = (res.u(), if along_v { res.v() } else { res.u() });
+        let ps = dec.pixel_size();
+        let mut sums = Vec::with_capacity(n + 1);
+        let mut acc = [0f64; 4];
+        let mut finite = true;
+        sums.push(acc);
+        for k in 0..n {
+            let o = if along_v {
+                k * w + index
+            } else {
+                index * w + k
+            } * ps;
+            let p = dec.rgba(&data[o..o + ps]);
+            for c in 0..4 {
+                finite &= p[c].is_finite();
+                acc[c] += p[c] as f64;
+            }
+            sums.push(acc);
+        }
+        if self.held + sums.len() > LINE_CACHE_ENTRIES {
+            self.lines.clear();
+            self.held = 0;
+        }
+        self.held += sums.len();
+        self.lines.push(Line {
+            face: id,
+            along_v,
+            index,
+            sums,
+            finite,
+        });
+        &self.lines[self.lines.len() - 1]
+    }
+}
+
+/// Σ_k w(k)·p(k) over the texels k ∈ [a, b) of a line that [lo, hi] overlaps, w(k) the
+/// overlap of [k, k+1] with [lo, hi] (1 inside), from the line's running sums.
+fn weighted_run(l: &Line, a: usize, b: usize, lo: f64, hi: f64) -> [f64; 4] {
+    let w = |k: usize| (hi.min(k as f64 + 1.0) - lo.max(k as f64)).max(0.0);
+    let s = &l.sums;
+    let px = |k: usize| -> [f64; 4] { std::array::from_fn(|c| s[k + 1][c] - s[k][c]) };
+    if b - a == 1 {
+        let (p, wa) = (px(a), w(a));
+        return p.map(|x| x * wa);
+    }
+    let (pa, pb, wa, wb) = (px(a), px(b - 1), w(a), w(b - 1));
+    std::array::from_fn(|c| s[b][c] - s[a][c] - (1.0 - wa) * pa[c] - (1.0 - wb) * pb[c])
+}
+
+/// As [`box_average`], for face `id`: long thin boxes (see [`LONG_RUN`]) are summed from
+/// `sums`, every other box directly.
+#[allow(clippy::too_many_arguments)]
+pub fn box_average_with(
+    id: usize,
+    face: &Face,
+    dec: &Decoder,
+    u0: f32,
+    u1: f32,
+    v0: f32,
+    v1: f32,
+    sums: &mut LineSums,
+) -> Option<Px> {
+    let Texels::Full(data) = &face.texels else {
+        return box_average(face, dec, u0, u1, v0, v1);
+    };
+    let (cu0, cu1) = (u0.max(0.0), u1.min(1.0));
+    let (cv0, cv1) = (v0.max(0.0), v1.min(1.0));
+    if !(cu1 > cu0 && cv1 > cv0) {
+        return None;
+    }
+    // The same texel ranges as the direct sum.
+    let (w, h) = (face.res.u(), face.res.v());
+    let (x0, x1) = (cu0 * w as f32, cu1 * w as f32);
+    let (y0, y1) = (cv0 * h as f32, cv1 * h as f32);
+    let (i0, i1) = (x0.floor() as usize, (x1.ceil() as usize).min(w));
+    let (j0, j1) = (y0.floor() as usize, (y1.ceil() as usize).min(h));
+    let (nx, ny) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
+    let area = (x1 - x0) as f64 * (y1 - y0) as f64;
+    let thin = |long: usize, short: usize| {
+        long > LONG_RUN && short >= 1 && short <= THIN && (long * short) as f64 > 4.0 * area
+    };
+    let along_v = if thin(ny, nx) {
+        true
+    } else if thin(nx, ny) {
+        false
+    } else {
+        return box_average(face, dec, u0, u1, v0, v1);
+    };
+    // Lines across the short axis, each weighted by its overlap; runs along the long one.
+    let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {
+        (i0..i1, x0 as f64, x1 as f64, j0, j1, y0 as f64, y1 as f64)
+    } else {
+        (j0..j1, y0 as f64, y1 as f64, i0, i1, x0 as f64, x1 as f64)
+    };
+    let mut acc = [0f64; 4];
+    let mut total_short = 0f64;
+    for k in short {
+        let wk = (s_hi.min(k as f64 + 1.0) - s_lo.max(k as f64)).max(0.0);
+        if wk == 0.0 {
+            continue;
+        }
+        let l = sums.line(id, data, face.res, dec, along_v, k);
+        if !l.finite {
+            return box_average(face, dec, u0, u1, v0, v1);
+        }
+        let r = weighted_run(l, a, b, lo, hi);
+        for c in 0..4 {
+            acc[c] += wk * r[c];
+        }
+        total_short += wk;
+    }
+    let total = total_short * (hi.min(b as f64) - lo.max(a as f64));
+    (total > 0.0).then(|| acc.map(|x| (x / total) as f32))
+}
+
 /// The face's texels box-reduced from its source resolution to `res` (area averages).
 pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
     let (w, h) = (res.u(), res.v());
@@ -272,6 +436,7 @@ impl Extended {
         };
         let (wi, hi) = (w as isize, h as isize);
         let r = RING as isize;
+        let mut sums = LineSums::default();
         let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
         // Edge ghosts.
         for j in -r..hi + r {
@@ -292,7 +457,7 @@ impl Extended {
                 };
                 let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
                 let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-                let v = match across(faces, dec, links, f, e, x0, x1, y0, y1) {
+                let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &mut sums) {
                     Some(v) => v,
                     None => {
                         // Mesh border: linear extrapolation of the two edge cells (exact for
@@ -604,6 +769,7 @@ fn across(
     x1: f32,
     y0: f32,
     y1: f32,
+    sums: &mut LineSums,
 ) -> Option<Px> {
     let (ta, da) = to_edge(e, x0, y0);
     let (tb, db) = to_edge(e, x1, y1);
@@ -622,17 +788,117 @@ fn across(
         let (pu0, pv0) = from_edge(s.edge as usize, sa, -d_lo * k);
         let (pu1, pv1) = from_edge(s.edge as usize, sb, -d_hi * k);
         let g = &faces[s.face as usize];
-        if let Some(v) = box_average(
+        if let Some(v) = box_average_with(
+            s.face as usize,
             g,
             dec,
             pu0.min(pu1),
             pu0.max(pu1),
             pv0.min(pv1),
             pv0.max(pv1),
+            sums,
         ) {
             add(&mut acc, v, hi - lo);
             total += hi - lo;
         }
     }
     (total > 0.0).then(|| acc.map(|a| a / total))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ptex::format::{DataType, FaceInfo};
+    use crate::ptex::utils::PixelFormat;
+
+    /// A face of f32 RGB texels `value(i, j, c)` at `res`.
+    fn face(res: Res, value: impl Fn(usize, usize, usize) -> f32) -> Face {
+        let mut bytes = Vec::new();
+        for j in 0..res.v() {
+            for i in 0..res.u() {
+                for c in 0..3 {
+                    bytes.extend_from_slice(&value(i, j, c).to_le_bytes());
+                }
+            }
+        }
+        Face {
+            res,
+            texels: Texels::Full(bytes),
+            constant: false,
+            info: FaceInfo::default(),
+            corners: [[0.0; 3]; 4],
+        }
+    }
+
+    fn decoder() -> Decoder {
+        Decoder::new(PixelFormat {
+            data_type: DataType::F32,
+            nchannels: 3,
+            alpha: None,
+        })
+    }
+
+    /// The area average in f64, texel by texel, from the texel values themselves.
+    fn exact(f: &Face, u0: f32, u1: f32, v0: f32, v1: f32) -> [f64; 3] {
+        let Texels::Full(d) = &f.texels else {
+            unreachable!()
+        };
+        let (w, h) = (f.res.u(), f.res.v());
+        let (x0, x1) = (u0 as f64 * w as f64, u1 as f64 * w as f64);
+        let (y0, y1) = (v0 as f64 * h as f64, v1 as f64 * h as f64);
+        let (mut acc, mut total) = ([0f64; 3], 0f64);
+        for j in 0..h {
+            let wy = (y1.min(j as f64 + 1.0) - y0.max(j as f64)).max(0.0);
+            for i in 0..w {
+                let wt = wy * (x1.min(i as f64 + 1.0) - x0.max(i as f64)).max(0.0);
+                for (c, a) in acc.iter_mut().enumerate() {
+                    let o = ((j * w + i) * 3 + c) * 4;
+                    let t = f32::from_le_bytes([d[o], d[o + 1], d[o + 2], d[o + 3]]);
+                    *a += wt * t as f64;
+                }
+                total += wt;
+            }
+        }
+        acc.map(|a| a / total)
+    }
+
+    /// The long thin boxes that take the running sums agree with the direct texel sum (to f32
+    /// rounding), in both orientations, for boxes straddling one or two texels across and with
+    /// partial texels at both ends along.
+    #[test]
+    fn thin_boxes_match_the_direct_sum() {
+        let dec = decoder();
+        let val = |i: usize, j: usize, c: usize| ((i * 7 + j * 13 + c * 5) % 17) as f32 / 17.0;
+        let tall = face(Res::new(1, 12), val); // 2 x 4096
+        let wide = face(Res::new(12, 1), |i, j, c| val(j, i, c));
+        let mut sums = LineSums::default();
+        let mut fast = 0;
+        for (k, (u0, u1, v0, v1)) in [
+            (0.1, 0.15, 0.0, 1.0),
+            (0.45, 0.55, 0.01, 0.93),
+            (0.7, 0.71, 0.123_456, 0.654_321),
+            (0.0, 0.02, 0.25, 0.5),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for (id, f, (a0, a1, b0, b1)) in
+                [(0, &tall, (u0, u1, v0, v1)), (1, &wide, (v0, v1, u0, u1))]
+            {
+                let direct = exact(f, a0, a1, b0, b1);
+                let summed = box_average_with(id, f, &dec, a0, a1, b0, b1, &mut sums).unwrap();
+                for c in 0..3 {
+                    assert!(
+                        (direct[c] - summed[c] as f64).abs() < 1e-6,
+                        "box {k} face {id} channel {c}: direct {} summed {}",
+                        direct[c],
+                        summed[c]
+                    );
+                }
+            }
+            fast = sums.lines.len();
+        }
+        // The boxes did go through the running sums (not the direct sum).
+        assert!(fast > 0);
+    }
 }
