@@ -365,7 +365,8 @@ enum BenchCommand {
         #[arg(long, default_value_t = 5)]
         runs: usize,
     },
-    /// Convert FILE (mesh from its meta keys) and decode it, in one run: medians and ratio.
+    /// The parts of converting FILE (mesh from its meta keys) apart: decode only, encode into a
+    /// discarding sink, convert to disk, write the same files' bytes; medians and peak RSS.
     Convert {
         /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
         file: PathBuf,
@@ -387,6 +388,34 @@ enum BenchCommand {
         /// Runtimes, each converted alone.
         #[arg(long, value_delimiter = ',', default_value = "discard,bordered")]
         runtime: Vec<ptexpack::Runtime>,
+    },
+    /// `bench convert` on generated grids of each face count: time and peak RSS per size.
+    Scale {
+        /// Face counts.
+        #[arg(long, value_delimiter = ',', default_value = "1024,4096,16384")]
+        sizes: Vec<usize>,
+        /// Face resolution (a power of two).
+        #[arg(long, default_value_t = 128)]
+        res: usize,
+        /// Timed runs of each part per size.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Runtimes to emit.
+        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        runtime: Vec<ptexpack::Runtime>,
+    },
+    /// One part of `bench convert`, run once in this process; prints seconds and peak RSS
+    /// bytes (what `bench convert` runs in its child processes).
+    #[command(hide = true)]
+    Part {
+        /// decode, discard-sink, disk or write-floor.
+        part: String,
+        file: PathBuf,
+        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        runtime: Vec<ptexpack::Runtime>,
+        /// Output directory of `disk`, and the layout `write-floor` copies.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
     MakeInput {
@@ -997,8 +1026,53 @@ fn bench(b: BenchCommand) -> Outcome {
             if runs == 0 {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
-            let rep = ptexpack::bench::convert(&file, runs, &runtime).map_err(convert_failure)?;
-            print(&format!("{rep}\n"))
+            let exe = std::env::current_exe()?;
+            let parts =
+                ptexpack::bench::parts(&exe, &file, runs, &runtime).map_err(convert_failure)?;
+            print(&format!(
+                "{}: {} runs of each part, each in its own process:\n{}",
+                file.display(),
+                runs,
+                ptexpack::bench::format_parts("", &parts)
+            ))
+        }
+        BenchCommand::Scale {
+            sizes,
+            res,
+            runs,
+            runtime,
+        } => {
+            if runs == 0 || sizes.contains(&0) || !res.is_power_of_two() || res > 1 << 15 {
+                return Err(Failure::Usage(anyhow!(
+                    "--runs and --sizes must be at least 1, --res a power of two up to 32768"
+                )));
+            }
+            let exe = std::env::current_exe()?;
+            for (n, parts) in ptexpack::bench::scale(&exe, &sizes, res, runs, &runtime)
+                .map_err(convert_failure)?
+            {
+                print(&format!(
+                    "{n} faces of {res}x{res}:\n{}",
+                    ptexpack::bench::format_parts("  ", &parts)
+                ))?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        BenchCommand::Part {
+            part,
+            file,
+            runtime,
+            out,
+        } => {
+            let Some(p) = ptexpack::bench::Part::parse(&part) else {
+                return Err(Failure::Usage(anyhow!(
+                    "unknown part {part:?} (decode, discard-sink, disk, write-floor)"
+                )));
+            };
+            let secs =
+                ptexpack::bench::run_part(p, &file, &runtime, &out).map_err(convert_failure)?;
+            let rss = ptexpack::bench::peak_rss().unwrap_or(0);
+            print(&format!("{secs} {rss}\n"))
         }
         BenchCommand::Strips {
             log2,

@@ -1,5 +1,6 @@
-//! Benchmarks behind `ptexpack bench`: full-resolution decode throughput, and the generated
-//! input it is measured on. Timings are reported, never asserted.
+//! Benchmarks behind `ptexpack bench`: full-resolution decode throughput, the parts of a
+//! conversion measured apart (each in a child process, for its own peak RSS), their scaling
+//! with the face count, the long-strip case, and the generated inputs they are measured on. Timings are reported, never asserted.
 
 use std::fmt;
 use std::path::Path;
@@ -90,108 +91,6 @@ pub fn read(path: &Path, runs: usize) -> Result<ReadReport, PtexError> {
 /// Returns the file size.
 pub fn make_input(path: &Path, faces: usize, res: usize) -> Result<u64, PtexError> {
     synth::write_grid_asset(path, faces, res)
-}
-
-/// Result of `convert`: the conversion's run times beside a decode-only pass over the same file.
-#[derive(Debug, Clone)]
-pub struct ConvertReport {
-    pub read: ReadReport,
-    /// Seconds per conversion run (open, decode, encode, write, commit), sorted.
-    pub seconds: Vec<f64>,
-    pub output_bytes: u64,
-    pub runtimes: String,
-    /// Seconds to write `output_bytes` (a buffer already in memory) to a file beside the output:
-    /// with the decode, the physical floor of a conversion (DESIGN §8).
-    pub write_seconds: f64,
-}
-
-impl ConvertReport {
-    pub fn median(&self) -> f64 {
-        ReadReport {
-            seconds: self.seconds.clone(),
-            ..self.read.clone()
-        }
-        .median()
-    }
-}
-
-impl fmt::Display for ConvertReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "read:    {}", self.read)?;
-        let (m, r) = (self.median(), self.read.median());
-        write!(
-            f,
-            "convert: {} runs ({}), {:.1} MB written: median {:.1} ms, min {:.1} ms, max {:.1} \
-             ms\nwrite-only floor: {:.1} ms for the same bytes; decode + write {:.1} ms\nratio \
-             convert / decode-only (medians): {:.2}; convert / (decode + write): {:.2}",
-            self.seconds.len(),
-            self.runtimes,
-            self.output_bytes as f64 / 1e6,
-            m * 1e3,
-            self.seconds[0] * 1e3,
-            self.seconds[self.seconds.len() - 1] * 1e3,
-            self.write_seconds * 1e3,
-            (r + self.write_seconds) * 1e3,
-            m / r,
-            m / (r + self.write_seconds)
-        )
-    }
-}
-
-/// Converts `path` (mesh from its meta keys) `runs` times into a scratch directory (removed
-/// afterwards), and runs `read` on the same file in the same process for the ratio.
-pub fn convert(
-    path: &Path,
-    runs: usize,
-    runtimes: &[crate::Runtime],
-) -> Result<ConvertReport, crate::ConvertError> {
-    let read_report = read(path, runs).map_err(|e| crate::ConvertError::Input(e.into()))?;
-    let out = std::env::temp_dir().join(format!("ptexpack-bench-convert-{}", std::process::id()));
-    let mut s = crate::Settings::new(None, path.to_path_buf(), out.clone());
-    s.runtimes = runtimes.to_vec();
-    let mut seconds = Vec::with_capacity(runs);
-    let mut output_bytes = 0;
-    let result = (|| -> Result<(), crate::ConvertError> {
-        for _ in 0..runs.max(1) {
-            let t = Instant::now();
-            let rep = crate::convert(&s)?;
-            seconds.push(t.elapsed().as_secs_f64());
-            output_bytes = rep.files.iter().map(|f| f.file_bytes).sum();
-        }
-        Ok(())
-    })();
-    // The floor: the same number of bytes written from memory (in 8 MiB pieces).
-    let floor = out.with_extension("floor");
-    let write_seconds = (|| -> std::io::Result<f64> {
-        use std::io::Write;
-        let buf = vec![1u8; 8 << 20];
-        let t = Instant::now();
-        let mut f = std::fs::File::create(&floor)?;
-        let mut left = output_bytes as usize;
-        while left > 0 {
-            let n = left.min(buf.len());
-            f.write_all(&buf[..n])?;
-            left -= n;
-        }
-        drop(f);
-        Ok(t.elapsed().as_secs_f64())
-    })()
-    .unwrap_or(f64::NAN);
-    let _ = std::fs::remove_file(&floor);
-    let _ = std::fs::remove_dir_all(&out);
-    result?;
-    seconds.sort_by(f64::total_cmp);
-    Ok(ConvertReport {
-        read: read_report,
-        seconds,
-        output_bytes,
-        runtimes: runtimes
-            .iter()
-            .map(|r| r.name())
-            .collect::<Vec<_>>()
-            .join(","),
-        write_seconds,
-    })
 }
 
 /// One preset's reference-render timing (`ptexpack bench reference`).
@@ -328,4 +227,267 @@ pub fn strips(
     })();
     let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+/// One part of a conversion, measured alone (`bench convert`, `bench scale`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// Open and decode every face at full resolution ([`read`]).
+    Decode,
+    /// Load, plan and encode into a sink that drops the bytes: encode without the page cache.
+    Discard,
+    /// The whole conversion to a directory on disk.
+    Disk,
+    /// Write as many bytes as a disk conversion's files, file by file, in the same layout.
+    Floor,
+}
+
+impl Part {
+    pub const ALL: [Part; 4] = [Part::Decode, Part::Discard, Part::Disk, Part::Floor];
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Decode => "decode",
+            Part::Discard => "discard-sink",
+            Part::Disk => "disk",
+            Part::Floor => "write-floor",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == s)
+    }
+}
+
+/// The discarding sink: every level put is dropped (kept observable so it is not optimised
+/// away).
+struct Discard;
+
+impl crate::encode::LevelSink for Discard {
+    fn open(
+        &mut self,
+        _: &[crate::encode::TextureArray],
+    ) -> Result<(), crate::output::OutputError> {
+        Ok(())
+    }
+    fn put(
+        &self,
+        _: usize,
+        _: usize,
+        _: u64,
+        bytes: &[u8],
+    ) -> Result<(), crate::output::OutputError> {
+        std::hint::black_box(bytes);
+        Ok(())
+    }
+}
+
+/// Peak resident set of this process in bytes (`VmHWM` of /proc/self/status; Linux).
+pub fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> crate::ConvertError + '_ {
+    move |source| crate::ConvertError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Runs `part` once in this process on `file`: seconds taken. `out` is where [`Part::Disk`]
+/// writes (replaced) and what [`Part::Floor`] copies the layout of (into `out` + ".floor",
+/// removed afterwards).
+pub fn run_part(
+    part: Part,
+    file: &Path,
+    runtimes: &[crate::Runtime],
+    out: &Path,
+) -> Result<f64, crate::ConvertError> {
+    let mut s = crate::Settings::new(None, file.to_path_buf(), out.to_path_buf());
+    s.runtimes = runtimes.to_vec();
+    s.force = true;
+    let t = Instant::now();
+    match part {
+        Part::Decode => {
+            let r = PtexReader::open(file).map_err(|e| crate::ConvertError::Input(e.into()))?;
+            (0..r.info().nfaces)
+                .into_par_iter()
+                .map(|f| r.face_data(f).map(|d| d.len() as u64))
+                .try_reduce(|| 0, |a, b| Ok(a + b))
+                .map_err(|e| crate::ConvertError::Input(e.into()))?;
+        }
+        Part::Discard => {
+            let set = crate::faceset::FaceSet::load_for(&s)?;
+            let plan = crate::plan::Plan::new(&set, &s)?;
+            let e = crate::encode::encode_streamed(&set, &plan, &s, &|| {}, &mut Discard)?;
+            std::hint::black_box(&e);
+        }
+        Part::Disk => {
+            crate::convert(&s)?;
+        }
+        Part::Floor => {
+            use std::io::Write;
+            let floor = out.with_extension("floor");
+            let _ = std::fs::remove_dir_all(&floor);
+            let buf = vec![1u8; 8 << 20];
+            let t = Instant::now();
+            std::fs::create_dir_all(&floor).map_err(io_err(&floor))?;
+            let mut entries: Vec<_> = std::fs::read_dir(out)
+                .map_err(io_err(out))?
+                .filter_map(|e| e.ok())
+                .collect();
+            entries.sort_by_key(|e| e.file_name());
+            for e in entries {
+                let len = e.metadata().map_err(io_err(&e.path()))?.len() as usize;
+                let p = floor.join(e.file_name());
+                let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
+                let mut left = len;
+                while left > 0 {
+                    let n = left.min(buf.len());
+                    f.write_all(&buf[..n]).map_err(io_err(&p))?;
+                    left -= n;
+                }
+            }
+            let secs = t.elapsed().as_secs_f64();
+            let _ = std::fs::remove_dir_all(&floor);
+            return Ok(secs);
+        }
+    }
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// One part's runs, each in its own child process: seconds and peak RSS (bytes) per run.
+#[derive(Debug, Clone)]
+pub struct PartRuns {
+    pub part: Part,
+    pub seconds: Vec<f64>,
+    pub peak_rss: Vec<u64>,
+}
+
+impl PartRuns {
+    pub fn median(&self) -> f64 {
+        let mut v = self.seconds.clone();
+        v.sort_by(f64::total_cmp);
+        median_of(&v)
+    }
+    pub fn max_rss(&self) -> u64 {
+        self.peak_rss.iter().copied().max().unwrap_or(0)
+    }
+}
+
+/// Every [`Part`] of converting `file`, `runs` times each, each run in a child process of
+/// `exe` (`exe bench part PART FILE --runtime LIST --out DIR`, which prints its seconds and
+/// peak RSS), so that each peak RSS is that part's alone. The disk output stays for the floor
+/// and is removed at the end.
+pub fn parts(
+    exe: &Path,
+    file: &Path,
+    runs: usize,
+    runtimes: &[crate::Runtime],
+) -> Result<Vec<PartRuns>, crate::ConvertError> {
+    let out = std::env::temp_dir().join(format!("ptexpack-bench-parts-{}", std::process::id()));
+    let list = runtimes
+        .iter()
+        .map(|r| r.name())
+        .collect::<Vec<_>>()
+        .join(",");
+    let result = Part::ALL
+        .iter()
+        .map(|&part| {
+            let mut r = PartRuns {
+                part,
+                seconds: Vec::new(),
+                peak_rss: Vec::new(),
+            };
+            for _ in 0..runs.max(1) {
+                let o = std::process::Command::new(exe)
+                    .args(["bench", "part", part.name()])
+                    .arg(file)
+                    .args(["--runtime", &list, "--out"])
+                    .arg(&out)
+                    .stderr(std::process::Stdio::inherit())
+                    .output()
+                    .map_err(io_err(exe))?;
+                let text = String::from_utf8_lossy(&o.stdout);
+                let mut w = text.split_whitespace();
+                match (
+                    o.status.success(),
+                    w.next().and_then(|x| x.parse().ok()),
+                    w.next().and_then(|x| x.parse().ok()),
+                ) {
+                    (true, Some(s), Some(rss)) => {
+                        r.seconds.push(s);
+                        r.peak_rss.push(rss);
+                    }
+                    _ => {
+                        return Err(io_err(exe)(std::io::Error::other(format!(
+                            "`bench part {}` failed ({}): {}",
+                            part.name(),
+                            o.status,
+                            text.trim()
+                        ))))
+                    }
+                }
+            }
+            Ok(r)
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&out);
+    result
+}
+
+/// The parts side by side: median seconds, max peak RSS, and the issue's two ratios.
+pub fn format_parts(label: &str, p: &[PartRuns]) -> String {
+    let mut s = String::new();
+    let med = |k: Part| {
+        p.iter()
+            .find(|r| r.part == k)
+            .map_or(f64::NAN, |r| r.median())
+    };
+    for r in p {
+        s.push_str(&format!(
+            "{label}{:<13} median {:>9.1} ms  peak RSS {:>7.1} MB  ({} runs: {})\n",
+            r.part.name(),
+            r.median() * 1e3,
+            r.max_rss() as f64 / 1e6,
+            r.seconds.len(),
+            r.seconds
+                .iter()
+                .map(|x| format!("{:.0}", x * 1e3))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ));
+    }
+    s.push_str(&format!(
+        "{label}discard-sink / decode {:.2}; disk / (decode + write-floor) {:.2}\n",
+        med(Part::Discard) / med(Part::Decode),
+        med(Part::Disk) / (med(Part::Decode) + med(Part::Floor))
+    ));
+    s
+}
+
+/// `bench scale`: for each face count, writes a [`make_input`] grid of `res`² faces to a
+/// scratch file, measures its [`parts`], and removes it. Returns (faces, parts) per size.
+pub fn scale(
+    exe: &Path,
+    sizes: &[usize],
+    res: usize,
+    runs: usize,
+    runtimes: &[crate::Runtime],
+) -> Result<Vec<(usize, Vec<PartRuns>)>, crate::ConvertError> {
+    sizes
+        .iter()
+        .map(|&n| {
+            let ptx = std::env::temp_dir().join(format!(
+                "ptexpack-bench-scale-{}-{n}.ptx",
+                std::process::id()
+            ));
+            let r = make_input(&ptx, n, res)
+                .map_err(|e| crate::ConvertError::Input(e.into()))
+                .and_then(|_| parts(exe, &ptx, runs, runtimes));
+            let _ = std::fs::remove_file(&ptx);
+            r.map(|p| (n, p))
+        })
+        .collect()
 }
