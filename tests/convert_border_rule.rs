@@ -73,9 +73,14 @@ fn border_samples_match_the_signal_as_well_as_interior_samples_do() {
         }
     }
     let (border, inner) = (border / nb as f64, inner / ni as f64);
-    eprintln!("mean |sample - signal|: mesh-border edges {border:.6} ({nb}), inside {inner:.6} ({ni})");
+    eprintln!(
+        "mean |sample - signal|: mesh-border edges {border:.6} ({nb}), inside {inner:.6} ({ni})"
+    );
     assert!(nb > 100 && ni > 1000, "{nb} {ni}");
-    assert!(inner > 0.0, "the corner samples are not the cells' bilinear values");
+    assert!(
+        inner > 0.0,
+        "the corner samples are not the cells' bilinear values"
+    );
     assert!(
         border <= 1.5 * inner,
         "border samples {border} against {inner} inside"

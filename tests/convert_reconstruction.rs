@@ -43,7 +43,10 @@ fn error(k: Reconstruction, ptx: &std::path::Path) -> (f64, f64, f64) {
                     y as f64 / h as f64,
                 );
                 // The grid covers [0, 1]²: its border is the mesh border.
-                if p[..2].iter().any(|&c| c.abs() < 1e-9 || (c - 1.0).abs() < 1e-9) {
+                if p[..2]
+                    .iter()
+                    .any(|&c| c.abs() < 1e-9 || (c - 1.0).abs() < 1e-9)
+                {
                     continue;
                 }
                 let want = signal(p);
