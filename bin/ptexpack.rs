@@ -44,11 +44,18 @@ enum Command {
     /// Convert many assets (.ptx files, directories, @lists) into OUTROOT/<stem>/ each; a bad
     /// asset fails alone and the batch goes on.
     Batch(BatchArgs),
+    /// Write one image per face of a .ptx into a new directory: ID.png (8/16-bit) or ID.exr
+    /// (half/float), the bottom row v = 0, and faces.json (data type, alpha, mesh type, borders).
+    Export(ExportArgs),
+    /// Write a .ptx from a mesh and per-face images (the export --faces layout): adjacency and
+    /// the standard mesh meta keys from the mesh.
+    Pack(PackArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
     /// Render every runtime from converted files on the GPU (wgpu) at MSAA 1/2/4/8 and measure
-    /// each against the CPU reference: a table, REPORTDIR/report.json, renders and heatmaps.
+    /// each against the CPU reference: a table, REPORTDIR/report.json, renders, heatmaps, SVG
+    /// charts and REPORTDIR/index.html.
     #[cfg(feature = "verify")]
     Verify(VerifyArgs),
 }
@@ -94,6 +101,10 @@ struct VerifyArgs {
     /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
     #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
     time_size: (u32, u32),
+    /// Budget sweep: convert each scene again at each --max-res N (powers of two) and verify
+    /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
+    #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
+    sweep_max_res: Vec<u32>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -105,8 +116,12 @@ struct ConvertArgs {
     /// keys (PtexFaceVertCounts, PtexFaceVertIndices, PtexVertPositions).
     mesh: Option<PathBuf>,
     /// The per-face texels.
-    #[arg(long)]
-    ptex: PathBuf,
+    #[arg(long, required_unless_present = "faces")]
+    ptex: Option<PathBuf>,
+    /// Per-face images instead of a .ptx (the layout `export --faces` writes: ID.png or
+    /// ID.exr per face, bottom row v = 0); needs MESH.
+    #[arg(long, value_name = "DIR", conflicts_with = "ptex", requires = "mesh")]
+    faces: Option<PathBuf>,
     /// Output directory: replaced whole at the end, or left as it was. Skipped ("up to date")
     /// when it already holds this output; see --force.
     #[arg(short, long)]
@@ -169,6 +184,27 @@ struct ConvertOptions {
     /// did not write.
     #[arg(long)]
     force: bool,
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The texture.
+    file: PathBuf,
+    /// The directory to create (it must not exist, or be empty).
+    #[arg(long, value_name = "DIR")]
+    faces: PathBuf,
+}
+
+#[derive(Args)]
+struct PackArgs {
+    /// The mesh (.obj, .gltf, .glb): face count and adjacency (N-gons become subfaces).
+    mesh: PathBuf,
+    /// The per-face images (ID.png or ID.exr, bottom row v = 0; faces.json optional).
+    #[arg(long, value_name = "DIR")]
+    faces: PathBuf,
+    /// The .ptx to write (atomically).
+    #[arg(short, long, value_name = "OUT.ptx")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -347,7 +383,8 @@ enum BenchCommand {
         #[arg(long, default_value_t = 5)]
         runs: usize,
     },
-    /// Convert FILE (mesh from its meta keys) and decode it, in one run: medians and ratio.
+    /// The parts of converting FILE (mesh from its meta keys) apart: decode only, encode into a
+    /// discarding sink, convert to disk, write the same files' bytes; medians and peak RSS.
     Convert {
         /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
         file: PathBuf,
@@ -357,6 +394,46 @@ enum BenchCommand {
         /// Runtimes to emit.
         #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
         runtime: Vec<ptexpack::Runtime>,
+    },
+    /// Convert the long-strip asset (2^LOG2 x 1 beside 1 x 2^LOG2) with each runtime alone.
+    Strips {
+        /// log2 of the strips' length (1 to 15).
+        #[arg(long, default_value_t = 15)]
+        log2: i8,
+        /// Timed runs per runtime.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Runtimes, each converted alone.
+        #[arg(long, value_delimiter = ',', default_value = "discard,bordered")]
+        runtime: Vec<ptexpack::Runtime>,
+    },
+    /// `bench convert` on generated grids of each face count: time and peak RSS per size.
+    Scale {
+        /// Face counts.
+        #[arg(long, value_delimiter = ',', default_value = "1024,4096,16384")]
+        sizes: Vec<usize>,
+        /// Face resolution (a power of two).
+        #[arg(long, default_value_t = 128)]
+        res: usize,
+        /// Timed runs of each part per size.
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Runtimes to emit.
+        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        runtime: Vec<ptexpack::Runtime>,
+    },
+    /// One part of `bench convert`, run once in this process; prints seconds and peak RSS
+    /// bytes (what `bench convert` runs in its child processes).
+    #[command(hide = true)]
+    Part {
+        /// decode, discard-sink, disk or write-floor.
+        part: String,
+        file: PathBuf,
+        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        runtime: Vec<ptexpack::Runtime>,
+        /// Output directory of `disk`, and the layout `write-floor` copies.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Write a benchmark input: a grid of RGB8 faces, smooth content plus noise.
     MakeInput {
@@ -368,6 +445,9 @@ enum BenchCommand {
         /// Face resolution (a power of two).
         #[arg(long, default_value_t = 128)]
         res: usize,
+        /// Write the long-strip asset instead: 2^LOG2 x 1 beside 1 x 2^LOG2 (1 to 15).
+        #[arg(long, value_name = "LOG2", conflicts_with_all = ["faces", "res"])]
+        strips: Option<i8>,
     },
 }
 
@@ -435,6 +515,8 @@ fn main() -> ExitCode {
         Command::Compare(a) => compare(a),
         Command::Convert(a) => convert(a),
         Command::Batch(a) => batch(a),
+        Command::Export(a) => export(a),
+        Command::Pack(a) => pack(a),
         Command::Bench(b) => bench(b),
         #[cfg(feature = "verify")]
         Command::Verify(a) => verify(a),
@@ -541,6 +623,18 @@ fn input_file(p: &Path) -> Result<(), Failure> {
     match std::fs::metadata(p) {
         Ok(m) if m.is_dir() => Err(Failure::Usage(anyhow!("{}: is a directory", p.display()))),
         Ok(_) => Ok(()),
+        Err(e) => Err(Failure::Usage(anyhow!("{}: {e}", p.display()))),
+    }
+}
+
+/// A directory the user named must exist; anything else is a usage error.
+fn input_dir(p: &Path) -> Result<(), Failure> {
+    match std::fs::metadata(p) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(Failure::Usage(anyhow!(
+            "{}: is not a directory",
+            p.display()
+        ))),
         Err(e) => Err(Failure::Usage(anyhow!("{}: {e}", p.display()))),
     }
 }
@@ -813,14 +907,15 @@ fn convert(a: ConvertArgs) -> Outcome {
     if let Some(m) = &a.mesh {
         input_file(m)?;
     }
-    input_file(&a.ptex)?;
+    if let Some(p) = &a.ptex {
+        input_file(p)?;
+    }
+    if let Some(d) = &a.faces {
+        input_dir(d)?;
+    }
     if let Some(r) = &a.report {
         output_file(r, "--report", None)?;
     }
-    let read: Vec<PathBuf> = std::iter::once(a.ptex.clone())
-        .chain(a.mesh.clone())
-        .chain(a.views.clone())
-        .collect();
     let target = a.out.join(ptexpack::output::manifest::MANIFEST_FILE);
     if let Some(d) = &a.depfile {
         // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
@@ -829,7 +924,10 @@ fn convert(a: ConvertArgs) -> Outcome {
             writable_dir_of(d, "depfile")?;
         }
     }
-    let mut s = a.options.settings(a.mesh, a.ptex, a.out);
+    let mut s = a
+        .options
+        .settings(a.mesh, a.ptex.unwrap_or_default(), a.out);
+    s.faces = a.faces;
     s.report = a.report;
     if let Some(file) = a.views {
         let mut v = ptexpack::settings::ViewBudgetSettings::new(file);
@@ -840,6 +938,7 @@ fn convert(a: ConvertArgs) -> Outcome {
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     if let Some(d) = &a.depfile {
         // Also on an up-to-date skip: a build system that lost its deps log still learns them.
+        let read = ptexpack::convert::input_files(&s).map_err(convert_failure)?;
         let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
         let text = ptexpack::buildsys::depfile(&target, &read);
         ptexpack::write_atomic(d, text.as_bytes(), false)
@@ -916,6 +1015,39 @@ fn batch(a: BatchArgs) -> Outcome {
     Ok(ExitCode::from(if summary.failed() == 0 { 0 } else { 1 }))
 }
 
+fn export(a: ExportArgs) -> Outcome {
+    use ptexpack::faces_io::{self, FacesError};
+    input_file(&a.file)?;
+    faces_io::check_out_dir(&a.faces).map_err(|e| Failure::Usage(e.into()))?;
+    let r = faces_io::export(&a.file, &a.faces).map_err(|e| match e {
+        FacesError::Output { .. } => Failure::Usage(e.into()),
+        e => Failure::Input(e.into()),
+    })?;
+    print(&format!(
+        "{}: {} faces as .{} ({:.2} MB)\n",
+        a.faces.display(),
+        r.faces,
+        r.extension,
+        r.bytes as f64 / 1e6
+    ))
+}
+
+fn pack(a: PackArgs) -> Outcome {
+    input_file(&a.mesh)?;
+    input_dir(&a.faces)?;
+    output_file(&a.out, "-o", Some("ptx"))?;
+    let r = ptexpack::faces_io::pack(&a.mesh, &a.faces, &a.out)
+        .map_err(|e| Failure::Input(e.into()))?;
+    print(&format!(
+        "{}: {} faces, {} x{}, {} bytes\n",
+        a.out.display(),
+        r.faces,
+        r.spec.data_type.name(),
+        r.spec.nchannels,
+        r.bytes
+    ))
+}
+
 fn bench(b: BenchCommand) -> Outcome {
     match b {
         BenchCommand::Reference { size, spp, runs } => {
@@ -950,10 +1082,91 @@ fn bench(b: BenchCommand) -> Outcome {
             if runs == 0 {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
-            let rep = ptexpack::bench::convert(&file, runs, &runtime).map_err(convert_failure)?;
-            print(&format!("{rep}\n"))
+            let exe = std::env::current_exe()?;
+            let parts =
+                ptexpack::bench::parts(&exe, &file, runs, &runtime).map_err(convert_failure)?;
+            print(&format!(
+                "{}: {} runs of each part, each in its own process:\n{}",
+                file.display(),
+                runs,
+                ptexpack::bench::format_parts("", &parts)
+            ))
         }
-        BenchCommand::MakeInput { out, faces, res } => {
+        BenchCommand::Scale {
+            sizes,
+            res,
+            runs,
+            runtime,
+        } => {
+            if runs == 0 || sizes.contains(&0) || !res.is_power_of_two() || res > 1 << 15 {
+                return Err(Failure::Usage(anyhow!(
+                    "--runs and --sizes must be at least 1, --res a power of two up to 32768"
+                )));
+            }
+            let exe = std::env::current_exe()?;
+            for (n, parts) in ptexpack::bench::scale(&exe, &sizes, res, runs, &runtime)
+                .map_err(convert_failure)?
+            {
+                print(&format!(
+                    "{n} faces of {res}x{res}:\n{}",
+                    ptexpack::bench::format_parts("  ", &parts)
+                ))?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        BenchCommand::Part {
+            part,
+            file,
+            runtime,
+            out,
+        } => {
+            let Some(p) = ptexpack::bench::Part::parse(&part) else {
+                return Err(Failure::Usage(anyhow!(
+                    "unknown part {part:?} (decode, discard-sink, disk, write-floor)"
+                )));
+            };
+            let secs =
+                ptexpack::bench::run_part(p, &file, &runtime, &out).map_err(convert_failure)?;
+            let rss = ptexpack::bench::peak_rss().unwrap_or(0);
+            print(&format!("{secs} {rss}\n"))
+        }
+        BenchCommand::Strips {
+            log2,
+            runs,
+            runtime,
+        } => {
+            if !(1..=15).contains(&log2) || runs == 0 {
+                return Err(Failure::Usage(anyhow!(
+                    "--log2 must be 1 to 15 and --runs at least 1"
+                )));
+            }
+            let lines: Vec<String> = ptexpack::bench::strips(log2, runs, &runtime)
+                .map_err(convert_failure)?
+                .iter()
+                .map(|t| t.to_string())
+                .collect();
+            print(&format!(
+                "strips 2^{log2} x 1 beside 1 x 2^{log2}:\n{}\n",
+                lines.join("\n")
+            ))
+        }
+        BenchCommand::MakeInput {
+            out,
+            strips: Some(log2),
+            ..
+        } => {
+            if !(1..=15).contains(&log2) {
+                return Err(Failure::Usage(anyhow!("--strips must be 1 to 15")));
+            }
+            let bytes = ptexpack::synth::write_strip_asset(&out, log2)?;
+            print(&format!(
+                "{}: 2^{log2} x 1 beside 1 x 2^{log2} RGB8, {bytes} bytes\n",
+                out.display()
+            ))
+        }
+        BenchCommand::MakeInput {
+            out, faces, res, ..
+        } => {
             if faces == 0 || !res.is_power_of_two() || res > 1 << 15 {
                 return Err(Failure::Usage(anyhow!(
                     "--faces must be at least 1 and --res a power of two up to 32768"
@@ -1081,6 +1294,12 @@ fn verify(a: VerifyArgs) -> Outcome {
             }
         })?;
     }
+    if !a.sweep_max_res.is_empty() && scenes.is_empty() {
+        return Err(usage(
+            "--sweep-max-res converts the --scene presets again; there are none with --asset alone"
+                .into(),
+        ));
+    }
     let opts = SuiteOptions {
         scenes,
         asset,
@@ -1094,6 +1313,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         },
         size: a.size,
         report_dir: a.out,
+        sweep_max_res: a.sweep_max_res,
     };
     let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(|e| {
@@ -1104,9 +1324,10 @@ fn verify(a: VerifyArgs) -> Outcome {
         }
     })?;
     print(&format!(
-        "{}{}report: {}",
+        "{}{}report: {}\npage: {}\n",
         report.table(),
         report.summary(),
-        opts.report_dir.join("report.json").display()
+        opts.report_dir.join("report.json").display(),
+        opts.report_dir.join("index.html").display()
     ))
 }

@@ -25,6 +25,7 @@ pub mod budget;
 pub mod buildsys;
 pub mod convert;
 pub mod encode;
+pub mod faces_io;
 pub mod faceset;
 pub mod inspect;
 pub mod mesh;
@@ -36,6 +37,8 @@ pub mod settings;
 pub mod srgb;
 #[cfg(feature = "verify")]
 pub mod suite;
+#[cfg(feature = "verify")]
+pub mod sweep;
 pub mod synth;
 #[cfg(feature = "verify")]
 pub mod verify;

@@ -2,9 +2,10 @@
 //! preset is written as a real asset (welded .obj + baked .ptx), converted for the asked
 //! runtimes like any user asset, loaded back from its files and verified; or a converted
 //! asset the user names is verified from its four orbit views, or from the views of a
-//! VIEWS.json (those a view budget was made for). The views of every scene and of the asset
-//! are written in that form (`views.json`), so they can be handed to `convert --views`. The
-//! verifier itself (`crate::verify`) sees only the output directory.
+//! VIEWS.json (those a view budget was made for); `crate::sweep` adds the budget sweep. The
+//! views of every scene and of the asset are written in that form (`views.json`), so they can
+//! be handed to `convert --views`. The verifier itself (`crate::verify`) sees only the output
+//! directory. Last come report.json, the charts and index.html.
 
 use std::path::{Path, PathBuf};
 
@@ -75,10 +76,12 @@ pub struct SuiteOptions {
     pub size: Option<(u32, u32)>,
     /// Where report.json, the images and the scenes' converted assets go.
     pub report_dir: PathBuf,
+    /// Budget sweep: each scene converted again at each of these `--max-res` (empty: none).
+    pub sweep_max_res: Vec<u32>,
 }
 
 /// The converter's runtime for a verifier runtime (the same names).
-fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
+pub(crate) fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
     Runtime::ALL.into_iter().find(|x| x.name() == r.name())
 }
 
@@ -133,10 +136,24 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         write_views(&work.join("views.json"), vec![view_of(&scene)])?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, &ptx)?;
-        scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx };
+        scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
         report
             .runs
             .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+        report
+            .memory
+            .extend(verify::tradeoff::memory(&asset, &label, &runtimes));
+        if !opts.sweep_max_res.is_empty() {
+            report.sweep.extend(crate::sweep::sweep_scene(
+                gpu,
+                &scene,
+                &label,
+                &ptx,
+                &work.join("sweep"),
+                &vopts,
+                &opts.sweep_max_res,
+            )?);
+        }
     }
     if let Some(a) = &opts.asset {
         let asset = Asset::load(&a.out_dir)?;
@@ -173,9 +190,13 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             report
                 .runs
                 .extend(verify::verify_scene(gpu, &asset, scene, label, &vopts)?);
+            report
+                .memory
+                .extend(verify::tradeoff::memory(&asset, label, &runtimes));
         }
     }
     report.summarise();
     report.write(dir)?;
+    verify::html::write_all(dir, &report)?;
     Ok(report)
 }

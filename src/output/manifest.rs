@@ -49,11 +49,13 @@ impl Tool {
 /// working directory, and a user can check the hash with `sha256sum`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Input {
-    /// "ptex", "mesh" or "views" (the VIEWS.json of a view budget).
+    /// "ptex", "faces" (per-face images, `convert --faces DIR`), "mesh" or "views" (the
+    /// VIEWS.json of a view budget).
     pub role: String,
-    /// The file name only (no directory).
+    /// The file (or, for "faces", directory) name only.
     pub file: String,
-    /// Lower-case hex SHA-256 of the file's bytes.
+    /// Lower-case hex SHA-256 of the file's bytes; for "faces", of the text `NAME\0SHA256\n`
+    /// per file of the directory (face images in id order, then `faces.json`).
     pub sha256: String,
 }
 
@@ -437,9 +439,9 @@ impl Manifest {
             return bad(format!("inputs: role {r:?} listed twice"));
         }
         for (k, i) in self.inputs.iter().enumerate() {
-            if !matches!(i.role.as_str(), "ptex" | "mesh" | "views") {
+            if !["ptex", "faces", "mesh", "views"].contains(&i.role.as_str()) {
                 return bad(format!(
-                    "inputs[{k}]: role {:?} is not \"ptex\", \"mesh\" or \"views\"",
+                    "inputs[{k}]: role {:?} is not \"ptex\", \"faces\", \"mesh\" or \"views\"",
                     i.role
                 ));
             }
@@ -451,8 +453,8 @@ impl Manifest {
                 ));
             }
         }
-        if self.input("ptex").is_none() {
-            return bad("inputs: no \"ptex\" input".to_string());
+        if self.input("ptex").is_some() == self.input("faces").is_some() {
+            return bad("inputs: not exactly one \"ptex\" or \"faces\" input".to_string());
         }
         if self.coverage != "alpha" && self.coverage != "one-arrays" {
             return bad(format!(
