@@ -21,7 +21,10 @@ mod convert_common;
 #[path = "support/views.rs"]
 mod views;
 use convert_common::face_image;
-use views::{Scratch, SIDE};
+use views::SIDE;
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
@@ -60,7 +63,7 @@ fn top_camera(d: f64, fov: f64) -> Camera {
 
 #[test]
 fn the_budget_keeps_k_texels_per_pixel_of_the_footprint() {
-    let dir = Scratch::new("footprint");
+    let dir = Scratch::new("views-footprint");
     // 4x4 faces of 0.5 units, 128² each, seen face-on from 4 units with fov 20: a face spans
     // 0.5 / (2·4·tan 10°) · 128 = 45.4 px, so 128 / 45.4 = 2.82 source texels per pixel.
     let mut scene = views::plane(4, 7, 6.0);
@@ -167,7 +170,7 @@ fn source_average(ptx: &Path, face: usize) -> [f64; 3] {
 
 #[test]
 fn a_face_no_view_sees_is_1x1_and_a_face_behind_another_is_not_seen() {
-    let dir = Scratch::new("hidden");
+    let dir = Scratch::new("views-hidden");
     let scene = layered();
     let (obj, ptx) = views::write_asset(&scene, &dir.0);
     let front = top_camera(3.0, 30.0);
@@ -228,7 +231,7 @@ fn texel_bytes(m: &Manifest) -> u64 {
 
 #[test]
 fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
-    let dir = Scratch::new("plane");
+    let dir = Scratch::new("views-plane");
     let scene = views::plane(8, 7, 8.0);
     let (obj, ptx) = views::write_asset(&scene, &dir.0);
     let vf = dir.0.join("views.json");
@@ -457,7 +460,7 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
 
 #[test]
 fn the_budget_is_the_same_at_any_thread_count() {
-    let dir = Scratch::new("threads");
+    let dir = Scratch::new("views-threads");
     let scene = views::plane(8, 5, 8.0);
     let (obj, ptx) = views::write_asset(&scene, &dir.0);
     let vf = dir.0.join("v.json");
@@ -498,7 +501,7 @@ fn the_budget_is_the_same_at_any_thread_count() {
 
 #[test]
 fn a_bad_camera_is_a_usage_error_naming_it_before_any_work() {
-    let dir = Scratch::new("bad");
+    let dir = Scratch::new("views-bad");
     // No real asset: a usage error in the views must come before the .ptx is read.
     let ptx = dir.0.join("junk.ptx");
     std::fs::write(&ptx, b"not a ptex file").unwrap();
@@ -734,7 +737,7 @@ fn model_error(c: &Converted, scene: &Scene, reference: &ptexpack::reference::Re
 
 #[test]
 fn the_minor_axis_keeps_what_a_16x_anisotropic_sampler_reads_and_the_major_axis_does_not() {
-    let dir = Scratch::new("grazing");
+    let dir = Scratch::new("views-grazing");
     // A strip of 4x24 faces of 64² (0.5 units each), seen about 8° above its plane: the
     // footprints run from 2:1 near to far beyond 16:1.
     let mut scene = views::plane(1, 6, 10.0);

@@ -13,6 +13,9 @@
 //! and passes, except under `CI=true`, where it fails.
 #![cfg(feature = "verify")]
 
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -43,24 +46,6 @@ fn chromium() -> Option<PathBuf> {
             p.display()
         ));
         None
-    }
-}
-
-/// A scratch directory removed when dropped.
-struct Scratch(PathBuf);
-impl Scratch {
-    fn new(tag: &str) -> Scratch {
-        let p = std::env::temp_dir().join(format!("ptexpack-html-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("scratch dir");
-        Scratch(p)
-    }
-}
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if std::env::var_os("VERIFY_TEST_KEEP").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
     }
 }
 
@@ -195,7 +180,7 @@ fn index_html_loads_in_headless_chromium() {
         return skip(format!("no GPU adapter ({e})"));
     }
     let Some(chromium) = chromium() else { return };
-    let dir = Scratch::new("page");
+    let dir = Scratch::new("html-page");
     // A scene whose name is markup: the page must show it as text.
     let name = "<b>plane</b> & \"co\"";
     let safe = ptexpack::verify::file_safe(name);
@@ -367,7 +352,7 @@ fn index_html_loads_in_headless_chromium() {
 
 #[test]
 fn sweep_usage_errors_exit_2_before_any_work() {
-    let dir = Scratch::new("usage");
+    let dir = Scratch::new("html-usage");
     // An output directory and a .ptx that pass the --asset checks, so that the sweep's is the
     // one that fails.
     std::fs::write(dir.0.join("manifest.json"), "{}").expect("write");

@@ -7,6 +7,9 @@
 //! Vulkan driver is installed by `.ci/run` and a missing adapter is a failure.
 #![cfg(feature = "verify")]
 
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -40,25 +43,6 @@ fn gpu_with_4x() -> Option<&'static Gpu> {
     Some(gpu)
 }
 
-/// A scratch directory removed when dropped.
-struct Scratch(PathBuf);
-impl Scratch {
-    fn new(tag: &str) -> Scratch {
-        let p = std::env::temp_dir().join(format!("ptexpack-verify-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("scratch dir");
-        Scratch(p)
-    }
-}
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        // VERIFY_TEST_KEEP=1 keeps the converted assets for a look.
-        if std::env::var_os("VERIFY_TEST_KEEP").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
 /// A preset at `size` px with the field of view scaled so texel density per pixel stays that
 /// of the preset at 256 px (`keep_density`), or as it is.
 fn preset(name: &str, size: u32, keep_density: bool) -> Scene {
@@ -79,7 +63,7 @@ struct Converted {
 }
 
 fn convert(scene: &Scene, tag: &str) -> Converted {
-    let dir = Scratch::new(tag);
+    let dir = Scratch::new(&format!("verify-{tag}"));
     let (out, ptx) =
         ptexpack::suite::convert_scene(scene, &dir.0, &ALL_RUNTIMES).expect("scene converts");
     Converted {
@@ -486,7 +470,7 @@ fn hostile_asset(dir: &Path) -> PathBuf {
 #[test]
 fn the_hostile_asset_renders_without_nan_inf_or_black_holes() {
     let Some(gpu) = gpu() else { return };
-    let dir = Scratch::new("hostile");
+    let dir = Scratch::new("verify-hostile");
     let ptx = hostile_asset(&dir.0);
     let out = dir.0.join("converted");
     let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
@@ -571,7 +555,7 @@ fn bin() -> Command {
 #[test]
 fn verify_command_writes_the_report_images_and_exit_codes() {
     let Some(gpu) = gpu() else { return };
-    let dir = Scratch::new("cli");
+    let dir = Scratch::new("verify-cli");
     let report = dir.0.join("report");
     let out = bin()
         .args(["verify", "--scene", "cube", "--size", "48x48", "--spp", "4"])

@@ -17,7 +17,10 @@ use ptexpack::verify::{self, Asset, Gpu, Options, Run};
 
 #[path = "support/views.rs"]
 mod views;
-use views::{Scratch, SIDE};
+use views::SIDE;
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
 fn gpu_with_4x() -> Option<Gpu> {
     match Gpu::new() {
@@ -54,7 +57,7 @@ fn runs(gpu: &Gpu, out: &Path, scene: &Scene, label: &str) -> Vec<Run> {
 #[test]
 fn the_budget_keeps_the_error_and_the_seams_at_its_views() {
     let Some(gpu) = gpu_with_4x() else { return };
-    let dir = Scratch::new("gpu");
+    let dir = Scratch::new("views-gpu");
     let scene = views::plane(8, 7, 8.0);
     let (obj, ptx) = views::write_asset(&scene, &dir.0);
     let vs = views::views_of(&[views::near_far_camera(), views::away_camera()], SIDE);
@@ -129,7 +132,7 @@ fn verify_renders_exactly_the_views_of_a_views_file_and_writes_the_views_it_rend
     if gpu_with_4x().is_none() {
         return;
     }
-    let dir = Scratch::new("cli");
+    let dir = Scratch::new("views-cli");
     let mut scene = views::plane(2, 4, 4.0);
     scene.name = "small".into();
     let (obj, ptx) = views::write_asset(&scene, &dir.0);

@@ -102,22 +102,3 @@ pub fn write_asset(scene: &Scene, dir: &Path) -> (PathBuf, PathBuf) {
         .expect("scene asset");
     (w.obj, w.ptx)
 }
-
-/// A scratch directory under the target dir, emptied first and removed when dropped.
-pub struct Scratch(pub PathBuf);
-impl Scratch {
-    pub fn new(tag: &str) -> Scratch {
-        let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("views-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).expect("scratch dir");
-        Scratch(d)
-    }
-}
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if std::env::var_os("VIEWS_TEST_KEEP").is_none() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}

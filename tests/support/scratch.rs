@@ -1,0 +1,30 @@
+//! A scratch directory for a test: emptied first, removed when dropped (unless
+//! `PTEXPACK_TEST_KEEP` is set, to look at what a test wrote).
+
+#![allow(dead_code)] // each test binary uses part of this
+
+use std::path::{Path, PathBuf};
+
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    /// `<temp dir>/ptexpack-<tag>-<pid>`.
+    pub fn new(tag: &str) -> Scratch {
+        let p = std::env::temp_dir().join(format!("ptexpack-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).expect("scratch dir");
+        Scratch(p)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::env::var_os("PTEXPACK_TEST_KEEP").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
