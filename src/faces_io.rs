@@ -55,6 +55,9 @@ pub enum FacesError {
     /// An output that cannot be written where asked (the CLI's usage error).
     #[error("{}: {what}", path.display())]
     Output { path: PathBuf, what: String },
+    /// Writing the export directory failed (the output transaction's error names the file).
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
     #[error(transparent)]
     Ptex(#[from] PtexError),
     #[error(transparent)]
@@ -726,38 +729,20 @@ pub fn check_out_dir(dir: &Path) -> Result<(), FacesError> {
     Ok(())
 }
 
-/// Writes `files` into a staging sibling of `dir`, then renames it to `dir` (replacing an
-/// empty `dir`); on any error the staging is removed and `dir` left as it was.
+/// Writes `files` as the whole of `dir` through the output transaction
+/// ([`OutputDir`](crate::output::dir::OutputDir)): staged in a hidden sibling and renamed into
+/// place, removed on an error or on SIGINT/SIGTERM, and a staging that a SIGKILL left behind
+/// is removed by the next export into `dir`.
 fn commit_dir<'a>(
     dir: &Path,
     files: impl Iterator<Item = (&'a str, &'a [u8])>,
 ) -> Result<(), FacesError> {
-    let name = dir
-        .file_name()
-        .ok_or_else(|| FacesError::Output {
-            path: dir.to_path_buf(),
-            what: "has no directory name".into(),
-        })?
-        .to_string_lossy()
-        .into_owned();
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let staging = parent.join(format!(".{name}.ptexpack-faces.{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&staging);
-    let result = (|| {
-        std::fs::create_dir(&staging).map_err(io_err(&staging))?;
-        for (file, bytes) in files {
-            let p = staging.join(file);
-            std::fs::write(&p, bytes).map_err(io_err(&p))?;
-        }
-        std::fs::rename(&staging, dir).map_err(io_err(dir))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&staging);
+    let mut out = crate::output::dir::OutputDir::begin(dir)?;
+    for (file, bytes) in files {
+        out.write(file, bytes)?;
     }
-    result
+    out.commit()?;
+    Ok(())
 }
 
 /// One face as an image file: PNG for 8/16-bit data, EXR (same sample type) for half/float.

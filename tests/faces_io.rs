@@ -327,6 +327,32 @@ fn the_bottom_row_is_v_0() {
     }
 }
 
+/// Export writes through the output transaction: the staging a SIGKILLed export left beside
+/// DIR (its pid no longer alive) is removed by the next export into DIR, and nothing but DIR
+/// is left beside it.
+#[test]
+fn an_export_removes_the_staging_a_killed_export_left() {
+    let s = Scratch::new("stale");
+    let ptx = example().join("cube.ptx");
+    let dir = s.0.join("faces");
+    // No live process has this pid (Linux pids stay below 2^22).
+    let stale = s.0.join(".faces.ptexpack-staging.2147480000");
+    std::fs::create_dir(&stale).expect("stale staging");
+    std::fs::write(stale.join("0.png"), b"half-written").expect("stale file");
+    let o = ptexpack(&[p("export"), &ptx, p("--faces"), &dir]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let left: Vec<_> = std::fs::read_dir(&s.0)
+        .expect("scratch")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(
+        left,
+        [std::ffi::OsString::from("faces")],
+        "beside DIR: {left:?}"
+    );
+    assert!(dir.join("faces.json").is_file());
+}
+
 /// Bad images: one line naming the file, exit 1, no output written (`pack`, `convert`).
 #[test]
 fn bad_face_images_name_the_file_and_write_nothing() {

@@ -315,7 +315,7 @@ pub fn box_average_with(
     let (nx, ny) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
     let area = (x1 - x0) as f64 * (y1 - y0) as f64;
     let thin = |long: usize, short: usize| {
-        long > LONG_RUN && short >= 1 && short <= THIN && (long * short) as f64 > 4.0 * area
+        long > LONG_RUN && (1..=THIN).contains(&short) && (long * short) as f64 > 4.0 * area
     };
     let along_v = if thin(ny, nx) {
         true
