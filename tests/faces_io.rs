@@ -6,7 +6,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ptexpack::faces_io;
 use ptexpack::mesh::{Mesh, Topology, TopologyOptions};
@@ -16,27 +15,9 @@ use ptexpack::ptex::PtexReader;
 #[path = "support/fixtures.rs"]
 mod fixtures;
 
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        static N: AtomicUsize = AtomicUsize::new(0);
-        let d = std::env::temp_dir().join(format!(
-            "ptexpack-faces-{name}-{}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).expect("scratch dir");
-        Self(d)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
 
 fn ptexpack(args: &[&Path]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_ptexpack"))
@@ -114,7 +95,7 @@ fn export_then_pack_keeps_every_texel_of_every_fixture() {
         let Ok(r) = PtexReader::open(&ptx) else {
             continue; // the malformed fixtures
         };
-        let s = Scratch::new("rt");
+        let s = Scratch::new("faces-rt");
         let dir = s.0.join("faces");
         faces_io::export(&ptx, &dir).unwrap_or_else(|e| panic!("{}: {e}", ptx.display()));
         let (mesh, authored) = mesh_for(&ptx, &r, &s.0);
@@ -211,7 +192,7 @@ fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 /// depfile names every image.
 #[test]
 fn convert_from_images_is_convert_of_the_packed_file() {
-    let s = Scratch::new("conv");
+    let s = Scratch::new("faces-conv");
     let (obj, ptx) = (example().join("cube.obj"), example().join("cube.ptx"));
     let dir = s.0.join("faces");
     let o = ptexpack(&[p("export"), &ptx, p("--faces"), &dir]);
@@ -303,7 +284,7 @@ fn convert_from_images_is_convert_of_the_packed_file() {
 /// Export's images: the bottom row is v = 0 (the first texel row of the face).
 #[test]
 fn the_bottom_row_is_v_0() {
-    let s = Scratch::new("rows");
+    let s = Scratch::new("faces-rows");
     let ptx = example().join("cube.ptx");
     let dir = s.0.join("faces");
     faces_io::export(&ptx, &dir).expect("export");
@@ -332,7 +313,7 @@ fn the_bottom_row_is_v_0() {
 /// is left beside it.
 #[test]
 fn an_export_removes_the_staging_a_killed_export_left() {
-    let s = Scratch::new("stale");
+    let s = Scratch::new("faces-stale");
     let ptx = example().join("cube.ptx");
     let dir = s.0.join("faces");
     // No live process has this pid (Linux pids stay below 2^22).
@@ -356,7 +337,7 @@ fn an_export_removes_the_staging_a_killed_export_left() {
 /// Bad images: one line naming the file, exit 1, no output written (`pack`, `convert`).
 #[test]
 fn bad_face_images_name_the_file_and_write_nothing() {
-    let s = Scratch::new("bad");
+    let s = Scratch::new("faces-bad");
     let obj = example().join("cube.obj");
     let good = s.0.join("good");
     let o = ptexpack(&[
@@ -467,7 +448,7 @@ fn bad_face_images_name_the_file_and_write_nothing() {
 #[test]
 fn a_huge_exr_header_is_refused_before_decoding() {
     use exr::prelude::*;
-    let s = Scratch::new("huge");
+    let s = Scratch::new("faces-huge");
     let obj = s.0.join("quad.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").expect("obj");
     let dir = s.0.join("faces");

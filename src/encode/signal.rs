@@ -886,7 +886,8 @@ mod tests {
                 [(0, &tall, (u0, u1, v0, v1)), (1, &wide, (v0, v1, u0, u1))]
             {
                 let direct = exact(f, a0, a1, b0, b1);
-                let summed = box_average_with(id, f, &dec, a0, a1, b0, b1, &mut sums).unwrap();
+                let summed = box_average_with(id, f, &dec, a0, a1, b0, b1, &mut sums)
+                    .expect("a covered box has an average");
                 for c in 0..3 {
                     assert!(
                         (direct[c] - summed[c] as f64).abs() < 1e-6,

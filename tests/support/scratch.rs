@@ -4,13 +4,20 @@
 #![allow(dead_code)] // each test binary uses part of this
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub struct Scratch(pub PathBuf);
 
 impl Scratch {
-    /// `<temp dir>/ptexpack-<tag>-<pid>`.
+    /// `<temp dir>/ptexpack-<tag>-<pid>-<n>`, n counting the scratch directories of this
+    /// process (tests run in parallel threads, and a tag may be used twice).
     pub fn new(tag: &str) -> Scratch {
-        let p = std::env::temp_dir().join(format!("ptexpack-{tag}-{}", std::process::id()));
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let p = std::env::temp_dir().join(format!(
+            "ptexpack-{tag}-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
         let _ = std::fs::remove_dir_all(&p);
         std::fs::create_dir_all(&p).expect("scratch dir");
         Scratch(p)
