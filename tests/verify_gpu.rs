@@ -224,9 +224,7 @@ fn seams_where_each_method_is_expected_to_show_them() {
     }
     let (_, plane, _, _) = found[0];
     let (_, magnified, magnified_plain, _) = found[1];
-    // The issue's target at 1:1 is 1.1; on llvmpipe this scene reads 1.17 (the closing note
-    // of the verifier issue says where the rest comes from). The bound guards that figure.
-    assert!(plane <= 1.2, "discard at 1:1: {plane}");
+    assert!(plane <= 1.1, "discard at 1:1: {plane}");
     assert!(magnified <= 1.3, "discard magnified: {magnified}");
     assert!(
         magnified_plain >= 1.5,

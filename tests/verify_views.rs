@@ -115,10 +115,11 @@ fn the_budget_keeps_the_error_and_the_seams_at_its_views() {
             }
             // The seam excess stays where it was (±0.05). Bordered and naive lay out level 0
             // by the face's size (a one-texel border around each face; faces edge to edge in
-            // atlas pages), so a smaller face changes what their filters blend at its edges
-            // and the ratio moves with the resolution: there it must not rise.
+            // atlas pages), and discard's levels ≥ 1 reach half a fine cell into the
+            // neighbour's signal, so a smaller face changes what their filters blend at its
+            // edges and the ratio moves with the resolution: there it must not rise.
             let (sa, sb) = (ra.seam_excess.unwrap(), rb.seam_excess.unwrap());
-            let layout_moves = matches!(ra.runtime.as_str(), "bordered" | "naive");
+            let layout_moves = matches!(ra.runtime.as_str(), "bordered" | "naive" | "discard");
             if sb - sa > 0.05 || (!layout_moves && sa - sb > 0.05) {
                 bad.push(format!("{}: seam excess {sa} -> {sb}", ra.runtime));
             }

@@ -461,8 +461,14 @@ struct Ctx<'a> {
 /// Which mapped levels an axis's weights are for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Layout {
-    /// Corner-sampled: every box clipped to the face (§4.2).
-    Corner,
+    /// Corner-sampled (§4.2). Texel 0's box is centred half a fine cell inside the face and
+    /// reaches exactly as far beyond it (at every level); where a neighbour lies beyond, it
+    /// takes the neighbour's signal from the ghosts, so that the edge texel is the signal
+    /// filtered around its own centre. Clipped to the face, the box's centre moved a quarter
+    /// cell inward, and the divided lookup, flat from that texel out to the edge, read the
+    /// signal ¾ of a cell inside it: level 1 near an edge had 1.8× the error of inside.
+    /// On a mesh border the box stops at the face, as the Ptex filters do.
+    Corner { open: [bool; 2] },
     /// Bordered: a box reaches past the face's low (`open[0]`) or high (`open[1]`) end
     /// where a neighbour lies beyond it, into the ghost cells (the neighbour's signal), and
     /// stops at the face on a mesh border, where the ghosts are only extrapolations (§4.4).
@@ -472,16 +478,16 @@ enum Layout {
 impl Layout {
     /// The weights of `len` level texels along an axis of n cells.
     fn weights(self, n: usize, len: usize) -> AxisWeights {
-        match self {
-            Layout::Corner => AxisWeights::new(n, AxisMap::corner(n), len),
-            Layout::Bordered { open } => {
-                // The texture's outer texel edges lie one cell beyond the face (s = 0 and 1).
-                let beyond = 1.0 / n as f32;
-                let lo = if open[0] { -beyond } else { 0.0 };
-                let hi = if open[1] { 1.0 + beyond } else { 1.0 };
-                AxisWeights::within(n, AxisMap::bordered(n), len, lo, hi)
-            }
-        }
+        // The texture's outer texel edges lie at most one cell beyond the face (bordered:
+        // s = 0 and 1; corner-sampled: half a cell).
+        let beyond = 1.0 / n as f32;
+        let (map, open) = match self {
+            Layout::Corner { open } => (AxisMap::corner(n), open),
+            Layout::Bordered { open } => (AxisMap::bordered(n), open),
+        };
+        let lo = if open[0] { -beyond } else { 0.0 };
+        let hi = if open[1] { 1.0 + beyond } else { 1.0 };
+        AxisWeights::within(n, map, len, lo, hi)
     }
 }
 
@@ -502,11 +508,11 @@ fn class_weights(
                         .or_insert_with(|| layout.weights(n, len));
                 }
             };
-            if corner {
-                add(Layout::Corner, n + 1, c.corner_levels);
-            }
-            if bordered {
-                for open in open {
+            for open in open {
+                if corner {
+                    add(Layout::Corner { open }, n + 1, c.corner_levels);
+                }
+                if bordered {
                     add(Layout::Bordered { open }, n + 2, c.bordered_levels);
                 }
             }
@@ -698,11 +704,18 @@ impl Ctx<'_> {
                 });
                 boundary = Some(b);
                 store_all(fmt, &grid, self.alpha_one, t.corner[0]);
+                let (open_u, open_v) = if t.corner.len() > 1 {
+                    let linked = [0, 1, 2, 3].map(|e| !self.links.segments[f][e].is_empty());
+                    self.diagonal_ghosts(f, ext, linked);
+                    ([linked[3], linked[1]], [linked[0], linked[2]])
+                } else {
+                    ([false; 2], [false; 2])
+                };
                 for (l, out) in t.corner.iter_mut().enumerate().skip(1) {
                     let (lw, lh) = (level_size(w + 1, l as u32), level_size(h + 1, l as u32));
                     let (wu, wv) = (
-                        self.axis_weights(Layout::Corner, w, lw),
-                        self.axis_weights(Layout::Corner, h, lh),
+                        self.axis_weights(Layout::Corner { open: open_u }, w, lw),
+                        self.axis_weights(Layout::Corner { open: open_v }, h, lh),
                     );
                     let mut lv = ext.mapped_level_with(&wu, &wv);
                     if self.unit_range {
