@@ -176,6 +176,12 @@ struct ConvertOptions {
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
     zstd: Option<i32>,
+    /// MiB of texel data a conversion keeps in memory at once, roughly (default 768; per
+    /// asset under batch --jobs). Above half of it, faces are read from the .ptx as they are
+    /// encoded and the corner-sampled level 0 is made twice; the output bytes are the same
+    /// (not with --zstd or --format png, which hold every array in memory).
+    #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64).range(16..=1 << 30))]
+    memory: Option<u64>,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -857,6 +863,7 @@ impl ConvertOptions {
         opt("--float", Some(self.float.clone()));
         opt("--color-space", Some(self.color_space.name().to_string()));
         opt("--zstd", self.zstd.map(|x| x.to_string()));
+        opt("--memory", self.memory.map(|x| x.to_string()));
         if self.quiet {
             v.push("--quiet".to_string());
         }
@@ -885,6 +892,9 @@ impl ConvertOptions {
         };
         s.color_space = self.color_space;
         s.zstd = self.zstd;
+        if let Some(m) = self.memory {
+            s.memory = m << 20;
+        }
         s.progress = !self.quiet;
         s.force = self.force;
         s.incremental = !self.force;

@@ -102,6 +102,15 @@ fn progress_bar(settings: &Settings, plan: &Plan) -> indicatif::ProgressBar {
     pb
 }
 
+/// A face that stayed in the .ptx and could not be read again while encoding (the file
+/// changed underneath): what was made of it is zeros, so the conversion fails.
+fn deferred_ok(set: &FaceSet) -> Result<(), ConvertError> {
+    match set.deferred_error() {
+        Some(e) => Err(FaceSetError::from(e).into()),
+        None => Ok(()),
+    }
+}
+
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     let views = load_views(settings)?;
@@ -117,6 +126,7 @@ fn prepare_with(
     let pb = progress_bar(settings, &plan);
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
     pb.finish_and_clear();
+    deferred_ok(&set)?;
     Ok(Converted {
         set,
         budget,
@@ -588,6 +598,29 @@ impl encode::LevelSink for KtxSink<'_> {
                 .in_file(&s.target)
             })
     }
+
+    fn can_read(&self) -> bool {
+        true
+    }
+
+    fn get(&self, array: usize, level: usize, offset: u64, buf: &mut [u8]) -> Result<(), OutputError> {
+        use std::os::unix::fs::FileExt;
+        let Some(Some(s)) = self.files.get(array) else {
+            return Err(output::OutputErrorKind::InvalidTexture(format!(
+                "array {array} is not streamed"
+            ))
+            .into());
+        };
+        s.file
+            .read_exact_at(buf, s.level_offsets[level] + offset)
+            .map_err(|e| {
+                OutputError::from(output::OutputErrorKind::io(
+                    "cannot read back the staged file",
+                    e,
+                ))
+                .in_file(&s.target)
+            })
+    }
 }
 
 /// The encoded data, the output directory when files were laid out up front, and those files.
@@ -634,6 +667,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             let pb = progress_bar(settings, &plan);
             let encoded = encode::encode_streamed(&set, &plan, settings, &|| pb.inc(1), &mut sink)?;
             pb.finish_and_clear();
+            deferred_ok(&set)?;
             let staged = std::mem::take(&mut sink.files);
             Ok((
                 Converted {

@@ -4,7 +4,9 @@
 //! adjacency must agree with the mesh's, or from a mesh and its per-face images (`--faces
 //! DIR`, [`crate::faces_io`]), whose adjacency is the mesh's own ([`TexelSource`]).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
@@ -84,6 +86,167 @@ pub enum Texels {
     Full(Vec<u8>),
     /// One texel standing for the whole face.
     Constant(Vec<u8>),
+    /// `res.size()` texels left in the .ptx: read (and inflated) when a stage needs them,
+    /// through the set's bounded cache ([`TexelStore`]), so that memory does not grow with
+    /// the asset.
+    InFile(InFile),
+}
+
+impl Texels {
+    /// The texels of a non-constant face (`None` for a constant one). A face left in the
+    /// file is read through the cache; a read error there is recorded in the store (see
+    /// [`FaceSet::deferred_error`]) and reads as zeros, so the stage can finish and the
+    /// conversion then fails with it.
+    pub fn full(&self) -> Option<FaceBytes<'_>> {
+        match self {
+            Texels::Full(d) => Some(FaceBytes::Borrowed(d)),
+            Texels::Constant(_) => None,
+            Texels::InFile(r) => Some(FaceBytes::Shared(r.store.get(r.face))),
+        }
+    }
+}
+
+/// [`Texels::full`]'s bytes: borrowed from the face, or shared with the cache.
+pub enum FaceBytes<'a> {
+    Borrowed(&'a [u8]),
+    Shared(Arc<Vec<u8>>),
+}
+
+impl std::ops::Deref for FaceBytes<'_> {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            FaceBytes::Borrowed(d) => d,
+            FaceBytes::Shared(d) => d,
+        }
+    }
+}
+
+/// A face whose texels stay in the file.
+#[derive(Clone)]
+pub struct InFile {
+    store: Arc<TexelStore>,
+    face: u32,
+}
+
+impl std::fmt::Debug for InFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "InFile({})", self.face)
+    }
+}
+
+impl PartialEq for InFile {
+    fn eq(&self, o: &Self) -> bool {
+        self.face == o.face && Arc::ptr_eq(&self.store, &o.store)
+    }
+}
+
+/// The source .ptx of an asset whose texels do not stay in memory, and a cache of the faces
+/// read from it, bounded in bytes (least recently used out first). Which faces are cached
+/// changes how often a face is inflated, never what is read.
+pub struct TexelStore {
+    reader: PtexReader,
+    pixel_size: usize,
+    capacity: usize,
+    cache: Mutex<Cache>,
+    error: Mutex<Option<PtexError>>,
+}
+
+#[derive(Default)]
+struct Cache {
+    /// Face → (texels, last use).
+    faces: HashMap<u32, (Arc<Vec<u8>>, u64)>,
+    bytes: usize,
+    clock: u64,
+    /// The most bytes held at once, and the faces read (misses).
+    peak: usize,
+    reads: u64,
+}
+
+impl TexelStore {
+    fn new(reader: PtexReader, capacity: usize) -> Self {
+        let pixel_size = reader.pixel_size();
+        Self {
+            reader,
+            pixel_size,
+            capacity,
+            cache: Mutex::new(Cache::default()),
+            error: Mutex::new(None),
+        }
+    }
+
+    fn get(&self, face: u32) -> Arc<Vec<u8>> {
+        {
+            let mut c = lock(&self.cache);
+            c.clock += 1;
+            let now = c.clock;
+            if let Some((d, used)) = c.faces.get_mut(&face) {
+                *used = now;
+                return d.clone();
+            }
+        }
+        // Read outside the lock: the other threads keep hitting the cache meanwhile (two
+        // threads may read one face at once; both read the same bytes).
+        let res = self.reader.face_infos()[face as usize].res;
+        let data = match self.reader.face_data_at(face as usize, res) {
+            Ok(d) => d.into_vec(self.pixel_size),
+            Err(e) => {
+                lock(&self.error).get_or_insert(e);
+                vec![0; res.size() * self.pixel_size]
+            }
+        };
+        let d = Arc::new(data);
+        let mut c = lock(&self.cache);
+        c.reads += 1;
+        if !c.faces.contains_key(&face) {
+            while c.bytes + d.len() > self.capacity {
+                // Misses cost an inflate, far more than this scan.
+                let Some((&old, _)) = c.faces.iter().min_by_key(|(_, (_, used))| *used) else {
+                    break;
+                };
+                if let Some((gone, _)) = c.faces.remove(&old) {
+                    c.bytes -= gone.len();
+                }
+            }
+            c.clock += 1;
+            let now = c.clock;
+            c.bytes += d.len();
+            c.peak = c.peak.max(c.bytes);
+            c.faces.insert(face, (d.clone(), now));
+        }
+        d
+    }
+}
+
+impl std::fmt::Debug for TexelStore {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "TexelStore({}, {} bytes)", self.reader.path().display(), self.capacity)
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panic elsewhere while holding the lock leaves the cache consistent (every update is
+    // complete before the guard drops).
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// How much of an asset [`FaceSet::load_with`] keeps in memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Residency {
+    /// Decoded source texels stay in memory up to this many bytes in all; a larger asset's
+    /// faces stay in the .ptx and are read through a cache of `cache` bytes.
+    pub texels: u64,
+    pub cache: u64,
+}
+
+impl Residency {
+    /// Out of a memory budget of `bytes`: half for resident texels, a quarter for the cache.
+    pub fn of_budget(bytes: u64) -> Self {
+        Self {
+            texels: bytes / 2,
+            cache: bytes / 4,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -113,6 +276,9 @@ pub struct FaceSet {
     pub mesh_source: MeshSource,
     pub format: PixelFormat,
     pub faces: Vec<Face>,
+    /// Where faces left in the file ([`Texels::InFile`]) are read from; `None` when every
+    /// face is in memory.
+    pub store: Option<Arc<TexelStore>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -150,6 +316,17 @@ impl FaceSet {
     /// Loads the mesh (or rebuilds it from the meta keys) and the .ptx, checks that the
     /// adjacency agrees face by face, and decodes every face (in parallel).
     pub fn load(mesh_path: Option<&Path>, ptex: &Path) -> Result<Self, FaceSetError> {
+        Self::load_with(mesh_path, ptex, Residency::of_budget(u64::MAX))
+    }
+
+    /// As [`load`](Self::load); where the decoded texels would take more than
+    /// `residency.texels` bytes, each face is decoded once here (for the constant test and
+    /// to surface a bad block now, naming the face) and then left in the file.
+    pub fn load_with(
+        mesh_path: Option<&Path>,
+        ptex: &Path,
+        residency: Residency,
+    ) -> Result<Self, FaceSetError> {
         let r = PtexReader::open(ptex)?;
         let (mesh, mesh_source) = match mesh_path {
             Some(p) => (mesh::load(p)?, MeshSource::File(p.to_path_buf())),
@@ -183,19 +360,44 @@ impl FaceSet {
             });
         }
         let ps = pf.pixel_size();
+        let decoded: u64 = r
+            .face_infos()
+            .iter()
+            .map(|fi| fi.res.size() as u64 * ps as u64)
+            .sum();
+        let mut owned = Some(r);
+        let store = if decoded > residency.texels {
+            let cache = usize::try_from(residency.cache).unwrap_or(usize::MAX);
+            owned.take().map(|r| Arc::new(TexelStore::new(r, cache)))
+        } else {
+            None
+        };
+        let r: &PtexReader = match (&store, &owned) {
+            (Some(s), _) => &s.reader,
+            (None, Some(r)) => r,
+            (None, None) => unreachable!("the reader is in the store or still here"),
+        };
         let faces = (0..r.nfaces())
             .into_par_iter()
             .map(|f| {
                 let fi = r.face_infos()[f];
                 let data = r.face_data_at(f, fi.res)?;
-                let texels = if data.is_constant() || fi.is_constant() {
-                    Texels::Constant(r.face_data_at(f, Res::new(0, 0))?.into_vec(ps))
+                let (texels, constant) = if data.is_constant() || fi.is_constant() {
+                    let c = r.face_data_at(f, Res::new(0, 0))?.into_vec(ps);
+                    (Texels::Constant(c), true)
                 } else {
-                    Texels::Full(data.into_vec(ps))
-                };
-                let constant = match &texels {
-                    Texels::Constant(_) => true,
-                    Texels::Full(d) => crate::ptex::utils::is_constant(d, ps),
+                    let d = data.into_vec(ps);
+                    let constant = crate::ptex::utils::is_constant(&d, ps);
+                    match &store {
+                        Some(s) => (
+                            Texels::InFile(InFile {
+                                store: s.clone(),
+                                face: f as u32,
+                            }),
+                            constant,
+                        ),
+                        None => (Texels::Full(d), constant),
+                    }
                 };
                 let mut info = topo.faces[f].info;
                 info.res = fi.res;
@@ -213,6 +415,7 @@ impl FaceSet {
             mesh_source,
             format: pf,
             faces,
+            store,
         })
     }
 
@@ -220,7 +423,11 @@ impl FaceSet {
     /// else its .ptx.
     pub fn load_for(settings: &crate::settings::Settings) -> Result<Self, FaceSetError> {
         match (&settings.faces, &settings.mesh) {
-            (None, mesh) => Self::load(mesh.as_deref(), &settings.ptex),
+            (None, mesh) => Self::load_with(
+                mesh.as_deref(),
+                &settings.ptex,
+                Residency::of_budget(settings.memory),
+            ),
             (Some(dir), Some(mesh)) => Self::load_faces(mesh, dir),
             (Some(dir), None) => Err(FaceSetError::Unsupported {
                 path: dir.clone(),
@@ -270,7 +477,24 @@ impl FaceSet {
             mesh_source: MeshSource::File(mesh_path.to_path_buf()),
             format: pf,
             faces,
+            store: None,
         })
+    }
+
+    /// The first error reading a face left in the file after loading (the file changed or
+    /// went away meanwhile): the stages that read it then made zeros, so a conversion that
+    /// sees one must fail.
+    pub fn deferred_error(&self) -> Option<PtexError> {
+        let s = self.store.as_ref()?;
+        lock(&s.error).take()
+    }
+
+    /// Of the faces left in the file: the most decoded bytes the cache held at once, and how
+    /// many faces it read (`None` when every face is in memory).
+    pub fn cache_stats(&self) -> Option<(usize, u64)> {
+        let s = self.store.as_ref()?;
+        let c = lock(&s.cache);
+        Some((c.peak, c.reads))
     }
 
     /// Whether colour and coverage need separate textures: a real alpha channel (colour is
@@ -414,6 +638,10 @@ impl Decoder {
             Texels::Full(d) | Texels::Constant(d) => {
                 d.chunks_exact(ps).map(|p| self.rgba(p)).collect()
             }
+            Texels::InFile(_) => t
+                .full()
+                .map(|d| d.chunks_exact(ps).map(|p| self.rgba(p)).collect())
+                .unwrap_or_default(),
         }
     }
 }

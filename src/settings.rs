@@ -212,7 +212,17 @@ pub struct Settings {
     /// Skip the conversion when the output directory's manifest records the same inputs,
     /// settings and tool version (the CLI's default; `--force` turns it off).
     pub incremental: bool,
+    /// Bytes of texel data a conversion keeps in memory at once, roughly (`--memory`): the
+    /// decoded source texels stay resident while they take at most half of it (else the faces
+    /// are read from the .ptx as encoding needs them, through a cache of a quarter of it),
+    /// and so does the corner-sampled level 0 that the boundary agreement changes (else it
+    /// is made a second time, face by face, after the agreement). It changes the time and
+    /// the peak memory of a conversion, never its bytes.
+    pub memory: u64,
 }
+
+/// `--memory` unless given: 768 MiB.
+pub const DEFAULT_MEMORY: u64 = 768 << 20;
 
 impl Settings {
     /// The defaults of the CLI: discard and traverse, RGBA16F for non-8-bit sources, KTX2.
@@ -236,6 +246,7 @@ impl Settings {
             progress: false,
             force: false,
             incremental: false,
+            memory: DEFAULT_MEMORY,
         }
     }
 

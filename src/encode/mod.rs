@@ -150,7 +150,10 @@ impl TextureArray {
 /// Where [`encode_streamed`] puts the level data of the corner-sampled, cell-centred and
 /// bordered arrays: `put(array, level, offset, bytes)` places `bytes` at byte `offset` of level
 /// `level` of the array at index `array` of [`Encoded::arrays`]. Each byte of every streamed
-/// level is put exactly once, in no particular order, from several threads.
+/// level is put once, in no particular order, from several threads — except, where the
+/// corner-sampled level 0 does not fit the memory budget and the sink [`can_read`]
+/// (Self::can_read), that level: put as made, read back after the boundary agreement and put
+/// again with its edges agreed.
 pub trait LevelSink: Sync {
     /// Called once, before any `put`, with every array (those streamed without level data).
     fn open(&mut self, arrays: &[TextureArray]) -> Result<(), crate::output::OutputError>;
@@ -161,6 +164,32 @@ pub trait LevelSink: Sync {
         offset: u64,
         bytes: &[u8],
     ) -> Result<(), crate::output::OutputError>;
+    /// Whether [`get`](Self::get) reads back what was put.
+    fn can_read(&self) -> bool {
+        false
+    }
+    /// Fills `buf` with the bytes put at (array, level, offset).
+    fn get(
+        &self,
+        _array: usize,
+        _level: usize,
+        _offset: u64,
+        _buf: &mut [u8],
+    ) -> Result<(), crate::output::OutputError> {
+        Err(crate::output::OutputErrorKind::InvalidTexture("the sink cannot read back".into()).into())
+    }
+}
+
+/// Where pass 2 of a streamed encoding finds the corner-sampled level 0 (§4.2) whose edges
+/// it agrees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Level0 {
+    /// Kept in memory from pass 1 (it fits half the memory budget).
+    Kept,
+    /// Put in pass 1, read back from the sink.
+    ReadBack,
+    /// Made again, face by face.
+    Remade,
 }
 
 /// The first sink error in (array, level, offset) order, so that the error reported does not
@@ -177,11 +206,13 @@ impl FirstError {
     }
     fn put(&self, sink: &dyn LevelSink, array: usize, level: usize, offset: u64, bytes: &[u8]) {
         if let Err(e) = sink.put(array, level, offset, bytes) {
-            if let Ok(mut first) = self.0.lock() {
-                let key = (array, level, offset);
-                if first.as_ref().is_none_or(|(k, _)| key < *k) {
-                    *first = Some((key, e));
-                }
+            self.fail((array, level, offset), e);
+        }
+    }
+    fn fail(&self, key: SinkKey, e: crate::output::OutputError) {
+        if let Ok(mut first) = self.0.lock() {
+            if first.as_ref().is_none_or(|(k, _)| key < *k) {
+                *first = Some((key, e));
             }
         }
     }
@@ -682,6 +713,25 @@ impl Ctx<'_> {
         }
     }
 
+    /// The corner-sampled level 0 of a face (§4.2) before the boundary agreement.
+    fn corner_samples(&self, ext: &Extended) -> Vec<Px> {
+        let mut grid = ext.corner_grid(self.settings.reconstruction.weights());
+        if self.unit_range {
+            clamp_unit(&mut grid);
+        }
+        grid
+    }
+
+    /// Face f's corner-sampled level 0 into `buf` exactly as [`encode_face`](Self::encode_face)
+    /// stores it: pass 2 makes it again where keeping every face's level 0 until the
+    /// agreement would take more than the memory budget.
+    fn corner_level0(&self, f: usize, buf: &mut [u8]) {
+        let res = self.plan.faces[f].res;
+        let cells = planned_cells(&self.set.faces[f], &self.dec, res);
+        let ext = Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells);
+        store_all(self.plan.format, &self.corner_samples(&ext), self.alpha_one, buf);
+    }
+
     fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {
         let face = &self.set.faces[f];
         let res = self.plan.faces[f].res;
@@ -693,10 +743,7 @@ impl Ctx<'_> {
         let mut boundary = None;
         if let Some(ext) = &mut ext {
             if !t.corner.is_empty() {
-                let mut grid = ext.corner_grid(self.settings.reconstruction.weights());
-                if self.unit_range {
-                    clamp_unit(&mut grid);
-                }
+                let grid = self.corner_samples(ext);
                 let b: Boundary = [0, 1, 2, 3].map(|e| {
                     (0..=edge_len(res, e))
                         .map(|i| grid[edge_sample_index(res, e, i)])
@@ -881,15 +928,19 @@ impl Ctx<'_> {
 type Part = (usize, usize, ArrayKind, usize);
 
 /// Pass 1 with the levels streamed to `sink`: per class, batches of slices are encoded into
-/// reused buffers, each batch written while the next one encodes. The corner-sampled level 0
-/// stays in memory (pass 2 changes its edges). Returns the boundaries as the in-memory pass.
+/// reused buffers, each batch written while the next one encodes. The corner-sampled level 0,
+/// whose edges pass 2 changes, stays in memory ([`Level0::Kept`]), is written with the rest
+/// ([`Level0::ReadBack`]), or goes to a scratch buffer for its boundary only
+/// ([`Level0::Remade`]). Returns the boundaries as the in-memory pass.
 fn stream_pass1(
     ctx: &Ctx<'_>,
     arrays: &mut [TextureArray],
     sink: &dyn LevelSink,
     errors: &FirstError,
     progress: &(dyn Fn() + Sync),
+    level0: Level0,
 ) -> Vec<Option<Boundary>> {
+    let keep_l0 = level0 == Level0::Kept;
     /// Bytes of one batch's buffers.
     const BATCH_BYTES: usize = 16 << 20;
     let plan = ctx.plan;
@@ -909,7 +960,7 @@ fn stream_pass1(
         let mut parts: Vec<Part> = Vec::new();
         for i in [ic, il, ib].into_iter().flatten() {
             let a = &arrays[i];
-            let first = usize::from(a.kind == ArrayKind::Corner);
+            let first = usize::from(a.kind == ArrayKind::Corner && level0 != Level0::ReadBack);
             for l in first..a.levels.len() {
                 parts.push((i, l, a.kind, a.level_len(l) / n));
             }
@@ -921,8 +972,15 @@ fn stream_pass1(
         let batch = (BATCH_BYTES / per_slice.max(1)).clamp(1, n);
         let mut bufs: [Vec<Vec<u8>>; 2] =
             [0, 1].map(|_| parts.iter().map(|p| vec![0u8; p.3 * batch]).collect());
-        let mut l0 = ic.map_or(Vec::new(), |i| std::mem::take(&mut arrays[i].levels[0]));
-        let l0_slice = ic.map_or(0, |i| arrays[i].level_len(0) / n);
+        let l0_slice = match ic {
+            Some(i) if level0 != Level0::ReadBack => arrays[i].level_len(0) / n,
+            _ => 0,
+        };
+        let mut l0 = match ic.filter(|_| l0_slice > 0) {
+            Some(i) if keep_l0 => std::mem::take(&mut arrays[i].levels[0]),
+            Some(_) => vec![0u8; batch * l0_slice],
+            None => Vec::new(),
+        };
         let write = |buf: &[Vec<u8>], s0: usize, m: usize| {
             for (k, &(i, l, _, lb)) in parts.iter().enumerate() {
                 errors.put(sink, i, l, (s0 * lb) as u64, &buf[k][..m * lb]);
@@ -933,7 +991,11 @@ fn stream_pass1(
         for s0 in (0..n).step_by(batch) {
             let s1 = (s0 + batch).min(n);
             let [cur, prev] = &mut bufs;
-            let l0_part = &mut l0[s0 * l0_slice..s1 * l0_slice];
+            let l0_part = if keep_l0 {
+                &mut l0[s0 * l0_slice..s1 * l0_slice]
+            } else {
+                &mut l0[..(s1 - s0) * l0_slice]
+            };
             let (_, done) = rayon::join(
                 || {
                     if let Some((p0, pm)) = pending {
@@ -964,7 +1026,7 @@ fn stream_pass1(
         if let Some((p0, pm)) = pending {
             write(&bufs[1], p0, pm);
         }
-        if let Some(i) = ic {
+        if let Some(i) = ic.filter(|_| keep_l0) {
             arrays[i].levels[0] = l0;
         }
     }
@@ -1229,8 +1291,19 @@ fn encode_impl(
         s.open(&arrays)?;
     }
     let sink: Option<&dyn LevelSink> = sink.map(|s| &*s);
-    if sink.is_some() {
-        // Pass 2 needs the corner-sampled level 0 whole.
+    // Streamed, pass 2 needs the corner-sampled level 0 whole, kept from pass 1 where it
+    // fits half the memory budget, else made again face by face.
+    let l0_bytes: u64 = arrays
+        .iter()
+        .filter(|a| a.kind == ArrayKind::Corner)
+        .map(|a| a.level_len(0) as u64)
+        .sum();
+    let level0 = match sink {
+        _ if l0_bytes <= settings.memory / 2 => Level0::Kept,
+        Some(s) if s.can_read() => Level0::ReadBack,
+        _ => Level0::Remade,
+    };
+    if sink.is_some() && level0 == Level0::Kept {
         for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
             a.levels[0] = vec![0u8; a.level_len(0)];
         }
@@ -1240,7 +1313,7 @@ fn encode_impl(
     let nf = set.faces.len();
     let errors = FirstError::default();
     let boundaries: Vec<Option<Boundary>> = match &sink {
-        Some(sink) => stream_pass1(&ctx, &mut arrays, *sink, &errors, progress),
+        Some(sink) => stream_pass1(&ctx, &mut arrays, *sink, &errors, progress, level0),
         None => {
             let mut corner: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
             let mut cell: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
@@ -1289,21 +1362,42 @@ fn encode_impl(
                     }
                     let class = &plan.classes[a.class.unwrap_or(0) as usize];
                     let lb = a.level_len(0) / a.layers as usize;
-                    let mut l0 = std::mem::take(&mut a.levels[0]);
                     // Agreed, then written, a few MB at a time.
                     let per_chunk = ((4 << 20) / lb).max(1);
-                    l0.par_chunks_mut(per_chunk * lb)
-                        .enumerate()
-                        .for_each(|(k, chunk)| {
-                            if errors.failed() {
+                    let agree = |k: usize, chunk: &mut [u8]| {
+                        if errors.failed() {
+                            return;
+                        }
+                        let offset = (k * per_chunk * lb) as u64;
+                        if level0 == Level0::ReadBack {
+                            if let Err(e) = sink.get(i, 0, offset, chunk) {
+                                errors.fail((i, 0, offset), e);
                                 return;
                             }
-                            for (j, buf) in chunk.chunks_exact_mut(lb).enumerate() {
-                                let f = class.faces[k * per_chunk + j] as usize;
-                                ctx.store_agreed(f, &boundaries, &vals, buf);
+                        }
+                        for (j, buf) in chunk.chunks_exact_mut(lb).enumerate() {
+                            let f = class.faces[k * per_chunk + j] as usize;
+                            if level0 == Level0::Remade {
+                                ctx.corner_level0(f, buf);
                             }
-                            errors.put(*sink, i, 0, (k * per_chunk * lb) as u64, chunk);
-                        });
+                            ctx.store_agreed(f, &boundaries, &vals, buf);
+                        }
+                        errors.put(*sink, i, 0, offset, chunk);
+                    };
+                    if level0 == Level0::Kept {
+                        let mut l0 = std::mem::take(&mut a.levels[0]);
+                        l0.par_chunks_mut(per_chunk * lb)
+                            .enumerate()
+                            .for_each(|(k, chunk)| agree(k, chunk));
+                    } else {
+                        let faces = class.faces.len();
+                        (0..faces.div_ceil(per_chunk))
+                            .into_par_iter()
+                            .for_each(|k| {
+                                let m = per_chunk.min(faces - k * per_chunk);
+                                agree(k, &mut vec![0u8; m * lb]);
+                            });
+                    }
                 }
                 errors.into_result()?;
             }

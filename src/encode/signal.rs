@@ -160,7 +160,7 @@ pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f3
     let ps = dec.pixel_size();
     let data = match &face.texels {
         Texels::Constant(d) => return Some(dec.rgba(&d[..ps])),
-        Texels::Full(d) => d,
+        t => t.full()?,
     };
     let (w, h) = (face.res.u(), face.res.v());
     let (x0, x1) = (u0 * w as f32, u1 * w as f32);
@@ -298,9 +298,9 @@ pub fn box_average_with(
     v1: f32,
     sums: &mut LineSums,
 ) -> Option<Px> {
-    let Texels::Full(data) = &face.texels else {
+    if matches!(face.texels, Texels::Constant(_)) {
         return box_average(face, dec, u0, u1, v0, v1);
-    };
+    }
     let (cu0, cu1) = (u0.max(0.0), u1.min(1.0));
     let (cv0, cv1) = (v0.max(0.0), v1.min(1.0));
     if !(cu1 > cu0 && cv1 > cv0) {
@@ -324,6 +324,8 @@ pub fn box_average_with(
     } else {
         return box_average(face, dec, u0, u1, v0, v1);
     };
+    let data = face.texels.full()?;
+    let data = &*data;
     // Lines across the short axis, each weighted by its overlap; runs along the long one.
     let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {
         (i0..i1, x0 as f64, x1 as f64, j0, j1, y0 as f64, y1 as f64)
@@ -357,13 +359,16 @@ pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
     let ps = dec.pixel_size();
     match &face.texels {
         Texels::Constant(d) => vec![dec.rgba(&d[..ps]); w * h],
-        Texels::Full(d) => {
+        t => {
+            let Some(d) = t.full() else {
+                return Vec::new();
+            };
             let (sw, sh) = (face.res.u(), face.res.v());
             let (bx, by) = (sw / w, sh / h);
             let inv = 1.0 / (bx * by) as f32;
             let mut out = Vec::with_capacity(w * h);
             if bx == 1 && by == 1 {
-                dec.extend_rgba(d, &mut out);
+                dec.extend_rgba(&d, &mut out);
                 return out;
             }
             for j in 0..h {

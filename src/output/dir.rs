@@ -393,11 +393,13 @@ impl OutputDir {
 
     /// Stages OUTDIR/`name` (as [`write`](Self::write)) as an empty file that the caller fills,
     /// e.g. with positioned writes from several threads, then hands to
-    /// [`finish`](Self::finish). Returns the file and the final path (for errors).
+    /// [`finish`](Self::finish). Returns the file (open for reading back, too) and the final
+    /// path (for errors).
     pub fn create(&mut self, name: &str) -> Result<(File, PathBuf), OutputError> {
         self.check_name(name, &[])?;
         let target = self.shown.join(name);
         let file = File::options()
+            .read(true)
             .write(true)
             .create_new(true)
             .open(self.staging.join(name))

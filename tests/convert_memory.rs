@@ -1,0 +1,230 @@
+//! Converting within a memory budget (`--memory`, `Settings::memory`): faces left in the
+//! .ptx and read through a bounded cache, the corner-sampled level 0 read back from the
+//! staged file or made again after the boundary agreement. None of it may change a byte of
+//! the output, and the texels held at once must not grow with the face count.
+
+mod convert_common;
+#[path = "support/fixtures.rs"]
+mod fixtures;
+#[path = "support/scratch.rs"]
+mod scratch;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use convert_common::write_baked;
+use ptexpack::encode::{self, LevelSink, TextureArray};
+use ptexpack::faceset::{FaceSet, Residency};
+use ptexpack::mesh::Mesh;
+use ptexpack::output::OutputError;
+use ptexpack::ptex::format::Res;
+use ptexpack::{Runtime, Settings};
+use scratch::Scratch;
+
+/// Every file of a directory tree, by relative path.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read_dir") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).expect("below dir").to_path_buf();
+                out.insert(rel, std::fs::read(&p).expect("read"));
+            }
+        }
+    }
+    out
+}
+
+fn settings(mesh: Option<PathBuf>, ptx: &Path, out: PathBuf, memory: u64) -> Settings {
+    let mut s = Settings::new(mesh, ptx.to_path_buf(), out);
+    s.runtimes = Runtime::ALL.to_vec();
+    s.memory = memory;
+    s
+}
+
+/// Converts `ptx` with every runtime at the default budget and with none (every face left in
+/// the file behind a cache of 0 bytes, level 0 read back), and compares the two trees.
+fn same_bytes_without_memory(dir: &Path, tag: &str, mesh: Option<PathBuf>, ptx: &Path) {
+    let a = dir.join(format!("{tag}-default"));
+    let b = dir.join(format!("{tag}-none"));
+    let s = settings(mesh.clone(), ptx, a.clone(), ptexpack::settings::DEFAULT_MEMORY);
+    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let s = settings(mesh.clone(), ptx, b.clone(), 0);
+    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let (ta, tb) = (tree(&a), tree(&b));
+    assert!(ta.len() > 5, "{tag}: {} files", ta.len());
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{tag}"
+    );
+    for (k, v) in &ta {
+        assert!(v == &tb[k], "{tag}: {} differs without memory", k.display());
+    }
+    // And the budget did send the faces to the file.
+    let set = FaceSet::load_with(mesh.as_deref(), ptx, Residency::of_budget(0)).expect("load");
+    let (_, reads) = set.cache_stats().expect("faces left in the file");
+    assert_eq!(reads, 0, "{tag}: loading reads nothing through the cache");
+}
+
+/// Two quads per row, three rows, at mixed resolutions (1:1 up to 8:1 and non-square).
+fn mixed_asset(dir: &Path) -> PathBuf {
+    let mut pos = Vec::new();
+    for y in 0..4 {
+        for x in 0..3 {
+            pos.push([x as f32, y as f32, 0.0]);
+        }
+    }
+    let v = |x: u32, y: u32| y * 3 + x;
+    let mut quads = Vec::new();
+    for y in 0..3 {
+        for x in 0..2 {
+            quads.push(vec![v(x, y), v(x + 1, y), v(x + 1, y + 1), v(x, y + 1)]);
+        }
+    }
+    let mesh = Mesh::from_polygons(pos, &quads).expect("grid");
+    let res = [
+        Res::new(5, 5),
+        Res::new(2, 2),
+        Res::new(4, 1),
+        Res::new(0, 3),
+        Res::new(3, 3),
+        Res::new(5, 2),
+    ];
+    write_baked(dir, &mesh, &res, &|_, _, p| {
+        [
+            0.5 + 0.4 * (3.0 * p[0]).sin(),
+            0.5 + 0.4 * (2.0 * p[1]).cos(),
+            0.3 + 0.1 * p[0] * p[1],
+        ]
+    })
+}
+
+#[test]
+fn no_memory_budget_writes_the_same_bytes() {
+    let dir = Scratch::new("memory-bytes");
+    let grid = dir.0.join("grid.ptx");
+    ptexpack::synth::write_grid_asset(&grid, 40, 32).expect("grid asset");
+    same_bytes_without_memory(&dir.0, "grid", None, &grid);
+    let mixed_dir = dir.0.join("mixed");
+    std::fs::create_dir_all(&mixed_dir).expect("dir");
+    let mixed = mixed_asset(&mixed_dir);
+    same_bytes_without_memory(&dir.0, "mixed", None, &mixed);
+    let Some(_) = fixtures::shared_fixtures("budgeted conversions of the reference fixtures")
+    else {
+        return;
+    };
+    let gen = fixtures::ptex_dir().join("generated");
+    // Real alpha (separate coverage), subfaces and constant faces, a float source.
+    for name in ["cube_rgba_f16", "house_subfaces_rgb8", "grid5_const_tiled_rgb8"] {
+        same_bytes_without_memory(&dir.0, name, None, &gen.join(format!("{name}.ptx")));
+    }
+    let teapot = fixtures::ptex_dir().join("disney/teapot");
+    same_bytes_without_memory(
+        &dir.0,
+        "teapot",
+        Some(teapot.join("teapot.obj")),
+        &teapot.join("teapot.ptx"),
+    );
+}
+
+/// Collects what is put, per (array, level); reads back only when `readable`.
+struct Collect {
+    readable: bool,
+    levels: Mutex<BTreeMap<(usize, usize), Vec<u8>>>,
+    sizes: Vec<Vec<usize>>,
+}
+
+impl LevelSink for Collect {
+    fn open(&mut self, arrays: &[TextureArray]) -> Result<(), OutputError> {
+        self.sizes = arrays
+            .iter()
+            .map(|a| (0..a.levels.len()).map(|l| a.level_len(l)).collect())
+            .collect();
+        Ok(())
+    }
+    fn put(&self, array: usize, level: usize, offset: u64, bytes: &[u8]) -> Result<(), OutputError> {
+        let mut m = self.levels.lock().expect("lock");
+        let v = m
+            .entry((array, level))
+            .or_insert_with(|| vec![0; self.sizes[array][level]]);
+        v[offset as usize..offset as usize + bytes.len()].copy_from_slice(bytes);
+        Ok(())
+    }
+    fn can_read(&self) -> bool {
+        self.readable
+    }
+    fn get(&self, array: usize, level: usize, offset: u64, buf: &mut [u8]) -> Result<(), OutputError> {
+        let m = self.levels.lock().expect("lock");
+        let v = &m[&(array, level)];
+        buf.copy_from_slice(&v[offset as usize..offset as usize + buf.len()]);
+        Ok(())
+    }
+}
+
+#[test]
+fn level_0_read_back_or_made_again_equals_level_0_kept() {
+    let dir = Scratch::new("memory-level0");
+    let ptx = mixed_asset(&dir.0);
+    let s = settings(None, &ptx, dir.0.join("unused"), ptexpack::settings::DEFAULT_MEMORY);
+    let kept = ptexpack::convert::prepare(&s).expect("prepare");
+    for readable in [true, false] {
+        let mut s0 = s.clone();
+        s0.memory = 0;
+        let set = FaceSet::load_with(None, &ptx, Residency::of_budget(0)).expect("load");
+        let mut sink = Collect {
+            readable,
+            levels: Mutex::new(BTreeMap::new()),
+            sizes: Vec::new(),
+        };
+        let enc = encode::encode_streamed(&set, &kept.plan, &s0, &|| {}, &mut sink).expect("encode");
+        let got = sink.levels.into_inner().expect("lock");
+        let mut compared = 0;
+        for (i, a) in enc.arrays.iter().enumerate() {
+            let want = &kept.encoded.arrays[i];
+            assert_eq!(a.name, want.name);
+            for (l, w) in want.levels.iter().enumerate() {
+                let g = if a.streamed { &got[&(i, l)] } else { &a.levels[l] };
+                assert!(g == w, "{} level {l} (read back: {readable})", a.name);
+                compared += 1;
+            }
+        }
+        assert!(compared > 20, "{compared} levels");
+    }
+}
+
+#[test]
+fn the_texels_held_do_not_grow_with_the_face_count() {
+    let dir = Scratch::new("memory-working-set");
+    let cache = 64 << 10;
+    let mut peaks = Vec::new();
+    for faces in [256, 1024] {
+        let ptx = dir.0.join(format!("grid{faces}.ptx"));
+        ptexpack::synth::write_grid_asset(&ptx, faces, 16).expect("grid asset");
+        let residency = Residency { texels: 0, cache };
+        let set = FaceSet::load_with(None, &ptx, residency).expect("load");
+        let mut s = settings(None, &ptx, dir.0.join("unused"), 0);
+        s.runtimes = vec![Runtime::Discard, Runtime::Traverse, Runtime::Bordered];
+        let plan = ptexpack::plan::Plan::new(&set, &s, None).expect("plan");
+        let mut sink = Collect {
+            readable: true,
+            levels: Mutex::new(BTreeMap::new()),
+            sizes: Vec::new(),
+        };
+        encode::encode_streamed(&set, &plan, &s, &|| {}, &mut sink).expect("encode");
+        let (peak, reads) = set.cache_stats().expect("faces in the file");
+        let decoded = faces * 16 * 16 * 3;
+        eprintln!("{faces} faces ({decoded} bytes decoded): cache peak {peak} bytes, {reads} reads");
+        assert!(peak <= cache as usize, "{faces}: peak {peak}");
+        // Every face was read, and the cache was in the way of holding them all.
+        assert!(reads >= faces as u64 && decoded > 2 * cache as usize);
+        peaks.push(peak);
+    }
+    // At most one face's worth apart (which faces happen to be cached at the peak).
+    assert!(peaks[1] <= peaks[0] + 16 * 16 * 3, "{peaks:?}");
+}
