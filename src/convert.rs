@@ -231,6 +231,9 @@ fn output_format(f: TexelFormat) -> output::TexelFormat {
         TexelFormat::Rgba16Float => output::TexelFormat::Rgba16Float,
         TexelFormat::Rgba32Float => output::TexelFormat::Rgba32Float,
         TexelFormat::R8Unorm => output::TexelFormat::R8Unorm,
+        TexelFormat::Rg8Unorm => output::TexelFormat::Rg8Unorm,
+        TexelFormat::Rg16Float => output::TexelFormat::Rg16Float,
+        TexelFormat::Rg32Float => output::TexelFormat::Rg32Float,
     }
 }
 
@@ -331,8 +334,14 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
             // 8-bit arrays: PNG, the stored bytes as they are (sRGB ones need no conversion:
             // PNG is sRGB by convention).
             let ext = match a.format {
-                TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb | TexelFormat::R8Unorm => "png",
-                TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => "exr",
+                TexelFormat::Rgba8Unorm
+                | TexelFormat::Rgba8Srgb
+                | TexelFormat::R8Unorm
+                | TexelFormat::Rg8Unorm => "png",
+                TexelFormat::Rgba16Float
+                | TexelFormat::Rgba32Float
+                | TexelFormat::Rg16Float
+                | TexelFormat::Rg32Float => "exr",
             };
             (0..a.levels.len())
                 .map(|l| format!("{}.level{l}.{ext}", a.name))
@@ -603,7 +612,13 @@ impl encode::LevelSink for KtxSink<'_> {
         true
     }
 
-    fn get(&self, array: usize, level: usize, offset: u64, buf: &mut [u8]) -> Result<(), OutputError> {
+    fn get(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        buf: &mut [u8],
+    ) -> Result<(), OutputError> {
         use std::os::unix::fs::FileExt;
         let Some(Some(s)) = self.files.get(array) else {
             return Err(output::OutputErrorKind::InvalidTexture(format!(

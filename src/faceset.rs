@@ -220,7 +220,12 @@ impl TexelStore {
 
 impl std::fmt::Debug for TexelStore {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "TexelStore({}, {} bytes)", self.reader.path().display(), self.capacity)
+        write!(
+            f,
+            "TexelStore({}, {} bytes)",
+            self.reader.path().display(),
+            self.capacity
+        )
     }
 }
 

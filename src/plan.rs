@@ -46,6 +46,11 @@ pub enum TexelFormat {
     Rgba32Float,
     /// Single-channel coverage ("one" arrays).
     R8Unorm,
+    /// One-channel (grey) sources: the value in R, in G what A holds in the RGBA formats
+    /// (coverage, or the real alpha where coverage is in one-arrays). Half the bytes of RGBA.
+    Rg8Unorm,
+    Rg16Float,
+    Rg32Float,
 }
 
 impl TexelFormat {
@@ -55,12 +60,30 @@ impl TexelFormat {
             TexelFormat::Rgba16Float => 8,
             TexelFormat::Rgba32Float => 16,
             TexelFormat::R8Unorm => 1,
+            TexelFormat::Rg8Unorm => 2,
+            TexelFormat::Rg16Float => 4,
+            TexelFormat::Rg32Float => 8,
         }
     }
     pub fn channels(self) -> usize {
         match self {
             TexelFormat::R8Unorm => 1,
+            TexelFormat::Rg8Unorm | TexelFormat::Rg16Float | TexelFormat::Rg32Float => 2,
             _ => 4,
+        }
+    }
+    /// A grey value in R and the alpha role in G ([`TexelFormat::Rg8Unorm`]).
+    pub fn is_grey(self) -> bool {
+        self.channels() == 2
+    }
+    /// The two-channel format of the same precision (for one-channel sources), where the
+    /// GPU has one: 8-bit sRGB has no two-channel format in WebGPU, so it stays RGBA.
+    pub fn grey(self) -> TexelFormat {
+        match self {
+            TexelFormat::Rgba8Unorm => TexelFormat::Rg8Unorm,
+            TexelFormat::Rgba16Float => TexelFormat::Rg16Float,
+            TexelFormat::Rgba32Float => TexelFormat::Rg32Float,
+            f => f,
         }
     }
     pub fn name(self) -> &'static str {
@@ -70,12 +93,15 @@ impl TexelFormat {
             TexelFormat::Rgba16Float => "rgba16float",
             TexelFormat::Rgba32Float => "rgba32float",
             TexelFormat::R8Unorm => "r8unorm",
+            TexelFormat::Rg8Unorm => "rg8unorm",
+            TexelFormat::Rg16Float => "rg16float",
+            TexelFormat::Rg32Float => "rg32float",
         }
     }
     /// One unit of the storage precision at value `x` (for tolerances).
     pub fn unit(self, x: f32) -> f32 {
         match self {
-            TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm => 1.0 / 255.0,
+            TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm | TexelFormat::Rg8Unorm => 1.0 / 255.0,
             // The wider of the sRGB steps on either side of x's code (alpha's step, 1/255, at
             // least: the unit does not know the channel).
             TexelFormat::Rgba8Srgb => {
@@ -85,8 +111,12 @@ impl TexelFormat {
                 let down = d[s] - d[s.saturating_sub(1)];
                 up.max(down).max(1.0 / 255.0)
             }
-            TexelFormat::Rgba16Float => (x.abs().max(6.1e-5)) * (1.0 / 1024.0),
-            TexelFormat::Rgba32Float => (x.abs().max(1e-30)) * f32::EPSILON,
+            TexelFormat::Rgba16Float | TexelFormat::Rg16Float => {
+                (x.abs().max(6.1e-5)) * (1.0 / 1024.0)
+            }
+            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => {
+                (x.abs().max(1e-30)) * f32::EPSILON
+            }
         }
     }
 }
@@ -204,6 +234,13 @@ impl Plan {
             (DataType::U8, _, ColorSpace::Linear) => TexelFormat::Rgba8Unorm,
             (_, FloatFormat::F16, _) => TexelFormat::Rgba16Float,
             (_, FloatFormat::F32, _) => TexelFormat::Rgba32Float,
+        };
+        // One colour channel (with or without alpha) needs two stored channels, not four.
+        let pf = set.format;
+        let format = if pf.nchannels - usize::from(pf.alpha.is_some()) == 1 {
+            format.grey()
+        } else {
+            format
         };
         let px = format.bytes() as u64;
         let mip_cap = settings.mip_levels.unwrap_or(u32::MAX);

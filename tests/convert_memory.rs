@@ -52,7 +52,12 @@ fn settings(mesh: Option<PathBuf>, ptx: &Path, out: PathBuf, memory: u64) -> Set
 fn same_bytes_without_memory(dir: &Path, tag: &str, mesh: Option<PathBuf>, ptx: &Path) {
     let a = dir.join(format!("{tag}-default"));
     let b = dir.join(format!("{tag}-none"));
-    let s = settings(mesh.clone(), ptx, a.clone(), ptexpack::settings::DEFAULT_MEMORY);
+    let s = settings(
+        mesh.clone(),
+        ptx,
+        a.clone(),
+        ptexpack::settings::DEFAULT_MEMORY,
+    );
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
     let s = settings(mesh.clone(), ptx, b.clone(), 0);
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
@@ -121,7 +126,11 @@ fn no_memory_budget_writes_the_same_bytes() {
     };
     let gen = fixtures::ptex_dir().join("generated");
     // Real alpha (separate coverage), subfaces and constant faces, a float source.
-    for name in ["cube_rgba_f16", "house_subfaces_rgb8", "grid5_const_tiled_rgb8"] {
+    for name in [
+        "cube_rgba_f16",
+        "house_subfaces_rgb8",
+        "grid5_const_tiled_rgb8",
+    ] {
         same_bytes_without_memory(&dir.0, name, None, &gen.join(format!("{name}.ptx")));
     }
     let teapot = fixtures::ptex_dir().join("disney/teapot");
@@ -148,7 +157,13 @@ impl LevelSink for Collect {
             .collect();
         Ok(())
     }
-    fn put(&self, array: usize, level: usize, offset: u64, bytes: &[u8]) -> Result<(), OutputError> {
+    fn put(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) -> Result<(), OutputError> {
         let mut m = self.levels.lock().expect("lock");
         let v = m
             .entry((array, level))
@@ -159,7 +174,13 @@ impl LevelSink for Collect {
     fn can_read(&self) -> bool {
         self.readable
     }
-    fn get(&self, array: usize, level: usize, offset: u64, buf: &mut [u8]) -> Result<(), OutputError> {
+    fn get(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        buf: &mut [u8],
+    ) -> Result<(), OutputError> {
         let m = self.levels.lock().expect("lock");
         let v = &m[&(array, level)];
         buf.copy_from_slice(&v[offset as usize..offset as usize + buf.len()]);
@@ -171,7 +192,12 @@ impl LevelSink for Collect {
 fn level_0_read_back_or_made_again_equals_level_0_kept() {
     let dir = Scratch::new("memory-level0");
     let ptx = mixed_asset(&dir.0);
-    let s = settings(None, &ptx, dir.0.join("unused"), ptexpack::settings::DEFAULT_MEMORY);
+    let s = settings(
+        None,
+        &ptx,
+        dir.0.join("unused"),
+        ptexpack::settings::DEFAULT_MEMORY,
+    );
     let kept = ptexpack::convert::prepare(&s).expect("prepare");
     for readable in [true, false] {
         let mut s0 = s.clone();
@@ -182,14 +208,19 @@ fn level_0_read_back_or_made_again_equals_level_0_kept() {
             levels: Mutex::new(BTreeMap::new()),
             sizes: Vec::new(),
         };
-        let enc = encode::encode_streamed(&set, &kept.plan, &s0, &|| {}, &mut sink).expect("encode");
+        let enc =
+            encode::encode_streamed(&set, &kept.plan, &s0, &|| {}, &mut sink).expect("encode");
         let got = sink.levels.into_inner().expect("lock");
         let mut compared = 0;
         for (i, a) in enc.arrays.iter().enumerate() {
             let want = &kept.encoded.arrays[i];
             assert_eq!(a.name, want.name);
             for (l, w) in want.levels.iter().enumerate() {
-                let g = if a.streamed { &got[&(i, l)] } else { &a.levels[l] };
+                let g = if a.streamed {
+                    &got[&(i, l)]
+                } else {
+                    &a.levels[l]
+                };
                 assert!(g == w, "{} level {l} (read back: {readable})", a.name);
                 compared += 1;
             }
@@ -219,7 +250,9 @@ fn the_texels_held_do_not_grow_with_the_face_count() {
         encode::encode_streamed(&set, &plan, &s, &|| {}, &mut sink).expect("encode");
         let (peak, reads) = set.cache_stats().expect("faces in the file");
         let decoded = faces * 16 * 16 * 3;
-        eprintln!("{faces} faces ({decoded} bytes decoded): cache peak {peak} bytes, {reads} reads");
+        eprintln!(
+            "{faces} faces ({decoded} bytes decoded): cache peak {peak} bytes, {reads} reads"
+        );
         assert!(peak <= cache as usize, "{faces}: peak {peak}");
         // Every face was read, and the cache was in the way of holding them all.
         assert!(reads >= faces as u64 && decoded > 2 * cache as usize);

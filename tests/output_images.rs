@@ -24,14 +24,16 @@ fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u3
         let n = (w * h * layers) as usize;
         let data = match format {
             // Finite floats (random bits would include NaNs, which compare unequal).
-            TexelFormat::Rgba16Float => (0..n * 4)
+            TexelFormat::Rgba16Float | TexelFormat::Rg16Float => (0..n * format.channels()
+                as usize)
                 .flat_map(|i| {
                     f16::from_f32((i as f32 * 0.37 + l as f32).sin() * 100.0)
                         .to_bits()
                         .to_le_bytes()
                 })
                 .collect(),
-            TexelFormat::Rgba32Float => (0..n * 4)
+            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => (0..n * format.channels()
+                as usize)
                 .flat_map(|i| ((i as f32 * 0.37 + l as f32).sin() * 1e5).to_le_bytes())
                 .collect(),
             _ => pattern(
@@ -88,6 +90,10 @@ fn check_png(t: &TextureArray, l: u32, bytes: &[u8]) {
                 (image::DynamicImage::ImageLuma8(i), TexelFormat::R8Unorm) => {
                     assert_eq!(i.get_pixel(x, y).0, [want[0]])
                 }
+                // Grey arrays as grey + alpha.
+                (image::DynamicImage::ImageLumaA8(i), TexelFormat::Rg8Unorm) => {
+                    assert_eq!(i.get_pixel(x, y).0, [want[0], want[1]])
+                }
                 (
                     image::DynamicImage::ImageRgba8(i),
                     TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb,
@@ -128,16 +134,21 @@ fn check_exr(t: &TextureArray, l: u32, bytes: &[u8]) {
     assert_eq!(names, ["A", "B", "G", "R"]);
     for (ci, ch) in layer.channel_data.list.iter().enumerate() {
         let comp = 3 - ci; // A=3, B=2, G=1, R=0
+                           // Grey arrays (value, alpha role) show as R = G = B = value, A.
+        let comp = match t.format.channels() {
+            2 => usize::from(comp == 3),
+            _ => comp,
+        };
         for y in 0..h * t.layers {
             for x in 0..w {
                 let i = (y * w + x) as usize;
                 let want = texel(t, l, x, y);
                 match (&ch.sample_data, t.format) {
-                    (FlatSamples::F16(s), TexelFormat::Rgba16Float) => {
+                    (FlatSamples::F16(s), TexelFormat::Rgba16Float | TexelFormat::Rg16Float) => {
                         let b = &want[comp * 2..comp * 2 + 2];
                         assert_eq!(s[i].to_bits(), u16::from_le_bytes([b[0], b[1]]));
                     }
-                    (FlatSamples::F32(s), TexelFormat::Rgba32Float) => {
+                    (FlatSamples::F32(s), TexelFormat::Rgba32Float | TexelFormat::Rg32Float) => {
                         let b = &want[comp * 4..comp * 4 + 4];
                         assert_eq!(s[i].to_bits(), u32::from_le_bytes(b.try_into().unwrap()));
                     }

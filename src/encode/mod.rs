@@ -176,7 +176,10 @@ pub trait LevelSink: Sync {
         _offset: u64,
         _buf: &mut [u8],
     ) -> Result<(), crate::output::OutputError> {
-        Err(crate::output::OutputErrorKind::InvalidTexture("the sink cannot read back".into()).into())
+        Err(
+            crate::output::OutputErrorKind::InvalidTexture("the sink cannot read back".into())
+                .into(),
+        )
     }
 }
 
@@ -296,6 +299,28 @@ fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
                 out[4 * c..4 * c + 4].copy_from_slice(&v.to_le_bytes());
             }
         }
+        // Grey: R is the value (the decoder replicates one colour channel to R, G, B), G the
+        // alpha role.
+        TexelFormat::Rg8Unorm => {
+            out[0] = unorm8(p[0]);
+            out[1] = unorm8(p[3]);
+        }
+        TexelFormat::Rg16Float => {
+            for (k, c) in [0, 3].into_iter().enumerate() {
+                let v = if p[c].is_finite() {
+                    p[c].clamp(-65504.0, 65504.0)
+                } else {
+                    0.0
+                };
+                out[2 * k..2 * k + 2].copy_from_slice(&f32_to_half(v).to_le_bytes());
+            }
+        }
+        TexelFormat::Rg32Float => {
+            for (k, c) in [0, 3].into_iter().enumerate() {
+                let v = if p[c].is_finite() { p[c] } else { 0.0 };
+                out[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+            }
+        }
     }
 }
 
@@ -332,6 +357,23 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
             .map(|c| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * c], b[2 * c + 1]]))),
         TexelFormat::Rgba32Float => [0, 1, 2, 3]
             .map(|c| f32::from_le_bytes([b[4 * c], b[4 * c + 1], b[4 * c + 2], b[4 * c + 3]])),
+        TexelFormat::Rg8Unorm => {
+            let (v, a) = (b[0] as f32 / 255.0, b[1] as f32 / 255.0);
+            [v, v, v, a]
+        }
+        TexelFormat::Rg16Float => {
+            let h = |k: usize| {
+                crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * k], b[2 * k + 1]]))
+            };
+            let (v, a) = (h(0), h(1));
+            [v, v, v, a]
+        }
+        TexelFormat::Rg32Float => {
+            let f =
+                |k: usize| f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]);
+            let (v, a) = (f(0), f(1));
+            [v, v, v, a]
+        }
     }
 }
 
@@ -729,7 +771,12 @@ impl Ctx<'_> {
         let res = self.plan.faces[f].res;
         let cells = planned_cells(&self.set.faces[f], &self.dec, res);
         let ext = Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells);
-        store_all(self.plan.format, &self.corner_samples(&ext), self.alpha_one, buf);
+        store_all(
+            self.plan.format,
+            &self.corner_samples(&ext),
+            self.alpha_one,
+            buf,
+        );
     }
 
     fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {

@@ -68,15 +68,19 @@ fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> 
         |e: Box<dyn std::error::Error + Send + Sync>| OutputError::from(OutputErrorKind::Image(e));
 
     let (extension, bytes) = match t.format {
-        TexelFormat::R8Unorm | TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => {
+        TexelFormat::R8Unorm
+        | TexelFormat::Rg8Unorm
+        | TexelFormat::Rgba8Unorm
+        | TexelFormat::Rgba8Srgb => {
             let mut pixels = Vec::with_capacity(wu * height as usize * tb);
             for y in 0..height as usize {
                 pixels.extend_from_slice(row(y));
             }
-            let color = if t.format == TexelFormat::R8Unorm {
-                image::ExtendedColorType::L8
-            } else {
-                image::ExtendedColorType::Rgba8
+            // Grey arrays (value, alpha role) as grey + alpha.
+            let color = match t.format {
+                TexelFormat::R8Unorm => image::ExtendedColorType::L8,
+                TexelFormat::Rg8Unorm => image::ExtendedColorType::La8,
+                _ => image::ExtendedColorType::Rgba8,
             };
             (
                 "png",
@@ -103,6 +107,29 @@ fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> 
                 let c =
                     |i: usize| exr::prelude::f16::from_bits(u16::from_le_bytes([b[i], b[i + 1]]));
                 (c(0), c(2), c(4), c(6))
+            };
+            (
+                "exr",
+                encode_exr(wu, height as usize, texel).map_err(image_err)?,
+            )
+        }
+        TexelFormat::Rg16Float => {
+            let texel = |x: usize, y: usize| {
+                let b = &row(y)[x * 4..x * 4 + 4];
+                let c =
+                    |i: usize| exr::prelude::f16::from_bits(u16::from_le_bytes([b[i], b[i + 1]]));
+                (c(0), c(0), c(0), c(2))
+            };
+            (
+                "exr",
+                encode_exr(wu, height as usize, texel).map_err(image_err)?,
+            )
+        }
+        TexelFormat::Rg32Float => {
+            let texel = |x: usize, y: usize| {
+                let b = &row(y)[x * 8..x * 8 + 8];
+                let c = |i: usize| f32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+                (c(0), c(0), c(0), c(4))
             };
             (
                 "exr",

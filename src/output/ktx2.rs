@@ -71,16 +71,25 @@ pub enum TexelFormat {
     Rgba16Float,
     /// `VK_FORMAT_R32G32B32A32_SFLOAT` (109).
     Rgba32Float,
+    /// `VK_FORMAT_R8G8_UNORM` (16).
+    Rg8Unorm,
+    /// `VK_FORMAT_R16G16_SFLOAT` (83).
+    Rg16Float,
+    /// `VK_FORMAT_R32G32_SFLOAT` (103).
+    Rg32Float,
 }
 
 impl TexelFormat {
-    pub const ALL: [TexelFormat; 6] = [
+    pub const ALL: [TexelFormat; 9] = [
         TexelFormat::R8Unorm,
         TexelFormat::Rgba8Unorm,
         TexelFormat::Rgba8Srgb,
         TexelFormat::Rgba16Unorm,
         TexelFormat::Rgba16Float,
         TexelFormat::Rgba32Float,
+        TexelFormat::Rg8Unorm,
+        TexelFormat::Rg16Float,
+        TexelFormat::Rg32Float,
     ];
 
     /// The `VkFormat` value written as `vkFormat`.
@@ -92,13 +101,17 @@ impl TexelFormat {
             TexelFormat::Rgba16Unorm => 91,
             TexelFormat::Rgba16Float => 97,
             TexelFormat::Rgba32Float => 109,
+            TexelFormat::Rg8Unorm => 16,
+            TexelFormat::Rg16Float => 83,
+            TexelFormat::Rg32Float => 103,
         }
     }
 
-    /// Channels per texel (1 or 4).
+    /// Channels per texel (1, 2 or 4).
     pub fn channels(self) -> u32 {
         match self {
             TexelFormat::R8Unorm => 1,
+            TexelFormat::Rg8Unorm | TexelFormat::Rg16Float | TexelFormat::Rg32Float => 2,
             _ => 4,
         }
     }
@@ -106,9 +119,12 @@ impl TexelFormat {
     /// Bytes per channel: the header's `typeSize`.
     pub fn component_bytes(self) -> u32 {
         match self {
-            TexelFormat::R8Unorm | TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => 1,
-            TexelFormat::Rgba16Unorm | TexelFormat::Rgba16Float => 2,
-            TexelFormat::Rgba32Float => 4,
+            TexelFormat::R8Unorm
+            | TexelFormat::Rg8Unorm
+            | TexelFormat::Rgba8Unorm
+            | TexelFormat::Rgba8Srgb => 1,
+            TexelFormat::Rgba16Unorm | TexelFormat::Rgba16Float | TexelFormat::Rg16Float => 2,
+            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => 4,
         }
     }
 
@@ -118,7 +134,13 @@ impl TexelFormat {
     }
 
     pub fn is_float(self) -> bool {
-        matches!(self, TexelFormat::Rgba16Float | TexelFormat::Rgba32Float)
+        matches!(
+            self,
+            TexelFormat::Rgba16Float
+                | TexelFormat::Rgba32Float
+                | TexelFormat::Rg16Float
+                | TexelFormat::Rg32Float
+        )
     }
 
     pub fn is_srgb(self) -> bool {
@@ -501,6 +523,7 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
     let bits = (format.component_bytes() * 8) as u8;
     let channels: &[u8] = match format.channels() {
         1 => &[KHR_DF_CHANNEL_RGBSDA_R],
+        2 => &[KHR_DF_CHANNEL_RGBSDA_R, KHR_DF_CHANNEL_RGBSDA_G],
         _ => &[
             KHR_DF_CHANNEL_RGBSDA_R,
             KHR_DF_CHANNEL_RGBSDA_G,

@@ -229,8 +229,8 @@ pub struct Manifest {
     /// are linear in every case.
     pub color_space: String,
     pub texel_format: String,
-    /// "alpha" (coverage in A) or "one-arrays" (A holds a real alpha; coverage in the
-    /// one-arrays).
+    /// "alpha" (coverage in A; in G of the two-channel grey formats) or "one-arrays" (A, or
+    /// G, holds a real alpha; coverage in the one-arrays).
     pub coverage: String,
     pub mesh_file: String,
     pub classes: Vec<ClassEntry>,

@@ -23,6 +23,10 @@ pub enum ArrayFormat {
     Rgba16Float,
     Rgba32Float,
     R8Unorm,
+    /// Grey: the value in R, the alpha role (coverage, or alpha with one-arrays) in G.
+    Rg8Unorm,
+    Rg16Float,
+    Rg32Float,
 }
 
 impl ArrayFormat {
@@ -33,6 +37,9 @@ impl ArrayFormat {
             "rgba16float" => ArrayFormat::Rgba16Float,
             "rgba32float" => ArrayFormat::Rgba32Float,
             "r8unorm" => ArrayFormat::R8Unorm,
+            "rg8unorm" => ArrayFormat::Rg8Unorm,
+            "rg16float" => ArrayFormat::Rg16Float,
+            "rg32float" => ArrayFormat::Rg32Float,
             _ => return None,
         })
     }
@@ -42,7 +49,21 @@ impl ArrayFormat {
             ArrayFormat::Rgba8Unorm | ArrayFormat::Rgba8Srgb => 4,
             ArrayFormat::Rgba16Float => 8,
             ArrayFormat::Rgba32Float => 16,
+            ArrayFormat::Rg8Unorm => 2,
+            ArrayFormat::Rg16Float => 4,
+            ArrayFormat::Rg32Float => 8,
         }
+    }
+    /// Two channels: grey value and the alpha role (the shaders widen them to RGBA).
+    pub fn is_grey(self) -> bool {
+        matches!(
+            self,
+            ArrayFormat::Rg8Unorm | ArrayFormat::Rg16Float | ArrayFormat::Rg32Float
+        )
+    }
+    /// 32-bit float channels (filterable only with FLOAT32_FILTERABLE).
+    pub fn is_f32(self) -> bool {
+        matches!(self, ArrayFormat::Rgba32Float | ArrayFormat::Rg32Float)
     }
     /// The Vulkan format number a KTX2 file of this format carries.
     pub fn vk(self) -> u32 {
@@ -52,6 +73,9 @@ impl ArrayFormat {
             ArrayFormat::Rgba8Srgb => 43,
             ArrayFormat::Rgba16Float => 97,
             ArrayFormat::Rgba32Float => 109,
+            ArrayFormat::Rg8Unorm => 16,
+            ArrayFormat::Rg16Float => 83,
+            ArrayFormat::Rg32Float => 103,
         }
     }
     pub fn wgpu(self) -> wgpu::TextureFormat {
@@ -61,6 +85,9 @@ impl ArrayFormat {
             ArrayFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
             ArrayFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
             ArrayFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+            ArrayFormat::Rg8Unorm => wgpu::TextureFormat::Rg8Unorm,
+            ArrayFormat::Rg16Float => wgpu::TextureFormat::Rg16Float,
+            ArrayFormat::Rg32Float => wgpu::TextureFormat::Rg32Float,
         }
     }
 }

@@ -14,7 +14,7 @@ use wgpu::util::DeviceExt;
 
 use super::error::{Result, VerifyError};
 use super::gpu::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
-use super::load::{ArrayData, ArrayFormat, Asset};
+use super::load::{ArrayData, Asset};
 
 const COMMON: &str = include_str!("shaders/common.wgsl");
 
@@ -255,10 +255,10 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
             a.entry.name, a.entry.layers, c.max_texture_layers
         ));
     }
-    if a.format == ArrayFormat::Rgba32Float && !c.float32_filterable {
+    if a.format.is_f32() && !c.float32_filterable {
         return Some(format!(
-            "array {} is rgba32float and {} cannot filter it",
-            a.entry.name, gpu.report.name
+            "array {} is {} and {} cannot filter it",
+            a.entry.name, a.entry.format, gpu.report.name
         ));
     }
     None
@@ -314,14 +314,14 @@ fn traverse_bindings(classes: usize, separate: bool, arrays: bool) -> String {
         let cover = if separate {
             "textureSampleGrad(ones[c], samp_border, p, 0, dx, dy).r"
         } else {
-            "textureSampleGrad(classes[c], samp_border, p, slice, dx, dy).a"
+            "texel(textureSampleGrad(classes[c], samp_border, p, slice, dx, dy)).a"
         };
         let _ = write!(
             s,
             "fn class_sample(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {{\n    \
-             return textureSampleGrad(classes[c], samp_border, p, slice, dx, dy);\n}}\n\
+             return texel(textureSampleGrad(classes[c], samp_border, p, slice, dx, dy));\n}}\n\
              fn class_sample_edge(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {{\n    \
-             return textureSampleGrad(classes[c], samp_edge, p, slice, dx, dy);\n}}\n\
+             return texel(textureSampleGrad(classes[c], samp_edge, p, slice, dx, dy));\n}}\n\
              fn class_cover(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> f32 {{\n    \
              return {cover};\n}}\n\
              fn class_size(c: u32) -> vec2<f32> {{\n    \
@@ -353,13 +353,13 @@ fn traverse_bindings(classes: usize, separate: bool, arrays: bool) -> String {
     switch(
         &mut s,
         "fn class_sample(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32>",
-        &|k| format!("textureSampleGrad(class{k}, samp_border, p, slice, dx, dy)"),
+        &|k| format!("texel(textureSampleGrad(class{k}, samp_border, p, slice, dx, dy))"),
         "vec4<f32>(0.0)",
     );
     switch(
         &mut s,
         "fn class_sample_edge(c: u32, p: vec2<f32>, slice: i32, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32>",
-        &|k| format!("textureSampleGrad(class{k}, samp_edge, p, slice, dx, dy)"),
+        &|k| format!("texel(textureSampleGrad(class{k}, samp_edge, p, slice, dx, dy))"),
         "vec4<f32>(0.0)",
     );
     switch(
@@ -370,7 +370,7 @@ fn traverse_bindings(classes: usize, separate: bool, arrays: bool) -> String {
                 // One slice of ones serves the whole class.
                 format!("textureSampleGrad(one{k}, samp_border, p, 0, dx, dy).r")
             } else {
-                format!("textureSampleGrad(class{k}, samp_border, p, slice, dx, dy).a")
+                format!("texel(textureSampleGrad(class{k}, samp_border, p, slice, dx, dy)).a")
             }
         },
         "0.0",
@@ -765,6 +765,9 @@ impl<'g> Prepared<'g> {
             usage: wgpu::BufferUsages::INDEX,
         });
         let mut constants = Vec::new();
+        // Grey arrays (rg*: value, alpha role) are widened to RGBA after each lookup.
+        let grey = colour.first().is_some_and(|a| a.format.is_grey());
+        constants.push(("GREY", if grey { 1.0 } else { 0.0 }));
         if runtime.coverage_kind().is_some() {
             constants.push(("SEPARATE_COVERAGE", if separate { 1.0 } else { 0.0 }));
         }

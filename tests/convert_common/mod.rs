@@ -85,6 +85,9 @@ pub fn vk_format(f: ptexpack::plan::TexelFormat) -> u32 {
         T::Rgba8Srgb => 43,
         T::Rgba16Float => 97,
         T::Rgba32Float => 109,
+        T::Rg8Unorm => 16,
+        T::Rg16Float => 83,
+        T::Rg32Float => 103,
     }
 }
 

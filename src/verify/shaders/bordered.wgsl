@@ -15,5 +15,5 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let slice = i32(word(in.face, 3u, 1u));
     let c = textureSampleGrad(colour, samp_edge, s, slice, dx, dy);
     count_fetch();
-    return shade(c.rgb);
+    return shade(texel(c).rgb);
 }

@@ -62,6 +62,18 @@ fn finite1(x: f32) -> f32 {
     return x;
 }
 
+// Grey arrays (rg8unorm, rg16float, rg32float: one-channel sources) hold the value in R and
+// what A holds in the RGBA formats in G; render.rs sets GREY from the array format.
+override GREY: bool = false;
+
+// A colour lookup as RGBA, whatever the array's channel layout.
+fn texel(c: vec4<f32>) -> vec4<f32> {
+    if GREY {
+        return vec4<f32>(c.r, c.r, c.r, c.g);
+    }
+    return c;
+}
+
 fn shade(c: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(finite1(c.x), finite1(c.y), finite1(c.z), 1.0);
 }
@@ -87,7 +99,7 @@ fn divided(
     dx: vec2<f32>,
     dy: vec2<f32>,
 ) -> vec4<f32> {
-    let c = textureSampleGrad(colour, samp_border, s, slice, dx, dy);
+    let c = texel(textureSampleGrad(colour, samp_border, s, slice, dx, dy));
     count_fetch();
     var w = c.a;
     if separate {
@@ -96,7 +108,7 @@ fn divided(
     }
     if w < w_min() {
         count_fetch();
-        return edge_fallback(textureSampleGrad(colour, samp_edge, s, slice, dx, dy), separate);
+        return edge_fallback(texel(textureSampleGrad(colour, samp_edge, s, slice, dx, dy)), separate);
     }
     return shade(c.rgb / w);
 }

@@ -17,5 +17,5 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let dy = dpdy(in.uv_grad) * k;
     let c = textureSampleGrad(page, samp_edge, s, 0, dx, dy);
     count_fetch();
-    return shade(c.rgb);
+    return shade(texel(c).rgb);
 }

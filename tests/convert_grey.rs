@@ -1,0 +1,184 @@
+//! One-channel (grey) sources are stored in two channels (`rg8unorm`, `rg16float`,
+//! `rg32float`: the value in R, the alpha role in G) instead of four. The grey arrays must
+//! hold exactly what the RGBA arrays of the same texels widened to three channels hold — R is
+//! their R (= G = B), G their A — at half the bytes, for every runtime's arrays.
+
+mod convert_common;
+
+use convert_common::{run, scratch, settings};
+use ptexpack::encode::ArrayKind;
+use ptexpack::mesh::{Mesh, Topology};
+use ptexpack::plan::TexelFormat;
+use ptexpack::ptex::format::{DataType, MeshType, Res};
+use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use ptexpack::settings::{FloatFormat, Runtime};
+
+/// A 3 × 2 grid of faces at mixed resolutions, one grey value per texel (as `dt`), written
+/// with `channels` identical channels.
+fn write_grey(dir: &std::path::Path, dt: DataType, channels: usize) -> std::path::PathBuf {
+    let mut pos = Vec::new();
+    for y in 0..3 {
+        for x in 0..4 {
+            pos.push([x as f32, y as f32, 0.0]);
+        }
+    }
+    let v = |x: u32, y: u32| y * 4 + x;
+    let mut quads = Vec::new();
+    for y in 0..2 {
+        for x in 0..3 {
+            quads.push(vec![v(x, y), v(x + 1, y), v(x + 1, y + 1), v(x, y + 1)]);
+        }
+    }
+    let mesh = Mesh::from_polygons(pos, &quads).expect("grid");
+    let topo = Topology::quad(&mesh).expect("topology");
+    let res = [(4, 4), (2, 3), (5, 1), (3, 3), (0, 2), (4, 2)];
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut info = face.info;
+            info.res = Res::new(res[f].0, res[f].1);
+            let (w, h) = (info.res.u(), info.res.v());
+            let mut data = Vec::new();
+            for j in 0..h {
+                for i in 0..w {
+                    let x = 0.5
+                        + 0.45 * ((f as f64 + 0.3 * i as f64) * 0.9).sin() * (0.2 * j as f64).cos();
+                    for _ in 0..channels {
+                        match dt {
+                            DataType::U8 => data.push((x * 255.0).round() as u8),
+                            DataType::U16 => data
+                                .extend_from_slice(&((x * 65535.0).round() as u16).to_le_bytes()),
+                            _ => data.extend_from_slice(&(x as f32).to_le_bytes()),
+                        }
+                    }
+                }
+            }
+            FaceInput::texels(info, data)
+        })
+        .collect();
+    let path = dir.join(format!("grey{channels}.ptx"));
+    let mut spec = TextureSpec::new(MeshType::Quad, dt, channels);
+    spec.mipmaps = false;
+    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write");
+    path
+}
+
+#[test]
+fn grey_arrays_hold_the_rgba_arrays_r_and_a_in_half_the_bytes() {
+    for (dt, float, want) in [
+        (DataType::U8, FloatFormat::F16, TexelFormat::Rg8Unorm),
+        (DataType::U16, FloatFormat::F16, TexelFormat::Rg16Float),
+        (DataType::F32, FloatFormat::F32, TexelFormat::Rg32Float),
+    ] {
+        let dir = scratch(&format!("convert_grey_{}", want.name()));
+        let (one, three) = (write_grey(&dir, dt, 1), write_grey(&dir, dt, 3));
+        let convert = |p: &std::path::Path| {
+            let mut s = settings(None, p.to_path_buf(), &Runtime::ALL);
+            s.float_format = float;
+            run(&s)
+        };
+        let (g, c) = (convert(&one), convert(&three));
+        assert_eq!(g.plan.format, want);
+        let mut texels = 0;
+        assert_eq!(g.encoded.arrays.len(), c.encoded.arrays.len());
+        for (a, b) in g.encoded.arrays.iter().zip(&c.encoded.arrays) {
+            assert_eq!(
+                (a.kind, a.width, a.height, a.layers),
+                (b.kind, b.width, b.height, b.layers)
+            );
+            if matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne) {
+                assert_eq!(a.levels, b.levels, "{}", a.name);
+                continue;
+            }
+            assert_eq!(a.format, want, "{}", a.name);
+            assert_eq!(2 * a.payload_bytes(), b.payload_bytes(), "{}", a.name);
+            let (gb, cb) = (a.format.bytes(), b.format.bytes());
+            let half = cb / 4;
+            for (la, lb) in a.levels.iter().zip(&b.levels) {
+                for (ta, tb) in la.chunks_exact(gb).zip(lb.chunks_exact(cb)) {
+                    // R, and G against A.
+                    assert_eq!(&ta[..half], &tb[..half], "{} R", a.name);
+                    assert_eq!(&ta[half..], &tb[3 * half..], "{} G vs A", a.name);
+                    // The RGBA source really is grey.
+                    assert_eq!(&tb[..half], &tb[half..2 * half]);
+                    texels += 1;
+                }
+            }
+        }
+        assert!(texels > 1000, "{texels}");
+    }
+}
+
+/// On the GPU (lavapipe in CI), every runtime renders a grey asset exactly as the RGB copy of
+/// its texels: the shaders widen the two channels back to RGBA.
+#[cfg(feature = "verify")]
+#[test]
+fn grey_assets_render_as_their_rgb_copies() {
+    if let Err(e) = ptexpack::verify::Gpu::new() {
+        assert!(
+            !std::env::var("CI").is_ok_and(|v| v == "true"),
+            "CI=true and no GPU adapter: {e}"
+        );
+        eprintln!("skipped: no GPU adapter ({e})");
+        return;
+    }
+    let dir = scratch("convert_grey_gpu");
+    let mut means = Vec::new();
+    for channels in [1, 3] {
+        let ptx = write_grey(&dir, DataType::U16, channels);
+        let out = dir.join(format!("out{channels}"));
+        let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
+        s.runtimes = Runtime::ALL.to_vec();
+        ptexpack::convert(&s).expect("convert");
+        let report = dir.join(format!("report{channels}"));
+        let st = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+            .args(["verify", "--asset"])
+            .arg(&out)
+            .arg("--ptex")
+            .arg(&ptx)
+            .args([
+                "--views", "0", "--msaa", "1,4", "--size", "64x64", "--frames", "0", "--spp", "4",
+                "-o",
+            ])
+            .arg(&report)
+            .output()
+            .expect("run verify");
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(report.join("report.json")).expect("report"))
+                .expect("json");
+        let runs: Vec<(String, u64, f64)> = r["runs"]
+            .as_array()
+            .expect("runs")
+            .iter()
+            .filter(|r| r["status"] == "ok")
+            .map(|r| {
+                (
+                    format!("{} {}", r["runtime"], r["msaa"]),
+                    r["pixels"].as_u64().unwrap_or(0),
+                    r["mean"].as_f64().unwrap_or(f64::NAN),
+                )
+            })
+            .collect();
+        assert!(runs.len() >= 10, "{runs:?}");
+        means.push(runs);
+    }
+    for (g, c) in means[0].iter().zip(&means[1]) {
+        eprintln!("{}: grey mean {:.6}, rgb mean {:.6}", g.0, g.2, c.2);
+        assert_eq!((&g.0, g.1), (&c.0, c.1));
+        assert!(g.1 > 500, "{g:?}");
+        assert!(
+            (g.2 - c.2).abs() <= 1e-9 + 1e-6 * c.2,
+            "{}: {} vs {}",
+            g.0,
+            g.2,
+            c.2
+        );
+    }
+}
