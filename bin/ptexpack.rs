@@ -151,7 +151,8 @@ struct ConvertArgs {
 /// The conversion options `convert` and `batch` share (everything but the paths).
 #[derive(Args)]
 struct ConvertOptions {
-    /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive.
+    /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive,
+    /// atlas.
     #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
     runtime: Vec<ptexpack::Runtime>,
     /// No face gets more than N texels on a side (a power of two).
@@ -182,6 +183,9 @@ struct ConvertOptions {
     /// (not with --zstd or --format png, which hold every array in memory).
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64).range(16..=1 << 30))]
     memory: Option<u64>,
+    /// Texels of padding between the atlas runtime's charts (dilated from the charts).
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64))]
+    atlas_padding: u32,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -864,6 +868,10 @@ impl ConvertOptions {
         opt("--color-space", Some(self.color_space.name().to_string()));
         opt("--zstd", self.zstd.map(|x| x.to_string()));
         opt("--memory", self.memory.map(|x| x.to_string()));
+        opt(
+            "--atlas-padding",
+            (self.atlas_padding != 4).then(|| self.atlas_padding.to_string()),
+        );
         if self.quiet {
             v.push("--quiet".to_string());
         }
@@ -895,6 +903,7 @@ impl ConvertOptions {
         if let Some(m) = self.memory {
             s.memory = m << 20;
         }
+        s.atlas_padding = self.atlas_padding;
         s.progress = !self.quiet;
         s.force = self.force;
         s.incremental = !self.force;

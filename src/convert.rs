@@ -19,7 +19,7 @@ use crate::output::manifest::{
 };
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::{Plan, PlanError, TexelFormat};
-use crate::settings::{FloatFormat, OutputFormat, Settings};
+use crate::settings::{FloatFormat, OutputFormat, Runtime, Settings};
 
 // The manifest's memory figures are the report's.
 pub use crate::output::manifest::Memory;
@@ -34,6 +34,8 @@ pub enum ConvertError {
     Budget(#[from] BudgetError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error(transparent)]
+    Atlas(#[from] crate::atlas::AtlasError),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -111,6 +113,41 @@ fn deferred_ok(set: &FaceSet) -> Result<(), ConvertError> {
     }
 }
 
+/// The atlas runtime's array, baked after the rest (its unwrap can fail on input, encoding
+/// cannot): added to the arrays, to the runtime's file list and as `encoded.atlas`.
+fn add_atlas(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    encoded: &mut encode::Encoded,
+) -> Result<(), ConvertError> {
+    let Some(rd) = encoded
+        .runtimes
+        .iter_mut()
+        .find(|r| r.runtime == Runtime::Atlas)
+    else {
+        return Ok(());
+    };
+    let dec = crate::faceset::Decoder::with_color_space(set.format, settings.color_space);
+    let (array, bake) = encode::atlas::bake(
+        set,
+        plan,
+        &dec,
+        settings.atlas_padding,
+        settings.mip_levels.unwrap_or(u32::MAX),
+    )
+    .map_err(|e| match e {
+        crate::atlas::AtlasError::Unwrap(m) => {
+            crate::atlas::AtlasError::Unwrap(format!("{}: {m}", set.source.path().display()))
+        }
+        e => e,
+    })?;
+    rd.arrays.push(array.name.clone());
+    encoded.arrays.push(array);
+    encoded.atlas = Some(bake);
+    Ok(())
+}
+
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     let views = load_views(settings)?;
@@ -127,6 +164,8 @@ fn prepare_with(
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
     pb.finish_and_clear();
     deferred_ok(&set)?;
+    let mut encoded = encoded;
+    add_atlas(&set, &plan, settings, &mut encoded)?;
     Ok(Converted {
         set,
         budget,
@@ -246,6 +285,7 @@ fn holds(kind: ArrayKind) -> &'static str {
         ArrayKind::CornerOne => "coverage: one slice of ones for the corner-sampled class",
         ArrayKind::CellOne => "coverage: one slice of ones for the cell-centred class",
         ArrayKind::Page => "naive atlas page: faces edge to edge, no border",
+        ArrayKind::Atlas => "conventional UV atlas: xatlas charts at the Ptex texel density, padding dilated from the charts; sampled with mesh.glb's TEXCOORD_1",
     }
 }
 
@@ -281,6 +321,11 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         mips += total - l0;
         // The faces' own texels at level 0; the rest of level 0 is border or padding.
         let own: u64 = match a.class {
+            None if a.kind == ArrayKind::Atlas => {
+                // The texels the charts cover; the rest is padding and gaps.
+                let empty = c.encoded.atlas.as_ref().map_or(1.0, |b| b.empty_share);
+                ((l0 / px) as f64 * (1.0 - empty)).round() as u64 * px
+            }
             Some(ci) => {
                 let cl = &c.plan.classes[ci as usize];
                 cl.faces.len() as u64 * cl.res.size() as u64 * px
@@ -382,6 +427,9 @@ fn manifest_settings(settings: &Settings) -> ManifestSettings {
             }
             .to_string(),
         ),
+        atlas_padding: settings
+            .wants(Runtime::Atlas)
+            .then_some(settings.atlas_padding),
     }
 }
 
@@ -495,6 +543,17 @@ fn manifest(
         tables,
         runtimes,
         naive_page_size: e.page_size,
+        atlas: e
+            .atlas
+            .as_ref()
+            .map(|b| crate::output::manifest::AtlasEntry {
+                width: b.unwrapped.width,
+                height: b.unwrapped.height,
+                charts: b.unwrapped.charts,
+                padding: b.padding,
+                texels_per_unit: b.texels_per_unit,
+                empty_share: b.empty_share,
+            }),
         memory: memory.to_vec(),
         savings: c
             .plan
@@ -683,6 +742,8 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             let encoded = encode::encode_streamed(&set, &plan, settings, &|| pb.inc(1), &mut sink)?;
             pb.finish_and_clear();
             deferred_ok(&set)?;
+            let mut encoded = encoded;
+            add_atlas(&set, &plan, settings, &mut encoded)?;
             let staged = std::mem::take(&mut sink.files);
             Ok((
                 Converted {
@@ -818,6 +879,12 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             face_id: i as u32,
             corners: f.corners,
             triangle: false,
+            atlas_uv: c.encoded.atlas.as_ref().map(|b| {
+                let u = &b.unwrapped;
+                let n = |p: [f32; 2]| [p[0] / u.width as f32, p[1] / u.height as f32];
+                let (t0, t1) = (u.uv[2 * i], u.uv[2 * i + 1]);
+                [n(t0[0]), n(t0[1]), n(t0[2]), n(t1[0]), n(t1[1]), n(t1[2])]
+            }),
         })
         .collect();
     let glb = output::write_glb(&faces, &output::GlbOptions { normals: true })

@@ -19,6 +19,7 @@
 //! rasterises the views with `reference`'s cameras and rasteriser (the conventions the
 //! verifier renders by; `reference` imports nothing of the pipeline).
 
+pub mod atlas;
 pub mod batch;
 pub mod bench;
 pub mod budget;

@@ -20,9 +20,14 @@ pub enum Runtime {
     Bordered,
     /// Faces packed edge to edge into atlas pages, no border (§4.4).
     Naive,
+    /// A conventional UV atlas: the faces unwrapped by xatlas at the Ptex data's texel
+    /// density, padded charts, ordinary sampling (the baseline a pipeline would otherwise use).
+    Atlas,
 }
 
 impl Runtime {
+    /// The Ptex runtimes and the per-face baselines (what `--runtime` lists by default in
+    /// tools that try everything).
     pub const ALL: [Runtime; 6] = [
         Runtime::Discard,
         Runtime::DiscardPlain,
@@ -30,6 +35,17 @@ impl Runtime {
         Runtime::TraverseCorners,
         Runtime::Bordered,
         Runtime::Naive,
+    ];
+    /// [`ALL`](Self::ALL) and the conventional atlas, which re-unwraps the mesh (and so can
+    /// refuse meshes with no area that the per-face runtimes take).
+    pub const EVERY: [Runtime; 7] = [
+        Runtime::Discard,
+        Runtime::DiscardPlain,
+        Runtime::Traverse,
+        Runtime::TraverseCorners,
+        Runtime::Bordered,
+        Runtime::Naive,
+        Runtime::Atlas,
     ];
     pub fn name(self) -> &'static str {
         match self {
@@ -39,6 +55,7 @@ impl Runtime {
             Runtime::TraverseCorners => "traverse-corners",
             Runtime::Bordered => "bordered",
             Runtime::Naive => "naive",
+            Runtime::Atlas => "atlas",
         }
     }
 }
@@ -52,11 +69,11 @@ impl fmt::Display for Runtime {
 impl FromStr for Runtime {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Runtime::ALL
+        Runtime::EVERY
             .into_iter()
             .find(|r| r.name() == s)
             .ok_or_else(|| {
-                let names: Vec<&str> = Runtime::ALL.iter().map(|r| r.name()).collect();
+                let names: Vec<&str> = Runtime::EVERY.iter().map(|r| r.name()).collect();
                 format!("unknown runtime {s:?} (one of: {})", names.join(", "))
             })
     }
@@ -219,6 +236,8 @@ pub struct Settings {
     /// is made a second time, face by face, after the agreement). It changes the time and
     /// the peak memory of a conversion, never its bytes.
     pub memory: u64,
+    /// Texels of padding between the atlas runtime's charts (`--atlas-padding`, default 4).
+    pub atlas_padding: u32,
 }
 
 /// `--memory` unless given: 768 MiB.
@@ -247,6 +266,7 @@ impl Settings {
             force: false,
             incremental: false,
             memory: DEFAULT_MEMORY,
+            atlas_padding: 4,
         }
     }
 

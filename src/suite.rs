@@ -82,7 +82,7 @@ pub struct SuiteOptions {
 
 /// The converter's runtime for a verifier runtime (the same names).
 pub(crate) fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
-    Runtime::ALL.into_iter().find(|x| x.name() == r.name())
+    Runtime::EVERY.into_iter().find(|x| x.name() == r.name())
 }
 
 /// Writes `scene` as an asset under `dir` and converts it for `runtimes`; returns the

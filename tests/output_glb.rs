@@ -62,11 +62,13 @@ fn triangles() -> Vec<GlbFace> {
             face_id: 7,
             corners: c([0.1, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.3]),
             triangle: true,
+            atlas_uv: None,
         },
         GlbFace {
             face_id: 8,
             corners: c([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.3]),
             triangle: true,
+            atlas_uv: None,
         },
     ]
 }
@@ -79,6 +81,7 @@ fn cases() -> Vec<(&'static str, Vec<GlbFace>, GlbOptions)> {
         face_id: MAX_FACE_ID,
         corners: [[0.5; 3]; 4],
         triangle: false,
+        atlas_uv: None,
     });
     vec![
         (

@@ -11,7 +11,8 @@
 //! * this file: texel storage, mip chains, the Purnomo boundary agreement (§4.2), bordered
 //!   copies, naive pages.
 
-pub mod links;
+pub mod atlas;
+mod links;
 pub mod signal;
 pub mod tables;
 
@@ -44,6 +45,8 @@ pub enum ArrayKind {
     CellOne,
     /// Naive atlas pages (faces edge to edge).
     Page,
+    /// The conventional UV atlas (xatlas unwrap, padded charts): atlas.
+    Atlas,
 }
 
 impl ArrayKind {
@@ -55,6 +58,7 @@ impl ArrayKind {
             ArrayKind::CornerOne => "corner-one",
             ArrayKind::CellOne => "cell-one",
             ArrayKind::Page => "page",
+            ArrayKind::Atlas => "atlas",
         }
     }
 }
@@ -243,6 +247,8 @@ pub struct Encoded {
     pub runtimes: Vec<RuntimeData>,
     /// Naive atlas page size (texels per side), when pages were made.
     pub page_size: Option<u32>,
+    /// The atlas runtime's unwrap, once [`atlas::bake`] has added its array.
+    pub atlas: Option<atlas::AtlasBake>,
 }
 
 impl Encoded {
@@ -1560,6 +1566,8 @@ fn encode_impl(
                 ),
                 Runtime::Bordered => (names(&[ArrayKind::Bordered]), vec!["faces"]),
                 Runtime::Naive => (names(&[ArrayKind::Page]), vec!["naive_rects"]),
+                // Baked after encoding ([`atlas::bake`]): it can fail, encoding cannot.
+                Runtime::Atlas => (Vec::new(), Vec::new()),
             };
             RuntimeData {
                 runtime: r,
@@ -1573,5 +1581,6 @@ fn encode_impl(
         tables: tabs,
         runtimes,
         page_size,
+        atlas: None,
     })
 }

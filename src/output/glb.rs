@@ -10,8 +10,10 @@
 //!   when the corners are (they follow the polygon's own order).
 //! * attributes, one tightly packed buffer view each, in this order in the BIN chunk:
 //!   `POSITION` (FLOAT VEC3, with min/max), `NORMAL` (FLOAT VEC3, only with
-//!   [`GlbOptions::normals`]), `TEXCOORD_0` (FLOAT VEC2, the face-frame uv), `_FACEID`
-//!   (FLOAT SCALAR, the Ptex face id), then the indices (UNSIGNED_INT SCALAR).
+//!   [`GlbOptions::normals`]), `TEXCOORD_0` (FLOAT VEC2, the face-frame uv), `TEXCOORD_1`
+//!   (FLOAT VEC2, the atlas runtime's uv; only with it, and then every quad face is written as
+//!   its two triangles' 6 vertices), `_FACEID` (FLOAT SCALAR, the Ptex face id), then the
+//!   indices (UNSIGNED_INT SCALAR).
 //!
 //! `_FACEID` is FLOAT because glTF 2.0 forbids UNSIGNED_INT for vertex attributes (the Khronos
 //! validator reports MESH_PRIMITIVE_ATTRIBUTES_ACCESSOR_UNSIGNED_INT as an error) and a
@@ -39,6 +41,11 @@ pub struct GlbFace {
     pub corners: [[f32; 3]; 4],
     /// A triangle-mesh face (3 vertices, 1 triangle) rather than a quad face.
     pub triangle: bool,
+    /// The atlas runtime's uv (0..1 of the atlas, t down its rows) of the quad's triangles'
+    /// corners, (v0, v1, v2) then (v0, v2, v3): the face is then written as those 6 vertices
+    /// with `TEXCOORD_1` (a chart border may split the quad along its diagonal). Every face
+    /// has it, or none.
+    pub atlas_uv: Option<[[f32; 2]; 6]>,
 }
 
 /// How [`write_glb`] writes.
@@ -61,6 +68,7 @@ pub fn faces_from_topology(topology: &Topology) -> Vec<GlbFace> {
             face_id: i as u32,
             corners: f.corners,
             triangle,
+            atlas_uv: None,
         })
         .collect()
 }
@@ -86,9 +94,15 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
     if faces.is_empty() {
         return Err(bad("no faces to write".into()));
     }
+    let atlas = faces[0].atlas_uv.is_some();
     let mut vertex_count = 0u64;
     let mut index_count = 0u64;
     for (i, f) in faces.iter().enumerate() {
+        if f.atlas_uv.is_some() != atlas || (atlas && f.triangle) {
+            return Err(bad(format!(
+                "face {i}: atlas uvs on some quad faces only (all or none, quads only)"
+            )));
+        }
         if f.face_id > MAX_FACE_ID {
             return Err(bad(format!(
                 "face {i}: face id {} is above {MAX_FACE_ID}, the largest a FLOAT _FACEID holds exactly",
@@ -99,13 +113,13 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
         if let Some(c) = f.corners[..n].iter().flatten().find(|c| !c.is_finite()) {
             return Err(bad(format!("face {i} (id {}): position {c}", f.face_id)));
         }
-        vertex_count += n as u64;
+        vertex_count += if atlas { 6 } else { n as u64 };
         index_count += if f.triangle { 3 } else { 6 };
     }
 
     // Checked before anything is built: the .glb length field is u32, and so are the indices.
     // Header, chunk headers and the JSON (a few KiB) need room too.
-    let vertex_bytes = if options.normals { 36 } else { 24 };
+    let vertex_bytes = if options.normals { 36 } else { 24 } + if atlas { 8 } else { 0 };
     let bin_len = vertex_count * vertex_bytes + index_count * 4;
     if bin_len > u32::MAX as u64 - (1 << 20) {
         return Err(bad(format!(
@@ -117,16 +131,27 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
     let mut positions = Vec::with_capacity(vertex_count as usize * 12);
     let mut normals = Vec::new();
     let mut uvs = Vec::with_capacity(vertex_count as usize * 8);
+    let mut atlas_uvs = Vec::new();
     let mut ids = Vec::with_capacity(vertex_count as usize * 4);
     let mut indices = Vec::with_capacity(index_count as usize * 4);
     let mut min = [f32::INFINITY; 3];
     let mut max = [f32::NEG_INFINITY; 3];
     let mut base = 0u32;
     for f in faces {
-        let n = corner_count(f);
         let normal = face_normal(f);
         let face_uv: &[[f32; 2]] = if f.triangle { &TRIANGLE_UV } else { &QUAD_UV };
-        for (p, uv) in f.corners[..n].iter().zip(face_uv) {
+        // With atlas uvs, the two triangles' corners (0, 1, 2, 0, 2, 3) unshared.
+        let order: &[usize] = match (&f.atlas_uv, f.triangle) {
+            (Some(_), _) => &[0, 1, 2, 0, 2, 3],
+            (None, true) => &[0, 1, 2],
+            (None, false) => &[0, 1, 2, 3],
+        };
+        if let Some(a) = &f.atlas_uv {
+            for c in a.iter().flatten() {
+                atlas_uvs.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for (p, uv) in order.iter().map(|&k| (&f.corners[k], &face_uv[k])) {
             for a in 0..3 {
                 positions.extend_from_slice(&p[a].to_le_bytes());
                 min[a] = min[a].min(p[a]);
@@ -142,15 +167,15 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
             }
             ids.extend_from_slice(&(f.face_id as f32).to_le_bytes());
         }
-        let tris: &[u32] = if f.triangle {
-            &[0, 1, 2]
-        } else {
-            &[0, 1, 2, 0, 2, 3]
+        let tris: &[u32] = match (atlas, f.triangle) {
+            (true, _) => &[0, 1, 2, 3, 4, 5],
+            (false, true) => &[0, 1, 2],
+            (false, false) => &[0, 1, 2, 0, 2, 3],
         };
         for &t in tris {
             indices.extend_from_slice(&(base + t).to_le_bytes());
         }
-        base += n as u32;
+        base += order.len() as u32;
     }
 
     // BIN chunk: the streams back to back; every element is 4-byte, so each view is aligned.
@@ -159,6 +184,9 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
         streams.push(("NORMAL", &normals, "VEC3"));
     }
     streams.push(("TEXCOORD_0", &uvs, "VEC2"));
+    if atlas {
+        streams.push(("TEXCOORD_1", &atlas_uvs, "VEC2"));
+    }
     streams.push(("_FACEID", &ids, "SCALAR"));
     debug_assert_eq!(
         streams.iter().map(|s| s.1.len() as u64).sum::<u64>() + indices.len() as u64,
@@ -222,6 +250,7 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
             "extras": {
                 "_FACEID": "Ptex face id per vertex, FLOAT holding an exact integer",
                 "TEXCOORD_0": "face-frame uv: (0,0), (1,0), (1,1), (0,1) at the face corners",
+                "TEXCOORD_1": "the atlas runtime's uv (with --runtime atlas only)",
             },
         }],
         "buffers": [{ "byteLength": bin.len() }],

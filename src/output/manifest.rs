@@ -92,6 +92,24 @@ pub struct ManifestSettings {
     pub float: Option<String>,
     #[serde(default)]
     pub container: Option<String>,
+    /// Texels between the atlas runtime's charts (only with that runtime).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atlas_padding: Option<u32>,
+}
+
+/// The conventional atlas (runtime `atlas`): one array, sampled with mesh.glb's TEXCOORD_1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AtlasEntry {
+    pub width: u32,
+    pub height: u32,
+    pub charts: u32,
+    /// Texels between charts.
+    pub padding: u32,
+    /// Atlas texels per world unit: the planned Ptex faces' √(texels / area).
+    pub texels_per_unit: f32,
+    /// Share of level 0's texels that no chart covers (padding and gaps; dilated from the
+    /// charts in the file).
+    pub empty_share: f64,
 }
 
 /// One resolution class: the faces stored in one texture array per runtime.
@@ -239,6 +257,9 @@ pub struct Manifest {
     pub runtimes: Vec<RuntimeEntry>,
     /// Naive atlas page size (texels per side); `None` without the naive runtime.
     pub naive_page_size: Option<u32>,
+    /// The atlas runtime's unwrap; `None` without it (and in manifests before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atlas: Option<AtlasEntry>,
     pub memory: Vec<Memory>,
     pub savings: Vec<Saving>,
 }

@@ -39,13 +39,14 @@ const MESH: RGBColor = RGBColor(225, 225, 225);
 
 /// A fixed colour per runtime, in [`ALL_RUNTIMES`] order (grey for any other name).
 fn runtime_colour(name: &str) -> RGBColor {
-    const C: [RGBColor; 6] = [
+    const C: [RGBColor; ALL_RUNTIMES.len()] = [
         RGBColor(214, 39, 40),   // naive
         RGBColor(255, 127, 14),  // bordered
         RGBColor(31, 119, 180),  // traverse
         RGBColor(23, 190, 207),  // traverse-corners
         RGBColor(148, 103, 189), // discard-plain
         RGBColor(44, 160, 44),   // discard
+        RGBColor(140, 86, 75),   // atlas
     ];
     ALL_RUNTIMES
         .iter()

@@ -118,6 +118,8 @@ impl ArrayData {
 pub struct Mesh {
     pub positions: Vec<[f32; 3]>,
     pub uvs: Vec<[f32; 2]>,
+    /// `TEXCOORD_1`, the atlas runtime's uv (empty when the glb has none).
+    pub atlas_uvs: Vec<[f32; 2]>,
     /// `_FACEID` as stored (FLOAT); checked integral and below the face count.
     pub face_ids: Vec<f32>,
     pub indices: Vec<u32>,
@@ -334,6 +336,15 @@ impl Asset {
             .iter()
             .filter_map(|a| self.arrays.get(a))
             .find(|a| a.entry.kind == "page" && page_index(&a.entry.name) == Some(page))
+    }
+
+    /// The atlas runtime's one array.
+    pub fn atlas_array(&self) -> Option<&ArrayData> {
+        let rt = self.manifest.runtime("atlas")?;
+        rt.arrays
+            .iter()
+            .filter_map(|a| self.arrays.get(a))
+            .find(|a| a.entry.kind == "atlas")
     }
 
     /// The arrays of `runtime` of kind `kind` by class index.
@@ -577,6 +588,8 @@ fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
                 .ok_or_else(|| bad("no TEXCOORD_0 (face-frame uv)".into()))?
                 .into_f32()
                 .collect();
+            let uv1: Option<Vec<[f32; 2]>> =
+                reader.read_tex_coords(1).map(|t| t.into_f32().collect());
             let acc = prim
                 .attributes()
                 .find(|(s, _)| *s == gltf::Semantic::Extras("FACEID".into()))
@@ -625,9 +638,21 @@ fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
                     )));
                 }
             }
+            if let Some(a) = &uv1 {
+                if a.len() != pos.len() || mesh.atlas_uvs.len() != mesh.positions.len() {
+                    return Err(bad(format!(
+                        "{} TEXCOORD_1 for {} positions (on every primitive or none)",
+                        a.len(),
+                        pos.len()
+                    )));
+                }
+            } else if !mesh.atlas_uvs.is_empty() {
+                return Err(bad("TEXCOORD_1 on some primitives only".into()));
+            }
             mesh.indices.extend(idx.iter().map(|i| i + base));
             mesh.positions.extend(pos);
             mesh.uvs.extend(uv);
+            mesh.atlas_uvs.extend(uv1.unwrap_or_default());
             mesh.face_ids.extend(ids);
         }
     }

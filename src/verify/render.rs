@@ -38,15 +38,17 @@ pub enum RuntimeKind {
     TraverseCorners,
     DiscardPlain,
     Discard,
+    Atlas,
 }
 
-pub const ALL_RUNTIMES: [RuntimeKind; 6] = [
+pub const ALL_RUNTIMES: [RuntimeKind; 7] = [
     RuntimeKind::Naive,
     RuntimeKind::Bordered,
     RuntimeKind::Traverse,
     RuntimeKind::TraverseCorners,
     RuntimeKind::DiscardPlain,
     RuntimeKind::Discard,
+    RuntimeKind::Atlas,
 ];
 
 impl RuntimeKind {
@@ -58,6 +60,7 @@ impl RuntimeKind {
             RuntimeKind::TraverseCorners => "traverse-corners",
             RuntimeKind::DiscardPlain => "discard-plain",
             RuntimeKind::Discard => "discard",
+            RuntimeKind::Atlas => "atlas",
         }
     }
     pub fn parse(s: &str) -> Option<RuntimeKind> {
@@ -72,12 +75,14 @@ impl RuntimeKind {
             }
             RuntimeKind::DiscardPlain => include_str!("shaders/discard_plain.wgsl"),
             RuntimeKind::Discard => include_str!("shaders/discard.wgsl"),
+            RuntimeKind::Atlas => include_str!("shaders/atlas.wgsl"),
         }
     }
     /// The array kind (manifest `kind`) holding the runtime's colour.
     fn colour_kind(self) -> &'static str {
         match self {
             RuntimeKind::Naive => "page",
+            RuntimeKind::Atlas => "atlas",
             RuntimeKind::Bordered => "bordered",
             RuntimeKind::Discard => "corner",
             _ => "cell",
@@ -101,7 +106,10 @@ impl RuntimeKind {
         }
     }
     fn needs_border(self) -> bool {
-        !matches!(self, RuntimeKind::Naive | RuntimeKind::Bordered)
+        !matches!(
+            self,
+            RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas
+        )
     }
     fn is_traverse(self) -> bool {
         matches!(self, RuntimeKind::Traverse | RuntimeKind::TraverseCorners)
@@ -401,7 +409,20 @@ impl<'g> Prepared<'g> {
         }
         let separate = asset.manifest.coverage == "one-arrays" && runtime.coverage_kind().is_some();
         // The arrays, per class (or per page for naive).
-        let colour: Vec<&ArrayData> = if runtime == RuntimeKind::Naive {
+        let colour: Vec<&ArrayData> = if runtime == RuntimeKind::Atlas {
+            if asset.mesh.atlas_uvs.is_empty() {
+                return Err(VerifyError::file(
+                    asset.dir.join("mesh.glb"),
+                    "the atlas runtime needs TEXCOORD_1 (atlas uvs), and there is none",
+                ));
+            }
+            vec![asset.atlas_array().ok_or_else(|| {
+                VerifyError::file(
+                    asset.dir.join("manifest.json"),
+                    "runtime atlas has no atlas array",
+                )
+            })?]
+        } else if runtime == RuntimeKind::Naive {
             let pages = asset
                 .naive_rects
                 .as_ref()
@@ -452,7 +473,14 @@ impl<'g> Prepared<'g> {
                 )));
             }
         }
-        let table = asset.tables.get(runtime.table()).ok_or_else(|| {
+        // The atlas reads no table; its binding gets a word of zeros (not the runtime's bytes).
+        static NO_TABLE: [u8; 4] = [0; 4];
+        let table = if runtime == RuntimeKind::Atlas {
+            Some(&NO_TABLE[..])
+        } else {
+            asset.tables.get(runtime.table()).map(|t| &t[..])
+        };
+        let table = table.ok_or_else(|| {
             VerifyError::file(
                 asset.dir.join("manifest.json"),
                 format!("runtime {name} has no {} table", runtime.table()),
@@ -468,7 +496,7 @@ impl<'g> Prepared<'g> {
         } else {
             None
         };
-        for t in std::iter::once(table).chain(corners) {
+        for t in std::iter::once(table).chain(corners.map(|c| &c[..])) {
             if t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding {
                 return Ok(Prepare::Skipped(format!(
                     "a {}-byte table does not fit a storage binding of {}",
@@ -563,7 +591,7 @@ impl<'g> Prepared<'g> {
                 .collect()
         } else {
             let g1_count = match runtime {
-                RuntimeKind::Naive | RuntimeKind::Bordered => 1,
+                RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas => 1,
                 RuntimeKind::Discard | RuntimeKind::DiscardPlain => 2,
                 _ => colour.len() * if separate { 2 } else { 1 },
             };
@@ -661,7 +689,9 @@ impl<'g> Prepared<'g> {
         let view_refs: Vec<&wgpu::TextureView> = views.iter().collect();
         let cover_refs: Vec<&wgpu::TextureView> = cover_views.iter().collect();
         let mut gpu_bytes: u64 = colour.iter().chain(coverage).map(|a| a.bytes()).sum();
-        gpu_bytes += table.len() as u64 + corners.map_or(0, |c| c.len() as u64);
+        if runtime != RuntimeKind::Atlas {
+            gpu_bytes += table.len() as u64 + corners.map_or(0, |c| c.len() as u64);
+        }
 
         // Triangles grouped by class (or page); traverse draws everything in one group.
         let mesh = &asset.mesh;
@@ -673,7 +703,7 @@ impl<'g> Prepared<'g> {
                     .as_ref()
                     .and_then(|r| r.get(f))
                     .map_or(0, |r| r.page as usize),
-                RuntimeKind::Traverse | RuntimeKind::TraverseCorners => 0,
+                RuntimeKind::Traverse | RuntimeKind::TraverseCorners | RuntimeKind::Atlas => 0,
                 _ => asset
                     .faces
                     .as_ref()
@@ -702,10 +732,12 @@ impl<'g> Prepared<'g> {
             indices.extend_from_slice(idx);
             let range = start..indices.len() as u32;
             let entries: Vec<wgpu::BindGroupEntry> = match runtime {
-                RuntimeKind::Naive | RuntimeKind::Bordered => vec![wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&views[g]),
-                }],
+                RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas => {
+                    vec![wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&views[g]),
+                    }]
+                }
                 RuntimeKind::Discard | RuntimeKind::DiscardPlain => vec![
                     wgpu::BindGroupEntry {
                         binding: 0,
@@ -749,9 +781,15 @@ impl<'g> Prepared<'g> {
             draws.push((bg, range));
         }
         let mut vdata: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
+        // The atlas samples its texture at the atlas uv, the others at the face uv.
+        let uvs = if runtime == RuntimeKind::Atlas {
+            &mesh.atlas_uvs
+        } else {
+            &mesh.uvs
+        };
         for i in 0..mesh.positions.len() {
             vdata.extend_from_slice(&mesh.positions[i]);
-            vdata.extend_from_slice(&mesh.uvs[i]);
+            vdata.extend_from_slice(&uvs[i]);
             vdata.push(mesh.face_ids[i]);
         }
         let vertices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -1200,7 +1238,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(cases.len(), 6 * 8 + 2 * 8);
+        assert_eq!(cases.len(), ALL_RUNTIMES.len() * 8 + 2 * 8);
         for (rt, arrays, separate, counters, interpolation) in cases {
             {
                 let source = shader_source(rt, interpolation, counters, 5, separate, arrays);
