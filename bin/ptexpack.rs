@@ -50,6 +50,10 @@ enum Command {
     /// Write a .ptx from a mesh and per-face images (the export --faces layout): adjacency and
     /// the standard mesh meta keys from the mesh.
     Pack(PackArgs),
+    /// Bake a UV-mapped model's colour texture (OBJ + MTL map_Kd, glTF/GLB baseColorTexture)
+    /// into a .ptx: per face the texture's area average over each texel, glTF triangles paired
+    /// back into quads first; the mesh meta keys are written, so `convert OUT.ptx` needs no mesh.
+    Bake(BakeArgs),
     /// Benchmarks and benchmark inputs.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -205,6 +209,30 @@ struct PackArgs {
     /// The .ptx to write (atomically).
     #[arg(short, long, value_name = "OUT.ptx")]
     out: PathBuf,
+}
+
+#[derive(Args)]
+struct BakeArgs {
+    /// The model: .obj (with mtllib / usemtl / map_Kd and vt), .gltf or .glb (TEXCOORD_0,
+    /// baseColorTexture).
+    model: PathBuf,
+    /// The .ptx to write (atomically).
+    #[arg(short, long, value_name = "OUT.ptx")]
+    out: PathBuf,
+    /// Texels per source pixel along a face's edges: each face side is the next power of two
+    /// of D × its length in texture pixels. Default 1.
+    #[arg(long, value_name = "D", conflicts_with = "res")]
+    texel_density: Option<f64>,
+    /// Every face N×N texels (a power of two, 1 to 4096).
+    #[arg(long, value_name = "N")]
+    res: Option<u32>,
+    /// K×K sample points per texel (1 to 16).
+    #[arg(long, value_name = "K", default_value_t = 4)]
+    samples: u32,
+    /// uint8: colour sRGB-encoded as the source (convert with --color-space srgb);
+    /// float32: linear.
+    #[arg(long, value_name = "TYPE", default_value = "uint8", value_parser = ["uint8", "float32"])]
+    data_type: String,
 }
 
 #[derive(Args)]
@@ -517,6 +545,7 @@ fn main() -> ExitCode {
         Command::Batch(a) => batch(a),
         Command::Export(a) => export(a),
         Command::Pack(a) => pack(a),
+        Command::Bake(a) => bake(a),
         Command::Bench(b) => bench(b),
         #[cfg(feature = "verify")]
         Command::Verify(a) => verify(a),
@@ -745,7 +774,7 @@ fn check(a: CheckArgs) -> Outcome {
     input_file(&a.mesh)?;
     input_file(&a.ptex)?;
     let r = PtexReader::open(&a.ptex)?;
-    let m = mesh::load(&a.mesh)?;
+    let m = mesh::load_for(&a.mesh, r.info().mesh_type)?;
     let options = mesh::TopologyOptions {
         mesh_type: r.info().mesh_type,
         ..Default::default()
@@ -772,6 +801,9 @@ fn check(a: CheckArgs) -> Outcome {
         }
         if inspect::reversed_winding_matches(&m, &options, &r) {
             s.push_str(&format!("hint: {}\n", inspect::REVERSED_WINDING_HINT));
+        }
+        if mesh::is_gltf(&a.mesh) && r.info().mesh_type == ptexpack::ptex::format::MeshType::Quad {
+            s.push_str(&format!("hint: {}\n", inspect::recovery_hint(&m)));
         }
         print(&s)?;
         Ok(ExitCode::from(1))
@@ -1045,6 +1077,57 @@ fn pack(a: PackArgs) -> Outcome {
         r.spec.data_type.name(),
         r.spec.nchannels,
         r.bytes
+    ))
+}
+
+fn bake(a: BakeArgs) -> Outcome {
+    use ptexpack::bake::{self, Resolution, Storage};
+    input_file(&a.model)?;
+    output_file(&a.out, "-o", Some("ptx"))?;
+    let usage = |m: String| Err(Failure::Usage(anyhow!(m)));
+    let resolution = match (a.res, a.texel_density) {
+        (Some(n), _) => {
+            if !n.is_power_of_two() || n > 1 << bake::MAX_LOG2 {
+                return usage(format!("--res {n}: give a power of two from 1 to 4096"));
+            }
+            Resolution::Fixed {
+                log2: n.trailing_zeros() as i8,
+            }
+        }
+        (None, Some(d)) if !(d.is_finite() && d > 0.0 && d <= 64.0) => {
+            return usage(format!("--texel-density {d}: give a number over 0, at most 64"));
+        }
+        (None, d) => Resolution::Density(d.unwrap_or(1.0)),
+    };
+    if !(1..=bake::MAX_SAMPLES).contains(&a.samples) {
+        return usage(format!(
+            "--samples {}: give 1 to {}",
+            a.samples,
+            bake::MAX_SAMPLES
+        ));
+    }
+    let options = bake::BakeOptions {
+        resolution,
+        samples: a.samples,
+        storage: match a.data_type.as_str() {
+            "float32" => Storage::Linear32,
+            _ => Storage::Srgb8,
+        },
+    };
+    let started = std::time::Instant::now();
+    let r = bake::bake(&a.model, &a.out, &options).map_err(|e| Failure::Input(e.into()))?;
+    let secs = started.elapsed().as_secs_f64();
+    print(&format!(
+        "{}: {} faces ({} quads recovered from triangle pairs, {} polygons as subfaces), {}          texels, {} x{}, {} bytes, {:.0} texels/s\n",
+        a.out.display(),
+        r.faces,
+        r.recovered_quads,
+        r.subface_polygons,
+        r.texels,
+        r.spec.data_type.name(),
+        r.spec.nchannels,
+        r.bytes,
+        r.texels as f64 / secs.max(1e-9)
     ))
 }
 

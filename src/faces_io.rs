@@ -629,11 +629,11 @@ pub fn load(
     dir: &Path,
 ) -> Result<(FaceImages, Topology, mesh::Mesh), FacesError> {
     let spec = read_spec(dir)?;
-    let mesh = mesh::load(mesh_path)?;
     let options = TopologyOptions {
         mesh_type: spec.as_ref().map_or(MeshType::Quad, |s| s.1.mesh_type),
         ..Default::default()
     };
+    let mesh = mesh::load_for(mesh_path, options.mesh_type)?;
     let topo = Topology::build(&mesh, &options)?;
     let name = mesh_path.display().to_string();
     let images = read(dir, &topo, spec.as_ref().map(|s| &s.1), &name)?;

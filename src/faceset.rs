@@ -31,6 +31,7 @@ pub enum FaceSetError {
         if diffs.len() == 1 { "" } else { "s" },
         inspect::capped_differences(diffs).join("; "),
         if *reversed_winding { format!("; hint: {}", inspect::REVERSED_WINDING_HINT) } else { String::new() }
+            + &recovery.as_ref().map_or(String::new(), |r| format!("; {r}"))
     )]
     Adjacency {
         mesh: String,
@@ -38,6 +39,9 @@ pub enum FaceSetError {
         diffs: Vec<String>,
         /// [`inspect::reversed_winding_matches`].
         reversed_winding: bool,
+        /// For a glTF mesh: what quad recovery made of its triangles, and the advice to give
+        /// the quad mesh itself (its OBJ) where that did not reproduce the file's faces.
+        recovery: Option<String>,
     },
     #[error("{path}: {what}")]
     Unsupported { path: PathBuf, what: String },
@@ -152,7 +156,10 @@ impl FaceSet {
     pub fn load(mesh_path: Option<&Path>, ptex: &Path) -> Result<Self, FaceSetError> {
         let r = PtexReader::open(ptex)?;
         let (mesh, mesh_source) = match mesh_path {
-            Some(p) => (mesh::load(p)?, MeshSource::File(p.to_path_buf())),
+            Some(p) => (
+                mesh::load_for(p, r.info().mesh_type)?,
+                MeshSource::File(p.to_path_buf()),
+            ),
             None => (mesh_from_meta(&r)?, MeshSource::PtexMeta),
         };
         let info = r.info();
@@ -180,6 +187,10 @@ impl FaceSet {
                 ptex: ptex.to_path_buf(),
                 diffs,
                 reversed_winding: inspect::reversed_winding_matches(&mesh, &options, &r),
+                recovery: match &mesh_source {
+                    MeshSource::File(p) if mesh::is_gltf(p) => Some(inspect::recovery_hint(&mesh)),
+                    _ => None,
+                },
             });
         }
         let ps = pf.pixel_size();

@@ -431,6 +431,17 @@ pub fn capped_differences(diffs: &[String]) -> Vec<String> {
 }
 
 /// The hint for [`reversed_winding_matches`].
+/// What to say when a glTF mesh, after quad recovery, still does not match a .ptx: how many
+/// quads recovery made and how many triangles it left (3 subfaces each), and that a .ptx
+/// authored on quads is matched by giving the quad mesh itself.
+pub fn recovery_hint(recovered: &Mesh) -> String {
+    let quads = recovered.polygons().filter(|p| p.len() == 4).count();
+    let tris = recovered.polygons().filter(|p| p.len() == 3).count();
+    format!(
+        "glTF holds triangles only: quad recovery paired them into {quads} quads and left {tris}          triangles (3 subfaces each), which does not reproduce the file's faces; give the mesh the          .ptx was authored on (its OBJ, with the quads) instead"
+    )
+}
+
 pub const REVERSED_WINDING_HINT: &str = "with every polygon's vertex order reversed the mesh \
     matches the file: the mesh's winding is reversed (flip its faces back)";
 

@@ -1,7 +1,8 @@
 //! ptexpack: offline toolchain for seam-free real-time Ptex.
 //!
-//! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
-//! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
+//! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology, quad
+//! recovery) and `ptex` (.ptx read/write) are the inputs (`bake` and `faces_io` make .ptx
+//! inputs from UV-mapped models and per-face images); `inspect` describes and cross-checks them;
 //! `settings` carries every conversion option (`srgb`: the sRGB transfer functions);
 //! `faceset` joins mesh and texels, `budget` measures what the views need of each face,
 //! `plan` budgets them, `encode` makes each runtime's data,
@@ -19,6 +20,7 @@
 //! rasterises the views with `reference`'s cameras and rasteriser (the conventions the
 //! verifier renders by; `reference` imports nothing of the pipeline).
 
+pub mod bake;
 pub mod batch;
 pub mod bench;
 pub mod budget;

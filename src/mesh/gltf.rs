@@ -22,7 +22,7 @@ use std::path::Path;
 use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::Mode;
 
-use super::{Mesh, MeshError, MeshErrorKind};
+use super::{ImageSource, Material, Mesh, MeshError, MeshErrorKind, TextureRef, Wrap};
 
 /// How a glTF file becomes one mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,7 +45,12 @@ impl Default for GltfOptions {
 /// A loaded glTF mesh and what loading it did.
 #[derive(Debug, Clone)]
 pub struct GltfImport {
+    /// Per-corner `TEXCOORD_0` (glTF's convention: v = 0 is the image's top row) and per
+    /// triangle its material, an index into [`GltfImport::materials`].
     pub mesh: Mesh,
+    /// The document's materials in order, then (where some primitive has none) the glTF
+    /// default material, which has no texture.
+    pub materials: Vec<super::Material>,
     /// Triangle primitives read (instances counted separately).
     pub primitives: usize,
     /// Point and line primitives skipped.
@@ -179,7 +184,11 @@ fn parse_checked(
     // vertices: (instance, accessor) → mesh vertex of each accessor element.
     let mut shared: HashMap<(usize, usize), Vec<u32>> = HashMap::new();
     let mut triangles: Vec<u32> = Vec::new();
+    let mut corner_uvs: Vec<Option<[f32; 2]>> = Vec::new();
+    let mut tri_materials: Vec<u32> = Vec::new();
+    let default_material = document.materials().len() as u32;
     let mut import = GltfImport {
+        materials: Vec::new(),
         mesh: Mesh::default(),
         primitives: 0,
         skipped_primitives: 0,
@@ -242,6 +251,41 @@ fn parse_checked(
                     (0..u32::try_from(local.len()).map_err(|_| at("too many vertices"))?).collect()
                 }
             };
+            let uvs: Option<Vec<[f32; 2]>> = match prim.get(&::gltf::Semantic::TexCoords(0)) {
+                None => None,
+                Some(acc) => {
+                    let size = match acc.data_type() {
+                        DataType::F32 => 4,
+                        DataType::U16 => 2,
+                        DataType::U8 => 1,
+                        _ => 0,
+                    };
+                    if size == 0 || acc.dimensions() != Dimensions::Vec2 {
+                        return Err(at("TEXCOORD_0 is not a float or normalized VEC2 accessor"));
+                    }
+                    check_accessor(&acc, 2 * size, &buffers).map_err(|m| at(&m))?;
+                    let uv: Vec<[f32; 2]> = reader
+                        .read_tex_coords(0)
+                        .ok_or_else(|| at("TEXCOORD_0 data lies outside its buffer"))?
+                        .into_f32()
+                        .collect();
+                    if uv.len() != local.len() {
+                        return Err(at(&format!(
+                            "TEXCOORD_0 has {} elements, POSITION {}",
+                            uv.len(),
+                            local.len()
+                        )));
+                    }
+                    if let Some(i) = uv.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+                        return Err(at(&format!("vertex {i} has a non-finite TEXCOORD_0")));
+                    }
+                    Some(uv)
+                }
+            };
+            let material = prim
+                .material()
+                .index()
+                .map_or(default_material, |i| i as u32);
             import.primitives += 1;
 
             // Local vertex → mesh vertex.
@@ -296,21 +340,114 @@ fn parse_checked(
                         ))
                     })
                 };
+                let (la, mut lb, mut lc) = (a, b, c);
                 let (a, mut b, mut c) = (get(a)?, get(b)?, get(c)?);
                 if flip {
                     std::mem::swap(&mut b, &mut c);
+                    std::mem::swap(&mut lb, &mut lc);
                 }
                 if a == b || b == c || c == a {
                     import.dropped_triangles += 1;
                     continue;
                 }
                 triangles.extend([a, b, c]);
+                // In range: `get` checked the local indices against `map`, which is as long as
+                // the POSITION accessor, and so the TEXCOORD_0 one.
+                let uv = |l: u32| uvs.as_ref().and_then(|u| u.get(l as usize).copied());
+                corner_uvs.extend([uv(la), uv(lb), uv(lc)]);
+                tri_materials.push(material);
             }
         }
     }
     let counts = vec![3u32; triangles.len() / 3];
-    import.mesh = Mesh::new(positions, counts, triangles)?;
+    import.mesh = Mesh::new(positions, counts, triangles)?
+        .with_corner_uvs(corner_uvs)?
+        .with_polygon_materials(tri_materials.clone())?;
+    import.materials = document
+        .materials()
+        .map(|m| material(&m, &buffers, base))
+        .collect::<Result<_, _>>()?;
+    if tri_materials.contains(&default_material) {
+        import.materials.push(Material {
+            name: "glTF default material".into(),
+            base_color: None,
+        });
+    }
     Ok(import)
+}
+
+/// A material's `baseColorTexture`: where its image is, the sampler's wrap modes (glTF's
+/// default: repeat). The image is sRGB-encoded, as glTF defines base colour.
+fn material(
+    m: &::gltf::Material,
+    buffers: &[::gltf::buffer::Data],
+    base: Option<&Path>,
+) -> Result<Material, MeshError> {
+    use ::gltf::texture::WrappingMode;
+    let name = m
+        .index()
+        .map_or("default".to_string(), |i| format!("material {i}"));
+    let Some(info) = m.pbr_metallic_roughness().base_color_texture() else {
+        return Ok(Material {
+            name,
+            base_color: None,
+        });
+    };
+    let tex = info.texture();
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::Clamp,
+        WrappingMode::MirroredRepeat => Wrap::Mirror,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let sampler = tex.sampler();
+    let image = match tex.source().source() {
+        ::gltf::image::Source::View { view, .. } => {
+            let data = buffers.get(view.buffer().index()).map(|d| d.0.as_slice());
+            let bytes = view
+                .offset()
+                .checked_add(view.length())
+                .and_then(|end| data.and_then(|d| d.get(view.offset()..end)))
+                .ok_or_else(|| {
+                    content(format!(
+                        "{name}: the base colour image's buffer view {} reaches beyond its buffer",
+                        view.index()
+                    ))
+                })?;
+            ImageSource::Bytes {
+                data: bytes.to_vec(),
+                what: format!("image {} (buffer view {})", tex.source().index(), view.index()),
+            }
+        }
+        ::gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
+            Some(rest) => {
+                let b64 = rest.split_once(";base64,").map(|(_, d)| d).ok_or_else(|| {
+                    content(format!("{name}: the base colour image's data URI is not base64"))
+                })?;
+                let data = base64::decode(b64).map_err(|e| {
+                    content(format!("{name}: the base colour image's data URI: {e}"))
+                })?;
+                ImageSource::Bytes {
+                    data,
+                    what: format!("image {} (data URI)", tex.source().index()),
+                }
+            }
+            None => {
+                let rel = Path::new(uri);
+                ImageSource::File(match base {
+                    Some(b) => b.join(rel),
+                    None => rel.to_path_buf(),
+                })
+            }
+        },
+    };
+    Ok(Material {
+        name,
+        base_color: Some(TextureRef {
+            image,
+            wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+            tex_coord: info.tex_coord(),
+        }),
+    })
 }
 
 /// The gltf crate's accessor reader computes `offset + stride * (count - 1) + size` and the

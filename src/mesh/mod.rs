@@ -14,17 +14,106 @@
 mod error;
 pub mod gltf;
 pub mod obj;
+pub mod quads;
 pub mod topology;
 
 use std::path::{Path, PathBuf};
 
-use crate::ptex::format::{MetaEntry, MetaValue};
+use crate::ptex::format::{MeshType, MetaEntry, MetaValue};
 
 pub use error::{BadEdge, BadEdgeKind, MeshError, MeshErrorKind};
 pub use topology::{
     Degeneracy, DegeneratePolicy, DegeneratePolygon, MeshAnalysis, MeshStats, PtexFace, Topology,
     TopologyOptions, VertexKind,
 };
+
+/// How a texture lookup outside [0, 1] wraps (glTF sampler modes; OBJ `-clamp on` is
+/// [`Wrap::Clamp`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrap {
+    Repeat,
+    Clamp,
+    Mirror,
+}
+
+/// Where a texture's image is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    File(PathBuf),
+    /// Embedded in the model (a GLB buffer view or a data URI); `what` names it in errors.
+    Bytes { data: Vec<u8>, what: String },
+}
+
+/// A colour texture of a material: always sRGB-encoded (glTF base colour; OBJ `map_Kd` by
+/// convention).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureRef {
+    pub image: ImageSource,
+    /// u (s) and v (t) wrap modes.
+    pub wrap: [Wrap; 2],
+    /// The texture coordinate set it is read with (glTF `texCoord`; OBJ: 0).
+    pub tex_coord: u32,
+}
+
+/// A material as far as baking goes: its name (for errors) and its colour texture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub base_color: Option<TextureRef>,
+}
+
+/// A mesh with its materials, for `bake`: [`Mesh::polygon_material`] indexes `materials`.
+#[derive(Debug, Clone)]
+pub struct TexturedMesh {
+    pub mesh: Mesh,
+    pub materials: Vec<Material>,
+    /// True for OBJ (`vt` v = 0 is the image's bottom row), false for glTF (v = 0 is the top).
+    pub v_up: bool,
+}
+
+/// Loads a mesh with its per-corner texture coordinates and its materials' colour textures
+/// (OBJ: the `mtllib` files' `map_Kd`; glTF: `baseColorTexture`).
+pub fn load_textured(path: &Path) -> Result<TexturedMesh, MeshError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let t = match ext.as_deref() {
+        Some("obj") => obj::load_obj_textured(path)?,
+        Some("gltf" | "glb") => {
+            let i = gltf::load_gltf(path, &gltf::GltfOptions::default())?;
+            TexturedMesh {
+                mesh: i.mesh,
+                materials: i.materials,
+                v_up: false,
+            }
+        }
+        _ => return Err(MeshError::from(MeshErrorKind::UnknownFormat).with_path(Some(path))),
+    };
+    if t.mesh.polygon_count() == 0 {
+        return Err(MeshError::from(MeshErrorKind::NoPolygons).with_path(Some(path)));
+    }
+    Ok(t)
+}
+
+/// [`load`] for a Ptex file of `mesh_type`: a glTF mesh (always triangles) bound for a quad
+/// mesh goes through quad recovery ([`quads::recover`]) first, so that the quads an asset was
+/// authored with become Ptex faces again and only unpaired triangles become subfaces. OBJ
+/// polygons are taken as given.
+pub fn load_for(path: &Path, mesh_type: MeshType) -> Result<Mesh, MeshError> {
+    let mesh = load(path)?;
+    if mesh_type == MeshType::Quad && is_gltf(path) {
+        return Ok(quads::recover(&mesh, &quads::RecoverOptions::default()).mesh);
+    }
+    Ok(mesh)
+}
+
+/// True for a `.gltf` / `.glb` name.
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
 
 /// Loads a mesh by its extension: `.obj` (n-gons kept), `.gltf` / `.glb` (triangles, node
 /// transforms applied, coincident vertices welded).
@@ -61,6 +150,12 @@ pub struct Mesh {
     poly_offsets: Vec<usize>,
     /// Where the mesh came from; error messages of later stages name it.
     pub source: Option<PathBuf>,
+    /// Texture coordinates per polygon corner (parallel to `face_vertex_indices`), as the file
+    /// gives them (OBJ: v up; glTF: v down), `None` for a corner without one; empty when the
+    /// file has none at all. Only `bake` and quad recovery read them.
+    corner_uvs: Vec<Option<[f32; 2]>>,
+    /// Material index per polygon (into the loader's material list), or empty: no materials.
+    polygon_materials: Vec<u32>,
 }
 
 /// Ptex face ids are i32; keep every count below that.
@@ -148,7 +243,73 @@ impl Mesh {
             face_vertex_indices,
             poly_offsets,
             source: None,
+            corner_uvs: Vec::new(),
+            polygon_materials: Vec::new(),
         })
+    }
+
+    /// Attaches per-corner texture coordinates (one per entry of
+    /// [`Mesh::face_vertex_indices`], `None` where a corner has none; non-finite values are
+    /// refused).
+    pub fn with_corner_uvs(mut self, uvs: Vec<Option<[f32; 2]>>) -> Result<Self, MeshError> {
+        if uvs.len() != self.face_vertex_indices.len() {
+            return Err(MeshErrorKind::IndexCountMismatch {
+                counted: uvs.len() as u64,
+                given: self.face_vertex_indices.len() as u64,
+            }
+            .into());
+        }
+        if let Some(corner) = uvs
+            .iter()
+            .position(|uv| uv.is_some_and(|t| !t.iter().all(|c| c.is_finite())))
+        {
+            let polygon = self.poly_offsets.partition_point(|&o| o <= corner) - 1;
+            return Err(MeshErrorKind::Meta(format!(
+                "polygon {polygon}, corner {}: texture coordinate {:?} is not finite",
+                corner - self.poly_offsets[polygon],
+                uvs[corner].unwrap_or_default()
+            ))
+            .into());
+        }
+        self.corner_uvs = if uvs.iter().all(Option::is_none) {
+            Vec::new()
+        } else {
+            uvs
+        };
+        Ok(self)
+    }
+
+    /// Attaches one material index per polygon.
+    pub fn with_polygon_materials(mut self, materials: Vec<u32>) -> Result<Self, MeshError> {
+        if materials.len() != self.polygon_count() {
+            return Err(MeshErrorKind::IndexCountMismatch {
+                counted: materials.len() as u64,
+                given: self.polygon_count() as u64,
+            }
+            .into());
+        }
+        self.polygon_materials = materials;
+        Ok(self)
+    }
+
+    /// True when some corner has a texture coordinate.
+    pub fn has_uvs(&self) -> bool {
+        !self.corner_uvs.is_empty()
+    }
+
+    /// The texture coordinates of polygon `p`'s corners (`None`: that corner has none, or the
+    /// mesh has no texture coordinates at all).
+    pub fn polygon_uvs(&self, p: usize) -> Vec<Option<[f32; 2]>> {
+        let (a, b) = (self.poly_offsets[p], self.poly_offsets[p + 1]);
+        match self.corner_uvs.get(a..b) {
+            Some(uvs) => uvs.to_vec(),
+            None => vec![None; b - a],
+        }
+    }
+
+    /// The material of polygon `p`, where the mesh has materials.
+    pub fn polygon_material(&self, p: usize) -> Option<u32> {
+        self.polygon_materials.get(p).copied()
     }
 
     /// Builds a mesh from one vertex list per polygon.

@@ -15,7 +15,7 @@
 
 use std::path::Path;
 
-use super::{Mesh, MeshError, MeshErrorKind};
+use super::{ImageSource, Material, Mesh, MeshError, MeshErrorKind, TextureRef, TexturedMesh, Wrap};
 
 /// Statements that do not describe positions or polygons (or that would split the model).
 const DROPPED: [&str; 9] = ["o", "g", "s", "usemtl", "mtllib", "l", "vt", "vn", "vp"];
@@ -110,6 +110,197 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
         arities[nverts..].to_vec(),
         m.indices[nverts..].to_vec(),
     )
+}
+
+/// Loads an OBJ file with what `bake` needs beyond [`load_obj`]: per-corner `vt` texture
+/// coordinates (OBJ convention, v = 0 at the image's bottom row) and per polygon its `usemtl`
+/// material, the materials read from the `mtllib` files (relative to the OBJ's folder) by
+/// `tobj`, their `map_Kd` relative to the MTL file's folder. Polygons before any `usemtl` get a
+/// material without a texture. Errors name the OBJ line, or the MTL file.
+pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path)
+        .map_err(|e| MeshError::from(MeshErrorKind::Io(e)).with_path(Some(path)))?;
+    let with_path = |e: MeshError| e.with_path(Some(path));
+    let mesh = parse_obj(&bytes).map_err(with_path)?.with_source(path);
+    let text = String::from_utf8_lossy(&bytes);
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let line_err = |line: usize, msg: String| {
+        MeshError::from(MeshErrorKind::ObjLine { line: line + 1, msg }).with_path(Some(path))
+    };
+
+    // Materials of every mtllib, in order; names map to the first one of that name.
+    let mut materials: Vec<Material> = Vec::new();
+    let mut by_name: std::collections::HashMap<String, u32> = Default::default();
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("mtllib") {
+            continue;
+        }
+        let rest = line.trim_start()["mtllib".len()..].trim();
+        let rest = rest.split('#').next().unwrap_or("").trim();
+        if rest.is_empty() {
+            return Err(line_err(i, "mtllib names no file".into()));
+        }
+        let mtl_path = dir.join(rest);
+        let (mats, _) = tobj::load_mtl(&mtl_path).map_err(|e| {
+            line_err(i, format!("mtllib {}: {e}", mtl_path.display()))
+        })?;
+        let mtl_dir = mtl_path.parent().unwrap_or(Path::new("")).to_path_buf();
+        for m in mats {
+            let base_color = match &m.diffuse_texture {
+                None => None,
+                Some(spec) => Some(map_kd(spec, &mtl_dir).map_err(|msg| {
+                    MeshError::from(MeshErrorKind::ObjContent(format!(
+                        "material {:?}: map_Kd {spec:?}: {msg}",
+                        m.name
+                    )))
+                    .with_path(Some(&mtl_path))
+                })?),
+            };
+            by_name
+                .entry(m.name.clone())
+                .or_insert(materials.len() as u32);
+            materials.push(Material {
+                name: format!("material {:?} of {}", m.name, mtl_path.display()),
+                base_color,
+            });
+        }
+    }
+    let no_material = materials.len() as u32;
+    let mut used_none = false;
+
+    let total_vt = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("vt"))
+        .count() as i64;
+    let mut vts: Vec<[f32; 2]> = Vec::new();
+    let mut uvs: Vec<Option<[f32; 2]>> = Vec::with_capacity(mesh.face_vertex_indices().len());
+    let mut poly_mats: Vec<u32> = Vec::with_capacity(mesh.polygon_count());
+    let mut current: Option<u32> = None;
+    let mut pending: Vec<(usize, i64)> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("vt") => {
+                let mut c = [0.0f32; 2];
+                for (k, ck) in c.iter_mut().enumerate() {
+                    let w = words.next().unwrap_or(if k == 1 { "0" } else { "" });
+                    *ck = match w.parse::<f32>() {
+                        Ok(x) if x.is_finite() => x,
+                        _ => {
+                            return Err(line_err(
+                                i,
+                                format!("texture coordinate {w:?} is not a finite number"),
+                            ))
+                        }
+                    };
+                }
+                vts.push(c);
+            }
+            Some("usemtl") => {
+                let name = words.next().unwrap_or("");
+                current = Some(*by_name.get(name).ok_or_else(|| {
+                    line_err(
+                        i,
+                        format!("usemtl {name:?}: no such material in the mtllib files"),
+                    )
+                })?);
+            }
+            Some("f") => {
+                for r in words.take_while(|w| !w.starts_with('#')) {
+                    let vt = r.split('/').nth(1).unwrap_or("");
+                    if vt.is_empty() {
+                        uvs.push(None);
+                        continue;
+                    }
+                    let k: i64 = vt.parse().map_err(|_| {
+                        line_err(i, format!("face vertex {r:?}: {vt:?} is not a vt number"))
+                    })?;
+                    let resolved = if k < 0 { vts.len() as i64 + k + 1 } else { k };
+                    if resolved < 1 || resolved > total_vt {
+                        return Err(line_err(
+                            i,
+                            format!("face vertex {r:?}: vt index {k} is out of bounds (the file has {total_vt} vt)"),
+                        ));
+                    }
+                    // A vt defined further down is filled in at the end.
+                    match vts.get(resolved as usize - 1) {
+                        Some(&t) => uvs.push(Some(t)),
+                        None => {
+                            pending.push((uvs.len(), resolved - 1));
+                            uvs.push(None);
+                        }
+                    }
+                }
+                poly_mats.push(current.unwrap_or_else(|| {
+                    used_none = true;
+                    no_material
+                }));
+            }
+            _ => {}
+        }
+    }
+    for (corner, vt) in pending {
+        uvs[corner] = vts.get(vt as usize).copied();
+    }
+    if used_none {
+        materials.push(Material {
+            name: "no material (the polygons before the first usemtl)".into(),
+            base_color: None,
+        });
+    }
+    let mesh = mesh
+        .with_corner_uvs(uvs)
+        .and_then(|m| m.with_polygon_materials(poly_mats))
+        .map_err(with_path)?;
+    Ok(TexturedMesh {
+        mesh,
+        materials,
+        v_up: true,
+    })
+}
+
+/// A `map_Kd` value: options, then the file name (which may hold spaces). `-clamp on` clamps
+/// lookups; options that move or scale the image on the surface are refused rather than
+/// ignored, other options (which do not change the colour read) are skipped.
+fn map_kd(spec: &str, dir: &Path) -> Result<TextureRef, String> {
+    let words: Vec<&str> = spec.split_whitespace().collect();
+    let mut wrap = Wrap::Repeat;
+    let mut i = 0;
+    while i < words.len() && words[i].starts_with('-') {
+        let opt = words[i];
+        let arg = |n: usize| words.get(i + n).copied().unwrap_or("");
+        match opt {
+            "-clamp" => {
+                wrap = match arg(1) {
+                    "on" => Wrap::Clamp,
+                    "off" => Wrap::Repeat,
+                    a => return Err(format!("-clamp {a:?}: expected on or off")),
+                };
+                i += 2;
+            }
+            "-blendu" | "-blendv" | "-bm" | "-boost" | "-texres" | "-imfchan" | "-type" | "-cc" => {
+                i += 2
+            }
+            "-mm" => i += 3,
+            "-o" | "-s" | "-t" => {
+                return Err(format!(
+                    "the option {opt} (moving or scaling the image) is not supported"
+                ))
+            }
+            _ => return Err(format!("unknown option {opt}")),
+        }
+    }
+    let name = words.get(i..).map(|w| w.join(" ")).unwrap_or_default();
+    if name.is_empty() {
+        return Err("no file name".into());
+    }
+    Ok(TextureRef {
+        image: ImageSource::File(dir.join(name)),
+        wrap: [wrap, wrap],
+        tex_coord: 0,
+    })
 }
 
 /// What `tobj` cannot say: the line. Every `f` line's vertex references must be integers
