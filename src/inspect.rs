@@ -438,7 +438,9 @@ pub fn recovery_hint(recovered: &Mesh) -> String {
     let quads = recovered.polygons().filter(|p| p.len() == 4).count();
     let tris = recovered.polygons().filter(|p| p.len() == 3).count();
     format!(
-        "glTF holds triangles only: quad recovery paired them into {quads} quads and left {tris}          triangles (3 subfaces each), which does not reproduce the file's faces; give the mesh the          .ptx was authored on (its OBJ, with the quads) instead"
+        "glTF holds triangles only: quad recovery paired them into {quads} quads and left {tris} \
+         triangles (3 subfaces each), which does not reproduce the file's faces; give the mesh \
+         the .ptx was authored on (its OBJ, with the quads) instead"
     )
 }
 

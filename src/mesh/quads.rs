@@ -14,10 +14,13 @@
 //!   every corner, they agree at the two shared vertices, and the quad is convex in UV space too
 //!   (so a bilinear map over it is one-to-one).
 //!
-//! Matching is greedy over all admissible pairs, best shape first (smallest largest deviation of
-//! a corner angle from 90°, then smallest warp, then lowest triangle ids): deterministic, and
-//! a triangulated quad, whose diagonal pair is the best-shaped pair either triangle belongs to
-//! in any reasonable quad mesh, is taken before pairs that straddle two quads.
+//! Matching is greedy over all admissible pairs: first the pairs of triangles that follow each
+//! other in the mesh (exporters write a quad's two triangles together), then the others; within
+//! each group best shape first (smallest largest deviation of a corner angle from 90°, then
+//! smallest warp, then lowest triangle ids). Deterministic. Shape alone is not enough: the
+//! teapot's lid top is four kites around one vertex, where a pair straddling two kites is
+//! better-shaped than a kite's own two triangles, and a shape-only greedy leaves six of its
+//! triangles unpaired.
 //!
 //! The quad starts at the first corner of its lower-numbered triangle, the other triangle's
 //! free vertex inserted into the shared edge, and takes that triangle's place in polygon order
@@ -207,7 +210,10 @@ pub fn recover(mesh: &Mesh, options: &RecoverOptions) -> Recovery {
         pairs.push((dev, warp, t1, t2, k1 as u8));
     }
     pairs.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
+        let apart = |p: &(f64, f64, u32, u32, u8)| p.3 != p.2 + 1;
+        apart(a)
+            .cmp(&apart(b))
+            .then(a.0.total_cmp(&b.0))
             .then(a.1.total_cmp(&b.1))
             .then(a.2.cmp(&b.2))
             .then(a.3.cmp(&b.3))

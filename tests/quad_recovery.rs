@@ -1,0 +1,144 @@
+//! Quad recovery (src/mesh/quads.rs): a triangulated quad grid and the triangulated teapot
+//! (GLB, written here from the quads) get every quad back, in the quads' order and corner order,
+//! so that their Ptex adjacency is the quad mesh's (the teapot's: `ptexpack check` against
+//! teapot.ptx); an icosphere's triangles all stay triangles (3 subfaces each), and a .ptx made
+//! from the icosphere's OBJ passes `check` against its GLB; where recovery cannot reproduce a
+//! .ptx the error says so and points to the OBJ.
+
+#[path = "support/fixtures.rs"]
+mod fixtures;
+#[path = "support/model.rs"]
+mod model;
+#[path = "support/scratch.rs"]
+mod scratch;
+
+use std::path::Path;
+use std::process::Command;
+
+use ptexpack::mesh::{self, quads, Mesh, Topology};
+use ptexpack::ptex::format::{DataType, MeshType, Res};
+use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use scratch::Scratch;
+
+fn ptexpack(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .args(args)
+        .output()
+        .expect("run ptexpack")
+}
+
+/// A constant-colour .ptx on `mesh`'s quad-mesh Ptex faces, with its meta keys.
+fn write_constant_ptx(path: &Path, mesh: &Mesh) {
+    let topo = Topology::quad(mesh).unwrap();
+    let faces: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .map(|f| {
+            let mut info = f.info;
+            info.res = Res::new(1, 1);
+            FaceInput::constant(info, vec![128u8, 64, 32])
+        })
+        .collect();
+    let spec = TextureSpec::new(MeshType::Quad, DataType::U8, 3);
+    write_ptex(path, &spec, &faces, &mesh.ptex_meta()).unwrap();
+}
+
+#[test]
+fn triangulated_grid_recovers_every_quad_in_order() {
+    let s = Scratch::new("quads-grid");
+    let g = model::grid(6);
+    let quads = Mesh::from_polygons(g.positions.clone(), &g.polygons).unwrap();
+    let want = Topology::quad(&quads).unwrap().face_infos();
+    // Both diagonal directions (alternating), with and without texture coordinates.
+    for with_uv in [false, true] {
+        let (pos, uv, tris) = g.triangulated(true);
+        let path = s.path().join(format!("grid{with_uv}.glb"));
+        model::write_glb(&path, &pos, with_uv.then_some(&uv[..]), &tris, None);
+        let tri_mesh = mesh::load(&path).unwrap();
+        assert_eq!(tri_mesh.polygon_count(), 72);
+        let r = quads::recover(&tri_mesh, &Default::default());
+        assert_eq!((r.quads, r.triangles), (36, 0), "uv {with_uv}");
+        // Same polygons, corner for corner, by position (the GLB's vertices are renumbered).
+        for (p, q) in g.polygons.iter().enumerate() {
+            let got: Vec<[f32; 3]> = r.mesh.polygon(p).iter().map(|&v| r.mesh.positions()[v as usize]).collect();
+            let exp: Vec<[f32; 3]> = q.iter().map(|&v| g.positions[v as usize]).collect();
+            assert_eq!(got, exp, "polygon {p}");
+        }
+        let topo = Topology::quad(&mesh::load_for(&path, MeshType::Quad).unwrap()).unwrap();
+        assert_eq!(topo.face_infos(), want, "uv {with_uv}");
+    }
+}
+
+#[test]
+fn teapot_gltf_recovers_the_ptx_adjacency() {
+    let Some(shared) = fixtures::shared_fixtures("the teapot OBJ and .ptx") else {
+        return;
+    };
+    let dir = shared.join("ptex/disney/teapot");
+    let obj = mesh::load(&dir.join("teapot.obj")).unwrap();
+    let s = Scratch::new("quads-teapot");
+    let mut pos = Vec::new();
+    let mut tris = Vec::new();
+    for p in obj.polygons() {
+        let b = pos.len() as u32;
+        pos.extend(p.iter().map(|&v| obj.positions()[v as usize]));
+        tris.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+    }
+    let glb = s.path().join("teapot.glb");
+    model::write_glb(&glb, &pos, None, &tris, None);
+    let ptx = dir.join("teapot.ptx");
+    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("consistent (448 faces)"), "{stdout}");
+    let r = quads::recover(&mesh::load(&glb).unwrap(), &Default::default());
+    assert_eq!((r.quads, r.triangles), (448, 0));
+}
+
+#[test]
+fn icosphere_triangles_all_become_subfaces() {
+    let s = Scratch::new("quads-ico");
+    let (pos, tris) = model::icosphere();
+    let glb = s.path().join("ico.glb");
+    model::write_glb(&glb, &pos, None, &tris, None);
+    let r = quads::recover(&mesh::load(&glb).unwrap(), &Default::default());
+    assert_eq!((r.quads, r.triangles), (0, 80));
+    // A .ptx made on the OBJ's triangles (3 subfaces each, no recovery for OBJ): `check`
+    // passes against the GLB, which went through recovery.
+    let polys: Vec<Vec<u32>> = tris.iter().map(|t| t.to_vec()).collect();
+    let obj_mesh = Mesh::from_polygons(pos.clone(), &polys).unwrap();
+    let ptx = s.path().join("ico.ptx");
+    write_constant_ptx(&ptx, &obj_mesh);
+    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("consistent (240 faces)"), "{stdout}");
+}
+
+#[test]
+fn unrecoverable_gltf_says_so_and_suggests_the_obj() {
+    let s = Scratch::new("quads-hint");
+    // A quad grid's .ptx, but the GLB folds every quad along its diagonal (z alternates), so
+    // no pair is near-planar and recovery leaves triangles.
+    let g = model::grid(3);
+    let quads = Mesh::from_polygons(g.positions.clone(), &g.polygons).unwrap();
+    let ptx = s.path().join("grid.ptx");
+    write_constant_ptx(&ptx, &quads);
+    let mut folded = g.clone();
+    for (k, p) in folded.positions.iter_mut().enumerate() {
+        p[2] = if (k + k / 4) % 2 == 0 { 0.0 } else { 0.3 };
+    }
+    let (pos, _, tris) = folded.triangulated(false);
+    let glb = s.path().join("grid.glb");
+    model::write_glb(&glb, &pos, None, &tris, None);
+    let err = ptexpack::faceset::FaceSet::load(Some(&glb), &ptx)
+        .err()
+        .expect("the folded GLB cannot match")
+        .to_string();
+    assert!(err.contains("quad recovery paired them into"), "{err}");
+    assert!(err.contains("does not reproduce the file's faces"), "{err}");
+    assert!(err.contains("its OBJ"), "{err}");
+    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("its OBJ"));
+}
