@@ -1095,7 +1095,9 @@ fn bake(a: BakeArgs) -> Outcome {
             }
         }
         (None, Some(d)) if !(d.is_finite() && d > 0.0 && d <= 64.0) => {
-            return usage(format!("--texel-density {d}: give a number over 0, at most 64"));
+            return usage(format!(
+                "--texel-density {d}: give a number over 0, at most 64"
+            ));
         }
         (None, d) => Resolution::Density(d.unwrap_or(1.0)),
     };
@@ -1118,7 +1120,7 @@ fn bake(a: BakeArgs) -> Outcome {
     let r = bake::bake(&a.model, &a.out, &options).map_err(|e| Failure::Input(e.into()))?;
     let secs = started.elapsed().as_secs_f64();
     print(&format!(
-        "{}: {} faces ({} quads recovered from triangle pairs, {} polygons as subfaces), {}          texels, {} x{}, {} bytes, {:.0} texels/s\n",
+        "{}: {} faces ({} quads recovered from triangle pairs, {} polygons as subfaces), {} texels, {} x{}, {} bytes, {:.0} texels/s\n",
         a.out.display(),
         r.faces,
         r.recovered_quads,

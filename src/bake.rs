@@ -211,7 +211,7 @@ struct FaceJob {
 }
 
 fn next_log2(len: f64) -> i8 {
-    if !(len > 1.0) {
+    if len.is_nan() || len <= 1.0 {
         return 0;
     }
     // ceil(log2) without float trouble at exact powers of two.
@@ -288,8 +288,9 @@ pub fn bake(model: &Path, out: &Path, options: &BakeOptions) -> Result<BakeRepor
                         })?;
                         SourceImage::decode(&bytes).map_err(|e| bad(path, e))?
                     }
-                    ImageSource::Bytes { data, what } => SourceImage::decode(data)
-                        .map_err(|e| bad(model, format!("{what}: {e}")))?,
+                    ImageSource::Bytes { data, what } => {
+                        SourceImage::decode(data).map_err(|e| bad(model, format!("{what}: {e}")))?
+                    }
                 };
                 textures.push((img, tr.wrap));
                 tex_of_material.insert(m, textures.len() - 1);
@@ -325,7 +326,8 @@ pub fn bake(model: &Path, out: &Path, options: &BakeOptions) -> Result<BakeRepor
             }
         }
         .map(to_px);
-        let dist = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let dist =
+            |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
         let res = match options.resolution {
             Resolution::Fixed { log2 } => Res::new(log2, log2),
             Resolution::Density(d) => {
@@ -455,8 +457,14 @@ fn bake_face(j: &FaceJob, img: &SourceImage, wrap: [Wrap; 2], k: usize, nch: usi
                     let v = (iv as f64 + (b as f64 + 0.5) / k as f64) / nv as f64;
                     for a in 0..k {
                         let u = (iu as f64 + (a as f64 + 0.5) / k as f64) / nu as f64;
-                        let x = (1.0 - u) * (1.0 - v) * c0[0] + u * (1.0 - v) * c1[0] + u * v * c2[0] + (1.0 - u) * v * c3[0];
-                        let y = (1.0 - u) * (1.0 - v) * c0[1] + u * (1.0 - v) * c1[1] + u * v * c2[1] + (1.0 - u) * v * c3[1];
+                        let x = (1.0 - u) * (1.0 - v) * c0[0]
+                            + u * (1.0 - v) * c1[0]
+                            + u * v * c2[0]
+                            + (1.0 - u) * v * c3[0];
+                        let y = (1.0 - u) * (1.0 - v) * c0[1]
+                            + u * (1.0 - v) * c1[1]
+                            + u * v * c2[1]
+                            + (1.0 - u) * v * c3[1];
                         let t = img.bilinear(x, y, wrap);
                         for c in 0..4 {
                             s[c] += t[c];

@@ -62,7 +62,14 @@ fn smooth(s: f64, t: f64) -> [f64; 3] {
 /// The area average of `f` over the footprint of texel (iu, iv) of a face whose corners
 /// (0,0), (1,0), (1,1), (0,1) map to the image-space points `c` (s, t in [0, 1] units), by a
 /// fine Jacobian-weighted quadrature of `f` itself (independent of the source image).
-fn expected(c: [[f64; 2]; 4], iu: usize, iv: usize, nu: usize, nv: usize, f: &dyn Fn(f64, f64) -> [f64; 3]) -> [f64; 3] {
+fn expected(
+    c: [[f64; 2]; 4],
+    iu: usize,
+    iv: usize,
+    nu: usize,
+    nv: usize,
+    f: &dyn Fn(f64, f64) -> [f64; 3],
+) -> [f64; 3] {
     let n = 24;
     let (mut sum, mut wsum) = ([0.0; 3], 0.0);
     for b in 0..n {
@@ -72,7 +79,10 @@ fn expected(c: [[f64; 2]; 4], iu: usize, iv: usize, nu: usize, nv: usize, f: &dy
             let mut p = [0.0; 2];
             let (mut du, mut dv) = ([0.0; 2], [0.0; 2]);
             for d in 0..2 {
-                p[d] = (1.0 - u) * (1.0 - v) * c[0][d] + u * (1.0 - v) * c[1][d] + u * v * c[2][d] + (1.0 - u) * v * c[3][d];
+                p[d] = (1.0 - u) * (1.0 - v) * c[0][d]
+                    + u * (1.0 - v) * c[1][d]
+                    + u * v * c[2][d]
+                    + (1.0 - u) * v * c[3][d];
                 du[d] = (1.0 - v) * (c[1][d] - c[0][d]) + v * (c[2][d] - c[3][d]);
                 dv[d] = (1.0 - u) * (c[3][d] - c[0][d]) + u * (c[2][d] - c[1][d]);
             }
@@ -104,7 +114,14 @@ fn face_corners(model: &Path) -> Vec<[[f64; 2]; 4]> {
                 .iter()
                 .map(|x| {
                     let x = x.unwrap();
-                    [x[0] as f64, if t.v_up { 1.0 - x[1] as f64 } else { x[1] as f64 }]
+                    [
+                        x[0] as f64,
+                        if t.v_up {
+                            1.0 - x[1] as f64
+                        } else {
+                            x[1] as f64
+                        },
+                    ]
                 })
                 .collect();
             let n = uv.len();
@@ -113,8 +130,15 @@ fn face_corners(model: &Path) -> Vec<[[f64; 2]; 4]> {
                 Some(i) => {
                     let i = i as usize;
                     let mid = |a: [f64; 2], b: [f64; 2]| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-                    let c = uv.iter().fold([0.0; 2], |s, x| [s[0] + x[0] / n as f64, s[1] + x[1] / n as f64]);
-                    [uv[i], mid(uv[i], uv[(i + 1) % n]), c, mid(uv[(i + n - 1) % n], uv[i])]
+                    let c = uv.iter().fold([0.0; 2], |s, x| {
+                        [s[0] + x[0] / n as f64, s[1] + x[1] / n as f64]
+                    });
+                    [
+                        uv[i],
+                        mid(uv[i], uv[(i + 1) % n]),
+                        c,
+                        mid(uv[(i + n - 1) % n], uv[i]),
+                    ]
                 }
             }
         })
@@ -136,7 +160,8 @@ fn max_error(ptx: &Path, model: &Path, f: &dyn Fn(f64, f64) -> [f64; 3]) -> (f64
                 let e = expected(*c, iu, iv, res.u(), res.v(), f);
                 let k = (iv * res.u() + iu) * 12;
                 for ch in 0..3 {
-                    let b = f32::from_le_bytes(data[k + 4 * ch..k + 4 * ch + 4].try_into().unwrap());
+                    let b =
+                        f32::from_le_bytes(data[k + 4 * ch..k + 4 * ch + 4].try_into().unwrap());
                     worst = worst.max((b as f64 - e[ch]).abs());
                 }
                 texels += 1;
@@ -147,7 +172,11 @@ fn max_error(ptx: &Path, model: &Path, f: &dyn Fn(f64, f64) -> [f64; 3]) -> (f64
 }
 
 fn write_plane_obj(dir: &Path, n: usize, png: &str) -> std::path::PathBuf {
-    std::fs::write(dir.join("plane.mtl"), format!("newmtl paint\nKd 1 1 1\nmap_Kd {png}\n")).unwrap();
+    std::fs::write(
+        dir.join("plane.mtl"),
+        format!("newmtl paint\nKd 1 1 1\nmap_Kd {png}\n"),
+    )
+    .unwrap();
     let obj = dir.join("plane.obj");
     std::fs::write(&obj, model::grid(n).obj(Some("plane.mtl"))).unwrap();
     obj
@@ -168,7 +197,10 @@ fn plane_bake_matches_the_analytic_area_average() {
         let r = PtexReader::open(&out).unwrap();
         assert_eq!(r.nfaces(), 16);
         // Density 1: a face spans 32 source pixels, so 32 texels.
-        assert!(r.face_infos().iter().all(|f| f.res.u() == want_res && f.res.v() == want_res));
+        assert!(r
+            .face_infos()
+            .iter()
+            .all(|f| f.res.u() == want_res && f.res.v() == want_res));
         let (err, n) = max_error(&out, &obj, &smooth);
         eprintln!("plane {flags:?}: {n} texels, max error {err:.5}");
         assert!(err <= 0.004, "max error {err}");
@@ -184,7 +216,16 @@ fn sphere_gltf_bake_matches_the_analytic_area_average() {
     let glb = d.path().join("sphere.glb");
     model::write_glb(&glb, &pos, Some(&uv), &tris, Some(("smooth.png", 10497)));
     let out = d.path().join("sphere.ptx");
-    let o = ptexpack(&["bake", s(&glb), "-o", s(&out), "--res", "8", "--data-type", "float32"]);
+    let o = ptexpack(&[
+        "bake",
+        s(&glb),
+        "-o",
+        s(&out),
+        "--res",
+        "8",
+        "--data-type",
+        "float32",
+    ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // 48 quads recovered (the seam keeps none apart: its vertices are split in uv, not within a
@@ -197,7 +238,9 @@ fn sphere_gltf_bake_matches_the_analytic_area_average() {
     let o = ptexpack(&["check", s(&glb), "--ptex", s(&out)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
     let r = PtexReader::open(&out).unwrap();
-    assert!(matches!(r.meta_value("PtexFaceVertCounts"), Some(MetaValue::Int32(c)) if c.len() == 72));
+    assert!(
+        matches!(r.meta_value("PtexFaceVertCounts"), Some(MetaValue::Int32(c)) if c.len() == 72)
+    );
 }
 
 #[test]
@@ -207,13 +250,26 @@ fn checker_is_continuous_across_face_edges() {
     // texels 8 px wide whose edges fall on steps.
     let (lo, hi) = (0.2, 0.7);
     let checker = |s: f64, t: f64| {
-        let c = if ((s * 8.0).floor() as i64 + (t * 8.0).floor() as i64) % 2 == 0 { lo } else { hi };
+        let c = if ((s * 8.0).floor() as i64 + (t * 8.0).floor() as i64) % 2 == 0 {
+            lo
+        } else {
+            hi
+        };
         [c, c, c]
     };
     write_png(&d.path().join("checker.png"), 128, 128, checker);
     let obj = write_plane_obj(d.path(), 4, "checker.png");
     let out = d.path().join("checker.ptx");
-    let o = ptexpack(&["bake", s(&obj), "-o", s(&out), "--res", "4", "--data-type", "float32"]);
+    let o = ptexpack(&[
+        "bake",
+        s(&obj),
+        "-o",
+        s(&out),
+        "--res",
+        "4",
+        "--data-type",
+        "float32",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let tol = 2.0 * (hi - lo) / (8.0 * 8.0) + 0.004;
     let (err, _) = max_error(&out, &obj, &checker);
@@ -223,7 +279,10 @@ fn checker_is_continuous_across_face_edges() {
     let r = PtexReader::open(&out).unwrap();
     let corners = face_corners(&obj);
     let texel = |f: usize, iu: usize, iv: usize| {
-        let d = r.face_data_at(f, r.face_infos()[f].res).unwrap().into_vec(12);
+        let d = r
+            .face_data_at(f, r.face_infos()[f].res)
+            .unwrap()
+            .into_vec(12);
         let k = (iv * 4 + iu) * 12;
         f32::from_le_bytes(d[k..k + 4].try_into().unwrap()) as f64
     };
@@ -271,7 +330,15 @@ fn bake_output_is_deterministic_and_converts_without_a_mesh() {
     let k = (7 * res.u() + 5) * 3;
     assert!((ptexpack::srgb::decode(data[k]) as f64 - e[0]).abs() <= 0.008);
     let out = d.path().join("conv");
-    let o = ptexpack(&["convert", "--ptex", s(&a), "-o", s(&out), "--color-space", "srgb"]);
+    let o = ptexpack(&[
+        "convert",
+        "--ptex",
+        s(&a),
+        "-o",
+        s(&out),
+        "--color-space",
+        "srgb",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("manifest.json").is_file());
 }
@@ -285,30 +352,47 @@ fn bad_input_names_the_file_and_face_and_writes_nothing() {
         args.extend(extra);
         let o = ptexpack(&args);
         assert!(!out.exists(), "nothing written");
-        (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
     };
     // Missing texture file.
     let obj = write_plane_obj(d.path(), 2, "nowhere.png");
     let (code, err) = run(&obj, &[]);
     assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("nowhere.png") && err.contains("face 0"), "{err}");
+    assert!(
+        err.contains("nowhere.png") && err.contains("face 0"),
+        "{err}"
+    );
     assert_eq!(err.lines().count(), 1, "{err}");
     // A corner without a texture coordinate.
     write_png(&d.path().join("smooth.png"), 16, 16, smooth);
     let mut text = model::grid(2).obj(Some("plane.mtl"));
-    std::fs::write(d.path().join("plane.mtl"), "newmtl paint\nmap_Kd smooth.png\n").unwrap();
+    std::fs::write(
+        d.path().join("plane.mtl"),
+        "newmtl paint\nmap_Kd smooth.png\n",
+    )
+    .unwrap();
     text = text.replacen(" 5/13", " 5", 1); // polygon 3's first corner
     let holey = d.path().join("holey.obj");
     std::fs::write(&holey, text).unwrap();
     let (code, err) = run(&holey, &[]);
     assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("holey.obj") && err.contains("face 3 (polygon 3): corner 0 has no texture coordinate"), "{err}");
+    assert!(
+        err.contains("holey.obj")
+            && err.contains("face 3 (polygon 3): corner 0 has no texture coordinate"),
+        "{err}"
+    );
     // A mesh without UVs at all.
     let bare = d.path().join("bare.obj");
     std::fs::write(&bare, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
     let (code, err) = run(&bare, &[]);
     assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("bare.obj") && err.contains("no texture coordinates"), "{err}");
+    assert!(
+        err.contains("bare.obj") && err.contains("no texture coordinates"),
+        "{err}"
+    );
     // Usage errors before any work.
     let (code, _) = run(&obj, &["--res", "3"]);
     assert_eq!(code, Some(2));

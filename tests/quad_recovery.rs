@@ -60,7 +60,12 @@ fn triangulated_grid_recovers_every_quad_in_order() {
         assert_eq!((r.quads, r.triangles), (36, 0), "uv {with_uv}");
         // Same polygons, corner for corner, by position (the GLB's vertices are renumbered).
         for (p, q) in g.polygons.iter().enumerate() {
-            let got: Vec<[f32; 3]> = r.mesh.polygon(p).iter().map(|&v| r.mesh.positions()[v as usize]).collect();
+            let got: Vec<[f32; 3]> = r
+                .mesh
+                .polygon(p)
+                .iter()
+                .map(|&v| r.mesh.positions()[v as usize])
+                .collect();
             let exp: Vec<[f32; 3]> = q.iter().map(|&v| g.positions[v as usize]).collect();
             assert_eq!(got, exp, "polygon {p}");
         }
@@ -87,9 +92,18 @@ fn teapot_gltf_recovers_the_ptx_adjacency() {
     let glb = s.path().join("teapot.glb");
     model::write_glb(&glb, &pos, None, &tris, None);
     let ptx = dir.join("teapot.ptx");
-    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    let out = ptexpack(&[
+        "check",
+        glb.to_str().unwrap(),
+        "--ptex",
+        ptx.to_str().unwrap(),
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("consistent (448 faces)"), "{stdout}");
     let r = quads::recover(&mesh::load(&glb).unwrap(), &Default::default());
     assert_eq!((r.quads, r.triangles), (448, 0));
@@ -109,9 +123,18 @@ fn icosphere_triangles_all_become_subfaces() {
     let obj_mesh = Mesh::from_polygons(pos.clone(), &polys).unwrap();
     let ptx = s.path().join("ico.ptx");
     write_constant_ptx(&ptx, &obj_mesh);
-    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    let out = ptexpack(&[
+        "check",
+        glb.to_str().unwrap(),
+        "--ptex",
+        ptx.to_str().unwrap(),
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("consistent (240 faces)"), "{stdout}");
 }
 
@@ -132,13 +155,17 @@ fn unrecoverable_gltf_says_so_and_suggests_the_obj() {
     let glb = s.path().join("grid.glb");
     model::write_glb(&glb, &pos, None, &tris, None);
     let err = ptexpack::faceset::FaceSet::load(Some(&glb), &ptx)
-        .err()
-        .expect("the folded GLB cannot match")
+        .expect_err("the folded GLB cannot match")
         .to_string();
     assert!(err.contains("quad recovery paired them into"), "{err}");
     assert!(err.contains("does not reproduce the file's faces"), "{err}");
     assert!(err.contains("its OBJ"), "{err}");
-    let out = ptexpack(&["check", glb.to_str().unwrap(), "--ptex", ptx.to_str().unwrap()]);
+    let out = ptexpack(&[
+        "check",
+        glb.to_str().unwrap(),
+        "--ptex",
+        ptx.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stdout).contains("its OBJ"));
 }

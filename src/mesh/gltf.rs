@@ -415,13 +415,19 @@ fn material(
                 })?;
             ImageSource::Bytes {
                 data: bytes.to_vec(),
-                what: format!("image {} (buffer view {})", tex.source().index(), view.index()),
+                what: format!(
+                    "image {} (buffer view {})",
+                    tex.source().index(),
+                    view.index()
+                ),
             }
         }
         ::gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
             Some(rest) => {
                 let b64 = rest.split_once(";base64,").map(|(_, d)| d).ok_or_else(|| {
-                    content(format!("{name}: the base colour image's data URI is not base64"))
+                    content(format!(
+                        "{name}: the base colour image's data URI is not base64"
+                    ))
                 })?;
                 let data = base64::decode(b64).map_err(|e| {
                     content(format!("{name}: the base colour image's data URI: {e}"))

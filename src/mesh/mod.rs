@@ -41,7 +41,10 @@ pub enum Wrap {
 pub enum ImageSource {
     File(PathBuf),
     /// Embedded in the model (a GLB buffer view or a data URI); `what` names it in errors.
-    Bytes { data: Vec<u8>, what: String },
+    Bytes {
+        data: Vec<u8>,
+        what: String,
+    },
 }
 
 /// A colour texture of a material: always sRGB-encoded (glTF base colour; OBJ `map_Kd` by

@@ -15,7 +15,9 @@
 
 use std::path::Path;
 
-use super::{ImageSource, Material, Mesh, MeshError, MeshErrorKind, TextureRef, TexturedMesh, Wrap};
+use super::{
+    ImageSource, Material, Mesh, MeshError, MeshErrorKind, TextureRef, TexturedMesh, Wrap,
+};
 
 /// Statements that do not describe positions or polygons (or that would split the model).
 const DROPPED: [&str; 9] = ["o", "g", "s", "usemtl", "mtllib", "l", "vt", "vn", "vp"];
@@ -126,7 +128,11 @@ pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshErr
     let text = String::from_utf8_lossy(&bytes);
     let dir = path.parent().unwrap_or(Path::new(""));
     let line_err = |line: usize, msg: String| {
-        MeshError::from(MeshErrorKind::ObjLine { line: line + 1, msg }).with_path(Some(path))
+        MeshError::from(MeshErrorKind::ObjLine {
+            line: line + 1,
+            msg,
+        })
+        .with_path(Some(path))
     };
 
     // Materials of every mtllib, in order; names map to the first one of that name.
@@ -143,9 +149,8 @@ pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshErr
             return Err(line_err(i, "mtllib names no file".into()));
         }
         let mtl_path = dir.join(rest);
-        let (mats, _) = tobj::load_mtl(&mtl_path).map_err(|e| {
-            line_err(i, format!("mtllib {}: {e}", mtl_path.display()))
-        })?;
+        let (mats, _) = tobj::load_mtl(&mtl_path)
+            .map_err(|e| line_err(i, format!("mtllib {}: {e}", mtl_path.display())))?;
         let mtl_dir = mtl_path.parent().unwrap_or(Path::new("")).to_path_buf();
         for m in mats {
             let base_color = match &m.diffuse_texture {

@@ -109,7 +109,10 @@ fn quad_shape(p: [V3; 4], options: &RecoverOptions) -> Option<(f64, f64)> {
         if dot(cross(e1, e0), n) <= 0.0 {
             return None;
         }
-        let angle = (dot(e1, e0) / (l1 * l0)).clamp(-1.0, 1.0).acos().to_degrees();
+        let angle = (dot(e1, e0) / (l1 * l0))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
         if angle < options.min_angle_deg || angle > 180.0 - options.min_angle_deg {
             return None;
         }
@@ -265,7 +268,13 @@ pub fn recover(mesh: &Mesh, options: &RecoverOptions) -> Recovery {
     let triangles = polys.iter().filter(|p| p.len() == 3).count();
     // Every piece of the input was valid, and recovery only regroups it.
     let mut out = Mesh::from_polygons(mesh.positions().to_vec(), &polys)
-        .and_then(|m| if mesh.has_uvs() { m.with_corner_uvs(uvs) } else { Ok(m) })
+        .and_then(|m| {
+            if mesh.has_uvs() {
+                m.with_corner_uvs(uvs)
+            } else {
+                Ok(m)
+            }
+        })
         .and_then(|m| {
             if mats.is_empty() {
                 Ok(m)
@@ -332,10 +341,20 @@ mod tests {
         let pos = vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
         let m = Mesh::from_polygons(pos, &[vec![0, 1, 2], vec![0, 2, 3]]).unwrap();
         let uv = |u: f32, v: f32| Some([u, v]);
-        let cont = vec![uv(0., 0.), uv(1., 0.), uv(1., 1.), uv(0., 0.), uv(1., 1.), uv(0., 1.)];
+        let cont = vec![
+            uv(0., 0.),
+            uv(1., 0.),
+            uv(1., 1.),
+            uv(0., 0.),
+            uv(1., 1.),
+            uv(0., 1.),
+        ];
         let mut seam = cont.clone();
         seam[4] = uv(0.5, 1.0); // vertex 2 has another uv in the second triangle
-        let r = recover(&m.clone().with_corner_uvs(cont).unwrap(), &Default::default());
+        let r = recover(
+            &m.clone().with_corner_uvs(cont).unwrap(),
+            &Default::default(),
+        );
         assert_eq!(r.quads, 1);
         assert_eq!(
             r.mesh.polygon_uvs(0),

@@ -117,6 +117,9 @@ pub fn write_glb(
     std::fs::write(path, glb(&json, &bin)).expect("write glb");
 }
 
+/// Positions, texture coordinates (one per position) and triangles.
+pub type Soup = (Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<[u32; 3]>);
+
 /// A polygon mesh with per-corner texture coordinates.
 #[derive(Debug, Clone, Default)]
 pub struct Model {
@@ -155,7 +158,7 @@ impl Model {
     /// polygons when `alternate`; other polygons fanned. Vertices are split per corner (each
     /// corner its own vertex with its uv, as exporters do at UV seams; the loader welds them),
     /// uv flipped to glTF's v-down convention.
-    pub fn triangulated(&self, alternate: bool) -> (Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<[u32; 3]>) {
+    pub fn triangulated(&self, alternate: bool) -> Soup {
         let (mut pos, mut uv, mut tris) = (Vec::new(), Vec::new(), Vec::new());
         for (i, (poly, puv)) in self.polygons.iter().zip(&self.uvs).enumerate() {
             let base = pos.len() as u32;
@@ -182,18 +185,22 @@ pub fn grid(n: usize) -> Model {
     let mut m = Model::default();
     for j in 0..=n {
         for i in 0..=n {
-            m.positions.push([i as f32 / n as f32, j as f32 / n as f32, 0.0]);
+            m.positions
+                .push([i as f32 / n as f32, j as f32 / n as f32, 0.0]);
         }
     }
     let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
     for j in 0..n {
         for i in 0..n {
             let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
-            m.uvs
-                .push(q.iter().map(|&v| {
-                    let p = m.positions[v as usize];
-                    [p[0], p[1]]
-                }).collect());
+            m.uvs.push(
+                q.iter()
+                    .map(|&v| {
+                        let p = m.positions[v as usize];
+                        [p[0], p[1]]
+                    })
+                    .collect(),
+            );
             m.polygons.push(q.to_vec());
         }
     }
@@ -233,8 +240,12 @@ pub fn uv_sphere(nlon: usize, nlat: usize) -> Model {
     }
     for j in 1..nlat - 1 {
         for i in 0..nlon {
-            m.polygons
-                .push(vec![ring(j, i), ring(j, i + 1), ring(j + 1, i + 1), ring(j + 1, i)]);
+            m.polygons.push(vec![
+                ring(j, i),
+                ring(j, i + 1),
+                ring(j + 1, i + 1),
+                ring(j + 1, i),
+            ]);
             m.uvs.push(vec![
                 [u(i), v(j)],
                 [u(i + 1), v(j)],
@@ -260,15 +271,40 @@ pub fn uv_sphere(nlon: usize, nlat: usize) -> Model {
 pub fn icosphere() -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<[f64; 3]> = vec![
-        [-1., t, 0.], [1., t, 0.], [-1., -t, 0.], [1., -t, 0.],
-        [0., -1., t], [0., 1., t], [0., -1., -t], [0., 1., -t],
-        [t, 0., -1.], [t, 0., 1.], [-t, 0., -1.], [-t, 0., 1.],
+        [-1., t, 0.],
+        [1., t, 0.],
+        [-1., -t, 0.],
+        [1., -t, 0.],
+        [0., -1., t],
+        [0., 1., t],
+        [0., -1., -t],
+        [0., 1., -t],
+        [t, 0., -1.],
+        [t, 0., 1.],
+        [-t, 0., -1.],
+        [-t, 0., 1.],
     ];
     let f: [[u32; 3]; 20] = [
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     let mut mids = std::collections::HashMap::new();
     let mut mid = |a: u32, b: u32, v: &mut Vec<[f64; 3]>| -> u32 {
