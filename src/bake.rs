@@ -478,3 +478,52 @@ fn bake_face(j: &FaceJob, img: &SourceImage, wrap: [Wrap; 2], k: usize, nch: usi
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_modes_fold_indices_as_glsl_samplers_do() {
+        let idx = |m: Wrap| (-5..9).map(|i| wrap_index(i, 4, m)).collect::<Vec<_>>();
+        assert_eq!(
+            idx(Wrap::Repeat),
+            [3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0]
+        );
+        assert_eq!(idx(Wrap::Clamp), [0, 0, 0, 0, 0, 0, 1, 2, 3, 3, 3, 3, 3, 3]);
+        assert_eq!(
+            idx(Wrap::Mirror),
+            [3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0]
+        );
+    }
+
+    #[test]
+    fn bilinear_interpolates_between_pixel_centres() {
+        let img = SourceImage {
+            width: 2,
+            height: 1,
+            texels: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.5, 0.25, 1.0]],
+            has_alpha: false,
+        };
+        let w = [Wrap::Clamp; 2];
+        assert_eq!(img.bilinear(0.5, 0.5, w)[0], 0.0);
+        assert_eq!(img.bilinear(1.0, 0.5, w)[0], 0.5);
+        assert_eq!(img.bilinear(1.5, 0.5, w)[1], 0.5);
+        // Repeat: half a pixel left of pixel 0's centre is half way to pixel 1 (its wrap).
+        assert_eq!(img.bilinear(0.0, 0.5, [Wrap::Repeat; 2])[0], 0.5);
+        assert_eq!(img.bilinear(0.0, 0.5, w)[0], 0.0);
+        // A non-finite coordinate gives NaN texels, not a panic.
+        assert!(img.bilinear(f64::INFINITY, 0.5, [Wrap::Repeat; 2])[0].is_nan());
+    }
+
+    #[test]
+    fn density_rounds_up_to_powers_of_two() {
+        assert_eq!(next_log2(0.0), 0);
+        assert_eq!(next_log2(1.0), 0);
+        assert_eq!(next_log2(1.01), 1);
+        assert_eq!(next_log2(32.0), 5);
+        assert_eq!(next_log2(33.0), 6);
+        assert_eq!(next_log2(f64::INFINITY), MAX_LOG2);
+        assert_eq!(next_log2(f64::NAN), 0);
+    }
+}

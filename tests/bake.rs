@@ -399,3 +399,58 @@ fn bad_input_names_the_file_and_face_and_writes_nothing() {
     let (code, _) = run(&obj, &["--samples", "0"]);
     assert_eq!(code, Some(2));
 }
+
+#[test]
+fn embedded_texture_and_clamp_sampler() {
+    use base64::encode;
+    let d = Scratch::new("bake-embedded");
+    let png = d.path().join("smooth.png");
+    write_png(&png, 32, 32, smooth);
+    let g = model::grid(2);
+    let (pos, uv, tris) = g.triangulated(false);
+    let bake_glb = |name: &str, uri: &str, wrap: u32| {
+        let glb = d.path().join(format!("{name}.glb"));
+        model::write_glb(&glb, &pos, Some(&uv), &tris, Some((uri, wrap)));
+        let out = d.path().join(format!("{name}.ptx"));
+        let o = ptexpack(&["bake", s(&glb), "-o", s(&out), "--res", "16"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r = PtexReader::open(&out).unwrap();
+        (0..r.nfaces())
+            .map(|f| {
+                r.face_data_at(f, r.face_infos()[f].res)
+                    .unwrap()
+                    .into_vec(3)
+            })
+            .collect::<Vec<_>>()
+    };
+    let file = bake_glb("file", "smooth.png", 10497);
+    let data_uri = format!(
+        "data:image/png;base64,{}",
+        encode(std::fs::read(&png).unwrap())
+    );
+    // The same image from a data URI bakes to the same texels.
+    assert_eq!(bake_glb("datauri", &data_uri, 10497), file);
+    // Clamp differs from repeat only where a lookup reaches past the image's outer pixel
+    // centres: the texels along the model's border (the plane spans the whole image).
+    let clamp = bake_glb("clamp", "smooth.png", 33071);
+    let mut inner_same = true;
+    let mut border_differs = false;
+    for (f, (a, b)) in file.iter().zip(&clamp).enumerate() {
+        let (fx, fy) = (f % 2, f / 2);
+        for iv in 0..16 {
+            for iu in 0..16 {
+                let border = (fx == 0 && iu == 0)
+                    || (fx == 1 && iu == 15)
+                    || (fy == 0 && iv == 0)
+                    || (fy == 1 && iv == 15);
+                let k = (iv * 16 + iu) * 3;
+                if border {
+                    border_differs |= a[k..k + 3] != b[k..k + 3];
+                } else {
+                    inner_same &= a[k..k + 3] == b[k..k + 3];
+                }
+            }
+        }
+    }
+    assert!(inner_same && border_differs);
+}

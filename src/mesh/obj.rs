@@ -149,7 +149,14 @@ pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshErr
             return Err(line_err(i, "mtllib names no file".into()));
         }
         let mtl_path = dir.join(rest);
-        let (mats, _) = tobj::load_mtl(&mtl_path)
+        // Guarded like the OBJ parser: a malformed MTL must not take the process down.
+        let (mats, _) = std::panic::catch_unwind(|| tobj::load_mtl(&mtl_path))
+            .map_err(|_| {
+                line_err(
+                    i,
+                    format!("mtllib {}: the MTL parser failed", mtl_path.display()),
+                )
+            })?
             .map_err(|e| line_err(i, format!("mtllib {}: {e}", mtl_path.display())))?;
         let mtl_dir = mtl_path.parent().unwrap_or(Path::new("")).to_path_buf();
         for m in mats {
