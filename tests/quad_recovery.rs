@@ -75,6 +75,50 @@ fn triangulated_grid_recovers_every_quad_in_order() {
 }
 
 #[test]
+fn grid_recovers_by_shape_alone_when_triangles_are_scattered() {
+    // All first triangles, then all second ones: no quad's two triangles follow each other,
+    // so only the shape ranks the pairs.
+    let s = Scratch::new("quads-scattered");
+    let g = model::grid(6);
+    let (pos, _, tris) = g.triangulated(true);
+    let scattered: Vec<[u32; 3]> = tris
+        .iter()
+        .step_by(2)
+        .chain(tris.iter().skip(1).step_by(2))
+        .copied()
+        .collect();
+    let path = s.path().join("scattered.glb");
+    model::write_glb(&path, &pos, None, &scattered, None);
+    let r = quads::recover(&mesh::load(&path).unwrap(), &Default::default());
+    assert_eq!((r.quads, r.triangles), (36, 0));
+    // Each recovered quad is a grid quad, its corner cycle the same (any start).
+    let key = |q: Vec<[f32; 3]>| -> Vec<[u32; 3]> {
+        let k: Vec<[u32; 3]> = q.iter().map(|p| p.map(f32::to_bits)).collect();
+        (0..4)
+            .map(|r| {
+                let mut c = k.clone();
+                c.rotate_left(r);
+                c
+            })
+            .min()
+            .unwrap()
+    };
+    let mut want: Vec<_> = g
+        .polygons
+        .iter()
+        .map(|p| key(p.iter().map(|&v| g.positions[v as usize]).collect()))
+        .collect();
+    let mut got: Vec<_> = r
+        .mesh
+        .polygons()
+        .map(|p| key(p.iter().map(|&v| r.mesh.positions()[v as usize]).collect()))
+        .collect();
+    want.sort();
+    got.sort();
+    assert_eq!(got, want);
+}
+
+#[test]
 fn teapot_gltf_recovers_the_ptx_adjacency() {
     let Some(shared) = fixtures::shared_fixtures("the teapot OBJ and .ptx") else {
         return;

@@ -51,6 +51,9 @@ pub struct GltfImport {
     /// The document's materials in order, then (where some primitive has none) the glTF
     /// default material, which has no texture.
     pub materials: Vec<super::Material>,
+    /// The document's `extensionsUsed` (bake refuses `KHR_texture_transform`, which it does not
+    /// apply).
+    pub extensions_used: Vec<String>,
     /// Triangle primitives read (instances counted separately).
     pub primitives: usize,
     /// Point and line primitives skipped.
@@ -189,6 +192,7 @@ fn parse_checked(
     let default_material = document.materials().len() as u32;
     let mut import = GltfImport {
         materials: Vec::new(),
+        extensions_used: document.extensions_used().map(str::to_string).collect(),
         mesh: Mesh::default(),
         primitives: 0,
         skipped_primitives: 0,

@@ -85,6 +85,16 @@ pub fn load_textured(path: &Path) -> Result<TexturedMesh, MeshError> {
         Some("obj") => obj::load_obj_textured(path)?,
         Some("gltf" | "glb") => {
             let i = gltf::load_gltf(path, &gltf::GltfOptions::default())?;
+            // Baking through untransformed coordinates would put the texture in the wrong place.
+            if i.extensions_used
+                .iter()
+                .any(|e| e == "KHR_texture_transform")
+            {
+                return Err(MeshError::from(MeshErrorKind::GltfContent(
+                    "uses KHR_texture_transform, which bake does not apply".into(),
+                ))
+                .with_path(Some(path)));
+            }
             TexturedMesh {
                 mesh: i.mesh,
                 materials: i.materials,
