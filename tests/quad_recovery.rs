@@ -151,6 +151,10 @@ fn teapot_gltf_recovers_the_ptx_adjacency() {
     assert!(stdout.contains("consistent (448 faces)"), "{stdout}");
     let r = quads::recover(&mesh::load(&glb).unwrap(), &Default::default());
     assert_eq!((r.quads, r.triangles), (448, 0));
+    // And the converter's join of mesh and texels (what failed with "the mesh gives 2688 Ptex
+    // faces, the file has 448" before recovery).
+    let set = ptexpack::faceset::FaceSet::load(Some(&glb), &ptx).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(set.faces.len(), 448);
 }
 
 #[test]
