@@ -780,7 +780,10 @@ fn check(a: CheckArgs) -> Outcome {
         ..Default::default()
     };
     let topo = mesh::Topology::build(&m, &options)?;
-    let diffs = inspect::compare_topology(&topo, &r);
+    let mut diffs = inspect::compare_topology(&topo, &r);
+    if !diffs.is_empty() && inspect::unrecovered_match(&a.mesh, &options, &r)?.is_some() {
+        diffs.clear();
+    }
     if diffs.is_empty() {
         print(&format!(
             "{} and {}: consistent ({} faces)\n",

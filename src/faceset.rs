@@ -175,8 +175,14 @@ impl FaceSet {
             mesh_type: info.mesh_type,
             ..Default::default()
         };
-        let topo = Topology::build(&mesh, &options)?;
-        let diffs = inspect::compare_topology(&topo, &r);
+        let mut topo = Topology::build(&mesh, &options)?;
+        let mut diffs = inspect::compare_topology(&topo, &r);
+        if let (false, MeshSource::File(p)) = (diffs.is_empty(), &mesh_source) {
+            if let Some((_, t)) = inspect::unrecovered_match(p, &options, &r)? {
+                topo = t;
+                diffs.clear();
+            }
+        }
         if !diffs.is_empty() {
             let name = match &mesh_source {
                 MeshSource::File(p) => p.display().to_string(),

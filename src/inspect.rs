@@ -431,6 +431,25 @@ pub fn capped_differences(diffs: &[String]) -> Vec<String> {
 }
 
 /// The hint for [`reversed_winding_matches`].
+/// For a glTF mesh whose recovered quads ([`crate::mesh::load_for`]) disagree with a quad-mesh
+/// file: the triangles as they are (3 subfaces each) with their Ptex faces, where those match
+/// the file — a .ptx authored on the triangles, which recovery would otherwise break. `None`
+/// where they do not match either (or the mesh is no glTF).
+pub fn unrecovered_match(
+    path: &std::path::Path,
+    options: &TopologyOptions,
+    r: &PtexReader,
+) -> Result<Option<(Mesh, Topology)>, crate::mesh::MeshError> {
+    if options.mesh_type != MeshType::Quad || !crate::mesh::is_gltf(path) {
+        return Ok(None);
+    }
+    let raw = crate::mesh::load(path)?;
+    Ok(Topology::build(&raw, options)
+        .ok()
+        .filter(|t| compare_topology(t, r).is_empty())
+        .map(|t| (raw, t)))
+}
+
 /// What to say when a glTF mesh, after quad recovery, still does not match a .ptx: how many
 /// quads recovery made and how many triangles it left (3 subfaces each), and that a .ptx
 /// authored on quads is matched by giving the quad mesh itself.

@@ -187,6 +187,43 @@ fn icosphere_triangles_all_become_subfaces() {
 }
 
 #[test]
+fn a_ptx_authored_on_the_triangles_still_matches_its_gltf() {
+    // A .ptx made on the grid's triangles (3 subfaces each): recovery would pair them, so the
+    // triangles as they are are tried too, and they match.
+    let s = Scratch::new("quads-authored-tris");
+    let g = model::grid(3);
+    let (pos, _, tris) = g.triangulated(false);
+    // The same triangles on the grid's shared vertices (the GLB's are welded on load).
+    let polys: Vec<Vec<u32>> = g
+        .polygons
+        .iter()
+        .flat_map(|q| [vec![q[0], q[1], q[2]], vec![q[0], q[2], q[3]]])
+        .collect();
+    let ptx = s.path().join("tris.ptx");
+    write_constant_ptx(
+        &ptx,
+        &Mesh::from_polygons(g.positions.clone(), &polys).unwrap(),
+    );
+    let glb = s.path().join("tris.glb");
+    model::write_glb(&glb, &pos, None, &tris, None);
+    assert_eq!(
+        quads::recover(&mesh::load(&glb).unwrap(), &Default::default()).quads,
+        9
+    );
+    let out = ptexpack(&[
+        "check",
+        glb.to_str().unwrap(),
+        "--ptex",
+        ptx.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains("consistent (54 faces)"), "{stdout}");
+    let set = ptexpack::faceset::FaceSet::load(Some(&glb), &ptx).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(set.faces.len(), 54);
+}
+
+#[test]
 fn unrecoverable_gltf_says_so_and_suggests_the_obj() {
     let s = Scratch::new("quads-hint");
     // A quad grid's .ptx, but the GLB folds every quad along its diagonal (z alternates), so
