@@ -633,8 +633,20 @@ pub fn load(
         mesh_type: spec.as_ref().map_or(MeshType::Quad, |s| s.1.mesh_type),
         ..Default::default()
     };
-    let mesh = mesh::load_for(mesh_path, options.mesh_type)?;
-    let topo = Topology::build(&mesh, &options)?;
+    let mut mesh = mesh::load_for(mesh_path, options.mesh_type)?;
+    let mut topo = Topology::build(&mesh, &options)?;
+    // A glTF whose images were made on its triangles (3 subfaces each) rather than on the
+    // recovered quads: take the triangles where their face count is the images'.
+    if options.mesh_type == MeshType::Quad && mesh::is_gltf(mesh_path) {
+        let images = list(dir)?.len();
+        if images != topo.face_count() {
+            let raw = mesh::load(mesh_path)?;
+            let raw_topo = Topology::build(&raw, &options)?;
+            if raw_topo.face_count() == images {
+                (mesh, topo) = (raw, raw_topo);
+            }
+        }
+    }
     let name = mesh_path.display().to_string();
     let images = read(dir, &topo, spec.as_ref().map(|s| &s.1), &name)?;
     Ok((images, topo, mesh))
