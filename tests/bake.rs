@@ -454,3 +454,92 @@ fn embedded_texture_and_clamp_sampler() {
     }
     assert!(inner_same && border_differs);
 }
+
+/// Texel `k` (in the edge's direction, corner e → e + 1) along edge `e` of an N×N face.
+fn edge_texel(e: usize, k: usize, n: usize) -> (usize, usize) {
+    match e {
+        0 => (k, 0),
+        1 => (n - 1, k),
+        2 => (n - 1 - k, n - 1),
+        _ => (0, n - 1 - k),
+    }
+}
+
+#[test]
+fn checker_on_the_sphere_is_continuous_across_every_shared_edge() {
+    // Every edge between two faces of one kind (quad–quad across the uv seam too, subface–
+    // subface at the poles): the jump between the two edge texels facing each other exceeds
+    // the analytic jump by at most the checker tolerance (texels 512/12/8 ≈ 5.3 px wide).
+    let d = Scratch::new("bake-sphere-checker");
+    let (lo, hi) = (0.2, 0.7);
+    let checker = |s: f64, t: f64| {
+        let c = if ((s * 8.0).floor() as i64 + (t * 4.0).floor() as i64) % 2 == 0 {
+            lo
+        } else {
+            hi
+        };
+        [c, c, c]
+    };
+    write_png(&d.path().join("checker.png"), 512, 256, checker);
+    let (pos, uv, tris) = model::uv_sphere(12, 6).triangulated(false);
+    let glb = d.path().join("sphere.glb");
+    model::write_glb(&glb, &pos, Some(&uv), &tris, Some(("checker.png", 10497)));
+    let out = d.path().join("sphere.ptx");
+    let o = ptexpack(&[
+        "bake",
+        s(&glb),
+        "-o",
+        s(&out),
+        "--res",
+        "8",
+        "--data-type",
+        "float32",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tol = 2.0 * (hi - lo) / (8.0 * (512.0 / 12.0 / 8.0)) + 0.004;
+    let r = PtexReader::open(&out).unwrap();
+    let corners = face_corners(&glb);
+    let data: Vec<Vec<u8>> = (0..r.nfaces())
+        .map(|f| {
+            r.face_data_at(f, r.face_infos()[f].res)
+                .unwrap()
+                .into_vec(12)
+        })
+        .collect();
+    let texel = |f: usize, (iu, iv): (usize, usize)| {
+        let k = (iv * 8 + iu) * 12;
+        f32::from_le_bytes(data[f][k..k + 4].try_into().unwrap()) as f64
+    };
+    let (mut worst, mut pairs, mut seam) = (0.0f64, 0, 0);
+    for f in 0..r.nfaces() {
+        let fi = r.face_infos()[f];
+        for e in 0..4 {
+            let g = fi.adjfaces[e];
+            if g < 0 || fi.is_subface() != r.face_infos()[g as usize].is_subface() {
+                continue;
+            }
+            let (g, ge) = (g as usize, fi.adjedge(e));
+            for k in 0..8 {
+                let (a, b) = (edge_texel(e, k, 8), edge_texel(ge, 7 - k, 8));
+                let got = texel(f, a) - texel(g, b);
+                let want = expected(corners[f], a.0, a.1, 8, 8, &checker)[0]
+                    - expected(corners[g], b.0, b.1, 8, 8, &checker)[0];
+                // A seam adds to the jump; blur (sub-pixel texels at the poles) only takes
+                // from it, so the excess over the analytic jump is what is bounded, and the
+                // jump keeps its sign where the checker steps.
+                worst = worst.max(got.abs() - want.abs());
+                if want.abs() > 0.25 {
+                    assert_eq!(got.signum(), want.signum(), "face {f} edge {e} texel {k}");
+                }
+                pairs += 1;
+            }
+            // The uv seam: the two faces' corners lie at u = 1 and u = 0.
+            if (corners[f][1][0] - corners[g][0][0]).abs() > 0.5 {
+                seam += 1;
+            }
+        }
+    }
+    eprintln!("sphere checker: {pairs} edge texel pairs ({seam} face edges on the uv seam), max excess jump {worst:.5}, tolerance {tol:.5}");
+    assert!(seam > 0 && pairs > 1000);
+    assert!(worst <= tol, "{worst} > {tol}");
+}
