@@ -1,10 +1,12 @@
 //! ptexpack: offline toolchain for seam-free real-time Ptex.
 //!
-//! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology) and
-//! `ptex` (.ptx read/write) are the inputs; `inspect` describes and cross-checks them;
+//! Data flows one way through the stages (DESIGN.md §2): `mesh` (OBJ/glTF → topology, quad
+//! recovery) and `ptex` (.ptx read/write) are the inputs (`bake` and `faces_io` make .ptx
+//! inputs from UV-mapped models and per-face images); `inspect` describes and cross-checks them;
 //! `settings` carries every conversion option (`srgb`: the sRGB transfer functions);
 //! `faceset` joins mesh and texels, `budget` measures what the views need of each face,
-//! `plan` budgets them, `encode` makes each runtime's data,
+//! `plan` budgets them, `atlas` unwraps the faces for the conventional-atlas baseline,
+//! `encode` makes each runtime's data (`encode::atlas` bakes that atlas),
 //! `output` writes the containers (KTX2, glb, debug images) into the output directory and
 //! `convert` runs those stages in order; `batch` runs `convert` over many assets, each failing
 //! alone; `reference` is the verifier's CPU ground truth
@@ -20,6 +22,7 @@
 //! verifier renders by; `reference` imports nothing of the pipeline).
 
 pub mod atlas;
+pub mod bake;
 pub mod batch;
 pub mod bench;
 pub mod budget;
