@@ -176,6 +176,18 @@ struct ConvertOptions {
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
     zstd: Option<i32>,
+    /// Block-compress the arrays: none, auto (8-bit colour BC7, one-arrays BC4), bc7, bc1
+    /// (opaque sources); bc4, bc5 and bc6h are refused until arrays of one or two channels and
+    /// HDR coverage arrays exist. KTX2 only.
+    #[arg(long, default_value = "none", value_name = "FORMAT")]
+    compress: ptexpack::settings::Compression,
+    /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
+    #[arg(long, default_value = "fast", value_name = "Q")]
+    bc_quality: ptexpack::settings::BcQuality,
+    /// Boundary agreement passes after compressing (0: plain per-face encoding).
+    #[arg(long, value_name = "N", default_value_t = ptexpack::settings::DEFAULT_BC_AGREE_PASSES,
+          value_parser = clap::value_parser!(u32).range(0..=32))]
+    bc_agree_passes: u32,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -857,6 +869,14 @@ impl ConvertOptions {
         opt("--float", Some(self.float.clone()));
         opt("--color-space", Some(self.color_space.name().to_string()));
         opt("--zstd", self.zstd.map(|x| x.to_string()));
+        // Only where not the default: the commands of existing build files stay as they were.
+        use ptexpack::settings::{BcQuality, Compression, DEFAULT_BC_AGREE_PASSES};
+        opt("--compress", (self.compress != Compression::None).then(|| self.compress.name().to_string()));
+        opt("--bc-quality", (self.bc_quality != BcQuality::default()).then(|| self.bc_quality.name().to_string()));
+        opt(
+            "--bc-agree-passes",
+            (self.bc_agree_passes != DEFAULT_BC_AGREE_PASSES).then(|| self.bc_agree_passes.to_string()),
+        );
         if self.quiet {
             v.push("--quiet".to_string());
         }
@@ -885,6 +905,9 @@ impl ConvertOptions {
         };
         s.color_space = self.color_space;
         s.zstd = self.zstd;
+        s.compress = self.compress;
+        s.bc_quality = self.bc_quality;
+        s.bc_agree_passes = self.bc_agree_passes;
         s.progress = !self.quiet;
         s.force = self.force;
         s.incremental = !self.force;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::budget::{self, BudgetError, BudgetReport, ViewBudget};
-use crate::encode::{self, ArrayKind, Encoded, TextureArray};
+use crate::encode::{self, bc, ArrayKind, Encoded, TextureArray};
 use crate::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::manifest::{
     self, ArrayEntry, ClassEntry, FileRef, Input, Manifest, ManifestSettings, NaiveRect, Record,
@@ -34,6 +34,9 @@ pub enum ConvertError {
     Budget(#[from] BudgetError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// `--compress` cannot apply to this source (a usage error).
+    #[error("{0}")]
+    Compress(String),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -48,6 +51,7 @@ impl ConvertError {
         match self {
             ConvertError::Plan(PlanError::Settings(_)) => true,
             ConvertError::Budget(e) => e.is_usage(),
+            ConvertError::Compress(_) => true,
             _ => false,
         }
     }
@@ -60,6 +64,8 @@ pub struct Converted {
     pub budget: Option<ViewBudget>,
     pub plan: Plan,
     pub encoded: Encoded,
+    /// The block-compressed arrays (`--compress`; empty without it).
+    pub compressed: bc::BcOutput,
 }
 
 /// The views of `--views`, read and checked before any other work.
@@ -113,16 +119,29 @@ fn prepare_with(
     views: Option<&crate::reference::views::Views>,
 ) -> Result<Converted, ConvertError> {
     let set = FaceSet::load_for(settings)?;
+    check_compress(&set, settings)?;
     let (budget, plan) = plan_faces(&set, settings, views)?;
     let pb = progress_bar(settings, &plan);
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
     pb.finish_and_clear();
+    let compressed = if settings.compress == crate::settings::Compression::None {
+        bc::BcOutput::default()
+    } else {
+        bc::compress(&encoded, &set, &plan, settings)
+    };
     Ok(Converted {
         set,
         budget,
         plan,
         encoded,
+        compressed,
     })
+}
+
+/// `--compress` against the source's data type and alpha (a usage error before encoding).
+fn check_compress(set: &FaceSet, settings: &Settings) -> Result<(), ConvertError> {
+    bc::check(settings, set.format.data_type, set.format.alpha.is_some())
+        .map_err(ConvertError::Compress)
 }
 
 /// One written file.
@@ -247,30 +266,44 @@ fn table_notes(name: &str) -> &'static str {
     }
 }
 
+/// Bytes array `i` holds for the GPU: its blocks where compressed, else its texels.
+fn payload_bytes(c: &Converted, i: usize) -> u64 {
+    match c.compressed.arrays.get(i).and_then(Option::as_ref) {
+        Some(b) => b.payload_bytes(),
+        None => c.encoded.arrays[i].payload_bytes(),
+    }
+}
+
 fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
-    let px = c.plan.format.bytes() as u64;
     let (mut texel, mut face, mut pad, mut mips, mut cov) = (0u64, 0u64, 0u64, 0u64, 0u64);
     for name in &rd.arrays {
-        let Some(a) = c.encoded.array(name) else {
+        let Some(i) = c.encoded.arrays.iter().position(|a| &a.name == name) else {
             continue;
         };
-        let total = a.payload_bytes();
+        let a = &c.encoded.arrays[i];
+        let bc = c.compressed.arrays.get(i).and_then(Option::as_ref);
+        let total = payload_bytes(c, i);
         texel += total;
         if matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne) {
             cov += total;
             continue;
         }
-        let l0 = if a.levels.is_empty() {
-            0
-        } else {
-            a.level_len(0) as u64
+        let l0 = match bc {
+            Some(b) => b.levels.first().map_or(0, |l| l.len() as u64),
+            None if a.levels.is_empty() => 0,
+            None => a.level_len(0) as u64,
         };
         mips += total - l0;
+        // Bytes per texel ×16 (a BC1 texel is half a byte).
+        let px16 = match bc {
+            Some(b) => b.format.block_bytes() as u64,
+            None => 16 * c.plan.format.bytes() as u64,
+        };
         // The faces' own texels at level 0; the rest of level 0 is border or padding.
         let own: u64 = match a.class {
             Some(ci) => {
                 let cl = &c.plan.classes[ci as usize];
-                cl.faces.len() as u64 * cl.res.size() as u64 * px
+                cl.faces.len() as u64 * cl.res.size() as u64 * px16 / 16
             }
             None => {
                 // A naive page: the faces placed on it.
@@ -281,7 +314,7 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
                     .unwrap_or_default()
                     .iter()
                     .filter(|r| Some(r.page) == page)
-                    .map(|r| r.w as u64 * r.h as u64 * px)
+                    .map(|r| r.w as u64 * r.h as u64 * px16 / 16)
                     .sum()
             }
         };
@@ -363,6 +396,9 @@ fn manifest_settings(settings: &Settings) -> ManifestSettings {
             }
             .to_string(),
         ),
+        compress: Some(settings.compress.name().to_string()),
+        bc_quality: Some(settings.bc_quality.name().to_string()),
+        bc_agree_passes: Some(settings.bc_agree_passes),
     }
 }
 
@@ -393,21 +429,29 @@ fn manifest(
     let arrays = e
         .arrays
         .iter()
-        .map(|a| {
+        .enumerate()
+        .map(|(i, a)| {
             let one = matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne);
+            let bc = c.compressed.arrays.get(i).and_then(Option::as_ref);
             ArrayEntry {
                 name: a.name.clone(),
                 kind: a.kind.name().to_string(),
                 holds: holds(a.kind).to_string(),
                 class: a.class,
-                format: a.format.name().to_string(),
-                width: a.width,
-                height: a.height,
+                format: match bc {
+                    Some(b) => bc::format_name(b.format).to_string(),
+                    None => a.format.name().to_string(),
+                },
+                width: bc.map_or(a.width, |b| b.width),
+                height: bc.map_or(a.height, |b| b.height),
                 layers: a.layers,
                 levels: a.levels.len() as u32,
                 corner_sampled: matches!(a.kind, ArrayKind::Corner | ArrayKind::CornerOne),
                 premultiplied_alpha: c.set.format.alpha.is_some() && !one,
-                payload_bytes: a.payload_bytes(),
+                payload_bytes: payload_bytes(c, i),
+                compressed: bc.is_some(),
+                used_width: Some(a.width),
+                used_height: Some(a.height),
                 files: array_files(a, settings)
                     .into_iter()
                     .map(|f| {
@@ -488,7 +532,34 @@ fn manifest(
                 bytes_after: s.bytes_after,
             })
             .collect(),
+        compression: compression_entry(c, settings),
     }
+}
+
+fn compression_entry(c: &Converted, settings: &Settings) -> Option<manifest::CompressionEntry> {
+    if settings.compress == crate::settings::Compression::None {
+        return None;
+    }
+    let n = c.compressed.arrays.iter().filter(|a| a.is_some()).count() as u32;
+    let m = |x: &bc::Mismatch| manifest::MismatchEntry {
+        max: x.max,
+        mean: x.mean,
+        count: x.count,
+    };
+    Some(manifest::CompressionEntry {
+        mode: settings.compress.name().to_string(),
+        quality: settings.bc_quality.name().to_string(),
+        compressed_arrays: n,
+        uncompressed_arrays: c.encoded.arrays.len() as u32 - n,
+        boundary: c.compressed.agreement.as_ref().map(|g| manifest::BoundaryEntry {
+            plain_edges: m(&g.plain_edges),
+            plain_vertices: m(&g.plain_vertices),
+            edges: m(&g.edges),
+            vertices: m(&g.vertices),
+            passes: g.passes,
+            passes_run: g.passes_run,
+        }),
+    })
 }
 
 /// An input as the manifest records it: by file name and content hash, not by the path as
@@ -618,7 +689,10 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             None => hash_inputs(settings),
         },
         || -> Result<Prepared, ConvertError> {
-            if settings.format != OutputFormat::Ktx2 || settings.zstd.is_some() {
+            if settings.format != OutputFormat::Ktx2
+                || settings.zstd.is_some()
+                || settings.compress != crate::settings::Compression::None
+            {
                 return Ok((prepare_with(settings, views.as_ref())?, None, Vec::new()));
             }
             // KTX2 without supercompression: the level offsets are known from the shapes, so
@@ -641,6 +715,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                     budget,
                     plan,
                     encoded,
+                    compressed: bc::BcOutput::default(),
                 },
                 Some(dir),
                 staged,
@@ -669,20 +744,38 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         Ok(())
     }
     let premult = c.set.format.alpha.is_some();
-    let payloads: Vec<u64> = c.encoded.arrays.iter().map(|a| a.payload_bytes()).collect();
+    let payloads: Vec<u64> = (0..c.encoded.arrays.len())
+        .map(|i| payload_bytes(&c, i))
+        .collect();
     // The levels move to the writer's type and back: no copy of the texels.
+    let mut bcs = std::mem::take(&mut c.compressed.arrays);
+    bcs.resize(c.encoded.arrays.len(), None);
     let mut texs: Vec<output::TextureArray> = c
         .encoded
         .arrays
         .iter_mut()
-        .map(|a| output::TextureArray {
-            format: output_format(a.format),
-            width: a.width,
-            height: a.height,
-            layers: a.layers,
-            alpha_premultiplied: premult
-                && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
-            levels: std::mem::take(&mut a.levels),
+        .zip(bcs.iter_mut())
+        .map(|(a, bc)| {
+            let alpha_premultiplied =
+                premult && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne);
+            match bc {
+                Some(b) => output::TextureArray {
+                    format: b.format,
+                    width: b.width,
+                    height: b.height,
+                    layers: a.layers,
+                    alpha_premultiplied,
+                    levels: std::mem::take(&mut b.levels),
+                },
+                None => output::TextureArray {
+                    format: output_format(a.format),
+                    width: a.width,
+                    height: a.height,
+                    layers: a.layers,
+                    alpha_premultiplied,
+                    levels: std::mem::take(&mut a.levels),
+                },
+            }
         })
         .collect();
     match settings.format {
@@ -748,9 +841,13 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
         }
     }
-    for (a, tex) in c.encoded.arrays.iter_mut().zip(&mut texs) {
-        a.levels = std::mem::take(&mut tex.levels);
+    for ((a, tex), bc) in c.encoded.arrays.iter_mut().zip(&mut texs).zip(bcs.iter_mut()) {
+        match bc {
+            Some(b) => b.levels = std::mem::take(&mut tex.levels),
+            None => a.levels = std::mem::take(&mut tex.levels),
+        }
     }
+    c.compressed.arrays = bcs;
     for t in &c.encoded.tables {
         put(
             &mut dir,

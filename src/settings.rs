@@ -145,6 +145,105 @@ impl Reconstruction {
     }
 }
 
+/// Block compression of the texture arrays (`--compress`, [`crate::output::bc`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Arrays stored as they are (RGBA8 / RGBA16F / RGBA32F / R8).
+    #[default]
+    None,
+    /// Per array from what it holds: 8-bit colour → BC7, HDR colour → BC6H with the coverage
+    /// in BC4 one-arrays, one-arrays → BC4.
+    Auto,
+    Bc7,
+    Bc1,
+    Bc4,
+    Bc5,
+    Bc6h,
+}
+
+impl Compression {
+    pub const ALL: [Compression; 7] = [
+        Compression::None,
+        Compression::Auto,
+        Compression::Bc7,
+        Compression::Bc1,
+        Compression::Bc4,
+        Compression::Bc5,
+        Compression::Bc6h,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::None => "none",
+            Compression::Auto => "auto",
+            Compression::Bc7 => "bc7",
+            Compression::Bc1 => "bc1",
+            Compression::Bc4 => "bc4",
+            Compression::Bc5 => "bc5",
+            Compression::Bc6h => "bc6h",
+        }
+    }
+}
+
+impl FromStr for Compression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Compression::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Compression::ALL.iter().map(|c| c.name()).collect();
+                format!("unknown compression {s:?} (one of: {})", names.join(", "))
+            })
+    }
+}
+
+/// Encoder effort of the BC7 / BC6H kernels (`--bc-quality`): intel_tex_2's settings of the
+/// same names (BC6H has no ultra-fast; it uses very-fast there). BC1 and BC4 have one setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, PartialOrd, Ord)]
+pub enum BcQuality {
+    UltraFast,
+    VeryFast,
+    #[default]
+    Fast,
+    Basic,
+    Slow,
+}
+
+impl BcQuality {
+    pub const ALL: [BcQuality; 5] = [
+        BcQuality::UltraFast,
+        BcQuality::VeryFast,
+        BcQuality::Fast,
+        BcQuality::Basic,
+        BcQuality::Slow,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            BcQuality::UltraFast => "ultra-fast",
+            BcQuality::VeryFast => "very-fast",
+            BcQuality::Fast => "fast",
+            BcQuality::Basic => "basic",
+            BcQuality::Slow => "slow",
+        }
+    }
+}
+
+impl FromStr for BcQuality {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        BcQuality::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = BcQuality::ALL.iter().map(|c| c.name()).collect();
+                format!("unknown BC quality {s:?} (one of: {})", names.join(", "))
+            })
+    }
+}
+
+/// Boundary agreement passes under compression unless given (`--bc-agree-passes`).
+pub const DEFAULT_BC_AGREE_PASSES: u32 = 4;
+
 /// `--texels-per-pixel` unless given.
 pub const DEFAULT_TEXELS_PER_PIXEL: f64 = 1.0;
 /// `--anisotropy` unless given: what the runtimes' samplers use (DESIGN §4).
@@ -199,6 +298,11 @@ pub struct Settings {
     pub format: OutputFormat,
     /// zstd supercompression level for KTX2 (`None`: none).
     pub zstd: Option<i32>,
+    /// Block compression of the arrays (KTX2 only).
+    pub compress: Compression,
+    pub bc_quality: BcQuality,
+    /// Passes of the boundary agreement under compression (0: plain per-face encoding).
+    pub bc_agree_passes: u32,
     /// Also write the report as JSON here.
     pub report: Option<PathBuf>,
     pub reconstruction: Reconstruction,
@@ -230,6 +334,9 @@ impl Settings {
             color_space: ColorSpace::Linear,
             format: OutputFormat::Ktx2,
             zstd: None,
+            compress: Compression::None,
+            bc_quality: BcQuality::default(),
+            bc_agree_passes: DEFAULT_BC_AGREE_PASSES,
             report: None,
             reconstruction: Reconstruction::default(),
             faces: None,

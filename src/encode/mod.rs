@@ -5,12 +5,14 @@
 //! data. Faces are encoded in parallel straight into their array slices, so the result does
 //! not depend on the thread count.
 //!
+//! * [`bc`]: block compression of the arrays and the boundary agreement under it;
 //! * [`links`]: which edge parts and corners coincide (§3.2, §15.2);
 //! * [`signal`]: cells with neighbour ghosts, the level-0 kernels, mapped box-filtered levels;
 //! * [`tables`]: the per-face tables (faces, traverse, corners, naive rectangles);
 //! * this file: texel storage, mip chains, the Purnomo boundary agreement (§4.2), bordered
 //!   copies, naive pages.
 
+pub mod bc;
 pub mod links;
 pub mod signal;
 pub mod tables;

@@ -40,6 +40,13 @@ impl DebugImage {
 /// [`TextureArray::validate`], or the image is too large for its format.
 pub fn debug_images(texture: &TextureArray) -> Result<Vec<DebugImage>, OutputError> {
     texture.validate()?;
+    if texture.format.is_block_compressed() {
+        return Err(OutputErrorKind::InvalidTexture(format!(
+            "debug images hold texels; {:?} is block-compressed",
+            texture.format
+        ))
+        .into());
+    }
     (0..texture.levels.len() as u32)
         .map(|l| debug_image(texture, l))
         .collect()
@@ -109,6 +116,13 @@ fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> 
                 encode_exr(wu, height as usize, texel).map_err(image_err)?,
             )
         }
+        TexelFormat::Bc1Unorm
+        | TexelFormat::Bc1Srgb
+        | TexelFormat::Bc4Unorm
+        | TexelFormat::Bc5Unorm
+        | TexelFormat::Bc6hUfloat
+        | TexelFormat::Bc7Unorm
+        | TexelFormat::Bc7Srgb => unreachable!("refused by debug_images"),
         TexelFormat::Rgba32Float => {
             let texel = |x: usize, y: usize| {
                 let b = &row(y)[x * 16..x * 16 + 16];

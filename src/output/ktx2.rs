@@ -71,6 +71,21 @@ pub enum TexelFormat {
     Rgba16Float,
     /// `VK_FORMAT_R32G32B32A32_SFLOAT` (109).
     Rgba32Float,
+    /// Block-compressed formats (`crate::encode::bc`): 4×4 texel blocks of 8 or 16 bytes.
+    /// `VK_FORMAT_BC1_RGBA_UNORM_BLOCK` (133): RGB 5:6:5 endpoints, opaque blocks only here.
+    Bc1Unorm,
+    /// `VK_FORMAT_BC1_RGBA_SRGB_BLOCK` (134).
+    Bc1Srgb,
+    /// `VK_FORMAT_BC4_UNORM_BLOCK` (139): one channel (the coverage one-arrays).
+    Bc4Unorm,
+    /// `VK_FORMAT_BC5_UNORM_BLOCK` (141): two channels.
+    Bc5Unorm,
+    /// `VK_FORMAT_BC6H_UFLOAT_BLOCK` (143): RGB half floats ≥ 0, no alpha.
+    Bc6hUfloat,
+    /// `VK_FORMAT_BC7_UNORM_BLOCK` (145).
+    Bc7Unorm,
+    /// `VK_FORMAT_BC7_SRGB_BLOCK` (146): RGB sRGB-encoded, alpha linear.
+    Bc7Srgb,
 }
 
 impl TexelFormat {
@@ -92,13 +107,65 @@ impl TexelFormat {
             TexelFormat::Rgba16Unorm => 91,
             TexelFormat::Rgba16Float => 97,
             TexelFormat::Rgba32Float => 109,
+            TexelFormat::Bc1Unorm => 133,
+            TexelFormat::Bc1Srgb => 134,
+            TexelFormat::Bc4Unorm => 139,
+            TexelFormat::Bc5Unorm => 141,
+            TexelFormat::Bc6hUfloat => 143,
+            TexelFormat::Bc7Unorm => 145,
+            TexelFormat::Bc7Srgb => 146,
         }
     }
 
-    /// Channels per texel (1 or 4).
+    /// The block-compressed formats (not in [`ALL`](Self::ALL), whose formats hold texels).
+    pub const BLOCK_COMPRESSED: [TexelFormat; 7] = [
+        TexelFormat::Bc1Unorm,
+        TexelFormat::Bc1Srgb,
+        TexelFormat::Bc4Unorm,
+        TexelFormat::Bc5Unorm,
+        TexelFormat::Bc6hUfloat,
+        TexelFormat::Bc7Unorm,
+        TexelFormat::Bc7Srgb,
+    ];
+
+    /// True for the 4×4 block formats.
+    pub fn is_block_compressed(self) -> bool {
+        Self::BLOCK_COMPRESSED.contains(&self)
+    }
+
+    /// Bytes of one 4×4 block (block formats), or of one texel.
+    pub fn block_bytes(self) -> u32 {
+        match self {
+            TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb | TexelFormat::Bc4Unorm => 8,
+            TexelFormat::Bc5Unorm
+            | TexelFormat::Bc6hUfloat
+            | TexelFormat::Bc7Unorm
+            | TexelFormat::Bc7Srgb => 16,
+            _ => self.texel_bytes(),
+        }
+    }
+
+    /// Texel block side: 4 for the block formats, else 1.
+    pub fn block_side(self) -> u32 {
+        if self.is_block_compressed() {
+            4
+        } else {
+            1
+        }
+    }
+
+    /// Bytes of one w × h image of this format (whole blocks: a level smaller than a block
+    /// still takes one, as Vulkan and KTX2 lay them out).
+    pub fn image_bytes(self, w: u32, h: u32) -> u64 {
+        let b = self.block_side();
+        w.div_ceil(b) as u64 * h.div_ceil(b) as u64 * self.block_bytes() as u64
+    }
+
+    /// Channels per texel (1, 2 or 4; BC1/BC6H/BC7 count as 4: what a shader reads).
     pub fn channels(self) -> u32 {
         match self {
-            TexelFormat::R8Unorm => 1,
+            TexelFormat::R8Unorm | TexelFormat::Bc4Unorm => 1,
+            TexelFormat::Bc5Unorm => 2,
             _ => 4,
         }
     }
@@ -109,20 +176,32 @@ impl TexelFormat {
             TexelFormat::R8Unorm | TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => 1,
             TexelFormat::Rgba16Unorm | TexelFormat::Rgba16Float => 2,
             TexelFormat::Rgba32Float => 4,
+            // KTX2: typeSize 1 for block-compressed formats.
+            _ => 1,
         }
     }
 
-    /// Bytes per texel (the texel block size: every format here has 1×1 blocks).
+    /// Bytes per texel of the uncompressed formats (1×1 blocks); for the block formats the
+    /// bytes of a block ([`block_bytes`](Self::block_bytes)).
     pub fn texel_bytes(self) -> u32 {
+        if self.is_block_compressed() {
+            return self.block_bytes();
+        }
         self.channels() * self.component_bytes()
     }
 
     pub fn is_float(self) -> bool {
-        matches!(self, TexelFormat::Rgba16Float | TexelFormat::Rgba32Float)
+        matches!(
+            self,
+            TexelFormat::Rgba16Float | TexelFormat::Rgba32Float | TexelFormat::Bc6hUfloat
+        )
     }
 
     pub fn is_srgb(self) -> bool {
-        self == TexelFormat::Rgba8Srgb
+        matches!(
+            self,
+            TexelFormat::Rgba8Srgb | TexelFormat::Bc1Srgb | TexelFormat::Bc7Srgb
+        )
     }
 }
 
@@ -168,6 +247,13 @@ impl TextureArray {
                 self.width, self.height, self.layers
             ));
         }
+        let b = self.format.block_side();
+        if !self.width.is_multiple_of(b) || !self.height.is_multiple_of(b) {
+            return bad(format!(
+                "a {:?} texture's level 0 must be whole {b}×{b} blocks, not {}×{}",
+                self.format, self.width, self.height
+            ));
+        }
         let max_levels = 32 - self.width.max(self.height).leading_zeros();
         if self.levels.is_empty() || self.levels.len() > max_levels as usize {
             return bad(format!(
@@ -196,10 +282,11 @@ impl TextureArray {
     /// Bytes of level `level` (all layers), or `None` on overflow.
     fn level_bytes(&self, level: u32) -> Option<u64> {
         let (w, h) = self.level_size(level);
-        (w as u64)
-            .checked_mul(h as u64)?
+        let b = self.format.block_side();
+        (w.div_ceil(b) as u64)
+            .checked_mul(h.div_ceil(b) as u64)?
             .checked_mul(self.layers as u64)?
-            .checked_mul(self.format.texel_bytes() as u64)
+            .checked_mul(self.format.block_bytes() as u64)
     }
 }
 
@@ -490,7 +577,7 @@ fn lcm(a: u64, b: u64) -> u64 {
 struct Sample {
     channel: u8,
     bit_offset: u16,
-    bit_length: u8,
+    bit_length: u16,
     qualifiers: u8,
     lower: u32,
     upper: u32,
@@ -498,6 +585,9 @@ struct Sample {
 
 /// The DFD section: `dfdTotalSize` and one Basic descriptor block (KDFS 1.3 §5).
 pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
+    if format.is_block_compressed() {
+        return block_dfd(format, premultiplied);
+    }
     let bits = (format.component_bytes() * 8) as u8;
     let channels: &[u8] = match format.channels() {
         1 => &[KHR_DF_CHANNEL_RGBSDA_R],
@@ -530,7 +620,7 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
             Sample {
                 channel,
                 bit_offset: i as u16 * bits as u16,
-                bit_length: bits,
+                bit_length: bits as u16,
                 qualifiers,
                 lower,
                 upper,
@@ -562,9 +652,82 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
     out.extend_from_slice(&bytes_plane);
     for s in &samples {
         out.extend_from_slice(&s.bit_offset.to_le_bytes());
-        out.push(s.bit_length - 1);
+        out.push((s.bit_length - 1) as u8);
         out.push(s.channel | s.qualifiers);
         out.extend_from_slice(&[0; 4]); // samplePosition0..3: the texel's origin
+        out.extend_from_slice(&s.lower.to_le_bytes());
+        out.extend_from_slice(&s.upper.to_le_bytes());
+    }
+    out
+}
+
+// KDFS 1.3 §5.6: colour models of the BCn formats and their channel ids.
+const KHR_DF_MODEL_BC1A: u8 = 128;
+const KHR_DF_MODEL_BC4: u8 = 131;
+const KHR_DF_MODEL_BC5: u8 = 132;
+const KHR_DF_MODEL_BC6H: u8 = 133;
+const KHR_DF_MODEL_BC7: u8 = 134;
+const KHR_DF_CHANNEL_BC1A_ALPHAPRESENT: u8 = 1;
+const KHR_DF_CHANNEL_DATA: u8 = 0;
+const KHR_DF_CHANNEL_BC5_GREEN: u8 = 1;
+
+/// The DFD of a 4×4 block format (as Khronos' vk2dfd writes it): the format's colour model,
+/// texel block 4×4, `bytesPlane0` = block bytes, one sample per block plane covering its bits
+/// (BC5: red then green, 64 bits each).
+fn block_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
+    let unorm = (0u32, u32::MAX);
+    let (model, samples): (u8, Vec<Sample>) = match format {
+        TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => (
+            KHR_DF_MODEL_BC1A,
+            vec![Sample { channel: KHR_DF_CHANNEL_BC1A_ALPHAPRESENT, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+        ),
+        TexelFormat::Bc4Unorm => (
+            KHR_DF_MODEL_BC4,
+            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+        ),
+        TexelFormat::Bc5Unorm => (
+            KHR_DF_MODEL_BC5,
+            vec![
+                Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 },
+                Sample { channel: KHR_DF_CHANNEL_BC5_GREEN, bit_offset: 64, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 },
+            ],
+        ),
+        TexelFormat::Bc6hUfloat => (
+            KHR_DF_MODEL_BC6H,
+            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 128, qualifiers: KHR_DF_SAMPLE_DATATYPE_FLOAT, lower: 0.0f32.to_bits(), upper: 1.0f32.to_bits() }],
+        ),
+        _ => (
+            KHR_DF_MODEL_BC7,
+            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 128, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+        ),
+    };
+    let block_size = DFD_BASIC_FIXED_BYTES + DFD_SAMPLE_BYTES * samples.len();
+    let mut out = Vec::with_capacity(4 + block_size);
+    out.extend_from_slice(&((4 + block_size) as u32).to_le_bytes());
+    out.extend_from_slice(&0u32.to_le_bytes());
+    out.extend_from_slice(&KHR_DF_VERSIONNUMBER_1_3.to_le_bytes());
+    out.extend_from_slice(&(block_size as u16).to_le_bytes());
+    out.push(model);
+    out.push(KHR_DF_PRIMARIES_BT709);
+    out.push(if format.is_srgb() {
+        KHR_DF_TRANSFER_SRGB
+    } else {
+        KHR_DF_TRANSFER_LINEAR
+    });
+    out.push(if premultiplied {
+        KHR_DF_FLAG_ALPHA_PREMULTIPLIED
+    } else {
+        0
+    });
+    out.extend_from_slice(&[3, 3, 0, 0]); // texelBlockDimension: 4×4×1×1, stored minus one
+    let mut bytes_plane = [0u8; 8];
+    bytes_plane[0] = format.block_bytes() as u8;
+    out.extend_from_slice(&bytes_plane);
+    for s in &samples {
+        out.extend_from_slice(&s.bit_offset.to_le_bytes());
+        out.push((s.bit_length - 1) as u8);
+        out.push(s.channel | s.qualifiers);
+        out.extend_from_slice(&[0; 4]);
         out.extend_from_slice(&s.lower.to_le_bytes());
         out.extend_from_slice(&s.upper.to_le_bytes());
     }

@@ -92,6 +92,14 @@ pub struct ManifestSettings {
     pub float: Option<String>,
     #[serde(default)]
     pub container: Option<String>,
+    /// Block compression (`--compress`: "none", "bc7", …) and the encoder effort
+    /// (`--bc-quality`), with the agreement passes; missing before compression existed.
+    #[serde(default)]
+    pub compress: Option<String>,
+    #[serde(default)]
+    pub bc_quality: Option<String>,
+    #[serde(default)]
+    pub bc_agree_passes: Option<u32>,
 }
 
 /// One resolution class: the faces stored in one texture array per runtime.
@@ -140,9 +148,65 @@ pub struct ArrayEntry {
     pub levels: u32,
     pub corner_sampled: bool,
     pub premultiplied_alpha: bool,
-    /// Texel bytes of every level and layer, uncompressed.
+    /// Bytes of every level and layer as stored for the GPU (texels, or the blocks of a
+    /// compressed array).
     pub payload_bytes: u64,
     pub files: Vec<FileRef>,
+    /// True for the block-compressed formats (`bc*`); `width` × `height` is then the padded
+    /// size (multiples of 4) and `used_width` × `used_height` what the runtimes sample.
+    #[serde(default)]
+    pub compressed: bool,
+    #[serde(default)]
+    pub used_width: Option<u32>,
+    #[serde(default)]
+    pub used_height: Option<u32>,
+}
+
+impl ArrayEntry {
+    /// The level-0 size the runtimes sample (the used size; without padding `width` ×
+    /// `height`).
+    pub fn used_size(&self) -> (u32, u32) {
+        (
+            self.used_width.unwrap_or(self.width),
+            self.used_height.unwrap_or(self.height),
+        )
+    }
+}
+
+/// Mismatch of shared boundary samples, in storage steps (1/255 of the 8-bit range).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MismatchEntry {
+    pub max: f64,
+    pub mean: f64,
+    /// Edge samples or vertices measured.
+    pub count: u64,
+}
+
+/// The boundary agreement of the compressed corner-sampled arrays (decoded level 0).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryEntry {
+    /// After plain per-face encoding.
+    pub plain_edges: MismatchEntry,
+    pub plain_vertices: MismatchEntry,
+    /// After the agreement passes (what the files hold).
+    pub edges: MismatchEntry,
+    pub vertices: MismatchEntry,
+    pub passes: u32,
+    /// Passes run (they stop once no block improves).
+    pub passes_run: u32,
+}
+
+/// How the arrays were block-compressed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompressionEntry {
+    /// `--compress` as given ("auto", "bc7", …).
+    pub mode: String,
+    pub quality: String,
+    /// Arrays stored compressed, and those left as they are.
+    pub compressed_arrays: u32,
+    pub uncompressed_arrays: u32,
+    /// `None` where no corner-sampled array was compressed.
+    pub boundary: Option<BoundaryEntry>,
 }
 
 /// One field of a table record.
@@ -241,6 +305,9 @@ pub struct Manifest {
     pub naive_page_size: Option<u32>,
     pub memory: Vec<Memory>,
     pub savings: Vec<Saving>,
+    /// Block compression (`None`: the arrays hold texels).
+    #[serde(default)]
+    pub compression: Option<CompressionEntry>,
 }
 
 /// A manifest or table that cannot be read, or does not hold together. Every variant names the

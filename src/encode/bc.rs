@@ -1,0 +1,893 @@
+//! Block compression of the encoded arrays (`--compress`, DESIGN §5): BC7 / BC1 for 8-bit
+//! colour, BC6H for HDR colour, BC4 for the coverage one-arrays, with intel_tex_2's ISPC
+//! kernels; and the boundary agreement under compression (§4.2): a lossy 4×4 block encoder
+//! gives each face's copy of a shared boundary sample its own error, so after a plain encode
+//! the corner-sampled level 0's boundary samples are decoded (bcdec_rs), pushed back towards
+//! their agreed value by error feedback, and their blocks re-encoded, a bounded number of
+//! passes, keeping the pass that measures best.
+//!
+//! Block alignment: level 0 of a compressed array has sides that are multiples of 4. The
+//! corner-sampled (2^u+1) and bordered (2^u+2) layouts are padded (edge texels replicated) to
+//! P = the next multiple of 4; a runtime maps uv into the used N texels with N from the face
+//! table (`faces.bin` ulog2/vlog2) and P from the texture, s = (uv·(N−k)+k/2)/P, so it never
+//! samples the padding at level 0. The GPU makes level L of the padded texture P >> L wide,
+//! not N >> L, so the baked levels ≥ 1 are resampled (linear) to the padded chain's texel
+//! centres through the same s. Cell-centred arrays and pages are compressed only where their
+//! sides are multiples of 4 already (no padding), and classes of at most 4×4 texels stay
+//! uncompressed: they gain nothing. Every array of a class takes the same decision, so a
+//! one-array always has its colour array's size.
+//!
+//! Deterministic: every (array, level, layer) image is compressed on its own and the results
+//! are collected in order, whatever the thread count; the kernels' output depends only on
+//! the input and the instruction set they dispatch to (the same on one machine).
+
+use rayon::prelude::*;
+
+use super::links::Links;
+use super::{ArrayKind, Encoded, TextureArray};
+use crate::faceset::FaceSet;
+use crate::output::TexelFormat as Vk;
+use crate::plan::{Plan, TexelFormat};
+use crate::ptex::format::DataType;
+use crate::settings::{BcQuality, Compression, Settings};
+
+/// Why `--compress` cannot apply to this source (a usage error, before any work).
+pub fn check(settings: &Settings, data_type: DataType, alpha: bool) -> Result<(), String> {
+    let c = settings.compress;
+    if c == Compression::None {
+        return Ok(());
+    }
+    if settings.format != crate::settings::OutputFormat::Ktx2 {
+        return Err(format!(
+            "--compress {} needs --format ktx2 (debug images hold texels)",
+            c.name()
+        ));
+    }
+    let hdr = data_type != DataType::U8;
+    let src = format!(
+        "{} holds {} data{}",
+        settings.ptex.display(),
+        data_type.name(),
+        if alpha { " with an alpha channel" } else { "" }
+    );
+    match c {
+        Compression::Bc7 | Compression::Bc1 if hdr => Err(format!(
+            "--compress {} stores 8-bit colour; {src} (use --compress bc6h or auto)",
+            c.name()
+        )),
+        Compression::Bc1 if alpha => Err(format!(
+            "--compress bc1 has no alpha beyond one bit; {src} (use --compress bc7)"
+        )),
+        Compression::Bc6h if !hdr => Err(format!(
+            "--compress bc6h stores half floats; {src} (use --compress bc7 or auto)"
+        )),
+        Compression::Bc6h | Compression::Auto if hdr && alpha => Err(format!(
+            "BC6H has no alpha channel and {src}; keep it uncompressed (--compress none)"
+        )),
+        Compression::Bc6h | Compression::Auto if hdr => Err(format!(
+            "HDR sources are not compressed yet: BC6H has no alpha, so the coverage would \
+             need one-arrays beside colour that has none; {src} (--compress none)"
+        )),
+        Compression::Bc4 | Compression::Bc5 => Err(format!(
+            "--compress {} holds {} channel{}, but the colour arrays are four-channel (RGBA: \
+             colour and coverage or alpha); BC4 is used for the one-arrays under bc7, bc1 \
+             and auto",
+            c.name(),
+            if c == Compression::Bc4 { "one" } else { "two" },
+            if c == Compression::Bc4 { "" } else { "s" },
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// One compressed array: the block data of every level at the padded size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compressed {
+    pub format: Vk,
+    /// Level 0 size in the file (multiples of 4).
+    pub width: u32,
+    pub height: u32,
+    /// The encoded array's level 0 size (what a runtime samples).
+    pub used_width: u32,
+    pub used_height: u32,
+    /// Per level: every layer's blocks, layer after layer, block rows of increasing v.
+    pub levels: Vec<Vec<u8>>,
+}
+
+impl Compressed {
+    pub fn payload_bytes(&self) -> u64 {
+        self.levels.iter().map(|l| l.len() as u64).sum()
+    }
+}
+
+/// The manifest's name of a block format (`format` of an array).
+pub fn format_name(f: Vk) -> &'static str {
+    match f {
+        Vk::Bc1Unorm => "bc1unorm",
+        Vk::Bc1Srgb => "bc1srgb",
+        Vk::Bc4Unorm => "bc4unorm",
+        Vk::Bc5Unorm => "bc5unorm",
+        Vk::Bc6hUfloat => "bc6hufloat",
+        Vk::Bc7Unorm => "bc7unorm",
+        Vk::Bc7Srgb => "bc7srgb",
+        _ => "uncompressed",
+    }
+}
+
+/// Mismatch of the boundary samples two or more faces share, in storage steps (1/255).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Mismatch {
+    pub max: f64,
+    pub mean: f64,
+    /// Samples (edge) or vertices measured.
+    pub count: u64,
+}
+
+/// Boundary agreement of the corner-sampled arrays before and after the agreement passes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Agreement {
+    pub plain_edges: Mismatch,
+    pub plain_vertices: Mismatch,
+    pub edges: Mismatch,
+    pub vertices: Mismatch,
+    /// Passes allowed, and run (they stop early once no block improves).
+    pub passes: u32,
+    pub passes_run: u32,
+}
+
+/// What [`compress`] made.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BcOutput {
+    /// Per array of [`Encoded::arrays`], its compressed form (`None`: stored as it is).
+    pub arrays: Vec<Option<Compressed>>,
+    /// `None` where no corner-sampled array was compressed.
+    pub agreement: Option<Agreement>,
+}
+
+/// The block format an array takes under `mode`, or `None` (stays as it is).
+fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk> {
+    if mode == Compression::None {
+        return None;
+    }
+    let eligible = match (a.kind, a.class) {
+        (ArrayKind::Page, _) => a.width % 4 == 0 && a.height % 4 == 0 && a.width >= 8,
+        (_, Some(c)) => {
+            let r = plan.classes.get(c as usize)?.res;
+            let (u, v) = (r.u(), r.v());
+            let big = u >= 4 && v >= 4 && u * v > 16;
+            match a.kind {
+                // Padded to whole blocks.
+                ArrayKind::Corner | ArrayKind::CornerOne | ArrayKind::Bordered => big,
+                _ => big && a.width % 4 == 0 && a.height % 4 == 0,
+            }
+        }
+        _ => false,
+    };
+    if !eligible {
+        return None;
+    }
+    match a.format {
+        TexelFormat::R8Unorm => Some(Vk::Bc4Unorm),
+        TexelFormat::Rgba8Unorm => Some(if mode == Compression::Bc1 {
+            Vk::Bc1Unorm
+        } else {
+            Vk::Bc7Unorm
+        }),
+        TexelFormat::Rgba8Srgb => Some(if mode == Compression::Bc1 {
+            Vk::Bc1Srgb
+        } else {
+            Vk::Bc7Srgb
+        }),
+        // Refused by `check`.
+        TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => None,
+    }
+}
+
+/// Where the used texels of level 0 sit in the texture: k = 1 for corner-sampled (uv 0 and 1
+/// on texel centres), 2 for bordered, 0 for cell-centred layouts and pages.
+fn padded(n: u32) -> u32 {
+    n.next_multiple_of(4)
+}
+
+/// Per padded texel j of a level (len `pl`): the two source texels of the baked level (len
+/// `nl`) and the weight of the second, for the same s (see the module comment).
+fn axis_taps(n: u32, p: u32, l: u32) -> Vec<(usize, usize, f32)> {
+    let nl = (n >> l).max(1) as usize;
+    let pl = (p >> l).max(1) as usize;
+    (0..pl)
+        .map(|j| {
+            let s = (j as f64 + 0.5) / pl as f64 * p as f64 / n as f64;
+            let x = (s * nl as f64 - 0.5).clamp(0.0, (nl - 1) as f64);
+            let i0 = x.floor() as usize;
+            let f = x - i0 as f64;
+            // Exact copies where the positions coincide (level 0, unpadded arrays).
+            if f < 1e-9 {
+                (i0, i0, 0.0)
+            } else {
+                (i0, (i0 + 1).min(nl - 1), f as f32)
+            }
+        })
+        .collect()
+}
+
+/// One layer of level `l` of `a` at the padded size, whole blocks (rows and columns beyond
+/// the level's size replicate its last ones, as a block of a small level holds them).
+/// `bytes` per texel of the source format (1 or 4).
+fn padded_image(a: &TextureArray, l: usize, layer: usize, p: (u32, u32)) -> (Vec<u8>, usize, usize) {
+    let bpt = a.format.bytes();
+    let (nw, nh) = a.level_dims(l);
+    let tu = axis_taps(a.width, p.0, l as u32);
+    let tv = axis_taps(a.height, p.1, l as u32);
+    let (pw, ph) = (tu.len(), tv.len());
+    let (bw, bh) = (pw.next_multiple_of(4), ph.next_multiple_of(4));
+    let src = &a.levels[l][layer * nw * nh * bpt..(layer + 1) * nw * nh * bpt];
+    let mut out = vec![0u8; bw * bh * bpt];
+    for y in 0..bh {
+        let (j0, j1, fy) = tv[y.min(ph - 1)];
+        for x in 0..bw {
+            let (i0, i1, fx) = tu[x.min(pw - 1)];
+            for c in 0..bpt {
+                let t = |i: usize, j: usize| src[(j * nw + i) * bpt + c] as f32;
+                let v = if fx == 0.0 && fy == 0.0 {
+                    t(i0, j0)
+                } else {
+                    let a0 = t(i0, j0) * (1.0 - fx) + t(i1, j0) * fx;
+                    let a1 = t(i0, j1) * (1.0 - fx) + t(i1, j1) * fx;
+                    a0 * (1.0 - fy) + a1 * fy
+                };
+                out[(y * bw + x) * bpt + c] = v.round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+    (out, bw, bh)
+}
+
+fn bc7_settings(q: BcQuality, alpha: bool) -> intel_tex_2::bc7::EncodeSettings {
+    use intel_tex_2::bc7::*;
+    match (q, alpha) {
+        (BcQuality::UltraFast, false) => opaque_ultra_fast_settings(),
+        (BcQuality::VeryFast, false) => opaque_very_fast_settings(),
+        (BcQuality::Fast, false) => opaque_fast_settings(),
+        (BcQuality::Basic, false) => opaque_basic_settings(),
+        (BcQuality::Slow, false) => opaque_slow_settings(),
+        (BcQuality::UltraFast, true) => alpha_ultra_fast_settings(),
+        (BcQuality::VeryFast, true) => alpha_very_fast_settings(),
+        (BcQuality::Fast, true) => alpha_fast_settings(),
+        (BcQuality::Basic, true) => alpha_basic_settings(),
+        (BcQuality::Slow, true) => alpha_slow_settings(),
+    }
+}
+
+/// Encodes one image of whole blocks (`w`, `h` multiples of 4; texels as `format` expects:
+/// RGBA8, or R8 for BC4).
+pub fn encode_image(format: Vk, q: BcQuality, alpha: bool, data: &[u8], w: usize, h: usize) -> Vec<u8> {
+    use intel_tex_2::{RSurface, RgbaSurface};
+    match format {
+        Vk::Bc4Unorm => intel_tex_2::bc4::compress_blocks(&RSurface {
+            data,
+            width: w as u32,
+            height: h as u32,
+            stride: w as u32,
+        }),
+        Vk::Bc1Unorm | Vk::Bc1Srgb => intel_tex_2::bc1::compress_blocks(&RgbaSurface {
+            data,
+            width: w as u32,
+            height: h as u32,
+            stride: 4 * w as u32,
+        }),
+        _ => intel_tex_2::bc7::compress_blocks(
+            &bc7_settings(q, alpha),
+            &RgbaSurface {
+                data,
+                width: w as u32,
+                height: h as u32,
+                stride: 4 * w as u32,
+            },
+        ),
+    }
+}
+
+/// Decodes one block to RGBA8 (BC4: R in every channel but A = 255).
+pub fn decode_block(format: Vk, block: &[u8]) -> [[u8; 4]; 16] {
+    let mut out = [[0u8; 4]; 16];
+    match format {
+        Vk::Bc4Unorm => {
+            let mut r = [0u8; 16];
+            bcdec_rs::bc4(block, &mut r, 4, false);
+            for (o, v) in out.iter_mut().zip(r) {
+                *o = [v, v, v, 255];
+            }
+        }
+        Vk::Bc1Unorm | Vk::Bc1Srgb => {
+            let mut d = [0u8; 64];
+            bcdec_rs::bc1(block, &mut d, 16);
+            for (i, o) in out.iter_mut().enumerate() {
+                o.copy_from_slice(&d[4 * i..4 * i + 4]);
+            }
+        }
+        _ => {
+            let mut d = [0u8; 64];
+            bcdec_rs::bc7(block, &mut d, 16);
+            for (i, o) in out.iter_mut().enumerate() {
+                o.copy_from_slice(&d[4 * i..4 * i + 4]);
+            }
+        }
+    }
+    out
+}
+
+/// Decodes a whole image of `w` × `h` texels (whole blocks) to RGBA8.
+pub fn decode_image(format: Vk, blocks: &[u8], w: usize, h: usize) -> Vec<[u8; 4]> {
+    let bb = format.block_bytes() as usize;
+    let bw = w / 4;
+    let mut out = vec![[0u8; 4]; w * h];
+    for by in 0..h / 4 {
+        for bx in 0..bw {
+            let k = by * bw + bx;
+            let d = decode_block(format, &blocks[k * bb..(k + 1) * bb]);
+            for (i, t) in d.iter().enumerate() {
+                out[(4 * by + i / 4) * w + 4 * bx + i % 4] = *t;
+            }
+        }
+    }
+    out
+}
+
+/// Compresses `encoded`'s arrays under `settings.compress` and runs the boundary agreement on
+/// the corner-sampled ones. `set` gives the adjacency.
+pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settings) -> BcOutput {
+    let mode = settings.compress;
+    let alpha = plan.separate_coverage;
+    let q = settings.bc_quality;
+    let formats: Vec<Option<Vk>> = encoded
+        .arrays
+        .iter()
+        .map(|a| target_format(mode, a, plan))
+        .collect();
+    // Every (array, level, layer) image on its own, in parallel, collected in order.
+    let jobs: Vec<(usize, usize, usize)> = encoded
+        .arrays
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| formats[*i].is_some())
+        .flat_map(|(i, a)| {
+            (0..a.levels.len()).flat_map(move |l| (0..a.layers as usize).map(move |s| (i, l, s)))
+        })
+        .collect();
+    let images: Vec<Vec<u8>> = jobs
+        .par_iter()
+        .map(|&(i, l, s)| {
+            let a = &encoded.arrays[i];
+            let p = (padded(a.width), padded(a.height));
+            let (img, w, h) = padded_image(a, l, s, p);
+            encode_image(formats[i].unwrap_or(Vk::Bc7Unorm), q, alpha, &img, w, h)
+        })
+        .collect();
+    let mut arrays: Vec<Option<Compressed>> = encoded
+        .arrays
+        .iter()
+        .zip(&formats)
+        .map(|(a, f)| {
+            f.map(|format| Compressed {
+                format,
+                width: padded(a.width),
+                height: padded(a.height),
+                used_width: a.width,
+                used_height: a.height,
+                levels: vec![Vec::new(); a.levels.len()],
+            })
+        })
+        .collect();
+    for (&(i, l, _), img) in jobs.iter().zip(images) {
+        if let Some(c) = arrays[i].as_mut() {
+            c.levels[l].extend_from_slice(&img);
+        }
+    }
+    let agreement = agree(encoded, set, plan, settings, &mut arrays, alpha);
+    BcOutput { arrays, agreement }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Boundary agreement
+
+/// A texel of level 0 of a corner-sampled array: (array, layer, x, y).
+type Texel = (usize, usize, usize, usize);
+
+/// The shared boundary samples of the corner-sampled level 0 (§4.2).
+struct Boundary {
+    /// Per face edge segment and own inner sample: the own texel, and the neighbour's edge as
+    /// two texels and the weight of the second (its linear function at the same point).
+    edges: Vec<(Texel, Texel, Texel, f32)>,
+    /// Per vertex group: the member samples.
+    vertices: Vec<Vec<Texel>>,
+    /// Every boundary sample that has a partner (what the passes adjust).
+    shared: Vec<Texel>,
+}
+
+fn corner_xy(u: usize, v: usize, e: usize, i: usize) -> (usize, usize) {
+    match e {
+        0 => (i, 0),
+        1 => (u, i),
+        2 => (u - i, v),
+        _ => (0, v - i),
+    }
+}
+
+fn boundary(encoded: &Encoded, set: &FaceSet, plan: &Plan) -> Boundary {
+    let links = Links::build(&set.faces);
+    let corner_of: Vec<Option<usize>> = (0..plan.classes.len())
+        .map(|c| {
+            encoded
+                .arrays
+                .iter()
+                .position(|a| a.kind == ArrayKind::Corner && a.class == Some(c as u32))
+        })
+        .collect();
+    let texel = |f: usize, e: usize, i: usize| -> Option<Texel> {
+        let pf = &plan.faces[f];
+        let a = corner_of.get(pf.class as usize).copied().flatten()?;
+        let (x, y) = corner_xy(pf.res.u(), pf.res.v(), e, i);
+        Some((a, pf.slice as usize, x, y))
+    };
+    let len = |f: usize, e: usize| {
+        let r = plan.faces[f].res;
+        if e % 2 == 0 {
+            r.u()
+        } else {
+            r.v()
+        }
+    };
+    let mut edges = Vec::new();
+    let mut shared = Vec::new();
+    for f in 0..plan.faces.len() {
+        for e in 0..4 {
+            let n = len(f, e);
+            for seg in &links.segments[f][e] {
+                let g = seg.face as usize;
+                let e2 = seg.edge as usize;
+                let ng = len(g, e2);
+                for i in 0..=n {
+                    let t = i as f32 / n as f32;
+                    if t < seg.t0 || t > seg.t1 {
+                        continue;
+                    }
+                    let Some(own) = texel(f, e, i) else { continue };
+                    shared.push(own);
+                    if t == seg.t0 || t == seg.t1 {
+                        continue; // segment ends: vertex groups
+                    }
+                    let x = (seg.map(t) * ng as f32).clamp(0.0, ng as f32);
+                    let j0 = (x.floor() as usize).min(ng);
+                    let j1 = (j0 + 1).min(ng);
+                    let w = x - j0 as f32;
+                    if let (Some(a), Some(b)) = (texel(g, e2, j0), texel(g, e2, j1)) {
+                        edges.push((own, a, b, w));
+                    }
+                }
+            }
+        }
+    }
+    let mut vertices = Vec::new();
+    for grp in &links.groups {
+        let mut m: Vec<Texel> = grp
+            .members
+            .iter()
+            .filter_map(|&(f, c)| texel(f as usize, c as usize, 0))
+            .collect();
+        if let Some((f, e)) = grp.t_junction {
+            let n = len(f as usize, e as usize);
+            if n >= 2 {
+                if let Some(t) = texel(f as usize, e as usize, n / 2) {
+                    m.push(t);
+                }
+            }
+        }
+        if m.len() >= 2 {
+            vertices.push(m);
+        }
+    }
+    shared.sort_unstable();
+    shared.dedup();
+    Boundary {
+        edges,
+        vertices,
+        shared,
+    }
+}
+
+/// Level 0 of every corner-sampled array as the runtimes see it: decoded where compressed.
+struct Level0<'a> {
+    encoded: &'a Encoded,
+    /// Per array: decoded RGBA8 of every layer at the padded width (compressed arrays only).
+    decoded: Vec<Option<Vec<[u8; 4]>>>,
+}
+
+impl Level0<'_> {
+    fn get(&self, t: Texel) -> [f32; 4] {
+        let (a, s, x, y) = t;
+        let arr = &self.encoded.arrays[a];
+        match &self.decoded[a] {
+            Some(d) => {
+                let (w, h) = (padded(arr.width) as usize, padded(arr.height) as usize);
+                d[(s * h + y) * w + x].map(|c| c as f32)
+            }
+            None => {
+                let (w, h) = (arr.width as usize, arr.height as usize);
+                let b = arr.format.bytes();
+                let o = ((s * h + y) * w + x) * b;
+                let mut p = [0f32; 4];
+                for c in 0..b.min(4) {
+                    p[c] = arr.levels[0][o + c] as f32;
+                }
+                p
+            }
+        }
+    }
+}
+
+fn measure(b: &Boundary, l0: &Level0) -> (Mismatch, Mismatch) {
+    let stat = |v: &mut dyn Iterator<Item = f64>| {
+        let (mut max, mut sum, mut n) = (0f64, 0f64, 0u64);
+        for x in v {
+            max = max.max(x);
+            sum += x;
+            n += 1;
+        }
+        Mismatch {
+            max,
+            mean: if n > 0 { sum / n as f64 } else { 0.0 },
+            count: n,
+        }
+    };
+    let edges = stat(&mut b.edges.iter().map(|&(own, a, c, w)| {
+        let (p, qa, qc) = (l0.get(own), l0.get(a), l0.get(c));
+        (0..4)
+            .map(|k| (p[k] - (qa[k] * (1.0 - w) + qc[k] * w)).abs() as f64)
+            .fold(0.0, f64::max)
+    }));
+    let vertices = stat(&mut b.vertices.iter().map(|m| {
+        let vals: Vec<[f32; 4]> = m.iter().map(|&t| l0.get(t)).collect();
+        (0..4)
+            .map(|k| {
+                let lo = vals.iter().map(|v| v[k]).fold(f32::MAX, f32::min);
+                let hi = vals.iter().map(|v| v[k]).fold(f32::MIN, f32::max);
+                (hi - lo) as f64
+            })
+            .fold(0.0, f64::max)
+    }));
+    (edges, vertices)
+}
+
+/// Each shared sample's common target for this pass (see [`AgreeArray::target`]): along an
+/// edge, the mean m of the own sample and the partner's linear function there, the partner's
+/// two samples moved by the same m − q; at a vertex, the members' mean.
+fn set_targets(
+    b: &Boundary,
+    l0: &Level0,
+    work: &mut [AgreeArray],
+    slot: &[Option<usize>],
+    dims: &dyn Fn(usize) -> (usize, usize, usize),
+) {
+    let mut acc: Vec<Vec<[f32; 5]>> = work.iter().map(|w| vec![[0.0; 5]; w.role.len()]).collect();
+    let mut add = |t: Texel, v: [f32; 4], wt: f32| {
+        let (a, s, x, y) = t;
+        if let Some(k) = slot[a] {
+            let h = dims(a).1;
+            let i = (s * h + y) * work[k].w + x;
+            let e = &mut acc[k][i];
+            for c in 0..4 {
+                e[c] += wt * v[c];
+            }
+            e[4] += wt;
+        }
+    };
+    for &(own, pa, pc, w) in &b.edges {
+        let (d, da, dc) = (l0.get(own), l0.get(pa), l0.get(pc));
+        let q: [f32; 4] = std::array::from_fn(|k| da[k] * (1.0 - w) + dc[k] * w);
+        // A whole step where the two differ by an odd number: a half-way target is as far
+        // from both, and would let neither move. Ties go to the side with the lower texel.
+        let lead_own = own < pa;
+        let m: [f32; 4] = std::array::from_fn(|k| {
+            let h = 0.5 * (d[k] + q[k]);
+            if (h - h.round()).abs() > 0.25 {
+                if lead_own { d[k] } else { q[k] }
+            } else {
+                h
+            }
+        });
+        add(own, m, 1.0);
+        add(pa, std::array::from_fn(|k| da[k] + m[k] - q[k]), 1.0 - w);
+        add(pc, std::array::from_fn(|k| dc[k] + m[k] - q[k]), w);
+    }
+    for g in &b.vertices {
+        let vals: Vec<[f32; 4]> = g.iter().map(|&t| l0.get(t)).collect();
+        let n = vals.len() as f32;
+        let m: [f32; 4] =
+            std::array::from_fn(|k| (vals.iter().map(|v| v[k]).sum::<f32>() / n).round());
+        for &t in g {
+            add(t, m, 2.0);
+        }
+    }
+    for (wk, acc) in work.iter_mut().zip(acc) {
+        for (i, e) in acc.iter().enumerate() {
+            wk.target[i] = if e[4] > 0.0 {
+                std::array::from_fn(|k| e[k] / e[4])
+            } else {
+                std::array::from_fn(|k| wk.orig[4 * i + k] as f32)
+            };
+        }
+    }
+}
+
+/// Weight of a boundary texel's error against an interior one's in a block's cost: the
+/// passes trade some interior accuracy for agreement, never all of it.
+const BOUNDARY_WEIGHT: f32 = 8.0;
+
+/// One corner-sampled array's level 0 under the passes.
+struct AgreeArray {
+    a: usize,
+    format: Vk,
+    /// Padded width (texels) of a layer, and rows of all layers stacked.
+    w: usize,
+    /// The padded original texels (the agreed values on the boundary), and the adjusted
+    /// input the current blocks were encoded from.
+    orig: Vec<u8>,
+    input: Vec<u8>,
+    /// Per texel: 0 padding, 1 interior, 2 shared boundary sample.
+    role: Vec<u8>,
+    /// Blocks (block row over all layers, block column) holding a shared sample.
+    blocks: Vec<(usize, usize)>,
+    /// This pass's common target of each shared sample (RGBA, in steps): the mean of its own
+    /// and its partners' decoded values, so both sides move to meet.
+    target: Vec<[f32; 4]>,
+}
+
+impl AgreeArray {
+    /// The block's cost: boundary errors weighted up, against the original texels.
+    fn cost(&self, by: usize, bx: usize, dec: &[[u8; 4]; 16]) -> f32 {
+        let mut c = 0.0;
+        for (i, d) in dec.iter().enumerate() {
+            let t = (4 * by + i / 4) * self.w + 4 * bx + i % 4;
+            let o = &self.orig[4 * t..4 * t + 4];
+            let e = (0..4)
+                .map(|k| (d[k] as f32 - o[k] as f32).abs())
+                .fold(0.0, f32::max);
+            c += match self.role[t] {
+                2 => {
+                    let m = &self.target[t];
+                    let et = (0..4)
+                        .map(|k| (d[k] as f32 - m[k]).abs())
+                        .fold(0.0, f32::max);
+                    BOUNDARY_WEIGHT * et + e
+                }
+                1 => e,
+                _ => 0.0,
+            };
+        }
+        c
+    }
+
+    /// A candidate input for block (by, bx): the current input moved by `gain` × the
+    /// boundary samples' error (error feedback towards the agreed value), and the interior
+    /// texels pulled by `flatten` towards the nearest boundary sample of the block (which
+    /// weights the boundary up in the encoder's own fit; the cost still counts the interior
+    /// against its original texels).
+    fn candidate(&self, by: usize, bx: usize, dec: &[[u8; 4]; 16], gain: i32, flatten: f32) -> [u8; 64] {
+        let at = |i: usize| (4 * by + i / 4) * self.w + 4 * bx + i % 4;
+        let mut out = [0u8; 64];
+        for i in 0..16 {
+            let t = at(i);
+            for k in 0..4 {
+                let cur = self.input[4 * t + k] as i32;
+                let v = if self.role[t] == 2 {
+                    cur + gain * (self.target[t][k] - dec[i][k] as f32).round() as i32
+                } else {
+                    cur
+                };
+                out[4 * i + k] = v.clamp(0, 255) as u8;
+            }
+        }
+        if flatten > 0.0 {
+            let flat = out;
+            for i in 0..16 {
+                if self.role[at(i)] != 1 {
+                    continue;
+                }
+                let (x, y) = ((i % 4) as i32, (i / 4) as i32);
+                let near = (0..16)
+                    .filter(|&j| self.role[at(j)] == 2)
+                    .min_by_key(|&j| {
+                        let (a, b) = ((j % 4) as i32, (j / 4) as i32);
+                        ((a - x).abs() + (b - y).abs(), j)
+                    });
+                if let Some(j) = near {
+                    for k in 0..4 {
+                        let v = flat[4 * i + k] as f32 * (1.0 - flatten) + flat[4 * j + k] as f32 * flatten;
+                        out[4 * i + k] = v.round().clamp(0.0, 255.0) as u8;
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The agreement passes (module comment): per boundary block, candidates re-encoded from
+/// error-fed inputs (gains 1 and 2, and the slow encoder in the first pass), each kept only
+/// where it lowers the block's cost, so no pass makes a block worse. Only the 8-bit
+/// corner-sampled arrays take part (the shared samples live there).
+fn agree(
+    encoded: &Encoded,
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    arrays: &mut [Option<Compressed>],
+    alpha: bool,
+) -> Option<Agreement> {
+    let corner: Vec<usize> = (0..encoded.arrays.len())
+        .filter(|&i| encoded.arrays[i].kind == ArrayKind::Corner && arrays[i].is_some())
+        .collect();
+    if corner.is_empty() {
+        return None;
+    }
+    let b = boundary(encoded, set, plan);
+    let q = settings.bc_quality;
+    let dims = |i: usize| {
+        let a = &encoded.arrays[i];
+        (padded(a.width) as usize, padded(a.height) as usize, a.layers as usize)
+    };
+    let mut l0 = Level0 {
+        encoded,
+        decoded: (0..encoded.arrays.len())
+            .map(|i| {
+                let c = arrays[i].as_ref().filter(|_| corner.contains(&i))?;
+                let (w, h, layers) = dims(i);
+                Some(decode_image(c.format, &c.levels[0], w, h * layers))
+            })
+            .collect(),
+    };
+    let (pe, pv) = measure(&b, &l0);
+    let mut work: Vec<AgreeArray> = corner
+        .iter()
+        .filter_map(|&i| {
+            let a = &encoded.arrays[i];
+            let (w, h, layers) = dims(i);
+            let mut orig = Vec::with_capacity(w * h * layers * 4);
+            for s in 0..layers {
+                orig.extend(padded_image(a, 0, s, (w as u32, h as u32)).0);
+            }
+            let mut role = vec![0u8; w * h * layers];
+            for s in 0..layers {
+                for y in 0..a.height as usize {
+                    for x in 0..a.width as usize {
+                        role[(s * h + y) * w + x] = 1;
+                    }
+                }
+            }
+            Some(AgreeArray {
+                a: i,
+                format: arrays[i].as_ref()?.format,
+                w,
+                input: orig.clone(),
+                orig,
+                target: vec![[0.0; 4]; role.len()],
+                role,
+                blocks: Vec::new(),
+            })
+        })
+        .collect();
+    let slot: Vec<Option<usize>> = (0..encoded.arrays.len())
+        .map(|i| work.iter().position(|x| x.a == i))
+        .collect();
+    for &(a, s, x, y) in &b.shared {
+        if let Some(k) = slot[a] {
+            let (_, h, _) = dims(a);
+            let wk = &mut work[k];
+            let t = (s * h + y) * wk.w + x;
+            wk.role[t] = 2;
+            wk.blocks.push(((s * h + y) / 4, x / 4));
+        }
+    }
+    for wk in &mut work {
+        wk.blocks.sort_unstable();
+        wk.blocks.dedup();
+    }
+    let passes = settings.bc_agree_passes;
+    let mut run = 0;
+    for _ in 1..=passes {
+        run += 1;
+        set_targets(&b, &l0, &mut work, &slot, &dims);
+        // Error-fed inputs at gains 1-3 (a palette entry past the target is often nearer
+        // to it than the one the plain fit picks), also with the interior pulled a quarter
+        // of the way to the boundary, at the chosen effort and the slowest.
+        let mut cands: Vec<(BcQuality, i32, f32)> = Vec::new();
+        for cq in [q, BcQuality::Slow] {
+            for gain in 1..=3 {
+                for flatten in [0.0, 0.25] {
+                    cands.push((cq, gain, flatten));
+                }
+            }
+            if q == BcQuality::Slow {
+                break;
+            }
+        }
+        // Per array (in parallel, each on its own data): the accepted blocks.
+        let accepted: Vec<Vec<(usize, usize, Vec<u8>, [[u8; 4]; 16], [u8; 64])>> = work
+            .par_iter()
+            .map(|wk| {
+                let dec = l0.decoded[wk.a].as_deref().unwrap_or(&[]);
+                let bb = wk.format.block_bytes() as usize;
+                let cur_dec = |by: usize, bx: usize| -> [[u8; 4]; 16] {
+                    let mut d = [[0u8; 4]; 16];
+                    for (i, t) in d.iter_mut().enumerate() {
+                        *t = dec[(4 * by + i / 4) * wk.w + 4 * bx + i % 4];
+                    }
+                    d
+                };
+                let n = wk.blocks.len();
+                let mut best: Vec<(f32, Option<(Vec<u8>, [[u8; 4]; 16], [u8; 64])>)> = wk
+                    .blocks
+                    .iter()
+                    .map(|&(by, bx)| (wk.cost(by, bx, &cur_dec(by, bx)), None))
+                    .collect();
+                for &(cq, gain, flatten) in &cands {
+                    let inputs: Vec<[u8; 64]> = wk
+                        .blocks
+                        .iter()
+                        .map(|&(by, bx)| wk.candidate(by, bx, &cur_dec(by, bx), gain, flatten))
+                        .collect();
+                    let mut strip = vec![0u8; 64 * n];
+                    for (m, inp) in inputs.iter().enumerate() {
+                        for r in 0..4 {
+                            let dst = (r * 4 * n + 4 * m) * 4;
+                            strip[dst..dst + 16].copy_from_slice(&inp[16 * r..16 * r + 16]);
+                        }
+                    }
+                    let enc = encode_image(wk.format, cq, alpha, &strip, 4 * n, 4);
+                    for (m, &(by, bx)) in wk.blocks.iter().enumerate() {
+                        let blk = &enc[m * bb..(m + 1) * bb];
+                        let d = decode_block(wk.format, blk);
+                        let cost = wk.cost(by, bx, &d);
+                        if cost < best[m].0 {
+                            best[m] = (cost, Some((blk.to_vec(), d, inputs[m])));
+                        }
+                    }
+                }
+                wk.blocks
+                    .iter()
+                    .zip(best)
+                    .filter_map(|(&(by, bx), (_, x))| x.map(|(blk, d, inp)| (by, bx, blk, d, inp)))
+                    .collect()
+            })
+            .collect();
+        let mut any = false;
+        for (wk, acc) in work.iter_mut().zip(accepted) {
+            let Some(c) = arrays[wk.a].as_mut() else { continue };
+            let bb = wk.format.block_bytes() as usize;
+            let bw = wk.w / 4;
+            let Some(dec) = l0.decoded[wk.a].as_mut() else { continue };
+            for (by, bx, blk, d, inp) in acc {
+                any = true;
+                let k = by * bw + bx;
+                c.levels[0][k * bb..(k + 1) * bb].copy_from_slice(&blk);
+                for i in 0..16 {
+                    let t = (4 * by + i / 4) * wk.w + 4 * bx + i % 4;
+                    dec[t] = d[i];
+                    wk.input[4 * t..4 * t + 4].copy_from_slice(&inp[4 * i..4 * i + 4]);
+                }
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    let (e, v) = measure(&b, &l0);
+    Some(Agreement {
+        plain_edges: pe,
+        plain_vertices: pv,
+        edges: e,
+        vertices: v,
+        passes,
+        passes_run: run,
+    })
+}
