@@ -105,6 +105,11 @@ struct VerifyArgs {
     /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
     #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
     sweep_max_res: Vec<u32>,
+    /// Also convert each scene block-compressed in these modes (e.g. bc7) and verify it as
+    /// scene NAME+MODE beside the uncompressed runs (the adapter needs BC textures, else the
+    /// runs are reported skipped).
+    #[arg(long, value_delimiter = ',', value_name = "MODE,...")]
+    compress: Vec<ptexpack::settings::Compression>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -1337,6 +1342,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         size: a.size,
         report_dir: a.out,
         sweep_max_res: a.sweep_max_res,
+        compress: a.compress,
     };
     let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(|e| {

@@ -78,6 +78,9 @@ pub struct SuiteOptions {
     pub report_dir: PathBuf,
     /// Budget sweep: each scene converted again at each of these `--max-res` (empty: none).
     pub sweep_max_res: Vec<u32>,
+    /// Each scene also converted block-compressed in each of these modes (`--compress`) and
+    /// verified as scene `NAME+MODE`, beside the uncompressed runs.
+    pub compress: Vec<crate::settings::Compression>,
 }
 
 /// The converter's runtime for a verifier runtime (the same names).
@@ -92,13 +95,30 @@ pub fn convert_scene(
     dir: &Path,
     runtimes: &[RuntimeKind],
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
-    let written = reference::asset::write_scene_asset(
+    convert_scene_with(scene, dir, runtimes, crate::settings::Compression::None, false)
+}
+
+/// [`convert_scene`] with block compression `compress` (output in `converted-MODE`), from
+/// the bake quantised to 8 bits where `eight_bit`.
+pub fn convert_scene_with(
+    scene: &Scene,
+    dir: &Path,
+    runtimes: &[RuntimeKind],
+    compress: crate::settings::Compression,
+    eight_bit: bool,
+) -> Result<(PathBuf, PathBuf), SuiteError> {
+    let written = reference::asset::write_scene_asset_as(
         scene,
         dir,
         &reference::procedural::BakeSettings::default(),
+        eight_bit,
     )?;
-    let out = dir.join("converted");
+    let out = match compress {
+        crate::settings::Compression::None => dir.join("converted"),
+        c => dir.join(format!("converted-{}", c.name())),
+    };
     let mut s = Settings::new(Some(written.obj.clone()), written.ptx.clone(), out.clone());
+    s.compress = compress;
     s.runtimes = runtimes
         .iter()
         .filter_map(|&r| settings_runtime(r))
@@ -133,6 +153,27 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         // The scene name is the user's (a JSON file may say "../x"): a safe file name only.
         let work = dir.join("assets").join(verify::file_safe(&label));
         let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
+        // The compressed conversions (before the scene points at its .ptx): BC7 and BC1 take
+        // 8-bit data, so the bake is quantised to 8 bits in u8/ and converted there both
+        // uncompressed (scene NAME+u8, the baseline) and in each mode (NAME+MODE); each is
+        // measured against its own 8-bit .ptx.
+        let mut compressed = Vec::new();
+        let modes: Vec<_> = opts
+            .compress
+            .iter()
+            .copied()
+            .filter(|c| *c != crate::settings::Compression::None)
+            .collect();
+        if !modes.is_empty() {
+            let u8dir = work.join("u8");
+            let none = crate::settings::Compression::None;
+            let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, none, true)?;
+            compressed.push(("u8".to_string(), o, p));
+            for c in modes {
+                let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, c, true)?;
+                compressed.push((c.name().to_string(), o, p));
+            }
+        }
         write_views(&work.join("views.json"), vec![view_of(&scene)])?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, &ptx)?;
@@ -143,6 +184,19 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         report
             .memory
             .extend(verify::tradeoff::memory(&asset, &label, &runtimes));
+        for (c, out, ptx) in &compressed {
+            let asset = Asset::load(out)?;
+            verify::check_source(&asset, ptx)?;
+            let label = format!("{label}+{c}");
+            let mut scene = scene.clone();
+            scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
+            report
+                .runs
+                .extend(verify::verify_scene(gpu, &asset, &scene, &label, &vopts)?);
+            report
+                .memory
+                .extend(verify::tradeoff::memory(&asset, &label, &runtimes));
+        }
         if !opts.sweep_max_res.is_empty() {
             report.sweep.extend(crate::sweep::sweep_scene(
                 gpu,

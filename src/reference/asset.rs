@@ -697,6 +697,16 @@ pub fn write_scene_asset(
     dir: &Path,
     bake_settings: &BakeSettings,
 ) -> Result<SceneAsset> {
+    write_scene_asset_as(scene, dir, bake_settings, false)
+}
+
+/// [`write_scene_asset`], with `eight_bit`: the .ptx holds the bake quantised to 8 bits.
+pub fn write_scene_asset_as(
+    scene: &Scene,
+    dir: &Path,
+    bake_settings: &BakeSettings,
+    eight_bit: bool,
+) -> Result<SceneAsset> {
     let origin = scene_origin(scene);
     scene.validate(&origin)?;
     if let TextureDesc::Ptex { file } = &scene.texture {
@@ -750,7 +760,13 @@ pub fn write_scene_asset(
     let inputs: Vec<_> = baked
         .iter()
         .zip(&topo.faces)
-        .map(|(b, pf)| b.face_input(pf.info))
+        .map(|(b, pf)| {
+            if eight_bit {
+                b.face_input_u8(pf.info)
+            } else {
+                b.face_input(pf.info)
+            }
+        })
         .collect();
     std::fs::create_dir_all(dir).map_err(|e| ReferenceError::io(dir, e))?;
     let stem = file_stem_of(&scene.name);
@@ -764,9 +780,17 @@ pub fn write_scene_asset(
         ),
     );
     crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| ReferenceError::io(&obj, e))?;
+    let mut spec = super::procedural::baked_texture_spec();
+    if eight_bit {
+        spec = crate::ptex::write::TextureSpec::new(
+            crate::ptex::format::MeshType::Quad,
+            crate::ptex::format::DataType::U8,
+            3,
+        );
+    }
     crate::ptex::write::write_ptex(
         &ptx,
-        &super::procedural::baked_texture_spec(),
+        &spec,
         &inputs,
         &mesh.ptex_meta(),
     )

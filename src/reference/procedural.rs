@@ -220,6 +220,23 @@ impl BakedFace {
     }
 }
 
+impl BakedFace {
+    /// The writer's input with the texels quantised to 8 bits (each clamped to [0, 1]): the
+    /// same signal as an 8-bit asset, for what only 8-bit data can take (BC7, BC1).
+    pub fn face_input_u8(
+        &self,
+        mut info: crate::ptex::format::FaceInfo,
+    ) -> crate::ptex::write::FaceInput<'static> {
+        info.res = crate::ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
+        let bytes: Vec<u8> = self
+            .texels
+            .iter()
+            .map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect();
+        crate::ptex::write::FaceInput::texels(info, bytes)
+    }
+}
+
 /// The `TextureSpec` of baked faces: quad mesh, f32, RGB, no alpha.
 pub fn baked_texture_spec() -> crate::ptex::write::TextureSpec {
     use crate::ptex::format::{DataType, MeshType};

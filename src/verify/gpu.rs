@@ -45,6 +45,8 @@ pub struct Caps {
     /// than per-class bindings and a switch.
     pub binding_arrays: bool,
     pub max_binding_array_elements: u32,
+    /// BC1-BC7 textures (`--compress` outputs) can be sampled.
+    pub texture_compression_bc: bool,
 }
 
 /// What traverse's binding-array form needs (DESIGN §4.3).
@@ -141,7 +143,8 @@ impl Gpu {
             | wgpu::Features::TIMESTAMP_QUERY
             | BINDING_ARRAYS
             | wgpu::Features::FLOAT32_FILTERABLE
-            | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
+            | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+            | wgpu::Features::TEXTURE_COMPRESSION_BC;
         let features = have & wanted;
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -167,6 +170,7 @@ impl Gpu {
             binding_arrays: features.contains(BINDING_ARRAYS)
                 && std::env::var("PTEXPACK_BINDING_ARRAYS").as_deref() != Ok("0"),
             max_binding_array_elements: limits.max_binding_array_elements_per_shader_stage,
+            texture_compression_bc: features.contains(wgpu::Features::TEXTURE_COMPRESSION_BC),
         };
         let report = AdapterReport {
             name: info.name.clone(),

@@ -23,6 +23,14 @@ pub enum ArrayFormat {
     Rgba16Float,
     Rgba32Float,
     R8Unorm,
+    /// Block-compressed (4×4 blocks; uploaded as they are where the adapter has BC).
+    Bc1Unorm,
+    Bc1Srgb,
+    Bc4Unorm,
+    Bc5Unorm,
+    Bc6hUfloat,
+    Bc7Unorm,
+    Bc7Srgb,
 }
 
 impl ArrayFormat {
@@ -33,16 +41,51 @@ impl ArrayFormat {
             "rgba16float" => ArrayFormat::Rgba16Float,
             "rgba32float" => ArrayFormat::Rgba32Float,
             "r8unorm" => ArrayFormat::R8Unorm,
+            "bc1unorm" => ArrayFormat::Bc1Unorm,
+            "bc1srgb" => ArrayFormat::Bc1Srgb,
+            "bc4unorm" => ArrayFormat::Bc4Unorm,
+            "bc5unorm" => ArrayFormat::Bc5Unorm,
+            "bc6hufloat" => ArrayFormat::Bc6hUfloat,
+            "bc7unorm" => ArrayFormat::Bc7Unorm,
+            "bc7srgb" => ArrayFormat::Bc7Srgb,
             _ => return None,
         })
     }
+    /// Bytes of a texel, or of a 4×4 block ([`block_side`](Self::block_side) 4).
     pub fn bytes(self) -> usize {
         match self {
             ArrayFormat::R8Unorm => 1,
             ArrayFormat::Rgba8Unorm | ArrayFormat::Rgba8Srgb => 4,
             ArrayFormat::Rgba16Float => 8,
             ArrayFormat::Rgba32Float => 16,
+            ArrayFormat::Bc1Unorm | ArrayFormat::Bc1Srgb | ArrayFormat::Bc4Unorm => 8,
+            ArrayFormat::Bc5Unorm
+            | ArrayFormat::Bc6hUfloat
+            | ArrayFormat::Bc7Unorm
+            | ArrayFormat::Bc7Srgb => 16,
         }
+    }
+    pub fn block_side(self) -> u32 {
+        if self.is_compressed() {
+            4
+        } else {
+            1
+        }
+    }
+    pub fn is_compressed(self) -> bool {
+        !matches!(
+            self,
+            ArrayFormat::R8Unorm
+                | ArrayFormat::Rgba8Unorm
+                | ArrayFormat::Rgba8Srgb
+                | ArrayFormat::Rgba16Float
+                | ArrayFormat::Rgba32Float
+        )
+    }
+    /// Bytes of one w × h image (whole blocks).
+    pub fn image_bytes(self, w: u32, h: u32) -> u64 {
+        let b = self.block_side();
+        w.div_ceil(b) as u64 * h.div_ceil(b) as u64 * self.bytes() as u64
     }
     /// The Vulkan format number a KTX2 file of this format carries.
     pub fn vk(self) -> u32 {
@@ -52,6 +95,13 @@ impl ArrayFormat {
             ArrayFormat::Rgba8Srgb => 43,
             ArrayFormat::Rgba16Float => 97,
             ArrayFormat::Rgba32Float => 109,
+            ArrayFormat::Bc1Unorm => 133,
+            ArrayFormat::Bc1Srgb => 134,
+            ArrayFormat::Bc4Unorm => 139,
+            ArrayFormat::Bc5Unorm => 141,
+            ArrayFormat::Bc6hUfloat => 143,
+            ArrayFormat::Bc7Unorm => 145,
+            ArrayFormat::Bc7Srgb => 146,
         }
     }
     pub fn wgpu(self) -> wgpu::TextureFormat {
@@ -61,6 +111,13 @@ impl ArrayFormat {
             ArrayFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
             ArrayFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
             ArrayFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+            ArrayFormat::Bc1Unorm => wgpu::TextureFormat::Bc1RgbaUnorm,
+            ArrayFormat::Bc1Srgb => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
+            ArrayFormat::Bc4Unorm => wgpu::TextureFormat::Bc4RUnorm,
+            ArrayFormat::Bc5Unorm => wgpu::TextureFormat::Bc5RgUnorm,
+            ArrayFormat::Bc6hUfloat => wgpu::TextureFormat::Bc6hRgbUfloat,
+            ArrayFormat::Bc7Unorm => wgpu::TextureFormat::Bc7RgbaUnorm,
+            ArrayFormat::Bc7Srgb => wgpu::TextureFormat::Bc7RgbaUnormSrgb,
         }
     }
 }
@@ -428,12 +485,29 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
             entry.levels, entry.width, entry.height
         )));
     }
+    // A compressed array: level 0 in whole blocks (what a GPU accepts), and the used size
+    // (what the runtimes sample) inside it.
+    let b = format.block_side();
+    if entry.compressed != format.is_compressed()
+        || !entry.width.is_multiple_of(b)
+        || !entry.height.is_multiple_of(b)
+    {
+        return Err(bad(format!(
+            "format {} with compressed {} and size {}x{}: a block format needs whole {b}x{b} blocks and compressed true",
+            entry.format, entry.compressed, entry.width, entry.height
+        )));
+    }
+    let (uw, uh) = entry.used_size();
+    if uw == 0 || uh == 0 || uw > entry.width || uh > entry.height {
+        return Err(bad(format!(
+            "used size {uw}x{uh} is not inside the {}x{} texture",
+            entry.width, entry.height
+        )));
+    }
     let payload: u64 = (0..entry.levels)
         .map(|l| {
-            ((entry.width >> l).max(1) as u64)
-                * ((entry.height >> l).max(1) as u64)
+            format.image_bytes((entry.width >> l).max(1), (entry.height >> l).max(1))
                 * entry.layers as u64
-                * format.bytes() as u64
         })
         .sum();
     if payload > MAX_ARRAY_BYTES {
@@ -480,7 +554,7 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
             (entry.width >> l).max(1) as u64,
             (entry.height >> l).max(1) as u64,
         );
-        let want = w * hh * entry.layers as u64 * format.bytes() as u64;
+        let want = format.image_bytes(w as u32, hh as u32) * entry.layers as u64;
         let data = match h.supercompression_scheme {
             None => level.data.to_vec(),
             Some(ktx2::SupercompressionScheme::Zstandard) => {

@@ -214,6 +214,11 @@ fn upload(gpu: &Gpu, a: &ArrayData) -> wgpu::TextureView {
     });
     for (l, data) in a.levels.iter().enumerate() {
         let (w, h) = a.level_dims(l);
+        // Block formats: rows of blocks, and a level smaller than a block is copied as the
+        // whole block it is stored in (its physical size).
+        let b = a.format.block_side();
+        let (bw, bh) = (w.div_ceil(b), h.div_ceil(b));
+        let (w, h) = (bw * b, bh * b);
         gpu.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &tex,
@@ -224,8 +229,8 @@ fn upload(gpu: &Gpu, a: &ArrayData) -> wgpu::TextureView {
             data,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(w * a.format.bytes() as u32),
-                rows_per_image: Some(h),
+                bytes_per_row: Some(bw * a.format.bytes() as u32),
+                rows_per_image: Some(bh),
             },
             wgpu::Extent3d {
                 width: w,
@@ -253,6 +258,12 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
         return Some(format!(
             "array {} has {} layers, above the adapter's {}",
             a.entry.name, a.entry.layers, c.max_texture_layers
+        ));
+    }
+    if a.format.is_compressed() && !c.texture_compression_bc {
+        return Some(format!(
+            "array {} is {} and {} has no BC texture compression",
+            a.entry.name, a.entry.format, gpu.report.name
         ));
     }
     if a.format == ArrayFormat::Rgba32Float && !c.float32_filterable {

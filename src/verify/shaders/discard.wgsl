@@ -13,9 +13,13 @@ override SEPARATE_COVERAGE: bool = false;
 fn fs(in: VsOut) -> @location(0) vec4<f32> {
     count_invocation();
     // Corner-sampled level 0: N = 2^u + 1 samples, uv 0 and 1 on texel centres (DESIGN §4.2).
-    let n = vec2<f32>(textureDimensions(colour, 0));
-    let k = (n - 1.0) / n;
-    let s = in.uv * k + 0.5 / n;
+    // N from the face's record, not the texture: a block-compressed array is padded to P
+    // texels (a multiple of 4) beyond the N it holds, and the padding is never sampled.
+    let res = word(in.face, 3u, 2u);
+    let n = vec2<f32>(f32((1u << byte_of(res, 0u)) + 1u), f32((1u << byte_of(res, 1u)) + 1u));
+    let p = vec2<f32>(textureDimensions(colour, 0));
+    let k = (n - 1.0) / p;
+    let s = in.uv * k + 0.5 / p;
     let dx = dpdx(in.uv_grad) * k;
     let dy = dpdy(in.uv_grad) * k;
     let slice = i32(word(in.face, 3u, 1u));
