@@ -129,7 +129,24 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
         String::from_utf8_lossy(&st.stderr)
     );
     let text = std::fs::read_to_string(out.join("manifest.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // The same asset block-compressed: its `compression` object's keys are documented too.
+    let bc = tmp.0.join("bc");
+    let st = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .arg("convert")
+        .arg(root.join("fixtures/example/cube.obj"))
+        .arg("--ptex")
+        .arg(root.join("fixtures/example/cube.ptx"))
+        .arg("-o")
+        .arg(&bc)
+        .args(["--runtime", "discard,traverse", "--compress", "bc7", "-q"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let bc_text = std::fs::read_to_string(bc.join("manifest.json")).unwrap();
+    let bc_v: serde_json::Value = serde_json::from_str(&bc_text).unwrap();
+    assert!(bc_v["compression"]["boundary"]["edges"].is_object());
+    v["compression"] = bc_v["compression"].clone();
 
     // The top-level keys are exactly the rows of the key table in §3.
     let doc = doc();
