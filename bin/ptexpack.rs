@@ -392,6 +392,16 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
     },
+    /// Block-encoder speed (MB/s of RGBA8 per format and --bc-quality, one thread) on FILE's
+    /// corner-sampled arrays, and the whole --compress bc7 step with and without the
+    /// boundary agreement passes (mesh from the .ptx's meta keys).
+    Bc {
+        /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
+        file: PathBuf,
+        /// Timed runs (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+    },
     /// Decode every face at full resolution and report MB/s of texel data.
     Read {
         /// The .ptx file to decode.
@@ -1092,6 +1102,16 @@ fn bench(b: BenchCommand) -> Outcome {
                 "{size}x{size} px, {spp}x{spp} samples/px:\n{}\n",
                 lines.join("\n")
             ))
+        }
+        BenchCommand::Bc { file, runs } => {
+            input_file(&file)?;
+            if runs == 0 {
+                return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
+            }
+            let lines = ptexpack::bench::bc(&file, runs).map_err(convert_failure)?;
+            print(&format!("{}
+", lines.join("
+")))
         }
         BenchCommand::Read { file, runs } => {
             input_file(&file)?;

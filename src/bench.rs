@@ -491,3 +491,92 @@ pub fn scale(
         })
         .collect()
 }
+
+/// `bench bc`: block-encoder throughput on FILE's discard (corner-sampled) arrays, each
+/// format and effort on one thread (MB/s of RGBA8 texels in, padded level 0 of every layer),
+/// and the whole `--compress` step (every array and level, the agreement passes) on all
+/// threads. Timings only.
+pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> {
+    use crate::encode::bc as bcm;
+    use crate::output::TexelFormat as Vk;
+    use crate::settings::{BcQuality, Compression, Runtime, Settings};
+    let mut s = Settings::new(None, path.to_path_buf(), std::env::temp_dir().join("unused"));
+    s.runtimes = vec![Runtime::Discard];
+    let c = crate::convert::prepare(&s)?;
+    // Level 0 of every corner array's layers, padded to whole blocks, RGBA8.
+    let images: Vec<(Vec<u8>, usize, usize)> = c
+        .encoded
+        .arrays
+        .iter()
+        .filter(|a| a.kind == crate::encode::ArrayKind::Corner && a.format.bytes() == 4)
+        .flat_map(|a| {
+            let (w, h) = (a.width as usize, a.height as usize);
+            let (pw, ph) = (w.next_multiple_of(4), h.next_multiple_of(4));
+            (0..a.layers as usize).map(move |l| {
+                let src = &a.levels[0][l * w * h * 4..(l + 1) * w * h * 4];
+                let mut img = vec![0u8; pw * ph * 4];
+                for y in 0..ph {
+                    for x in 0..pw {
+                        let o = (y.min(h - 1) * w + x.min(w - 1)) * 4;
+                        img[(y * pw + x) * 4..(y * pw + x) * 4 + 4].copy_from_slice(&src[o..o + 4]);
+                    }
+                }
+                (img, pw, ph)
+            })
+        })
+        .collect();
+    let bytes: usize = images.iter().map(|i| i.0.len()).sum();
+    let mut out = vec![format!(
+        "{}: {} faces, {:.1} MB of RGBA8 (padded corner-sampled level 0)",
+        path.display(),
+        c.set.faces.len(),
+        bytes as f64 / 1e6
+    )];
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut cases: Vec<(Vk, BcQuality)> = BcQuality::ALL.iter().map(|&q| (Vk::Bc7Unorm, q)).collect();
+    cases.push((Vk::Bc1Unorm, BcQuality::Fast));
+    for (f, q) in cases {
+        let t = median(
+            (0..runs.max(1))
+                .map(|_| {
+                    let t0 = Instant::now();
+                    for (img, w, h) in &images {
+                        std::hint::black_box(bcm::encode_image(f, q, false, img, *w, *h));
+                    }
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
+        let name = if f == Vk::Bc1Unorm { "bc1" } else { q.name() };
+        out.push(format!(
+            "  {:<12} 1 thread: {:7.1} MB/s ({:.0} ms)",
+            if f == Vk::Bc1Unorm { name.to_string() } else { format!("bc7 {name}") },
+            bytes as f64 / 1e6 / t,
+            t * 1e3
+        ));
+    }
+    for passes in [0, crate::settings::DEFAULT_BC_AGREE_PASSES] {
+        let mut s2 = s.clone();
+        s2.compress = Compression::Bc7;
+        s2.bc_agree_passes = passes;
+        let t = median(
+            (0..runs.max(1))
+                .map(|_| {
+                    let t0 = Instant::now();
+                    std::hint::black_box(bcm::compress(&c.encoded, &c.set, &c.plan, &s2));
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
+        out.push(format!(
+            "  --compress bc7 --bc-quality {} --bc-agree-passes {passes}, every level, {} threads: {:.0} ms",
+            s2.bc_quality.name(),
+            rayon::current_num_threads(),
+            t * 1e3
+        ));
+    }
+    Ok(out)
+}

@@ -799,17 +799,17 @@ fn agree(
         set_targets(&b, &l0, &mut work, &slot, &dims);
         // Error-fed inputs at gains 1-3 (a palette entry past the target is often nearer
         // to it than the one the plain fit picks), also with the interior pulled a quarter
-        // of the way to the boundary, at the chosen effort and the slowest.
+        // of the way to the boundary, at the chosen effort.
+        // The slowest encoder's fit of the gain-1 input is one more candidate (most of what
+        // the passes gain on smooth paint; all six at that effort cost 10x for little more).
         let mut cands: Vec<(BcQuality, i32, f32)> = Vec::new();
-        for cq in [q, BcQuality::Slow] {
-            for gain in 1..=3 {
-                for flatten in [0.0, 0.25] {
-                    cands.push((cq, gain, flatten));
-                }
+        for gain in 1..=3 {
+            for flatten in [0.0, 0.25] {
+                cands.push((q, gain, flatten));
             }
-            if q == BcQuality::Slow {
-                break;
-            }
+        }
+        if q != BcQuality::Slow {
+            cands.push((BcQuality::Slow, 1, 0.0));
         }
         // Per array (in parallel, each on its own data): the accepted blocks.
         let accepted: Vec<Vec<(usize, usize, Vec<u8>, [[u8; 4]; 16], [u8; 64])>> = work
