@@ -1,0 +1,116 @@
+//! The GPU verifier on block-compressed outputs (`convert --compress bc7`): `plane` and
+//! `magnify` baked to 8 bits, converted uncompressed and with BC7, rendered at 4x MSAA on the
+//! adapter there is (lavapipe in CI: it has BC textures). Discard with BC7 keeps its seam
+//! excess within 1.1x of the uncompressed run's, every runtime renders without NaN or black
+//! holes, and the GPU bytes are the manifest's. Measured values print with `--nocapture`.
+//!
+//! Without an adapter (or without BC on it) the test says so and passes, except under
+//! `CI=true`, where lavapipe is installed by `.ci/run`.
+#![cfg(feature = "verify")]
+
+#[path = "support/scratch.rs"]
+mod scratch;
+use scratch::Scratch;
+
+use ptexpack::reference::procedural::TextureDesc;
+use ptexpack::reference::Scene;
+use ptexpack::settings::Compression;
+use ptexpack::verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+
+fn gpu() -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and no GPU adapter: {e}");
+            }
+            eprintln!("skipped: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
+fn runs(gpu: &Gpu, scene: &Scene, dir: &std::path::Path, c: Compression) -> Vec<Run> {
+    let (out, ptx) = ptexpack::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, true)
+        .expect("scene converts");
+    let asset = Asset::load(&out).expect("output loads");
+    verify::check_source(&asset, &ptx).expect("source matches");
+    let mut scene = scene.clone();
+    scene.texture = TextureDesc::Ptex { file: ptx };
+    let opts = Options {
+        runtimes: Some(vec![RuntimeKind::Discard, RuntimeKind::Traverse, RuntimeKind::Bordered]),
+        msaa: vec![4],
+        spp: 8,
+        frames: 0,
+        time_size: (64, 64),
+        images: None,
+    };
+    let label = format!("{}+{}", scene.name, c.name());
+    let runs = verify::verify_scene(gpu, &asset, &scene, &label, &opts).expect("verifies");
+    for r in &runs {
+        eprintln!(
+            "{:<14} {:<10} {} mean {:.5} seam {:.3} bytes {} {:?}",
+            r.scene,
+            r.runtime,
+            r.status,
+            r.mean.unwrap_or(f64::NAN),
+            r.seam_excess.unwrap_or(f64::NAN),
+            r.gpu_bytes,
+            r.skip_reason
+        );
+    }
+    runs
+}
+
+fn find<'a>(runs: &'a [Run], rt: RuntimeKind) -> &'a Run {
+    runs.iter()
+        .find(|r| r.runtime == rt.name())
+        .expect("the runtime ran")
+}
+
+#[test]
+fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
+    let Some(gpu) = gpu() else { return };
+    if gpu.msaa_unsupported(4).is_some() {
+        eprintln!("skipped: no 4x MSAA");
+        return;
+    }
+    for name in ["plane", "magnify"] {
+        let mut scene = Scene::preset(name).expect("preset");
+        // 96 px with the field of view widened to keep the preset's texel density per pixel.
+        let t = (scene.camera.fov_y_deg.to_radians() * 0.5).tan() * 96.0 / scene.width as f64;
+        scene.camera.fov_y_deg = 2.0 * t.atan().to_degrees();
+        (scene.width, scene.height) = (96, 96);
+        let dir = Scratch::new(&format!("verify-bc-{name}"));
+        let plain = runs(&gpu, &scene, &dir.0, Compression::None);
+        let bc = runs(&gpu, &scene, &dir.0, Compression::Bc7);
+        if bc.iter().all(|r| r.status != "ok") {
+            let why = bc[0].skip_reason.clone().unwrap_or_default();
+            assert!(why.contains("BC"), "{name}: skipped for another reason: {why}");
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and the adapter has no BC textures: {why}");
+            }
+            eprintln!("skipped: {why}");
+            return;
+        }
+        for r in plain.iter().chain(&bc) {
+            assert_eq!(r.status, "ok", "{r:?}");
+            assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
+            assert_eq!((r.nan, r.inf, r.black), (0, 0, 0), "{} {}", r.scene, r.runtime);
+        }
+        let (p, b) = (find(&plain, RuntimeKind::Discard), find(&bc, RuntimeKind::Discard));
+        let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
+        assert!(sb <= 1.1 * sp, "{name}: BC7 discard seam excess {sb:.3} vs {sp:.3} uncompressed");
+        // Compression costs accuracy, boundedly: BC7's error on top of the 8-bit run's.
+        let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
+        assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
+        // And memory: on `plane` at least 2.5x less on the GPU for every runtime (its
+        // corner arrays pay the block padding; `bench make-input`'s 128x128 faces reach 3.7x
+        // for discard); `magnify`'s few small faces keep classes uncompressed, so only less.
+        let least = if name == "plane" { 2.5 } else { 1.2 };
+        for rt in [RuntimeKind::Discard, RuntimeKind::Traverse, RuntimeKind::Bordered] {
+            let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
+            assert!(a as f64 >= least * c as f64, "{name} {}: {a} vs {c} bytes", rt.name());
+        }
+    }
+}
