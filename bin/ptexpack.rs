@@ -886,11 +886,18 @@ impl ConvertOptions {
         opt("--zstd", self.zstd.map(|x| x.to_string()));
         // Only where not the default: the commands of existing build files stay as they were.
         use ptexpack::settings::{BcQuality, Compression, DEFAULT_BC_AGREE_PASSES};
-        opt("--compress", (self.compress != Compression::None).then(|| self.compress.name().to_string()));
-        opt("--bc-quality", (self.bc_quality != BcQuality::default()).then(|| self.bc_quality.name().to_string()));
+        opt(
+            "--compress",
+            (self.compress != Compression::None).then(|| self.compress.name().to_string()),
+        );
+        opt(
+            "--bc-quality",
+            (self.bc_quality != BcQuality::default()).then(|| self.bc_quality.name().to_string()),
+        );
         opt(
             "--bc-agree-passes",
-            (self.bc_agree_passes != DEFAULT_BC_AGREE_PASSES).then(|| self.bc_agree_passes.to_string()),
+            (self.bc_agree_passes != DEFAULT_BC_AGREE_PASSES)
+                .then(|| self.bc_agree_passes.to_string()),
         );
         if self.quiet {
             v.push("--quiet".to_string());
@@ -1109,9 +1116,14 @@ fn bench(b: BenchCommand) -> Outcome {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
             let lines = ptexpack::bench::bc(&file, runs).map_err(convert_failure)?;
-            print(&format!("{}
-", lines.join("
-")))
+            print(&format!(
+                "{}
+",
+                lines.join(
+                    "
+"
+                )
+            ))
         }
         BenchCommand::Read { file, runs } => {
             input_file(&file)?;

@@ -500,7 +500,11 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
     use crate::encode::bc as bcm;
     use crate::output::TexelFormat as Vk;
     use crate::settings::{BcQuality, Compression, Runtime, Settings};
-    let mut s = Settings::new(None, path.to_path_buf(), std::env::temp_dir().join("unused"));
+    let mut s = Settings::new(
+        None,
+        path.to_path_buf(),
+        std::env::temp_dir().join("unused"),
+    );
     s.runtimes = vec![Runtime::Discard];
     let c = crate::convert::prepare(&s)?;
     // Level 0 of every corner array's layers, padded to whole blocks, RGBA8.
@@ -536,7 +540,8 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let mut cases: Vec<(Vk, BcQuality)> = BcQuality::ALL.iter().map(|&q| (Vk::Bc7Unorm, q)).collect();
+    let mut cases: Vec<(Vk, BcQuality)> =
+        BcQuality::ALL.iter().map(|&q| (Vk::Bc7Unorm, q)).collect();
     cases.push((Vk::Bc1Unorm, BcQuality::Fast));
     for (f, q) in cases {
         let t = median(
@@ -553,7 +558,11 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
         let name = if f == Vk::Bc1Unorm { "bc1" } else { q.name() };
         out.push(format!(
             "  {:<12} 1 thread: {:7.1} MB/s ({:.0} ms)",
-            if f == Vk::Bc1Unorm { name.to_string() } else { format!("bc7 {name}") },
+            if f == Vk::Bc1Unorm {
+                name.to_string()
+            } else {
+                format!("bc7 {name}")
+            },
             bytes as f64 / 1e6 / t,
             t * 1e3
         ));

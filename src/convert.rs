@@ -551,14 +551,18 @@ fn compression_entry(c: &Converted, settings: &Settings) -> Option<manifest::Com
         quality: settings.bc_quality.name().to_string(),
         compressed_arrays: n,
         uncompressed_arrays: c.encoded.arrays.len() as u32 - n,
-        boundary: c.compressed.agreement.as_ref().map(|g| manifest::BoundaryEntry {
-            plain_edges: m(&g.plain_edges),
-            plain_vertices: m(&g.plain_vertices),
-            edges: m(&g.edges),
-            vertices: m(&g.vertices),
-            passes: g.passes,
-            passes_run: g.passes_run,
-        }),
+        boundary: c
+            .compressed
+            .agreement
+            .as_ref()
+            .map(|g| manifest::BoundaryEntry {
+                plain_edges: m(&g.plain_edges),
+                plain_vertices: m(&g.plain_vertices),
+                edges: m(&g.edges),
+                vertices: m(&g.vertices),
+                passes: g.passes,
+                passes_run: g.passes_run,
+            }),
     })
 }
 
@@ -841,7 +845,13 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
         }
     }
-    for ((a, tex), bc) in c.encoded.arrays.iter_mut().zip(&mut texs).zip(bcs.iter_mut()) {
+    for ((a, tex), bc) in c
+        .encoded
+        .arrays
+        .iter_mut()
+        .zip(&mut texs)
+        .zip(bcs.iter_mut())
+    {
         match bc {
             Some(b) => b.levels = std::mem::take(&mut tex.levels),
             None => a.levels = std::mem::take(&mut tex.levels),

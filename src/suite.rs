@@ -95,7 +95,13 @@ pub fn convert_scene(
     dir: &Path,
     runtimes: &[RuntimeKind],
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
-    convert_scene_with(scene, dir, runtimes, crate::settings::Compression::None, false)
+    convert_scene_with(
+        scene,
+        dir,
+        runtimes,
+        crate::settings::Compression::None,
+        false,
+    )
 }
 
 /// [`convert_scene`] with block compression `compress` (output in `converted-MODE`), from

@@ -73,7 +73,11 @@ fn compressed_files_parse_are_block_aligned_and_decode_near_the_source() {
     let tmp = Scratch::new("bc-parse");
     let (raw, bc) = (tmp.0.join("raw"), tmp.0.join("bc"));
     ok(&convert(&raw, &["--runtime", RUNTIMES], None));
-    ok(&convert(&bc, &["--runtime", RUNTIMES, "--compress", "bc7"], None));
+    ok(&convert(
+        &bc,
+        &["--runtime", RUNTIMES, "--compress", "bc7"],
+        None,
+    ));
     let (mr, mb) = (Manifest::read(&raw).unwrap(), Manifest::read(&bc).unwrap());
     let mut compressed = 0;
     for a in &mb.arrays {
@@ -90,11 +94,20 @@ fn compressed_files_parse_are_block_aligned_and_decode_near_the_source() {
             continue;
         }
         compressed += 1;
-        assert_eq!(h.format.map(|f| f.value()), Some(145), "{}: BC7_UNORM", a.name);
+        assert_eq!(
+            h.format.map(|f| f.value()),
+            Some(145),
+            "{}: BC7_UNORM",
+            a.name
+        );
         assert_eq!(a.format, "bc7unorm");
         // Level 0 padded to whole blocks, by less than a block.
         assert!(a.width % 4 == 0 && a.height % 4 == 0, "{}", a.name);
-        assert!(a.width - u.width < 4 && a.height - u.height < 4, "{}", a.name);
+        assert!(
+            a.width - u.width < 4 && a.height - u.height < 4,
+            "{}",
+            a.name
+        );
         // Every level holds whole 4x4 blocks of its (padded) mip size, 16 bytes each.
         for (l, lv) in r.levels().enumerate() {
             let (w, hh) = ((a.width >> l).max(1), (a.height >> l).max(1));
@@ -158,7 +171,12 @@ fn unsupported_combinations_are_usage_errors_before_any_work() {
     ] {
         let out = tmp.0.join("o");
         let o = convert(&out, args, None);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
         assert!(!out.exists(), "{args:?}: nothing written");
@@ -169,10 +187,20 @@ fn unsupported_combinations_are_usage_errors_before_any_work() {
 fn compressed_output_does_not_depend_on_the_thread_count() {
     let tmp = Scratch::new("bc-threads");
     let (a, b) = (tmp.0.join("a"), tmp.0.join("b"));
-    let args = ["--runtime", "discard,traverse", "--compress", "bc7", "--bc-quality", "very-fast"];
+    let args = [
+        "--runtime",
+        "discard,traverse",
+        "--compress",
+        "bc7",
+        "--bc-quality",
+        "very-fast",
+    ];
     ok(&convert(&a, &args, Some("1")));
     ok(&convert(&b, &args, Some("3")));
-    let mut names: Vec<_> = std::fs::read_dir(&a).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let mut names: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     names.sort();
     assert!(names.len() > 5);
     for n in names {
@@ -188,10 +216,35 @@ fn compressed_output_does_not_depend_on_the_thread_count() {
 fn agreement_passes_lower_the_boundary_mismatch_and_zero_passes_is_plain() {
     let tmp = Scratch::new("bc-agree");
     let (p0, p4) = (tmp.0.join("p0"), tmp.0.join("p4"));
-    ok(&convert(&p0, &["--runtime", "discard", "--compress", "bc7", "--bc-agree-passes", "0"], None));
-    ok(&convert(&p4, &["--runtime", "discard", "--compress", "bc7"], None));
-    let b0 = Manifest::read(&p0).unwrap().compression.unwrap().boundary.unwrap();
-    let b4 = Manifest::read(&p4).unwrap().compression.unwrap().boundary.unwrap();
+    ok(&convert(
+        &p0,
+        &[
+            "--runtime",
+            "discard",
+            "--compress",
+            "bc7",
+            "--bc-agree-passes",
+            "0",
+        ],
+        None,
+    ));
+    ok(&convert(
+        &p4,
+        &["--runtime", "discard", "--compress", "bc7"],
+        None,
+    ));
+    let b0 = Manifest::read(&p0)
+        .unwrap()
+        .compression
+        .unwrap()
+        .boundary
+        .unwrap();
+    let b4 = Manifest::read(&p4)
+        .unwrap()
+        .compression
+        .unwrap()
+        .boundary
+        .unwrap();
     // No passes: what was measured is the plain encoding, and it is a real mismatch.
     assert_eq!(b0.edges, b0.plain_edges);
     assert!(b0.plain_edges.mean > 0.5, "{b0:?}");

@@ -142,7 +142,11 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
         .args(["--runtime", "discard,traverse", "--compress", "bc7", "-q"])
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let bc_text = std::fs::read_to_string(bc.join("manifest.json")).unwrap();
     let bc_v: serde_json::Value = serde_json::from_str(&bc_text).unwrap();
     assert!(bc_v["compression"]["boundary"]["edges"].is_object());

@@ -38,7 +38,11 @@ fn runs(gpu: &Gpu, scene: &Scene, dir: &std::path::Path, c: Compression) -> Vec<
     let mut scene = scene.clone();
     scene.texture = TextureDesc::Ptex { file: ptx };
     let opts = Options {
-        runtimes: Some(vec![RuntimeKind::Discard, RuntimeKind::Traverse, RuntimeKind::Bordered]),
+        runtimes: Some(vec![
+            RuntimeKind::Discard,
+            RuntimeKind::Traverse,
+            RuntimeKind::Bordered,
+        ]),
         msaa: vec![4],
         spp: 8,
         frames: 0,
@@ -62,7 +66,7 @@ fn runs(gpu: &Gpu, scene: &Scene, dir: &std::path::Path, c: Compression) -> Vec<
     runs
 }
 
-fn find<'a>(runs: &'a [Run], rt: RuntimeKind) -> &'a Run {
+fn find(runs: &[Run], rt: RuntimeKind) -> &Run {
     runs.iter()
         .find(|r| r.runtime == rt.name())
         .expect("the runtime ran")
@@ -86,7 +90,10 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         let bc = runs(&gpu, &scene, &dir.0, Compression::Bc7);
         if bc.iter().all(|r| r.status != "ok") {
             let why = bc[0].skip_reason.clone().unwrap_or_default();
-            assert!(why.contains("BC"), "{name}: skipped for another reason: {why}");
+            assert!(
+                why.contains("BC"),
+                "{name}: skipped for another reason: {why}"
+            );
             if std::env::var("CI").is_ok_and(|v| v == "true") {
                 panic!("CI=true and the adapter has no BC textures: {why}");
             }
@@ -96,11 +103,23 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         for r in plain.iter().chain(&bc) {
             assert_eq!(r.status, "ok", "{r:?}");
             assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
-            assert_eq!((r.nan, r.inf, r.black), (0, 0, 0), "{} {}", r.scene, r.runtime);
+            assert_eq!(
+                (r.nan, r.inf, r.black),
+                (0, 0, 0),
+                "{} {}",
+                r.scene,
+                r.runtime
+            );
         }
-        let (p, b) = (find(&plain, RuntimeKind::Discard), find(&bc, RuntimeKind::Discard));
+        let (p, b) = (
+            find(&plain, RuntimeKind::Discard),
+            find(&bc, RuntimeKind::Discard),
+        );
         let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
-        assert!(sb <= 1.1 * sp, "{name}: BC7 discard seam excess {sb:.3} vs {sp:.3} uncompressed");
+        assert!(
+            sb <= 1.1 * sp,
+            "{name}: BC7 discard seam excess {sb:.3} vs {sp:.3} uncompressed"
+        );
         // Compression costs accuracy, boundedly: BC7's error on top of the 8-bit run's.
         let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
         assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
@@ -108,9 +127,17 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         // corner arrays pay the block padding; `bench make-input`'s 128x128 faces reach 3.7x
         // for discard); `magnify`'s few small faces keep classes uncompressed, so only less.
         let least = if name == "plane" { 2.5 } else { 1.2 };
-        for rt in [RuntimeKind::Discard, RuntimeKind::Traverse, RuntimeKind::Bordered] {
+        for rt in [
+            RuntimeKind::Discard,
+            RuntimeKind::Traverse,
+            RuntimeKind::Bordered,
+        ] {
             let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
-            assert!(a as f64 >= least * c as f64, "{name} {}: {a} vs {c} bytes", rt.name());
+            assert!(
+                a as f64 >= least * c as f64,
+                "{name} {}: {a} vs {c} bytes",
+                rt.name()
+            );
         }
     }
 }

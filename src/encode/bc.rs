@@ -150,7 +150,9 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
         return None;
     }
     let eligible = match (a.kind, a.class) {
-        (ArrayKind::Page, _) => a.width % 4 == 0 && a.height % 4 == 0 && a.width >= 8,
+        (ArrayKind::Page, _) => {
+            a.width.is_multiple_of(4) && a.height.is_multiple_of(4) && a.width >= 8
+        }
         (_, Some(c)) => {
             let r = plan.classes.get(c as usize)?.res;
             let (u, v) = (r.u(), r.v());
@@ -158,7 +160,7 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
             match a.kind {
                 // Padded to whole blocks.
                 ArrayKind::Corner | ArrayKind::CornerOne | ArrayKind::Bordered => big,
-                _ => big && a.width % 4 == 0 && a.height % 4 == 0,
+                _ => big && a.width.is_multiple_of(4) && a.height.is_multiple_of(4),
             }
         }
         _ => false,
@@ -213,7 +215,12 @@ fn axis_taps(n: u32, p: u32, l: u32) -> Vec<(usize, usize, f32)> {
 /// One layer of level `l` of `a` at the padded size, whole blocks (rows and columns beyond
 /// the level's size replicate its last ones, as a block of a small level holds them).
 /// `bytes` per texel of the source format (1 or 4).
-fn padded_image(a: &TextureArray, l: usize, layer: usize, p: (u32, u32)) -> (Vec<u8>, usize, usize) {
+fn padded_image(
+    a: &TextureArray,
+    l: usize,
+    layer: usize,
+    p: (u32, u32),
+) -> (Vec<u8>, usize, usize) {
     let bpt = a.format.bytes();
     let (nw, nh) = a.level_dims(l);
     let tu = axis_taps(a.width, p.0, l as u32);
@@ -260,7 +267,14 @@ fn bc7_settings(q: BcQuality, alpha: bool) -> intel_tex_2::bc7::EncodeSettings {
 
 /// Encodes one image of whole blocks (`w`, `h` multiples of 4; texels as `format` expects:
 /// RGBA8, or R8 for BC4).
-pub fn encode_image(format: Vk, q: BcQuality, alpha: bool, data: &[u8], w: usize, h: usize) -> Vec<u8> {
+pub fn encode_image(
+    format: Vk,
+    q: BcQuality,
+    alpha: bool,
+    data: &[u8],
+    w: usize,
+    h: usize,
+) -> Vec<u8> {
     use intel_tex_2::{RSurface, RgbaSurface};
     match format {
         Vk::Bc4Unorm => intel_tex_2::bc4::compress_blocks(&RSurface {
@@ -431,7 +445,7 @@ fn boundary(encoded: &Encoded, set: &FaceSet, plan: &Plan) -> Boundary {
     };
     let len = |f: usize, e: usize| {
         let r = plan.faces[f].res;
-        if e % 2 == 0 {
+        if e.is_multiple_of(2) {
             r.u()
         } else {
             r.v()
@@ -516,8 +530,8 @@ impl Level0<'_> {
                 let b = arr.format.bytes();
                 let o = ((s * h + y) * w + x) * b;
                 let mut p = [0f32; 4];
-                for c in 0..b.min(4) {
-                    p[c] = arr.levels[0][o + c] as f32;
+                for (c, v) in p.iter_mut().enumerate().take(b.min(4)) {
+                    *v = arr.levels[0][o + c] as f32;
                 }
                 p
             }
@@ -590,7 +604,11 @@ fn set_targets(
         let m: [f32; 4] = std::array::from_fn(|k| {
             let h = 0.5 * (d[k] + q[k]);
             if (h - h.round()).abs() > 0.25 {
-                if lead_own { d[k] } else { q[k] }
+                if lead_own {
+                    d[k]
+                } else {
+                    q[k]
+                }
             } else {
                 h
             }
@@ -672,7 +690,14 @@ impl AgreeArray {
     /// texels pulled by `flatten` towards the nearest boundary sample of the block (which
     /// weights the boundary up in the encoder's own fit; the cost still counts the interior
     /// against its original texels).
-    fn candidate(&self, by: usize, bx: usize, dec: &[[u8; 4]; 16], gain: i32, flatten: f32) -> [u8; 64] {
+    fn candidate(
+        &self,
+        by: usize,
+        bx: usize,
+        dec: &[[u8; 4]; 16],
+        gain: i32,
+        flatten: f32,
+    ) -> [u8; 64] {
         let at = |i: usize| (4 * by + i / 4) * self.w + 4 * bx + i % 4;
         let mut out = [0u8; 64];
         for i in 0..16 {
@@ -694,15 +719,14 @@ impl AgreeArray {
                     continue;
                 }
                 let (x, y) = ((i % 4) as i32, (i / 4) as i32);
-                let near = (0..16)
-                    .filter(|&j| self.role[at(j)] == 2)
-                    .min_by_key(|&j| {
-                        let (a, b) = ((j % 4) as i32, (j / 4) as i32);
-                        ((a - x).abs() + (b - y).abs(), j)
-                    });
+                let near = (0..16).filter(|&j| self.role[at(j)] == 2).min_by_key(|&j| {
+                    let (a, b) = ((j % 4) as i32, (j / 4) as i32);
+                    ((a - x).abs() + (b - y).abs(), j)
+                });
                 if let Some(j) = near {
                     for k in 0..4 {
-                        let v = flat[4 * i + k] as f32 * (1.0 - flatten) + flat[4 * j + k] as f32 * flatten;
+                        let v = flat[4 * i + k] as f32 * (1.0 - flatten)
+                            + flat[4 * j + k] as f32 * flatten;
                         out[4 * i + k] = v.round().clamp(0.0, 255.0) as u8;
                     }
                 }
@@ -711,6 +735,10 @@ impl AgreeArray {
         out
     }
 }
+
+/// A block a pass re-encoded and kept: (block row, block column, its bytes, its decoded
+/// texels, the input it was encoded from).
+type Kept = (usize, usize, Vec<u8>, [[u8; 4]; 16], [u8; 64]);
 
 /// The agreement passes (module comment): per boundary block, candidates re-encoded from
 /// error-fed inputs (gains 1 and 2, and the slow encoder in the first pass), each kept only
@@ -734,7 +762,11 @@ fn agree(
     let q = settings.bc_quality;
     let dims = |i: usize| {
         let a = &encoded.arrays[i];
-        (padded(a.width) as usize, padded(a.height) as usize, a.layers as usize)
+        (
+            padded(a.width) as usize,
+            padded(a.height) as usize,
+            a.layers as usize,
+        )
     };
     let mut l0 = Level0 {
         encoded,
@@ -812,7 +844,7 @@ fn agree(
             cands.push((BcQuality::Slow, 1, 0.0));
         }
         // Per array (in parallel, each on its own data): the accepted blocks.
-        let accepted: Vec<Vec<(usize, usize, Vec<u8>, [[u8; 4]; 16], [u8; 64])>> = work
+        let accepted: Vec<Vec<Kept>> = work
             .par_iter()
             .map(|wk| {
                 let dec = l0.decoded[wk.a].as_deref().unwrap_or(&[]);
@@ -825,7 +857,11 @@ fn agree(
                     d
                 };
                 let n = wk.blocks.len();
-                let mut best: Vec<(f32, Option<(Vec<u8>, [[u8; 4]; 16], [u8; 64])>)> = wk
+                #[allow(clippy::type_complexity)]
+                let mut best: Vec<(
+                    f32,
+                    Option<(Vec<u8>, [[u8; 4]; 16], [u8; 64])>,
+                )> = wk
                     .blocks
                     .iter()
                     .map(|&(by, bx)| (wk.cost(by, bx, &cur_dec(by, bx)), None))
@@ -862,10 +898,14 @@ fn agree(
             .collect();
         let mut any = false;
         for (wk, acc) in work.iter_mut().zip(accepted) {
-            let Some(c) = arrays[wk.a].as_mut() else { continue };
+            let Some(c) = arrays[wk.a].as_mut() else {
+                continue;
+            };
             let bb = wk.format.block_bytes() as usize;
             let bw = wk.w / 4;
-            let Some(dec) = l0.decoded[wk.a].as_mut() else { continue };
+            let Some(dec) = l0.decoded[wk.a].as_mut() else {
+                continue;
+            };
             for (by, bx, blk, d, inp) in acc {
                 any = true;
                 let k = by * bw + bx;

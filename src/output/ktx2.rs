@@ -679,26 +679,68 @@ fn block_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
     let (model, samples): (u8, Vec<Sample>) = match format {
         TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => (
             KHR_DF_MODEL_BC1A,
-            vec![Sample { channel: KHR_DF_CHANNEL_BC1A_ALPHAPRESENT, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+            vec![Sample {
+                channel: KHR_DF_CHANNEL_BC1A_ALPHAPRESENT,
+                bit_offset: 0,
+                bit_length: 64,
+                qualifiers: 0,
+                lower: unorm.0,
+                upper: unorm.1,
+            }],
         ),
         TexelFormat::Bc4Unorm => (
             KHR_DF_MODEL_BC4,
-            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+            vec![Sample {
+                channel: KHR_DF_CHANNEL_DATA,
+                bit_offset: 0,
+                bit_length: 64,
+                qualifiers: 0,
+                lower: unorm.0,
+                upper: unorm.1,
+            }],
         ),
         TexelFormat::Bc5Unorm => (
             KHR_DF_MODEL_BC5,
             vec![
-                Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 },
-                Sample { channel: KHR_DF_CHANNEL_BC5_GREEN, bit_offset: 64, bit_length: 64, qualifiers: 0, lower: unorm.0, upper: unorm.1 },
+                Sample {
+                    channel: KHR_DF_CHANNEL_DATA,
+                    bit_offset: 0,
+                    bit_length: 64,
+                    qualifiers: 0,
+                    lower: unorm.0,
+                    upper: unorm.1,
+                },
+                Sample {
+                    channel: KHR_DF_CHANNEL_BC5_GREEN,
+                    bit_offset: 64,
+                    bit_length: 64,
+                    qualifiers: 0,
+                    lower: unorm.0,
+                    upper: unorm.1,
+                },
             ],
         ),
         TexelFormat::Bc6hUfloat => (
             KHR_DF_MODEL_BC6H,
-            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 128, qualifiers: KHR_DF_SAMPLE_DATATYPE_FLOAT, lower: 0.0f32.to_bits(), upper: 1.0f32.to_bits() }],
+            vec![Sample {
+                channel: KHR_DF_CHANNEL_DATA,
+                bit_offset: 0,
+                bit_length: 128,
+                qualifiers: KHR_DF_SAMPLE_DATATYPE_FLOAT,
+                lower: 0.0f32.to_bits(),
+                upper: 1.0f32.to_bits(),
+            }],
         ),
         _ => (
             KHR_DF_MODEL_BC7,
-            vec![Sample { channel: KHR_DF_CHANNEL_DATA, bit_offset: 0, bit_length: 128, qualifiers: 0, lower: unorm.0, upper: unorm.1 }],
+            vec![Sample {
+                channel: KHR_DF_CHANNEL_DATA,
+                bit_offset: 0,
+                bit_length: 128,
+                qualifiers: 0,
+                lower: unorm.0,
+                upper: unorm.1,
+            }],
         ),
     };
     let block_size = DFD_BASIC_FIXED_BYTES + DFD_SAMPLE_BYTES * samples.len();

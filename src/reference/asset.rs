@@ -788,12 +788,6 @@ pub fn write_scene_asset_as(
             3,
         );
     }
-    crate::ptex::write::write_ptex(
-        &ptx,
-        &spec,
-        &inputs,
-        &mesh.ptex_meta(),
-    )
-    .map_err(ptex_err)?;
+    crate::ptex::write::write_ptex(&ptx, &spec, &inputs, &mesh.ptex_meta()).map_err(ptex_err)?;
     Ok(SceneAsset { obj, ptx, mesh })
 }
