@@ -109,6 +109,11 @@ struct VerifyArgs {
     /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
     #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
     sweep_max_res: Vec<u32>,
+    /// Also convert each scene block-compressed in these modes (e.g. bc7) and verify it as
+    /// scene NAME+MODE beside the uncompressed runs (the adapter needs BC textures, else the
+    /// runs are reported skipped).
+    #[arg(long, value_delimiter = ',', value_name = "MODE,...")]
+    compress: Vec<ptexpack::settings::Compression>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -190,6 +195,18 @@ struct ConvertOptions {
     /// Texels of padding between the atlas runtime's charts (dilated from the charts).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64))]
     atlas_padding: u32,
+    /// Block-compress the arrays: none, auto (8-bit colour BC7, one-arrays BC4), bc7, bc1
+    /// (opaque sources); bc4, bc5 and bc6h are refused until arrays of one or two channels and
+    /// HDR coverage arrays exist. KTX2 only.
+    #[arg(long, default_value = "none", value_name = "FORMAT")]
+    compress: ptexpack::settings::Compression,
+    /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
+    #[arg(long, default_value = "fast", value_name = "Q")]
+    bc_quality: ptexpack::settings::BcQuality,
+    /// Boundary agreement passes after compressing (0: plain per-face encoding).
+    #[arg(long, value_name = "N", default_value_t = ptexpack::settings::DEFAULT_BC_AGREE_PASSES,
+          value_parser = clap::value_parser!(u32).range(0..=32))]
+    bc_agree_passes: u32,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
@@ -410,6 +427,16 @@ enum BenchCommand {
         #[arg(long, default_value_t = 16)]
         spp: u32,
         /// Timed runs per scene (the median is reported, min and max beside it).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+    },
+    /// Block-encoder speed (MB/s of RGBA8 per format and --bc-quality, one thread) on FILE's
+    /// corner-sampled arrays, and the whole --compress bc7 step with and without the
+    /// boundary agreement passes (mesh from the .ptx's meta keys).
+    Bc {
+        /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
+        file: PathBuf,
+        /// Timed runs (the median is reported).
         #[arg(long, default_value_t = 3)]
         runs: usize,
     },
@@ -907,6 +934,21 @@ impl ConvertOptions {
             "--atlas-padding",
             (self.atlas_padding != 4).then(|| self.atlas_padding.to_string()),
         );
+        // Only where not the default: the commands of existing build files stay as they were.
+        use ptexpack::settings::{BcQuality, Compression, DEFAULT_BC_AGREE_PASSES};
+        opt(
+            "--compress",
+            (self.compress != Compression::None).then(|| self.compress.name().to_string()),
+        );
+        opt(
+            "--bc-quality",
+            (self.bc_quality != BcQuality::default()).then(|| self.bc_quality.name().to_string()),
+        );
+        opt(
+            "--bc-agree-passes",
+            (self.bc_agree_passes != DEFAULT_BC_AGREE_PASSES)
+                .then(|| self.bc_agree_passes.to_string()),
+        );
         if self.quiet {
             v.push("--quiet".to_string());
         }
@@ -939,6 +981,9 @@ impl ConvertOptions {
             s.memory = m << 20;
         }
         s.atlas_padding = self.atlas_padding;
+        s.compress = self.compress;
+        s.bc_quality = self.bc_quality;
+        s.bc_agree_passes = self.bc_agree_passes;
         s.progress = !self.quiet;
         s.force = self.force;
         s.incremental = !self.force;
@@ -1170,6 +1215,21 @@ fn bench(b: BenchCommand) -> Outcome {
             print(&format!(
                 "{size}x{size} px, {spp}x{spp} samples/px:\n{}\n",
                 lines.join("\n")
+            ))
+        }
+        BenchCommand::Bc { file, runs } => {
+            input_file(&file)?;
+            if runs == 0 {
+                return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
+            }
+            let lines = ptexpack::bench::bc(&file, runs).map_err(convert_failure)?;
+            print(&format!(
+                "{}
+",
+                lines.join(
+                    "
+"
+                )
             ))
         }
         BenchCommand::Read { file, runs } => {
@@ -1421,6 +1481,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         size: a.size,
         report_dir: a.out,
         sweep_max_res: a.sweep_max_res,
+        compress: a.compress,
     };
     let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(|e| {
