@@ -154,6 +154,31 @@ fn add_atlas(
     Ok(())
 }
 
+/// The atlas runtime's level 0 as an 8-bit sRGB PNG (opaque: a real alpha's premultiplied
+/// colour is shown as it is), for mesh.glb's preview material; `None` without the atlas.
+fn atlas_preview(e: &encode::Encoded) -> Result<Option<Vec<u8>>, OutputError> {
+    let Some(a) = e.arrays.iter().find(|a| a.kind == ArrayKind::Atlas) else {
+        return Ok(None);
+    };
+    let Some(l0) = a.levels.first() else {
+        return Ok(None);
+    };
+    let b = a.format.bytes();
+    let rgb: Vec<u8> = l0
+        .chunks_exact(b)
+        .flat_map(|t| {
+            let p = encode::load(a.format, t);
+            [0, 1, 2].map(|c| crate::srgb::encode(p[c]))
+        })
+        .collect();
+    let mut png = Vec::new();
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&rgb, a.width, a.height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| output::OutputErrorKind::Image(Box::new(e)))?;
+    Ok(Some(png))
+}
+
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     let views = load_views(settings)?;
@@ -994,8 +1019,13 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }),
         })
         .collect();
-    let glb = output::write_glb(&faces, &output::GlbOptions { normals: true })
-        .map_err(|e| e.in_file("mesh.glb"))?;
+    let preview = atlas_preview(&c.encoded).map_err(|e| e.in_file("mesh.glb"))?;
+    let glb = output::write_glb_with(
+        &faces,
+        &output::GlbOptions { normals: true },
+        preview.as_deref(),
+    )
+    .map_err(|e| e.in_file("mesh.glb"))?;
     put(
         &mut dir,
         &mut files,

@@ -178,7 +178,16 @@ fn convert_records_the_atlas_and_its_uvs_in_the_files() {
     assert_eq!((hd.pixel_width as u64, hd.pixel_height as u64), (w, h));
     assert!(hd.level_count > 1, "mips");
     // The glb: TEXCOORD_1 on every vertex, inside the atlas, 6 vertices per face.
-    let (doc, buffers, _) = gltf::import(out.join("mesh.glb")).expect("glb");
+    let (doc, buffers, images) = gltf::import(out.join("mesh.glb")).expect("glb");
+    // The preview material: the atlas as an embedded PNG through TEXCOORD_1.
+    let mat = doc.materials().next().expect("a material");
+    let base = mat
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .expect("baseColorTexture");
+    assert_eq!(base.tex_coord(), 1);
+    let img = &images[base.texture().source().index()];
+    assert_eq!((img.width as u64, img.height as u64), (w, h));
     let prim = doc
         .meshes()
         .next()

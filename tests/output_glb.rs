@@ -279,6 +279,13 @@ fn khronos_validator_reports_no_errors() {
     );
     ptexpack::convert(&s).expect("convert the example asset");
     files.push(out.join("mesh.glb"));
+    // With the atlas runtime: TEXCOORD_1 and the preview material with its embedded PNG.
+    let out = dir.join("convert_example_atlas");
+    let mut s = s.clone();
+    s.out_dir = out.clone();
+    s.runtimes = vec![ptexpack::Runtime::Discard, ptexpack::Runtime::Atlas];
+    ptexpack::convert(&s).expect("convert the example asset with the atlas");
+    files.push(out.join("mesh.glb"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.mjs");
     let out = Command::new("node")
         .arg(&script)

@@ -2,8 +2,9 @@
 //! an engine can draw, each vertex carrying its face-frame uv and its Ptex face id.
 //!
 //! Layout of every file:
-//! * one scene → one node → one mesh → one triangle-list primitive (`mode` 4), no material;
-//!   `asset.generator` = [`WRITER`].
+//! * one scene → one node → one mesh → one triangle-list primitive (`mode` 4), no material
+//!   (with the atlas runtime: one material whose `baseColorTexture` is the atlas as an
+//!   embedded PNG through `TEXCOORD_1`, [`write_glb_with`]); `asset.generator` = [`WRITER`].
 //! * per face, in the order given, unshared vertices: a quad face has 4, its corners at uv
 //!   (0,0), (1,0), (1,1), (0,1), and the triangles (v0, v1, v2), (v0, v2, v3); a triangle-mesh
 //!   face has 3 at uv (0,0), (1,0), (0,1) and the triangle (v0, v1, v2). Counter-clockwise
@@ -90,6 +91,17 @@ const TRIANGLE_UV: [[f32; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
 /// faces, a face id above [`MAX_FACE_ID`], a non-finite position (JSON min/max cannot hold
 /// it), or more than 4 GiB of data; the error names the face index in `faces`.
 pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, OutputError> {
+    write_glb_with(faces, options, None)
+}
+
+/// As [`write_glb`]; with `preview` (a PNG, sRGB: the atlas runtime's texture), the
+/// primitive gets a standard material whose `baseColorTexture` is that image, embedded, read
+/// through `TEXCOORD_1`, so the file opens textured in any glTF viewer.
+pub fn write_glb_with(
+    faces: &[GlbFace],
+    options: &GlbOptions,
+    preview: Option<&[u8]>,
+) -> Result<Vec<u8>, OutputError> {
     let bad = |msg: String| -> OutputError { OutputErrorKind::InvalidMesh(msg).into() };
     if faces.is_empty() {
         return Err(bad("no faces to write".into()));
@@ -234,8 +246,18 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
         "type": "SCALAR",
     }));
     bin.extend_from_slice(&indices);
+    let preview = preview.filter(|_| atlas);
+    if let Some(png) = preview {
+        // The image's view starts 4-byte aligned (the indices are 4-byte words).
+        buffer_views.push(json!({
+            "buffer": 0,
+            "byteOffset": bin.len(),
+            "byteLength": png.len(),
+        }));
+        bin.extend_from_slice(png);
+    }
 
-    let doc = json!({
+    let mut doc = json!({
         "asset": { "version": "2.0", "generator": WRITER },
         "scene": 0,
         "scenes": [{ "nodes": [0] }],
@@ -257,6 +279,26 @@ pub fn write_glb(faces: &[GlbFace], options: &GlbOptions) -> Result<Vec<u8>, Out
         "bufferViews": buffer_views,
         "accessors": accessors,
     });
+    if preview.is_some() {
+        const LINEAR: u32 = 9729;
+        const LINEAR_MIPMAP_LINEAR: u32 = 9987;
+        const CLAMP_TO_EDGE: u32 = 33071;
+        doc["images"] = json!([{ "bufferView": streams.len() + 1, "mimeType": "image/png" }]);
+        doc["samplers"] = json!([{
+            "magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
+            "wrapS": CLAMP_TO_EDGE, "wrapT": CLAMP_TO_EDGE,
+        }]);
+        doc["textures"] = json!([{ "source": 0, "sampler": 0 }]);
+        doc["materials"] = json!([{
+            "name": "atlas preview",
+            "pbrMetallicRoughness": {
+                "baseColorTexture": { "index": 0, "texCoord": 1 },
+                "metallicFactor": 0.0,
+                "roughnessFactor": 1.0,
+            },
+        }]);
+        doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    }
     // serde_json's map is ordered by key, so the text is deterministic.
     let mut json_bytes = serde_json::to_vec(&doc).map_err(|e| bad(format!("JSON: {e}")))?;
 

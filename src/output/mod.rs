@@ -24,7 +24,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 pub use dir::OutputDir;
-pub use glb::{faces_from_topology, write_glb, GlbFace, GlbOptions};
+pub use glb::{faces_from_topology, write_glb, write_glb_with, GlbFace, GlbOptions};
 pub use images::{debug_images, DebugImage};
 pub use ktx2::{
     ktx2_layout, write_ktx2, write_ktx2_to, Ktx2Layout, Ktx2Options, Supercompression, TexelFormat,
