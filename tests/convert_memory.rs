@@ -4,8 +4,6 @@
 //! the output, and the texels held at once must not grow with the face count.
 
 mod convert_common;
-#[path = "support/fixtures.rs"]
-mod fixtures;
 #[path = "support/scratch.rs"]
 mod scratch;
 
@@ -120,11 +118,11 @@ fn no_memory_budget_writes_the_same_bytes() {
     std::fs::create_dir_all(&mixed_dir).expect("dir");
     let mixed = mixed_asset(&mixed_dir);
     same_bytes_without_memory(&dir.0, "mixed", None, &mixed);
-    let Some(_) = fixtures::shared_fixtures("budgeted conversions of the reference fixtures")
+    let Some(_) = convert_common::shared_fixtures("budgeted conversions of the reference fixtures")
     else {
         return;
     };
-    let gen = fixtures::ptex_dir().join("generated");
+    let gen = convert_common::shared().join("ptex/generated");
     // Real alpha (separate coverage), subfaces and constant faces, a float source.
     for name in [
         "cube_rgba_f16",
@@ -133,7 +131,7 @@ fn no_memory_budget_writes_the_same_bytes() {
     ] {
         same_bytes_without_memory(&dir.0, name, None, &gen.join(format!("{name}.ptx")));
     }
-    let teapot = fixtures::ptex_dir().join("disney/teapot");
+    let teapot = convert_common::shared().join("ptex/disney/teapot");
     same_bytes_without_memory(
         &dir.0,
         "teapot",

@@ -46,7 +46,7 @@ pub struct Unwrapped {
 
 /// The face-frame uv of triangle `t`'s corners.
 pub fn triangle_face_uv(t: usize) -> [[f32; 2]; 3] {
-    if t % 2 == 0 {
+    if t.is_multiple_of(2) {
         [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
     } else {
         [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0]]

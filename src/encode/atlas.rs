@@ -57,13 +57,11 @@ fn bilinear(cells: &[Px], w: usize, h: usize, u: f32, v: f32) -> Px {
     let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
     let at = |i: usize, j: usize| cells[j * w + i];
-    let mut out = [0f32; 4];
-    for c in 0..4 {
+    std::array::from_fn(|c| {
         let a = at(x0, y0)[c] * (1.0 - fx) + at(x1, y0)[c] * fx;
         let b = at(x0, y1)[c] * (1.0 - fx) + at(x1, y1)[c] * fx;
-        out[c] = a * (1.0 - fy) + b * fy;
-    }
-    out
+        a * (1.0 - fy) + b * fy
+    })
 }
 
 /// Unwraps and bakes; the array holds one layer with a full (or `mip_cap`) box chain.

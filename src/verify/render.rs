@@ -798,10 +798,10 @@ impl<'g> Prepared<'g> {
         } else {
             &mesh.uvs
         };
-        for i in 0..mesh.positions.len() {
-            vdata.extend_from_slice(&mesh.positions[i]);
-            vdata.extend_from_slice(&uvs[i]);
-            vdata.push(mesh.face_ids[i]);
+        for ((p, uv), id) in mesh.positions.iter().zip(uvs).zip(&mesh.face_ids) {
+            vdata.extend_from_slice(p);
+            vdata.extend_from_slice(uv);
+            vdata.push(*id);
         }
         let vertices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("vertices"),
