@@ -750,21 +750,10 @@ impl encode::LevelSink for KtxSink<'_> {
         bytes: &[u8],
     ) -> Result<(), OutputError> {
         use std::os::unix::fs::FileExt;
-        let Some(Some(s)) = self.files.get(array) else {
-            return Err(output::OutputErrorKind::InvalidTexture(format!(
-                "array {array} is not streamed"
-            ))
-            .into());
-        };
+        let s = self.staged(array)?;
         s.file
             .write_all_at(bytes, s.level_offsets[level] + offset)
-            .map_err(|e| {
-                OutputError::from(output::OutputErrorKind::io(
-                    "cannot write the staged file",
-                    e,
-                ))
-                .in_file(&s.target)
-            })
+            .map_err(|e| s.io("cannot write the staged file", e))
     }
 
     fn can_read(&self) -> bool {
@@ -779,21 +768,29 @@ impl encode::LevelSink for KtxSink<'_> {
         buf: &mut [u8],
     ) -> Result<(), OutputError> {
         use std::os::unix::fs::FileExt;
-        let Some(Some(s)) = self.files.get(array) else {
-            return Err(output::OutputErrorKind::InvalidTexture(format!(
-                "array {array} is not streamed"
-            ))
-            .into());
-        };
+        let s = self.staged(array)?;
         s.file
             .read_exact_at(buf, s.level_offsets[level] + offset)
-            .map_err(|e| {
-                OutputError::from(output::OutputErrorKind::io(
-                    "cannot read back the staged file",
-                    e,
-                ))
-                .in_file(&s.target)
-            })
+            .map_err(|e| s.io("cannot read back the staged file", e))
+    }
+}
+
+impl KtxSink<'_> {
+    /// The staged file of a streamed array.
+    fn staged(&self, array: usize) -> Result<&Staged, OutputError> {
+        match self.files.get(array) {
+            Some(Some(s)) => Ok(s),
+            _ => Err(
+                output::OutputErrorKind::InvalidTexture(format!("array {array} is not streamed"))
+                    .into(),
+            ),
+        }
+    }
+}
+
+impl Staged {
+    fn io(&self, what: &'static str, e: std::io::Error) -> OutputError {
+        OutputError::from(output::OutputErrorKind::io(what, e)).in_file(&self.target)
     }
 }
 
