@@ -69,12 +69,10 @@ pub fn check(settings: &Settings, data_type: DataType, alpha: bool) -> Result<()
              need one-arrays beside colour that has none; {src} (--compress none)"
         )),
         Compression::Bc4 | Compression::Bc5 => Err(format!(
-            "--compress {} holds {} channel{}, but the colour arrays are four-channel (RGBA: \
-             colour and coverage or alpha); BC4 is used for the one-arrays under bc7, bc1 \
-             and auto",
+            "--compress {} is not encoded yet: colour arrays hold four channels, or two for \
+             grey sources (rg8unorm: value and coverage, what BC5 would hold); BC4 is used for \
+             the one-arrays under bc7, bc1 and auto, and grey arrays stay uncompressed",
             c.name(),
-            if c == Compression::Bc4 { "one" } else { "two" },
-            if c == Compression::Bc4 { "" } else { "s" },
         )),
         _ => Ok(()),
     }
