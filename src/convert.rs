@@ -780,10 +780,10 @@ impl KtxSink<'_> {
     fn staged(&self, array: usize) -> Result<&Staged, OutputError> {
         match self.files.get(array) {
             Some(Some(s)) => Ok(s),
-            _ => Err(
-                output::OutputErrorKind::InvalidTexture(format!("array {array} is not streamed"))
-                    .into(),
-            ),
+            _ => Err(output::OutputErrorKind::InvalidTexture(format!(
+                "array {array} is not streamed"
+            ))
+            .into()),
         }
     }
 }
