@@ -195,9 +195,9 @@ struct ConvertOptions {
     /// Texels of padding between the atlas runtime's charts (dilated from the charts).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64))]
     atlas_padding: u32,
-    /// Block-compress the arrays: none, auto (8-bit colour BC7, one-arrays BC4), bc7, bc1
-    /// (opaque sources); bc4, bc5 and bc6h are refused until arrays of one or two channels and
-    /// HDR coverage arrays exist. KTX2 only.
+    /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, one-arrays
+    /// BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources); bc4 and bc6h are refused
+    /// until HDR coverage arrays exist. KTX2 only.
     #[arg(long, default_value = "none", value_name = "FORMAT")]
     compress: ptexpack::settings::Compression,
     /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.

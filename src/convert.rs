@@ -214,8 +214,9 @@ fn prepare_with(
 
 /// `--compress` against the source's data type and alpha (a usage error before encoding).
 fn check_compress(set: &FaceSet, settings: &Settings) -> Result<(), ConvertError> {
-    bc::check(settings, set.format.data_type, set.format.alpha.is_some())
-        .map_err(ConvertError::Compress)
+    let f = set.format;
+    let grey = f.nchannels - usize::from(f.alpha.is_some()) == 1;
+    bc::check(settings, f.data_type, f.alpha.is_some(), grey).map_err(ConvertError::Compress)
 }
 
 /// One written file.

@@ -168,8 +168,8 @@ pub enum Compression {
     /// Arrays stored as they are (RGBA8 / RGBA16F / RGBA32F / R8).
     #[default]
     None,
-    /// Per array from what it holds: 8-bit colour → BC7, HDR colour → BC6H with the coverage
-    /// in BC4 one-arrays, one-arrays → BC4.
+    /// Per array from what it holds: 8-bit colour → BC7, grey 8-bit (rg8unorm) → BC5,
+    /// one-arrays → BC4 (HDR sources are refused for now).
     Auto,
     Bc7,
     Bc1,

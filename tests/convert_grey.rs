@@ -182,3 +182,109 @@ fn grey_assets_render_as_their_rgb_copies() {
         );
     }
 }
+
+/// `--compress auto` stores a grey 8-bit source's arrays as BC5 (the two channels: value and
+/// coverage), which decode near the uncompressed rg8unorm texels; BC7 and BC1 are refused for
+/// it, before any file is written.
+#[test]
+fn grey_arrays_compress_to_bc5() {
+    use ptexpack::settings::Compression;
+    let dir = scratch("convert_grey_bc5");
+    let ptx = write_grey(&dir, DataType::U8, 1);
+    let out = |tag: &str| dir.join(format!("out-{tag}"));
+    let mut s = ptexpack::Settings::new(None, ptx.clone(), out("raw"));
+    s.runtimes = vec![Runtime::Discard, Runtime::Traverse];
+    ptexpack::convert(&s).expect("uncompressed");
+    s.out_dir = out("bc5");
+    s.compress = Compression::Auto;
+    ptexpack::convert(&s).expect("auto");
+    let read = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join("manifest.json")).expect("manifest"))
+            .expect("json")
+    };
+    let (raw, bc) = (read(&out("raw")), read(&out("bc5")));
+    let mut compressed = 0;
+    let (mut sum, mut n, mut worst) = (0f64, 0usize, 0u8);
+    for a in bc["arrays"].as_array().expect("arrays") {
+        let name = a["name"].as_str().expect("name");
+        if a["compressed"] != true {
+            continue;
+        }
+        compressed += 1;
+        assert_eq!(a["format"], "bc5unorm", "{name}");
+        let u = raw["arrays"]
+            .as_array()
+            .expect("arrays")
+            .iter()
+            .find(|x| x["name"] == name)
+            .expect("same array");
+        assert_eq!(u["format"], "rg8unorm");
+        let file = |m: &serde_json::Value, d: &std::path::Path| {
+            std::fs::read(d.join(m["files"][0]["file"].as_str().expect("file"))).expect("ktx2")
+        };
+        let (bb, ub) = (file(a, &out("bc5")), file(u, &out("raw")));
+        let (br, ur) = (
+            ktx2::Reader::new(&bb[..]).expect("parses"),
+            ktx2::Reader::new(&ub[..]).expect("parses"),
+        );
+        assert_eq!(
+            br.header().format.map(|f| f.value()),
+            Some(141),
+            "{name}: BC5_UNORM"
+        );
+        let (pw, ph) = (
+            br.header().pixel_width as usize,
+            br.header().pixel_height as usize,
+        );
+        let (uw, uh) = (
+            ur.header().pixel_width as usize,
+            ur.header().pixel_height as usize,
+        );
+        let (blocks, texels) = (
+            br.levels().next().expect("level 0").data,
+            ur.levels().next().expect("level 0").data,
+        );
+        let layers = br.header().layer_count.max(1) as usize;
+        let per_layer = (pw / 4) * (ph / 4) * 16;
+        for s in 0..layers {
+            for by in 0..ph / 4 {
+                for bx in 0..pw / 4 {
+                    let o = s * per_layer + (by * (pw / 4) + bx) * 16;
+                    let mut rg = [0u8; 32];
+                    bcdec_rs::bc5(&blocks[o..o + 16], &mut rg, 8, false);
+                    for i in 0..16 {
+                        let (x, y) = (4 * bx + i % 4, 4 * by + i / 4);
+                        if x >= uw || y >= uh {
+                            continue; // block padding
+                        }
+                        let t = ((s * uh + y) * uw + x) * 2;
+                        for c in 0..2 {
+                            let e = rg[2 * i + c].abs_diff(texels[t + c]);
+                            sum += e as f64;
+                            n += 1;
+                            worst = worst.max(e);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{compressed} BC5 arrays; decoded vs rg8unorm: mean {:.3} steps, worst {worst}",
+        sum / n as f64
+    );
+    assert!(compressed >= 2, "{compressed}");
+    assert!(
+        sum / n as f64 <= 2.0 && worst <= 16,
+        "mean {} worst {worst}",
+        sum / n as f64
+    );
+    // BC7 and BC1 would widen the grey arrays: refused, nothing written.
+    for c in [Compression::Bc7, Compression::Bc1] {
+        s.compress = c;
+        s.out_dir = out(c.name());
+        let e = ptexpack::convert(&s).expect_err("refused");
+        assert!(e.is_usage() && e.to_string().contains("bc5"), "{e}");
+        assert!(!s.out_dir.exists());
+    }
+}

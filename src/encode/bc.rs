@@ -32,7 +32,12 @@ use crate::ptex::format::DataType;
 use crate::settings::{BcQuality, Compression, Settings};
 
 /// Why `--compress` cannot apply to this source (a usage error, before any work).
-pub fn check(settings: &Settings, data_type: DataType, alpha: bool) -> Result<(), String> {
+pub fn check(
+    settings: &Settings,
+    data_type: DataType,
+    alpha: bool,
+    grey: bool,
+) -> Result<(), String> {
     let c = settings.compress;
     if c == Compression::None {
         return Ok(());
@@ -51,6 +56,14 @@ pub fn check(settings: &Settings, data_type: DataType, alpha: bool) -> Result<()
         if alpha { " with an alpha channel" } else { "" }
     );
     match c {
+        // Grey 8-bit sources are stored rg8unorm (value, coverage or alpha): BC5's two
+        // channels, no more.
+        Compression::Bc5 | Compression::Auto if grey && !hdr => Ok(()),
+        Compression::Bc7 | Compression::Bc1 if grey && !hdr => Err(format!(
+            "--compress {}: {src} in one colour channel, stored as rg8unorm (value and \
+             coverage or alpha), which BC5 holds (use --compress bc5 or auto)",
+            c.name()
+        )),
         Compression::Bc7 | Compression::Bc1 if hdr => Err(format!(
             "--compress {} stores 8-bit colour; {src} (use --compress bc6h or auto)",
             c.name()
@@ -69,9 +82,9 @@ pub fn check(settings: &Settings, data_type: DataType, alpha: bool) -> Result<()
              need one-arrays beside colour that has none; {src} (--compress none)"
         )),
         Compression::Bc4 | Compression::Bc5 => Err(format!(
-            "--compress {} is not encoded yet: colour arrays hold four channels, or two for \
-             grey sources (rg8unorm: value and coverage, what BC5 would hold); BC4 is used for \
-             the one-arrays under bc7, bc1 and auto, and grey arrays stay uncompressed",
+            "--compress {}: {src}; BC5 holds the two channels of grey 8-bit sources \
+             (rg8unorm), BC4 only the one-arrays (under bc7, bc1, bc5 and auto); colour \
+             arrays hold four channels (use --compress bc7 or auto)",
             c.name(),
         )),
         _ => Ok(()),
@@ -168,6 +181,8 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
     }
     match a.format {
         TexelFormat::R8Unorm => Some(Vk::Bc4Unorm),
+        // `check` let only bc5 and auto through for grey sources.
+        TexelFormat::Rg8Unorm => Some(Vk::Bc5Unorm),
         TexelFormat::Rgba8Unorm => Some(if mode == Compression::Bc1 {
             Vk::Bc1Unorm
         } else {
@@ -180,9 +195,8 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
         }),
         // Refused by `check`.
         TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => None,
-        // Grey arrays (value + alpha role) would be BC5; not encoded yet, so they stay as
-        // they are.
-        TexelFormat::Rg8Unorm | TexelFormat::Rg16Float | TexelFormat::Rg32Float => None,
+        // Refused by `check` (HDR).
+        TexelFormat::Rg16Float | TexelFormat::Rg32Float => None,
     }
 }
 
@@ -250,6 +264,25 @@ fn padded_image(
     (out, bw, bh)
 }
 
+/// [`padded_image`] as the encoder and the agreement work on it: grey (R, G) texels widened to
+/// (R, G, 0, 255), so that BC5 shares BC7's four-byte texel path; other formats as they are.
+fn working_image(
+    a: &TextureArray,
+    l: usize,
+    layer: usize,
+    p: (u32, u32),
+) -> (Vec<u8>, usize, usize) {
+    let (img, w, h) = padded_image(a, l, layer, p);
+    if a.format != TexelFormat::Rg8Unorm {
+        return (img, w, h);
+    }
+    let wide = img
+        .chunks_exact(2)
+        .flat_map(|t| [t[0], t[1], 0, 255])
+        .collect();
+    (wide, w, h)
+}
+
 fn bc7_settings(q: BcQuality, alpha: bool) -> intel_tex_2::bc7::EncodeSettings {
     use intel_tex_2::bc7::*;
     match (q, alpha) {
@@ -276,8 +309,18 @@ pub fn encode_image(
     w: usize,
     h: usize,
 ) -> Vec<u8> {
-    use intel_tex_2::{RSurface, RgbaSurface};
+    use intel_tex_2::{RSurface, RgSurface, RgbaSurface};
     match format {
+        // The working image holds (R, G, 0, 255) per texel (see `working_image`).
+        Vk::Bc5Unorm => {
+            let rg: Vec<u8> = data.chunks_exact(4).flat_map(|t| [t[0], t[1]]).collect();
+            intel_tex_2::bc5::compress_blocks(&RgSurface {
+                data: &rg,
+                width: w as u32,
+                height: h as u32,
+                stride: 2 * w as u32,
+            })
+        }
         Vk::Bc4Unorm => intel_tex_2::bc4::compress_blocks(&RSurface {
             data,
             width: w as u32,
@@ -306,6 +349,13 @@ pub fn encode_image(
 pub fn decode_block(format: Vk, block: &[u8]) -> [[u8; 4]; 16] {
     let mut out = [[0u8; 4]; 16];
     match format {
+        Vk::Bc5Unorm => {
+            let mut rg = [0u8; 32];
+            bcdec_rs::bc5(block, &mut rg, 8, false);
+            for (o, t) in out.iter_mut().zip(rg.chunks_exact(2)) {
+                *o = [t[0], t[1], 0, 255];
+            }
+        }
         Vk::Bc4Unorm => {
             let mut r = [0u8; 16];
             bcdec_rs::bc4(block, &mut r, 4, false);
@@ -374,7 +424,7 @@ pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settin
         .map(|&(i, l, s)| {
             let a = &encoded.arrays[i];
             let p = (padded(a.width), padded(a.height));
-            let (img, w, h) = padded_image(a, l, s, p);
+            let (img, w, h) = working_image(a, l, s, p);
             encode_image(formats[i].unwrap_or(Vk::Bc7Unorm), q, alpha, &img, w, h)
         })
         .collect();
@@ -530,7 +580,8 @@ impl Level0<'_> {
                 let (w, h) = (arr.width as usize, arr.height as usize);
                 let b = arr.format.bytes();
                 let o = ((s * h + y) * w + x) * b;
-                let mut p = [0f32; 4];
+                // As the working images hold texels: grey (R, G) as (R, G, 0, 255).
+                let mut p = [0.0, 0.0, 0.0, 255.0];
                 for (c, v) in p.iter_mut().enumerate().take(b.min(4)) {
                     *v = arr.levels[0][o + c] as f32;
                 }
@@ -787,7 +838,7 @@ fn agree(
             let (w, h, layers) = dims(i);
             let mut orig = Vec::with_capacity(w * h * layers * 4);
             for s in 0..layers {
-                orig.extend(padded_image(a, 0, s, (w as u32, h as u32)).0);
+                orig.extend(working_image(a, 0, s, (w as u32, h as u32)).0);
             }
             let mut role = vec![0u8; w * h * layers];
             for s in 0..layers {

@@ -79,7 +79,10 @@ impl ArrayFormat {
     pub fn is_grey(self) -> bool {
         matches!(
             self,
-            ArrayFormat::Rg8Unorm | ArrayFormat::Rg16Float | ArrayFormat::Rg32Float
+            ArrayFormat::Rg8Unorm
+                | ArrayFormat::Rg16Float
+                | ArrayFormat::Rg32Float
+                | ArrayFormat::Bc5Unorm
         )
     }
     /// 32-bit float channels (filterable only with FLOAT32_FILTERABLE).
