@@ -649,13 +649,34 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
         })
         .collect();
 
+    dfd_bytes(
+        format,
+        premultiplied,
+        KHR_DF_MODEL_RGBSDA,
+        [0; 4],
+        format.texel_bytes(),
+        &samples,
+    )
+}
+
+/// The DFD section for `samples`: `dfdTotalSize` and one Basic descriptor block. `block` is
+/// texelBlockDimension0..3 stored minus one (1×1 texels: 0s; 4×4 blocks: 3, 3, 0, 0);
+/// `plane_bytes` is bytesPlane0 (bytes of one texel block).
+fn dfd_bytes(
+    format: TexelFormat,
+    premultiplied: bool,
+    model: u8,
+    block: [u8; 4],
+    plane_bytes: u32,
+    samples: &[Sample],
+) -> Vec<u8> {
     let block_size = DFD_BASIC_FIXED_BYTES + DFD_SAMPLE_BYTES * samples.len();
     let mut out = Vec::with_capacity(4 + block_size);
     out.extend_from_slice(&((4 + block_size) as u32).to_le_bytes()); // dfdTotalSize
     out.extend_from_slice(&0u32.to_le_bytes()); // vendorId 0 (Khronos), descriptorType 0 (basic)
     out.extend_from_slice(&KHR_DF_VERSIONNUMBER_1_3.to_le_bytes());
     out.extend_from_slice(&(block_size as u16).to_le_bytes());
-    out.push(KHR_DF_MODEL_RGBSDA);
+    out.push(model);
     out.push(KHR_DF_PRIMARIES_BT709);
     out.push(if format.is_srgb() {
         KHR_DF_TRANSFER_SRGB
@@ -667,11 +688,11 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
     } else {
         0
     });
-    out.extend_from_slice(&[0; 4]); // texelBlockDimension0..3: 1×1×1×1, stored minus one
+    out.extend_from_slice(&block);
     let mut bytes_plane = [0u8; 8];
-    bytes_plane[0] = format.texel_bytes() as u8;
+    bytes_plane[0] = plane_bytes as u8;
     out.extend_from_slice(&bytes_plane);
-    for s in &samples {
+    for s in samples {
         out.extend_from_slice(&s.bit_offset.to_le_bytes());
         out.push((s.bit_length - 1) as u8);
         out.push(s.channel | s.qualifiers);
@@ -696,49 +717,26 @@ const KHR_DF_CHANNEL_BC5_GREEN: u8 = 1;
 /// texel block 4×4, `bytesPlane0` = block bytes, one sample per block plane covering its bits
 /// (BC5: red then green, 64 bits each).
 fn block_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
-    let unorm = (0u32, u32::MAX);
+    // One unorm sample per block plane: its channel id, bit offset and length.
+    let unorm = |channel: u8, bit_offset: u16, bit_length: u16| Sample {
+        channel,
+        bit_offset,
+        bit_length,
+        qualifiers: 0,
+        lower: 0,
+        upper: u32::MAX,
+    };
     let (model, samples): (u8, Vec<Sample>) = match format {
         TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => (
             KHR_DF_MODEL_BC1A,
-            vec![Sample {
-                channel: KHR_DF_CHANNEL_BC1A_ALPHAPRESENT,
-                bit_offset: 0,
-                bit_length: 64,
-                qualifiers: 0,
-                lower: unorm.0,
-                upper: unorm.1,
-            }],
+            vec![unorm(KHR_DF_CHANNEL_BC1A_ALPHAPRESENT, 0, 64)],
         ),
-        TexelFormat::Bc4Unorm => (
-            KHR_DF_MODEL_BC4,
-            vec![Sample {
-                channel: KHR_DF_CHANNEL_DATA,
-                bit_offset: 0,
-                bit_length: 64,
-                qualifiers: 0,
-                lower: unorm.0,
-                upper: unorm.1,
-            }],
-        ),
+        TexelFormat::Bc4Unorm => (KHR_DF_MODEL_BC4, vec![unorm(KHR_DF_CHANNEL_DATA, 0, 64)]),
         TexelFormat::Bc5Unorm => (
             KHR_DF_MODEL_BC5,
             vec![
-                Sample {
-                    channel: KHR_DF_CHANNEL_DATA,
-                    bit_offset: 0,
-                    bit_length: 64,
-                    qualifiers: 0,
-                    lower: unorm.0,
-                    upper: unorm.1,
-                },
-                Sample {
-                    channel: KHR_DF_CHANNEL_BC5_GREEN,
-                    bit_offset: 64,
-                    bit_length: 64,
-                    qualifiers: 0,
-                    lower: unorm.0,
-                    upper: unorm.1,
-                },
+                unorm(KHR_DF_CHANNEL_DATA, 0, 64),
+                unorm(KHR_DF_CHANNEL_BC5_GREEN, 64, 64),
             ],
         ),
         TexelFormat::Bc6hUfloat => (
@@ -752,49 +750,16 @@ fn block_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
                 upper: 1.0f32.to_bits(),
             }],
         ),
-        _ => (
-            KHR_DF_MODEL_BC7,
-            vec![Sample {
-                channel: KHR_DF_CHANNEL_DATA,
-                bit_offset: 0,
-                bit_length: 128,
-                qualifiers: 0,
-                lower: unorm.0,
-                upper: unorm.1,
-            }],
-        ),
+        _ => (KHR_DF_MODEL_BC7, vec![unorm(KHR_DF_CHANNEL_DATA, 0, 128)]),
     };
-    let block_size = DFD_BASIC_FIXED_BYTES + DFD_SAMPLE_BYTES * samples.len();
-    let mut out = Vec::with_capacity(4 + block_size);
-    out.extend_from_slice(&((4 + block_size) as u32).to_le_bytes());
-    out.extend_from_slice(&0u32.to_le_bytes());
-    out.extend_from_slice(&KHR_DF_VERSIONNUMBER_1_3.to_le_bytes());
-    out.extend_from_slice(&(block_size as u16).to_le_bytes());
-    out.push(model);
-    out.push(KHR_DF_PRIMARIES_BT709);
-    out.push(if format.is_srgb() {
-        KHR_DF_TRANSFER_SRGB
-    } else {
-        KHR_DF_TRANSFER_LINEAR
-    });
-    out.push(if premultiplied {
-        KHR_DF_FLAG_ALPHA_PREMULTIPLIED
-    } else {
-        0
-    });
-    out.extend_from_slice(&[3, 3, 0, 0]); // texelBlockDimension: 4×4×1×1, stored minus one
-    let mut bytes_plane = [0u8; 8];
-    bytes_plane[0] = format.block_bytes() as u8;
-    out.extend_from_slice(&bytes_plane);
-    for s in &samples {
-        out.extend_from_slice(&s.bit_offset.to_le_bytes());
-        out.push((s.bit_length - 1) as u8);
-        out.push(s.channel | s.qualifiers);
-        out.extend_from_slice(&[0; 4]);
-        out.extend_from_slice(&s.lower.to_le_bytes());
-        out.extend_from_slice(&s.upper.to_le_bytes());
-    }
-    out
+    dfd_bytes(
+        format,
+        premultiplied,
+        model,
+        [3, 3, 0, 0],
+        format.block_bytes(),
+        &samples,
+    )
 }
 
 /// The key/value data: entries sorted by key (the specification requires it), each
