@@ -7,7 +7,7 @@ mod convert_common;
 
 use convert_common::{run, scratch, settings};
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::{Mesh, Topology};
+use ptexpack::mesh::Topology;
 use ptexpack::plan::TexelFormat;
 use ptexpack::ptex::format::{DataType, MeshType, Res};
 use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
@@ -16,20 +16,7 @@ use ptexpack::settings::{FloatFormat, Runtime};
 /// A 3 × 2 grid of faces at mixed resolutions, one grey value per texel (as `dt`), written
 /// with `channels` identical channels.
 fn write_grey(dir: &std::path::Path, dt: DataType, channels: usize) -> std::path::PathBuf {
-    let mut pos = Vec::new();
-    for y in 0..3 {
-        for x in 0..4 {
-            pos.push([x as f32, y as f32, 0.0]);
-        }
-    }
-    let v = |x: u32, y: u32| y * 4 + x;
-    let mut quads = Vec::new();
-    for y in 0..2 {
-        for x in 0..3 {
-            quads.push(vec![v(x, y), v(x + 1, y), v(x + 1, y + 1), v(x, y + 1)]);
-        }
-    }
-    let mesh = Mesh::from_polygons(pos, &quads).expect("grid");
+    let mesh = ptexpack::synth::grid_mesh(6).expect("3 x 2 grid");
     let topo = Topology::quad(&mesh).expect("topology");
     let res = [(4, 4), (2, 3), (5, 1), (3, 3), (0, 2), (4, 2)];
     let inputs: Vec<FaceInput> = topo

@@ -14,7 +14,6 @@ use std::sync::Mutex;
 use convert_common::write_baked;
 use ptexpack::encode::{self, LevelSink, TextureArray};
 use ptexpack::faceset::{FaceSet, Residency};
-use ptexpack::mesh::Mesh;
 use ptexpack::output::OutputError;
 use ptexpack::ptex::format::Res;
 use ptexpack::{Runtime, Settings};
@@ -75,22 +74,9 @@ fn same_bytes_without_memory(dir: &Path, tag: &str, mesh: Option<PathBuf>, ptx: 
     assert_eq!(reads, 0, "{tag}: loading reads nothing through the cache");
 }
 
-/// Two quads per row, three rows, at mixed resolutions (1:1 up to 8:1 and non-square).
+/// A 3 × 2 grid of faces at mixed resolutions (1:1 up to 8:1 and non-square).
 fn mixed_asset(dir: &Path) -> PathBuf {
-    let mut pos = Vec::new();
-    for y in 0..4 {
-        for x in 0..3 {
-            pos.push([x as f32, y as f32, 0.0]);
-        }
-    }
-    let v = |x: u32, y: u32| y * 3 + x;
-    let mut quads = Vec::new();
-    for y in 0..3 {
-        for x in 0..2 {
-            quads.push(vec![v(x, y), v(x + 1, y), v(x + 1, y + 1), v(x, y + 1)]);
-        }
-    }
-    let mesh = Mesh::from_polygons(pos, &quads).expect("grid");
+    let mesh = ptexpack::synth::grid_mesh(6).expect("3 x 2 grid");
     let res = [
         Res::new(5, 5),
         Res::new(2, 2),
