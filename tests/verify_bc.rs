@@ -1,8 +1,9 @@
 //! The GPU verifier on block-compressed outputs (`convert --compress bc7`): `plane` and
 //! `magnify` baked to 8 bits, converted uncompressed and with BC7, rendered at 4x MSAA on the
 //! adapter there is (lavapipe in CI: it has BC textures). Discard with BC7 keeps its seam
-//! excess within 1.1x of the uncompressed run's, every runtime renders without NaN or black
-//! holes, and the GPU bytes are the manifest's. Measured values print with `--nocapture`.
+//! excess within 1.1x of the uncompressed run's and at most the BC7 atlas's (the conventional
+//! baseline compressed the same way), every runtime renders without NaN or black holes, and
+//! the GPU bytes are the manifest's. Measured values print with `--nocapture`.
 //!
 //! Without an adapter (or without BC on it) the test says so and passes, except under
 //! `CI=true`, where lavapipe is installed by `.ci/run`.
@@ -42,6 +43,7 @@ fn runs(gpu: &Gpu, scene: &Scene, dir: &std::path::Path, c: Compression) -> Vec<
             RuntimeKind::Discard,
             RuntimeKind::Traverse,
             RuntimeKind::Bordered,
+            RuntimeKind::Atlas,
         ]),
         msaa: vec![4],
         spp: 8,
@@ -120,18 +122,29 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
             sb <= 1.1 * sp,
             "{name}: BC7 discard seam excess {sb:.3} vs {sp:.3} uncompressed"
         );
+        // The conventional atlas, compressed the same way, is the reference point: its block
+        // edges and chart borders are seams too, and discard's must not be worse.
+        let sa = find(&bc, RuntimeKind::Atlas).seam_excess.unwrap();
+        assert!(
+            sb <= sa,
+            "{name}: BC7 discard seam excess {sb:.3} vs {sa:.3} for the BC7 atlas"
+        );
         // Compression costs accuracy, boundedly: BC7's error on top of the 8-bit run's.
         let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
         assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
         // And memory: on `plane` at least 2.5x less on the GPU for every runtime (its
         // corner arrays pay the block padding; `bench make-input`'s 128x128 faces reach 3.7x
         // for discard); `magnify`'s few small faces keep classes uncompressed, so only less.
+        // The atlas is one texture of whole blocks: 4x at level 0, a little less with the
+        // block-padded small mips.
         let least = if name == "plane" { 2.5 } else { 1.2 };
         for rt in [
             RuntimeKind::Discard,
             RuntimeKind::Traverse,
             RuntimeKind::Bordered,
+            RuntimeKind::Atlas,
         ] {
+            let least = if rt == RuntimeKind::Atlas { 3.5 } else { least };
             let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
             assert!(
                 a as f64 >= least * c as f64,

@@ -2,7 +2,9 @@
 //! Ptex data's own texel density, each atlas texel centre inside a triangle baked from the
 //! face's planned cells (bilinear, clamped to the face: what an ordinary bake tool does), the
 //! padding and the rest of the atlas dilated from the nearest charts so that mips and the
-//! bilinear filter never blend in black, and a box mip chain.
+//! bilinear filter never blend in black, and a box mip chain. Its sides are whole 4×4 blocks,
+//! so `--compress` stores it as BC7 / BC1 / BC5 like a page: the reference point of the
+//! compressed runtimes, whose block edges are seams too.
 
 use rayon::prelude::*;
 
@@ -90,13 +92,18 @@ pub fn bake(
         });
     }
     let quads: Vec<[[f32; 3]; 4]> = set.faces.iter().map(|f| f.corners).collect();
-    let u = atlas::unwrap(
+    let mut u = atlas::unwrap(
         &quads,
         &AtlasOptions {
             texels_per_unit,
             padding,
         },
     )?;
+    // Whole 4×4 blocks, so that `--compress` can store the atlas as BC without padding or a
+    // used size: the added columns and rows are dilated like any other gap, and the uvs (in
+    // texels) are unchanged.
+    u.width = u.width.next_multiple_of(4);
+    u.height = u.height.next_multiple_of(4);
     let (w, h) = (u.width as usize, u.height as usize);
     // Per face, the texels its two triangles cover and their baked values (in face order,
     // so the image is the same at any thread count).

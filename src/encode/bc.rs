@@ -161,7 +161,7 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
         return None;
     }
     let eligible = match (a.kind, a.class) {
-        (ArrayKind::Page, _) => {
+        (ArrayKind::Page | ArrayKind::Atlas, _) => {
             a.width.is_multiple_of(4) && a.height.is_multiple_of(4) && a.width >= 8
         }
         (_, Some(c)) => {
