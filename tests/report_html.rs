@@ -396,3 +396,107 @@ fn sweep_usage_errors_exit_2_before_any_work() {
         assert!(!report.exists(), "{args:?} wrote the report directory");
     }
 }
+
+/// `verify --compress bc7`: report.json pairs every BC7 run with its uncompressed 8-bit
+/// baseline (the runs of `plane+u8` and `plane+bc7`, read back independently), the BC7 runs
+/// use at least 2.5x fewer GPU bytes, and the page shows the compression table and chart,
+/// which loads in Chromium.
+#[test]
+fn compression_report_pairs_each_compressed_run_with_its_8_bit_baseline() {
+    if let Err(e) = Gpu::new() {
+        return skip(format!("no GPU adapter ({e})"));
+    }
+    let dir = Scratch::new("html-compress");
+    let report = dir.0.join("report");
+    let out = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .env("NODEVICE_SELECT", "1")
+        .args(["verify", "--scene", "plane", "--runtime", "discard,atlas"])
+        .args(["--size", "48x48", "--spp", "2", "--frames", "2"])
+        .args([
+            "--time-size",
+            "32x32",
+            "--msaa",
+            "4",
+            "--compress",
+            "bc7",
+            "-o",
+        ])
+        .arg(&report)
+        .output()
+        .expect("verify runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("report.json")).expect("report.json"))
+            .expect("JSON");
+    let runs = json["runs"].as_array().expect("runs");
+    let run = |scene: &str, rt: &str| {
+        runs.iter()
+            .find(|r| r["scene"] == scene && r["runtime"] == rt && r["msaa"] == 4)
+            .unwrap_or_else(|| panic!("no {scene} {rt} run"))
+    };
+    let points = json["compression"].as_array().expect("compression");
+    assert_eq!(points.len(), 2, "{points:?}");
+    for rt in ["discard", "atlas"] {
+        let p = points
+            .iter()
+            .find(|p| p["runtime"] == rt)
+            .unwrap_or_else(|| panic!("no {rt} point"));
+        assert_eq!(
+            (&p["scene"], &p["mode"], &p["msaa"]),
+            (&"plane".into(), &"bc7".into(), &4.into())
+        );
+        let (u8r, bc) = (run("plane+u8", rt), run("plane+bc7", rt));
+        assert_eq!(u8r["status"], "ok");
+        assert_eq!(bc["status"], "ok", "{bc}");
+        for (k, r) in [("", bc), ("_u8", u8r)] {
+            assert_eq!(p[format!("gpu_bytes{k}")], r["gpu_bytes"], "{p}");
+            assert_eq!(p[format!("seam_excess{k}")], r["seam_excess"], "{p}");
+            assert_eq!(p[format!("mean{k}")], r["mean"], "{p}");
+            assert_eq!(p[format!("time_ms{k}")], r["time_ms"], "{p}");
+        }
+        let (a, b) = (
+            p["gpu_bytes_u8"].as_u64().expect("bytes"),
+            p["gpu_bytes"].as_u64().expect("bytes"),
+        );
+        assert!(a as f64 >= 2.5 * b as f64, "{rt}: {a} vs {b} bytes");
+        assert!(
+            stdout.contains("bc7 against u8 on plane at 4x") && stdout.contains(&format!(" {rt} ")),
+            "{stdout}"
+        );
+    }
+    let html = std::fs::read_to_string(report.join("index.html")).expect("index.html");
+    assert_eq!(
+        html.matches("<tr><td>plane</td><td>bc7</td>").count(),
+        2,
+        "the compression table"
+    );
+    let chart = "charts/plane_compress.svg";
+    let svg = std::fs::read_to_string(report.join(chart)).expect("the compression chart");
+    for text in [
+        "bc7 bytes",
+        "u8 bytes",
+        "as baked bytes",
+        "\ndiscard",
+        "\natlas",
+        "seam excess",
+    ] {
+        assert!(svg.contains(text), "{chart} lacks {text:?}");
+    }
+    assert!(html.contains(chart), "the chart is not on the page");
+    let Some(chromium) = chromium() else { return };
+    let page = report.join("check.html");
+    std::fs::write(&page, instrumented(&html)).expect("write");
+    let seen = open(&chromium, &page, &dir.0.join("profile"));
+    let imgs = seen.check["imgs"].as_array().expect("imgs");
+    let c = imgs
+        .iter()
+        .find(|i| i["src"] == chart)
+        .expect("the chart's <img>");
+    assert!(c["complete"] == true && c["w"].as_u64() > Some(0), "{c}");
+    assert_eq!(seen.check["errors"], serde_json::json!([]), "page errors");
+}

@@ -1,6 +1,8 @@
 //! The report's charts, one set per scene, as SVG files in `REPORTDIR/charts/`: error against
 //! frame time for every runtime × MSAA point with the Pareto front, error against MSAA rate, GPU
-//! memory per runtime by part, and error against GPU bytes over a budget sweep.
+//! memory per runtime by part, error against GPU bytes over a budget sweep, and block
+//! compression (`verify --compress`): GPU memory, seam excess, error and frame time of each
+//! runtime baked, in 8 bits and compressed.
 //!
 //! plotters' SVG backend without its font features: labels are SVG `<text>` elements that the
 //! browser lays out (plotters only estimates their extent), so no font file is read or shipped.
@@ -12,7 +14,7 @@ use std::path::Path;
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::prelude::*;
 
-use super::tradeoff::{RuntimeMemory, SweepPoint};
+use super::tradeoff::{CompressionPoint, RuntimeMemory, SweepPoint, U8_VARIANT};
 use super::{file_safe, Report, Run, VerifyError, ALL_RUNTIMES};
 
 /// The charts' directory inside the report directory.
@@ -21,7 +23,7 @@ pub const CHART_DIR: &str = "charts";
 /// One chart written for a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chart {
-    /// "time", "msaa", "memory" or "sweep".
+    /// "time", "msaa", "memory", "sweep" or "compress".
     pub kind: &'static str,
     /// Path relative to the report directory.
     pub file: String,
@@ -270,18 +272,32 @@ fn svg(
     width: u32,
     panels: usize,
     keys: &[(String, Key)],
+    draw: impl FnMut(usize, &Area) -> Result<(), DrawError>,
+) -> Result<String, DrawError> {
+    let each = width * PANEL_W / panels.max(1) as u32;
+    svg_panels(title, &vec![each; panels], keys, draw)
+}
+
+/// [`svg`] with panels of the given widths in pixels.
+fn svg_panels(
+    title: &str,
+    widths: &[u32],
+    keys: &[(String, Key)],
     mut draw: impl FnMut(usize, &Area) -> Result<(), DrawError>,
 ) -> Result<String, DrawError> {
+    let total: u32 = widths.iter().sum();
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (width * PANEL_W + LEGEND_W, CHART_H))
-            .into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut svg, (total + LEGEND_W, CHART_H)).into_drawing_area();
         root.fill(&WHITE)?;
         let root = root.titled(title, (FONT, 20))?;
-        let (body, side) = root.split_horizontally(width * PANEL_W);
+        let (mut rest, side) = root.split_horizontally(total);
         legend(&side, keys)?;
-        for (i, p) in body.split_evenly((1, panels)).iter().enumerate() {
-            draw(i, p)?;
+        for (i, &w) in widths.iter().enumerate() {
+            let (panel, r) = rest.split_horizontally(w);
+            draw(i, &panel)?;
+            rest = r;
         }
         root.present()?;
     }
@@ -611,11 +627,203 @@ fn sweep_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError
     Ok(Some(svg))
 }
 
+/// Fills of the compression chart's variants: the scene as baked, its 8-bit bake, then each
+/// compressed mode.
+const VARIANT_FILLS: [RGBColor; 4] = [
+    RGBColor(110, 110, 110),
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+];
+
+/// Block compression on a scene (`verify --compress`): per runtime, its GPU memory as baked,
+/// in 8 bits (`+u8`) and in each mode (`+MODE`), and seam excess, mean error and (when timed)
+/// frame time against those bytes, one line per runtime through its variants at one MSAA rate
+/// (4x where run, else the highest).
+fn compress_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
+    let cps: Vec<&CompressionPoint> = report
+        .compression
+        .iter()
+        .filter(|c| c.scene == scene)
+        .collect();
+    if cps.is_empty() {
+        return Ok(None);
+    }
+    let rates: Vec<u32> = cps.iter().map(|c| c.msaa).collect();
+    let rate = if rates.contains(&4) {
+        4
+    } else {
+        rates.iter().copied().max().unwrap_or(1)
+    };
+    let mut variants = vec![scene.to_string(), format!("{scene}+{U8_VARIANT}")];
+    for c in &cps {
+        let v = format!("{scene}+{}", c.mode);
+        if !variants.contains(&v) {
+            variants.push(v);
+        }
+    }
+    let variants = &variants[..variants.len().min(VARIANT_FILLS.len())];
+    let label = |v: &str| match v.strip_prefix(scene) {
+        Some("") => "as baked".to_string(),
+        Some(m) => m.trim_start_matches('+').to_string(),
+        None => v.to_string(),
+    };
+    // Marker shape per variant (the codes `markers` draws: ●, ▲, ✚, ■).
+    const SHAPES: [u32; 4] = [1, 2, 4, 8];
+    let rts = runtimes_of(cps.iter().map(|c| c.runtime.as_str()));
+    let run = |v: &str, rt: &str| {
+        report
+            .runs
+            .iter()
+            .find(|r| r.scene == v && r.runtime == rt && r.msaa == rate && r.status == "ok")
+    };
+    let timed = cps.iter().any(|c| c.time_ms.is_some());
+    let mut keys: Vec<(String, Key)> = variants
+        .iter()
+        .zip(VARIANT_FILLS)
+        .map(|(v, c)| (format!("{} bytes", label(v)), Key::Fill(c)))
+        .collect();
+    keys.extend(
+        rts.iter()
+            .map(|rt| (rt.to_string(), Key::Line(runtime_colour(rt)))),
+    );
+    keys.extend(
+        variants
+            .iter()
+            .zip(SHAPES)
+            .map(|(v, m)| (label(v), Key::Marker(m))),
+    );
+    let measures: Vec<(&str, &str)> = [
+        ("seam", "seam excess"),
+        ("mean", "mean error"),
+        ("time", "frame time (ms)"),
+    ]
+    .into_iter()
+    .take(if timed { 3 } else { 2 })
+    .collect();
+    let value = |r: &Run, m: &str| match m {
+        "seam" => r.seam_excess,
+        "mean" => r.mean,
+        _ => r.time_ms,
+    };
+    let bytes_of = |v: &str, rt: &str| {
+        report
+            .memory
+            .iter()
+            .find(|m| m.scene == v && m.runtime == rt)
+            .map(|m| m.total_bytes)
+    };
+    let most = variants
+        .iter()
+        .flat_map(|v| rts.iter().filter_map(move |rt| bytes_of(v, rt)))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
+    let (unit, scale) = [("GiB", 1u64 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)]
+        .into_iter()
+        .find(|&(_, s)| most >= 2.0 * s as f64)
+        .unwrap_or(("B", 1));
+    let scale = scale as f64;
+    let all_bytes = variants
+        .iter()
+        .flat_map(|v| rts.iter().filter_map(move |rt| run(v, rt)))
+        .map(|r| r.gpu_bytes as f64);
+    let (x0, x1, _) = log_range(all_bytes);
+    let title = format!("{scene}: block compression, GPU memory and error at {rate}x");
+    let n = rts.len();
+    // The bars get room for every runtime's name under its group.
+    let mut widths = vec![(n as u32 * 110).max(PANEL_W)];
+    widths.extend(measures.iter().map(|_| PANEL_W));
+    let svg = svg_panels(&title, &widths, &keys, |i, panel| {
+        if i == 0 {
+            // One segment per (runtime, variant), a blank one after each runtime's group;
+            // the runtime's name under the middle of its group.
+            let group = variants.len() + 1;
+            let segs = (n * group) as i32;
+            let mut chart = ChartBuilder::on(panel)
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d((0..segs - 1).into_segmented(), 0.0..most / scale * 1.1)?;
+            let tick = |v: &SegmentValue<i32>| match v {
+                SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+                    let (j, k) = (*i as usize / group, *i as usize % group);
+                    if k == (group - 1) / 2 {
+                        rts.get(j).map(|s| s.to_string()).unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                }
+                SegmentValue::Last => String::new(),
+            };
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .bold_line_style(MESH)
+                .light_line_style(WHITE)
+                .x_labels(segs as usize)
+                .x_label_formatter(&tick)
+                .y_desc(format!("GPU memory ({unit})"))
+                .y_label_formatter(&|v| fmt_num(*v))
+                .label_style((FONT, 12))
+                .draw()?;
+            for (k, (v, fill)) in variants.iter().zip(VARIANT_FILLS).enumerate() {
+                let bars = rts.iter().enumerate().filter_map(|(j, rt)| {
+                    let b = bytes_of(v, rt)? as f64 / scale;
+                    let x = (j * group + k) as i32;
+                    let mut r = Rectangle::new(
+                        [
+                            (SegmentValue::Exact(x), 0.0),
+                            (SegmentValue::Exact(x + 1), b),
+                        ],
+                        fill.filled(),
+                    );
+                    r.set_margin(0, 0, 1, 1);
+                    Some(r)
+                });
+                chart.draw_series(bars)?;
+            }
+            return Ok(());
+        }
+        let (measure, axis) = measures[i - 1];
+        let ys = variants
+            .iter()
+            .flat_map(|v| rts.iter().filter_map(move |rt| run(v, rt)))
+            .filter_map(|r| value(r, measure));
+        let (y0, y1, floor) = log_range(ys);
+        let mut chart = log_chart(
+            panel,
+            binary_axis(x0, x1),
+            decimal_axis(y0, y1),
+            "GPU bytes",
+            axis,
+            &|v| fmt_bytes(*v),
+        )?;
+        for rt in &rts {
+            let c = runtime_colour(rt);
+            let pts: Vec<(f64, f64, u32)> = variants
+                .iter()
+                .zip(SHAPES)
+                .filter_map(|(v, m)| {
+                    let r = run(v, rt)?;
+                    let y = value(r, measure)?;
+                    Some((r.gpu_bytes as f64, y.max(floor), m))
+                })
+                .collect();
+            let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+            chart.draw_series(LineSeries::new(xy, c.stroke_width(2)))?;
+            markers(&mut chart, &pts, c)?;
+        }
+        Ok(())
+    })?;
+    Ok(Some(svg))
+}
+
 /// Writes every chart of every scene into `DIR/charts/`; returns them per scene (in the runs'
 /// scene order). A chart with nothing to draw (no timed runs, no sweep) is left out.
 pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)>, VerifyError> {
     type Draw = fn(&Report, &str) -> Result<Option<String>, DrawError>;
-    let kinds: [(&'static str, &str, Draw); 4] = [
+    let kinds: [(&'static str, &str, Draw); 5] = [
         ("time", "error against frame time", time_chart),
         ("msaa", "error against MSAA rate", msaa_chart),
         ("memory", "GPU memory per runtime", memory_chart),
@@ -623,6 +831,11 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)
             "sweep",
             "error against GPU bytes (budget sweep)",
             sweep_chart,
+        ),
+        (
+            "compress",
+            "block compression: GPU memory, seams and error",
+            compress_chart,
         ),
     ];
     let mut scenes = super::tradeoff::scenes(&report.runs);

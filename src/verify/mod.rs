@@ -135,7 +135,14 @@ pub struct Run {
 }
 
 impl Run {
-    fn skipped(scene: &str, runtime: &str, msaa: u32, w: u32, h: u32, why: String) -> Run {
+    pub(crate) fn skipped(
+        scene: &str,
+        runtime: &str,
+        msaa: u32,
+        w: u32,
+        h: u32,
+        why: String,
+    ) -> Run {
         Run {
             scene: scene.to_string(),
             runtime: runtime.to_string(),
@@ -190,6 +197,8 @@ pub struct Report {
     pub memory: Vec<tradeoff::RuntimeMemory>,
     /// Budget sweep (`--sweep-max-res`): per scene, max-res, runtime and rate.
     pub sweep: Vec<tradeoff::SweepPoint>,
+    /// `--compress`: each compressed run against its uncompressed 8-bit baseline.
+    pub compression: Vec<tradeoff::CompressionPoint>,
 }
 
 impl Report {
@@ -202,13 +211,15 @@ impl Report {
             iso_time: Vec::new(),
             memory: Vec::new(),
             sweep: Vec::new(),
+            compression: Vec::new(),
         }
     }
 
-    /// Derives the Pareto fronts and the iso-time table from the runs.
+    /// Derives the Pareto fronts, the iso-time table and the compression pairs from the runs.
     pub fn summarise(&mut self) {
         self.pareto = tradeoff::fronts(&self.runs);
         self.iso_time = tradeoff::iso_time(&self.runs);
+        self.compression = tradeoff::compression(&self.runs);
     }
 
     /// The runs as an aligned text table.
@@ -292,6 +303,39 @@ impl Report {
             {
                 s.push_str(&format!(
                     " discard 4x / traverse 1x: time {tr:.2}, p99.9 {er:.2}"
+                ));
+            }
+            s.push('\n');
+        }
+        let mut groups: Vec<(&str, &str, u32)> = Vec::new();
+        for c in &self.compression {
+            let k = (c.scene.as_str(), c.mode.as_str(), c.msaa);
+            if !groups.contains(&k) {
+                groups.push(k);
+            }
+        }
+        let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
+        for (scene, mode, m) in groups {
+            s.push_str(&format!(
+                "{mode} against u8 on {scene} at {m}x (seam excess, mean error, GPU bytes, frame ms):"
+            ));
+            for c in self
+                .compression
+                .iter()
+                .filter(|c| c.scene == scene && c.mode == mode && c.msaa == m)
+            {
+                s.push_str(&format!(
+                    " {} {} -> {}, {} -> {}, {} -> {} ({:.2}x less), {} -> {};",
+                    c.runtime,
+                    opt(c.seam_excess_u8, 3),
+                    opt(c.seam_excess, 3),
+                    opt(c.mean_u8, 4),
+                    opt(c.mean, 4),
+                    chart::fmt_bytes(c.gpu_bytes_u8 as f64),
+                    chart::fmt_bytes(c.gpu_bytes as f64),
+                    c.gpu_bytes_u8 as f64 / c.gpu_bytes.max(1) as f64,
+                    opt(c.time_ms_u8, 2),
+                    opt(c.time_ms, 2),
                 ));
             }
             s.push('\n');

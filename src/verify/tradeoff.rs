@@ -1,7 +1,8 @@
 //! Speed and memory against accuracy over a scene's runs: the Pareto front of (frame time,
 //! error), the iso-time table (the lowest error each runtime reaches within the time of
-//! traverse at 1x), each runtime's GPU memory by part (from the manifest), and the points of a
-//! budget sweep (error against GPU bytes).
+//! traverse at 1x), each runtime's GPU memory by part (from the manifest), the points of a
+//! budget sweep (error against GPU bytes), and block-compressed runs against their
+//! uncompressed 8-bit baseline (`verify --compress`).
 
 use serde::Serialize;
 
@@ -109,6 +110,68 @@ fn timed_runs<'a>(runs: &'a [Run], scene: &str) -> Vec<&'a Run> {
 }
 
 /// The scenes of `runs` in order of first appearance.
+/// One runtime at one rate, block-compressed (scene `NAME+MODE`) against the same 8-bit
+/// bake uncompressed (`NAME+u8`): what compression costs in seams, error and frame time, and
+/// what it saves on the GPU.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompressionPoint {
+    /// The scene (`NAME`).
+    pub scene: String,
+    /// The `--compress` mode (`MODE`).
+    pub mode: String,
+    pub runtime: String,
+    pub msaa: u32,
+    pub gpu_bytes_u8: u64,
+    pub gpu_bytes: u64,
+    pub seam_excess_u8: Option<f64>,
+    pub seam_excess: Option<f64>,
+    pub mean_u8: Option<f64>,
+    pub mean: Option<f64>,
+    pub p999_u8: Option<f64>,
+    pub p999: Option<f64>,
+    pub time_ms_u8: Option<f64>,
+    pub time_ms: Option<f64>,
+}
+
+/// The suffix of the uncompressed 8-bit baseline's scene label.
+pub const U8_VARIANT: &str = "u8";
+
+/// Every run of a scene `NAME+MODE` (MODE not `u8`) that has a run of `NAME+u8` with the same
+/// runtime and rate, both measured: the pair, in the runs' order.
+pub fn compression(runs: &[Run]) -> Vec<CompressionPoint> {
+    let ok = |r: &&Run| r.status == "ok";
+    runs.iter()
+        .filter(ok)
+        .filter_map(|r| {
+            let (scene, mode) = r.scene.rsplit_once('+')?;
+            if mode == U8_VARIANT {
+                return None;
+            }
+            let base = format!("{scene}+{U8_VARIANT}");
+            let b = runs
+                .iter()
+                .filter(ok)
+                .find(|b| b.scene == base && b.runtime == r.runtime && b.msaa == r.msaa)?;
+            Some(CompressionPoint {
+                scene: scene.to_string(),
+                mode: mode.to_string(),
+                runtime: r.runtime.clone(),
+                msaa: r.msaa,
+                gpu_bytes_u8: b.gpu_bytes,
+                gpu_bytes: r.gpu_bytes,
+                seam_excess_u8: b.seam_excess,
+                seam_excess: r.seam_excess,
+                mean_u8: b.mean,
+                mean: r.mean,
+                p999_u8: b.p999,
+                p999: r.p999,
+                time_ms_u8: b.time_ms,
+                time_ms: r.time_ms,
+            })
+        })
+        .collect()
+}
+
 pub fn scenes(runs: &[Run]) -> Vec<String> {
     let mut s: Vec<String> = Vec::new();
     for r in runs {
@@ -240,7 +303,49 @@ impl SweepPoint {
 
 #[cfg(test)]
 mod tests {
-    use super::pareto_front;
+    use super::{compression, pareto_front};
+    use crate::verify::Run;
+
+    fn ok(scene: &str, rt: &str, msaa: u32, bytes: u64, seam: f64) -> Run {
+        let mut r = Run::skipped(scene, rt, msaa, 8, 8, String::new());
+        r.status = "ok".into();
+        r.skip_reason = None;
+        r.gpu_bytes = bytes;
+        r.seam_excess = Some(seam);
+        r
+    }
+
+    #[test]
+    fn compressed_runs_pair_with_the_u8_run_of_their_runtime_and_rate() {
+        let mut skipped = ok("a+bc7", "atlas", 4, 0, 0.0);
+        skipped.status = "skipped".into();
+        let runs = vec![
+            ok("a", "discard", 4, 900, 1.0),
+            ok("a+u8", "discard", 4, 400, 1.1),
+            ok("a+u8", "discard", 1, 400, 1.3),
+            ok("a+bc7", "discard", 4, 100, 1.2),
+            // No 8x baseline: no pair.
+            ok("a+bc7", "discard", 8, 100, 1.2),
+            ok("a+u8", "atlas", 4, 300, 0.9),
+            skipped,
+            // Another scene's baseline does not count.
+            ok("b+bc1", "discard", 4, 50, 1.0),
+        ];
+        let c = compression(&runs);
+        assert_eq!(c.len(), 1, "{c:?}");
+        let p = &c[0];
+        assert_eq!(
+            (
+                p.scene.as_str(),
+                p.mode.as_str(),
+                p.runtime.as_str(),
+                p.msaa
+            ),
+            ("a", "bc7", "discard", 4)
+        );
+        assert_eq!((p.gpu_bytes_u8, p.gpu_bytes), (400, 100));
+        assert_eq!((p.seam_excess_u8, p.seam_excess), (Some(1.1), Some(1.2)));
+    }
 
     #[test]
     fn front_of_a_hand_made_set() {
