@@ -195,9 +195,9 @@ struct ConvertOptions {
     /// Texels of padding between the atlas runtime's charts (dilated from the charts).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64))]
     atlas_padding: u32,
-    /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, one-arrays
-    /// BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources); bc4 and bc6h are refused
-    /// until HDR coverage arrays exist. KTX2 only.
+    /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, HDR colour
+    /// BC6H, one-arrays BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources), bc6h (HDR
+    /// colour without alpha; coverage moves to BC4 one-arrays). KTX2 only.
     #[arg(long, default_value = "none", value_name = "FORMAT")]
     compress: ptexpack::settings::Compression,
     /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
@@ -430,9 +430,9 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
     },
-    /// Block-encoder speed (MB/s of RGBA8 per format and --bc-quality, one thread) on FILE's
-    /// corner-sampled arrays, and the whole --compress bc7 step with and without the
-    /// boundary agreement passes (mesh from the .ptx's meta keys).
+    /// Block-encoder speed (MB/s per format and --bc-quality, one thread: BC7 and BC1 of
+    /// RGBA8, BC6H of RGBA16F) on FILE's corner-sampled arrays, and the whole --compress bc7
+    /// step with and without the boundary agreement passes (mesh from the .ptx's meta keys).
     Bc {
         /// The .ptx file (with the standard mesh meta keys, as `bench make-input` writes).
         file: PathBuf,

@@ -493,7 +493,8 @@ pub fn scale(
 }
 
 /// `bench bc`: block-encoder throughput on FILE's discard (corner-sampled) arrays, each
-/// format and effort on one thread (MB/s of RGBA8 texels in, padded level 0 of every layer),
+/// format and effort on one thread (MB/s of RGBA8 texels in, padded level 0 of every layer;
+/// BC6H of the same texels as RGBA16F),
 /// and the whole `--compress` step (every array and level, the agreement passes) on all
 /// threads. Timings only.
 pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> {
@@ -564,6 +565,37 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
                 format!("bc7 {name}")
             },
             bytes as f64 / 1e6 / t,
+            t * 1e3
+        ));
+    }
+    // BC6H on the same texels as RGBA half floats (what an HDR source's arrays hold): MB/s of
+    // that input, twice the RGBA8 bytes.
+    let halves: Vec<(Vec<u8>, usize, usize)> = images
+        .iter()
+        .map(|(img, w, h)| {
+            let f16: Vec<u8> = img
+                .iter()
+                .flat_map(|&b| crate::ptex::utils::f32_to_half(b as f32 / 255.0).to_le_bytes())
+                .collect();
+            (f16, *w, *h)
+        })
+        .collect();
+    for q in [BcQuality::VeryFast, BcQuality::Fast, BcQuality::Basic] {
+        let t = median(
+            (0..runs.max(1))
+                .map(|_| {
+                    let t0 = Instant::now();
+                    for (img, w, h) in &halves {
+                        std::hint::black_box(bcm::encode_bc6h(q, img, *w, *h));
+                    }
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
+        out.push(format!(
+            "  {:<12} 1 thread: {:7.1} MB/s of RGBA16F ({:.0} ms)",
+            format!("bc6h {}", q.name()),
+            2.0 * bytes as f64 / 1e6 / t,
             t * 1e3
         ));
     }

@@ -8,7 +8,7 @@
 use crate::budget::ViewBudget;
 use crate::faceset::FaceSet;
 use crate::ptex::format::{DataType, Res};
-use crate::settings::{ColorSpace, FloatFormat, Runtime, Settings};
+use crate::settings::{ColorSpace, Compression, FloatFormat, Runtime, Settings};
 
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.
 pub const MAX_PLANNED_TEXELS: usize = 1 << 26;
@@ -408,7 +408,10 @@ impl Plan {
             faces,
             classes,
             format,
-            separate_coverage: set.separate_coverage(),
+            // BC6H stores no alpha: compressed HDR colour keeps coverage in one-arrays.
+            separate_coverage: set.separate_coverage()
+                || (matches!(settings.compress, Compression::Bc6h | Compression::Auto)
+                    && matches!(format, TexelFormat::Rgba16Float | TexelFormat::Rgba32Float)),
             savings,
         })
     }

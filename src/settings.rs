@@ -169,7 +169,7 @@ pub enum Compression {
     #[default]
     None,
     /// Per array from what it holds: 8-bit colour → BC7, grey 8-bit (rg8unorm) → BC5,
-    /// one-arrays → BC4 (HDR sources are refused for now).
+    /// HDR colour → BC6H (coverage in one-arrays), one-arrays → BC4.
     Auto,
     Bc7,
     Bc1,

@@ -159,10 +159,10 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         // The scene name is the user's (a JSON file may say "../x"): a safe file name only.
         let work = dir.join("assets").join(verify::file_safe(&label));
         let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
-        // The compressed conversions (before the scene points at its .ptx): BC7 and BC1 take
-        // 8-bit data, so the bake is quantised to 8 bits in u8/ and converted there both
+        // The compressed conversions (before the scene points at its .ptx): BC7, BC1 and BC5
+        // take 8-bit data, so the bake is quantised to 8 bits in u8/ and converted there both
         // uncompressed (scene NAME+u8, the baseline) and in each mode (NAME+MODE); each is
-        // measured against its own 8-bit .ptx.
+        // measured against its own 8-bit .ptx. BC6H (NAME+bc6h) converts the float bake.
         let mut compressed = Vec::new();
         let modes: Vec<_> = opts
             .compress
@@ -170,15 +170,23 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             .copied()
             .filter(|c| *c != crate::settings::Compression::None)
             .collect();
-        if !modes.is_empty() {
+        // BC6H takes the float bake itself: its baseline is the scene's own run.
+        let (hdr, eight): (Vec<_>, Vec<_>) = modes
+            .into_iter()
+            .partition(|c| *c == crate::settings::Compression::Bc6h);
+        if !eight.is_empty() {
             let u8dir = work.join("u8");
             let none = crate::settings::Compression::None;
             let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, none, true)?;
-            compressed.push(("u8".to_string(), o, p));
-            for c in modes {
+            compressed.push((verify::tradeoff::U8_VARIANT.to_string(), o, p));
+            for c in eight {
                 let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, c, true)?;
                 compressed.push((c.name().to_string(), o, p));
             }
+        }
+        for c in hdr {
+            let (o, p) = convert_scene_with(&scene, &work, &runtimes, c, false)?;
+            compressed.push((c.name().to_string(), o, p));
         }
         write_views(&work.join("views.json"), vec![view_of(&scene)])?;
         let asset = Asset::load(&out)?;

@@ -453,25 +453,27 @@ fn compression_report_pairs_each_compressed_run_with_its_8_bit_baseline() {
         let (u8r, bc) = (run("plane+u8", rt), run("plane+bc7", rt));
         assert_eq!(u8r["status"], "ok");
         assert_eq!(bc["status"], "ok", "{bc}");
-        for (k, r) in [("", bc), ("_u8", u8r)] {
+        for (k, r) in [("", bc), ("_base", u8r)] {
             assert_eq!(p[format!("gpu_bytes{k}")], r["gpu_bytes"], "{p}");
             assert_eq!(p[format!("seam_excess{k}")], r["seam_excess"], "{p}");
             assert_eq!(p[format!("mean{k}")], r["mean"], "{p}");
             assert_eq!(p[format!("time_ms{k}")], r["time_ms"], "{p}");
         }
         let (a, b) = (
-            p["gpu_bytes_u8"].as_u64().expect("bytes"),
+            p["gpu_bytes_base"].as_u64().expect("bytes"),
             p["gpu_bytes"].as_u64().expect("bytes"),
         );
         assert!(a as f64 >= 2.5 * b as f64, "{rt}: {a} vs {b} bytes");
         assert!(
-            stdout.contains("bc7 against u8 on plane at 4x") && stdout.contains(&format!(" {rt} ")),
+            stdout.contains("plane+bc7 against plane+u8 at 4x")
+                && stdout.contains(&format!(" {rt} ")),
             "{stdout}"
         );
     }
     let html = std::fs::read_to_string(report.join("index.html")).expect("index.html");
     assert_eq!(
-        html.matches("<tr><td>plane</td><td>bc7</td>").count(),
+        html.matches("<tr><td>plane</td><td>bc7</td><td>plane+u8</td>")
+            .count(),
         2,
         "the compression table"
     );

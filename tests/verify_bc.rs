@@ -5,6 +5,8 @@
 //! baseline compressed the same way), every runtime renders without NaN or black holes, and
 //! the GPU bytes are the manifest's. Measured values print with `--nocapture`.
 //!
+//! BC6H is measured the same way on the float bake, against the uncompressed float run.
+//!
 //! Without an adapter (or without BC on it) the test says so and passes, except under
 //! `CI=true`, where lavapipe is installed by `.ci/run`.
 #![cfg(feature = "verify")]
@@ -32,7 +34,18 @@ fn gpu() -> Option<Gpu> {
 }
 
 fn runs(gpu: &Gpu, scene: &Scene, dir: &std::path::Path, c: Compression) -> Vec<Run> {
-    let (out, ptx) = ptexpack::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, true)
+    runs_of(gpu, scene, dir, c, true)
+}
+
+/// [`runs`] of the 8-bit bake (`eight_bit`) or of the float bake.
+fn runs_of(
+    gpu: &Gpu,
+    scene: &Scene,
+    dir: &std::path::Path,
+    c: Compression,
+    eight_bit: bool,
+) -> Vec<Run> {
+    let (out, ptx) = ptexpack::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, eight_bit)
         .expect("scene converts");
     let asset = Asset::load(&out).expect("output loads");
     verify::check_source(&asset, &ptx).expect("source matches");
@@ -151,6 +164,72 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
                 "{name} {}: {a} vs {c} bytes",
                 rt.name()
             );
+        }
+    }
+}
+
+/// BC6H on the float bake (`plane` and `magnify`): colour in BC6H, coverage in BC4
+/// one-arrays. Every runtime renders it without NaN or black holes, discard keeps its seam
+/// excess within 1.1x of the uncompressed float run's, and the bytes fall at least 2.5x
+/// (`plane`) against RGBA16F.
+#[test]
+fn bc6h_keeps_discard_seams_and_every_runtime_renders() {
+    let Some(gpu) = gpu() else { return };
+    if gpu.msaa_unsupported(4).is_some() {
+        eprintln!("skipped: no 4x MSAA");
+        return;
+    }
+    for name in ["plane", "magnify"] {
+        let mut scene = Scene::preset(name).expect("preset");
+        let t = (scene.camera.fov_y_deg.to_radians() * 0.5).tan() * 96.0 / scene.width as f64;
+        scene.camera.fov_y_deg = 2.0 * t.atan().to_degrees();
+        (scene.width, scene.height) = (96, 96);
+        let dir = Scratch::new(&format!("verify-bc6h-{name}"));
+        let plain = runs_of(&gpu, &scene, &dir.0, Compression::None, false);
+        let bc = runs_of(&gpu, &scene, &dir.0, Compression::Bc6h, false);
+        if bc.iter().all(|r| r.status != "ok") {
+            let why = bc[0].skip_reason.clone().unwrap_or_default();
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("CI=true and the adapter has no BC textures: {why}");
+            }
+            eprintln!("skipped: {why}");
+            return;
+        }
+        for r in plain.iter().chain(&bc) {
+            assert_eq!(r.status, "ok", "{r:?}");
+            assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
+            assert_eq!(
+                (r.nan, r.inf, r.black),
+                (0, 0, 0),
+                "{} {}",
+                r.scene,
+                r.runtime
+            );
+        }
+        let (p, b) = (
+            find(&plain, RuntimeKind::Discard),
+            find(&bc, RuntimeKind::Discard),
+        );
+        let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
+        assert!(
+            sb <= 1.1 * sp,
+            "{name}: BC6H discard seam excess {sb:.3} vs {sp:.3} uncompressed"
+        );
+        let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
+        assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
+        if name == "plane" {
+            for rt in [
+                RuntimeKind::Discard,
+                RuntimeKind::Traverse,
+                RuntimeKind::Atlas,
+            ] {
+                let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
+                assert!(
+                    a as f64 >= 2.5 * c as f64,
+                    "{name} {}: {a} vs {c} bytes",
+                    rt.name()
+                );
+            }
         }
     }
 }

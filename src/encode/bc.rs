@@ -1,6 +1,6 @@
 //! Block compression of the encoded arrays (`--compress`, DESIGN §5): BC7 / BC1 for 8-bit
-//! colour, BC6H for HDR colour, BC4 for the coverage one-arrays, with intel_tex_2's ISPC
-//! kernels; and the boundary agreement under compression (§4.2): a lossy 4×4 block encoder
+//! colour, BC5 for grey, BC6H for HDR colour (bc/hdr.rs; not agreed), BC4 for the coverage
+//! one-arrays, with intel_tex_2's ISPC kernels; and the boundary agreement under compression (§4.2): a lossy 4×4 block encoder
 //! gives each face's copy of a shared boundary sample its own error, so after a plain encode
 //! the corner-sampled level 0's boundary samples are decoded (bcdec_rs), pushed back towards
 //! their agreed value by error feedback, and their blocks re-encoded, a bounded number of
@@ -22,6 +22,10 @@
 //! the input and the instruction set they dispatch to (the same on one machine).
 
 use rayon::prelude::*;
+
+mod hdr;
+
+pub use hdr::encode as encode_bc6h;
 
 use super::links::Links;
 use super::{ArrayKind, Encoded, TextureArray};
@@ -77,10 +81,13 @@ pub fn check(
         Compression::Bc6h | Compression::Auto if hdr && alpha => Err(format!(
             "BC6H has no alpha channel and {src}; keep it uncompressed (--compress none)"
         )),
-        Compression::Bc6h | Compression::Auto if hdr => Err(format!(
-            "HDR sources are not compressed yet: BC6H has no alpha, so the coverage would \
-             need one-arrays beside colour that has none; {src} (--compress none)"
+        Compression::Bc6h | Compression::Auto if hdr && grey => Err(format!(
+            "--compress {}: {src} in one colour channel, stored as two (value and coverage); \
+             BC6H would spend three on it and BC5 holds 8-bit unorm only (--compress none)",
+            c.name()
         )),
+        // HDR colour: BC6H, with the coverage in BC4 one-arrays (the plan separates it).
+        Compression::Bc6h | Compression::Auto if hdr => Ok(()),
         Compression::Bc4 | Compression::Bc5 => Err(format!(
             "--compress {}: {src}; BC5 holds the two channels of grey 8-bit sources \
              (rg8unorm), BC4 only the one-arrays (under bc7, bc1, bc5 and auto); colour \
@@ -193,8 +200,8 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
         } else {
             Vk::Bc7Srgb
         }),
-        // Refused by `check`.
-        TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => None,
+        // `check` let only bc6h and auto through for HDR colour.
+        TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => Some(Vk::Bc6hUfloat),
         // Refused by `check` (HDR).
         TexelFormat::Rg16Float | TexelFormat::Rg32Float => None,
     }
@@ -424,8 +431,13 @@ pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settin
         .map(|&(i, l, s)| {
             let a = &encoded.arrays[i];
             let p = (padded(a.width), padded(a.height));
+            let f = formats[i].unwrap_or(Vk::Bc7Unorm);
+            if f == Vk::Bc6hUfloat {
+                let (img, w, h) = hdr::working_image(a, l, s, p);
+                return hdr::encode(q, &img, w, h);
+            }
             let (img, w, h) = working_image(a, l, s, p);
-            encode_image(formats[i].unwrap_or(Vk::Bc7Unorm), q, alpha, &img, w, h)
+            encode_image(f, q, alpha, &img, w, h)
         })
         .collect();
     let mut arrays: Vec<Option<Compressed>> = encoded
@@ -804,8 +816,14 @@ fn agree(
     arrays: &mut [Option<Compressed>],
     alpha: bool,
 ) -> Option<Agreement> {
+    // BC6H arrays (half floats) are not agreed: the working texels here are 8-bit.
     let corner: Vec<usize> = (0..encoded.arrays.len())
-        .filter(|&i| encoded.arrays[i].kind == ArrayKind::Corner && arrays[i].is_some())
+        .filter(|&i| encoded.arrays[i].kind == ArrayKind::Corner)
+        .filter(|&i| {
+            arrays[i]
+                .as_ref()
+                .is_some_and(|c| c.format != Vk::Bc6hUfloat)
+        })
         .collect();
     if corner.is_empty() {
         return None;

@@ -637,7 +637,7 @@ const VARIANT_FILLS: [RGBColor; 4] = [
 ];
 
 /// Block compression on a scene (`verify --compress`): per runtime, its GPU memory as baked,
-/// in 8 bits (`+u8`) and in each mode (`+MODE`), and seam excess, mean error and (when timed)
+/// in 8 bits (`+u8`, for the 8-bit modes) and in each mode (`+MODE`), and seam excess, mean error and (when timed)
 /// frame time against those bytes, one line per runtime through its variants at one MSAA rate
 /// (4x where run, else the highest).
 fn compress_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
@@ -662,6 +662,7 @@ fn compress_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawEr
             variants.push(v);
         }
     }
+    variants.retain(|v| report.runs.iter().any(|r| &r.scene == v));
     let variants = &variants[..variants.len().min(VARIANT_FILLS.len())];
     let label = |v: &str| match v.strip_prefix(scene) {
         Some("") => "as baked".to_string(),

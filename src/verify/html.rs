@@ -1,6 +1,6 @@
 //! `REPORTDIR/index.html`: the report for a browser — adapter and driver, the runs table, the
 //! stability matrix (scene × runtime × MSAA: NaN, Inf, black holes), the iso-time table and
-//! Pareto fronts, the budget sweep, block compression against the 8-bit bake, and per scene the charts and each run's render and heatmap
+//! Pareto fronts, the budget sweep, block compression against the uncompressed texels, and per scene the charts and each run's render and heatmap
 //! beside the reference.
 //!
 //! One static file: no script, no external resource, every link relative (`images/`,
@@ -346,33 +346,35 @@ fn compression(h: &mut String, report: &Report) {
     heading(
         h,
         "compression",
-        "Block compression (--compress) against the uncompressed 8-bit bake",
+        "Block compression (--compress) against the same texels uncompressed",
     );
     h.push_str(
-        "<table id=\"compression-table\"><thead><tr><th>scene</th><th>mode</th><th>runtime</th>\
-         <th>msaa</th><th>GPU bytes u8</th><th>GPU bytes</th><th>ratio</th><th>seam u8</th>\
-         <th>seam</th><th>mean u8</th><th>mean</th><th>time ms u8</th><th>time ms</th></tr>\
+        "<table id=\"compression-table\"><thead><tr><th>scene</th><th>mode</th><th>baseline</th>\
+         <th>runtime</th><th>msaa</th><th>GPU bytes base</th><th>GPU bytes</th><th>ratio</th>\
+         <th>seam base</th><th>seam</th><th>mean base</th><th>mean</th><th>time ms base</th>\
+         <th>time ms</th></tr>\
          </thead><tbody>\n",
     );
     for c in &report.compression {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}x</td><td class=\"n\">{}</td>\
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}x</td><td class=\"n\">{}</td>\
              <td class=\"n\">{}</td><td class=\"n\">{:.2}</td><td class=\"n\">{}</td>\
              <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
              <td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
             esc(&c.scene),
             esc(&c.mode),
+            esc(&c.baseline),
             esc(&c.runtime),
             c.msaa,
-            c.gpu_bytes_u8,
+            c.gpu_bytes_base,
             c.gpu_bytes,
-            c.gpu_bytes_u8 as f64 / c.gpu_bytes.max(1) as f64,
-            opt(c.seam_excess_u8, 3),
+            c.gpu_bytes_base as f64 / c.gpu_bytes.max(1) as f64,
+            opt(c.seam_excess_base, 3),
             opt(c.seam_excess, 3),
-            opt(c.mean_u8, 6),
+            opt(c.mean_base, 6),
             opt(c.mean, 6),
-            opt(c.time_ms_u8, 3),
+            opt(c.time_ms_base, 3),
             opt(c.time_ms, 3)
         );
     }

@@ -307,17 +307,22 @@ impl Report {
             }
             s.push('\n');
         }
-        let mut groups: Vec<(&str, &str, u32)> = Vec::new();
+        let mut groups: Vec<(&str, &str, &str, u32)> = Vec::new();
         for c in &self.compression {
-            let k = (c.scene.as_str(), c.mode.as_str(), c.msaa);
+            let k = (
+                c.scene.as_str(),
+                c.mode.as_str(),
+                c.baseline.as_str(),
+                c.msaa,
+            );
             if !groups.contains(&k) {
                 groups.push(k);
             }
         }
         let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
-        for (scene, mode, m) in groups {
+        for (scene, mode, base, m) in groups {
             s.push_str(&format!(
-                "{mode} against u8 on {scene} at {m}x (seam excess, mean error, GPU bytes, frame ms):"
+                "{scene}+{mode} against {base} at {m}x (seam excess, mean error, GPU bytes, frame ms):"
             ));
             for c in self
                 .compression
@@ -327,14 +332,14 @@ impl Report {
                 s.push_str(&format!(
                     " {} {} -> {}, {} -> {}, {} -> {} ({:.2}x less), {} -> {};",
                     c.runtime,
-                    opt(c.seam_excess_u8, 3),
+                    opt(c.seam_excess_base, 3),
                     opt(c.seam_excess, 3),
-                    opt(c.mean_u8, 4),
+                    opt(c.mean_base, 4),
                     opt(c.mean, 4),
-                    chart::fmt_bytes(c.gpu_bytes_u8 as f64),
+                    chart::fmt_bytes(c.gpu_bytes_base as f64),
                     chart::fmt_bytes(c.gpu_bytes as f64),
-                    c.gpu_bytes_u8 as f64 / c.gpu_bytes.max(1) as f64,
-                    opt(c.time_ms_u8, 2),
+                    c.gpu_bytes_base as f64 / c.gpu_bytes.max(1) as f64,
+                    opt(c.time_ms_base, 2),
                     opt(c.time_ms, 2),
                 ));
             }

@@ -110,34 +110,47 @@ fn timed_runs<'a>(runs: &'a [Run], scene: &str) -> Vec<&'a Run> {
 }
 
 /// The scenes of `runs` in order of first appearance.
-/// One runtime at one rate, block-compressed (scene `NAME+MODE`) against the same 8-bit
-/// bake uncompressed (`NAME+u8`): what compression costs in seams, error and frame time, and
-/// what it saves on the GPU.
+/// One runtime at one rate, block-compressed (scene `NAME+MODE`) against the same texels
+/// uncompressed: the 8-bit bake (`NAME+u8`) for the 8-bit modes, the scene's own run for
+/// BC6H, which compresses the float bake. What compression costs in seams, error and frame
+/// time, and what it saves on the GPU.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CompressionPoint {
     /// The scene (`NAME`).
     pub scene: String,
     /// The `--compress` mode (`MODE`).
     pub mode: String,
+    /// The baseline run's scene label (`NAME+u8` or `NAME`).
+    pub baseline: String,
     pub runtime: String,
     pub msaa: u32,
-    pub gpu_bytes_u8: u64,
+    pub gpu_bytes_base: u64,
     pub gpu_bytes: u64,
-    pub seam_excess_u8: Option<f64>,
+    pub seam_excess_base: Option<f64>,
     pub seam_excess: Option<f64>,
-    pub mean_u8: Option<f64>,
+    pub mean_base: Option<f64>,
     pub mean: Option<f64>,
-    pub p999_u8: Option<f64>,
+    pub p999_base: Option<f64>,
     pub p999: Option<f64>,
-    pub time_ms_u8: Option<f64>,
+    pub time_ms_base: Option<f64>,
     pub time_ms: Option<f64>,
 }
 
 /// The suffix of the uncompressed 8-bit baseline's scene label.
 pub const U8_VARIANT: &str = "u8";
 
-/// Every run of a scene `NAME+MODE` (MODE not `u8`) that has a run of `NAME+u8` with the same
-/// runtime and rate, both measured: the pair, in the runs' order.
+/// The scene label of the uncompressed run that `mode` on `scene` is measured against.
+pub fn baseline_of(scene: &str, mode: &str) -> String {
+    if mode == "bc6h" {
+        scene.to_string()
+    } else {
+        format!("{scene}+{U8_VARIANT}")
+    }
+}
+
+/// Every run of a scene `NAME+MODE` (MODE not `u8`) that has a baseline run
+/// ([`baseline_of`]) with the same runtime and rate, both measured: the pair, in the runs'
+/// order.
 pub fn compression(runs: &[Run]) -> Vec<CompressionPoint> {
     let ok = |r: &&Run| r.status == "ok";
     runs.iter()
@@ -147,7 +160,7 @@ pub fn compression(runs: &[Run]) -> Vec<CompressionPoint> {
             if mode == U8_VARIANT {
                 return None;
             }
-            let base = format!("{scene}+{U8_VARIANT}");
+            let base = baseline_of(scene, mode);
             let b = runs
                 .iter()
                 .filter(ok)
@@ -155,17 +168,18 @@ pub fn compression(runs: &[Run]) -> Vec<CompressionPoint> {
             Some(CompressionPoint {
                 scene: scene.to_string(),
                 mode: mode.to_string(),
+                baseline: base,
                 runtime: r.runtime.clone(),
                 msaa: r.msaa,
-                gpu_bytes_u8: b.gpu_bytes,
+                gpu_bytes_base: b.gpu_bytes,
                 gpu_bytes: r.gpu_bytes,
-                seam_excess_u8: b.seam_excess,
+                seam_excess_base: b.seam_excess,
                 seam_excess: r.seam_excess,
-                mean_u8: b.mean,
+                mean_base: b.mean,
                 mean: r.mean,
-                p999_u8: b.p999,
+                p999_base: b.p999,
                 p999: r.p999,
-                time_ms_u8: b.time_ms,
+                time_ms_base: b.time_ms,
                 time_ms: r.time_ms,
             })
         })
@@ -343,8 +357,16 @@ mod tests {
             ),
             ("a", "bc7", "discard", 4)
         );
-        assert_eq!((p.gpu_bytes_u8, p.gpu_bytes), (400, 100));
-        assert_eq!((p.seam_excess_u8, p.seam_excess), (Some(1.1), Some(1.2)));
+        assert_eq!(p.baseline, "a+u8");
+        assert_eq!((p.gpu_bytes_base, p.gpu_bytes), (400, 100));
+        assert_eq!((p.seam_excess_base, p.seam_excess), (Some(1.1), Some(1.2)));
+        // BC6H compresses the float bake: its baseline is the scene's own run.
+        let c = compression(&[
+            ok("a", "discard", 4, 900, 1.0),
+            ok("a+bc6h", "discard", 4, 300, 1.05),
+        ]);
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert_eq!((c[0].baseline.as_str(), c[0].gpu_bytes_base), ("a", 900));
     }
 
     #[test]
