@@ -14,6 +14,9 @@ pub type Px = [f32; 4];
 /// Ghost rings around the face (the 4-tap kernels reach two cells beyond an edge).
 pub const RING: usize = 2;
 
+/// Rows summed together by the mapped levels' along-u pass.
+const ROW_BLOCK: usize = 8;
+
 /// d += s·w over flat channel slices: the inner loop of the separable passes, written so that
 /// it vectorises (the same float operations per element as [`add`]).
 #[inline]
@@ -616,6 +619,32 @@ impl Extended {
         self.mapped_level_with(&wu, &wv)
     }
 
+    /// hpass[(r + q)·lw + x] = Σ_k cell(r + q, c0 + k)·ws[k] for q < B, summed from zero in
+    /// tap order.
+    #[inline(always)]
+    fn u_taps<const B: usize>(
+        &self,
+        r: usize,
+        c0: usize,
+        ws: &[f32],
+        hpass: &mut [Px],
+        lw: usize,
+        x: usize,
+    ) {
+        let n = ws.len();
+        let src: [&[Px]; B] =
+            std::array::from_fn(|q| &self.data[(r + q) * self.stride + c0..][..n]);
+        let mut acc = [[0f32; 4]; B];
+        for (k, &wt) in ws.iter().enumerate() {
+            for q in 0..B {
+                add(&mut acc[q], src[q][k], wt);
+            }
+        }
+        for (q, a) in acc.into_iter().enumerate() {
+            hpass[(r + q) * lw + x] = a;
+        }
+    }
+
     /// [`mapped_level`](Self::mapped_level) with the per-axis weights given (they depend only
     /// on the face's resolution, the mapping and the level: the encoder computes them once per
     /// class, not per face).
@@ -625,19 +654,21 @@ impl Extended {
         // the bordered levels reach past the face).
         let rows = self.h + 2 * RING;
         let mut hpass = vec![[0f32; 4]; lw * rows];
-        for (hrow, row) in hpass
-            .chunks_exact_mut(lw)
-            .zip(self.data.chunks_exact(self.stride))
-        {
-            for (x, h) in hrow.iter_mut().enumerate() {
-                let (first, ws) = wu.get(x);
-                // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
-                let src = &row[(first + RING as isize) as usize..][..ws.len()];
-                let mut acc = [0f32; 4];
-                for (p, &wt) in src.iter().zip(ws) {
-                    add(&mut acc, *p, wt);
-                }
-                *h = acc;
+        for x in 0..lw {
+            let (first, ws) = wu.get(x);
+            // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
+            let c0 = (first + RING as isize) as usize;
+            // Blocks of rows at once: one texel's sum is a chain of dependent adds, so
+            // independent rows (the same taps) keep the adder busy; each texel still sums
+            // its taps from zero in order, so the bytes do not change.
+            let mut r = 0;
+            while r + ROW_BLOCK <= rows {
+                self.u_taps::<ROW_BLOCK>(r, c0, ws, &mut hpass, lw, x);
+                r += ROW_BLOCK;
+            }
+            while r < rows {
+                self.u_taps::<1>(r, c0, ws, &mut hpass, lw, x);
+                r += 1;
             }
         }
         let mut out = vec![[0f32; 4]; lw * lh];
