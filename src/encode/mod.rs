@@ -15,6 +15,7 @@
 pub mod atlas;
 pub mod bc;
 pub mod links;
+mod scratch;
 pub mod signal;
 pub mod tables;
 
@@ -454,7 +455,7 @@ fn reduce(src: &[Px], w: usize, h: usize) -> (Vec<Px>, usize, usize) {
     let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
     let (sx, sy) = (w / w2, h / h2);
     let k = 1.0 / (sx * sy) as f32;
-    let mut out = Vec::with_capacity(w2 * h2);
+    let mut out = scratch::take_empty(w2 * h2);
     for j in 0..h2 {
         for i in 0..w2 {
             let mut a = [0f32; 4];
@@ -484,10 +485,13 @@ fn store_chain(
     let (mut cur, mut cw, mut ch) = (cells, w, h);
     for (l, out) in levels.iter_mut().enumerate() {
         if l > 0 {
-            (cur, cw, ch) = reduce(&cur, cw, ch);
+            let (next, nw, nh) = reduce(&cur, cw, ch);
+            scratch::give(std::mem::replace(&mut cur, next));
+            (cw, ch) = (nw, nh);
         }
         store_all(fmt, &cur, alpha_one, out);
     }
+    scratch::give(cur);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -661,7 +665,7 @@ impl Ctx<'_> {
         let (w, h) = (res.u(), res.v());
         let fmt = self.plan.format;
         let (bw, bh) = (w + 2, h + 2);
-        let mut img = Vec::with_capacity(bw * bh);
+        let mut img = scratch::take_empty(bw * bh);
         for j in -1..=h as isize {
             for i in -1..=w as isize {
                 img.push(ext.at(i, j));
@@ -680,6 +684,7 @@ impl Ctx<'_> {
             return;
         };
         store_all(fmt, &img, self.alpha_one, first);
+        scratch::give(img);
         if rest.is_empty() {
             return;
         }
@@ -698,6 +703,7 @@ impl Ctx<'_> {
                 clamp_unit(&mut lv);
             }
             store_all(fmt, &lv, self.alpha_one, out);
+            scratch::give(lv);
         }
     }
 
@@ -779,12 +785,11 @@ impl Ctx<'_> {
         let res = self.plan.faces[f].res;
         let cells = planned_cells(&self.set.faces[f], &self.dec, res);
         let ext = Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells);
-        store_all(
-            self.plan.format,
-            &self.corner_samples(&ext),
-            self.alpha_one,
-            buf,
-        );
+        let grid = self.corner_samples(&ext);
+        store_all(self.plan.format, &grid, self.alpha_one, buf);
+        scratch::give(grid);
+        scratch::give(ext.data);
+        scratch::give(cells);
     }
 
     fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {
@@ -806,6 +811,7 @@ impl Ctx<'_> {
                 });
                 boundary = Some(b);
                 store_all(fmt, &grid, self.alpha_one, t.corner[0]);
+                scratch::give(grid);
                 let (open_u, open_v) = if t.corner.len() > 1 {
                     let linked = [0, 1, 2, 3].map(|e| !self.links.segments[f][e].is_empty());
                     self.diagonal_ghosts(f, ext, linked);
@@ -824,14 +830,20 @@ impl Ctx<'_> {
                         clamp_unit(&mut lv);
                     }
                     store_all(fmt, &lv, self.alpha_one, out);
+                    scratch::give(lv);
                 }
             }
             if !t.bordered.is_empty() {
                 self.encode_bordered(f, ext, &mut t.bordered);
             }
         }
+        if let Some(ext) = ext {
+            scratch::give(ext.data);
+        }
         if !t.cell.is_empty() {
             store_chain(fmt, cells, w, h, self.alpha_one, &mut t.cell);
+        } else {
+            scratch::give(cells);
         }
         boundary
     }

@@ -6,6 +6,7 @@
 //! for mip levels baked through a shared coordinate mapping (§4.2).
 
 use super::links::{from_edge, to_edge, Links};
+use super::scratch;
 use crate::faceset::{Decoder, Face, Texels};
 use crate::ptex::format::Res;
 
@@ -23,6 +24,15 @@ const ROW_BLOCK: usize = 8;
 fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     for (d, s) in d.iter_mut().zip(s) {
         *d += *s * w;
+    }
+}
+
+/// d = 0 + s·w: [`axpy`] into a zeroed d, without the zeroing (the same float operations:
+/// the add keeps −0 out, as it did).
+#[inline]
+fn first_axpy(d: &mut [f32], s: &[f32], w: f32) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d = 0.0 + *s * w;
     }
 }
 
@@ -112,9 +122,10 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
     // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range is
     // separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of each
     // row's min (max), kept beside the sums.
-    let mut hpass = vec![[0f32; 4]; cw * rows];
-    let mut hmin = vec![[0f32; 4]; cw * rows];
-    let mut hmax = vec![[0f32; 4]; cw * rows];
+    // Every texel of these is written before it is read (scratch buffers, not zeroed).
+    let mut hpass = scratch::take(cw * rows);
+    let mut hmin = scratch::take(cw * rows);
+    let mut hmax = scratch::take(cw * rows);
     for (((row, hrow), lo), hi) in ext
         .data
         .chunks_exact(ext.stride)
@@ -132,7 +143,7 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
         );
     }
     // Along v, each sample clamped to the range of its taps.
-    let mut out = vec![[0f32; 4]; cw * ch];
+    let mut out = scratch::take(cw * ch);
     for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
         // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = rows.
         let (s, lo, hi) = (
@@ -142,6 +153,9 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
         );
         taps_v(s, lo, hi, w, dst.as_flattened_mut());
     }
+    scratch::give(hpass);
+    scratch::give(hmin);
+    scratch::give(hmax);
     out
 }
 
@@ -369,7 +383,7 @@ pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
             let (sw, sh) = (face.res.u(), face.res.v());
             let (bx, by) = (sw / w, sh / h);
             let inv = 1.0 / (bx * by) as f32;
-            let mut out = Vec::with_capacity(w * h);
+            let mut out = scratch::take_empty(w * h);
             if bx == 1 && by == 1 {
                 dec.extend_rgba(&d, &mut out);
                 return out;
@@ -429,7 +443,8 @@ impl Extended {
     ) -> Self {
         let (w, h) = (res.u(), res.v());
         let stride = w + 2 * RING;
-        let mut data = vec![[0f32; 4]; stride * (h + 2 * RING)];
+        // Every cell is written below: the face's cells, the edge ghosts, the diagonal ones.
+        let mut data = scratch::take(stride * (h + 2 * RING));
         for j in 0..h {
             let o = (j + RING) * stride + RING;
             data[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
@@ -653,7 +668,8 @@ impl Extended {
         // Along u for every row the v weights may touch (cells −RING .. h + RING: the boxes of
         // the bordered levels reach past the face).
         let rows = self.h + 2 * RING;
-        let mut hpass = vec![[0f32; 4]; lw * rows];
+        // Every texel is written (each x of each row).
+        let mut hpass = scratch::take(lw * rows);
         for x in 0..lw {
             let (first, ws) = wu.get(x);
             // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
@@ -671,15 +687,23 @@ impl Extended {
                 r += 1;
             }
         }
-        let mut out = vec![[0f32; 4]; lw * lh];
+        let mut out = scratch::take(lw * lh);
         for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
             let (first, ws) = wv.get(y);
+            if ws.is_empty() {
+                dst.fill([0.0; 4]);
+            }
             for (k, &wt) in ws.iter().enumerate() {
                 let jr = (first + k as isize + RING as isize) as usize;
                 let src = &hpass[jr * lw..(jr + 1) * lw];
-                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                if k == 0 {
+                    first_axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                } else {
+                    axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                }
             }
         }
+        scratch::give(hpass);
         out
     }
 }
