@@ -1,0 +1,142 @@
+//! Array layout: the texture arrays the encoder makes (kind, class, format, size, layers,
+//! levels) and how a face's slices lie in them.
+
+use super::signal::Px;
+use super::texel::load;
+use crate::plan::{level_size, Plan, TexelFormat};
+
+/// What a texture array holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ArrayKind {
+    /// Corner-sampled level 0 ((2^u+1) × (2^v+1)), mapped levels: discard.
+    Corner,
+    /// Cell-centred 2^u × 2^v with box mips: discard-plain, traverse.
+    Cell,
+    /// (2^u+2) × (2^v+2) with one-texel neighbour borders: bordered.
+    Bordered,
+    /// One slice of ones per class (coverage where A holds a real alpha).
+    CornerOne,
+    CellOne,
+    /// Naive atlas pages (faces edge to edge).
+    Page,
+    /// The conventional UV atlas (xatlas unwrap, padded charts): atlas.
+    Atlas,
+}
+
+impl ArrayKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ArrayKind::Corner => "corner",
+            ArrayKind::Cell => "cell",
+            ArrayKind::Bordered => "bordered",
+            ArrayKind::CornerOne => "corner-one",
+            ArrayKind::CellOne => "cell-one",
+            ArrayKind::Page => "page",
+            ArrayKind::Atlas => "atlas",
+        }
+    }
+}
+
+/// A 2D texture array with its whole mip chain, in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureArray {
+    /// File stem, unique within the output.
+    pub name: String,
+    pub kind: ArrayKind,
+    /// Resolution class (`None` for naive pages).
+    pub class: Option<u32>,
+    pub format: TexelFormat,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    /// Level l: every layer's level-l image, layer after layer, v-major rows (row 0 = v 0).
+    /// Empty (one empty vector per level) when [`streamed`](Self::streamed).
+    pub levels: Vec<Vec<u8>>,
+    /// The levels went to a [`LevelSink`] ([`encode_streamed`]) and are not held here.
+    pub streamed: bool,
+}
+
+impl TextureArray {
+    pub fn level_dims(&self, l: usize) -> (usize, usize) {
+        (
+            level_size(self.width as usize, l as u32),
+            level_size(self.height as usize, l as u32),
+        )
+    }
+    /// Bytes of level `l` (all layers), held or streamed.
+    pub fn level_len(&self, l: usize) -> usize {
+        let (w, h) = self.level_dims(l);
+        w * h * self.layers as usize * self.format.bytes()
+    }
+    pub fn payload_bytes(&self) -> u64 {
+        (0..self.levels.len())
+            .map(|l| self.level_len(l) as u64)
+            .sum()
+    }
+    /// Texel (x, y) of `layer` at level `l` as f32 (channels of the format).
+    pub fn texel(&self, l: usize, layer: usize, x: usize, y: usize) -> Px {
+        let (w, h) = self.level_dims(l);
+        let b = self.format.bytes();
+        let o = ((layer * h + y) * w + x) * b;
+        load(self.format, &self.levels[l][o..o + b])
+    }
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        name: String,
+        kind: ArrayKind,
+        class: Option<u32>,
+        format: TexelFormat,
+        w: usize,
+        h: usize,
+        layers: usize,
+        levels: u32,
+    ) -> Self {
+        let mut a = Self::new_streamed(name, kind, class, format, w, h, layers, levels);
+        a.levels = (0..levels)
+            .map(|l| vec![0u8; level_size(w, l) * level_size(h, l) * layers * format.bytes()])
+            .collect();
+        a.streamed = false;
+        a
+    }
+
+    /// The same array without its level data: streamed to a [`LevelSink`].
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new_streamed(
+        name: String,
+        kind: ArrayKind,
+        class: Option<u32>,
+        format: TexelFormat,
+        w: usize,
+        h: usize,
+        layers: usize,
+        levels: u32,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            class,
+            format,
+            width: w as u32,
+            height: h as u32,
+            layers: layers as u32,
+            levels: vec![Vec::new(); levels as usize],
+            streamed: true,
+        }
+    }
+}
+
+/// Splits an array into per-face, per-level slices (indexed by face id).
+pub(super) fn split_targets<'a>(
+    a: &'a mut TextureArray,
+    plan: &Plan,
+    per_face: &mut [Vec<&'a mut [u8]>],
+) {
+    let class = &plan.classes[a.class.unwrap_or(0) as usize];
+    let (w, h, b) = (a.width as usize, a.height as usize, a.format.bytes());
+    for (l, buf) in a.levels.iter_mut().enumerate() {
+        let lb = level_size(w, l as u32) * level_size(h, l as u32) * b;
+        for (slice, chunk) in buf.chunks_exact_mut(lb).enumerate() {
+            per_face[class.faces[slice] as usize].push(chunk);
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! Box mip chains of cell-centred images (cell arrays, naive pages, the atlas): each level
+//! the 2×2 box reduction of the one before it, stored level by level.
+
+use super::scratch;
+use super::signal::Px;
+use super::texel::store_all;
+use crate::plan::TexelFormat;
+
+/// One 2×2 box reduction (an axis already at 1 stays).
+pub(super) fn reduce(src: &[Px], w: usize, h: usize) -> (Vec<Px>, usize, usize) {
+    let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
+    let (sx, sy) = (w / w2, h / h2);
+    let k = 1.0 / (sx * sy) as f32;
+    let mut out = scratch::take_empty(w2 * h2);
+    for j in 0..h2 {
+        for i in 0..w2 {
+            let mut a = [0f32; 4];
+            for y in 0..sy {
+                for x in 0..sx {
+                    let p = src[(j * sy + y) * w + i * sx + x];
+                    for c in 0..4 {
+                        a[c] += p[c];
+                    }
+                }
+            }
+            out.push(a.map(|v| v * k));
+        }
+    }
+    (out, w2, h2)
+}
+
+/// A cell-centred image and its box mip chain into `levels`.
+pub(super) fn store_chain(
+    fmt: TexelFormat,
+    cells: Vec<Px>,
+    w: usize,
+    h: usize,
+    alpha_one: bool,
+    levels: &mut [&mut [u8]],
+) {
+    let (mut cur, mut cw, mut ch) = (cells, w, h);
+    for (l, out) in levels.iter_mut().enumerate() {
+        if l > 0 {
+            let (next, nw, nh) = reduce(&cur, cw, ch);
+            scratch::give(std::mem::replace(&mut cur, next));
+            (cw, ch) = (nw, nh);
+        }
+        store_all(fmt, &cur, alpha_one, out);
+    }
+    scratch::give(cur);
+}

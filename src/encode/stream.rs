@@ -1,0 +1,245 @@
+//! The batched per-face pass and where its levels go: the [`LevelSink`] trait, the first
+//! write error in a fixed order, and pass 1, which encodes each class's faces in batches
+//! into reused buffers and writes each batch while the next one encodes.
+
+use rayon::prelude::*;
+
+use super::corner::Boundary;
+use super::{ArrayKind, Ctx, Targets, TextureArray};
+
+/// Where [`encode_streamed`] puts the level data of the corner-sampled, cell-centred and
+/// bordered arrays: `put(array, level, offset, bytes)` places `bytes` at byte `offset` of level
+/// `level` of the array at index `array` of [`Encoded::arrays`]. Each byte of every streamed
+/// level is put once, in no particular order, from several threads — except, where the
+/// corner-sampled level 0 does not fit the memory budget and the sink [`can_read`]
+/// (Self::can_read), that level: put as made, read back after the boundary agreement and put
+/// again with its edges agreed.
+pub trait LevelSink: Sync {
+    /// Called once, before any `put`, with every array (those streamed without level data).
+    fn open(&mut self, arrays: &[TextureArray]) -> Result<(), crate::output::OutputError>;
+    fn put(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) -> Result<(), crate::output::OutputError>;
+    /// Whether [`get`](Self::get) reads back what was put.
+    fn can_read(&self) -> bool {
+        false
+    }
+    /// Fills `buf` with the bytes put at (array, level, offset).
+    fn get(
+        &self,
+        _array: usize,
+        _level: usize,
+        _offset: u64,
+        _buf: &mut [u8],
+    ) -> Result<(), crate::output::OutputError> {
+        Err(
+            crate::output::OutputErrorKind::InvalidTexture("the sink cannot read back".into())
+                .into(),
+        )
+    }
+}
+
+/// Where pass 2 of a streamed encoding finds the corner-sampled level 0 (§4.2) whose edges
+/// it agrees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Level0 {
+    /// Kept in memory from pass 1 (it fits half the memory budget).
+    Kept,
+    /// Put in pass 1, read back from the sink.
+    ReadBack,
+    /// Made again, face by face.
+    Remade,
+}
+
+/// The first sink error in (array, level, offset) order, so that the error reported does not
+/// depend on the thread timing.
+#[derive(Default)]
+pub(super) struct FirstError(std::sync::Mutex<Option<(SinkKey, crate::output::OutputError)>>);
+
+/// Where a sink write went: (array, level, byte offset).
+type SinkKey = (usize, usize, u64);
+
+impl FirstError {
+    pub(super) fn failed(&self) -> bool {
+        self.0.lock().map_or(true, |e| e.is_some())
+    }
+    pub(super) fn put(
+        &self,
+        sink: &dyn LevelSink,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) {
+        if let Err(e) = sink.put(array, level, offset, bytes) {
+            self.fail((array, level, offset), e);
+        }
+    }
+    pub(super) fn fail(&self, key: SinkKey, e: crate::output::OutputError) {
+        if let Ok(mut first) = self.0.lock() {
+            if first.as_ref().is_none_or(|(k, _)| key < *k) {
+                *first = Some((key, e));
+            }
+        }
+    }
+    pub(super) fn into_result(self) -> Result<(), crate::output::OutputError> {
+        match self.0.into_inner() {
+            Ok(Some((_, e))) => Err(e),
+            Ok(None) => Ok(()),
+            Err(p) => p.into_inner().map_or(Ok(()), |(_, e)| Err(e)),
+        }
+    }
+}
+
+/// One streamed level of one class array: (array index, level, kind, bytes per slice).
+type Part = (usize, usize, ArrayKind, usize);
+
+/// Pass 1 with the levels streamed to `sink`: per class, batches of slices are encoded into
+/// reused buffers, each batch written while the next one encodes. The corner-sampled level 0,
+/// whose edges pass 2 changes, stays in memory ([`Level0::Kept`]), is written with the rest
+/// ([`Level0::ReadBack`]), or goes to a scratch buffer for its boundary only
+/// ([`Level0::Remade`]). Returns the boundaries as the in-memory pass.
+pub(super) fn stream_pass1(
+    ctx: &Ctx<'_>,
+    arrays: &mut [TextureArray],
+    sink: &dyn LevelSink,
+    errors: &FirstError,
+    progress: &(dyn Fn() + Sync),
+    level0: Level0,
+) -> Vec<Option<Boundary>> {
+    let keep_l0 = level0 == Level0::Kept;
+    /// Bytes of one batch's buffers.
+    const BATCH_BYTES: usize = 16 << 20;
+    let plan = ctx.plan;
+    let mut boundaries: Vec<Option<Boundary>> = (0..plan.faces.len()).map(|_| None).collect();
+    for (ci, class) in plan.classes.iter().enumerate() {
+        let n = class.faces.len();
+        let find = |k: ArrayKind| {
+            arrays
+                .iter()
+                .position(|a| a.kind == k && a.class == Some(ci as u32) && a.streamed)
+        };
+        let (ic, il, ib) = (
+            find(ArrayKind::Corner),
+            find(ArrayKind::Cell),
+            find(ArrayKind::Bordered),
+        );
+        let mut parts: Vec<Part> = Vec::new();
+        for i in [ic, il, ib].into_iter().flatten() {
+            let a = &arrays[i];
+            let first = usize::from(a.kind == ArrayKind::Corner && level0 != Level0::ReadBack);
+            for l in first..a.levels.len() {
+                parts.push((i, l, a.kind, a.level_len(l) / n));
+            }
+        }
+        if n == 0 || (parts.is_empty() && ic.is_none()) {
+            continue;
+        }
+        let per_slice: usize = parts.iter().map(|p| p.3).sum();
+        let batch = (BATCH_BYTES / per_slice.max(1)).clamp(1, n);
+        let mut bufs: [Vec<Vec<u8>>; 2] =
+            [0, 1].map(|_| parts.iter().map(|p| vec![0u8; p.3 * batch]).collect());
+        let l0_slice = match ic {
+            Some(i) if level0 != Level0::ReadBack => arrays[i].level_len(0) / n,
+            _ => 0,
+        };
+        let mut l0 = match ic.filter(|_| l0_slice > 0) {
+            Some(i) if keep_l0 => std::mem::take(&mut arrays[i].levels[0]),
+            Some(_) => vec![0u8; batch * l0_slice],
+            None => Vec::new(),
+        };
+        let write = |buf: &[Vec<u8>], s0: usize, m: usize| {
+            for (k, &(i, l, _, lb)) in parts.iter().enumerate() {
+                errors.put(sink, i, l, (s0 * lb) as u64, &buf[k][..m * lb]);
+            }
+        };
+        // The batch in bufs[1], written while bufs[0] encodes.
+        let mut pending: Option<(usize, usize)> = None;
+        for s0 in (0..n).step_by(batch) {
+            let s1 = (s0 + batch).min(n);
+            let [cur, prev] = &mut bufs;
+            let l0_part = if keep_l0 {
+                &mut l0[s0 * l0_slice..s1 * l0_slice]
+            } else {
+                &mut l0[..(s1 - s0) * l0_slice]
+            };
+            let (_, done) = rayon::join(
+                || {
+                    if let Some((p0, pm)) = pending {
+                        write(prev, p0, pm);
+                    }
+                },
+                || {
+                    encode_batch(
+                        ctx,
+                        &class.faces[s0..s1],
+                        cur,
+                        &parts,
+                        l0_part,
+                        l0_slice,
+                        progress,
+                    )
+                },
+            );
+            for (f, b) in done {
+                boundaries[f] = b;
+            }
+            pending = Some((s0, s1 - s0));
+            bufs.swap(0, 1);
+            if errors.failed() {
+                break;
+            }
+        }
+        if let Some((p0, pm)) = pending {
+            write(&bufs[1], p0, pm);
+        }
+        if let Some(i) = ic.filter(|_| keep_l0) {
+            arrays[i].levels[0] = l0;
+        }
+    }
+    boundaries
+}
+
+/// Encodes the faces of one batch of slices into `bufs` (one per part, slice after slice) and
+/// their corner-sampled level 0 into `l0` (`l0_slice` bytes per slice, none without a corner
+/// array).
+pub(super) fn encode_batch(
+    ctx: &Ctx<'_>,
+    faces: &[u32],
+    bufs: &mut [Vec<u8>],
+    parts: &[Part],
+    l0: &mut [u8],
+    l0_slice: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<(usize, Option<Boundary>)> {
+    let m = faces.len();
+    let mut per: Vec<Targets<'_>> = (0..m).map(|_| Targets::default()).collect();
+    if l0_slice > 0 {
+        for (t, chunk) in per.iter_mut().zip(l0.chunks_exact_mut(l0_slice)) {
+            t.corner.push(chunk);
+        }
+    }
+    // Parts are in level order per array, after the corner level 0: the targets' order.
+    for (buf, &(_, _, kind, lb)) in bufs.iter_mut().zip(parts) {
+        for (t, chunk) in per.iter_mut().zip(buf[..m * lb].chunks_exact_mut(lb)) {
+            match kind {
+                ArrayKind::Corner => t.corner.push(chunk),
+                ArrayKind::Cell => t.cell.push(chunk),
+                _ => t.bordered.push(chunk),
+            }
+        }
+    }
+    per.into_par_iter()
+        .zip(faces)
+        .map(|(mut t, &f)| {
+            let f = f as usize;
+            let b = ctx.encode_face(f, &mut t);
+            progress();
+            (f, b)
+        })
+        .collect()
+}
