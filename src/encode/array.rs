@@ -3,7 +3,7 @@
 
 use super::signal::Px;
 use super::texel::load;
-use crate::plan::{level_size, Plan, TexelFormat};
+use crate::plan::{level_size, TexelFormat};
 
 /// What a texture array holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -52,7 +52,7 @@ pub struct TextureArray {
     /// Level l: every layer's level-l image, layer after layer, v-major rows (row 0 = v 0).
     /// Empty (one empty vector per level) when [`streamed`](Self::streamed).
     pub levels: Vec<Vec<u8>>,
-    /// The levels went to a [`LevelSink`] ([`encode_streamed`]) and are not held here.
+    /// The levels went to a [`LevelSink`](super::LevelSink) ([`encode_streamed`](super::encode_streamed)) and are not held here.
     pub streamed: bool,
 }
 
@@ -99,7 +99,7 @@ impl TextureArray {
         a
     }
 
-    /// The same array without its level data: streamed to a [`LevelSink`].
+    /// The same array without its level data: streamed to a [`LevelSink`](super::LevelSink).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn new_streamed(
         name: String,
@@ -121,22 +121,6 @@ impl TextureArray {
             layers: layers as u32,
             levels: vec![Vec::new(); levels as usize],
             streamed: true,
-        }
-    }
-}
-
-/// Splits an array into per-face, per-level slices (indexed by face id).
-pub(super) fn split_targets<'a>(
-    a: &'a mut TextureArray,
-    plan: &Plan,
-    per_face: &mut [Vec<&'a mut [u8]>],
-) {
-    let class = &plan.classes[a.class.unwrap_or(0) as usize];
-    let (w, h, b) = (a.width as usize, a.height as usize, a.format.bytes());
-    for (l, buf) in a.levels.iter_mut().enumerate() {
-        let lb = level_size(w, l as u32) * level_size(h, l as u32) * b;
-        for (slice, chunk) in buf.chunks_exact_mut(lb).enumerate() {
-            per_face[class.faces[slice] as usize].push(chunk);
         }
     }
 }

@@ -107,7 +107,7 @@ impl Ctx<'_> {
     /// vertex the diagonal face's source texels area-averaged over each ghost cell's
     /// footprint, carried into the diagonal face's frame by its rotation about the shared
     /// corner; elsewhere (no one face there) the mean of the other faces' corner cells. The
-    /// extrapolation [`Extended::build`] leaves there (g(i,j) = g(i,j') + g(i',j) − g(i',j'))
+    /// extrapolation [`Extended::build`](super::signal::Extended::build) leaves there (g(i,j) = g(i,j') + g(i',j) − g(i',j'))
     /// knows nothing of the diagonal face and reaches −1 and 2 at a hard step. Corners with an
     /// open side keep it: the boxes stop at the face there, and the extrapolation is what
     /// level 0's border holds along that side.

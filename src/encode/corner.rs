@@ -116,7 +116,7 @@ impl Ctx<'_> {
 
     /// Face f's final edge samples (§4.2): agreed knots at the coarser side's positions, the
     /// finer side's others interpolated linearly between those knots as stored (see
-    /// [`stored`]), corners from the vertex groups; on a mesh border the face's own signal.
+    /// [`stored`](super::texel::stored)), corners from the vertex groups; on a mesh border the face's own signal.
     #[allow(clippy::needless_range_loop)]
     pub(super) fn agreed_edges(
         &self,

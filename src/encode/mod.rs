@@ -2,8 +2,9 @@
 //! reads — texture arrays per resolution class (in memory: format, size, layers, level bytes)
 //! and little-endian tables with their field layouts. Only what the runtimes asked for is
 //! made; the cell-centred arrays are shared by discard-plain and traverse, which need the same
-//! data. Faces are encoded in parallel straight into their array slices, so the result does
-//! not depend on the thread count.
+//! data. Faces are encoded in parallel, in batches, each face into its own slices of a batch's
+//! buffers, which go to a [`LevelSink`] (to the KTX2 files, or kept in memory by [`encode`]:
+//! one code path), so the result does not depend on the thread count.
 //!
 //! * `array`: the arrays' layout (kinds, shapes, a face's slices);
 //! * [`atlas`]: the atlas runtime's unwrap and its baked array;
@@ -52,7 +53,6 @@ pub use stream::LevelSink;
 pub use tables::{Field, Table};
 pub use texel::load;
 
-use array::split_targets;
 use corner::{edge_len, edge_sample_index, Boundary};
 use mips::store_chain;
 use naive::fill_unused;
@@ -249,10 +249,14 @@ pub fn encode(
     settings: &Settings,
     progress: &(dyn Fn() + Sync),
 ) -> Encoded {
-    match encode_impl(set, plan, settings, progress, None) {
-        Ok(e) => e,
-        // Without a sink nothing can fail.
-        Err(_) => unreachable!("in-memory encoding does not fail"),
+    let mut sink = stream::MemorySink::default();
+    match encode_streamed(set, plan, settings, progress, &mut sink) {
+        Ok(mut e) => {
+            sink.fill(&mut e.arrays);
+            e
+        }
+        // The in-memory sink does not fail (it takes each level's bytes where they belong).
+        Err(e) => unreachable!("in-memory encoding failed: {e}"),
     }
 }
 
@@ -260,7 +264,8 @@ pub fn encode(
 /// levels go to `sink` as they are made, once [`LevelSink::open`] has seen the arrays' shapes
 /// (those [`TextureArray::streamed`] without level data). Memory holds a few
 /// batches of faces and the corner-sampled level 0 (until pass 2 is done), not the arrays.
-/// The bytes put are exactly those [`encode`] holds. Errors: `open`'s or the sink's first.
+/// [`encode`] is this into a sink that keeps the bytes, so both give the same bytes.
+/// Errors: `open`'s or the sink's first.
 pub fn encode_streamed(
     set: &FaceSet,
     plan: &Plan,
@@ -268,17 +273,6 @@ pub fn encode_streamed(
     progress: &(dyn Fn() + Sync),
     sink: &mut dyn LevelSink,
 ) -> Result<Encoded, crate::output::OutputError> {
-    encode_impl(set, plan, settings, progress, Some(sink))
-}
-
-fn encode_impl(
-    set: &FaceSet,
-    plan: &Plan,
-    settings: &Settings,
-    progress: &(dyn Fn() + Sync),
-    mut sink: Option<&mut dyn LevelSink>,
-) -> Result<Encoded, crate::output::OutputError> {
-    let stream = sink.is_some();
     let rts = settings.runtime_set();
     let want_corner = rts.contains(&Runtime::Discard);
     let want_cell = rts.iter().any(|r| {
@@ -301,14 +295,8 @@ fn encode_impl(
         weights: class_weights(plan, want_corner, want_bordered),
     };
 
-    // Streamed: the class arrays without their level data.
-    type Make =
-        fn(String, ArrayKind, Option<u32>, TexelFormat, usize, usize, usize, u32) -> TextureArray;
-    let make: Make = if stream {
-        TextureArray::new_streamed
-    } else {
-        TextureArray::new
-    };
+    // The class arrays without their level data (they go to the sink).
+    let make = TextureArray::new_streamed;
     let mut arrays = Vec::new();
     for (ci, c) in plan.classes.iter().enumerate() {
         let (w, h, n) = (c.res.u(), c.res.v(), c.faces.len());
@@ -380,64 +368,32 @@ fn encode_impl(
         }
     }
 
-    if let Some(s) = sink.as_mut() {
-        s.open(&arrays)?;
-    }
-    let sink: Option<&dyn LevelSink> = sink.map(|s| &*s);
-    // Streamed, pass 2 needs the corner-sampled level 0 whole, kept from pass 1 where it
+    sink.open(&arrays)?;
+    let sink: &dyn LevelSink = sink;
+    // Pass 2 needs the corner-sampled level 0 whole, kept from pass 1 where it
     // fits half the memory budget, else made again face by face.
     let l0_bytes: u64 = arrays
         .iter()
         .filter(|a| a.kind == ArrayKind::Corner)
         .map(|a| a.level_len(0) as u64)
         .sum();
-    let level0 = match sink {
-        _ if l0_bytes <= settings.memory / 2 => Level0::Kept,
-        Some(s) if s.can_read() => Level0::ReadBack,
-        _ => Level0::Remade,
+    let level0 = if l0_bytes <= settings.memory / 2 {
+        Level0::Kept
+    } else if sink.can_read() {
+        Level0::ReadBack
+    } else {
+        Level0::Remade
     };
-    if sink.is_some() && level0 == Level0::Kept {
+    if level0 == Level0::Kept {
         for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
             a.levels[0] = vec![0u8; a.level_len(0)];
         }
     }
 
     // Pass 1: every face into its slices; the corner-sampled edges are kept for pass 2.
-    let nf = set.faces.len();
     let errors = FirstError::default();
-    let boundaries: Vec<Option<Boundary>> = match &sink {
-        Some(sink) => stream_pass1(&ctx, &mut arrays, *sink, &errors, progress, level0),
-        None => {
-            let mut corner: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-            let mut cell: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-            let mut bordered: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-            for a in arrays.iter_mut() {
-                let dst = match a.kind {
-                    ArrayKind::Corner => &mut corner,
-                    ArrayKind::Cell => &mut cell,
-                    ArrayKind::Bordered => &mut bordered,
-                    _ => continue,
-                };
-                split_targets(a, plan, dst);
-            }
-            corner
-                .into_par_iter()
-                .zip(cell)
-                .zip(bordered)
-                .enumerate()
-                .map(|(f, ((corner, cell), bordered))| {
-                    let mut t = Targets {
-                        corner,
-                        cell,
-                        bordered,
-                    };
-                    let b = ctx.encode_face(f, &mut t);
-                    progress();
-                    b
-                })
-                .collect()
-        }
-    };
+    let boundaries: Vec<Option<Boundary>> =
+        stream_pass1(&ctx, &mut arrays, sink, &errors, progress, level0);
     if errors.failed() {
         return Err(errors.into_result().err().unwrap_or_else(|| {
             crate::output::OutputErrorKind::InvalidTexture("lost write error".into()).into()
@@ -447,69 +403,50 @@ fn encode_impl(
     // Pass 2: the agreed boundary samples of the corner-sampled level 0.
     if want_corner {
         let vals = ctx.group_values(&boundaries);
-        match &sink {
-            Some(sink) => {
-                for (i, a) in arrays.iter_mut().enumerate() {
-                    if a.kind != ArrayKind::Corner {
-                        continue;
-                    }
-                    let class = &plan.classes[a.class.unwrap_or(0) as usize];
-                    let lb = a.level_len(0) / a.layers as usize;
-                    // Agreed, then written, a few MB at a time.
-                    let per_chunk = ((4 << 20) / lb).max(1);
-                    let agree = |k: usize, chunk: &mut [u8]| {
-                        if errors.failed() {
-                            return;
-                        }
-                        let offset = (k * per_chunk * lb) as u64;
-                        if level0 == Level0::ReadBack {
-                            if let Err(e) = sink.get(i, 0, offset, chunk) {
-                                errors.fail((i, 0, offset), e);
-                                return;
-                            }
-                        }
-                        for (j, buf) in chunk.chunks_exact_mut(lb).enumerate() {
-                            let f = class.faces[k * per_chunk + j] as usize;
-                            if level0 == Level0::Remade {
-                                ctx.corner_level0(f, buf);
-                            }
-                            ctx.store_agreed(f, &boundaries, &vals, buf);
-                        }
-                        errors.put(*sink, i, 0, offset, chunk);
-                    };
-                    if level0 == Level0::Kept {
-                        let mut l0 = std::mem::take(&mut a.levels[0]);
-                        l0.par_chunks_mut(per_chunk * lb)
-                            .enumerate()
-                            .for_each(|(k, chunk)| agree(k, chunk));
-                    } else {
-                        let faces = class.faces.len();
-                        (0..faces.div_ceil(per_chunk))
-                            .into_par_iter()
-                            .for_each(|k| {
-                                let m = per_chunk.min(faces - k * per_chunk);
-                                agree(k, &mut vec![0u8; m * lb]);
-                            });
-                    }
-                }
-                errors.into_result()?;
+        for (i, a) in arrays.iter_mut().enumerate() {
+            if a.kind != ArrayKind::Corner {
+                continue;
             }
-            None => {
-                let mut level0: Vec<Vec<&mut [u8]>> = (0..nf).map(|_| Vec::new()).collect();
-                for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
-                    let class = &plan.classes[a.class.unwrap_or(0) as usize];
-                    let lb = a.width as usize * a.height as usize * fmt.bytes();
-                    for (slice, chunk) in a.levels[0].chunks_exact_mut(lb).enumerate() {
-                        level0[class.faces[slice] as usize].push(chunk);
+            let class = &plan.classes[a.class.unwrap_or(0) as usize];
+            let lb = a.level_len(0) / a.layers as usize;
+            // Agreed, then written, a few MB at a time.
+            let per_chunk = ((4 << 20) / lb).max(1);
+            let agree = |k: usize, chunk: &mut [u8]| {
+                if errors.failed() {
+                    return;
+                }
+                let offset = (k * per_chunk * lb) as u64;
+                if level0 == Level0::ReadBack {
+                    if let Err(e) = sink.get(i, 0, offset, chunk) {
+                        errors.fail((i, 0, offset), e);
+                        return;
                     }
                 }
-                level0.into_par_iter().enumerate().for_each(|(f, mut out)| {
-                    if let Some(buf) = out.first_mut() {
-                        ctx.store_agreed(f, &boundaries, &vals, buf);
+                for (j, buf) in chunk.chunks_exact_mut(lb).enumerate() {
+                    let f = class.faces[k * per_chunk + j] as usize;
+                    if level0 == Level0::Remade {
+                        ctx.corner_level0(f, buf);
                     }
-                });
+                    ctx.store_agreed(f, &boundaries, &vals, buf);
+                }
+                errors.put(sink, i, 0, offset, chunk);
+            };
+            if level0 == Level0::Kept {
+                let mut l0 = std::mem::take(&mut a.levels[0]);
+                l0.par_chunks_mut(per_chunk * lb)
+                    .enumerate()
+                    .for_each(|(k, chunk)| agree(k, chunk));
+            } else {
+                let faces = class.faces.len();
+                (0..faces.div_ceil(per_chunk))
+                    .into_par_iter()
+                    .for_each(|k| {
+                        let m = per_chunk.min(faces - k * per_chunk);
+                        agree(k, &mut vec![0u8; m * lb]);
+                    });
             }
         }
+        errors.into_result()?;
     }
 
     // Naive pages.

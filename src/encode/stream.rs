@@ -7,9 +7,9 @@ use rayon::prelude::*;
 use super::corner::Boundary;
 use super::{ArrayKind, Ctx, Targets, TextureArray};
 
-/// Where [`encode_streamed`] puts the level data of the corner-sampled, cell-centred and
+/// Where [`encode_streamed`](super::encode_streamed) puts the level data of the corner-sampled, cell-centred and
 /// bordered arrays: `put(array, level, offset, bytes)` places `bytes` at byte `offset` of level
-/// `level` of the array at index `array` of [`Encoded::arrays`]. Each byte of every streamed
+/// `level` of the array at index `array` of [`Encoded::arrays`](super::Encoded::arrays). Each byte of every streamed
 /// level is put once, in no particular order, from several threads — except, where the
 /// corner-sampled level 0 does not fit the memory budget and the sink [`can_read`]
 /// (Self::can_read), that level: put as made, read back after the boundary agreement and put
@@ -43,7 +43,112 @@ pub trait LevelSink: Sync {
     }
 }
 
-/// Where pass 2 of a streamed encoding finds the corner-sampled level 0 (§4.2) whose edges
+/// The in-memory sink: keeps every level put, so that [`encode`](super::encode) is the
+/// streamed encoding into memory (one code path), and reads back what was put.
+#[derive(Default)]
+pub(super) struct MemorySink {
+    /// Per array given to `open`, per level (none for arrays that hold their own levels).
+    levels: Vec<Vec<std::sync::Mutex<Vec<u8>>>>,
+}
+
+impl MemorySink {
+    /// Hands the levels put to the arrays they were put for (those streamed).
+    pub(super) fn fill(self, arrays: &mut [TextureArray]) {
+        for (a, levels) in arrays.iter_mut().zip(self.levels) {
+            if a.streamed {
+                a.levels = levels
+                    .into_iter()
+                    .map(|l| l.into_inner().unwrap_or_else(|p| p.into_inner()))
+                    .collect();
+                a.streamed = false;
+            }
+        }
+    }
+
+    fn level(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        len: usize,
+    ) -> Result<(&std::sync::Mutex<Vec<u8>>, std::ops::Range<usize>), crate::output::OutputError>
+    {
+        let l = self.levels.get(array).and_then(|a| a.get(level));
+        let start = usize::try_from(offset).ok();
+        match (l, start) {
+            (Some(l), Some(start)) => Ok((l, start..start.saturating_add(len))),
+            _ => Err(crate::output::OutputErrorKind::InvalidTexture(format!(
+                "no level {level} of array {array}"
+            ))
+            .into()),
+        }
+    }
+}
+
+impl LevelSink for MemorySink {
+    fn open(&mut self, arrays: &[TextureArray]) -> Result<(), crate::output::OutputError> {
+        self.levels = arrays
+            .iter()
+            .map(|a| {
+                if !a.streamed {
+                    return Vec::new();
+                }
+                (0..a.levels.len())
+                    .map(|l| std::sync::Mutex::new(vec![0u8; a.level_len(l)]))
+                    .collect()
+            })
+            .collect();
+        Ok(())
+    }
+
+    fn put(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        bytes: &[u8],
+    ) -> Result<(), crate::output::OutputError> {
+        let (l, r) = self.level(array, level, offset, bytes.len())?;
+        let mut l = l.lock().unwrap_or_else(|p| p.into_inner());
+        match l.get_mut(r) {
+            Some(dst) => {
+                dst.copy_from_slice(bytes);
+                Ok(())
+            }
+            None => Err(crate::output::OutputErrorKind::InvalidTexture(format!(
+                "bytes past level {level} of array {array}"
+            ))
+            .into()),
+        }
+    }
+
+    fn can_read(&self) -> bool {
+        true
+    }
+
+    fn get(
+        &self,
+        array: usize,
+        level: usize,
+        offset: u64,
+        buf: &mut [u8],
+    ) -> Result<(), crate::output::OutputError> {
+        let (l, r) = self.level(array, level, offset, buf.len())?;
+        let l = l.lock().unwrap_or_else(|p| p.into_inner());
+        match l.get(r) {
+            Some(src) => {
+                buf.copy_from_slice(src);
+                Ok(())
+            }
+            None => Err(crate::output::OutputErrorKind::InvalidTexture(format!(
+                "bytes past level {level} of array {array}"
+            ))
+            .into()),
+        }
+    }
+}
+
+/// Where pass 2 finds the corner-sampled level 0 (§4.2) whose edges
 /// it agrees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Level0 {
@@ -102,7 +207,7 @@ type Part = (usize, usize, ArrayKind, usize);
 /// reused buffers, each batch written while the next one encodes. The corner-sampled level 0,
 /// whose edges pass 2 changes, stays in memory ([`Level0::Kept`]), is written with the rest
 /// ([`Level0::ReadBack`]), or goes to a scratch buffer for its boundary only
-/// ([`Level0::Remade`]). Returns the boundaries as the in-memory pass.
+/// ([`Level0::Remade`]). Returns every face's boundary (the edges pass 2 agrees).
 pub(super) fn stream_pass1(
     ctx: &Ctx<'_>,
     arrays: &mut [TextureArray],
