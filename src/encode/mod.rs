@@ -42,7 +42,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use crate::faceset::{Decoder, FaceSet};
-use crate::plan::{full_levels, level_size, Plan, TexelFormat};
+use crate::plan::{level_size, Plan, TexelFormat};
 use crate::ptex::format::DataType;
 use crate::settings::{Runtime, Settings};
 use links::Links;
@@ -55,7 +55,6 @@ pub use texel::load;
 
 use corner::{edge_len, edge_sample_index, Boundary};
 use mips::store_chain;
-use naive::fill_unused;
 use stream::{stream_pass1, FirstError, Level0};
 use texel::{clamp_unit, store_all};
 
@@ -455,49 +454,7 @@ pub fn encode_streamed(
     if rts.contains(&Runtime::Naive) {
         let (p, placed) = tables::pack_pages(plan);
         page_size = Some(p as u32);
-        let npages = placed
-            .iter()
-            .map(|r| r.page as usize + 1)
-            .max()
-            .unwrap_or(0);
-        let levels = full_levels(p, p).min(settings.mip_levels.unwrap_or(u32::MAX));
-        let pages: Vec<TextureArray> = (0..npages)
-            .into_par_iter()
-            .map(|pg| {
-                let mut img = vec![[0f32; 4]; p * p];
-                let mut covered = vec![false; p * p];
-                for (f, r) in placed
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, r)| r.page as usize == pg)
-                {
-                    let cells = planned_cells(&set.faces[f], &ctx.dec, plan.faces[f].res);
-                    let (w, h) = (r.w as usize, r.h as usize);
-                    for j in 0..h {
-                        let o = (r.y as usize + j) * p + r.x as usize;
-                        img[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
-                        covered[o..o + w].fill(true);
-                    }
-                }
-                fill_unused(&mut img, &covered, p);
-                let mut a = TextureArray::new(
-                    format!("page_{pg}_{p}x{p}"),
-                    ArrayKind::Page,
-                    None,
-                    fmt,
-                    p,
-                    p,
-                    1,
-                    levels,
-                );
-                let mut outs: Vec<&mut [u8]> =
-                    a.levels.iter_mut().map(|l| l.as_mut_slice()).collect();
-                // Naive: no normalisation; A is the source alpha, or 1.
-                store_chain(fmt, img, p, p, false, &mut outs);
-                a
-            })
-            .collect();
-        arrays.extend(pages);
+        arrays.extend(naive::pages(&ctx, &placed, p));
         rects = placed;
     }
 
