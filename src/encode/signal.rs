@@ -6,6 +6,7 @@
 //! for mip levels baked through a shared coordinate mapping (§4.2).
 
 use super::links::{from_edge, to_edge, Links};
+use super::scratch;
 use crate::faceset::{Decoder, Face, Texels};
 use crate::ptex::format::Res;
 
@@ -14,12 +15,24 @@ pub type Px = [f32; 4];
 /// Ghost rings around the face (the 4-tap kernels reach two cells beyond an edge).
 pub const RING: usize = 2;
 
+/// Rows summed together by the mapped levels' along-u pass.
+const ROW_BLOCK: usize = 8;
+
 /// d += s·w over flat channel slices: the inner loop of the separable passes, written so that
 /// it vectorises (the same float operations per element as [`add`]).
 #[inline]
 fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     for (d, s) in d.iter_mut().zip(s) {
         *d += *s * w;
+    }
+}
+
+/// d = 0 + s·w: [`axpy`] into a zeroed d, without the zeroing (the same float operations:
+/// the add keeps −0 out, as it did).
+#[inline]
+fn first_axpy(d: &mut [f32], s: &[f32], w: f32) {
+    for (d, s) in d.iter_mut().zip(s) {
+        *d = 0.0 + *s * w;
     }
 }
 
@@ -109,9 +122,10 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
     // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range is
     // separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of each
     // row's min (max), kept beside the sums.
-    let mut hpass = vec![[0f32; 4]; cw * rows];
-    let mut hmin = vec![[0f32; 4]; cw * rows];
-    let mut hmax = vec![[0f32; 4]; cw * rows];
+    // Every texel of these is written before it is read (scratch buffers, not zeroed).
+    let mut hpass = scratch::take(cw * rows);
+    let mut hmin = scratch::take(cw * rows);
+    let mut hmax = scratch::take(cw * rows);
     for (((row, hrow), lo), hi) in ext
         .data
         .chunks_exact(ext.stride)
@@ -129,7 +143,7 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
         );
     }
     // Along v, each sample clamped to the range of its taps.
-    let mut out = vec![[0f32; 4]; cw * ch];
+    let mut out = scratch::take(cw * ch);
     for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
         // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = rows.
         let (s, lo, hi) = (
@@ -139,6 +153,9 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
         );
         taps_v(s, lo, hi, w, dst.as_flattened_mut());
     }
+    scratch::give(hpass);
+    scratch::give(hmin);
+    scratch::give(hmax);
     out
 }
 
@@ -366,7 +383,7 @@ pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
             let (sw, sh) = (face.res.u(), face.res.v());
             let (bx, by) = (sw / w, sh / h);
             let inv = 1.0 / (bx * by) as f32;
-            let mut out = Vec::with_capacity(w * h);
+            let mut out = scratch::take_empty(w * h);
             if bx == 1 && by == 1 {
                 dec.extend_rgba(&d, &mut out);
                 return out;
@@ -426,7 +443,8 @@ impl Extended {
     ) -> Self {
         let (w, h) = (res.u(), res.v());
         let stride = w + 2 * RING;
-        let mut data = vec![[0f32; 4]; stride * (h + 2 * RING)];
+        // Every cell is written below: the face's cells, the edge ghosts, the diagonal ones.
+        let mut data = scratch::take(stride * (h + 2 * RING));
         for j in 0..h {
             let o = (j + RING) * stride + RING;
             data[o..o + w].copy_from_slice(&cells[j * w..(j + 1) * w]);
@@ -616,6 +634,32 @@ impl Extended {
         self.mapped_level_with(&wu, &wv)
     }
 
+    /// hpass[(r + q)·lw + x] = Σ_k cell(r + q, c0 + k)·ws[k] for q < B, summed from zero in
+    /// tap order.
+    #[inline(always)]
+    fn u_taps<const B: usize>(
+        &self,
+        r: usize,
+        c0: usize,
+        ws: &[f32],
+        hpass: &mut [Px],
+        lw: usize,
+        x: usize,
+    ) {
+        let n = ws.len();
+        let src: [&[Px]; B] =
+            std::array::from_fn(|q| &self.data[(r + q) * self.stride + c0..][..n]);
+        let mut acc = [[0f32; 4]; B];
+        for (k, &wt) in ws.iter().enumerate() {
+            for q in 0..B {
+                add(&mut acc[q], src[q][k], wt);
+            }
+        }
+        for (q, a) in acc.into_iter().enumerate() {
+            hpass[(r + q) * lw + x] = a;
+        }
+    }
+
     /// [`mapped_level`](Self::mapped_level) with the per-axis weights given (they depend only
     /// on the face's resolution, the mapping and the level: the encoder computes them once per
     /// class, not per face).
@@ -624,31 +668,42 @@ impl Extended {
         // Along u for every row the v weights may touch (cells −RING .. h + RING: the boxes of
         // the bordered levels reach past the face).
         let rows = self.h + 2 * RING;
-        let mut hpass = vec![[0f32; 4]; lw * rows];
-        for (hrow, row) in hpass
-            .chunks_exact_mut(lw)
-            .zip(self.data.chunks_exact(self.stride))
-        {
-            for (x, h) in hrow.iter_mut().enumerate() {
-                let (first, ws) = wu.get(x);
-                // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
-                let src = &row[(first + RING as isize) as usize..][..ws.len()];
-                let mut acc = [0f32; 4];
-                for (p, &wt) in src.iter().zip(ws) {
-                    add(&mut acc, *p, wt);
-                }
-                *h = acc;
+        // Every texel is written (each x of each row).
+        let mut hpass = scratch::take(lw * rows);
+        for x in 0..lw {
+            let (first, ws) = wu.get(x);
+            // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
+            let c0 = (first + RING as isize) as usize;
+            // Blocks of rows at once: one texel's sum is a chain of dependent adds, so
+            // independent rows (the same taps) keep the adder busy; each texel still sums
+            // its taps from zero in order, so the bytes do not change.
+            let mut r = 0;
+            while r + ROW_BLOCK <= rows {
+                self.u_taps::<ROW_BLOCK>(r, c0, ws, &mut hpass, lw, x);
+                r += ROW_BLOCK;
+            }
+            while r < rows {
+                self.u_taps::<1>(r, c0, ws, &mut hpass, lw, x);
+                r += 1;
             }
         }
-        let mut out = vec![[0f32; 4]; lw * lh];
+        let mut out = scratch::take(lw * lh);
         for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
             let (first, ws) = wv.get(y);
+            if ws.is_empty() {
+                dst.fill([0.0; 4]);
+            }
             for (k, &wt) in ws.iter().enumerate() {
                 let jr = (first + k as isize + RING as isize) as usize;
                 let src = &hpass[jr * lw..(jr + 1) * lw];
-                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                if k == 0 {
+                    first_axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                } else {
+                    axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+                }
             }
         }
+        scratch::give(hpass);
         out
     }
 }
