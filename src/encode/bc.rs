@@ -23,6 +23,9 @@
 
 use rayon::prelude::*;
 
+mod index;
+mod refit;
+
 use super::links::Links;
 use super::{ArrayKind, Encoded, TextureArray};
 use crate::faceset::FaceSet;
@@ -30,6 +33,18 @@ use crate::output::TexelFormat as Vk;
 use crate::plan::{Plan, TexelFormat};
 use crate::ptex::format::DataType;
 use crate::settings::{BcQuality, Compression, Settings};
+
+/// Why `--compress` cannot apply whatever the source (a usage error, before any work).
+pub fn check_settings(settings: &Settings) -> Result<(), String> {
+    let c = settings.compress;
+    if c != Compression::None && settings.format != crate::settings::OutputFormat::Ktx2 {
+        return Err(format!(
+            "--compress {} needs --format ktx2 (debug images hold texels)",
+            c.name()
+        ));
+    }
+    Ok(())
+}
 
 /// Why `--compress` cannot apply to this source (a usage error, before any work).
 pub fn check(
@@ -42,12 +57,7 @@ pub fn check(
     if c == Compression::None {
         return Ok(());
     }
-    if settings.format != crate::settings::OutputFormat::Ktx2 {
-        return Err(format!(
-            "--compress {} needs --format ktx2 (debug images hold texels)",
-            c.name()
-        ));
-    }
+    check_settings(settings)?;
     let hdr = data_type != DataType::U8;
     let src = format!(
         "{} holds {} data{}",
@@ -693,6 +703,10 @@ fn set_targets(
 /// passes trade some interior accuracy for agreement, never all of it.
 const BOUNDARY_WEIGHT: f32 = 8.0;
 
+/// A vertex sample's weight in the same cost: one sample against the 2^u − 1 of an edge,
+/// where every face around the vertex must meet.
+const VERTEX_WEIGHT: f32 = 32.0;
+
 /// One corner-sampled array's level 0 under the passes.
 struct AgreeArray {
     a: usize,
@@ -703,7 +717,7 @@ struct AgreeArray {
     /// input the current blocks were encoded from.
     orig: Vec<u8>,
     input: Vec<u8>,
-    /// Per texel: 0 padding, 1 interior, 2 shared boundary sample.
+    /// Per texel: 0 padding, 1 interior, 2 shared edge sample, 3 vertex sample.
     role: Vec<u8>,
     /// Blocks (block row over all layers, block column) holding a shared sample.
     blocks: Vec<(usize, usize)>,
@@ -723,12 +737,17 @@ impl AgreeArray {
                 .map(|k| (d[k] as f32 - o[k] as f32).abs())
                 .fold(0.0, f32::max);
             c += match self.role[t] {
-                2 => {
+                r @ (2 | 3) => {
                     let m = &self.target[t];
                     let et = (0..4)
                         .map(|k| (d[k] as f32 - m[k]).abs())
                         .fold(0.0, f32::max);
-                    BOUNDARY_WEIGHT * et + e
+                    let w = if r == 3 {
+                        VERTEX_WEIGHT
+                    } else {
+                        BOUNDARY_WEIGHT
+                    };
+                    w * et + e
                 }
                 1 => e,
                 _ => 0.0,
@@ -756,7 +775,7 @@ impl AgreeArray {
             let t = at(i);
             for k in 0..4 {
                 let cur = self.input[4 * t + k] as i32;
-                let v = if self.role[t] == 2 {
+                let v = if self.role[t] >= 2 {
                     cur + gain * (self.target[t][k] - dec[i][k] as f32).round() as i32
                 } else {
                     cur
@@ -771,7 +790,7 @@ impl AgreeArray {
                     continue;
                 }
                 let (x, y) = ((i % 4) as i32, (i / 4) as i32);
-                let near = (0..16).filter(|&j| self.role[at(j)] == 2).min_by_key(|&j| {
+                let near = (0..16).filter(|&j| self.role[at(j)] >= 2).min_by_key(|&j| {
                     let (a, b) = ((j % 4) as i32, (j / 4) as i32);
                     ((a - x).abs() + (b - y).abs(), j)
                 });
@@ -870,6 +889,16 @@ fn agree(
             let t = (s * h + y) * wk.w + x;
             wk.role[t] = 2;
             wk.blocks.push(((s * h + y) / 4, x / 4));
+        }
+    }
+    for &(a, s, x, y) in b.vertices.iter().flatten() {
+        if let Some(k) = slot[a] {
+            let (_, h, _) = dims(a);
+            let wk = &mut work[k];
+            let t = (s * h + y) * wk.w + x;
+            if wk.role[t] == 2 {
+                wk.role[t] = 3;
+            }
         }
     }
     for wk in &mut work {
@@ -973,6 +1002,10 @@ fn agree(
             break;
         }
     }
+    if passes > 0 {
+        refit_bc5(&mut l0, arrays, &work);
+        edit_indices(&b, &mut l0, arrays, &work, &slot, &dims);
+    }
     let (e, v) = measure(&b, &l0);
     Some(Agreement {
         plain_edges: pe,
@@ -982,4 +1015,251 @@ fn agree(
         passes,
         passes_run: run,
     })
+}
+
+/// Weight of a boundary sample's distance from its agreed (uncompressed) value against the
+/// mismatch in the index edits' cost: agreement first, but not at any price in accuracy.
+const EDIT_FIDELITY: f32 = 0.25;
+
+/// One shared sample under the index edits: where its block is, the values its index fields
+/// can give it, its agreed value, and the choice made.
+struct EditVar {
+    t: Texel,
+    a: usize,
+    /// Block index in level 0 (all layers) and texel in the block.
+    block: usize,
+    texel: usize,
+    choices: Vec<(index::Choice, [f32; 4])>,
+    orig: [f32; 4],
+    cur: usize,
+}
+
+/// Index edits after the passes (module comment): every shared sample of a compressed block
+/// can take any entry of its block's palette by its own index bits, which changes no other
+/// texel. Coordinate descent over the samples, in order, each taking the entry that minimises
+/// the mismatch of the edges and vertices it belongs to (as [`measure`] counts them) plus
+/// [`EDIT_FIDELITY`] × its distance from its agreed value, until a sweep changes nothing (at
+/// most a few sweeps). The cost of a sample never rises, so the edits never measure worse.
+fn edit_indices(
+    b: &Boundary,
+    l0: &mut Level0,
+    arrays: &mut [Option<Compressed>],
+    work: &[AgreeArray],
+    slot: &[Option<usize>],
+    dims: &(dyn Fn(usize) -> (usize, usize, usize) + Sync),
+) {
+    use std::collections::HashMap;
+    let locate = |t: Texel| -> Option<(usize, usize, usize, usize)> {
+        let (a, s, x, y) = t;
+        let k = slot[a]?;
+        let (w, h, _) = dims(a);
+        let row = s * h + y;
+        Some((
+            k,
+            (row / 4) * (w / 4) + x / 4,
+            (row % 4) * 4 + x % 4,
+            row * w + x,
+        ))
+    };
+    let mut vars: Vec<EditVar> = b
+        .shared
+        .par_iter()
+        .filter_map(|&t| {
+            let (k, block, texel, at) = locate(t)?;
+            let wk = &work[k];
+            let c = arrays[wk.a].as_ref()?;
+            let bb = wk.format.block_bytes() as usize;
+            let blk = c.levels[0].get(block * bb..(block + 1) * bb)?;
+            let fmt = wk.format;
+            let choices: Vec<_> = index::choices(fmt, blk, texel, &|x| decode_block(fmt, x))
+                .into_iter()
+                .map(|c| (c, c.texel.map(|v| v as f32)))
+                .collect();
+            if choices.len() < 2 {
+                return None;
+            }
+            Some(EditVar {
+                t,
+                a: wk.a,
+                block,
+                texel,
+                choices,
+                orig: std::array::from_fn(|q| wk.orig[4 * at + q] as f32),
+                cur: 0,
+            })
+        })
+        .collect();
+    if vars.is_empty() {
+        return;
+    }
+    let var_of: HashMap<Texel, usize> = vars.iter().enumerate().map(|(i, v)| (v.t, i)).collect();
+    let mut edges_of: Vec<Vec<u32>> = vec![Vec::new(); vars.len()];
+    for (i, &(own, pa, pc, _)) in b.edges.iter().enumerate() {
+        let mut seen: [Option<usize>; 3] = [None; 3];
+        for (j, t) in [own, pa, pc].into_iter().enumerate() {
+            if let Some(&v) = var_of.get(&t) {
+                if !seen[..j].contains(&Some(v)) {
+                    edges_of[v].push(i as u32);
+                }
+                seen[j] = Some(v);
+            }
+        }
+    }
+    let mut verts_of: Vec<Vec<u32>> = vec![Vec::new(); vars.len()];
+    for (i, g) in b.vertices.iter().enumerate() {
+        let mut vs: Vec<usize> = g.iter().filter_map(|t| var_of.get(t).copied()).collect();
+        vs.sort_unstable();
+        vs.dedup();
+        for v in vs {
+            verts_of[v].push(i as u32);
+        }
+    }
+    let value = |vars: &[EditVar], t: Texel| -> [f32; 4] {
+        match var_of.get(&t) {
+            Some(&v) => vars[v].choices[vars[v].cur].1,
+            None => l0.get(t),
+        }
+    };
+    let local = |vars: &[EditVar], v: usize| -> f32 {
+        let mut c = 0.0;
+        for &e in &edges_of[v] {
+            let (own, pa, pc, w) = b.edges[e as usize];
+            let (p, qa, qc) = (value(vars, own), value(vars, pa), value(vars, pc));
+            c += (0..4)
+                .map(|k| (p[k] - (qa[k] * (1.0 - w) + qc[k] * w)).abs())
+                .fold(0.0, f32::max);
+        }
+        for &g in &verts_of[v] {
+            let vals: Vec<[f32; 4]> = b.vertices[g as usize]
+                .iter()
+                .map(|&t| value(vars, t))
+                .collect();
+            c += (0..4)
+                .map(|k| {
+                    let lo = vals.iter().map(|x| x[k]).fold(f32::MAX, f32::min);
+                    let hi = vals.iter().map(|x| x[k]).fold(f32::MIN, f32::max);
+                    hi - lo
+                })
+                .fold(0.0, f32::max);
+        }
+        let x = vars[v].choices[vars[v].cur].1;
+        let o = vars[v].orig;
+        c + EDIT_FIDELITY * (0..4).map(|k| (x[k] - o[k]).abs()).fold(0.0, f32::max)
+    };
+    for _sweep in 0..8 {
+        let mut changed = false;
+        for v in 0..vars.len() {
+            let start = vars[v].cur;
+            let mut best = (local(&vars, v), start);
+            for c in 0..vars[v].choices.len() {
+                if c == start {
+                    continue;
+                }
+                vars[v].cur = c;
+                let cost = local(&vars, v);
+                if cost < best.0 - 1e-4 {
+                    best = (cost, c);
+                }
+            }
+            vars[v].cur = best.1;
+            changed |= best.1 != start;
+        }
+        if !changed {
+            break;
+        }
+    }
+    // Write the choices into the blocks, and decode the edited blocks again from their bytes
+    // (the measure reads what the files hold).
+    let mut touched: Vec<(usize, usize)> = Vec::new();
+    for v in &vars {
+        if v.cur == 0 {
+            continue;
+        }
+        let Some(c) = arrays[v.a].as_mut() else {
+            continue;
+        };
+        let bb = c.format.block_bytes() as usize;
+        let blk = &mut c.levels[0][v.block * bb..(v.block + 1) * bb];
+        index::apply(c.format, blk, v.texel, &v.choices[v.cur].0);
+        touched.push((v.a, v.block));
+    }
+    touched.sort_unstable();
+    touched.dedup();
+    for (a, block) in touched {
+        let (Some(c), Some(dec)) = (arrays[a].as_ref(), l0.decoded[a].as_mut()) else {
+            continue;
+        };
+        let bb = c.format.block_bytes() as usize;
+        let w = dims(a).0;
+        let (by, bx) = (block / (w / 4), block % (w / 4));
+        let d = decode_block(c.format, &c.levels[0][block * bb..(block + 1) * bb]);
+        for (i, t) in d.iter().enumerate() {
+            dec[(4 * by + i / 4) * w + 4 * bx + i % 4] = *t;
+        }
+    }
+}
+
+/// Weights of a shared edge sample and of a vertex sample in the BC5 refit's cost against an
+/// interior texel's (measured on the Disney teapot: 8 → 32 lowers the edge residual a little;
+/// vertices need a level of their own, 8 and 32 leave most of their spread, 128 almost none).
+const REFIT_WEIGHT: f32 = 32.0;
+const REFIT_VERTEX_WEIGHT: f32 = 128.0;
+
+/// Endpoint range (steps either way of the encoder's) the BC5 refit searches, besides one
+/// endpoint on each vertex sample's value (4 → 8: edges 0.23 → 0.19 of plain on the teapot).
+const REFIT_RANGE: i32 = 8;
+
+/// BC5 boundary blocks refitted channel by channel ([`refit`]) towards the agreed values of
+/// their shared samples (the uncompressed ones, equal on both sides), the interior against
+/// its own; a block changes only where its cost falls.
+fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeArray]) {
+    let (wt, wv, rr) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT, REFIT_RANGE);
+    for wk in work.iter().filter(|w| w.format == Vk::Bc5Unorm) {
+        let (Some(c), Some(dec)) = (arrays[wk.a].as_mut(), l0.decoded[wk.a].as_mut()) else {
+            continue;
+        };
+        let bw = wk.w / 4;
+        let at = |by: usize, bx: usize, i: usize| (4 * by + i / 4) * wk.w + 4 * bx + i % 4;
+        let level0 = &c.levels[0];
+        let new: Vec<Option<[u8; 16]>> = wk
+            .blocks
+            .par_iter()
+            .map(|&(by, bx)| {
+                let k = by * bw + bx;
+                let cur = &level0[16 * k..16 * k + 16];
+                let weight: [f32; 16] = std::array::from_fn(|i| match wk.role[at(by, bx, i)] {
+                    3 => wv,
+                    2 => wt,
+                    1 => 1.0,
+                    _ => 0.0,
+                });
+                let mut out: [u8; 16] = cur.try_into().ok()?;
+                let mut any = false;
+                for ch in 0..2 {
+                    let want: [f32; 16] =
+                        std::array::from_fn(|i| wk.orig[4 * at(by, bx, i) + ch] as f32);
+                    let mut pins: Vec<u8> = (0..16)
+                        .filter(|&i| wk.role[at(by, bx, i)] == 3)
+                        .map(|i| wk.orig[4 * at(by, bx, i) + ch])
+                        .collect();
+                    pins.sort_unstable();
+                    pins.dedup();
+                    let half = &cur[8 * ch..8 * ch + 8];
+                    if let Some(b) = refit::refit(half, &want, &weight, rr, &pins) {
+                        out[8 * ch..8 * ch + 8].copy_from_slice(&b);
+                        any = true;
+                    }
+                }
+                any.then_some(out)
+            })
+            .collect();
+        for (&(by, bx), n) in wk.blocks.iter().zip(new) {
+            let Some(n) = n else { continue };
+            let k = by * bw + bx;
+            c.levels[0][16 * k..16 * k + 16].copy_from_slice(&n);
+            for (i, t) in decode_block(Vk::Bc5Unorm, &n).iter().enumerate() {
+                dec[at(by, bx, i)] = *t;
+            }
+        }
+    }
 }
