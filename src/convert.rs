@@ -181,6 +181,7 @@ fn atlas_preview(e: &encode::Encoded) -> Result<Option<Vec<u8>>, OutputError> {
 
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
+    check_compress_early(settings)?;
     let views = load_views(settings)?;
     prepare_with(settings, views.as_ref())
 }
@@ -212,7 +213,35 @@ fn prepare_with(
     })
 }
 
-/// `--compress` against the source's data type and alpha (a usage error before encoding).
+/// `--compress` against the source's header alone (data type, channels, alpha), read before
+/// any face is decoded, so that an unsupported combination is a usage error before any work
+/// (even where a face's data would not decode). A header that does not read is left to the
+/// load, which names the input error; [`check_compress`] checks again once the faces are in
+/// (per-face images without a `faces.json` have no header to read first).
+fn check_compress_early(settings: &Settings) -> Result<(), ConvertError> {
+    if settings.compress == crate::settings::Compression::None {
+        return Ok(());
+    }
+    bc::check_settings(settings).map_err(ConvertError::Compress)?;
+    let (data_type, nchannels, alpha) = match &settings.faces {
+        Some(dir) => match crate::faces_io::read_spec(dir) {
+            Ok(Some((_, t))) => (t.data_type, t.nchannels, t.alpha_channel.is_some()),
+            _ => return Ok(()),
+        },
+        None => match crate::ptex::read::PtexReader::open(&settings.ptex) {
+            Ok(r) => {
+                let f = r.pixel_format();
+                (f.data_type, f.nchannels, f.alpha.is_some())
+            }
+            Err(_) => return Ok(()),
+        },
+    };
+    let grey = nchannels - usize::from(alpha) == 1;
+    bc::check(settings, data_type, alpha, grey).map_err(ConvertError::Compress)
+}
+
+/// `--compress` against the loaded source's data type and alpha (a usage error before
+/// encoding).
 fn check_compress(set: &FaceSet, settings: &Settings) -> Result<(), ConvertError> {
     let f = set.format;
     let grey = f.nchannels - usize::from(f.alpha.is_some()) == 1;
@@ -805,6 +834,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     // A directory we may not replace is refused before any work.
     output::dir::preflight(&settings.out_dir, settings.force)?;
     refuse_outdir_holding_inputs(settings)?;
+    check_compress_early(settings)?;
     let views = load_views(settings)?;
     let mut hashed = None;
     if settings.incremental {

@@ -183,6 +183,55 @@ fn unsupported_combinations_are_usage_errors_before_any_work() {
     }
 }
 
+/// The `--compress` check reads the source's header only: a file whose face data is corrupt
+/// after a valid header still gets the usage error (exit 2), not the data error (exit 1)
+/// that decoding its faces gives without `--compress`.
+#[test]
+fn the_compress_check_runs_before_any_face_is_decoded() {
+    let tmp = Scratch::new("bc-order");
+    let (obj, ptx) = example();
+    let mut bytes = std::fs::read(&ptx).unwrap();
+    // The middle of the file is face data (header, face infos and level table before it,
+    // the meta data after).
+    let at = bytes.len() * 45 / 100;
+    for b in &mut bytes[at..at + 64] {
+        *b ^= 0x5a;
+    }
+    let bad = tmp.0.join("corrupt.ptx");
+    std::fs::write(&bad, &bytes).unwrap();
+    let run = |extra: &[&str]| {
+        let out = tmp.0.join("o");
+        let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+            .arg("convert")
+            .arg(&obj)
+            .arg("--ptex")
+            .arg(&bad)
+            .arg("-o")
+            .arg(&out)
+            .args(["-q", "--force"])
+            .args(extra)
+            .output()
+            .expect("runs");
+        assert!(!out.exists(), "{extra:?}: nothing written");
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).trim().to_string(),
+        )
+    };
+    let (code, err) = run(&[]);
+    assert_eq!(code, Some(1), "the face data is corrupt: {err}");
+    assert!(err.contains("face "), "a data error naming the face: {err}");
+    for c in ["bc6h", "bc4", "bc5"] {
+        let (code, err) = run(&["--compress", c]);
+        assert_eq!(code, Some(2), "--compress {c}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("--compress") && !err.contains("face "),
+            "{err}"
+        );
+    }
+}
+
 #[test]
 fn compressed_output_does_not_depend_on_the_thread_count() {
     let tmp = Scratch::new("bc-threads");
