@@ -4,7 +4,10 @@
 //! gives each face's copy of a shared boundary sample its own error, so after a plain encode
 //! the corner-sampled level 0's boundary samples are decoded (bcdec_rs), pushed back towards
 //! their agreed value by error feedback, and their blocks re-encoded, a bounded number of
-//! passes, keeping the pass that measures best.
+//! passes, keeping per block what measures best. After the passes, BC5 boundary blocks are
+//! refitted per channel towards the agreed values (`bc/refit.rs`), and each shared sample's
+//! index bits are edited on their own (`bc/index.rs`: that changes no other texel) to the
+//! palette entry that agrees best with the other faces' copies.
 //!
 //! Block alignment: level 0 of a compressed array has sides that are multiples of 4. The
 //! corner-sampled (2^u+1) and bordered (2^u+2) layouts are padded (edge texels replicated) to

@@ -20,8 +20,8 @@ pub struct Field {
     pub bits: u32,
 }
 
-/// Anchor texels (bit i: texel i) of each 2-subset BC7 partition, subset 0's texel 0 included.
-/// Taken from the partition tables of bcdec (its fix-up flags, BC7 specification table).
+/// The anchor texel of subset 1 of each 2-subset BC7 partition (subset 0's is texel 0), from
+/// the fix-up flags of bcdec's partition tables (the BC7 specification's).
 const ANCHOR2: [u8; 64] = [
     15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 2, 8, 2, 2, 8, 8, 15, 2, 8,
     2, 2, 8, 8, 2, 2, 15, 15, 6, 8, 2, 8, 15, 15, 2, 8, 2, 2, 2, 15, 15, 6, 6, 2, 6, 8, 15, 15, 2,

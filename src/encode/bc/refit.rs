@@ -19,8 +19,9 @@ fn levels(e0: u8, e1: u8) -> [u8; 8] {
     std::array::from_fn(|i| out[i])
 }
 
-/// Cost of the best indices of levels `p` for `want` under `weight`, and those indices.
-fn fit(p: &[u8; 8], want: &[f32; 16], weight: &[f32; 16]) -> (f32, [u8; 16]) {
+/// Cost of the best indices of levels `p` for `want` under `weight`, and those indices;
+/// `None` where a texel would land further than `cap` from what it wants.
+fn fit(p: &[u8; 8], want: &[f32; 16], weight: &[f32; 16], cap: f32) -> Option<(f32, [u8; 16])> {
     let mut idx = [0u8; 16];
     let mut cost = 0.0;
     for t in 0..16 {
@@ -35,10 +36,13 @@ fn fit(p: &[u8; 8], want: &[f32; 16], weight: &[f32; 16]) -> (f32, [u8; 16]) {
                 bi = i;
             }
         }
+        if best > cap {
+            return None;
+        }
         idx[t] = bi as u8;
         cost += weight[t] * best;
     }
-    (cost, idx)
+    Some((cost, idx))
 }
 
 fn block(e0: u8, e1: u8, idx: &[u8; 16]) -> [u8; 8] {
@@ -59,8 +63,24 @@ pub fn cost(cur: &[u8], want: &[f32; 16], weight: &[f32; 16]) -> f32 {
         .sum()
 }
 
-/// The best BC4 block with endpoints within `r` of `cur`'s (either order), or `None` where
-/// none costs less than `cur` itself. Ties keep the first found (deterministic).
+/// The largest distance of a weighted texel of `cur` from what it wants.
+fn worst(cur: &[u8], want: &[f32; 16], weight: &[f32; 16]) -> f32 {
+    let mut out = [0u8; 16];
+    bcdec_rs::bc4(cur, &mut out, 4, false);
+    (0..16)
+        .filter(|&t| weight[t] > 0.0)
+        .map(|t| (out[t] as f32 - want[t]).abs())
+        .fold(0.0, f32::max)
+}
+
+/// How much further from what it wants than the encoder's block any texel of a refitted
+/// block may land: the refit trades a little interior accuracy for agreement, never a
+/// texel's whole value.
+const SLACK: f32 = 2.0;
+
+/// The best BC4 block with endpoints within `r` of `cur`'s (either order), no texel more than
+/// [`SLACK`] further from what it wants than `cur`'s worst, or `None` where none costs less
+/// than `cur` itself. Ties keep the first found (deterministic).
 /// `pins`: values that are also tried as one endpoint with the other anywhere (so that a
 /// heavy texel far from the encoder's endpoints can still be held exactly).
 pub fn refit(
@@ -74,6 +94,7 @@ pub fn refit(
     if base == 0.0 {
         return None;
     }
+    let cap = worst(cur, want, weight) + SLACK;
     let (c0, c1) = (cur[0] as i32, cur[1] as i32);
     let mut best: Option<(f32, [u8; 8])> = None;
     let mut try_pair = |e0: i32, e1: i32| {
@@ -81,7 +102,9 @@ pub fn refit(
             return;
         }
         let p = levels(e0 as u8, e1 as u8);
-        let (c, idx) = fit(&p, want, weight);
+        let Some((c, idx)) = fit(&p, want, weight, cap) else {
+            return;
+        };
         if c < base - 1e-4 && best.as_ref().is_none_or(|b| c < b.0) {
             best = Some((c, block(e0 as u8, e1 as u8, &idx)));
         }
@@ -125,7 +148,8 @@ mod tests {
         let want: [f32; 16] = std::array::from_fn(|t| 100.0 + 3.0 * t as f32);
         let mut weight = [1.0f32; 16];
         weight[6] = 50.0;
-        let cur = block(145, 100, &fit(&levels(145, 100), &want, &[1.0; 16]).1);
+        let plain = fit(&levels(145, 100), &want, &[1.0; 16], f32::MAX).expect("no cap");
+        let cur = block(145, 100, &plain.1);
         let before = cost(&cur, &want, &weight);
         let b = refit(&cur, &want, &weight, 6, &[]).expect("a better block");
         let after = cost(&b, &want, &weight);
