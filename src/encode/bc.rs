@@ -1224,6 +1224,7 @@ fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeAr
         let bw = wk.w / 4;
         let at = |by: usize, bx: usize, i: usize| (4 * by + i / 4) * wk.w + 4 * bx + i % 4;
         let level0 = &c.levels[0];
+        let decoded: &[[u8; 4]] = dec;
         let new: Vec<Option<[u8; 16]>> = wk
             .blocks
             .par_iter()
@@ -1241,9 +1242,12 @@ fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeAr
                 for ch in 0..2 {
                     let want: [f32; 16] =
                         std::array::from_fn(|i| wk.orig[4 * at(by, bx, i) + ch] as f32);
+                    // A vertex sample the block holds exactly already needs no pinned search.
                     let mut pins: Vec<u8> = (0..16)
                         .filter(|&i| wk.role[at(by, bx, i)] == 3)
-                        .map(|i| wk.orig[4 * at(by, bx, i) + ch])
+                        .map(|i| at(by, bx, i))
+                        .filter(|&t| decoded[t][ch] != wk.orig[4 * t + ch])
+                        .map(|t| wk.orig[4 * t + ch])
                         .collect();
                     pins.sort_unstable();
                     pins.dedup();
