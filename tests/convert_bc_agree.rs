@@ -238,7 +238,7 @@ fn agreement_halves_the_residual_on_a_grey_mixed_resolution_asset() {
 
 /// BC7 does not reach half yet (issue 12's acceptance point is open for it): its palettes
 /// are lines in RGBA with few levels, and only the passes' whole-block re-encodes move them.
-/// Measured 0.63 (edges) and 0.44 (vertices) of plain; this guards that level.
+/// Measured 0.60 (edges) and 0.44 (vertices) of plain; this guards that level.
 #[test]
 fn agreement_lowers_the_residual_on_an_rgb_mixed_resolution_asset() {
     let tmp = Scratch::new("bc-agree-rgb");

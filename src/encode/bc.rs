@@ -1024,6 +1024,13 @@ fn agree(
 /// mismatch in the index edits' cost: agreement first, but not at any price in accuracy.
 const EDIT_FIDELITY: f32 = 0.25;
 
+/// Entries per side the joint pair moves of the index edits try (nearest the agreed value).
+const PAIR_CHOICES: usize = 8;
+
+/// How much further from its agreed value than the encoder left it a pair move may take a
+/// sample (steps): agreement must not cost a texel its accuracy.
+const PAIR_SLACK: f32 = 2.0;
+
 /// One shared sample under the index edits: where its block is, the values its index fields
 /// can give it, its agreed value, and the choice made.
 struct EditVar {
@@ -1117,6 +1124,26 @@ fn edit_indices(
             verts_of[v].push(i as u32);
         }
     }
+    // Each edge term's three samples as (var, or the fixed value), looked up once.
+    enum Sample {
+        Var(usize),
+        Fixed([f32; 4]),
+    }
+    let sample = |t: Texel| match var_of.get(&t) {
+        Some(&v) => Sample::Var(v),
+        None => Sample::Fixed(l0.get(t)),
+    };
+    let edge_samples: Vec<[Sample; 3]> = b
+        .edges
+        .iter()
+        .map(|&(own, pa, pc, _)| [sample(own), sample(pa), sample(pc)])
+        .collect();
+    let get = |vars: &[EditVar], s: &Sample| -> [f32; 4] {
+        match *s {
+            Sample::Var(v) => vars[v].choices[vars[v].cur].1,
+            Sample::Fixed(x) => x,
+        }
+    };
     let value = |vars: &[EditVar], t: Texel| -> [f32; 4] {
         match var_of.get(&t) {
             Some(&v) => vars[v].choices[vars[v].cur].1,
@@ -1126,8 +1153,9 @@ fn edit_indices(
     let local = |vars: &[EditVar], v: usize| -> f32 {
         let mut c = 0.0;
         for &e in &edges_of[v] {
-            let (own, pa, pc, w) = b.edges[e as usize];
-            let (p, qa, qc) = (value(vars, own), value(vars, pa), value(vars, pc));
+            let w = b.edges[e as usize].3;
+            let [so, sa, sc] = &edge_samples[e as usize];
+            let (p, qa, qc) = (get(vars, so), get(vars, sa), get(vars, sc));
             c += (0..4)
                 .map(|k| (p[k] - (qa[k] * (1.0 - w) + qc[k] * w)).abs())
                 .fold(0.0, f32::max);
@@ -1149,6 +1177,22 @@ fn edit_indices(
         let o = vars[v].orig;
         c + EDIT_FIDELITY * (0..4).map(|k| (x[k] - o[k]).abs()).fold(0.0, f32::max)
     };
+    let near: Vec<Vec<usize>> = vars
+        .iter()
+        .map(|x| {
+            let d = |c: usize| {
+                (0..4)
+                    .map(|k| (x.choices[c].1[k] - x.orig[k]).abs())
+                    .fold(0.0, f32::max)
+            };
+            // No further than the encoder left it by more than the refit's slack.
+            let cap = d(0) + PAIR_SLACK;
+            let mut idx: Vec<usize> = (0..x.choices.len()).filter(|&c| d(c) <= cap).collect();
+            idx.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+            idx.truncate(PAIR_CHOICES);
+            idx
+        })
+        .collect();
     for _sweep in 0..8 {
         let mut changed = false;
         for v in 0..vars.len() {
@@ -1165,6 +1209,41 @@ fn edit_indices(
                 }
             }
             vars[v].cur = best.1;
+            changed |= best.1 != start;
+        }
+        // Pairs that share an edge sample at the same position move together: a pair of
+        // entries that meet can need both to leave their nearest-to-target ones, which no
+        // single move takes. Each side's entries nearest its agreed value.
+        for (e, &(_, _, _, w)) in b.edges.iter().enumerate() {
+            let [so, sa, sc] = &edge_samples[e];
+            let partner = if w == 0.0 {
+                sa
+            } else if w == 1.0 {
+                sc
+            } else {
+                continue;
+            };
+            let (&Sample::Var(u), &Sample::Var(v)) = (so, partner) else {
+                continue;
+            };
+            if u == v {
+                continue;
+            }
+            let (nu, nv) = (&near[u], &near[v]);
+            let start = (vars[u].cur, vars[v].cur);
+            let mut best = (local(&vars, u) + local(&vars, v), start);
+            for &i in nu {
+                for &j in nv {
+                    vars[u].cur = i;
+                    vars[v].cur = j;
+                    let cost = local(&vars, u) + local(&vars, v);
+                    if cost < best.0 - 1e-4 {
+                        best = (cost, (i, j));
+                    }
+                }
+            }
+            vars[u].cur = best.1 .0;
+            vars[v].cur = best.1 .1;
             changed |= best.1 != start;
         }
         if !changed {
