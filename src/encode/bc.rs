@@ -4,7 +4,10 @@
 //! gives each face's copy of a shared boundary sample its own error, so after a plain encode
 //! the corner-sampled level 0's boundary samples are decoded (bcdec_rs), pushed back towards
 //! their agreed value by error feedback, and their blocks re-encoded, a bounded number of
-//! passes, keeping the pass that measures best.
+//! passes, keeping per block what measures best. After the passes, BC5 boundary blocks are
+//! refitted per channel towards the agreed values (`bc/refit.rs`), and each shared sample's
+//! index bits are edited on their own (`bc/index.rs`: that changes no other texel) to the
+//! palette entry that agrees best with the other faces' copies.
 //!
 //! Block alignment: level 0 of a compressed array has sides that are multiples of 4. The
 //! corner-sampled (2^u+1) and bordered (2^u+2) layouts are padded (edge texels replicated) to
@@ -24,6 +27,8 @@
 use rayon::prelude::*;
 
 mod hdr;
+mod index;
+mod refit;
 
 pub use hdr::encode as encode_bc6h;
 
@@ -34,6 +39,18 @@ use crate::output::TexelFormat as Vk;
 use crate::plan::{Plan, TexelFormat};
 use crate::ptex::format::DataType;
 use crate::settings::{BcQuality, Compression, Settings};
+
+/// Why `--compress` cannot apply whatever the source (a usage error, before any work).
+pub fn check_settings(settings: &Settings) -> Result<(), String> {
+    let c = settings.compress;
+    if c != Compression::None && settings.format != crate::settings::OutputFormat::Ktx2 {
+        return Err(format!(
+            "--compress {} needs --format ktx2 (debug images hold texels)",
+            c.name()
+        ));
+    }
+    Ok(())
+}
 
 /// Why `--compress` cannot apply to this source (a usage error, before any work).
 pub fn check(
@@ -46,12 +63,7 @@ pub fn check(
     if c == Compression::None {
         return Ok(());
     }
-    if settings.format != crate::settings::OutputFormat::Ktx2 {
-        return Err(format!(
-            "--compress {} needs --format ktx2 (debug images hold texels)",
-            c.name()
-        ));
-    }
+    check_settings(settings)?;
     let hdr = data_type != DataType::U8;
     let src = format!(
         "{} holds {} data{}",
@@ -705,6 +717,10 @@ fn set_targets(
 /// passes trade some interior accuracy for agreement, never all of it.
 const BOUNDARY_WEIGHT: f32 = 8.0;
 
+/// A vertex sample's weight in the same cost: one sample against the 2^u − 1 of an edge,
+/// where every face around the vertex must meet.
+const VERTEX_WEIGHT: f32 = 32.0;
+
 /// One corner-sampled array's level 0 under the passes.
 struct AgreeArray {
     a: usize,
@@ -715,7 +731,7 @@ struct AgreeArray {
     /// input the current blocks were encoded from.
     orig: Vec<u8>,
     input: Vec<u8>,
-    /// Per texel: 0 padding, 1 interior, 2 shared boundary sample.
+    /// Per texel: 0 padding, 1 interior, 2 shared edge sample, 3 vertex sample.
     role: Vec<u8>,
     /// Blocks (block row over all layers, block column) holding a shared sample.
     blocks: Vec<(usize, usize)>,
@@ -735,12 +751,17 @@ impl AgreeArray {
                 .map(|k| (d[k] as f32 - o[k] as f32).abs())
                 .fold(0.0, f32::max);
             c += match self.role[t] {
-                2 => {
+                r @ (2 | 3) => {
                     let m = &self.target[t];
                     let et = (0..4)
                         .map(|k| (d[k] as f32 - m[k]).abs())
                         .fold(0.0, f32::max);
-                    BOUNDARY_WEIGHT * et + e
+                    let w = if r == 3 {
+                        VERTEX_WEIGHT
+                    } else {
+                        BOUNDARY_WEIGHT
+                    };
+                    w * et + e
                 }
                 1 => e,
                 _ => 0.0,
@@ -768,7 +789,7 @@ impl AgreeArray {
             let t = at(i);
             for k in 0..4 {
                 let cur = self.input[4 * t + k] as i32;
-                let v = if self.role[t] == 2 {
+                let v = if self.role[t] >= 2 {
                     cur + gain * (self.target[t][k] - dec[i][k] as f32).round() as i32
                 } else {
                     cur
@@ -783,7 +804,7 @@ impl AgreeArray {
                     continue;
                 }
                 let (x, y) = ((i % 4) as i32, (i / 4) as i32);
-                let near = (0..16).filter(|&j| self.role[at(j)] == 2).min_by_key(|&j| {
+                let near = (0..16).filter(|&j| self.role[at(j)] >= 2).min_by_key(|&j| {
                     let (a, b) = ((j % 4) as i32, (j / 4) as i32);
                     ((a - x).abs() + (b - y).abs(), j)
                 });
@@ -890,6 +911,16 @@ fn agree(
             wk.blocks.push(((s * h + y) / 4, x / 4));
         }
     }
+    for &(a, s, x, y) in b.vertices.iter().flatten() {
+        if let Some(k) = slot[a] {
+            let (_, h, _) = dims(a);
+            let wk = &mut work[k];
+            let t = (s * h + y) * wk.w + x;
+            if wk.role[t] == 2 {
+                wk.role[t] = 3;
+            }
+        }
+    }
     for wk in &mut work {
         wk.blocks.sort_unstable();
         wk.blocks.dedup();
@@ -991,6 +1022,10 @@ fn agree(
             break;
         }
     }
+    if passes > 0 {
+        refit_bc5(&mut l0, arrays, &work);
+        edit_indices(&b, &mut l0, arrays, &work, &slot, &dims);
+    }
     let (e, v) = measure(&b, &l0);
     Some(Agreement {
         plain_edges: pe,
@@ -1000,4 +1035,334 @@ fn agree(
         passes,
         passes_run: run,
     })
+}
+
+/// Weight of a boundary sample's distance from its agreed (uncompressed) value against the
+/// mismatch in the index edits' cost: agreement first, but not at any price in accuracy.
+const EDIT_FIDELITY: f32 = 0.25;
+
+/// Entries per side the joint pair moves of the index edits try (nearest the agreed value).
+const PAIR_CHOICES: usize = 8;
+
+/// How much further from its agreed value than the encoder left it a pair move may take a
+/// sample (steps): agreement must not cost a texel its accuracy.
+const PAIR_SLACK: f32 = 2.0;
+
+/// One shared sample under the index edits: where its block is, the values its index fields
+/// can give it, its agreed value, and the choice made.
+struct EditVar {
+    t: Texel,
+    a: usize,
+    /// Block index in level 0 (all layers) and texel in the block.
+    block: usize,
+    texel: usize,
+    choices: Vec<(index::Choice, [f32; 4])>,
+    orig: [f32; 4],
+    cur: usize,
+}
+
+/// Index edits after the passes (module comment): every shared sample of a compressed block
+/// can take any entry of its block's palette by its own index bits, which changes no other
+/// texel. Coordinate descent over the samples, in order, each taking the entry that minimises
+/// the mismatch of the edges and vertices it belongs to (as [`measure`] counts them) plus
+/// [`EDIT_FIDELITY`] × its distance from its agreed value, until a sweep changes nothing (at
+/// most a few sweeps). The cost of a sample never rises, so the edits never measure worse.
+fn edit_indices(
+    b: &Boundary,
+    l0: &mut Level0,
+    arrays: &mut [Option<Compressed>],
+    work: &[AgreeArray],
+    slot: &[Option<usize>],
+    dims: &(dyn Fn(usize) -> (usize, usize, usize) + Sync),
+) {
+    use std::collections::HashMap;
+    let locate = |t: Texel| -> Option<(usize, usize, usize, usize)> {
+        let (a, s, x, y) = t;
+        let k = slot[a]?;
+        let (w, h, _) = dims(a);
+        let row = s * h + y;
+        Some((
+            k,
+            (row / 4) * (w / 4) + x / 4,
+            (row % 4) * 4 + x % 4,
+            row * w + x,
+        ))
+    };
+    let mut vars: Vec<EditVar> = b
+        .shared
+        .par_iter()
+        .filter_map(|&t| {
+            let (k, block, texel, at) = locate(t)?;
+            let wk = &work[k];
+            let c = arrays[wk.a].as_ref()?;
+            let bb = wk.format.block_bytes() as usize;
+            let blk = c.levels[0].get(block * bb..(block + 1) * bb)?;
+            let fmt = wk.format;
+            let choices: Vec<_> = index::choices(fmt, blk, texel, &|x| decode_block(fmt, x))
+                .into_iter()
+                .map(|c| (c, c.texel.map(|v| v as f32)))
+                .collect();
+            if choices.len() < 2 {
+                return None;
+            }
+            Some(EditVar {
+                t,
+                a: wk.a,
+                block,
+                texel,
+                choices,
+                orig: std::array::from_fn(|q| wk.orig[4 * at + q] as f32),
+                cur: 0,
+            })
+        })
+        .collect();
+    if vars.is_empty() {
+        return;
+    }
+    let var_of: HashMap<Texel, usize> = vars.iter().enumerate().map(|(i, v)| (v.t, i)).collect();
+    let mut edges_of: Vec<Vec<u32>> = vec![Vec::new(); vars.len()];
+    for (i, &(own, pa, pc, _)) in b.edges.iter().enumerate() {
+        let mut seen: [Option<usize>; 3] = [None; 3];
+        for (j, t) in [own, pa, pc].into_iter().enumerate() {
+            if let Some(&v) = var_of.get(&t) {
+                if !seen[..j].contains(&Some(v)) {
+                    edges_of[v].push(i as u32);
+                }
+                seen[j] = Some(v);
+            }
+        }
+    }
+    let mut verts_of: Vec<Vec<u32>> = vec![Vec::new(); vars.len()];
+    for (i, g) in b.vertices.iter().enumerate() {
+        let mut vs: Vec<usize> = g.iter().filter_map(|t| var_of.get(t).copied()).collect();
+        vs.sort_unstable();
+        vs.dedup();
+        for v in vs {
+            verts_of[v].push(i as u32);
+        }
+    }
+    // Each edge term's three samples as (var, or the fixed value), looked up once.
+    enum Sample {
+        Var(usize),
+        Fixed([f32; 4]),
+    }
+    let sample = |t: Texel| match var_of.get(&t) {
+        Some(&v) => Sample::Var(v),
+        None => Sample::Fixed(l0.get(t)),
+    };
+    let edge_samples: Vec<[Sample; 3]> = b
+        .edges
+        .iter()
+        .map(|&(own, pa, pc, _)| [sample(own), sample(pa), sample(pc)])
+        .collect();
+    let get = |vars: &[EditVar], s: &Sample| -> [f32; 4] {
+        match *s {
+            Sample::Var(v) => vars[v].choices[vars[v].cur].1,
+            Sample::Fixed(x) => x,
+        }
+    };
+    let value = |vars: &[EditVar], t: Texel| -> [f32; 4] {
+        match var_of.get(&t) {
+            Some(&v) => vars[v].choices[vars[v].cur].1,
+            None => l0.get(t),
+        }
+    };
+    let local = |vars: &[EditVar], v: usize| -> f32 {
+        let mut c = 0.0;
+        for &e in &edges_of[v] {
+            let w = b.edges[e as usize].3;
+            let [so, sa, sc] = &edge_samples[e as usize];
+            let (p, qa, qc) = (get(vars, so), get(vars, sa), get(vars, sc));
+            c += (0..4)
+                .map(|k| (p[k] - (qa[k] * (1.0 - w) + qc[k] * w)).abs())
+                .fold(0.0, f32::max);
+        }
+        for &g in &verts_of[v] {
+            let vals: Vec<[f32; 4]> = b.vertices[g as usize]
+                .iter()
+                .map(|&t| value(vars, t))
+                .collect();
+            c += (0..4)
+                .map(|k| {
+                    let lo = vals.iter().map(|x| x[k]).fold(f32::MAX, f32::min);
+                    let hi = vals.iter().map(|x| x[k]).fold(f32::MIN, f32::max);
+                    hi - lo
+                })
+                .fold(0.0, f32::max);
+        }
+        let x = vars[v].choices[vars[v].cur].1;
+        let o = vars[v].orig;
+        c + EDIT_FIDELITY * (0..4).map(|k| (x[k] - o[k]).abs()).fold(0.0, f32::max)
+    };
+    let near: Vec<Vec<usize>> = vars
+        .iter()
+        .map(|x| {
+            let d = |c: usize| {
+                (0..4)
+                    .map(|k| (x.choices[c].1[k] - x.orig[k]).abs())
+                    .fold(0.0, f32::max)
+            };
+            // No further than the encoder left it by more than the refit's slack.
+            let cap = d(0) + PAIR_SLACK;
+            let mut idx: Vec<usize> = (0..x.choices.len()).filter(|&c| d(c) <= cap).collect();
+            idx.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+            idx.truncate(PAIR_CHOICES);
+            idx
+        })
+        .collect();
+    for _sweep in 0..8 {
+        let mut changed = false;
+        for v in 0..vars.len() {
+            let start = vars[v].cur;
+            let mut best = (local(&vars, v), start);
+            for c in 0..vars[v].choices.len() {
+                if c == start {
+                    continue;
+                }
+                vars[v].cur = c;
+                let cost = local(&vars, v);
+                if cost < best.0 - 1e-4 {
+                    best = (cost, c);
+                }
+            }
+            vars[v].cur = best.1;
+            changed |= best.1 != start;
+        }
+        // Pairs that share an edge sample at the same position move together: a pair of
+        // entries that meet can need both to leave their nearest-to-target ones, which no
+        // single move takes. Each side's entries nearest its agreed value.
+        for (e, &(_, _, _, w)) in b.edges.iter().enumerate() {
+            let [so, sa, sc] = &edge_samples[e];
+            let partner = if w == 0.0 {
+                sa
+            } else if w == 1.0 {
+                sc
+            } else {
+                continue;
+            };
+            let (&Sample::Var(u), &Sample::Var(v)) = (so, partner) else {
+                continue;
+            };
+            if u == v {
+                continue;
+            }
+            let (nu, nv) = (&near[u], &near[v]);
+            let start = (vars[u].cur, vars[v].cur);
+            let mut best = (local(&vars, u) + local(&vars, v), start);
+            for &i in nu {
+                for &j in nv {
+                    vars[u].cur = i;
+                    vars[v].cur = j;
+                    let cost = local(&vars, u) + local(&vars, v);
+                    if cost < best.0 - 1e-4 {
+                        best = (cost, (i, j));
+                    }
+                }
+            }
+            vars[u].cur = best.1 .0;
+            vars[v].cur = best.1 .1;
+            changed |= best.1 != start;
+        }
+        if !changed {
+            break;
+        }
+    }
+    // Write the choices into the blocks, and decode the edited blocks again from their bytes
+    // (the measure reads what the files hold).
+    let mut touched: Vec<(usize, usize)> = Vec::new();
+    for v in &vars {
+        if v.cur == 0 {
+            continue;
+        }
+        let Some(c) = arrays[v.a].as_mut() else {
+            continue;
+        };
+        let bb = c.format.block_bytes() as usize;
+        let blk = &mut c.levels[0][v.block * bb..(v.block + 1) * bb];
+        index::apply(c.format, blk, v.texel, &v.choices[v.cur].0);
+        touched.push((v.a, v.block));
+    }
+    touched.sort_unstable();
+    touched.dedup();
+    for (a, block) in touched {
+        let (Some(c), Some(dec)) = (arrays[a].as_ref(), l0.decoded[a].as_mut()) else {
+            continue;
+        };
+        let bb = c.format.block_bytes() as usize;
+        let w = dims(a).0;
+        let (by, bx) = (block / (w / 4), block % (w / 4));
+        let d = decode_block(c.format, &c.levels[0][block * bb..(block + 1) * bb]);
+        for (i, t) in d.iter().enumerate() {
+            dec[(4 * by + i / 4) * w + 4 * bx + i % 4] = *t;
+        }
+    }
+}
+
+/// Weights of a shared edge sample and of a vertex sample in the BC5 refit's cost against an
+/// interior texel's (measured on the Disney teapot: 8 → 32 lowers the edge residual a little;
+/// vertices need a level of their own, 8 and 32 leave most of their spread, 128 almost none).
+const REFIT_WEIGHT: f32 = 32.0;
+const REFIT_VERTEX_WEIGHT: f32 = 128.0;
+
+/// Endpoint range (steps either way of the encoder's) the BC5 refit searches, besides one
+/// endpoint on each vertex sample's value (4 → 8: edges 0.23 → 0.19 of plain on the teapot).
+const REFIT_RANGE: i32 = 8;
+
+/// BC5 boundary blocks refitted channel by channel ([`refit`]) towards the agreed values of
+/// their shared samples (the uncompressed ones, equal on both sides), the interior against
+/// its own; a block changes only where its cost falls.
+fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeArray]) {
+    let (wt, wv, rr) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT, REFIT_RANGE);
+    for wk in work.iter().filter(|w| w.format == Vk::Bc5Unorm) {
+        let (Some(c), Some(dec)) = (arrays[wk.a].as_mut(), l0.decoded[wk.a].as_mut()) else {
+            continue;
+        };
+        let bw = wk.w / 4;
+        let at = |by: usize, bx: usize, i: usize| (4 * by + i / 4) * wk.w + 4 * bx + i % 4;
+        let level0 = &c.levels[0];
+        let decoded: &[[u8; 4]] = dec;
+        let new: Vec<Option<[u8; 16]>> = wk
+            .blocks
+            .par_iter()
+            .map(|&(by, bx)| {
+                let k = by * bw + bx;
+                let cur = &level0[16 * k..16 * k + 16];
+                let weight: [f32; 16] = std::array::from_fn(|i| match wk.role[at(by, bx, i)] {
+                    3 => wv,
+                    2 => wt,
+                    1 => 1.0,
+                    _ => 0.0,
+                });
+                let mut out: [u8; 16] = cur.try_into().ok()?;
+                let mut any = false;
+                for ch in 0..2 {
+                    let want: [f32; 16] =
+                        std::array::from_fn(|i| wk.orig[4 * at(by, bx, i) + ch] as f32);
+                    // A vertex sample the block holds exactly already needs no pinned search.
+                    let mut pins: Vec<u8> = (0..16)
+                        .filter(|&i| wk.role[at(by, bx, i)] == 3)
+                        .map(|i| at(by, bx, i))
+                        .filter(|&t| decoded[t][ch] != wk.orig[4 * t + ch])
+                        .map(|t| wk.orig[4 * t + ch])
+                        .collect();
+                    pins.sort_unstable();
+                    pins.dedup();
+                    let half = &cur[8 * ch..8 * ch + 8];
+                    if let Some(b) = refit::refit(half, &want, &weight, rr, &pins) {
+                        out[8 * ch..8 * ch + 8].copy_from_slice(&b);
+                        any = true;
+                    }
+                }
+                any.then_some(out)
+            })
+            .collect();
+        for (&(by, bx), n) in wk.blocks.iter().zip(new) {
+            let Some(n) = n else { continue };
+            let k = by * bw + bx;
+            c.levels[0][16 * k..16 * k + 16].copy_from_slice(&n);
+            for (i, t) in decode_block(Vk::Bc5Unorm, &n).iter().enumerate() {
+                dec[at(by, bx, i)] = *t;
+            }
+        }
+    }
 }
