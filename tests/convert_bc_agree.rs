@@ -236,14 +236,14 @@ fn agreement_halves_the_residual_on_a_grey_mixed_resolution_asset() {
     check("grey mixed (BC5)", None, &ptx, &tmp.0, 0.5);
 }
 
-/// BC7 does not reach half yet (issue 12's acceptance point is open for it): its palettes
-/// are lines in RGBA with few levels, and only the passes' whole-block re-encodes move them.
-/// Measured 0.60 (edges) and 0.44 (vertices) of plain; this guards that level.
+/// BC7: its palettes are lines in RGBA, so the boundary blocks are refitted in mode 6 towards
+/// the samples' common targets (measured 0.42 of plain on edges, 0.44 on vertices; 0.60 and
+/// 0.44 with index edits alone).
 #[test]
-fn agreement_lowers_the_residual_on_an_rgb_mixed_resolution_asset() {
+fn agreement_halves_the_residual_on_an_rgb_mixed_resolution_asset() {
     let tmp = Scratch::new("bc-agree-rgb");
     let ptx = write_asset(&tmp.0, 3);
-    check("rgb mixed (BC7)", None, &ptx, &tmp.0, 0.7);
+    check("rgb mixed (BC7)", None, &ptx, &tmp.0, 0.5);
 }
 
 #[test]

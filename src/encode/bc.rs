@@ -29,6 +29,7 @@ use rayon::prelude::*;
 mod hdr;
 mod index;
 mod refit;
+mod refit7;
 
 pub use hdr::encode as encode_bc6h;
 
@@ -1024,6 +1025,12 @@ fn agree(
     }
     if passes > 0 {
         refit_bc5(&mut l0, arrays, &work);
+        // The common targets of the samples as they now decode, for the BC7 refit; a second
+        // round refits towards the targets the first one left.
+        for _ in 0..BC7_REFIT_ROUNDS {
+            set_targets(&b, &l0, &mut work, &slot, &dims);
+            refit_bc7(&mut l0, arrays, &work);
+        }
         edit_indices(&b, &mut l0, arrays, &work, &slot, &dims);
     }
     let (e, v) = measure(&b, &l0);
@@ -1302,6 +1309,8 @@ fn edit_indices(
 /// interior texel's (measured on the Disney teapot: 8 → 32 lowers the edge residual a little;
 /// vertices need a level of their own, 8 and 32 leave most of their spread, 128 almost none).
 const REFIT_WEIGHT: f32 = 32.0;
+/// Rounds of targets and BC7 refits.
+const BC7_REFIT_ROUNDS: usize = 3;
 const REFIT_VERTEX_WEIGHT: f32 = 128.0;
 
 /// Endpoint range (steps either way of the encoder's) the BC5 refit searches, besides one
@@ -1311,6 +1320,55 @@ const REFIT_RANGE: i32 = 8;
 /// BC5 boundary blocks refitted channel by channel ([`refit`]) towards the agreed values of
 /// their shared samples (the uncompressed ones, equal on both sides), the interior against
 /// its own; a block changes only where its cost falls.
+/// The BC7 boundary blocks refitted in mode 6 ([`refit7`]) towards the source texels, the
+/// shared samples weighted up as in [`refit_bc5`]; a block is replaced only where its
+/// weighted cost falls and no texel lands more than 2 steps further than the encoder left it.
+fn refit_bc7(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeArray]) {
+    let (wt, wv) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT);
+    for wk in work
+        .iter()
+        .filter(|w| matches!(w.format, Vk::Bc7Unorm | Vk::Bc7Srgb))
+    {
+        let (Some(c), Some(dec)) = (arrays[wk.a].as_mut(), l0.decoded[wk.a].as_mut()) else {
+            continue;
+        };
+        let bw = wk.w / 4;
+        let at = |by: usize, bx: usize, i: usize| (4 * by + i / 4) * wk.w + 4 * bx + i % 4;
+        let level0 = &c.levels[0];
+        let new: Vec<Option<[u8; 16]>> = wk
+            .blocks
+            .par_iter()
+            .map(|&(by, bx)| {
+                let k = by * bw + bx;
+                let cur: [u8; 16] = level0[16 * k..16 * k + 16].try_into().ok()?;
+                let weight: [f32; 16] = std::array::from_fn(|i| match wk.role[at(by, bx, i)] {
+                    3 => wv,
+                    2 => wt,
+                    1 => 1.0,
+                    _ => 0.0,
+                });
+                let want: [[f32; 4]; 16] = std::array::from_fn(|i| {
+                    let t = at(by, bx, i);
+                    if wk.role[t] >= 2 {
+                        wk.target[t]
+                    } else {
+                        std::array::from_fn(|ch| wk.orig[4 * t + ch] as f32)
+                    }
+                });
+                refit7::refit(&cur, &want, &weight)
+            })
+            .collect();
+        for (&(by, bx), n) in wk.blocks.iter().zip(new) {
+            let Some(n) = n else { continue };
+            let k = by * bw + bx;
+            c.levels[0][16 * k..16 * k + 16].copy_from_slice(&n);
+            for (i, t) in decode_block(wk.format, &n).iter().enumerate() {
+                dec[at(by, bx, i)] = *t;
+            }
+        }
+    }
+}
+
 fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeArray]) {
     let (wt, wv, rr) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT, REFIT_RANGE);
     for wk in work.iter().filter(|w| w.format == Vk::Bc5Unorm) {
