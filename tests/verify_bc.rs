@@ -87,6 +87,45 @@ fn find(runs: &[Run], rt: RuntimeKind) -> &Run {
         .expect("the runtime ran")
 }
 
+/// The preset at 96 px with the field of view widened to keep its texel density per pixel.
+fn small(name: &str) -> Scene {
+    let mut scene = Scene::preset(name).expect("preset");
+    let t = (scene.camera.fov_y_deg.to_radians() * 0.5).tan() * 96.0 / scene.width as f64;
+    scene.camera.fov_y_deg = 2.0 * t.atan().to_degrees();
+    (scene.width, scene.height) = (96, 96);
+    scene
+}
+
+/// `false` (after a line saying so) where the adapter skipped every compressed run for want
+/// of BC textures, a panic under CI; else every run of both sets rendered: no NaN, Inf or
+/// black holes, and the GPU bytes the manifest's.
+fn all_rendered(name: &str, plain: &[Run], bc: &[Run]) -> bool {
+    if bc.iter().all(|r| r.status != "ok") {
+        let why = bc[0].skip_reason.clone().unwrap_or_default();
+        assert!(
+            why.contains("BC"),
+            "{name}: skipped for another reason: {why}"
+        );
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("CI=true and the adapter has no BC textures: {why}");
+        }
+        eprintln!("skipped: {why}");
+        return false;
+    }
+    for r in plain.iter().chain(bc) {
+        assert_eq!(r.status, "ok", "{r:?}");
+        assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
+        assert_eq!(
+            (r.nan, r.inf, r.black),
+            (0, 0, 0),
+            "{} {}",
+            r.scene,
+            r.runtime
+        );
+    }
+    true
+}
+
 #[test]
 fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
     let Some(gpu) = gpu() else { return };
@@ -95,36 +134,12 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         return;
     }
     for name in ["plane", "magnify"] {
-        let mut scene = Scene::preset(name).expect("preset");
-        // 96 px with the field of view widened to keep the preset's texel density per pixel.
-        let t = (scene.camera.fov_y_deg.to_radians() * 0.5).tan() * 96.0 / scene.width as f64;
-        scene.camera.fov_y_deg = 2.0 * t.atan().to_degrees();
-        (scene.width, scene.height) = (96, 96);
+        let scene = small(name);
         let dir = Scratch::new(&format!("verify-bc-{name}"));
         let plain = runs(&gpu, &scene, &dir.0, Compression::None);
         let bc = runs(&gpu, &scene, &dir.0, Compression::Bc7);
-        if bc.iter().all(|r| r.status != "ok") {
-            let why = bc[0].skip_reason.clone().unwrap_or_default();
-            assert!(
-                why.contains("BC"),
-                "{name}: skipped for another reason: {why}"
-            );
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true and the adapter has no BC textures: {why}");
-            }
-            eprintln!("skipped: {why}");
+        if !all_rendered(name, &plain, &bc) {
             return;
-        }
-        for r in plain.iter().chain(&bc) {
-            assert_eq!(r.status, "ok", "{r:?}");
-            assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
-            assert_eq!(
-                (r.nan, r.inf, r.black),
-                (0, 0, 0),
-                "{} {}",
-                r.scene,
-                r.runtime
-            );
         }
         let (p, b) = (
             find(&plain, RuntimeKind::Discard),
@@ -180,31 +195,12 @@ fn bc6h_keeps_discard_seams_and_every_runtime_renders() {
         return;
     }
     for name in ["plane", "magnify"] {
-        let mut scene = Scene::preset(name).expect("preset");
-        let t = (scene.camera.fov_y_deg.to_radians() * 0.5).tan() * 96.0 / scene.width as f64;
-        scene.camera.fov_y_deg = 2.0 * t.atan().to_degrees();
-        (scene.width, scene.height) = (96, 96);
+        let scene = small(name);
         let dir = Scratch::new(&format!("verify-bc6h-{name}"));
         let plain = runs_of(&gpu, &scene, &dir.0, Compression::None, false);
         let bc = runs_of(&gpu, &scene, &dir.0, Compression::Bc6h, false);
-        if bc.iter().all(|r| r.status != "ok") {
-            let why = bc[0].skip_reason.clone().unwrap_or_default();
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true and the adapter has no BC textures: {why}");
-            }
-            eprintln!("skipped: {why}");
+        if !all_rendered(name, &plain, &bc) {
             return;
-        }
-        for r in plain.iter().chain(&bc) {
-            assert_eq!(r.status, "ok", "{r:?}");
-            assert_eq!(r.gpu_bytes, r.manifest_bytes, "{} {}", r.scene, r.runtime);
-            assert_eq!(
-                (r.nan, r.inf, r.black),
-                (0, 0, 0),
-                "{} {}",
-                r.scene,
-                r.runtime
-            );
         }
         let (p, b) = (
             find(&plain, RuntimeKind::Discard),

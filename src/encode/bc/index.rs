@@ -326,7 +326,7 @@ mod tests {
         // The last texel's last field ends at bit 128 in every mode: the layout adds up.
         for b in bc7_blocks() {
             let f = fields(Vk::Bc7Unorm, &b, 15);
-            let last = f.last().unwrap();
+            let last = f.last().expect("a field");
             assert_eq!(last.at + last.bits, 128, "mode {}", bc7_mode(&b));
             let widths: u32 = (0..16).map(|t| fields(Vk::Bc7Unorm, &b, t)[0].bits).sum();
             let ns = [3, 2, 3, 2, 1, 1, 1, 2][bc7_mode(&b) as usize];
