@@ -126,6 +126,27 @@ fn all_rendered(name: &str, plain: &[Run], bc: &[Run]) -> bool {
     true
 }
 
+/// Discard's seam excess compressed (`mode`) within 1.1x of the uncompressed run's, and its
+/// mean error at most 0.03 above it (compression costs accuracy, boundedly); returns the
+/// compressed seam excess.
+fn discard_within(name: &str, mode: &str, plain: &[Run], bc: &[Run]) -> f64 {
+    let (p, b) = (
+        find(plain, RuntimeKind::Discard),
+        find(bc, RuntimeKind::Discard),
+    );
+    let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
+    assert!(
+        sb <= 1.1 * sp,
+        "{name}: {mode} discard seam excess {sb:.3} vs {sp:.3} uncompressed"
+    );
+    let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
+    assert!(
+        mb < mp + 0.03,
+        "{name}: {mode} mean error {mb:.4} vs {mp:.4}"
+    );
+    sb
+}
+
 #[test]
 fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
     let Some(gpu) = gpu() else { return };
@@ -141,15 +162,7 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         if !all_rendered(name, &plain, &bc) {
             return;
         }
-        let (p, b) = (
-            find(&plain, RuntimeKind::Discard),
-            find(&bc, RuntimeKind::Discard),
-        );
-        let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
-        assert!(
-            sb <= 1.1 * sp,
-            "{name}: BC7 discard seam excess {sb:.3} vs {sp:.3} uncompressed"
-        );
+        let sb = discard_within(name, "BC7", &plain, &bc);
         // The conventional atlas, compressed the same way, is the reference point: its block
         // edges and chart borders are seams too, and discard's must not be worse.
         let sa = find(&bc, RuntimeKind::Atlas).seam_excess.unwrap();
@@ -157,9 +170,6 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
             sb <= sa,
             "{name}: BC7 discard seam excess {sb:.3} vs {sa:.3} for the BC7 atlas"
         );
-        // Compression costs accuracy, boundedly: BC7's error on top of the 8-bit run's.
-        let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
-        assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
         // And memory: on `plane` at least 2.5x less on the GPU for every runtime (its
         // corner arrays pay the block padding; `bench make-input`'s 128x128 faces reach 3.7x
         // for discard); `magnify`'s few small faces keep classes uncompressed, so only less.
@@ -202,17 +212,7 @@ fn bc6h_keeps_discard_seams_and_every_runtime_renders() {
         if !all_rendered(name, &plain, &bc) {
             return;
         }
-        let (p, b) = (
-            find(&plain, RuntimeKind::Discard),
-            find(&bc, RuntimeKind::Discard),
-        );
-        let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
-        assert!(
-            sb <= 1.1 * sp,
-            "{name}: BC6H discard seam excess {sb:.3} vs {sp:.3} uncompressed"
-        );
-        let (mp, mb) = (p.mean.unwrap(), b.mean.unwrap());
-        assert!(mb < mp + 0.03, "{name}: mean error {mb:.4} vs {mp:.4}");
+        discard_within(name, "BC6H", &plain, &bc);
         if name == "plane" {
             for rt in [
                 RuntimeKind::Discard,

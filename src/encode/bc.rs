@@ -247,14 +247,18 @@ fn axis_taps(n: u32, p: u32, l: u32) -> Vec<(usize, usize, f32)> {
         .collect()
 }
 
-/// One layer of level `l` of `a` at the padded size, whole blocks (rows and columns beyond
-/// the level's size replicate its last ones, as a block of a small level holds them).
-/// `bytes` per texel of the source format (1 or 4).
-fn padded_image(
+/// One layer of level `l` of `a` at the padded size `p`, whole blocks (rows and columns
+/// beyond the level's size replicate its last ones, as a block of a small level holds them),
+/// `out_bpt` bytes per texel: channel `c` of source texel `i` is `read(src, i, c)`, and
+/// `write(texel, c, v)` stores the bilinear value `v` of output channels `0..channels`.
+pub(super) fn resample_padded(
     a: &TextureArray,
     l: usize,
     layer: usize,
     p: (u32, u32),
+    (channels, out_bpt): (usize, usize),
+    read: impl Fn(&[u8], usize, usize) -> f32,
+    write: impl Fn(&mut [u8], usize, f32),
 ) -> (Vec<u8>, usize, usize) {
     let bpt = a.format.bytes();
     let (nw, nh) = a.level_dims(l);
@@ -263,13 +267,14 @@ fn padded_image(
     let (pw, ph) = (tu.len(), tv.len());
     let (bw, bh) = (pw.next_multiple_of(4), ph.next_multiple_of(4));
     let src = &a.levels[l][layer * nw * nh * bpt..(layer + 1) * nw * nh * bpt];
-    let mut out = vec![0u8; bw * bh * bpt];
+    let mut out = vec![0u8; bw * bh * out_bpt];
     for y in 0..bh {
         let (j0, j1, fy) = tv[y.min(ph - 1)];
         for x in 0..bw {
             let (i0, i1, fx) = tu[x.min(pw - 1)];
-            for c in 0..bpt {
-                let t = |i: usize, j: usize| src[(j * nw + i) * bpt + c] as f32;
+            let texel = &mut out[(y * bw + x) * out_bpt..(y * bw + x + 1) * out_bpt];
+            for c in 0..channels {
+                let t = |i: usize, j: usize| read(src, j * nw + i, c);
                 let v = if fx == 0.0 && fy == 0.0 {
                     t(i0, j0)
                 } else {
@@ -277,11 +282,30 @@ fn padded_image(
                     let a1 = t(i0, j1) * (1.0 - fx) + t(i1, j1) * fx;
                     a0 * (1.0 - fy) + a1 * fy
                 };
-                out[(y * bw + x) * bpt + c] = v.round().clamp(0.0, 255.0) as u8;
+                write(texel, c, v);
             }
         }
     }
     (out, bw, bh)
+}
+
+/// [`resample_padded`] of an 8-bit array (1, 2 or 4 bytes per texel), byte by byte.
+fn padded_image(
+    a: &TextureArray,
+    l: usize,
+    layer: usize,
+    p: (u32, u32),
+) -> (Vec<u8>, usize, usize) {
+    let bpt = a.format.bytes();
+    resample_padded(
+        a,
+        l,
+        layer,
+        p,
+        (bpt, bpt),
+        |src, i, c| src[i * bpt + c] as f32,
+        |t, c, v| t[c] = v.round().clamp(0.0, 255.0) as u8,
+    )
 }
 
 /// [`padded_image`] as the encoder and the agreement work on it: grey (R, G) texels widened to

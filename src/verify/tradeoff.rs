@@ -141,7 +141,7 @@ pub const U8_VARIANT: &str = "u8";
 
 /// The scene label of the uncompressed run that `mode` on `scene` is measured against.
 pub fn baseline_of(scene: &str, mode: &str) -> String {
-    if mode == "bc6h" {
+    if mode == crate::settings::Compression::Bc6h.name() {
         scene.to_string()
     } else {
         format!("{scene}+{U8_VARIANT}")

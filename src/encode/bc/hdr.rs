@@ -5,7 +5,7 @@
 //! unsigned variant (`BC6H_UFLOAT`): negative values are stored as 0 and values above the
 //! largest half as 65504, as the uncompressed half-float arrays already clamp them.
 
-use super::axis_taps;
+use super::resample_padded;
 use crate::encode::TextureArray;
 use crate::plan::TexelFormat;
 use crate::ptex::utils::{f32_to_half, half_to_f32};
@@ -34,7 +34,7 @@ fn ufloat(v: f32) -> u16 {
 }
 
 /// Layer `layer` of level `l` of `a` (RGBA16F or RGBA32F) at the padded size `p`, resampled
-/// like the 8-bit working images (`super::padded_image`) and padded to whole blocks, as RGBA
+/// like the 8-bit working images ([`resample_padded`]) and padded to whole blocks, as RGBA
 /// half floats with A = 1.
 pub(super) fn working_image(
     a: &TextureArray,
@@ -42,35 +42,22 @@ pub(super) fn working_image(
     layer: usize,
     p: (u32, u32),
 ) -> (Vec<u8>, usize, usize) {
-    let (nw, nh) = a.level_dims(l);
-    let bpt = a.format.bytes();
-    let tu = axis_taps(a.width, p.0, l as u32);
-    let tv = axis_taps(a.height, p.1, l as u32);
-    let (pw, ph) = (tu.len(), tv.len());
-    let (bw, bh) = (pw.next_multiple_of(4), ph.next_multiple_of(4));
-    let src = &a.levels[l][layer * nw * nh * bpt..(layer + 1) * nw * nh * bpt];
+    let fmt = a.format;
     let one = f32_to_half(1.0).to_le_bytes();
-    let mut out = vec![0u8; bw * bh * TEXEL];
-    for y in 0..bh {
-        let (j0, j1, fy) = tv[y.min(ph - 1)];
-        for x in 0..bw {
-            let (i0, i1, fx) = tu[x.min(pw - 1)];
-            let o = (y * bw + x) * TEXEL;
-            for c in 0..3 {
-                let t = |i: usize, j: usize| channel(a.format, src, j * nw + i, c);
-                let v = if fx == 0.0 && fy == 0.0 {
-                    t(i0, j0)
-                } else {
-                    let a0 = t(i0, j0) * (1.0 - fx) + t(i1, j0) * fx;
-                    let a1 = t(i0, j1) * (1.0 - fx) + t(i1, j1) * fx;
-                    a0 * (1.0 - fy) + a1 * fy
-                };
-                out[o + 2 * c..o + 2 * c + 2].copy_from_slice(&ufloat(v).to_le_bytes());
+    resample_padded(
+        a,
+        l,
+        layer,
+        p,
+        (3, TEXEL),
+        |src, i, c| channel(fmt, src, i, c),
+        |t, c, v| {
+            t[2 * c..2 * c + 2].copy_from_slice(&ufloat(v).to_le_bytes());
+            if c == 2 {
+                t[6..8].copy_from_slice(&one);
             }
-            out[o + 6..o + 8].copy_from_slice(&one);
-        }
-    }
-    (out, bw, bh)
+        },
+    )
 }
 
 fn settings(q: BcQuality) -> intel_tex_2::bc6h::EncodeSettings {
