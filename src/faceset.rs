@@ -595,9 +595,10 @@ impl Decoder {
     }
 
     /// One texel (`px` holds `nchannels` native values).
-    #[inline]
+    #[inline(always)]
     pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
-        // The common case (8-bit RGB, no alpha) without the general path's tests.
+        // The common case (8-bit RGB, no alpha) without the general path's tests, inlined
+        // into the box filters that call this per texel.
         if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
             return [
                 self.lut8[px[0] as usize],
@@ -606,6 +607,11 @@ impl Decoder {
                 1.0,
             ];
         }
+        self.rgba_general(px)
+    }
+
+    #[inline(never)]
+    fn rgba_general(&self, px: &[u8]) -> [f32; 4] {
         let mut out = [0.0, 0.0, 0.0, 1.0];
         for (slot, m) in self.map.iter().enumerate() {
             if let Some(c) = *m {

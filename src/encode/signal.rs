@@ -20,7 +20,7 @@ const ROW_BLOCK: usize = 8;
 
 /// d += s·w over flat channel slices: the inner loop of the separable passes, written so that
 /// it vectorises (the same float operations per element as [`add`]).
-#[inline]
+#[inline(always)]
 fn axpy(d: &mut [f32], s: &[f32], w: f32) {
     for (d, s) in d.iter_mut().zip(s) {
         *d += *s * w;
@@ -29,7 +29,7 @@ fn axpy(d: &mut [f32], s: &[f32], w: f32) {
 
 /// d = 0 + s·w: [`axpy`] into a zeroed d, without the zeroing (the same float operations:
 /// the add keeps −0 out, as it did).
-#[inline]
+#[inline(always)]
 fn first_axpy(d: &mut [f32], s: &[f32], w: f32) {
     for (d, s) in d.iter_mut().zip(s) {
         *d = 0.0 + *s * w;
@@ -41,7 +41,7 @@ fn first_axpy(d: &mut [f32], s: &[f32], w: f32) {
 /// zero in tap order (the float operations of one axpy per tap), and the taps' range,
 /// lo[k] = min_t s_t[k], hi[k] = max_t s_t[k]. The comparisons are selects rather than
 /// `f32::min`, whose NaN rule costs blends (the values are finite).
-#[inline]
+#[inline(always)]
 fn taps_u<const N: usize>(
     s: [&[f32]; N],
     w: [f32; N],
@@ -68,7 +68,7 @@ fn taps_u<const N: usize>(
 
 /// The along-v pass: out[k] = Σ_t s_t[k]·w_t (as [`taps_u`]) clamped to [min_t lo_t[k],
 /// max_t hi_t[k]], the range of all the taps behind it.
-#[inline]
+#[inline(always)]
 fn taps_v<const N: usize>(
     s: [&[f32]; N],
     lo: [&[f32]; N],
@@ -114,7 +114,9 @@ fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
     std::array::from_fn(|t| taps[t].1)
 }
 
-/// [`corner_grid`](Extended::corner_grid) with N non-zero taps.
+/// [`corner_grid`](Extended::corner_grid) with N non-zero taps, compiled for each
+/// instruction set (the same float operations in the same order on each).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
 fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<Px> {
     let (cw, ch) = (ext.w + 1, ext.h + 1);
     let rows = ext.h + 2 * RING;
@@ -166,6 +168,21 @@ fn add(a: &mut Px, b: Px, w: f32) {
     }
 }
 
+/// `x.floor() as usize` for the texel coordinates of a clipped box (x ≥ 0, finite, far below
+/// 2^24): the truncating cast already floors there. `f32::floor` is a libm call on x86-64's
+/// baseline, once per box side per ghost cell.
+#[inline(always)]
+fn floor_index(x: f32) -> usize {
+    x as usize
+}
+
+/// `x.ceil() as usize` for x as in [`floor_index`].
+#[inline(always)]
+fn ceil_index(x: f32) -> usize {
+    let t = x as usize;
+    t + usize::from((t as f32) < x)
+}
+
 /// Area-weighted average of a face's source texels over the uv rectangle, clipped to the face;
 /// `None` when nothing of the rectangle lies inside.
 pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f32) -> Option<Px> {
@@ -182,8 +199,8 @@ pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f3
     let (w, h) = (face.res.u(), face.res.v());
     let (x0, x1) = (u0 * w as f32, u1 * w as f32);
     let (y0, y1) = (v0 * h as f32, v1 * h as f32);
-    let (i0, i1) = (x0.floor() as usize, (x1.ceil() as usize).min(w));
-    let (j0, j1) = (y0.floor() as usize, (y1.ceil() as usize).min(h));
+    let (i0, i1) = (floor_index(x0), ceil_index(x1).min(w));
+    let (j0, j1) = (floor_index(y0), ceil_index(y1).min(h));
     let mut acc = [0f32; 4];
     let mut total = 0f32;
     for j in j0..j1 {
@@ -327,8 +344,8 @@ pub fn box_average_with(
     let (w, h) = (face.res.u(), face.res.v());
     let (x0, x1) = (cu0 * w as f32, cu1 * w as f32);
     let (y0, y1) = (cv0 * h as f32, cv1 * h as f32);
-    let (i0, i1) = (x0.floor() as usize, (x1.ceil() as usize).min(w));
-    let (j0, j1) = (y0.floor() as usize, (y1.ceil() as usize).min(h));
+    let (i0, i1) = (floor_index(x0), ceil_index(x1).min(w));
+    let (j0, j1) = (floor_index(y0), ceil_index(y1).min(h));
     let (nx, ny) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
     let area = (x1 - x0) as f64 * (y1 - y0) as f64;
     let thin = |long: usize, short: usize| {
@@ -459,50 +476,55 @@ impl Extended {
         };
         let (wi, hi) = (w as isize, h as isize);
         let r = RING as isize;
+        prefetch_ghost_sources(faces, dec, links, f, w, h);
         let mut sums = LineSums::default();
         let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
-        // Edge ghosts.
-        for j in -r..hi + r {
-            for i in -r..wi + r {
-                let out_u = i < 0 || i >= wi;
-                let out_v = j < 0 || j >= hi;
-                if out_u == out_v {
-                    continue;
-                }
-                let e = if j < 0 {
-                    0
-                } else if i >= wi {
-                    1
-                } else if j >= hi {
-                    2
-                } else {
-                    3
-                };
-                let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
-                let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-                let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &mut sums) {
-                    Some(v) => v,
-                    None => {
-                        // Mesh border: linear extrapolation of the two edge cells (exact for
-                        // linear signals: what the mapped levels' boxes reach), or the edge
-                        // cell of a one-cell-wide face. [`corner_grid`](Self::corner_grid)
-                        // keeps the Ptex border rule on the border itself.
-                        border[e] = true;
-                        let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
-                        let (di, dj) = ((i - ic).signum(), (j - jc).signum());
-                        let (i2, j2) = (ic - di, jc - dj);
-                        let a = ext.data[idx(ic, jc)];
-                        if i2 < 0 || i2 >= wi || j2 < 0 || j2 >= hi {
-                            a
-                        } else {
-                            let b = ext.data[idx(i2, j2)];
-                            let k = ((i - ic).abs() + (j - jc).abs()) as f32;
-                            [0, 1, 2, 3].map(|q| a[q] + (a[q] - b[q]) * k)
-                        }
+        // Edge ghosts: the cells outside the face in exactly one of u and v (each made from
+        // the face's own cells at most, so the order does not matter), row by row over the
+        // ghost columns only.
+        let ghosts = (-r..hi + r).flat_map(|j| {
+            let inside_v = (0..hi).contains(&j);
+            let (a, b) = if inside_v {
+                (-r..0, wi..wi + r)
+            } else {
+                (0..wi, 0..0)
+            };
+            a.chain(b).map(move |i| (i, j))
+        });
+        for (i, j) in ghosts {
+            let e = if j < 0 {
+                0
+            } else if i >= wi {
+                1
+            } else if j >= hi {
+                2
+            } else {
+                3
+            };
+            let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
+            let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
+            let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &mut sums) {
+                Some(v) => v,
+                None => {
+                    // Mesh border: linear extrapolation of the two edge cells (exact for
+                    // linear signals: what the mapped levels' boxes reach), or the edge
+                    // cell of a one-cell-wide face. [`corner_grid`](Self::corner_grid)
+                    // keeps the Ptex border rule on the border itself.
+                    border[e] = true;
+                    let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
+                    let (di, dj) = ((i - ic).signum(), (j - jc).signum());
+                    let (i2, j2) = (ic - di, jc - dj);
+                    let a = ext.data[idx(ic, jc)];
+                    if i2 < 0 || i2 >= wi || j2 < 0 || j2 >= hi {
+                        a
+                    } else {
+                        let b = ext.data[idx(i2, j2)];
+                        let k = ((i - ic).abs() + (j - jc).abs()) as f32;
+                        [0, 1, 2, 3].map(|q| a[q] + (a[q] - b[q]) * k)
                     }
-                };
-                ext.data[idx(i, j)] = v;
-            }
+                }
+            };
+            ext.data[idx(i, j)] = v;
         }
         ext.border = border;
         ext.extrapolate_diagonals();
@@ -634,77 +656,101 @@ impl Extended {
         self.mapped_level_with(&wu, &wv)
     }
 
-    /// hpass[(r + q)·lw + x] = Σ_k cell(r + q, c0 + k)·ws[k] for q < B, summed from zero in
-    /// tap order.
-    #[inline(always)]
-    fn u_taps<const B: usize>(
-        &self,
-        r: usize,
-        c0: usize,
-        ws: &[f32],
-        hpass: &mut [Px],
-        lw: usize,
-        x: usize,
-    ) {
-        let n = ws.len();
-        let src: [&[Px]; B] =
-            std::array::from_fn(|q| &self.data[(r + q) * self.stride + c0..][..n]);
-        let mut acc = [[0f32; 4]; B];
-        for (k, &wt) in ws.iter().enumerate() {
-            for q in 0..B {
-                add(&mut acc[q], src[q][k], wt);
-            }
-        }
-        for (q, a) in acc.into_iter().enumerate() {
-            hpass[(r + q) * lw + x] = a;
-        }
-    }
-
     /// [`mapped_level`](Self::mapped_level) with the per-axis weights given (they depend only
     /// on the face's resolution, the mapping and the level: the encoder computes them once per
     /// class, not per face).
     pub fn mapped_level_with(&self, wu: &AxisWeights, wv: &AxisWeights) -> Vec<Px> {
         let (lw, lh) = (wu.len(), wv.len());
-        // Along u for every row the v weights may touch (cells −RING .. h + RING: the boxes of
-        // the bordered levels reach past the face).
+        // Along u for every row the v weights take (within cells −RING .. h + RING: the boxes
+        // of the bordered levels reach past the face).
         let rows = self.h + 2 * RING;
-        // Every texel is written (each x of each row).
-        let mut hpass = scratch::take(lw * rows);
-        for x in 0..lw {
-            let (first, ws) = wu.get(x);
-            // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
-            let c0 = (first + RING as isize) as usize;
-            // Blocks of rows at once: one texel's sum is a chain of dependent adds, so
-            // independent rows (the same taps) keep the adder busy; each texel still sums
-            // its taps from zero in order, so the bytes do not change.
-            let mut r = 0;
-            while r + ROW_BLOCK <= rows {
-                self.u_taps::<ROW_BLOCK>(r, c0, ws, &mut hpass, lw, x);
-                r += ROW_BLOCK;
-            }
-            while r < rows {
-                self.u_taps::<1>(r, c0, ws, &mut hpass, lw, x);
-                r += 1;
-            }
-        }
-        let mut out = scratch::take(lw * lh);
-        for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
+        let (mut r0, mut r1) = (rows, 0);
+        for y in 0..lh {
             let (first, ws) = wv.get(y);
-            if ws.is_empty() {
-                dst.fill([0.0; 4]);
-            }
-            for (k, &wt) in ws.iter().enumerate() {
-                let jr = (first + k as isize + RING as isize) as usize;
-                let src = &hpass[jr * lw..(jr + 1) * lw];
-                if k == 0 {
-                    first_axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
-                } else {
-                    axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
-                }
+            if !ws.is_empty() {
+                let r = (first + RING as isize) as usize;
+                (r0, r1) = (r0.min(r), r1.max(r + ws.len()));
             }
         }
+        // Every texel that is read is written first (each x of each row of the span; each
+        // level texel).
+        let mut hpass = scratch::take(lw * rows);
+        let mut out = scratch::take(lw * lh);
+        mapped_passes(self, r0..r1, wu, wv, &mut hpass, &mut out);
         scratch::give(hpass);
         out
+    }
+}
+
+/// hpass[(r + q)·lw + x] = Σ_k cell(r + q, c0 + k)·ws[k] for q < B, summed from zero in
+/// tap order.
+#[inline(always)]
+fn u_taps<const B: usize>(
+    ext: &Extended,
+    r: usize,
+    c0: usize,
+    ws: &[f32],
+    hpass: &mut [Px],
+    lw: usize,
+    x: usize,
+) {
+    let n = ws.len();
+    let src: [&[Px]; B] = std::array::from_fn(|q| &ext.data[(r + q) * ext.stride + c0..][..n]);
+    let mut acc = [[0f32; 4]; B];
+    for (k, &wt) in ws.iter().enumerate() {
+        for q in 0..B {
+            add(&mut acc[q], src[q][k], wt);
+        }
+    }
+    for (q, a) in acc.into_iter().enumerate() {
+        hpass[(r + q) * lw + x] = a;
+    }
+}
+
+/// The two passes of a mapped level, compiled for each instruction set (the same float
+/// operations in the same order on each): along u over the ext rows `rows` into `hpass`
+/// (row-major, lw per row), then along v into `out`.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
+fn mapped_passes(
+    ext: &Extended,
+    rows: std::ops::Range<usize>,
+    wu: &AxisWeights,
+    wv: &AxisWeights,
+    hpass: &mut [Px],
+    out: &mut [Px],
+) {
+    let lw = wu.len();
+    for x in 0..lw {
+        let (first, ws) = wu.get(x);
+        // Cell `first` is ext column first + RING (≥ 0: first ≥ −RING).
+        let c0 = (first + RING as isize) as usize;
+        // Blocks of rows at once: one texel's sum is a chain of dependent adds, so
+        // independent rows (the same taps) keep the adder busy; each texel still sums
+        // its taps from zero in order, so the bytes do not change.
+        let mut r = rows.start;
+        while r + ROW_BLOCK <= rows.end {
+            u_taps::<ROW_BLOCK>(ext, r, c0, ws, hpass, lw, x);
+            r += ROW_BLOCK;
+        }
+        while r < rows.end {
+            u_taps::<1>(ext, r, c0, ws, hpass, lw, x);
+            r += 1;
+        }
+    }
+    for (y, dst) in out.chunks_exact_mut(lw).enumerate() {
+        let (first, ws) = wv.get(y);
+        if ws.is_empty() {
+            dst.fill([0.0; 4]);
+        }
+        for (k, &wt) in ws.iter().enumerate() {
+            let jr = (first + k as isize + RING as isize) as usize;
+            let src = &hpass[jr * lw..(jr + 1) * lw];
+            if k == 0 {
+                first_axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+            } else {
+                axpy(dst.as_flattened_mut(), src.as_flattened(), wt);
+            }
+        }
     }
 }
 
@@ -755,7 +801,16 @@ impl AxisWeights {
             if s > 0.0 {
                 ws.iter_mut().for_each(|x| *x /= s);
             }
-            taps.push((first, start, w.len()));
+            // The cells one beyond the box's on each side have weight 0 (their hats end where
+            // the box begins): dropped, they leave every sum as it was (a sum from +0 never
+            // reaches −0, so adding 0·x, x finite, changes nothing) and were an eighth of the
+            // mapped levels' work.
+            let lead = ws.iter().take_while(|&&x| x == 0.0).count();
+            let trail = ws[lead..].iter().rev().take_while(|&&x| x == 0.0).count();
+            let (a, b) = (start + lead, w.len() - trail);
+            w.copy_within(a..b, start);
+            w.truncate(start + (b - a));
+            taps.push((first + lead as isize, start, w.len()));
         }
         Self { taps, w }
     }
@@ -814,6 +869,79 @@ fn hat_cdf(x: f32) -> f32 {
     } else {
         1.0
     }
+}
+
+/// Prefetches the neighbours' source texels that face `f`'s edge ghosts read: the strips
+/// [`RING`] cells deep along each linked edge. Those faces were decoded long before (the asset
+/// is resident), and the strip along a u edge is one texel per row, a cache line each: read
+/// one by one as the ghosts are made, the misses took a quarter of the ghosts' time. Asked
+/// for together, they overlap.
+fn prefetch_ghost_sources(
+    faces: &[Face],
+    dec: &Decoder,
+    links: &Links,
+    f: usize,
+    w: usize,
+    h: usize,
+) {
+    /// Strips larger than this (texels) are left to the hardware (a long strip's neighbour).
+    const MOST: usize = 1 << 12;
+    let ps = dec.pixel_size();
+    for (e, segments) in links.segments[f].iter().enumerate() {
+        let across = if e % 2 == 0 { h } else { w };
+        let depth = RING as f32 / across as f32;
+        for s in segments {
+            let g = &faces[s.face as usize];
+            let Texels::Full(data) = &g.texels else {
+                continue;
+            };
+            let k = s.scale();
+            let (a, b) = (s.map(s.t0), s.map(s.t1));
+            let corners = [(a, 0.0), (b, 0.0), (a, depth * k), (b, depth * k)]
+                .map(|(t, d)| from_edge(s.edge as usize, t, -d));
+            let lo =
+                |c: fn(&(f32, f32)) -> f32| corners.iter().map(c).fold(1.0f32, f32::min).max(0.0);
+            let hi =
+                |c: fn(&(f32, f32)) -> f32| corners.iter().map(c).fold(0.0f32, f32::max).min(1.0);
+            let (gw, gh) = (g.res.u(), g.res.v());
+            let (i0, i1) = (
+                floor_index(lo(|p| p.0) * gw as f32),
+                ceil_index(hi(|p| p.0) * gw as f32).min(gw),
+            );
+            let (j0, j1) = (
+                floor_index(lo(|p| p.1) * gh as f32),
+                ceil_index(hi(|p| p.1) * gh as f32).min(gh),
+            );
+            if i1 <= i0 || j1 <= j0 || (i1 - i0) * (j1 - j0) > MOST {
+                continue;
+            }
+            for j in j0..j1 {
+                let row = data
+                    .get((j * gw + i0) * ps..(j * gw + i1) * ps)
+                    .unwrap_or_default();
+                for line in row.chunks(64) {
+                    prefetch(line.as_ptr());
+                }
+                if let Some(last) = row.last() {
+                    prefetch(last);
+                }
+            }
+        }
+    }
+}
+
+/// A hint to bring the cache line at `p` in (no effect on any value).
+#[inline(always)]
+fn prefetch(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: SSE is part of x86-64's baseline; a prefetch reads nothing and may name
+        // any address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p as *const i8) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// The area average beyond edge `e` of face `f` over the footprint [x0,x1]×[y0,y1] (in f's
@@ -920,6 +1048,81 @@ mod tests {
             }
         }
         acc.map(|a| a / total)
+    }
+
+    /// The index floor and ceiling equal `f32::floor`/`ceil` on the coordinates boxes have
+    /// (non-negative, up to a few times 2^15): every multiple of 2^-12 up to 64, the
+    /// neighbours of every integer up to 2^15, and values scattered beyond.
+    #[test]
+    fn index_floor_and_ceil_match_libm() {
+        let mut xs: Vec<f32> = (0..=64 * 4096).map(|k| k as f32 / 4096.0).collect();
+        for n in 0..=(1u32 << 15) {
+            let x = n as f32;
+            xs.extend([x, x.next_up(), x.next_down().max(0.0)]);
+        }
+        xs.extend((0..10_000).map(|k| (k as f32 * 12.345_679).rem_euclid(1e6)));
+        for x in xs {
+            assert_eq!(floor_index(x), x.floor() as usize, "floor of {x}");
+            assert_eq!(ceil_index(x), x.ceil() as usize, "ceil of {x}");
+        }
+    }
+
+    /// Dropping the zero weights at the ends of a tap list leaves the mapped levels as they
+    /// were: each level of a random face with and without the trimming, bit for bit (the
+    /// untrimmed lists rebuilt here by padding the trimmed ones with their zero neighbours).
+    #[test]
+    fn trimmed_weights_sum_as_before() {
+        let (w, h) = (16usize, 16usize);
+        let stride = w + 2 * RING;
+        let mut seed = 12345u32;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1 << 24) as f32
+        };
+        let data: Vec<Px> = (0..stride * (h + 2 * RING))
+            .map(|_| [rnd(), rnd(), rnd(), 1.0])
+            .collect();
+        let ext = Extended {
+            w,
+            h,
+            stride,
+            data,
+            border: [false; 4],
+        };
+        let pad = |a: &AxisWeights, n: usize| {
+            let mut taps = Vec::new();
+            let mut wt = Vec::new();
+            for j in 0..a.len() {
+                let (first, ws) = a.get(j);
+                let lo = first - 1 >= -(RING as isize);
+                let hi = first + ws.len() as isize + 1 <= (n + RING) as isize;
+                let start = wt.len();
+                if lo {
+                    wt.push(0.0);
+                }
+                wt.extend_from_slice(ws);
+                if hi {
+                    wt.push(0.0);
+                }
+                taps.push((first - isize::from(lo), start, wt.len()));
+            }
+            AxisWeights { taps, w: wt }
+        };
+        for l in 1..5 {
+            let lw = (w + 1) >> l;
+            let map = AxisMap::corner(w);
+            let trimmed = AxisWeights::within(w, map, lw, -1.0 / w as f32, 1.0 + 1.0 / w as f32);
+            let padded = pad(&trimmed, w);
+            assert!(padded.w.len() > trimmed.w.len());
+            let a = ext.mapped_level_with(&trimmed, &trimmed);
+            let b = ext.mapped_level_with(&padded, &padded);
+            let bits = |v: &[Px]| {
+                v.iter()
+                    .flat_map(|p| p.map(f32::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&a), bits(&b), "level {l}");
+        }
     }
 
     /// The long thin boxes that take the running sums agree with the direct texel sum (to f32

@@ -153,6 +153,9 @@ pub(super) fn clamp_unit(px: &mut [Px]) {
     }
 }
 
+/// Stores a run of texels, compiled for each instruction set (the unorm store is the same
+/// integer and float operations on each).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
 pub(super) fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut [u8]) {
     // The format test is hoisted out of the texel loop: this is the converter's hottest store.
     match fmt {
