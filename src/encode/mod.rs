@@ -385,7 +385,7 @@ pub fn encode_streamed(
     };
     if level0 == Level0::Kept {
         for a in arrays.iter_mut().filter(|a| a.kind == ArrayKind::Corner) {
-            a.levels[0] = vec![0u8; a.level_len(0)];
+            a.levels[0] = stream::zeroed_large(a.level_len(0));
         }
     }
 

@@ -94,7 +94,7 @@ impl LevelSink for MemorySink {
                     return Vec::new();
                 }
                 (0..a.levels.len())
-                    .map(|l| std::sync::Mutex::new(vec![0u8; a.level_len(l)]))
+                    .map(|l| std::sync::Mutex::new(zeroed_large(a.level_len(l))))
                     .collect()
             })
             .collect();
@@ -146,6 +146,33 @@ impl LevelSink for MemorySink {
             .into()),
         }
     }
+}
+
+/// A zeroed buffer of `len` bytes with its pages mapped in one call (Linux 5.14+
+/// `MADV_POPULATE_WRITE`) rather than one page fault per 4 KiB page on first touch: the kept
+/// corner-sampled level 0 of the 4,096-face benchmark input (272 MB) took 66k faults, a tenth
+/// of the encode's time in the kernel. (Transparent huge pages instead cost more in
+/// compaction than they saved.) Where the call is refused the pages fault in as before.
+pub(super) fn zeroed_large(len: usize) -> Vec<u8> {
+    let v = vec![0u8; len];
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let p = v.as_ptr() as usize;
+        let (start, end) = (p.next_multiple_of(PAGE), (p + len) / PAGE * PAGE);
+        if end > start + (1 << 20) {
+            // SAFETY: advice on whole pages inside v's allocation, which stays valid and
+            // zeroed (populating maps zero pages for writing); no memory is read or written.
+            unsafe {
+                libc::madvise(
+                    start as *mut libc::c_void,
+                    end - start,
+                    libc::MADV_POPULATE_WRITE,
+                );
+            }
+        }
+    }
+    v
 }
 
 /// Where pass 2 finds the corner-sampled level 0 (§4.2) whose edges
@@ -247,14 +274,14 @@ pub(super) fn stream_pass1(
         let per_slice: usize = parts.iter().map(|p| p.3).sum();
         let batch = (BATCH_BYTES / per_slice.max(1)).clamp(1, n);
         let mut bufs: [Vec<Vec<u8>>; 2] =
-            [0, 1].map(|_| parts.iter().map(|p| vec![0u8; p.3 * batch]).collect());
+            [0, 1].map(|_| parts.iter().map(|p| zeroed_large(p.3 * batch)).collect());
         let l0_slice = match ic {
             Some(i) if level0 != Level0::ReadBack => arrays[i].level_len(0) / n,
             _ => 0,
         };
         let mut l0 = match ic.filter(|_| l0_slice > 0) {
             Some(i) if keep_l0 => std::mem::take(&mut arrays[i].levels[0]),
-            Some(_) => vec![0u8; batch * l0_slice],
+            Some(_) => zeroed_large(batch * l0_slice),
             None => Vec::new(),
         };
         let write = |buf: &[Vec<u8>], s0: usize, m: usize| {
