@@ -10,6 +10,12 @@ use crate::plan::TexelFormat;
 pub(super) fn reduce(src: &[Px], w: usize, h: usize) -> (Vec<Px>, usize, usize) {
     let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
     let (sx, sy) = (w / w2, h / h2);
+    if (sx, sy) == (2, 2) {
+        // Every texel is written.
+        let mut out = scratch::take(w2 * h2);
+        reduce_2x2(src, w, &mut out, w2);
+        return (out, w2, h2);
+    }
     let k = 1.0 / (sx * sy) as f32;
     let mut out = scratch::take_empty(w2 * h2);
     for j in 0..h2 {
@@ -27,6 +33,26 @@ pub(super) fn reduce(src: &[Px], w: usize, h: usize) -> (Vec<Px>, usize, usize) 
         }
     }
     (out, w2, h2)
+}
+
+/// The 2×2 case of [`reduce`] row pair by row pair, compiled for each instruction set: each
+/// texel is ((((0 + a) + b) + c) + d)·¼ as the general loop sums it (rows in order, left to
+/// right), so the bytes are the same.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
+fn reduce_2x2(src: &[Px], w: usize, out: &mut [Px], w2: usize) {
+    for (j, dst) in out.chunks_exact_mut(w2).enumerate() {
+        let r0 = &src[2 * j * w..][..2 * w2];
+        let r1 = &src[(2 * j + 1) * w..][..2 * w2];
+        for ((d, a), b) in dst
+            .iter_mut()
+            .zip(r0.chunks_exact(2))
+            .zip(r1.chunks_exact(2))
+        {
+            for c in 0..4 {
+                d[c] = ((((0.0 + a[0][c]) + a[1][c]) + b[0][c]) + b[1][c]) * 0.25;
+            }
+        }
+    }
 }
 
 /// A cell-centred image and its box mip chain into `levels`.
