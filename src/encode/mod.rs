@@ -408,7 +408,7 @@ pub fn encode_streamed(
             }
             let class = &plan.classes[a.class.unwrap_or(0) as usize];
             let lb = a.level_len(0) / a.layers as usize;
-            // Agreed, then written, a few MB at a time.
+            // Read back or made again, agreed and written a few MB at a time.
             let per_chunk = ((4 << 20) / lb).max(1);
             let agree = |k: usize, chunk: &mut [u8]| {
                 if errors.failed() {
@@ -431,10 +431,15 @@ pub fn encode_streamed(
                 errors.put(sink, i, 0, offset, chunk);
             };
             if level0 == Level0::Kept {
+                // Agreed in place, then handed to the sink whole (a sink in memory keeps
+                // this buffer rather than a copy).
                 let mut l0 = std::mem::take(&mut a.levels[0]);
-                l0.par_chunks_mut(per_chunk * lb)
-                    .enumerate()
-                    .for_each(|(k, chunk)| agree(k, chunk));
+                l0.par_chunks_mut(lb)
+                    .zip(&class.faces)
+                    .for_each(|(buf, &f)| ctx.store_agreed(f as usize, &boundaries, &vals, buf));
+                if let Err(e) = sink.put_level(i, 0, l0) {
+                    errors.fail((i, 0, 0), e);
+                }
             } else {
                 let faces = class.faces.len();
                 (0..faces.div_ceil(per_chunk))

@@ -24,6 +24,16 @@ pub trait LevelSink: Sync {
         offset: u64,
         bytes: &[u8],
     ) -> Result<(), crate::output::OutputError>;
+    /// Puts a whole level at once, handing its buffer over: a sink that keeps levels in
+    /// memory takes it as it is, where copying it would hold the level twice.
+    fn put_level(
+        &self,
+        array: usize,
+        level: usize,
+        bytes: Vec<u8>,
+    ) -> Result<(), crate::output::OutputError> {
+        self.put(array, level, 0, &bytes)
+    }
     /// Whether [`get`](Self::get) reads back what was put.
     fn can_read(&self) -> bool {
         false
@@ -44,11 +54,15 @@ pub trait LevelSink: Sync {
 }
 
 /// The in-memory sink: keeps every level put, so that [`encode`](super::encode) is the
-/// streamed encoding into memory (one code path), and reads back what was put.
+/// streamed encoding into memory (one code path), and reads back what was put. A level's
+/// buffer is made at its first put (or handed over whole), not at `open`: the kept
+/// corner-sampled level 0 comes whole after pass 2, and a buffer made for it up front held it
+/// twice.
 #[derive(Default)]
 pub(super) struct MemorySink {
-    /// Per array given to `open`, per level (none for arrays that hold their own levels).
-    levels: Vec<Vec<std::sync::Mutex<Vec<u8>>>>,
+    /// Per array given to `open`, per level (none for arrays that hold their own levels):
+    /// the level's length and its bytes (empty until the first put).
+    levels: Vec<Vec<(usize, std::sync::Mutex<Vec<u8>>)>>,
 }
 
 impl MemorySink {
@@ -58,7 +72,15 @@ impl MemorySink {
             if a.streamed {
                 a.levels = levels
                     .into_iter()
-                    .map(|l| l.into_inner().unwrap_or_else(|p| p.into_inner()))
+                    .map(|(len, l)| {
+                        let l = l.into_inner().unwrap_or_else(|p| p.into_inner());
+                        // A level never put reads as zeros, as a level made up front did.
+                        if l.len() == len {
+                            l
+                        } else {
+                            vec![0u8; len]
+                        }
+                    })
                     .collect();
                 a.streamed = false;
             }
@@ -71,8 +93,10 @@ impl MemorySink {
         level: usize,
         offset: u64,
         len: usize,
-    ) -> Result<(&std::sync::Mutex<Vec<u8>>, std::ops::Range<usize>), crate::output::OutputError>
-    {
+    ) -> Result<
+        (&(usize, std::sync::Mutex<Vec<u8>>), std::ops::Range<usize>),
+        crate::output::OutputError,
+    > {
         let l = self.levels.get(array).and_then(|a| a.get(level));
         let start = usize::try_from(offset).ok();
         match (l, start) {
@@ -94,7 +118,7 @@ impl LevelSink for MemorySink {
                     return Vec::new();
                 }
                 (0..a.levels.len())
-                    .map(|l| std::sync::Mutex::new(zeroed_large(a.level_len(l))))
+                    .map(|l| (a.level_len(l), std::sync::Mutex::new(Vec::new())))
                     .collect()
             })
             .collect();
@@ -108,8 +132,11 @@ impl LevelSink for MemorySink {
         offset: u64,
         bytes: &[u8],
     ) -> Result<(), crate::output::OutputError> {
-        let (l, r) = self.level(array, level, offset, bytes.len())?;
+        let ((len, l), r) = self.level(array, level, offset, bytes.len())?;
         let mut l = l.lock().unwrap_or_else(|p| p.into_inner());
+        if l.is_empty() {
+            *l = zeroed_large(*len);
+        }
         match l.get_mut(r) {
             Some(dst) => {
                 dst.copy_from_slice(bytes);
@@ -120,6 +147,22 @@ impl LevelSink for MemorySink {
             ))
             .into()),
         }
+    }
+
+    fn put_level(
+        &self,
+        array: usize,
+        level: usize,
+        bytes: Vec<u8>,
+    ) -> Result<(), crate::output::OutputError> {
+        let ((len, l), _) = self.level(array, level, 0, bytes.len())?;
+        let mut l = l.lock().unwrap_or_else(|p| p.into_inner());
+        if l.is_empty() && bytes.len() == *len {
+            *l = bytes;
+            return Ok(());
+        }
+        drop(l);
+        self.put(array, level, 0, &bytes)
     }
 
     fn can_read(&self) -> bool {
@@ -133,8 +176,13 @@ impl LevelSink for MemorySink {
         offset: u64,
         buf: &mut [u8],
     ) -> Result<(), crate::output::OutputError> {
-        let (l, r) = self.level(array, level, offset, buf.len())?;
+        let ((len, l), r) = self.level(array, level, offset, buf.len())?;
         let l = l.lock().unwrap_or_else(|p| p.into_inner());
+        if l.is_empty() && r.end <= *len {
+            // Not put yet: zeros.
+            buf.fill(0);
+            return Ok(());
+        }
         match l.get(r) {
             Some(src) => {
                 buf.copy_from_slice(src);
