@@ -487,8 +487,8 @@ enum BenchCommand {
         #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
         runtime: Vec<ptexpack::Runtime>,
     },
-    /// One part of `bench convert`, run once in this process; prints seconds and peak RSS
-    /// bytes (what `bench convert` runs in its child processes).
+    /// One part of `bench convert`, run once in this process; prints seconds, peak RSS bytes
+    /// and the process's CPU seconds (what `bench convert` runs in its child processes).
     #[command(hide = true)]
     Part {
         /// decode, discard-sink, disk or write-floor.
@@ -1295,7 +1295,8 @@ fn bench(b: BenchCommand) -> Outcome {
             let secs =
                 ptexpack::bench::run_part(p, &file, &runtime, &out).map_err(convert_failure)?;
             let rss = ptexpack::bench::peak_rss().unwrap_or(0);
-            print(&format!("{secs} {rss}\n"))
+            let cpu = ptexpack::bench::cpu_seconds().unwrap_or(f64::NAN);
+            print(&format!("{secs} {rss} {cpu}\n"))
         }
         BenchCommand::Strips {
             log2,

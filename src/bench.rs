@@ -280,6 +280,22 @@ impl crate::encode::LevelSink for Discard {
     }
 }
 
+/// CPU seconds this process has used, user and system (getrusage): what a part costs
+/// whatever else the machine runs (on a shared 2-core VM the wall-clock times of one binary
+/// spread by a third from run to run).
+pub fn cpu_seconds() -> Option<f64> {
+    let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+    // SAFETY: getrusage fills the rusage it is given; RUSAGE_SELF is always valid.
+    let r = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
+    if r != 0 {
+        return None;
+    }
+    // SAFETY: initialised by the successful call (and zeroed before it).
+    let u = unsafe { u.assume_init() };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    Some(t(u.ru_utime) + t(u.ru_stime))
+}
+
 /// Peak resident set of this process in bytes (`VmHWM` of /proc/self/status; Linux).
 pub fn peak_rss() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -357,17 +373,24 @@ pub fn run_part(
     Ok(t.elapsed().as_secs_f64())
 }
 
-/// One part's runs, each in its own child process: seconds and peak RSS (bytes) per run.
+/// One part's runs, each in its own child process: seconds, peak RSS (bytes) and the
+/// process's CPU seconds (user + system) per run.
 #[derive(Debug, Clone)]
 pub struct PartRuns {
     pub part: Part,
     pub seconds: Vec<f64>,
     pub peak_rss: Vec<u64>,
+    pub cpu: Vec<f64>,
 }
 
 impl PartRuns {
     pub fn median(&self) -> f64 {
         let mut v = self.seconds.clone();
+        v.sort_by(f64::total_cmp);
+        median_of(&v)
+    }
+    pub fn cpu_median(&self) -> f64 {
+        let mut v = self.cpu.clone();
         v.sort_by(f64::total_cmp);
         median_of(&v)
     }
@@ -399,6 +422,7 @@ pub fn parts(
                 part,
                 seconds: Vec::new(),
                 peak_rss: Vec::new(),
+                cpu: Vec::new(),
             };
             for _ in 0..runs.max(1) {
                 let o = std::process::Command::new(exe)
@@ -415,10 +439,12 @@ pub fn parts(
                     o.status.success(),
                     w.next().and_then(|x| x.parse().ok()),
                     w.next().and_then(|x| x.parse().ok()),
+                    w.next().and_then(|x| x.parse().ok()),
                 ) {
-                    (true, Some(s), Some(rss)) => {
+                    (true, Some(s), Some(rss), Some(cpu)) => {
                         r.seconds.push(s);
                         r.peak_rss.push(rss);
+                        r.cpu.push(cpu);
                     }
                     _ => {
                         return Err(io_err(exe)(std::io::Error::other(format!(
@@ -445,11 +471,17 @@ pub fn format_parts(label: &str, p: &[PartRuns]) -> String {
             .find(|r| r.part == k)
             .map_or(f64::NAN, |r| r.median())
     };
+    let cpu = |k: Part| {
+        p.iter()
+            .find(|r| r.part == k)
+            .map_or(f64::NAN, |r| r.cpu_median())
+    };
     for r in p {
         s.push_str(&format!(
-            "{label}{:<13} median {:>9.1} ms  peak RSS {:>7.1} MB  ({} runs: {})\n",
+            "{label}{:<13} median {:>9.1} ms  cpu {:>8.1} ms  peak RSS {:>7.1} MB  ({} runs: {})\n",
             r.part.name(),
             r.median() * 1e3,
+            r.cpu_median() * 1e3,
             r.max_rss() as f64 / 1e6,
             r.seconds.len(),
             r.seconds
@@ -460,8 +492,9 @@ pub fn format_parts(label: &str, p: &[PartRuns]) -> String {
         ));
     }
     s.push_str(&format!(
-        "{label}discard-sink / decode {:.2}; disk / (decode + write-floor) {:.2}\n",
+        "{label}discard-sink / decode {:.2} (cpu {:.2}); disk / (decode + write-floor) {:.2}\n",
         med(Part::Discard) / med(Part::Decode),
+        cpu(Part::Discard) / cpu(Part::Decode),
         med(Part::Disk) / (med(Part::Decode) + med(Part::Floor))
     ));
     s
