@@ -1094,8 +1094,8 @@ mod tests {
             let mut wt = Vec::new();
             for j in 0..a.len() {
                 let (first, ws) = a.get(j);
-                let lo = first - 1 >= -(RING as isize);
-                let hi = first + ws.len() as isize + 1 <= (n + RING) as isize;
+                let lo = first > -(RING as isize);
+                let hi = first + (ws.len() as isize) < (n + RING) as isize;
                 let start = wt.len();
                 if lo {
                     wt.push(0.0);

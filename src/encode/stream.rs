@@ -60,10 +60,12 @@ pub trait LevelSink: Sync {
 /// twice.
 #[derive(Default)]
 pub(super) struct MemorySink {
-    /// Per array given to `open`, per level (none for arrays that hold their own levels):
-    /// the level's length and its bytes (empty until the first put).
-    levels: Vec<Vec<(usize, std::sync::Mutex<Vec<u8>>)>>,
+    /// Per array given to `open`, per level (none for arrays that hold their own levels).
+    levels: Vec<Vec<MemoryLevel>>,
 }
+
+/// A level's length and its bytes (empty until its first put).
+type MemoryLevel = (usize, std::sync::Mutex<Vec<u8>>);
 
 impl MemorySink {
     /// Hands the levels put to the arrays they were put for (those streamed).
@@ -93,10 +95,7 @@ impl MemorySink {
         level: usize,
         offset: u64,
         len: usize,
-    ) -> Result<
-        (&(usize, std::sync::Mutex<Vec<u8>>), std::ops::Range<usize>),
-        crate::output::OutputError,
-    > {
+    ) -> Result<(&MemoryLevel, std::ops::Range<usize>), crate::output::OutputError> {
         let l = self.levels.get(array).and_then(|a| a.get(level));
         let start = usize::try_from(offset).ok();
         match (l, start) {
