@@ -226,7 +226,12 @@ fn check_compress_early(settings: &Settings) -> Result<(), ConvertError> {
     let (data_type, nchannels, alpha) = match &settings.faces {
         Some(dir) => match crate::faces_io::read_spec(dir) {
             Ok(Some((_, t))) => (t.data_type, t.nchannels, t.alpha_channel.is_some()),
-            _ => return Ok(()),
+            // No faces.json: the first image says (loading checks the others against it).
+            Ok(None) => match crate::faces_io::first_image_format(dir) {
+                Ok(Some(f)) => f,
+                _ => return Ok(()),
+            },
+            Err(_) => return Ok(()),
         },
         None => match crate::ptex::read::PtexReader::open(&settings.ptex) {
             Ok(r) => {

@@ -452,6 +452,17 @@ fn decode_exr(path: &Path, bytes: &[u8]) -> Result<Decoded, FacesError> {
 
 /// The image files of a faces directory by face id, with the padding export would use for
 /// names. Errors: an image named other than by a face id, two images for one id.
+/// The data type, channel count and alpha of a folder's images as [`read`] would take them
+/// without a `faces.json`: those of the image of the lowest face id (decoded alone). `None`
+/// for a folder without images. What `convert --compress` checks before any other work.
+pub fn first_image_format(dir: &Path) -> Result<Option<(DataType, usize, bool)>, FacesError> {
+    let Some(path) = list(dir)?.into_values().next() else {
+        return Ok(None);
+    };
+    let k = decode(&path)?.kind;
+    Ok(Some((k.data_type, k.channels, k.alpha)))
+}
+
 pub fn list(dir: &Path) -> Result<BTreeMap<u32, PathBuf>, FacesError> {
     let rd = std::fs::read_dir(dir).map_err(io_err(dir))?;
     let mut out: BTreeMap<u32, PathBuf> = BTreeMap::new();

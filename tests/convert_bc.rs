@@ -183,6 +183,62 @@ fn unsupported_combinations_are_usage_errors_before_any_work() {
     }
 }
 
+/// A per-face image folder without a faces.json gets the `--compress` check from its first
+/// image, before the others are read: with face 1's image corrupt, `--compress bc4` (a grey
+/// format, the images are RGB) is the usage error (exit 2), where without `--compress` the
+/// load fails on that image (exit 1, naming it).
+#[test]
+fn a_face_folder_without_faces_json_is_checked_before_its_images_load() {
+    let tmp = Scratch::new("bc-faces-order");
+    let (obj, ptx) = example();
+    let dir = tmp.0.join("faces");
+    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .args(["export", "--faces"])
+        .arg(&dir)
+        .arg(&ptx)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_file(dir.join("faces.json")).expect("faces.json written");
+    let mut images: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("folder")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    images.sort();
+    assert!(images.len() > 2, "{images:?}");
+    std::fs::write(&images[1], b"not a png").expect("overwrite");
+    let run = |extra: &[&str]| {
+        let out = tmp.0.join("o");
+        let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+            .arg("convert")
+            .arg(&obj)
+            .arg("--faces")
+            .arg(&dir)
+            .arg("-o")
+            .arg(&out)
+            .args(["-q", "--force"])
+            .args(extra)
+            .output()
+            .expect("runs");
+        assert!(!out.exists(), "{extra:?}: nothing written");
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).trim().to_string(),
+        )
+    };
+    let name = images[1]
+        .file_name()
+        .expect("name")
+        .to_string_lossy()
+        .to_string();
+    let (code, err) = run(&[]);
+    assert_eq!(code, Some(1), "the image is corrupt: {err}");
+    assert!(err.contains(&name), "names the image: {err}");
+    let (code, err) = run(&["--compress", "bc4"]);
+    assert_eq!(code, Some(2), "--compress bc4: {err}");
+    assert!(err.contains("--compress") && !err.contains(&name), "{err}");
+}
+
 /// The `--compress` check reads the source's header only: a file whose face data is corrupt
 /// after a valid header still gets the usage error (exit 2), not the data error (exit 1)
 /// that decoding its faces gives without `--compress`.
