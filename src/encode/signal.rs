@@ -100,16 +100,6 @@ fn tap_slices<'a, const N: usize>(
     std::array::from_fn(|t| f(taps[t].0))
 }
 
-/// Rows j + offset (of width `cw`) of a row-major grid, one per tap.
-fn tap_rows<'a, const N: usize>(
-    a: &'a [Px],
-    taps: &[(usize, f32)],
-    j: usize,
-    cw: usize,
-) -> [&'a [f32]; N] {
-    tap_slices::<N>(taps, |t| a[(j + t) * cw..(j + t + 1) * cw].as_flattened())
-}
-
 fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
     std::array::from_fn(|t| taps[t].1)
 }
@@ -118,40 +108,43 @@ fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
 /// instruction set (the same float operations in the same order on each).
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
 fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<Px> {
+    /// Rows of the along-u pass held at once: output row j takes rows j + t, t ≤ 3.
+    const WINDOW: usize = 4;
     let (cw, ch) = (ext.w + 1, ext.h + 1);
-    let rows = ext.h + 2 * RING;
     let w = tap_weights::<N>(taps);
+    let reach = taps.iter().map(|t| t.0).max().unwrap_or(0);
     // Along u: sample i uses cells i−2 .. i+1, i.e. ext columns i .. i+3. The taps' range is
     // separable too: the min (max) of the 4 × 4 block is the min (max) over its rows of each
-    // row's min (max), kept beside the sums.
+    // row's min (max), kept beside the sums. Row r goes to slot r mod 4 just before the
+    // first output row that takes it, so the three passes stay in L1 (whole, they were
+    // 3 × 270 KB for a 128² face, read back from L2 four times each); each row is the same
+    // sums as before, so the bytes do not change.
     // Every texel of these is written before it is read (scratch buffers, not zeroed).
-    let mut hpass = scratch::take(cw * rows);
-    let mut hmin = scratch::take(cw * rows);
-    let mut hmax = scratch::take(cw * rows);
-    for (((row, hrow), lo), hi) in ext
-        .data
-        .chunks_exact(ext.stride)
-        .zip(hpass.chunks_exact_mut(cw))
-        .zip(hmin.chunks_exact_mut(cw))
-        .zip(hmax.chunks_exact_mut(cw))
-    {
-        let s = tap_slices::<N>(taps, |t| row[t..t + cw].as_flattened());
-        taps_u(
-            s,
-            w,
-            hrow.as_flattened_mut(),
-            lo.as_flattened_mut(),
-            hi.as_flattened_mut(),
-        );
-    }
-    // Along v, each sample clamped to the range of its taps.
+    let mut hpass = scratch::take(cw * WINDOW);
+    let mut hmin = scratch::take(cw * WINDOW);
+    let mut hmax = scratch::take(cw * WINDOW);
     let mut out = scratch::take(cw * ch);
+    let mut next = 0; // the first ext row not made yet
     for (j, dst) in out.chunks_exact_mut(cw).enumerate() {
-        // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = rows.
+        // Rows j + t, t ≤ 3, all below j + 4 ≤ ch + 3 = ext rows.
+        while next <= j + reach {
+            let row = &ext.data[next * ext.stride..(next + 1) * ext.stride];
+            let slot = (next % WINDOW) * cw..(next % WINDOW + 1) * cw;
+            let s = tap_slices::<N>(taps, |t| row[t..t + cw].as_flattened());
+            taps_u(
+                s,
+                w,
+                hpass[slot.clone()].as_flattened_mut(),
+                hmin[slot.clone()].as_flattened_mut(),
+                hmax[slot].as_flattened_mut(),
+            );
+            next += 1;
+        }
+        // Along v, each sample clamped to the range of its taps.
         let (s, lo, hi) = (
-            tap_rows::<N>(&hpass, taps, j, cw),
-            tap_rows::<N>(&hmin, taps, j, cw),
-            tap_rows::<N>(&hmax, taps, j, cw),
+            window_rows::<N>(&hpass, taps, j, cw),
+            window_rows::<N>(&hmin, taps, j, cw),
+            window_rows::<N>(&hmax, taps, j, cw),
         );
         taps_v(s, lo, hi, w, dst.as_flattened_mut());
     }
@@ -159,6 +152,21 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
     scratch::give(hmin);
     scratch::give(hmax);
     out
+}
+
+/// Rows j + offset of an along-u pass held in a window of 4 rows (row r in slot r mod 4),
+/// one per tap.
+#[inline(always)]
+fn window_rows<'a, const N: usize>(
+    a: &'a [Px],
+    taps: &[(usize, f32)],
+    j: usize,
+    cw: usize,
+) -> [&'a [f32]; N] {
+    tap_slices::<N>(taps, |t| {
+        let slot = (j + t) % 4;
+        a[slot * cw..(slot + 1) * cw].as_flattened()
+    })
 }
 
 #[inline]
