@@ -183,6 +183,33 @@ fn unsupported_combinations_are_usage_errors_before_any_work() {
     }
 }
 
+/// Converts `obj` with its texels from `source` (`--ptex FILE` or `--faces DIR`) and `extra`,
+/// expecting a refusal: checks that nothing was written; the exit code and stderr.
+fn refused(
+    tmp: &Scratch,
+    obj: &Path,
+    source: (&str, &Path),
+    extra: &[&str],
+) -> (Option<i32>, String) {
+    let out = tmp.0.join("o");
+    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        .arg("convert")
+        .arg(obj)
+        .arg(source.0)
+        .arg(source.1)
+        .arg("-o")
+        .arg(&out)
+        .args(["-q", "--force"])
+        .args(extra)
+        .output()
+        .expect("runs");
+    assert!(!out.exists(), "{extra:?}: nothing written");
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).trim().to_string(),
+    )
+}
+
 /// A per-face image folder without a faces.json gets the `--compress` check from its first
 /// image, before the others are read: with face 1's image corrupt, `--compress bc4` (a grey
 /// format, the images are RGB) is the usage error (exit 2), where without `--compress` the
@@ -207,25 +234,7 @@ fn a_face_folder_without_faces_json_is_checked_before_its_images_load() {
     images.sort();
     assert!(images.len() > 2, "{images:?}");
     std::fs::write(&images[1], b"not a png").expect("overwrite");
-    let run = |extra: &[&str]| {
-        let out = tmp.0.join("o");
-        let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-            .arg("convert")
-            .arg(&obj)
-            .arg("--faces")
-            .arg(&dir)
-            .arg("-o")
-            .arg(&out)
-            .args(["-q", "--force"])
-            .args(extra)
-            .output()
-            .expect("runs");
-        assert!(!out.exists(), "{extra:?}: nothing written");
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).trim().to_string(),
-        )
-    };
+    let run = |extra: &[&str]| refused(&tmp, &obj, ("--faces", &dir), extra);
     let name = images[1]
         .file_name()
         .expect("name")
@@ -255,25 +264,7 @@ fn the_compress_check_runs_before_any_face_is_decoded() {
     }
     let bad = tmp.0.join("corrupt.ptx");
     std::fs::write(&bad, &bytes).unwrap();
-    let run = |extra: &[&str]| {
-        let out = tmp.0.join("o");
-        let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-            .arg("convert")
-            .arg(&obj)
-            .arg("--ptex")
-            .arg(&bad)
-            .arg("-o")
-            .arg(&out)
-            .args(["-q", "--force"])
-            .args(extra)
-            .output()
-            .expect("runs");
-        assert!(!out.exists(), "{extra:?}: nothing written");
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).trim().to_string(),
-        )
-    };
+    let run = |extra: &[&str]| refused(&tmp, &obj, ("--ptex", &bad), extra);
     let (code, err) = run(&[]);
     assert_eq!(code, Some(1), "the face data is corrupt: {err}");
     assert!(err.contains("face "), "a data error naming the face: {err}");
