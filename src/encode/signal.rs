@@ -7,7 +7,7 @@
 
 use super::links::{from_edge, to_edge, Links};
 use super::scratch;
-use crate::faceset::{Decoder, Face, Texels};
+use crate::faceset::{Decoder, Face, FaceBytes, Texels};
 use crate::ptex::format::Res;
 
 pub type Px = [f32; 4];
@@ -194,15 +194,34 @@ fn ceil_index(x: f32) -> usize {
 /// Area-weighted average of a face's source texels over the uv rectangle, clipped to the face;
 /// `None` when nothing of the rectangle lies inside.
 pub fn box_average(face: &Face, dec: &Decoder, u0: f32, u1: f32, v0: f32, v1: f32) -> Option<Px> {
+    box_average_in(face, None, dec, u0, u1, v0, v1)
+}
+
+/// [`box_average`] with the face's texels given where the caller holds them (`None`: read
+/// here, through the cache for a face left in the file).
+fn box_average_in(
+    face: &Face,
+    held: Option<&[u8]>,
+    dec: &Decoder,
+    u0: f32,
+    u1: f32,
+    v0: f32,
+    v1: f32,
+) -> Option<Px> {
     let (u0, u1) = (u0.max(0.0), u1.min(1.0));
     let (v0, v1) = (v0.max(0.0), v1.min(1.0));
     if !(u1 > u0 && v1 > v0) {
         return None;
     }
     let ps = dec.pixel_size();
-    let data = match &face.texels {
-        Texels::Constant(d) => return Some(dec.rgba(&d[..ps])),
-        t => t.full()?,
+    let fetched;
+    let data: &[u8] = match (&face.texels, held) {
+        (Texels::Constant(d), _) => return Some(dec.rgba(&d[..ps])),
+        (_, Some(d)) => d,
+        (t, None) => {
+            fetched = t.full()?;
+            &fetched
+        }
     };
     let (w, h) = (face.res.u(), face.res.v());
     let (x0, x1) = (u0 * w as f32, u1 * w as f32);
@@ -327,12 +346,13 @@ fn weighted_run(l: &Line, a: usize, b: usize, lo: f64, hi: f64) -> [f64; 4] {
     std::array::from_fn(|c| s[b][c] - s[a][c] - (1.0 - wa) * pa[c] - (1.0 - wb) * pb[c])
 }
 
-/// As [`box_average`], for face `id`: long thin boxes (see [`LONG_RUN`]) are summed from
-/// `sums`, every other box directly.
+/// As [`box_average`], for face `id` (its texels `held` where the caller has them): long thin
+/// boxes (see [`LONG_RUN`]) are summed from `sums`, every other box directly.
 #[allow(clippy::too_many_arguments)]
 pub fn box_average_with(
     id: usize,
     face: &Face,
+    held: Option<&[u8]>,
     dec: &Decoder,
     u0: f32,
     u1: f32,
@@ -341,7 +361,7 @@ pub fn box_average_with(
     sums: &mut LineSums,
 ) -> Option<Px> {
     if matches!(face.texels, Texels::Constant(_)) {
-        return box_average(face, dec, u0, u1, v0, v1);
+        return box_average_in(face, held, dec, u0, u1, v0, v1);
     }
     let (cu0, cu1) = (u0.max(0.0), u1.min(1.0));
     let (cv0, cv1) = (v0.max(0.0), v1.min(1.0));
@@ -364,10 +384,16 @@ pub fn box_average_with(
     } else if thin(nx, ny) {
         false
     } else {
-        return box_average(face, dec, u0, u1, v0, v1);
+        return box_average_in(face, held, dec, u0, u1, v0, v1);
     };
-    let data = face.texels.full()?;
-    let data = &*data;
+    let fetched;
+    let data: &[u8] = match held {
+        Some(d) => d,
+        None => {
+            fetched = face.texels.full()?;
+            &fetched
+        }
+    };
     // Lines across the short axis, each weighted by its overlap; runs along the long one.
     let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {
         (i0..i1, x0 as f64, x1 as f64, j0, j1, y0 as f64, y1 as f64)
@@ -383,7 +409,7 @@ pub fn box_average_with(
         }
         let l = sums.line(id, data, face.res, dec, along_v, k);
         if !l.finite {
-            return box_average(face, dec, u0, u1, v0, v1);
+            return box_average_in(face, held, dec, u0, u1, v0, v1);
         }
         let r = weighted_run(l, a, b, lo, hi);
         for c in 0..4 {
@@ -484,7 +510,8 @@ impl Extended {
         };
         let (wi, hi) = (w as isize, h as isize);
         let r = RING as isize;
-        prefetch_ghost_sources(faces, dec, links, f, w, h);
+        let held = Held::new(faces, links, f);
+        held.prefetch(faces, dec, links, f, w, h);
         let mut sums = LineSums::default();
         let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
         // Edge ghosts: the cells outside the face in exactly one of u and v (each made from
@@ -511,7 +538,7 @@ impl Extended {
             };
             let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
             let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-            let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &mut sums) {
+            let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums) {
                 Some(v) => v,
                 None => {
                     // Mesh border: linear extrapolation of the two edge cells (exact for
@@ -879,59 +906,77 @@ fn hat_cdf(x: f32) -> f32 {
     }
 }
 
-/// Prefetches the neighbours' source texels that face `f`'s edge ghosts read: the strips
-/// [`RING`] cells deep along each linked edge. Those faces were decoded long before (the asset
-/// is resident), and the strip along a u edge is one texel per row, a cache line each: read
-/// one by one as the ghosts are made, the misses took a quarter of the ghosts' time. Asked
-/// for together, they overlap.
-fn prefetch_ghost_sources(
-    faces: &[Face],
-    dec: &Decoder,
-    links: &Links,
-    f: usize,
-    w: usize,
-    h: usize,
-) {
-    /// Strips larger than this (texels) are left to the hardware (a long strip's neighbour).
-    const MOST: usize = 1 << 12;
-    let ps = dec.pixel_size();
-    for (e, segments) in links.segments[f].iter().enumerate() {
-        let across = if e % 2 == 0 { h } else { w };
-        let depth = RING as f32 / across as f32;
-        for s in segments {
-            let g = &faces[s.face as usize];
-            let Texels::Full(data) = &g.texels else {
-                continue;
-            };
-            let k = s.scale();
-            let (a, b) = (s.map(s.t0), s.map(s.t1));
-            let corners = [(a, 0.0), (b, 0.0), (a, depth * k), (b, depth * k)]
-                .map(|(t, d)| from_edge(s.edge as usize, t, -d));
-            let lo =
-                |c: fn(&(f32, f32)) -> f32| corners.iter().map(c).fold(1.0f32, f32::min).max(0.0);
-            let hi =
-                |c: fn(&(f32, f32)) -> f32| corners.iter().map(c).fold(0.0f32, f32::max).min(1.0);
-            let (gw, gh) = (g.res.u(), g.res.v());
-            let (i0, i1) = (
-                floor_index(lo(|p| p.0) * gw as f32),
-                ceil_index(hi(|p| p.0) * gw as f32).min(gw),
-            );
-            let (j0, j1) = (
-                floor_index(lo(|p| p.1) * gh as f32),
-                ceil_index(hi(|p| p.1) * gh as f32).min(gh),
-            );
-            if i1 <= i0 || j1 <= j0 || (i1 - i0) * (j1 - j0) > MOST {
-                continue;
-            }
-            for j in j0..j1 {
-                let row = data
-                    .get((j * gw + i0) * ps..(j * gw + i1) * ps)
-                    .unwrap_or_default();
-                for line in row.chunks(64) {
-                    prefetch(line.as_ptr());
+/// The texels of the faces across face `f`'s edges, fetched once for all its ghost cells. A
+/// face left in the file is behind the texel cache's lock: fetched per ghost cell, the lock
+/// and the lookups took 13% of the 16,384-face encode.
+struct Held<'a>(Vec<(u32, FaceBytes<'a>)>);
+
+impl<'a> Held<'a> {
+    fn new(faces: &'a [Face], links: &Links, f: usize) -> Self {
+        let mut held: Vec<(u32, FaceBytes<'a>)> = Vec::new();
+        for s in links.segments[f].iter().flatten() {
+            if held.iter().all(|(g, _)| *g != s.face) {
+                if let Some(b) = faces[s.face as usize].texels.full() {
+                    held.push((s.face, b));
                 }
-                if let Some(last) = row.last() {
-                    prefetch(last);
+            }
+        }
+        Self(held)
+    }
+
+    fn get(&self, face: u32) -> Option<&[u8]> {
+        self.0.iter().find(|(g, _)| *g == face).map(|(_, b)| &**b)
+    }
+
+    /// Prefetches what face `f`'s edge ghosts read: the strips [`RING`] cells deep along each
+    /// linked edge. Those faces were decoded long before (the asset is resident, or in the
+    /// cache), and the strip along a u edge is one texel per row, a cache line each: read one
+    /// by one as the ghosts are made, the misses took a quarter of the ghosts' time. Asked
+    /// for together, they overlap.
+    fn prefetch(&self, faces: &[Face], dec: &Decoder, links: &Links, f: usize, w: usize, h: usize) {
+        /// Strips larger than this (texels) are left to the hardware (a long strip's neighbour).
+        const MOST: usize = 1 << 12;
+        let ps = dec.pixel_size();
+        for (e, segments) in links.segments[f].iter().enumerate() {
+            let across = if e % 2 == 0 { h } else { w };
+            let depth = RING as f32 / across as f32;
+            for s in segments {
+                let Some(data) = self.get(s.face) else {
+                    continue;
+                };
+                let g = &faces[s.face as usize];
+                let k = s.scale();
+                let (a, b) = (s.map(s.t0), s.map(s.t1));
+                let corners = [(a, 0.0), (b, 0.0), (a, depth * k), (b, depth * k)]
+                    .map(|(t, d)| from_edge(s.edge as usize, t, -d));
+                let lo = |c: fn(&(f32, f32)) -> f32| {
+                    corners.iter().map(c).fold(1.0f32, f32::min).max(0.0)
+                };
+                let hi = |c: fn(&(f32, f32)) -> f32| {
+                    corners.iter().map(c).fold(0.0f32, f32::max).min(1.0)
+                };
+                let (gw, gh) = (g.res.u(), g.res.v());
+                let (i0, i1) = (
+                    floor_index(lo(|p| p.0) * gw as f32),
+                    ceil_index(hi(|p| p.0) * gw as f32).min(gw),
+                );
+                let (j0, j1) = (
+                    floor_index(lo(|p| p.1) * gh as f32),
+                    ceil_index(hi(|p| p.1) * gh as f32).min(gh),
+                );
+                if i1 <= i0 || j1 <= j0 || (i1 - i0) * (j1 - j0) > MOST {
+                    continue;
+                }
+                for j in j0..j1 {
+                    let row = data
+                        .get((j * gw + i0) * ps..(j * gw + i1) * ps)
+                        .unwrap_or_default();
+                    for line in row.chunks(64) {
+                        prefetch(line.as_ptr());
+                    }
+                    if let Some(last) = row.last() {
+                        prefetch(last);
+                    }
                 }
             }
         }
@@ -965,6 +1010,7 @@ fn across(
     x1: f32,
     y0: f32,
     y1: f32,
+    held: &Held<'_>,
     sums: &mut LineSums,
 ) -> Option<Px> {
     let (ta, da) = to_edge(e, x0, y0);
@@ -987,6 +1033,7 @@ fn across(
         if let Some(v) = box_average_with(
             s.face as usize,
             g,
+            held.get(s.face),
             dec,
             pu0.min(pu1),
             pu0.max(pu1),
@@ -1157,7 +1204,7 @@ mod tests {
                 [(0, &tall, (u0, u1, v0, v1)), (1, &wide, (v0, v1, u0, u1))]
             {
                 let direct = exact(f, a0, a1, b0, b1);
-                let summed = box_average_with(id, f, &dec, a0, a1, b0, b1, &mut sums)
+                let summed = box_average_with(id, f, None, &dec, a0, a1, b0, b1, &mut sums)
                     .expect("a covered box has an average");
                 for c in 0..3 {
                     assert!(
