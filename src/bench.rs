@@ -373,6 +373,12 @@ pub fn run_part(
     Ok(t.elapsed().as_secs_f64())
 }
 
+fn median_unsorted(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    median_of(&v)
+}
+
 /// One part's runs, each in its own child process: seconds, peak RSS (bytes) and the
 /// process's CPU seconds (user + system) per run.
 #[derive(Debug, Clone)]
@@ -385,14 +391,10 @@ pub struct PartRuns {
 
 impl PartRuns {
     pub fn median(&self) -> f64 {
-        let mut v = self.seconds.clone();
-        v.sort_by(f64::total_cmp);
-        median_of(&v)
+        median_unsorted(&self.seconds)
     }
     pub fn cpu_median(&self) -> f64 {
-        let mut v = self.cpu.clone();
-        v.sort_by(f64::total_cmp);
-        median_of(&v)
+        median_unsorted(&self.cpu)
     }
     pub fn max_rss(&self) -> u64 {
         self.peak_rss.iter().copied().max().unwrap_or(0)
@@ -466,16 +468,9 @@ pub fn parts(
 /// The parts side by side: median seconds, max peak RSS, and the two ratios.
 pub fn format_parts(label: &str, p: &[PartRuns]) -> String {
     let mut s = String::new();
-    let med = |k: Part| {
-        p.iter()
-            .find(|r| r.part == k)
-            .map_or(f64::NAN, |r| r.median())
-    };
-    let cpu = |k: Part| {
-        p.iter()
-            .find(|r| r.part == k)
-            .map_or(f64::NAN, |r| r.cpu_median())
-    };
+    let of = |k: Part, m: fn(&PartRuns) -> f64| p.iter().find(|r| r.part == k).map_or(f64::NAN, m);
+    let med = |k: Part| of(k, PartRuns::median);
+    let cpu = |k: Part| of(k, PartRuns::cpu_median);
     for r in p {
         s.push_str(&format!(
             "{label}{:<13} median {:>9.1} ms  cpu {:>8.1} ms  peak RSS {:>7.1} MB  ({} runs: {})\n",
