@@ -104,12 +104,13 @@ fn tap_weights<const N: usize>(taps: &[(usize, f32)]) -> [f32; N] {
     std::array::from_fn(|t| taps[t].1)
 }
 
+/// Rows of the corner grid's along-u pass held at once: output row j takes rows j + t, t ≤ 3.
+const WINDOW: usize = 4;
+
 /// [`corner_grid`](Extended::corner_grid) with N non-zero taps, compiled for each
 /// instruction set (the same float operations in the same order on each).
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512bw", "x86_64+avx2"))]
 fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<Px> {
-    /// Rows of the along-u pass held at once: output row j takes rows j + t, t ≤ 3.
-    const WINDOW: usize = 4;
     let (cw, ch) = (ext.w + 1, ext.h + 1);
     let w = tap_weights::<N>(taps);
     let reach = taps.iter().map(|t| t.0).max().unwrap_or(0);
@@ -154,8 +155,8 @@ fn corner_grid_n<const N: usize>(ext: &Extended, taps: &[(usize, f32)]) -> Vec<P
     out
 }
 
-/// Rows j + offset of an along-u pass held in a window of 4 rows (row r in slot r mod 4),
-/// one per tap.
+/// Rows j + offset of an along-u pass held in a window of [`WINDOW`] rows (row r in slot
+/// r mod WINDOW), one per tap.
 #[inline(always)]
 fn window_rows<'a, const N: usize>(
     a: &'a [Px],
@@ -164,7 +165,7 @@ fn window_rows<'a, const N: usize>(
     cw: usize,
 ) -> [&'a [f32]; N] {
     tap_slices::<N>(taps, |t| {
-        let slot = (j + t) % 4;
+        let slot = (j + t) % WINDOW;
         a[slot * cw..(slot + 1) * cw].as_flattened()
     })
 }
