@@ -299,7 +299,8 @@ thread_local! {
 /// Inflates one complete zlib stream to exactly `expected` bytes. The output buffer grows
 /// with what the stream actually produces, so a lying size field cannot make it allocate
 /// more than about twice the real output.
-fn inflate_exact(src: &[u8], expected: usize, what: &str) -> std::result::Result<Vec<u8>, String> {
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn inflate_exact(src: &[u8], expected: usize, what: &str) -> std::result::Result<Vec<u8>, String> {
     if expected as u64 > max_inflated(src.len() as u64) {
         return Err(format!(
             "{what}: {} compressed bytes cannot inflate to the {expected} bytes the format implies",
@@ -1263,7 +1264,8 @@ fn check_face_info(
 
 /// Face id → position in the reduction order: stable sort by `min(ulog2, vlog2)` descending,
 /// constant faces counting as 1 (§9.1).
-fn reduction_ids(fis: &[FaceInfo]) -> Vec<u32> {
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn reduction_ids(fis: &[FaceInfo]) -> Vec<u32> {
     let key = |f: &FaceInfo| {
         if f.is_constant() {
             1
@@ -1436,7 +1438,8 @@ fn decode_block(
 
 /// Planar → interleaved, undoing the differencing in the same pass (it runs over the planar
 /// order, §8.2).
-fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, diff: bool) {
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, diff: bool) {
     let n = pf.nchannels;
     match (pf.data_type, diff) {
         (DataType::U8, true) => {
@@ -1514,14 +1517,16 @@ fn assemble<'a>(
 // ---------------------------------------------------------------------------------------------
 // Reader-computed reductions (§9.3)
 
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Reduction {
+pub enum Reduction {
     U,
     V,
     Tri,
 }
 
-fn reduced(res: Res, how: Reduction) -> Res {
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn reduced(res: Res, how: Reduction) -> Res {
     match how {
         Reduction::U => Res::new(res.ulog2 - 1, res.vlog2),
         Reduction::V => Res::new(res.ulog2, res.vlog2 - 1),
@@ -1529,7 +1534,8 @@ fn reduced(res: Res, how: Reduction) -> Res {
     }
 }
 
-fn reduce_image(
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn reduce_image(
     data: &[u8],
     res: Res,
     how: Reduction,
@@ -1569,7 +1575,8 @@ fn common_constant<'a>(mut tiles: impl Iterator<Item = &'a FaceData>) -> Option<
 /// Reduces face data one step. Tiled quad data stays tiled while the result has more than one
 /// tile, with tiles constant where all their source tiles are the same constant (the
 /// reference's TiledReducedFace); results are identical to reducing the assembled image.
-fn reduce_face(
+#[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
+pub fn reduce_face(
     src: FaceData,
     how: Reduction,
     pf: PixelFormat,
@@ -1653,6 +1660,3 @@ fn reduce_face(
     }
 }
 
-#[cfg(test)]
-#[path = "read_tests.rs"]
-mod tests;

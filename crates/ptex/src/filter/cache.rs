@@ -7,10 +7,10 @@
 use std::collections::HashMap;
 use std::sync::{Arc, RwLock};
 
-use crate::ptex::error::PtexError;
-use crate::ptex::format::{DataType, Res};
-use crate::ptex::read::FaceData;
-use crate::ptex::utils::to_f32_vec;
+use crate::error::PtexError;
+use crate::format::{DataType, Res};
+use crate::read::FaceData;
+use crate::utils::to_f32_vec;
 
 /// Face data in f32 native units (0..255 for uint8), channel-interleaved, v-major.
 #[derive(Debug, Clone, PartialEq)]

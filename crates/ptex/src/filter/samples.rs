@@ -8,8 +8,8 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use super::{FilterOptions, FilterType, PtexFilter, TexelCache, DEFAULT_CACHE_BYTES};
-use crate::ptex::error::PtexError;
-use crate::ptex::read::{PtexReader, ReadOptions};
+use crate::error::PtexError;
+use crate::read::{PtexReader, ReadOptions};
 
 /// One parsed sample: options and the `eval` arguments, every number rounded to f32 first
 /// (§17.0: the reference's inputs are float32).

@@ -5,8 +5,8 @@
 
 use super::cache::Texels;
 use super::{calc_res, fmax, fmin, pow2f, rp2, sum, FilterOptions, FilterType, PtexFilter, Query};
-use crate::ptex::error::PtexError;
-use crate::ptex::format::{BorderMode, FaceInfo, Res};
+use crate::error::PtexError;
+use crate::format::{BorderMode, FaceInfo, Res};
 
 /// Tap buffer size. Builders make at most 10 taps per axis; only kernels at res 1 (≤ 3 taps)
 /// are ever upres'd, so 16 is never reached.

@@ -4,8 +4,8 @@
 
 use super::cache::Texels;
 use super::{calc_res, fmax, fmin, PtexFilter, Query};
-use crate::ptex::error::PtexError;
-use crate::ptex::format::Res;
+use crate::error::PtexError;
+use crate::format::Res;
 
 /// Recursion bound for edge crossings (each crossing shrinks the kernel; broken adjacency
 /// must not overflow the stack).

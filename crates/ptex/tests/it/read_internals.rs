@@ -1,7 +1,12 @@
-//! Unit tests of the reader internals (inflate, undifference, reduction order, tiled
-//! reductions), kept beside read.rs.
+//! The reader internals (inflate, undifference, reduction order, tiled reductions), tested
+//! through their `#[doc(hidden)]` exports.
 
-use super::*;
+use ptex::format::{DataType, FaceInfo, MeshType, Res};
+use ptex::read::{
+    deinterleave, inflate_exact, reduce_face, reduce_image, reduced, reduction_ids, FaceData,
+    Reduction,
+};
+use ptex::utils::{self, PixelFormat};
 
 fn pf(dt: DataType, n: usize) -> PixelFormat {
     PixelFormat {
