@@ -15,14 +15,23 @@
 //! by skipping. The path helpers below only build paths (and [`ptex_files`] panics on a
 //! missing directory rather than return nothing): call `shared_fixtures` first.
 
-#![allow(dead_code)] // each test binary uses part of this
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// The workspace root (the checkout): this crate is `crates/testkit` in it, so every crate's
+/// tests resolve the same paths.
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `fixtures/example/NAME` of the checkout (the example asset the repository ships).
+pub fn example(name: &str) -> PathBuf {
+    workspace_root().join("fixtures/example").join(name)
+}
+
 /// `../shared/fixtures` beside the checkout, whether it exists or not.
 pub fn shared_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures")
+    workspace_root().join("../shared/fixtures")
 }
 
 /// True under CI: the same rule as the glTF validator's (`CI` set, not empty, not `false`).

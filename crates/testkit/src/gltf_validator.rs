@@ -13,7 +13,7 @@ pub const PACKAGE: &str = "gltf-validator@2.0.0-dev.3.10";
 /// (`PTEXPACK_SKIP_GLTF_VALIDATOR=1` outside CI); otherwise a missing node or a failed
 /// install fails the calling test with what to do.
 pub fn package() -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = crate::fixtures::workspace_root();
     let package = match std::env::var_os("PTEXPACK_GLTF_VALIDATOR") {
         Some(p) => PathBuf::from(p),
         None => root.join("target/npm/node_modules/gltf-validator"),
@@ -56,4 +56,10 @@ pub fn package() -> Option<PathBuf> {
             panic!("{why}");
         }
     }
+}
+
+/// The script that runs the validator on the files named on its command line
+/// (`node validate_gltf.mjs FILE...`, one JSON line per file).
+pub fn script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src/validate_gltf.mjs")
 }

@@ -2,8 +2,6 @@
 //! triangles, optional TEXCOORD_0, optional base colour texture by URI), an OBJ + MTL writer,
 //! and the meshes themselves (quad grids, a lat-long sphere, an icosphere).
 
-#![allow(dead_code)] // each test binary uses part of this
-
 use std::path::Path;
 
 /// A GLB container around `json` and `bin`.

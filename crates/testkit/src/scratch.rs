@@ -1,8 +1,6 @@
 //! A scratch directory for a test: emptied first, removed when dropped (unless
 //! `PTEXPACK_TEST_KEEP` is set, to look at what a test wrote).
 
-#![allow(dead_code)] // each test binary uses part of this
-
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 

@@ -1,14 +1,76 @@
-//! Test inputs made here: a flat grid of unit quads whose faces start their vertex lists at
-//! different corners (so that neighbours meet in every rotation of §3.2), and a .ptx writer for
-//! 8-bit, 16-bit and float sources from a function of the texel.
-
-#![allow(dead_code)] // each test binary uses part of this
+//! .ptx test assets: [`write_ptx`], the one writer of a .ptx on a mesh's quad faces from a
+//! function of the texel (what every test that needs its own source uses), [`write_source`]
+//! on it for 8-bit, 16-bit and float RGB sources, and a flat grid of unit quads whose faces
+//! start their vertex lists at different corners (so that neighbours meet in every rotation
+//! of §3.2).
 
 use std::path::{Path, PathBuf};
 
-use ptexpack::mesh::{Mesh, Topology};
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use mesh::{Mesh, Topology};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::{write_ptex, FaceInput, TextureSpec};
+
+/// One texel to fill: column `i` and row `j` (row 0 is v = 0) of face `face`, which is
+/// `w × h` texels, and that face's corner positions (uv (0,0), (1,0), (1,1), (0,1)).
+#[derive(Debug, Clone, Copy)]
+pub struct Texel<'a> {
+    pub face: usize,
+    pub i: usize,
+    pub j: usize,
+    pub w: usize,
+    pub h: usize,
+    pub corners: &'a [[f32; 3]; 4],
+}
+
+impl Texel<'_> {
+    /// The texel centre's (u, v).
+    pub fn uv(&self) -> [f64; 2] {
+        [
+            (self.i as f64 + 0.5) / self.w as f64,
+            (self.j as f64 + 0.5) / self.h as f64,
+        ]
+    }
+}
+
+/// Writes `path`: `mesh`'s quad-mesh Ptex faces (adjacency from the mesh, the mesh in the meta
+/// data) as `spec` describes them, face f at resolution `res(f)`, each texel's values (`spec`'s
+/// data type and channel count, little-endian) appended by `texel` in row order, v = 0 first.
+/// Panics on a mesh without quad topology or a failed write.
+pub fn write_ptx(
+    path: &Path,
+    mesh: &Mesh,
+    spec: &TextureSpec,
+    res: &dyn Fn(usize) -> Res,
+    texel: &dyn Fn(&Texel<'_>, &mut Vec<u8>),
+) {
+    let topo = Topology::quad(mesh).expect("topology");
+    let inputs: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(fi, face)| {
+            let mut info = face.info;
+            info.res = res(fi);
+            let (w, h) = (info.res.u(), info.res.v());
+            let mut data = Vec::new();
+            for j in 0..h {
+                for i in 0..w {
+                    let t = Texel {
+                        face: fi,
+                        i,
+                        j,
+                        w,
+                        h,
+                        corners: &face.corners,
+                    };
+                    texel(&t, &mut data);
+                }
+            }
+            FaceInput::texels(info, data)
+        })
+        .collect();
+    write_ptex(path, spec, &inputs, &mesh.ptex_meta()).expect("write .ptx");
+}
 
 /// A `w × h` grid of quads over [0, w/h'] × [0, 1]-ish (side 1/max(w, h)) in z = 0; face
 /// f = x + w·y lists its vertices counter-clockwise starting at corner `rot(f)` of
@@ -63,38 +125,22 @@ pub fn write_source(
     dt: DataType,
     f: &TexelFn<'_>,
 ) -> PathBuf {
-    let topo = Topology::quad(mesh).expect("topology");
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(fi, face)| {
-            let mut info = face.info;
-            info.res = res[fi];
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::new();
-            for j in 0..h {
-                for i in 0..w {
-                    let uv = [(i as f64 + 0.5) / w as f64, (j as f64 + 0.5) / h as f64];
-                    for x in f(fi, i, j, uv, point(&face.corners, uv[0], uv[1])) {
-                        match dt {
-                            DataType::U8 => data.push((x.clamp(0.0, 1.0) * 255.0).round() as u8),
-                            DataType::U16 => data.extend_from_slice(
-                                &((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes(),
-                            ),
-                            DataType::F32 => data.extend_from_slice(&(x as f32).to_le_bytes()),
-                            DataType::Half => panic!("write_source: no half sources here"),
-                        }
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join(name);
     let mut spec = TextureSpec::new(MeshType::Quad, dt, 3);
     spec.mipmaps = false;
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write .ptx");
+    write_ptx(&path, mesh, &spec, &|fi| res[fi], &|t, data| {
+        let uv = t.uv();
+        for x in f(t.face, t.i, t.j, uv, point(t.corners, uv[0], uv[1])) {
+            match dt {
+                DataType::U8 => data.push((x.clamp(0.0, 1.0) * 255.0).round() as u8),
+                DataType::U16 => data.extend_from_slice(
+                    &((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes(),
+                ),
+                DataType::F32 => data.extend_from_slice(&(x as f32).to_le_bytes()),
+                DataType::Half => panic!("write_source: no half sources here"),
+            }
+        }
+    });
     path
 }
 

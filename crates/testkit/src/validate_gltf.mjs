@@ -1,7 +1,8 @@
 // Runs the Khronos glTF validator (npm package gltf-validator) on each file named on the command
 // line and prints one JSON line per file: {"file": ..., "report": <the validator's report>}.
 // The package is found at $PTEXPACK_GLTF_VALIDATOR (its directory), else at
-// <repository>/target/npm/node_modules/gltf-validator, where .ci/run installs it.
+// <workspace>/target/npm/node_modules/gltf-validator, where .ci/run installs it (this file is
+// crates/testkit/src/validate_gltf.mjs).
 import { readFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { basename, dirname, join } from "node:path";
@@ -10,7 +11,7 @@ import { fileURLToPath } from "node:url";
 const here = dirname(fileURLToPath(import.meta.url));
 const pkg =
   process.env.PTEXPACK_GLTF_VALIDATOR ||
-  join(here, "..", "..", "target", "npm", "node_modules", "gltf-validator");
+  join(here, "..", "..", "..", "target", "npm", "node_modules", "gltf-validator");
 const require = createRequire(import.meta.url);
 let validator;
 try {
