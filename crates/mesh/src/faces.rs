@@ -16,8 +16,10 @@
 //!
 //! Reading checks everything before anything is written and names the file at fault: a
 //! missing face, a non-power-of-two or oversized side, images that disagree in kind, a face
-//! id the mesh does not have. Export stages the directory beside DIR and renames it into
-//! place, so DIR is complete or absent.
+//! id the mesh does not have. This is the read side (and the export directory's check);
+//! writing the images and packing them into a .ptx is the converter's
+//! `ptexpack::input::faces_export`, which stages the directory beside DIR through the output
+//! transaction and renames it into place, so DIR is complete or absent.
 
 use std::collections::BTreeMap;
 use std::io::{self, Cursor};
@@ -26,11 +28,11 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::mesh::{self, MeshError, Topology, TopologyOptions};
-use crate::ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res, MAX_RES_LOG2};
-use crate::ptex::read::PtexReader;
-use crate::ptex::write::{write_ptex, FaceInput, TextureSpec};
-use crate::ptex::PtexError;
+use ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res, MAX_RES_LOG2};
+use ptex::write::TextureSpec;
+use ptex::PtexError;
+
+use crate::{MeshError, Topology, TopologyOptions};
 
 /// The most bytes one face image may decode to: the `image` crate's default allocation limit
 /// for PNG, applied to EXR too.
@@ -55,9 +57,6 @@ pub enum FacesError {
     /// An output that cannot be written where asked (the CLI's usage error).
     #[error("{}: {what}", path.display())]
     Output { path: PathBuf, what: String },
-    /// Writing the export directory failed (the output transaction's error names the file).
-    #[error(transparent)]
-    Write(#[from] crate::output::OutputError),
     #[error(transparent)]
     Ptex(#[from] PtexError),
     #[error(transparent)]
@@ -123,7 +122,8 @@ fn parse_name<T: Copy>(
 }
 
 impl Spec {
-    fn of(spec: &TextureSpec, faces: usize) -> Self {
+    /// The `faces.json` that describes `spec` for `faces` faces (what export writes).
+    pub fn of(spec: &TextureSpec, faces: usize) -> Self {
         Self {
             format: SPEC_FORMAT.into(),
             version: SPEC_VERSION,
@@ -255,7 +255,8 @@ fn log2_side(path: &Path, what: &str, n: usize) -> Result<i8, FacesError> {
 }
 
 /// Reverses the row order (image rows run top-down, Ptex rows from v = 0 up).
-fn flip_rows(data: &[u8], row_bytes: usize) -> Vec<u8> {
+#[doc(hidden)] // pub for export (ptexpack::input::faces_export), not an API
+pub fn flip_rows(data: &[u8], row_bytes: usize) -> Vec<u8> {
     let mut out = Vec::with_capacity(data.len());
     for row in data.chunks_exact(row_bytes.max(1)).rev() {
         out.extend_from_slice(row);
@@ -536,7 +537,8 @@ pub fn files_for(dir: &Path, nfaces: usize, mesh_name: &str) -> Result<Vec<PathB
 }
 
 /// Digits of the largest id of `n` faces (at least 1).
-fn digits(n: usize) -> usize {
+#[doc(hidden)] // pub for export (ptexpack::input::faces_export), not an API
+pub fn digits(n: usize) -> usize {
     n.saturating_sub(1).max(1).to_string().len()
 }
 
@@ -603,55 +605,24 @@ pub fn read(
     Ok(FaceImages { spec, faces, files })
 }
 
-/// What [`pack`] wrote.
-#[derive(Debug, Clone)]
-pub struct PackReport {
-    pub faces: usize,
-    pub spec: TextureSpec,
-    pub bytes: u64,
-}
-
-/// Reads `mesh` and the face images of `dir` and writes `out` (atomically): the faces'
-/// adjacency from the mesh, the standard mesh meta keys, reductions generated.
-pub fn pack(mesh_path: &Path, dir: &Path, out: &Path) -> Result<PackReport, FacesError> {
-    let (images, topo, mesh) = load(mesh_path, dir)?;
-    let inputs: Vec<FaceInput> = images
-        .faces
-        .iter()
-        .zip(&topo.faces)
-        .map(|((res, texels), f)| {
-            let mut info = f.info;
-            info.res = *res;
-            FaceInput::texels(info, texels.as_slice())
-        })
-        .collect();
-    write_ptex(out, &images.spec, &inputs, &mesh.ptex_meta())?;
-    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
-    Ok(PackReport {
-        faces: inputs.len(),
-        spec: images.spec,
-        bytes,
-    })
-}
-
 /// The mesh, its Ptex faces (mesh type from `faces.json`, else quad) and the face images.
 pub fn load(
     mesh_path: &Path,
     dir: &Path,
-) -> Result<(FaceImages, Topology, mesh::Mesh), FacesError> {
+) -> Result<(FaceImages, Topology, crate::Mesh), FacesError> {
     let spec = read_spec(dir)?;
     let options = TopologyOptions {
         mesh_type: spec.as_ref().map_or(MeshType::Quad, |s| s.1.mesh_type),
         ..Default::default()
     };
-    let mut mesh = mesh::load_for(mesh_path, options.mesh_type)?;
+    let mut mesh = crate::load_for(mesh_path, options.mesh_type)?;
     let mut topo = Topology::build(&mesh, &options)?;
     // A glTF whose images were made on its triangles (3 subfaces each) rather than on the
     // recovered quads: take the triangles where their face count is the images'.
-    if options.mesh_type == MeshType::Quad && mesh::is_gltf(mesh_path) {
+    if options.mesh_type == MeshType::Quad && crate::is_gltf(mesh_path) {
         let images = list(dir)?.len();
         if images != topo.face_count() {
-            let raw = mesh::load(mesh_path)?;
+            let raw = crate::load(mesh_path)?;
             let raw_topo = Topology::build(&raw, &options)?;
             if raw_topo.face_count() == images {
                 (mesh, topo) = (raw, raw_topo);
@@ -661,65 +632,6 @@ pub fn load(
     let name = mesh_path.display().to_string();
     let images = read(dir, &topo, spec.as_ref().map(|s| &s.1), &name)?;
     Ok((images, topo, mesh))
-}
-
-/// What [`export`] wrote.
-#[derive(Debug, Clone)]
-pub struct ExportReport {
-    pub faces: usize,
-    pub extension: &'static str,
-    pub bytes: u64,
-}
-
-/// Writes one image per face of `ptx` into `dir` (which must not exist, or be empty), plus
-/// `faces.json`. Staged beside `dir` and renamed into place: `dir` is complete or untouched.
-pub fn export(ptx: &Path, dir: &Path) -> Result<ExportReport, FacesError> {
-    let r = PtexReader::open(ptx)?;
-    let info = r.info();
-    let pf = r.pixel_format();
-    if !(1..=4).contains(&pf.nchannels) {
-        return Err(bad(
-            ptx,
-            format!("{} channels: face images hold 1 to 4", pf.nchannels),
-        ));
-    }
-    check_out_dir(dir)?;
-    let mut t = TextureSpec::new(info.mesh_type, pf.data_type, pf.nchannels);
-    t.alpha_channel = pf.alpha;
-    t.u_border = info.u_border_mode;
-    t.v_border = info.v_border_mode;
-    t.edge_filter = info.edge_filter_mode;
-    let n = r.nfaces();
-    let ext = match pf.data_type {
-        DataType::U8 | DataType::U16 => "png",
-        DataType::Half | DataType::F32 => "exr",
-    };
-    let width = digits(n);
-    let ps = pf.pixel_size();
-    let encoded: Vec<(String, Vec<u8>)> = (0..n)
-        .into_par_iter()
-        .map(|f| -> Result<(String, Vec<u8>), FacesError> {
-            let res = r.face_infos()[f].res;
-            let data = r.face_data_at(f, res)?.into_vec(ps);
-            let top_down = flip_rows(&data, res.u() * ps);
-            let bytes = encode(&top_down, res.u(), res.v(), pf.data_type, pf.nchannels)
-                .map_err(|e| bad(ptx, format!("face {f}: {e}")))?;
-            Ok((format!("{f:0width$}.{ext}"), bytes))
-        })
-        .collect::<Result<_, _>>()?;
-    let mut spec = serde_json::to_string_pretty(&Spec::of(&t, n)).unwrap_or_default();
-    spec.push('\n');
-    let total = encoded.iter().map(|(_, b)| b.len() as u64).sum::<u64>() + spec.len() as u64;
-    let files = encoded
-        .iter()
-        .map(|(name, b)| (name.as_str(), b.as_slice()))
-        .chain(std::iter::once((SPEC_FILE, spec.as_bytes())));
-    commit_dir(dir, files)?;
-    Ok(ExportReport {
-        faces: n,
-        extension: ext,
-        bytes: total,
-    })
 }
 
 /// Refuses an export directory that exists and holds something (or is not a directory).
@@ -752,100 +664,3 @@ pub fn check_out_dir(dir: &Path) -> Result<(), FacesError> {
     Ok(())
 }
 
-/// Writes `files` as the whole of `dir` through the output transaction
-/// ([`OutputDir`](crate::output::dir::OutputDir)): staged in a hidden sibling and renamed into
-/// place, removed on an error or on SIGINT/SIGTERM, and a staging that a SIGKILL left behind
-/// is removed by the next export into `dir`.
-fn commit_dir<'a>(
-    dir: &Path,
-    files: impl Iterator<Item = (&'a str, &'a [u8])>,
-) -> Result<(), FacesError> {
-    let mut out = crate::output::dir::OutputDir::begin(dir)?;
-    for (file, bytes) in files {
-        out.write(file, bytes)?;
-    }
-    out.commit()?;
-    Ok(())
-}
-
-/// One face as an image file: PNG for 8/16-bit data, EXR (same sample type) for half/float.
-/// `data` is top-down rows, little-endian values.
-fn encode(
-    data: &[u8],
-    w: usize,
-    h: usize,
-    dt: DataType,
-    channels: usize,
-) -> Result<Vec<u8>, String> {
-    use image::{ExtendedColorType as C, ImageEncoder};
-    match dt {
-        DataType::U8 | DataType::U16 => {
-            let color = match (dt, channels) {
-                (DataType::U8, 1) => C::L8,
-                (DataType::U8, 2) => C::La8,
-                (DataType::U8, 3) => C::Rgb8,
-                (DataType::U8, _) => C::Rgba8,
-                (_, 1) => C::L16,
-                (_, 2) => C::La16,
-                (_, 3) => C::Rgb16,
-                _ => C::Rgba16,
-            };
-            // The encoder takes 16-bit samples in native byte order.
-            let native: Vec<u8>;
-            let pixels = if dt == DataType::U16 {
-                native = data
-                    .chunks_exact(2)
-                    .flat_map(|b| u16::from_le_bytes([b[0], b[1]]).to_ne_bytes())
-                    .collect();
-                &native[..]
-            } else {
-                data
-            };
-            let mut out = Vec::new();
-            image::codecs::png::PngEncoder::new(&mut out)
-                .write_image(pixels, w as u32, h as u32, color)
-                .map_err(|e| format!("PNG encoding failed: {e}"))?;
-            Ok(out)
-        }
-        DataType::Half | DataType::F32 => {
-            use exr::prelude::*;
-            let n = w * h;
-            let ds = dt.size();
-            let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
-            for (c, name) in exr_names(channels).iter().enumerate() {
-                let at = |i: usize| &data[(i * channels + c) * ds..(i * channels + c + 1) * ds];
-                let samples = if dt == DataType::Half {
-                    FlatSamples::F16(
-                        (0..n)
-                            .map(|i| f16::from_bits(u16::from_le_bytes([at(i)[0], at(i)[1]])))
-                            .collect(),
-                    )
-                } else {
-                    FlatSamples::F32(
-                        (0..n)
-                            .map(|i| {
-                                let b = at(i);
-                                f32::from_le_bytes([b[0], b[1], b[2], b[3]])
-                            })
-                            .collect(),
-                    )
-                };
-                list.push(AnyChannel::new(*name, samples));
-            }
-            let layer = Layer::new(
-                (w, h),
-                LayerAttributes::default(),
-                Encoding::SMALL_LOSSLESS,
-                AnyChannels::sort(list),
-            );
-            let mut out = Cursor::new(Vec::new());
-            // Single-threaded: the blocks, and so the bytes, come out in one order.
-            Image::from_layer(layer)
-                .write()
-                .non_parallel()
-                .to_buffered(&mut out)
-                .map_err(|e| format!("EXR encoding failed: {e}"))?;
-            Ok(out.into_inner())
-        }
-    }
-}

@@ -1,17 +1,22 @@
-//! Pipeline stage **mesh → topology** (DESIGN.md §2, §3): mesh input (OBJ, glTF, the Ptex
-//! standard meta data keys) and topology — polygons → Ptex faces (an N-gon, N ≠ 4, becomes N
-//! subfaces), half-edge adjacency, boundary / non-manifold / valence information.
+//! ptexpack-mesh: the pipeline stage **mesh → topology** (DESIGN.md §2, §3), the geometry
+//! input beside the texels of `ptex`, which is all it depends on: mesh input (OBJ, glTF, the
+//! Ptex standard meta data keys) and topology — polygons → Ptex faces (an N-gon, N ≠ 4,
+//! becomes N subfaces), half-edge adjacency, boundary / non-manifold / valence information.
 //!
 //! * [`Mesh`]: a validated polygon mesh (positions + per-polygon vertex lists).
 //! * [`obj`], [`gltf`]: file loaders producing a [`Mesh`]; [`Mesh::from_ptex_meta`] rebuilds one
 //!   from a .ptx file's `PtexFaceVertCounts` / `PtexFaceVertIndices` / `PtexVertPositions`.
 //! * The [`topology`] module: [`MeshAnalysis`] (statistics and problems of any mesh, for
 //!   `ptexpack info`) and [`Topology`] (the Ptex face records with their
-//!   [`FaceInfo`](crate::ptex::format::FaceInfo) adjacency).
+//!   [`FaceInfo`](ptex::format::FaceInfo) adjacency).
+//! * [`check`]: a mesh's Ptex faces compared with a .ptx file's, and the hints for a mismatch.
+//! * [`faces`]: per-face images (a directory of PNG/EXR, one per face), the read side.
 //!
 //! Vertex and polygon indices in this module and in its error messages are 0-based.
 
+pub mod check;
 mod error;
+pub mod faces;
 pub mod gltf;
 pub mod obj;
 pub mod quads;
@@ -19,7 +24,7 @@ pub mod topology;
 
 use std::path::{Path, PathBuf};
 
-use crate::ptex::format::{MeshType, MetaEntry, MetaValue};
+use ptex::format::{MeshType, MetaEntry, MetaValue};
 
 pub use error::{BadEdge, BadEdgeKind, MeshError, MeshErrorKind};
 pub use topology::{

@@ -20,7 +20,7 @@ use std::fmt;
 
 use super::error::list;
 use super::{BadEdge, BadEdgeKind, Mesh, MeshError, MeshErrorKind};
-use crate::ptex::format::{face_flags, FaceInfo, MeshType};
+use ptex::format::{face_flags, FaceInfo, MeshType};
 
 const NONE: u32 = u32::MAX;
 
