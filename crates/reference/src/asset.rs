@@ -45,11 +45,11 @@ use super::procedural::{bake, BakeSettings, Signal, SurfacePoint, TextureDesc};
 use super::raster::{render, RenderSettings, Rendered};
 use super::scene::{scene_origin, Camera, Face, Scene, PRESETS};
 use super::vec::{add, dot, scale, sub};
-use crate::mesh::{self, Mesh, Topology};
-use crate::ptex::format::{MeshType, MetaValue};
-use crate::ptex::read::{PtexReader, ReadOptions};
-use crate::ptex::signal::AssetSignal;
-use crate::ptex::PtexError;
+use mesh::{self, Mesh, Topology};
+use ptex::format::{MeshType, MetaValue};
+use ptex::read::{PtexReader, ReadOptions};
+use ptex::signal::AssetSignal;
+use ptex::PtexError;
 
 /// Image side of an asset scene unless the scene file says otherwise.
 pub const ASSET_IMAGE_SIDE: u32 = 256;
@@ -247,7 +247,7 @@ pub fn asset_faces(ptx: &Path, mesh_path: Option<&Path>) -> Result<Vec<Face>> {
         None => (mesh_from_meta(&r)?, "the mesh in its meta keys".to_string()),
     };
     let topo = Topology::quad(&mesh)?;
-    let diffs = crate::inspect::compare_topology(&topo, &r);
+    let diffs = mesh::check::compare_topology(&topo, &r);
     if let Some(first) = diffs.first() {
         return Err(ReferenceError::scene(
             ptx,
@@ -772,22 +772,22 @@ pub fn write_scene_asset_as(
     let stem = file_stem_of(&scene.name);
     let obj = dir.join(format!("{stem}.obj"));
     let ptx = dir.join(format!("{stem}.ptx"));
-    let text = crate::mesh::obj::to_obj_text(
+    let text = mesh::obj::to_obj_text(
         &mesh,
         &format!(
             "ptexpack reference scene {:?} as an asset: Ptex face i = polygon i",
             scene.name
         ),
     );
-    crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| ReferenceError::io(&obj, e))?;
+    ptex::write_atomic(&obj, text.as_bytes(), false).map_err(|e| ReferenceError::io(&obj, e))?;
     let mut spec = super::procedural::baked_texture_spec();
     if eight_bit {
-        spec = crate::ptex::write::TextureSpec::new(
-            crate::ptex::format::MeshType::Quad,
-            crate::ptex::format::DataType::U8,
+        spec = ptex::write::TextureSpec::new(
+            ptex::format::MeshType::Quad,
+            ptex::format::DataType::U8,
             3,
         );
     }
-    crate::ptex::write::write_ptex(&ptx, &spec, &inputs, &mesh.ptex_meta()).map_err(ptex_err)?;
+    ptex::write::write_ptex(&ptx, &spec, &inputs, &mesh.ptex_meta()).map_err(ptex_err)?;
     Ok(SceneAsset { obj, ptx, mesh })
 }

@@ -24,10 +24,10 @@ pub enum ReferenceError {
     Usage(String),
     /// An asset's .ptx could not be read (the message names the file and the face).
     #[error(transparent)]
-    Ptex(#[from] crate::ptex::PtexError),
+    Ptex(#[from] ptex::PtexError),
     /// An asset's mesh could not be read or has no Ptex topology (the message names the file).
     #[error(transparent)]
-    Mesh(#[from] crate::mesh::MeshError),
+    Mesh(#[from] mesh::MeshError),
 }
 
 impl ReferenceError {

@@ -1,5 +1,5 @@
 //! Image files of the reference layer: float RGBA EXR (renders, and images to compare) and PNG
-//! (edge masks, heatmaps). Writes are atomic (`crate::write_atomic`); reads trust nothing in
+//! (edge masks, heatmaps). Writes are atomic (`ptex::write_atomic`); reads trust nothing in
 //! the file and name it in every error.
 //!
 //! A reference EXR has channels R, G, B, A (f32; RGB premultiplied, A = coverage) and two
@@ -51,7 +51,7 @@ fn find<'a>(layer: &'a Layer<AnyChannels<FlatSamples>>, name: &str) -> Option<&'
 }
 
 fn save(path: &Path, bytes: &[u8]) -> Result<()> {
-    crate::write_atomic(path, bytes, false).map_err(|e| ReferenceError::io(path, e))
+    ptex::write_atomic(path, bytes, false).map_err(|e| ReferenceError::io(path, e))
 }
 
 /// Writes RGBA (and the extras when present) as a ZIP-compressed f32 EXR.

@@ -1,5 +1,9 @@
-//! CPU reference renderer and image metrics: the ground truth and the rulers of the verifier
-//! (DESIGN.md §7.2, §7.3). CPU only, deterministic at any thread count, no GPU needed.
+//! ptexpack-reference: the CPU reference renderer and image metrics, the ground truth and the
+//! rulers of the verifier (DESIGN.md §2 "source asset → CPU reference → images → metrics",
+//! §7.2, §7.3). CPU only, deterministic at any thread count, no GPU needed. It reads the source
+//! asset with `ptex` and `mesh` and shares `format`'s sRGB; it depends on nothing of the
+//! converter or the verifier (the converter's view budget uses its cameras and rasteriser, so
+//! that a budget is made by the conventions the verifier renders by).
 //!
 //! One stage per file, in data-flow order; each file imports only the files above it (and the
 //! leaves), so there is no import cycle:

@@ -435,10 +435,12 @@ pub fn heatmap(map: &ErrorMap, scale: f64) -> (Vec<u8>, usize) {
 
 const GLYPH_W: usize = 3;
 const GLYPH_H: usize = 5;
-const LABEL_CHARS: usize = 7;
+#[doc(hidden)] // pub for the tests (tests/it/metrics.rs), not an API
+pub const LABEL_CHARS: usize = 7;
 
 /// A tick value in at most `LABEL_CHARS` characters: fixed point where it fits, else `1e-6`.
-fn tick_label(v: f64) -> String {
+#[doc(hidden)] // pub for the tests (tests/it/metrics.rs), not an API
+pub fn tick_label(v: f64) -> String {
     let fixed = format!("{v:.4}");
     let fixed = fixed.trim_end_matches('0').trim_end_matches('.');
     let fixed = if fixed.is_empty() { "0" } else { fixed };
@@ -547,7 +549,7 @@ pub fn compare_files(
 /// sRGB 8-bit encoding of a linear value (non-finite values become 0: FLIP sees them as black).
 fn srgb8(x: f32) -> u8 {
     if x.is_finite() {
-        crate::srgb::encode(x)
+        format::srgb::encode(x)
     } else {
         0
     }
@@ -623,17 +625,3 @@ impl fmt::Display for CompareReport {
     }
 }
 
-#[cfg(test)]
-mod heatmap_tests {
-    use super::tick_label;
-
-    #[test]
-    fn tick_labels_fit() {
-        assert_eq!(tick_label(0.0), "0");
-        assert_eq!(tick_label(0.059417), "0.0594");
-        assert_eq!(tick_label(0.25), "0.25");
-        assert_eq!(tick_label(12.5), "12.5");
-        assert_eq!(tick_label(2.4e-5), "2e-5");
-        assert!(tick_label(123456.0).len() <= super::LABEL_CHARS);
-    }
-}

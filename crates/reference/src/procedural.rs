@@ -213,10 +213,10 @@ impl BakedFace {
     /// resolution is replaced by the baked one.
     pub fn face_input(
         &self,
-        mut info: crate::ptex::format::FaceInfo,
-    ) -> crate::ptex::write::FaceInput<'static> {
-        info.res = crate::ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
-        crate::ptex::write::FaceInput::texels(info, self.to_le_bytes())
+        mut info: ptex::format::FaceInfo,
+    ) -> ptex::write::FaceInput<'static> {
+        info.res = ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
+        ptex::write::FaceInput::texels(info, self.to_le_bytes())
     }
 }
 
@@ -225,22 +225,22 @@ impl BakedFace {
     /// same signal as an 8-bit asset, for what only 8-bit data can take (BC7, BC1).
     pub fn face_input_u8(
         &self,
-        mut info: crate::ptex::format::FaceInfo,
-    ) -> crate::ptex::write::FaceInput<'static> {
-        info.res = crate::ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
+        mut info: ptex::format::FaceInfo,
+    ) -> ptex::write::FaceInput<'static> {
+        info.res = ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
         let bytes: Vec<u8> = self
             .texels
             .iter()
             .map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
             .collect();
-        crate::ptex::write::FaceInput::texels(info, bytes)
+        ptex::write::FaceInput::texels(info, bytes)
     }
 }
 
 /// The `TextureSpec` of baked faces: quad mesh, f32, RGB, no alpha.
-pub fn baked_texture_spec() -> crate::ptex::write::TextureSpec {
-    use crate::ptex::format::{DataType, MeshType};
-    crate::ptex::write::TextureSpec::new(MeshType::Quad, DataType::F32, 3)
+pub fn baked_texture_spec() -> ptex::write::TextureSpec {
+    use ptex::format::{DataType, MeshType};
+    ptex::write::TextureSpec::new(MeshType::Quad, DataType::F32, 3)
 }
 
 /// Nodes and weights of the n-point Gauss–Legendre rule on [0, 1] (weights sum to 1).

@@ -17,7 +17,7 @@
 //! the sample spacing 1/n.)
 //!
 //! [`visit_samples`] runs the same rasterisation without shading: per sample, the nearest face
-//! and its uv with the screen-space derivatives (what the view budget of `crate::budget`
+//! and its uv with the screen-space derivatives (what the view budget of `ptexpack::plan::budget`
 //! measures footprints from).
 
 use super::conventions::{

@@ -377,3 +377,14 @@ fn render_scene_to_exr_writes_the_exr_and_the_mask() {
     assert!(err.contains("nope"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn tick_labels_fit() {
+    use reference::metrics::{tick_label, LABEL_CHARS};
+    assert_eq!(tick_label(0.0), "0");
+    assert_eq!(tick_label(0.059417), "0.0594");
+    assert_eq!(tick_label(0.25), "0.25");
+    assert_eq!(tick_label(12.5), "12.5");
+    assert_eq!(tick_label(2.4e-5), "2e-5");
+    assert!(tick_label(123456.0).len() <= LABEL_CHARS);
+}
