@@ -323,7 +323,8 @@ fn le16(v: Vec<u16>) -> Vec<u8> {
 }
 
 /// EXR channel names by channel count (the alpha channel last where there is one).
-fn exr_names(channels: usize) -> &'static [&'static str] {
+#[doc(hidden)] // pub for export (ptexpack::input::faces_export), not an API
+pub fn exr_names(channels: usize) -> &'static [&'static str] {
     match channels {
         1 => &["Y"],
         2 => &["Y", "A"],

@@ -90,7 +90,7 @@ pub fn ninja_file(exe: &Path, flags: &[String], edges: &[NinjaEdge]) -> String {
     s.push_str("  description = ptexpack $outdir\n");
     s.push_str("  depfile = $out.d\n  deps = gcc\n  restat = 1\n");
     for e in edges {
-        let target = e.out_dir.join(crate::output::manifest::MANIFEST_FILE);
+        let target = e.out_dir.join(format::manifest::MANIFEST_FILE);
         s.push_str(&format!(
             "\nbuild {}: ptexpack {}",
             ninja_path(&target),

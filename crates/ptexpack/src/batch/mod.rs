@@ -424,7 +424,7 @@ impl Summary {
     pub fn write_report(&self, path: &Path) -> Result<(), BatchError> {
         let mut s = serde_json::to_string_pretty(&self.to_json()).unwrap_or_default();
         s.push('\n');
-        crate::write_atomic(path, s.as_bytes(), false).map_err(|source| BatchError::Report {
+        ptex::write_atomic(path, s.as_bytes(), false).map_err(|source| BatchError::Report {
             path: path.to_path_buf(),
             source,
         })

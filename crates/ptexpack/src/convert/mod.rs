@@ -10,10 +10,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::budget::{self, BudgetError, BudgetReport, ViewBudget};
+pub mod describe;
+
+use crate::plan::budget::{self, BudgetError, BudgetReport, ViewBudget};
 use crate::encode::{self, bc, ArrayKind, Encoded, TextureArray};
-use crate::faceset::{FaceSet, FaceSetError, MeshSource};
-use crate::output::manifest::{
+use crate::input::faceset::{FaceSet, FaceSetError, MeshSource};
+use format::manifest::{
     self, ArrayEntry, ClassEntry, FileRef, Input, Manifest, ManifestSettings, NaiveRect, Record,
     RuntimeEntry, Source, TableEntry, Tool, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION,
 };
@@ -22,7 +24,7 @@ use crate::plan::{Plan, PlanError, TexelFormat};
 use crate::settings::{FloatFormat, OutputFormat, Runtime, Settings};
 
 // The manifest's memory figures are the report's.
-pub use crate::output::manifest::Memory;
+pub use format::manifest::Memory;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ConvertError {
@@ -71,7 +73,7 @@ pub struct Converted {
 }
 
 /// The views of `--views`, read and checked before any other work.
-fn load_views(settings: &Settings) -> Result<Option<crate::reference::views::Views>, ConvertError> {
+fn load_views(settings: &Settings) -> Result<Option<reference::views::Views>, ConvertError> {
     Ok(settings.views.as_ref().map(budget::load).transpose()?)
 }
 
@@ -79,7 +81,7 @@ fn load_views(settings: &Settings) -> Result<Option<crate::reference::views::Vie
 fn plan_faces(
     set: &FaceSet,
     settings: &Settings,
-    views: Option<&crate::reference::views::Views>,
+    views: Option<&reference::views::Views>,
 ) -> Result<(Option<ViewBudget>, Plan), ConvertError> {
     let vb = match (&settings.views, views) {
         (Some(vs), Some(v)) => Some(ViewBudget::compute(
@@ -134,7 +136,7 @@ fn add_atlas(
     else {
         return Ok(());
     };
-    let dec = crate::faceset::Decoder::with_color_space(set.format, settings.color_space);
+    let dec = crate::input::faceset::Decoder::with_color_space(set.format, settings.color_space);
     let (array, bake) = encode::atlas::bake(
         set,
         plan,
@@ -168,7 +170,7 @@ fn atlas_preview(e: &encode::Encoded) -> Result<Option<Vec<u8>>, OutputError> {
         .chunks_exact(b)
         .flat_map(|t| {
             let p = encode::load(a.format, t);
-            [0, 1, 2].map(|c| crate::srgb::encode(p[c]))
+            [0, 1, 2].map(|c| format::srgb::encode(p[c]))
         })
         .collect();
     let mut png = Vec::new();
@@ -188,7 +190,7 @@ pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
 
 fn prepare_with(
     settings: &Settings,
-    views: Option<&crate::reference::views::Views>,
+    views: Option<&reference::views::Views>,
 ) -> Result<Converted, ConvertError> {
     let set = FaceSet::load_for(settings)?;
     check_compress(&set, settings)?;
@@ -224,16 +226,16 @@ fn check_compress_early(settings: &Settings) -> Result<(), ConvertError> {
     }
     bc::check_settings(settings).map_err(ConvertError::Compress)?;
     let (data_type, nchannels, alpha) = match &settings.faces {
-        Some(dir) => match crate::faces_io::read_spec(dir) {
+        Some(dir) => match mesh::faces::read_spec(dir) {
             Ok(Some((_, t))) => (t.data_type, t.nchannels, t.alpha_channel.is_some()),
             // No faces.json: the first image says (loading checks the others against it).
-            Ok(None) => match crate::faces_io::first_image_format(dir) {
+            Ok(None) => match mesh::faces::first_image_format(dir) {
                 Ok(Some(f)) => f,
                 _ => return Ok(()),
             },
             Err(_) => return Ok(()),
         },
-        None => match crate::ptex::read::PtexReader::open(&settings.ptex) {
+        None => match ptex::read::PtexReader::open(&settings.ptex) {
             Ok(r) => {
                 let f = r.pixel_format();
                 (f.data_type, f.nchannels, f.alpha.is_some())
@@ -336,7 +338,7 @@ impl fmt::Display for Report {
 }
 
 fn sha256_file(path: &Path) -> Result<String, ConvertError> {
-    output::manifest::sha256_file(path).map_err(|source| ConvertError::Io {
+    manifest::sha256_file(path).map_err(|source| ConvertError::Io {
         path: path.to_path_buf(),
         source,
     })
@@ -650,7 +652,7 @@ fn manifest(
         atlas: e
             .atlas
             .as_ref()
-            .map(|b| crate::output::manifest::AtlasEntry {
+            .map(|b| format::manifest::AtlasEntry {
                 width: b.unwrapped.width,
                 height: b.unwrapped.height,
                 charts: b.unwrapped.charts,
@@ -1103,7 +1105,7 @@ fn write_report(settings: &Settings, report: &Report) -> Result<(), ConvertError
     if let Some(p) = &settings.report {
         let mut s = serde_json::to_string_pretty(&report).unwrap_or_default();
         s.push('\n');
-        crate::write_atomic(p, s.as_bytes(), false).map_err(|source| ConvertError::Io {
+        ptex::write_atomic(p, s.as_bytes(), false).map_err(|source| ConvertError::Io {
             path: p.clone(),
             source,
         })?;
@@ -1154,9 +1156,9 @@ pub fn input_files(settings: &Settings) -> Result<Vec<PathBuf>, ConvertError> {
 
 /// The image files of a faces directory in id order, then its `faces.json` if any.
 fn face_files(dir: &Path) -> Result<Vec<PathBuf>, ConvertError> {
-    let list = crate::faces_io::list(dir).map_err(FaceSetError::from)?;
+    let list = mesh::faces::list(dir).map_err(FaceSetError::from)?;
     let mut v: Vec<PathBuf> = list.into_values().collect();
-    let spec = dir.join(crate::faces_io::SPEC_FILE);
+    let spec = dir.join(mesh::faces::SPEC_FILE);
     if spec.is_file() {
         v.push(spec);
     }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use super::signal::planned_cells;
 use super::{store_chain, ArrayKind, Px, TextureArray};
 use crate::atlas::{self, AtlasError, AtlasOptions, Unwrapped};
-use crate::faceset::{Decoder, FaceSet};
+use crate::input::faceset::{Decoder, FaceSet};
 use crate::plan::{full_levels, Plan};
 
 /// The unwrap and what the bake found, for the manifest and the glb's atlas uvs.

@@ -35,10 +35,10 @@ pub use hdr::encode as encode_bc6h;
 
 use super::links::Links;
 use super::{ArrayKind, Encoded, TextureArray};
-use crate::faceset::FaceSet;
+use crate::input::faceset::FaceSet;
 use crate::output::TexelFormat as Vk;
 use crate::plan::{Plan, TexelFormat};
-use crate::ptex::format::DataType;
+use ptex::format::DataType;
 use crate::settings::{BcQuality, Compression, Settings};
 
 /// Why `--compress` cannot apply whatever the source (a usage error, before any work).

@@ -7,7 +7,7 @@ use super::scratch;
 use super::signal::{planned_cells, Extended, Px};
 use super::texel::{clamp_unit, store, store_all, stored};
 use super::Ctx;
-use crate::ptex::format::Res;
+use ptex::format::Res;
 
 /// The face signal along each edge at the edge's corner-sample positions (t = i/n), kept for
 /// the boundary agreement after every face is done.

@@ -5,7 +5,7 @@
 //! valence-4 corners. Everything later that reaches across an edge or a vertex asks here, so
 //! the rules of §3.2 and §15.2 live in one place.
 
-use crate::faceset::Face;
+use crate::input::faceset::Face;
 
 /// Part `[t0, t1]` of a face edge (edge parameter t runs from the edge's start corner) that
 /// coincides with the neighbour's edge `edge` at parameter `s0 → s1` (always reversed).

@@ -41,9 +41,9 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use crate::faceset::{Decoder, FaceSet};
+use crate::input::faceset::{Decoder, FaceSet};
 use crate::plan::{level_size, Plan, TexelFormat};
-use crate::ptex::format::DataType;
+use ptex::format::DataType;
 use crate::settings::{Runtime, Settings};
 use links::Links;
 use signal::{planned_cells, AxisMap, AxisWeights, Extended, Px};

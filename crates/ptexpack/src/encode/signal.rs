@@ -7,8 +7,8 @@
 
 use super::links::{from_edge, to_edge, Links};
 use super::scratch;
-use crate::faceset::{Decoder, Face, FaceBytes, Texels};
-use crate::ptex::format::Res;
+use crate::input::faceset::{Decoder, Face, FaceBytes, Texels};
+use ptex::format::Res;
 
 pub type Px = [f32; 4];
 
@@ -1052,8 +1052,8 @@ fn across(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ptex::format::{DataType, FaceInfo};
-    use crate::ptex::utils::PixelFormat;
+    use ptex::format::{DataType, FaceInfo};
+    use ptex::utils::PixelFormat;
 
     /// A face of f32 RGB texels `value(i, j, c)` at `res`.
     fn face(res: Res, value: impl Fn(usize, usize, usize) -> f32) -> Face {

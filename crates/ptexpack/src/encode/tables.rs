@@ -1,19 +1,19 @@
-//! The per-face tables, built from the record types of [`crate::output::manifest`], which own
+//! The per-face tables, built from the record types of [`format::manifest`], which own
 //! the byte layout the manifest lists: `faces` (class and slice of every face), `traverse`
 //! (§4.3: own class and slice, per edge the neighbour, rotation, its class and slice, and the
 //! subface-half flags), `corners` (the diagonal face at regular valence-4 corners, for the
 //! corner variant only) and `naive_rects` (each face's rectangle in the naive atlas pages).
 
 use super::links::{rotation, Links};
-use crate::faceset::FaceSet;
-use crate::output::manifest::{
+use crate::input::faceset::FaceSet;
+use format::manifest::{
     decode_records, encode_records, CornerLink, CornersRecord, FaceRecord, FieldEntry, NaiveRect,
     Record, TraverseEdge, TraverseRecord,
 };
 use crate::plan::Plan;
 
 // The flags live with the records they are stored in; re-exported for the encoder's users.
-pub use crate::output::manifest::{edge_flags, face_flags};
+pub use format::manifest::{edge_flags, face_flags};
 
 /// One field of a table record (the manifest's [`FieldEntry`]).
 pub type Field = FieldEntry;

@@ -4,7 +4,7 @@
 
 use super::signal::Px;
 use crate::plan::TexelFormat;
-use crate::ptex::utils::f32_to_half;
+use ptex::utils::f32_to_half;
 
 /// Stores one texel; `alpha_one` forces A = 1 (coverage in alpha, exact).
 #[inline]
@@ -20,7 +20,7 @@ pub(super) fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
             }
         }
         TexelFormat::Rgba8Srgb => {
-            let t = crate::srgb::tables();
+            let t = format::srgb::tables();
             for c in 0..3 {
                 out[c] = t.encode(p[c]);
             }
@@ -89,7 +89,7 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
     match fmt {
         TexelFormat::Rgba8Unorm => [0, 1, 2, 3].map(|c| b[c] as f32 / 255.0),
         TexelFormat::Rgba8Srgb => {
-            let d = &crate::srgb::tables().decode;
+            let d = &format::srgb::tables().decode;
             [
                 d[b[0] as usize],
                 d[b[1] as usize],
@@ -99,7 +99,7 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
         }
         TexelFormat::R8Unorm => [b[0] as f32 / 255.0, 0.0, 0.0, 1.0],
         TexelFormat::Rgba16Float => [0, 1, 2, 3]
-            .map(|c| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * c], b[2 * c + 1]]))),
+            .map(|c| ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * c], b[2 * c + 1]]))),
         TexelFormat::Rgba32Float => [0, 1, 2, 3]
             .map(|c| f32::from_le_bytes([b[4 * c], b[4 * c + 1], b[4 * c + 2], b[4 * c + 3]])),
         TexelFormat::Rg8Unorm => {
@@ -108,7 +108,7 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
         }
         TexelFormat::Rg16Float => {
             let h = |k: usize| {
-                crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * k], b[2 * k + 1]]))
+                ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * k], b[2 * k + 1]]))
             };
             let (v, a) = (h(0), h(1));
             [v, v, v, a]
@@ -172,7 +172,7 @@ pub(super) fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut
         }
         TexelFormat::Rgba8Srgb => {
             // The tables fetched once for the whole run of texels.
-            let t = crate::srgb::tables();
+            let t = format::srgb::tables();
             for (p, o) in src.iter().zip(out.chunks_exact_mut(4)) {
                 o[0] = t.encode(p[0]);
                 o[1] = t.encode(p[1]);

@@ -3,7 +3,7 @@
 //! each texel the area average of the texture over the texel's footprint mapped through the
 //! face's texture coordinates.
 //!
-//! * Faces: glTF triangles go through quad recovery ([`crate::mesh::quads`]) first; then the
+//! * Faces: glTF triangles go through quad recovery ([`mesh::quads`]) first; then the
 //!   quad-mesh Ptex faces of [`Topology`] (a quad is a face; an N-gon, N ≠ 4 — an unpaired
 //!   triangle — N subfaces). A face's uv frame is its corners' texture coordinates, bilinearly
 //!   interpolated; a subface's corners are the polygon corner, the two edge midpoints and the
@@ -34,10 +34,10 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::mesh::{self, quads, ImageSource, MeshError, Topology, Wrap};
-use crate::ptex::format::{DataType, MeshType, Res};
-use crate::ptex::write::{write_ptex, FaceInput, TextureSpec};
-use crate::ptex::PtexError;
+use mesh::{self, quads, ImageSource, MeshError, Topology, Wrap};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::{write_ptex, FaceInput, TextureSpec};
+use ptex::PtexError;
 
 /// Largest face side: 2^12 texels.
 pub const MAX_LOG2: i8 = 12;
@@ -146,7 +146,7 @@ impl SourceImage {
         let has_alpha = img.color().has_alpha();
         let eight_bit = img.color().bytes_per_pixel() == img.color().channel_count();
         let texels = if eight_bit {
-            let dec = &crate::srgb::tables().decode;
+            let dec = &format::srgb::tables().decode;
             img.to_rgba8()
                 .pixels()
                 .map(|p| {
@@ -159,7 +159,7 @@ impl SourceImage {
                 })
                 .collect()
         } else {
-            let e = |c: f32| crate::srgb::eotf(c as f64) as f32;
+            let e = |c: f32| format::srgb::eotf(c as f64) as f32;
             img.to_rgba32f()
                 .pixels()
                 .map(|p| [e(p[0]), e(p[1]), e(p[2]), p[3]])
@@ -370,7 +370,7 @@ pub fn bake(model: &Path, out: &Path, options: &BakeOptions) -> Result<BakeRepor
     };
     let mut spec = TextureSpec::new(MeshType::Quad, data_type, nch);
     spec.alpha_channel = alpha.then_some(3);
-    let srgb = crate::srgb::tables();
+    let srgb = format::srgb::tables();
     let bytes: Vec<Vec<u8>> = linear
         .par_iter()
         .map(|texels| match options.storage {

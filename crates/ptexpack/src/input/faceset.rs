@@ -2,7 +2,7 @@
 //! resolution, its texels (still in the source's data type; converted only at encode), the
 //! constant flag, its adjacency and its corners in 3-D. Built from a mesh and a .ptx whose
 //! adjacency must agree with the mesh's, or from a mesh and its per-face images (`--faces
-//! DIR`, [`crate::faces_io`]), whose adjacency is the mesh's own ([`TexelSource`]).
+//! DIR`, [`mesh::faces`]), whose adjacency is the mesh's own ([`TexelSource`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -10,12 +10,12 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use crate::inspect;
-use crate::mesh::{self, Mesh, MeshError, Topology, TopologyOptions};
-use crate::ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
-use crate::ptex::read::PtexReader;
-use crate::ptex::utils::{half_to_f32, PixelFormat};
-use crate::ptex::PtexError;
+use mesh::check;
+use mesh::{self, Mesh, MeshError, Topology, TopologyOptions};
+use ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
+use ptex::read::PtexReader;
+use ptex::utils::{half_to_f32, PixelFormat};
+use ptex::PtexError;
 use crate::settings::ColorSpace;
 
 #[derive(Debug, thiserror::Error)]
@@ -25,21 +25,21 @@ pub enum FaceSetError {
     #[error(transparent)]
     Mesh(#[from] MeshError),
     /// The mesh's derived adjacency and the file's face info disagree. One line: the first
-    /// [`inspect::LISTED_DIFFERENCES`] differences, a count of the rest, and a hint when the
+    /// [`check::LISTED_DIFFERENCES`] differences, a count of the rest, and a hint when the
     /// mesh matches with its winding reversed.
     #[error(
         "{mesh} and {ptex} disagree ({} difference{}): {}{}",
         diffs.len(),
         if diffs.len() == 1 { "" } else { "s" },
-        inspect::capped_differences(diffs).join("; "),
-        if *reversed_winding { format!("; hint: {}", inspect::REVERSED_WINDING_HINT) } else { String::new() }
+        check::capped_differences(diffs).join("; "),
+        if *reversed_winding { format!("; hint: {}", check::REVERSED_WINDING_HINT) } else { String::new() }
             + &recovery.as_ref().map_or(String::new(), |r| format!("; {r}"))
     )]
     Adjacency {
         mesh: String,
         ptex: PathBuf,
         diffs: Vec<String>,
-        /// [`inspect::reversed_winding_matches`].
+        /// [`check::reversed_winding_matches`].
         reversed_winding: bool,
         /// For a glTF mesh: what quad recovery made of its triangles, and the advice to give
         /// the quad mesh itself (its OBJ) where that did not reproduce the file's faces.
@@ -48,7 +48,7 @@ pub enum FaceSetError {
     #[error("{path}: {what}")]
     Unsupported { path: PathBuf, what: String },
     #[error(transparent)]
-    Faces(#[from] crate::faces_io::FacesError),
+    Faces(#[from] mesh::faces::FacesError),
 }
 
 /// Where the texels come from.
@@ -56,7 +56,7 @@ pub enum FaceSetError {
 pub enum TexelSource {
     /// A .ptx file.
     Ptex(PathBuf),
-    /// A directory of per-face images ([`crate::faces_io`]).
+    /// A directory of per-face images ([`mesh::faces`]).
     FaceImages(PathBuf),
 }
 
@@ -358,9 +358,9 @@ impl FaceSet {
             ..Default::default()
         };
         let mut topo = Topology::build(&mesh, &options)?;
-        let mut diffs = inspect::compare_topology(&topo, &r);
+        let mut diffs = check::compare_topology(&topo, &r);
         if let (false, MeshSource::File(p)) = (diffs.is_empty(), &mesh_source) {
-            if let Some((_, t)) = inspect::unrecovered_match(p, &options, &r)? {
+            if let Some((_, t)) = check::unrecovered_match(p, &options, &r)? {
                 topo = t;
                 diffs.clear();
             }
@@ -374,9 +374,9 @@ impl FaceSet {
                 mesh: name,
                 ptex: ptex.to_path_buf(),
                 diffs,
-                reversed_winding: inspect::reversed_winding_matches(&mesh, &options, &r),
+                reversed_winding: check::reversed_winding_matches(&mesh, &options, &r),
                 recovery: match &mesh_source {
-                    MeshSource::File(p) if mesh::is_gltf(p) => Some(inspect::recovery_hint(&mesh)),
+                    MeshSource::File(p) if mesh::is_gltf(p) => Some(check::recovery_hint(&mesh)),
                     _ => None,
                 },
             });
@@ -409,7 +409,7 @@ impl FaceSet {
                     (Texels::Constant(c), true)
                 } else {
                     let d = data.into_vec(ps);
-                    let constant = crate::ptex::utils::is_constant(&d, ps);
+                    let constant = ptex::utils::is_constant(&d, ps);
                     match &store {
                         Some(s) => (
                             Texels::InFile(InFile {
@@ -458,11 +458,11 @@ impl FaceSet {
         }
     }
 
-    /// Loads the mesh and its per-face images ([`crate::faces_io`]); the adjacency is the
+    /// Loads the mesh and its per-face images ([`mesh::faces`]); the adjacency is the
     /// mesh's. A face whose texels are all equal becomes a constant face, as the .ptx that
     /// `pack` writes from the same images would hold it, so both convert alike.
     pub fn load_faces(mesh_path: &Path, dir: &Path) -> Result<Self, FaceSetError> {
-        let (images, topo, _) = crate::faces_io::load(mesh_path, dir)?;
+        let (images, topo, _) = mesh::faces::load(mesh_path, dir)?;
         if images.spec.mesh_type != MeshType::Quad {
             return Err(FaceSetError::Unsupported {
                 path: dir.to_path_buf(),
@@ -477,7 +477,7 @@ impl FaceSet {
             .into_par_iter()
             .zip(topo.faces.par_iter())
             .map(|((res, data), f)| {
-                let constant = crate::ptex::utils::is_constant(&data, ps);
+                let constant = ptex::utils::is_constant(&data, ps);
                 let texels = if constant {
                     Texels::Constant(data[..ps.min(data.len())].to_vec())
                 } else {
@@ -569,7 +569,7 @@ impl Decoder {
         }
         let lut8 = match cs {
             ColorSpace::Linear => lut8_alpha,
-            ColorSpace::Srgb => crate::srgb::tables().decode,
+            ColorSpace::Srgb => format::srgb::tables().decode,
         };
         Self {
             dt: pf.data_type,

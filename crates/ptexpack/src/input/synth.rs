@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use crate::mesh::{Mesh, MeshError, Topology};
-use crate::ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res};
-use crate::ptex::write::{self, FaceInput, TextureSpec};
-use crate::ptex::PtexError;
+use mesh::{Mesh, MeshError, Topology};
+use ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res};
+use ptex::write::{self, FaceInput, TextureSpec};
+use ptex::PtexError;
 
 /// Smooth paint as a function of the surface point, each channel in [0, 1]. Continuous across
 /// faces, so seams in a rendering are the renderer's, not the asset's.
@@ -184,8 +184,8 @@ pub fn write_example(dir: &Path) -> Result<(), PtexError> {
     let topo = Topology::quad(&mesh).map_err(bad)?;
     let inputs = paint_faces(&topo, |f| res[f], 0.0);
     let obj = dir.join("cube.obj");
-    let text = crate::mesh::obj::to_obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
-    crate::write_atomic(&obj, text.as_bytes(), false).map_err(|e| PtexError::io(&obj, e))?;
+    let text = mesh::obj::to_obj_text(&mesh, "ptexpack example asset: unit cube, Ptex face i = polygon i (made by `cargo run --example make_fixtures`)");
+    ptex::write_atomic(&obj, text.as_bytes(), false).map_err(|e| PtexError::io(&obj, e))?;
     write::write_ptex(
         &dir.join("cube.ptx"),
         &rgb8_spec(),

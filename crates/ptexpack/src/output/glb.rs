@@ -25,8 +25,8 @@
 use serde_json::json;
 
 use super::{OutputError, OutputErrorKind, WRITER};
-use crate::mesh::topology::Topology;
-use crate::ptex::format::MeshType;
+use mesh::topology::Topology;
+use ptex::format::MeshType;
 
 /// The largest face id a FLOAT `_FACEID` holds exactly (2^24).
 pub const MAX_FACE_ID: u32 = 1 << 24;
@@ -37,7 +37,7 @@ pub struct GlbFace {
     /// The Ptex face id, written as `_FACEID` on each of its vertices (≤ [`MAX_FACE_ID`]).
     pub face_id: u32,
     /// Positions of the uv corners (0,0), (1,0), (1,1), (0,1) (as
-    /// [`PtexFace::corners`](crate::mesh::topology::PtexFace::corners)). A triangle face uses
+    /// [`PtexFace::corners`](mesh::topology::PtexFace::corners)). A triangle face uses
     /// the first three: (0,0), (1,0), (0,1).
     pub corners: [[f32; 3]; 4],
     /// A triangle-mesh face (3 vertices, 1 triangle) rather than a quad face.

@@ -8,8 +8,10 @@
 //!   face-frame uv and the Ptex face id.
 //! * [`images`]: PNG/EXR debug images of a texture array, one per level, slices stacked.
 //! * [`dir`]: the output directory transaction (staging, commit, clean-up on error).
-//! * [`manifest`]: the on-disk contract — `manifest.json` and the table records as typed
-//!   structs, written by the converter and read by the verifier and the tests.
+//!
+//! The on-disk contract itself — `manifest.json` and the table records as typed structs,
+//! written here and read by the verifier and the tests — is the format crate's
+//! [`format::manifest`].
 //!
 //! None of these files holds a timestamp or anything else that depends on the machine, the
 //! time or the thread count: same input, same bytes (DESIGN.md §5).
@@ -18,7 +20,6 @@ pub mod dir;
 pub mod glb;
 pub mod images;
 pub mod ktx2;
-pub mod manifest;
 
 use std::fmt;
 use std::path::PathBuf;
@@ -95,7 +96,7 @@ pub enum OutputErrorKind {
     #[error(
         "is not empty and was not written by ptexpack (no manifest.json of format \"{}\"); \
          give --force to replace it whole",
-        manifest::MANIFEST_FORMAT
+        format::manifest::MANIFEST_FORMAT
     )]
     NotOurs,
     /// OUTDIR holds something that must outlive the conversion (an input, the current

@@ -32,12 +32,12 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::faceset::FaceSet;
-use crate::ptex::format::Res;
-use crate::reference::raster::{visit_samples, UvSample};
-use crate::reference::scene::TextureDesc;
-use crate::reference::views::Views;
-use crate::reference::{Face as SceneFace, ReferenceError, Scene};
+use crate::input::faceset::FaceSet;
+use ptex::format::Res;
+use reference::raster::{visit_samples, UvSample};
+use reference::scene::TextureDesc;
+use reference::views::Views;
+use reference::{Face as SceneFace, ReferenceError, Scene};
 use crate::settings::ViewBudgetSettings;
 
 pub use crate::settings::{DEFAULT_ANISOTROPY, DEFAULT_TEXELS_PER_PIXEL};

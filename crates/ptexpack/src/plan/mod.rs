@@ -1,13 +1,15 @@
 //! Stage **plan** (DESIGN §2, §6): decides what is emitted before anything is encoded — each
 //! face's resolution after budgeting (`--max-res`, `--texel-density` from the face's size in
 //! world units, constant faces to 1×1, `--views`: what the views need, measured by
-//! [`crate::budget`]), the resolution classes (ulog2, vlog2) with one array
+//! [`crate::plan::budget`]), the resolution classes (ulog2, vlog2) with one array
 //! slice per face, the mip counts (only as far as asked), the output texel format, and what
 //! each saving bought in bytes.
 
-use crate::budget::ViewBudget;
-use crate::faceset::FaceSet;
-use crate::ptex::format::{DataType, Res};
+pub mod budget;
+
+use crate::plan::budget::ViewBudget;
+use crate::input::faceset::FaceSet;
+use ptex::format::{DataType, Res};
 use crate::settings::{ColorSpace, Compression, FloatFormat, Runtime, Settings};
 
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.
@@ -105,8 +107,8 @@ impl TexelFormat {
             // The wider of the sRGB steps on either side of x's code (alpha's step, 1/255, at
             // least: the unit does not know the channel).
             TexelFormat::Rgba8Srgb => {
-                let d = &crate::srgb::tables().decode;
-                let s = crate::srgb::encode(x) as usize;
+                let d = &format::srgb::tables().decode;
+                let s = format::srgb::encode(x) as usize;
                 let up = d[(s + 1).min(255)] - d[s];
                 let down = d[s] - d[s.saturating_sub(1)];
                 up.max(down).max(1.0 / 255.0)
@@ -190,7 +192,7 @@ fn floor_log2(x: f64) -> i8 {
     }
     (x.log2() + 1e-9)
         .floor()
-        .min(crate::ptex::format::MAX_RES_LOG2 as f64) as i8
+        .min(ptex::format::MAX_RES_LOG2 as f64) as i8
 }
 
 impl Plan {

@@ -8,7 +8,7 @@
 use super::resample_padded;
 use crate::encode::TextureArray;
 use crate::plan::TexelFormat;
-use crate::ptex::utils::{f32_to_half, half_to_f32};
+use ptex::utils::{f32_to_half, half_to_f32};
 use crate::settings::BcQuality;
 
 /// Bytes of one working texel: RGBA half floats, what the kernel reads.
