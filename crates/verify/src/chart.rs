@@ -174,7 +174,8 @@ pub fn fmt_bytes(b: f64) -> String {
 }
 
 /// A logarithmic axis range around the positive values of `v` (and `floor` for zeros).
-fn log_range(v: impl Iterator<Item = f64>) -> (f64, f64, f64) {
+#[doc(hidden)] // pub for the tests (tests/it/chart.rs), not an API
+pub fn log_range(v: impl Iterator<Item = f64>) -> (f64, f64, f64) {
     let v: Vec<f64> = v.filter(|x| x.is_finite() && *x >= 0.0).collect();
     let pos = v.iter().cloned().filter(|&x| x > 0.0);
     let lo = pos.clone().fold(f64::INFINITY, f64::min);
@@ -857,7 +858,7 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)
             if let Some(svg) = svg {
                 std::fs::create_dir_all(&cdir)
                     .map_err(|e| VerifyError::file(&cdir, format!("cannot create: {e}")))?;
-                crate::write_atomic(&path, svg.as_bytes(), false)
+                ptex::write_atomic(&path, svg.as_bytes(), false)
                     .map_err(|e| VerifyError::file(&path, format!("cannot write: {e}")))?;
                 charts.push(Chart {
                     kind,
@@ -871,34 +872,3 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)
     Ok(out)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::{fmt_bytes, fmt_num, log_range};
-
-    #[test]
-    fn numbers_and_bytes_read_as_written() {
-        assert_eq!(fmt_num(0.0), "0");
-        assert_eq!(fmt_num(0.012345), "0.0123");
-        assert_eq!(fmt_num(1.0), "1");
-        assert_eq!(fmt_num(250.0), "250");
-        assert_eq!(fmt_num(0.0001), "1.0e-4");
-        assert_eq!(fmt_bytes(512.0), "512 B");
-        assert_eq!(fmt_bytes(1536.0), "1.5 KiB");
-        assert_eq!(fmt_bytes(3.0 * 1024.0 * 1024.0), "3 MiB");
-    }
-
-    #[test]
-    fn log_ranges_hold_every_point_and_a_floor_for_zeros() {
-        let (a, b, floor) = log_range([0.01, 0.1, 0.0].into_iter());
-        assert!(
-            a > 0.0 && a < floor && floor < 0.01 && b > 0.1,
-            "{a} {b} {floor}"
-        );
-        // One value: a range around it at least a factor of 4 wide.
-        let (a, b, floor) = log_range([2.0].into_iter());
-        assert!(a < 2.0 && b > 2.0 && b / a >= 4.0 - 1e-9 && floor == 2.0);
-        // Nothing positive still gives a usable range.
-        let (a, b, _) = log_range(std::iter::empty());
-        assert!(a > 0.0 && b > a);
-    }
-}

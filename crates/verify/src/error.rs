@@ -8,9 +8,9 @@ pub enum VerifyError {
     #[error("{path}: {msg}")]
     File { path: PathBuf, msg: String },
     #[error(transparent)]
-    Manifest(#[from] crate::output::manifest::ManifestError),
+    Manifest(#[from] format::manifest::ManifestError),
     #[error(transparent)]
-    Reference(#[from] crate::reference::ReferenceError),
+    Reference(#[from] reference::ReferenceError),
     /// The adapter cannot do what was asked, or wgpu reported a validation error.
     #[error("GPU: {0}")]
     Gpu(String),

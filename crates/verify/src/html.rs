@@ -535,7 +535,7 @@ pub fn write(
     charts: &[(String, Vec<Chart>)],
 ) -> Result<PathBuf, VerifyError> {
     let path = dir.join("index.html");
-    crate::write_atomic(&path, page(dir, report, charts).as_bytes(), false)
+    ptex::write_atomic(&path, page(dir, report, charts).as_bytes(), false)
         .map_err(|e| VerifyError::file(&path, format!("cannot write: {e}")))?;
     Ok(path)
 }
@@ -546,16 +546,3 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<PathBuf, VerifyError> {
     write(dir, report, &charts)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::esc;
-
-    #[test]
-    fn escapes_markup_and_quotes() {
-        assert_eq!(
-            esc(r#"<a href="x">'&'</a>"#),
-            "&lt;a href=&quot;x&quot;&gt;&#39;&amp;&#39;&lt;/a&gt;"
-        );
-        assert_eq!(esc("plain-name_1"), "plain-name_1");
-    }
-}

@@ -1,12 +1,15 @@
-//! The GPU verifier (DESIGN.md §7): renders each runtime's data from an output directory with
-//! wgpu, at MSAA 1/2/4/8 where the adapter has the rate, and measures it against the CPU
-//! reference of the same scene with `reference::metrics`.
+//! ptexpack-verify: the GPU verifier (DESIGN.md §2 "written asset → verifier → renders", §7):
+//! renders each runtime's data from an output directory with wgpu, at MSAA 1/2/4/8 where the
+//! adapter has the rate, and measures it against the CPU reference of the same scene with
+//! `reference::metrics`.
 //!
 //! It is a client of the files on disk, as an engine is: [`load`] reads OUTDIR through the
-//! typed manifest (KTX2 through the `ktx2` reader, the tables, `mesh.glb` through `gltf`), so a
-//! writer bug shows in its renders. It uses nothing of the converter (`encode`, `plan`,
-//! `faceset`, `convert`) nor of the Ptex filters; the reference of an asset is its continuous
-//! signal (`reference::asset`), so an error measured here is the runtime's, not the bake's.
+//! typed manifest of `format` (KTX2 through the `ktx2` reader, the tables, `mesh.glb` through
+//! `gltf`), so a writer bug shows in its renders. It depends on `format`, `reference` and
+//! `ptex` (half floats, the atomic writer), never on the converter crate `ptexpack` — not even
+//! in its tests — so it cannot see the converter's memory; nor does it use the Ptex filters:
+//! the reference of an asset is its continuous signal (`reference::asset`), so an error
+//! measured here is the runtime's, not the bake's.
 //!
 //! - [`gpu`]: the device and what the adapter can do;
 //! - [`load`]: the output directory as typed, checked data;
@@ -27,8 +30,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::reference::metrics::{self, Annotations};
-use crate::reference::{image_io, RenderSettings, Scene};
+use reference::metrics::{self, Annotations};
+use reference::{image_io, RenderSettings, Scene};
 
 pub use error::VerifyError;
 pub use gpu::{AdapterReport, Gpu};
@@ -70,7 +73,7 @@ impl Default for Options {
         Options {
             runtimes: None,
             msaa: DEFAULT_MSAA.to_vec(),
-            spp: crate::reference::conventions::DEFAULT_SAMPLES_PER_AXIS,
+            spp: reference::conventions::DEFAULT_SAMPLES_PER_AXIS,
             images: None,
             frames: DEFAULT_FRAMES,
             time_size: DEFAULT_TIME_SIZE,
@@ -135,7 +138,8 @@ pub struct Run {
 }
 
 impl Run {
-    pub(crate) fn skipped(
+    #[doc(hidden)] // pub for the tests (tests/it/tradeoff.rs), not an API
+    pub fn skipped(
         scene: &str,
         runtime: &str,
         msaa: u32,
@@ -381,7 +385,7 @@ impl Report {
         let mut text = serde_json::to_string_pretty(self)
             .map_err(|e| VerifyError::file(&path, format!("cannot serialise: {e}")))?;
         text.push('\n');
-        crate::write_atomic(&path, text.as_bytes(), false)
+        ptex::write_atomic(&path, text.as_bytes(), false)
             .map_err(|e| VerifyError::file(&path, format!("cannot write: {e}")))?;
         Ok(path)
     }
@@ -395,7 +399,7 @@ pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
             "no ptex input recorded".to_string(),
         )
     })?;
-    let have = crate::output::manifest::sha256_file(ptx)
+    let have = format::manifest::sha256_file(ptx)
         .map_err(|e| VerifyError::file(ptx, format!("cannot read: {e}")))?;
     if have != input.sha256 {
         return Err(VerifyError::Usage(format!(
@@ -410,7 +414,7 @@ pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
 }
 
 fn srgb_png(rgba: &[f32]) -> Vec<u8> {
-    let t = crate::srgb::tables();
+    let t = format::srgb::tables();
     let mut rgb = Vec::with_capacity(rgba.len() / 4 * 3);
     for p in rgba.chunks_exact(4) {
         for &c in &p[..3] {
@@ -442,7 +446,7 @@ pub fn file_safe(s: &str) -> String {
 /// hit more than one face, and the two pixels on either side of an edge that runs exactly
 /// along a pixel border (which no sample of either crosses: straight-on views of grids put
 /// edges there, and without them a broken edge can go unmeasured).
-pub fn seam_mask(r: &crate::reference::Rendered, inside: &[bool]) -> Vec<bool> {
+pub fn seam_mask(r: &reference::Rendered, inside: &[bool]) -> Vec<bool> {
     let (w, h) = (r.width as usize, r.height as usize);
     let cov = &r.coverage;
     let single = |i: usize| -> Option<u32> {
@@ -492,7 +496,7 @@ pub fn verify_scene(
         seed: None,
     };
     settings.validate()?;
-    let rendered = crate::reference::asset::render_scene(scene, &settings)?;
+    let rendered = reference::asset::render_scene(scene, &settings)?;
     let mut reference = image_io::FloatImage::from_rendered(&rendered);
     let faces = rendered.dominant_faces();
     // The measured pixels are those the surface covers whole: at a silhouette the error is the

@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::output::manifest::{
+use format::manifest::{
     decode_records, ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record,
     TraverseRecord,
 };

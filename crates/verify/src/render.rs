@@ -20,8 +20,10 @@ const COMMON: &str = include_str!("shaders/common.wgsl");
 
 /// What `COUNTERS_PRELUDE` in common.wgsl becomes: nothing counted (what is timed and shown),
 /// or every lookup and invocation added to a storage buffer (the instrumented variant).
-const NO_COUNTERS: &str = "fn count_fetch() {}\nfn count_invocation() {}\n";
-const COUNTERS: &str =
+#[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
+pub const NO_COUNTERS: &str = "fn count_fetch() {}\nfn count_invocation() {}\n";
+#[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
+pub const COUNTERS: &str =
     "@group(2) @binding(0) var<storage, read_write> counters: array<atomic<u32>, 2>;\n\
 fn count_fetch() { atomicAdd(&counters[0], 1u); }\n\
 fn count_invocation() { atomicAdd(&counters[1], 1u); }\n";
@@ -111,7 +113,8 @@ impl RuntimeKind {
             RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas
         )
     }
-    fn is_traverse(self) -> bool {
+    /// Traverse or traverse with corners (the runtimes with the neighbour tables).
+    pub fn is_traverse(self) -> bool {
         matches!(self, RuntimeKind::Traverse | RuntimeKind::TraverseCorners)
     }
 }
@@ -285,7 +288,8 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
 
 /// A runtime's whole WGSL: common.wgsl (with its interpolation and counters filled in), for
 /// traverse the generated class access, then the runtime's own file.
-fn shader_source(
+#[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
+pub fn shader_source(
     runtime: RuntimeKind,
     interpolation: &str,
     counters: &str,
@@ -1073,7 +1077,7 @@ impl<'g> Prepared<'g> {
             let row = &bytes[y * bpr as usize..y * bpr as usize + w as usize * 8];
             rgba.extend(
                 row.chunks_exact(2)
-                    .map(|b| crate::ptex::utils::half_to_f32(u16::from_le_bytes([b[0], b[1]]))),
+                    .map(|b| ptex::utils::half_to_f32(u16::from_le_bytes([b[0], b[1]]))),
             );
         }
         Ok(Image {
@@ -1223,52 +1227,3 @@ struct Targets {
     depth_view: wgpu::TextureView,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every runtime's shader as generated — both interpolations, counted or not, separate
-    /// coverage or not, and for traverse both binding modes — parses and validates with naga
-    /// (the binding-array form cannot run on the CI driver, which has no binding arrays, so
-    /// this is what checks it there).
-    #[test]
-    fn generated_shaders_validate() {
-        use wgpu::naga;
-        let mut cases = Vec::new();
-        for rt in ALL_RUNTIMES {
-            for arrays in [false, true]
-                .into_iter()
-                .filter(|&a| !a || rt.is_traverse())
-            {
-                for separate in [false, true] {
-                    for counters in [NO_COUNTERS, COUNTERS] {
-                        for interpolation in ["centroid", "sample"] {
-                            cases.push((rt, arrays, separate, counters, interpolation));
-                        }
-                    }
-                }
-            }
-        }
-        assert_eq!(cases.len(), ALL_RUNTIMES.len() * 8 + 2 * 8);
-        for (rt, arrays, separate, counters, interpolation) in cases {
-            {
-                let source = shader_source(rt, interpolation, counters, 5, separate, arrays);
-                let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| {
-                    panic!(
-                        "{}, arrays {arrays}: {}",
-                        rt.name(),
-                        e.emit_to_string(&source)
-                    )
-                });
-                naga::valid::Validator::new(
-                    naga::valid::ValidationFlags::all(),
-                    naga::valid::Capabilities::all(),
-                )
-                .validate(&module)
-                .unwrap_or_else(|e| {
-                    panic!("{}, arrays {arrays}, separate {separate}: {e:?}", rt.name())
-                });
-            }
-        }
-    }
-}
