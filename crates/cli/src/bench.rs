@@ -8,9 +8,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::ptex::read::PtexReader;
-use crate::ptex::PtexError;
-use crate::synth;
+use ptex::read::PtexReader;
+use ptex::PtexError;
+use ptexpack::input::synth;
 
 /// Result of `read`: texel bytes decoded per run and the run times.
 #[derive(Debug, Clone)]
@@ -125,9 +125,9 @@ pub fn reference(
     size: u32,
     spp: u32,
     runs: usize,
-) -> Result<Vec<ReferenceTiming>, crate::reference::ReferenceError> {
-    use crate::reference::raster::{render, RenderSettings};
-    use crate::reference::scene::{Scene, PRESETS};
+) -> Result<Vec<ReferenceTiming>, reference::ReferenceError> {
+    use reference::raster::{render, RenderSettings};
+    use reference::scene::{Scene, PRESETS};
     let settings = RenderSettings {
         samples_per_axis: spp,
         seed: Some(1),
@@ -195,17 +195,17 @@ impl fmt::Display for StripTiming {
 pub fn strips(
     log2: i8,
     runs: usize,
-    runtimes: &[crate::Runtime],
-) -> Result<Vec<StripTiming>, crate::ConvertError> {
+    runtimes: &[ptexpack::Runtime],
+) -> Result<Vec<StripTiming>, ptexpack::ConvertError> {
     let dir = std::env::temp_dir().join(format!("ptexpack-bench-strips-{}", std::process::id()));
     let result = (|| {
-        std::fs::create_dir_all(&dir).map_err(|source| crate::ConvertError::Io {
+        std::fs::create_dir_all(&dir).map_err(|source| ptexpack::ConvertError::Io {
             path: dir.clone(),
             source,
         })?;
         let ptx = dir.join("strips.ptx");
-        synth::write_strip_asset(&ptx, log2).map_err(|e| crate::ConvertError::Input(e.into()))?;
-        let mut s = crate::Settings::new(None, ptx, dir.join("out"));
+        synth::write_strip_asset(&ptx, log2).map_err(|e| ptexpack::ConvertError::Input(e.into()))?;
+        let mut s = ptexpack::Settings::new(None, ptx, dir.join("out"));
         s.force = true;
         runtimes
             .iter()
@@ -214,7 +214,7 @@ pub fn strips(
                 let mut seconds = Vec::with_capacity(runs.max(1));
                 for _ in 0..runs.max(1) {
                     let t = Instant::now();
-                    crate::convert(&s)?;
+                    ptexpack::convert(&s)?;
                     seconds.push(t.elapsed().as_secs_f64());
                 }
                 seconds.sort_by(f64::total_cmp);
@@ -261,11 +261,11 @@ impl Part {
 /// away).
 struct Discard;
 
-impl crate::encode::LevelSink for Discard {
+impl ptexpack::encode::LevelSink for Discard {
     fn open(
         &mut self,
-        _: &[crate::encode::TextureArray],
-    ) -> Result<(), crate::output::OutputError> {
+        _: &[ptexpack::encode::TextureArray],
+    ) -> Result<(), ptexpack::output::OutputError> {
         Ok(())
     }
     fn put(
@@ -274,7 +274,7 @@ impl crate::encode::LevelSink for Discard {
         _: usize,
         _: u64,
         bytes: &[u8],
-    ) -> Result<(), crate::output::OutputError> {
+    ) -> Result<(), ptexpack::output::OutputError> {
         std::hint::black_box(bytes);
         Ok(())
     }
@@ -304,8 +304,8 @@ pub fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
-fn io_err(path: &Path) -> impl Fn(std::io::Error) -> crate::ConvertError + '_ {
-    move |source| crate::ConvertError::Io {
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ptexpack::ConvertError + '_ {
+    move |source| ptexpack::ConvertError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -317,30 +317,30 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> crate::ConvertError + '_ {
 pub fn run_part(
     part: Part,
     file: &Path,
-    runtimes: &[crate::Runtime],
+    runtimes: &[ptexpack::Runtime],
     out: &Path,
-) -> Result<f64, crate::ConvertError> {
-    let mut s = crate::Settings::new(None, file.to_path_buf(), out.to_path_buf());
+) -> Result<f64, ptexpack::ConvertError> {
+    let mut s = ptexpack::Settings::new(None, file.to_path_buf(), out.to_path_buf());
     s.runtimes = runtimes.to_vec();
     s.force = true;
     let t = Instant::now();
     match part {
         Part::Decode => {
-            let r = PtexReader::open(file).map_err(|e| crate::ConvertError::Input(e.into()))?;
+            let r = PtexReader::open(file).map_err(|e| ptexpack::ConvertError::Input(e.into()))?;
             (0..r.info().nfaces)
                 .into_par_iter()
                 .map(|f| r.face_data(f).map(|d| d.len() as u64))
                 .try_reduce(|| 0, |a, b| Ok(a + b))
-                .map_err(|e| crate::ConvertError::Input(e.into()))?;
+                .map_err(|e| ptexpack::ConvertError::Input(e.into()))?;
         }
         Part::Discard => {
-            let set = crate::faceset::FaceSet::load_for(&s)?;
-            let plan = crate::plan::Plan::new(&set, &s, None)?;
-            let e = crate::encode::encode_streamed(&set, &plan, &s, &|| {}, &mut Discard)?;
+            let set = ptexpack::input::faceset::FaceSet::load_for(&s)?;
+            let plan = ptexpack::plan::Plan::new(&set, &s, None)?;
+            let e = ptexpack::encode::encode_streamed(&set, &plan, &s, &|| {}, &mut Discard)?;
             std::hint::black_box(&e);
         }
         Part::Disk => {
-            crate::convert(&s)?;
+            ptexpack::convert(&s)?;
         }
         Part::Floor => {
             use std::io::Write;
@@ -409,8 +409,8 @@ pub fn parts(
     exe: &Path,
     file: &Path,
     runs: usize,
-    runtimes: &[crate::Runtime],
-) -> Result<Vec<PartRuns>, crate::ConvertError> {
+    runtimes: &[ptexpack::Runtime],
+) -> Result<Vec<PartRuns>, ptexpack::ConvertError> {
     let out = std::env::temp_dir().join(format!("ptexpack-bench-parts-{}", std::process::id()));
     let list = runtimes
         .iter()
@@ -502,8 +502,8 @@ pub fn scale(
     sizes: &[usize],
     res: usize,
     runs: usize,
-    runtimes: &[crate::Runtime],
-) -> Result<Vec<(usize, Vec<PartRuns>)>, crate::ConvertError> {
+    runtimes: &[ptexpack::Runtime],
+) -> Result<Vec<(usize, Vec<PartRuns>)>, ptexpack::ConvertError> {
     sizes
         .iter()
         .map(|&n| {
@@ -512,7 +512,7 @@ pub fn scale(
                 std::process::id()
             ));
             let r = make_input(&ptx, n, res)
-                .map_err(|e| crate::ConvertError::Input(e.into()))
+                .map_err(|e| ptexpack::ConvertError::Input(e.into()))
                 .and_then(|_| parts(exe, &ptx, runs, runtimes));
             let _ = std::fs::remove_file(&ptx);
             r.map(|p| (n, p))
@@ -525,23 +525,23 @@ pub fn scale(
 /// BC6H of the same texels as RGBA16F),
 /// and the whole `--compress` step (every array and level, the agreement passes) on all
 /// threads. Timings only.
-pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> {
-    use crate::encode::bc as bcm;
-    use crate::output::TexelFormat as Vk;
-    use crate::settings::{BcQuality, Compression, Runtime, Settings};
+pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, ptexpack::ConvertError> {
+    use ptexpack::encode::bc as bcm;
+    use ptexpack::output::TexelFormat as Vk;
+    use ptexpack::settings::{BcQuality, Compression, Runtime, Settings};
     let mut s = Settings::new(
         None,
         path.to_path_buf(),
         std::env::temp_dir().join("unused"),
     );
     s.runtimes = vec![Runtime::Discard];
-    let c = crate::convert::prepare(&s)?;
+    let c = ptexpack::convert::prepare(&s)?;
     // Level 0 of every corner array's layers, padded to whole blocks, RGBA8.
     let images: Vec<(Vec<u8>, usize, usize)> = c
         .encoded
         .arrays
         .iter()
-        .filter(|a| a.kind == crate::encode::ArrayKind::Corner && a.format.bytes() == 4)
+        .filter(|a| a.kind == ptexpack::encode::ArrayKind::Corner && a.format.bytes() == 4)
         .flat_map(|a| {
             let (w, h) = (a.width as usize, a.height as usize);
             let (pw, ph) = (w.next_multiple_of(4), h.next_multiple_of(4));
@@ -603,7 +603,7 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
         .map(|(img, w, h)| {
             let f16: Vec<u8> = img
                 .iter()
-                .flat_map(|&b| crate::ptex::utils::f32_to_half(b as f32 / 255.0).to_le_bytes())
+                .flat_map(|&b| ptex::utils::f32_to_half(b as f32 / 255.0).to_le_bytes())
                 .collect();
             (f16, *w, *h)
         })
@@ -627,7 +627,7 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, crate::ConvertError> 
             t * 1e3
         ));
     }
-    for passes in [0, crate::settings::DEFAULT_BC_AGREE_PASSES] {
+    for passes in [0, ptexpack::settings::DEFAULT_BC_AGREE_PASSES] {
         let mut s2 = s.clone();
         s2.compress = Compression::Bc7;
         s2.bc_agree_passes = passes;

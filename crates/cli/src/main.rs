@@ -11,9 +11,10 @@ use std::process::ExitCode;
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
 
-use ptexpack::inspect;
-use ptexpack::mesh;
-use ptexpack::ptex::read::{PtexReader, ReadOptions};
+use mesh::check;
+use ptex::dump;
+use ptexpack::convert::describe;
+use ptex::read::{PtexReader, ReadOptions};
 
 #[derive(Parser)]
 #[command(
@@ -100,7 +101,7 @@ struct VerifyArgs {
     #[arg(long, default_value_t = 16)]
     spp: u32,
     /// Timed frames per run, after 3 warm-up frames (median, min, max; 0: no timing).
-    #[arg(long, default_value_t = ptexpack::verify::DEFAULT_FRAMES)]
+    #[arg(long, default_value_t = verify::DEFAULT_FRAMES)]
     frames: u32,
     /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
     #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
@@ -320,7 +321,7 @@ struct ReferenceArgs {
     out: PathBuf,
     /// Stratified samples per pixel axis (n of n x n, 1-64; default 16).
     #[arg(long, value_parser = clap::value_parser!(u32)
-        .range(1..=i64::from(ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS)))]
+        .range(1..=i64::from(reference::conventions::MAX_SAMPLES_PER_AXIS)))]
     spp: Option<u32>,
     /// Jitter seed (default: a regular n x n grid).
     #[arg(long)]
@@ -677,9 +678,9 @@ fn output_file(p: &Path, flag: &str, ext: Option<&str>) -> Result<(), Failure> {
 
 /// Which exit code a reference-layer failure earns: a request no file is to blame for
 /// (unknown preset, bad view, bad render settings) is a usage error.
-fn reference_failure(e: ptexpack::reference::ReferenceError) -> Failure {
+fn reference_failure(e: reference::ReferenceError) -> Failure {
     match e {
-        ptexpack::reference::ReferenceError::Usage(_) => Failure::Usage(e.into()),
+        reference::ReferenceError::Usage(_) => Failure::Usage(e.into()),
         e => Failure::Input(e.into()),
     }
 }
@@ -745,7 +746,7 @@ fn info(a: InfoArgs) -> Outcome {
     let manifest_dir = if a.file.is_dir() {
         if !a
             .file
-            .join(ptexpack::output::manifest::MANIFEST_FILE)
+            .join(format::manifest::MANIFEST_FILE)
             .is_file()
         {
             return Err(Failure::Usage(anyhow!(
@@ -755,7 +756,7 @@ fn info(a: InfoArgs) -> Outcome {
         }
         Some(a.file.clone())
     } else if a.file.file_name().and_then(|n| n.to_str())
-        == Some(ptexpack::output::manifest::MANIFEST_FILE)
+        == Some(format::manifest::MANIFEST_FILE)
     {
         Some(match a.file.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -771,8 +772,8 @@ fn info(a: InfoArgs) -> Outcome {
                 a.file.display()
             )));
         }
-        let m = ptexpack::output::manifest::Manifest::read(&dir)?;
-        return print(&inspect::manifest_summary(&m, &dir));
+        let m = format::manifest::Manifest::read(&dir)?;
+        return print(&describe::manifest_summary(&m, &dir));
     }
     input_file(&a.file)?;
     if is_mesh(&a.file) {
@@ -795,16 +796,16 @@ fn info(a: InfoArgs) -> Outcome {
             )?),
             None => None,
         };
-        let opts = inspect::DumpOptions {
+        let opts = dump::DumpOptions {
             texel_limit: a.texels.then_some(a.texel_limit),
         };
-        let v = inspect::dump_json(&r, premult.as_ref(), opts)?;
+        let v = dump::dump_json(&r, premult.as_ref(), opts)?;
         let mut s = serde_json::to_string_pretty(&v)?;
         s.push('\n');
         return print(&s);
     }
     let size = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
-    print(&inspect::summary(&r, size))
+    print(&dump::summary(&r, size))
 }
 
 fn check(a: CheckArgs) -> Outcome {
@@ -817,8 +818,8 @@ fn check(a: CheckArgs) -> Outcome {
         ..Default::default()
     };
     let topo = mesh::Topology::build(&m, &options)?;
-    let mut diffs = inspect::compare_topology(&topo, &r);
-    if !diffs.is_empty() && inspect::unrecovered_match(&a.mesh, &options, &r)?.is_some() {
+    let mut diffs = check::compare_topology(&topo, &r);
+    if !diffs.is_empty() && check::unrecovered_match(&a.mesh, &options, &r)?.is_some() {
         diffs.clear();
     }
     if diffs.is_empty() {
@@ -836,14 +837,14 @@ fn check(a: CheckArgs) -> Outcome {
             diffs.len(),
             if diffs.len() == 1 { "" } else { "s" }
         );
-        for d in inspect::capped_differences(&diffs) {
+        for d in check::capped_differences(&diffs) {
             s.push_str(&format!("  {d}\n"));
         }
-        if inspect::reversed_winding_matches(&m, &options, &r) {
-            s.push_str(&format!("hint: {}\n", inspect::REVERSED_WINDING_HINT));
+        if check::reversed_winding_matches(&m, &options, &r) {
+            s.push_str(&format!("hint: {}\n", check::REVERSED_WINDING_HINT));
         }
-        if mesh::is_gltf(&a.mesh) && r.info().mesh_type == ptexpack::ptex::format::MeshType::Quad {
-            s.push_str(&format!("hint: {}\n", inspect::recovery_hint(&m)));
+        if mesh::is_gltf(&a.mesh) && r.info().mesh_type == ptex::format::MeshType::Quad {
+            s.push_str(&format!("hint: {}\n", check::recovery_hint(&m)));
         }
         print(&s)?;
         Ok(ExitCode::from(1))
@@ -855,7 +856,7 @@ fn filter(a: FilterArgs) -> Outcome {
     input_file(&a.samples)?;
     let json = std::fs::read(&a.samples).with_context(|| a.samples.display().to_string())?;
     let mut v =
-        ptexpack::ptex::filter::run_filter_samples(&a.file, &a.samples, &json, a.premultiply)?;
+        ptex::filter::run_filter_samples(&a.file, &a.samples, &json, a.premultiply)?;
     if let Some(obj) = v.as_object_mut() {
         obj.insert(
             "library".into(),
@@ -872,8 +873,8 @@ fn reference(a: ReferenceArgs) -> Outcome {
         output_file(p, "--edges-png", Some("png"))?;
     }
     // An unknown preset or view is refused before the asset is written or anything rendered.
-    ptexpack::reference::Scene::load(&a.scene).map_err(reference_failure)?;
-    let opts = ptexpack::reference::ReferenceOptions {
+    reference::Scene::load(&a.scene).map_err(reference_failure)?;
+    let opts = reference::ReferenceOptions {
         samples_per_axis: a.spp,
         seed: a.seed,
         size: a.size,
@@ -882,11 +883,11 @@ fn reference(a: ReferenceArgs) -> Outcome {
     // The asset first: a scene that cannot be written as one (an asset scene) fails before
     // anything is rendered.
     if let Some(dir) = &a.write_asset {
-        let w = ptexpack::reference::asset::write_named_scene_asset(&a.scene, dir)
+        let w = reference::asset::write_named_scene_asset(&a.scene, dir)
             .map_err(reference_failure)?;
         print(&format!("{w}\n"))?;
     }
-    let rep = ptexpack::reference::render_scene_to_exr(&a.scene, &a.out, &opts)
+    let rep = reference::render_scene_to_exr(&a.scene, &a.out, &opts)
         .map_err(reference_failure)?;
     print(&format!("{rep}\n"))
 }
@@ -897,12 +898,12 @@ fn compare(a: CompareArgs) -> Outcome {
     if let Some(p) = &a.heatmap {
         output_file(p, "--heatmap", Some("png"))?;
     }
-    let opts = ptexpack::reference::metrics::CompareOptions {
+    let opts = reference::metrics::CompareOptions {
         edges: a.edges,
         heatmap: a.heatmap,
         heatmap_scale: a.heatmap_scale,
     };
-    let rep = ptexpack::reference::metrics::compare_files(&a.test, &a.reference, &opts)
+    let rep = reference::metrics::compare_files(&a.test, &a.reference, &opts)
         .map_err(reference_failure)?;
     if a.json {
         print(&format!("{}\n", serde_json::to_string_pretty(&rep)?))
@@ -1015,7 +1016,7 @@ fn convert(a: ConvertArgs) -> Outcome {
     if let Some(r) = &a.report {
         output_file(r, "--report", None)?;
     }
-    let target = a.out.join(ptexpack::output::manifest::MANIFEST_FILE);
+    let target = a.out.join(format::manifest::MANIFEST_FILE);
     if let Some(d) = &a.depfile {
         // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
         // need not exist yet.
@@ -1040,7 +1041,7 @@ fn convert(a: ConvertArgs) -> Outcome {
         let read = ptexpack::convert::input_files(&s).map_err(convert_failure)?;
         let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
         let text = ptexpack::buildsys::depfile(&target, &read);
-        ptexpack::write_atomic(d, text.as_bytes(), false)
+        ptex::write_atomic(d, text.as_bytes(), false)
             .with_context(|| format!("{}: writing the depfile", d.display()))?;
     }
     print(&report.to_string())
@@ -1081,7 +1082,7 @@ fn batch(a: BatchArgs) -> Outcome {
             })
             .collect();
         let text = ptexpack::buildsys::ninja_file(&exe, &a.options.to_args(), &edges);
-        ptexpack::write_atomic(n, text.as_bytes(), false)
+        ptex::write_atomic(n, text.as_bytes(), false)
             .with_context(|| format!("{}: writing the ninja file", n.display()))?;
         return print(&format!("{}: {} build edges\n", n.display(), edges.len()));
     }
@@ -1115,11 +1116,12 @@ fn batch(a: BatchArgs) -> Outcome {
 }
 
 fn export(a: ExportArgs) -> Outcome {
-    use ptexpack::faces_io::{self, FacesError};
+    use mesh::faces::{self, FacesError};
+    use ptexpack::input::faces_export::{self, ExportError};
     input_file(&a.file)?;
-    faces_io::check_out_dir(&a.faces).map_err(|e| Failure::Usage(e.into()))?;
-    let r = faces_io::export(&a.file, &a.faces).map_err(|e| match e {
-        FacesError::Output { .. } => Failure::Usage(e.into()),
+    faces::check_out_dir(&a.faces).map_err(|e| Failure::Usage(e.into()))?;
+    let r = faces_export::export(&a.file, &a.faces).map_err(|e| match e {
+        ExportError::Faces(FacesError::Output { .. }) => Failure::Usage(e.into()),
         e => Failure::Input(e.into()),
     })?;
     print(&format!(
@@ -1135,7 +1137,7 @@ fn pack(a: PackArgs) -> Outcome {
     input_file(&a.mesh)?;
     input_dir(&a.faces)?;
     output_file(&a.out, "-o", Some("ptx"))?;
-    let r = ptexpack::faces_io::pack(&a.mesh, &a.faces, &a.out)
+    let r = ptexpack::input::faces_export::pack(&a.mesh, &a.faces, &a.out)
         .map_err(|e| Failure::Input(e.into()))?;
     print(&format!(
         "{}: {} faces, {} x{}, {} bytes\n",
@@ -1148,7 +1150,7 @@ fn pack(a: PackArgs) -> Outcome {
 }
 
 fn bake(a: BakeArgs) -> Outcome {
-    use ptexpack::bake::{self, Resolution, Storage};
+    use ptexpack::input::bake::{self, Resolution, Storage};
     input_file(&a.model)?;
     output_file(&a.out, "-o", Some("ptx"))?;
     let usage = |m: String| Err(Failure::Usage(anyhow!(m)));
@@ -1208,7 +1210,7 @@ fn bench(b: BenchCommand) -> Outcome {
                     "--size, --spp and --runs must be at least 1"
                 )));
             }
-            let lines: Vec<String> = ptexpack::bench::reference(size, spp, runs)?
+            let lines: Vec<String> = ptexpack_cli::bench::reference(size, spp, runs)?
                 .iter()
                 .map(|t| t.to_string())
                 .collect();
@@ -1222,7 +1224,7 @@ fn bench(b: BenchCommand) -> Outcome {
             if runs == 0 {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
-            let lines = ptexpack::bench::bc(&file, runs).map_err(convert_failure)?;
+            let lines = ptexpack_cli::bench::bc(&file, runs).map_err(convert_failure)?;
             print(&format!(
                 "{}
 ",
@@ -1237,7 +1239,7 @@ fn bench(b: BenchCommand) -> Outcome {
             if runs == 0 {
                 return Err(Failure::Usage(anyhow!("--runs must be at least 1")));
             }
-            let rep = ptexpack::bench::read(&file, runs)?;
+            let rep = ptexpack_cli::bench::read(&file, runs)?;
             print(&format!("{rep}\n"))
         }
         BenchCommand::Convert {
@@ -1251,12 +1253,12 @@ fn bench(b: BenchCommand) -> Outcome {
             }
             let exe = std::env::current_exe()?;
             let parts =
-                ptexpack::bench::parts(&exe, &file, runs, &runtime).map_err(convert_failure)?;
+                ptexpack_cli::bench::parts(&exe, &file, runs, &runtime).map_err(convert_failure)?;
             print(&format!(
                 "{}: {} runs of each part, each in its own process:\n{}",
                 file.display(),
                 runs,
-                ptexpack::bench::format_parts("", &parts)
+                ptexpack_cli::bench::format_parts("", &parts)
             ))
         }
         BenchCommand::Scale {
@@ -1271,12 +1273,12 @@ fn bench(b: BenchCommand) -> Outcome {
                 )));
             }
             let exe = std::env::current_exe()?;
-            for (n, parts) in ptexpack::bench::scale(&exe, &sizes, res, runs, &runtime)
+            for (n, parts) in ptexpack_cli::bench::scale(&exe, &sizes, res, runs, &runtime)
                 .map_err(convert_failure)?
             {
                 print(&format!(
                     "{n} faces of {res}x{res}:\n{}",
-                    ptexpack::bench::format_parts("  ", &parts)
+                    ptexpack_cli::bench::format_parts("  ", &parts)
                 ))?;
             }
             Ok(ExitCode::SUCCESS)
@@ -1287,15 +1289,15 @@ fn bench(b: BenchCommand) -> Outcome {
             runtime,
             out,
         } => {
-            let Some(p) = ptexpack::bench::Part::parse(&part) else {
+            let Some(p) = ptexpack_cli::bench::Part::parse(&part) else {
                 return Err(Failure::Usage(anyhow!(
                     "unknown part {part:?} (decode, discard-sink, disk, write-floor)"
                 )));
             };
             let secs =
-                ptexpack::bench::run_part(p, &file, &runtime, &out).map_err(convert_failure)?;
-            let rss = ptexpack::bench::peak_rss().unwrap_or(0);
-            let cpu = ptexpack::bench::cpu_seconds().unwrap_or(f64::NAN);
+                ptexpack_cli::bench::run_part(p, &file, &runtime, &out).map_err(convert_failure)?;
+            let rss = ptexpack_cli::bench::peak_rss().unwrap_or(0);
+            let cpu = ptexpack_cli::bench::cpu_seconds().unwrap_or(f64::NAN);
             print(&format!("{secs} {rss} {cpu}\n"))
         }
         BenchCommand::Strips {
@@ -1308,7 +1310,7 @@ fn bench(b: BenchCommand) -> Outcome {
                     "--log2 must be 1 to 15 and --runs at least 1"
                 )));
             }
-            let lines: Vec<String> = ptexpack::bench::strips(log2, runs, &runtime)
+            let lines: Vec<String> = ptexpack_cli::bench::strips(log2, runs, &runtime)
                 .map_err(convert_failure)?
                 .iter()
                 .map(|t| t.to_string())
@@ -1326,7 +1328,7 @@ fn bench(b: BenchCommand) -> Outcome {
             if !(1..=15).contains(&log2) {
                 return Err(Failure::Usage(anyhow!("--strips must be 1 to 15")));
             }
-            let bytes = ptexpack::synth::write_strip_asset(&out, log2)?;
+            let bytes = ptexpack::input::synth::write_strip_asset(&out, log2)?;
             print(&format!(
                 "{}: 2^{log2} x 1 beside 1 x 2^{log2} RGB8, {bytes} bytes\n",
                 out.display()
@@ -1340,7 +1342,7 @@ fn bench(b: BenchCommand) -> Outcome {
                     "--faces must be at least 1 and --res a power of two up to 32768"
                 )));
             }
-            let bytes = ptexpack::bench::make_input(&out, faces, res)?;
+            let bytes = ptexpack_cli::bench::make_input(&out, faces, res)?;
             print(&format!(
                 "{}: {faces} faces of {res}x{res} RGB8, {bytes} bytes\n",
                 out.display()
@@ -1351,8 +1353,8 @@ fn bench(b: BenchCommand) -> Outcome {
 
 #[cfg(feature = "verify")]
 fn verify(a: VerifyArgs) -> Outcome {
-    use ptexpack::suite::{self, AssetInput, SuiteOptions};
-    use ptexpack::verify::{self, Gpu, RuntimeKind};
+    use ptexpack_cli::suite::{self, AssetInput, SuiteOptions};
+    use verify::{self, Gpu, RuntimeKind};
     let usage = |m: String| Failure::Usage(anyhow!(m));
     let runtimes = if a.runtime.is_empty() {
         None
@@ -1376,11 +1378,11 @@ fn verify(a: VerifyArgs) -> Outcome {
     if let Some(m) = a.msaa.iter().find(|&&m| !matches!(m, 1 | 2 | 4 | 8 | 16)) {
         return Err(usage(format!("--msaa {m}: rates are 1, 2, 4, 8 or 16")));
     }
-    if a.spp == 0 || a.spp > ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS {
+    if a.spp == 0 || a.spp > reference::conventions::MAX_SAMPLES_PER_AXIS {
         return Err(usage(format!(
             "--spp {}: must be in 1..={}",
             a.spp,
-            ptexpack::reference::conventions::MAX_SAMPLES_PER_AXIS
+            reference::conventions::MAX_SAMPLES_PER_AXIS
         )));
     }
     // --views: orbit view numbers, or a VIEWS.json file (checked before any work).
@@ -1417,7 +1419,7 @@ fn verify(a: VerifyArgs) -> Outcome {
                     "--views {file}: the views carry their image sizes; leave out --size"
                 )));
             }
-            let v = ptexpack::reference::views::Views::read(Path::new(file))
+            let v = reference::views::Views::read(Path::new(file))
                 .map_err(|e| Failure::Usage(e.into()))?;
             (Vec::new(), Some(v))
         }
@@ -1445,7 +1447,7 @@ fn verify(a: VerifyArgs) -> Outcome {
         _ => None,
     };
     let scenes = if a.scene.is_empty() && asset.is_none() {
-        ptexpack::reference::scene::PRESETS
+        reference::scene::PRESETS
             .iter()
             .map(|s| s.to_string())
             .collect()
@@ -1454,8 +1456,8 @@ fn verify(a: VerifyArgs) -> Outcome {
     };
     // A scene that does not load is a usage error before any device or conversion work.
     for s in &scenes {
-        ptexpack::reference::Scene::load(s).map_err(|e| {
-            if matches!(e, ptexpack::reference::ReferenceError::Usage(_)) {
+        reference::Scene::load(s).map_err(|e| {
+            if matches!(e, reference::ReferenceError::Usage(_)) {
                 Failure::Usage(e.into())
             } else {
                 Failure::Input(e.into())

@@ -4,23 +4,23 @@
 //! asset the user names is verified from its four orbit views, or from the views of a
 //! VIEWS.json (those a view budget was made for); `crate::sweep` adds the budget sweep. The
 //! views of every scene and of the asset are written in that form (`views.json`), so they can
-//! be handed to `convert --views`. The verifier itself (`crate::verify`) sees only the output
+//! be handed to `convert --views`. The verifier itself (`verify`) sees only the output
 //! directory. Last come report.json, the charts and index.html.
 
 use std::path::{Path, PathBuf};
 
-use crate::reference::{self, Scene};
-use crate::settings::{Runtime, Settings};
-use crate::verify::{self, Asset, Gpu, Report, RuntimeKind, VerifyError};
+use reference::{self, Scene};
+use ptexpack::settings::{Runtime, Settings};
+use verify::{self, Asset, Gpu, Report, RuntimeKind, VerifyError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
     #[error(transparent)]
     Verify(#[from] VerifyError),
     #[error(transparent)]
-    Convert(#[from] crate::ConvertError),
+    Convert(#[from] ptexpack::ConvertError),
     #[error(transparent)]
-    Reference(#[from] crate::reference::ReferenceError),
+    Reference(#[from] reference::ReferenceError),
     #[error("{0}")]
     Usage(String),
 }
@@ -30,7 +30,7 @@ impl SuiteError {
         match self {
             SuiteError::Usage(_) => true,
             SuiteError::Verify(e) => e.is_usage(),
-            SuiteError::Reference(e) => matches!(e, crate::reference::ReferenceError::Usage(_)),
+            SuiteError::Reference(e) => matches!(e, reference::ReferenceError::Usage(_)),
             SuiteError::Convert(e) => e.is_usage(),
         }
     }
@@ -52,7 +52,7 @@ pub struct AssetInput {
 /// Writes `views` as `path` (VIEWS.json form).
 fn write_views(path: &Path, views: Vec<reference::views::ViewSpec>) -> Result<(), SuiteError> {
     let text = reference::views::Views { views }.to_json();
-    crate::write_atomic(path, text.as_bytes(), false)
+    ptex::write_atomic(path, text.as_bytes(), false)
         .map_err(|e| VerifyError::file(path, format!("cannot write: {e}")))?;
     Ok(())
 }
@@ -80,7 +80,7 @@ pub struct SuiteOptions {
     pub sweep_max_res: Vec<u32>,
     /// Each scene also converted block-compressed in each of these modes (`--compress`) and
     /// verified as scene `NAME+MODE`, beside the uncompressed runs.
-    pub compress: Vec<crate::settings::Compression>,
+    pub compress: Vec<ptexpack::settings::Compression>,
 }
 
 /// The converter's runtime for a verifier runtime (the same names).
@@ -99,7 +99,7 @@ pub fn convert_scene(
         scene,
         dir,
         runtimes,
-        crate::settings::Compression::None,
+        ptexpack::settings::Compression::None,
         false,
     )
 }
@@ -110,7 +110,7 @@ pub fn convert_scene_with(
     scene: &Scene,
     dir: &Path,
     runtimes: &[RuntimeKind],
-    compress: crate::settings::Compression,
+    compress: ptexpack::settings::Compression,
     eight_bit: bool,
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
     let written = reference::asset::write_scene_asset_as(
@@ -120,7 +120,7 @@ pub fn convert_scene_with(
         eight_bit,
     )?;
     let out = match compress {
-        crate::settings::Compression::None => dir.join("converted"),
+        ptexpack::settings::Compression::None => dir.join("converted"),
         c => dir.join(format!("converted-{}", c.name())),
     };
     let mut s = Settings::new(Some(written.obj.clone()), written.ptx.clone(), out.clone());
@@ -129,7 +129,7 @@ pub fn convert_scene_with(
         .iter()
         .filter_map(|&r| settings_runtime(r))
         .collect();
-    crate::convert(&s)?;
+    ptexpack::convert(&s)?;
     Ok((out, written.ptx))
 }
 
@@ -168,15 +168,15 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             .compress
             .iter()
             .copied()
-            .filter(|c| *c != crate::settings::Compression::None)
+            .filter(|c| *c != ptexpack::settings::Compression::None)
             .collect();
         // BC6H takes the float bake itself: its baseline is the scene's own run.
         let (hdr, eight): (Vec<_>, Vec<_>) = modes
             .into_iter()
-            .partition(|c| *c == crate::settings::Compression::Bc6h);
+            .partition(|c| *c == ptexpack::settings::Compression::Bc6h);
         if !eight.is_empty() {
             let u8dir = work.join("u8");
-            let none = crate::settings::Compression::None;
+            let none = ptexpack::settings::Compression::None;
             let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, none, true)?;
             compressed.push((verify::tradeoff::U8_VARIANT.to_string(), o, p));
             for c in eight {

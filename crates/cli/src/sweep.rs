@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
-use crate::reference::Scene;
-use crate::settings::Settings;
+use reference::Scene;
+use ptexpack::settings::Settings;
 use crate::suite::{settings_runtime, SuiteError};
-use crate::verify::tradeoff::SweepPoint;
-use crate::verify::{self, Asset, Gpu, RuntimeKind};
+use verify::tradeoff::SweepPoint;
+use verify::{self, Asset, Gpu, RuntimeKind};
 
 /// Converts `ptx` (which carries its mesh in the standard meta keys, as the suite writes it)
 /// into `work/max-res-N/` for each `max_res`, and verifies `scene` (whose texture is `ptx`)
@@ -41,7 +41,7 @@ pub fn sweep_scene(
             .filter_map(|&r| settings_runtime(r))
             .collect();
         s.max_res = Some(n);
-        crate::convert(&s)?;
+        ptexpack::convert(&s)?;
         let asset = Asset::load(&out)?;
         verify::check_source(&asset, ptx)?;
         for run in verify::verify_scene(gpu, &asset, scene, label, &vopts)? {
