@@ -204,7 +204,8 @@ pub fn strips(
             source,
         })?;
         let ptx = dir.join("strips.ptx");
-        synth::write_strip_asset(&ptx, log2).map_err(|e| ptexpack::ConvertError::Input(e.into()))?;
+        synth::write_strip_asset(&ptx, log2)
+            .map_err(|e| ptexpack::ConvertError::Input(e.into()))?;
         let mut s = ptexpack::Settings::new(None, ptx, dir.join("out"));
         s.force = true;
         runtimes

@@ -13,8 +13,8 @@ use clap::{Args, Parser, Subcommand};
 
 use mesh::check;
 use ptex::dump;
-use ptexpack::convert::describe;
 use ptex::read::{PtexReader, ReadOptions};
+use ptexpack::convert::describe;
 
 #[derive(Parser)]
 #[command(
@@ -744,20 +744,14 @@ fn print(s: &str) -> Outcome {
 
 fn info(a: InfoArgs) -> Outcome {
     let manifest_dir = if a.file.is_dir() {
-        if !a
-            .file
-            .join(format::manifest::MANIFEST_FILE)
-            .is_file()
-        {
+        if !a.file.join(format::manifest::MANIFEST_FILE).is_file() {
             return Err(Failure::Usage(anyhow!(
                 "{}: is a directory, not a converted output (no manifest.json)",
                 a.file.display()
             )));
         }
         Some(a.file.clone())
-    } else if a.file.file_name().and_then(|n| n.to_str())
-        == Some(format::manifest::MANIFEST_FILE)
-    {
+    } else if a.file.file_name().and_then(|n| n.to_str()) == Some(format::manifest::MANIFEST_FILE) {
         Some(match a.file.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
@@ -855,8 +849,7 @@ fn filter(a: FilterArgs) -> Outcome {
     input_file(&a.file)?;
     input_file(&a.samples)?;
     let json = std::fs::read(&a.samples).with_context(|| a.samples.display().to_string())?;
-    let mut v =
-        ptex::filter::run_filter_samples(&a.file, &a.samples, &json, a.premultiply)?;
+    let mut v = ptex::filter::run_filter_samples(&a.file, &a.samples, &json, a.premultiply)?;
     if let Some(obj) = v.as_object_mut() {
         obj.insert(
             "library".into(),
@@ -883,12 +876,11 @@ fn reference(a: ReferenceArgs) -> Outcome {
     // The asset first: a scene that cannot be written as one (an asset scene) fails before
     // anything is rendered.
     if let Some(dir) = &a.write_asset {
-        let w = reference::asset::write_named_scene_asset(&a.scene, dir)
-            .map_err(reference_failure)?;
+        let w =
+            reference::asset::write_named_scene_asset(&a.scene, dir).map_err(reference_failure)?;
         print(&format!("{w}\n"))?;
     }
-    let rep = reference::render_scene_to_exr(&a.scene, &a.out, &opts)
-        .map_err(reference_failure)?;
+    let rep = reference::render_scene_to_exr(&a.scene, &a.out, &opts).map_err(reference_failure)?;
     print(&format!("{rep}\n"))
 }
 

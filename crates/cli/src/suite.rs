@@ -9,8 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use reference::{self, Scene};
 use ptexpack::settings::{Runtime, Settings};
+use reference::{self, Scene};
 use verify::{self, Asset, Gpu, Report, RuntimeKind, VerifyError};
 
 #[derive(Debug, thiserror::Error)]

@@ -5,11 +5,12 @@
 
 use std::path::Path;
 
-use reference::Scene;
 use ptexpack::settings::Settings;
-use crate::suite::{settings_runtime, SuiteError};
+use reference::Scene;
 use verify::tradeoff::SweepPoint;
 use verify::{self, Asset, Gpu, RuntimeKind};
+
+use crate::suite::{settings_runtime, SuiteError};
 
 /// Converts `ptx` (which carries its mesh in the standard meta keys, as the suite writes it)
 /// into `work/max-res-N/` for each `max_res`, and verifies `scene` (whose texture is `ptx`)

@@ -103,4 +103,3 @@ pub fn decode(b: u8) -> f32 {
 pub fn encode(x: f32) -> u8 {
     tables().encode(x)
 }
-

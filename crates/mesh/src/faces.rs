@@ -664,4 +664,3 @@ pub fn check_out_dir(dir: &Path) -> Result<(), FacesError> {
     }
     Ok(())
 }
-

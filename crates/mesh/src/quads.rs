@@ -320,4 +320,3 @@ fn quad_uvs(t: &[Option<[f32; 2]>], k: usize, o: Option<[f32; 2]>) -> Option<[[f
     }
     Some(q)
 }
-

@@ -18,9 +18,10 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use ptex::format::{face_flags, FaceInfo, MeshType};
+
 use super::error::list;
 use super::{BadEdge, BadEdgeKind, Mesh, MeshError, MeshErrorKind};
-use ptex::format::{face_flags, FaceInfo, MeshType};
 
 const NONE: u32 = u32::MAX;
 

@@ -24,9 +24,7 @@ fn num(dt: DataType, bytes: &[u8]) -> Value {
     match dt {
         DataType::U8 => json!(bytes[0]),
         DataType::U16 => json!(u16::from_le_bytes([bytes[0], bytes[1]])),
-        DataType::Half | DataType::F32 => {
-            float9(crate::utils::value_to_f32(dt, bytes) as f64)
-        }
+        DataType::Half | DataType::F32 => float9(crate::utils::value_to_f32(dt, bytes) as f64),
     }
 }
 

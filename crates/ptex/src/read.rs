@@ -300,7 +300,11 @@ thread_local! {
 /// with what the stream actually produces, so a lying size field cannot make it allocate
 /// more than about twice the real output.
 #[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
-pub fn inflate_exact(src: &[u8], expected: usize, what: &str) -> std::result::Result<Vec<u8>, String> {
+pub fn inflate_exact(
+    src: &[u8],
+    expected: usize,
+    what: &str,
+) -> std::result::Result<Vec<u8>, String> {
     if expected as u64 > max_inflated(src.len() as u64) {
         return Err(format!(
             "{what}: {} compressed bytes cannot inflate to the {expected} bytes the format implies",
@@ -1659,4 +1663,3 @@ pub fn reduce_face(
         }
     }
 }
-

@@ -468,4 +468,3 @@ pub fn average(data: &[u8], pf: PixelFormat) -> Vec<u8> {
     }
     out
 }
-

@@ -40,16 +40,17 @@ use std::sync::Mutex;
 
 use serde::Deserialize;
 
-use super::error::{ReferenceError, Result};
-use super::procedural::{bake, BakeSettings, Signal, SurfacePoint, TextureDesc};
-use super::raster::{render, RenderSettings, Rendered};
-use super::scene::{scene_origin, Camera, Face, Scene, PRESETS};
-use super::vec::{add, dot, scale, sub};
 use mesh::{self, Mesh, Topology};
 use ptex::format::{MeshType, MetaValue};
 use ptex::read::{PtexReader, ReadOptions};
 use ptex::signal::AssetSignal;
 use ptex::PtexError;
+
+use super::error::{ReferenceError, Result};
+use super::procedural::{bake, BakeSettings, Signal, SurfacePoint, TextureDesc};
+use super::raster::{render, RenderSettings, Rendered};
+use super::scene::{scene_origin, Camera, Face, Scene, PRESETS};
+use super::vec::{add, dot, scale, sub};
 
 /// Image side of an asset scene unless the scene file says otherwise.
 pub const ASSET_IMAGE_SIDE: u32 = 256;

@@ -7,12 +7,13 @@
 //! and `edge` (u32, 1 on the projected face-edge mask). Rows are top to bottom (EXR's
 //! increasing y), matching the renderer.
 
-use super::conventions::NO_FACE;
-use super::error::{ReferenceError, Result};
-use super::raster::Rendered;
 use exr::prelude::*;
 use std::io::Cursor;
 use std::path::Path;
+
+use super::conventions::NO_FACE;
+use super::error::{ReferenceError, Result};
+use super::raster::Rendered;
 
 /// A float image as read from a file: RGBA interleaved, plus the optional extra channels.
 #[derive(Debug, Clone, PartialEq)]

@@ -23,13 +23,14 @@
 //!   [0, 0.5), [0.5, 1), [1, 2), [2, 4), [4, 8), [8, ∞): M, then its 4- and 8-neighbours, ...
 //!   Without a mask every pixel is at ∞.
 
-use super::conventions::NO_FACE;
-use super::error::{ReferenceError, Result};
-use super::image_io::{self, FloatImage};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+use super::conventions::NO_FACE;
+use super::error::{ReferenceError, Result};
+use super::image_io::{self, FloatImage};
 
 /// Lower bounds of the distance bins, in pixels.
 pub const PROFILE_BINS: [f64; 6] = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0];
@@ -624,4 +625,3 @@ impl fmt::Display for CompareReport {
         Ok(())
     }
 }
-

@@ -10,11 +10,12 @@
 //! The bake gives each texel the average of the signal over the texel's uv square (DESIGN.md
 //! §3.1), integrated with an n×n Gauss–Legendre or midpoint rule per texel.
 
+use rayon::prelude::*;
+use std::f64::consts::TAU;
+
 use super::rng::SplitMix64;
 use super::scene::Face;
 use super::vec::dot;
-use rayon::prelude::*;
-use std::f64::consts::TAU;
 
 // The description of a texture (what a scene file names) lives with the scene, which must not
 // depend on this evaluator; re-exported so `procedural::TextureDesc` keeps working.
@@ -211,10 +212,7 @@ impl BakedFace {
     }
     /// The writer's input for this face. `info` carries adjacency from the mesh stage; its
     /// resolution is replaced by the baked one.
-    pub fn face_input(
-        &self,
-        mut info: ptex::format::FaceInfo,
-    ) -> ptex::write::FaceInput<'static> {
+    pub fn face_input(&self, mut info: ptex::format::FaceInfo) -> ptex::write::FaceInput<'static> {
         info.res = ptex::format::Res::new(self.res[0] as i8, self.res[1] as i8);
         ptex::write::FaceInput::texels(info, self.to_le_bytes())
     }

@@ -20,6 +20,9 @@
 //! and its uv with the screen-space derivatives (what the view budget of `ptexpack::plan::budget`
 //! measures footprints from).
 
+use rayon::prelude::*;
+use serde::Serialize;
+
 use super::conventions::{
     CORNER_UV, GUARD_BAND, MAX_SAMPLES_PER_AXIS, NO_FACE, QUAD_TRIANGLES, SUBPIXEL_STEPS,
 };
@@ -27,8 +30,6 @@ use super::error::{ReferenceError, Result};
 use super::procedural::{Signal, SurfacePoint};
 use super::rng::SplitMix64;
 use super::scene::{scene_origin, Scene};
-use rayon::prelude::*;
-use serde::Serialize;
 
 /// Tile side in pixels.
 const TILE: usize = 16;

@@ -19,13 +19,14 @@
 //! `asset:PTX[:VIEW]`, either JSON form) is [`Scene::load`], defined in [`super::asset`] so that
 //! imports run one way (module comment of [`super`]).
 
-use super::conventions::{CORNER_UV, MAX_IMAGE_SIDE, NO_FACE};
-use super::error::{ReferenceError, Result};
-use super::vec::{add, cross, dot, finite3, normalize, scale, sub};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
+
+use super::conventions::{CORNER_UV, MAX_IMAGE_SIDE, NO_FACE};
+use super::error::{ReferenceError, Result};
+use super::vec::{add, cross, dot, finite3, normalize, scale, sub};
 
 /// Largest ulog2 + vlog2 of a face (16 M texels): keeps a bake's allocation bounded.
 pub const MAX_FACE_TEXELS_LOG2: u32 = 24;

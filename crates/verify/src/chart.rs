@@ -871,4 +871,3 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<Vec<(String, Vec<Chart>)
     }
     Ok(out)
 }
-

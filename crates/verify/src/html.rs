@@ -545,4 +545,3 @@ pub fn write_all(dir: &Path, report: &Report) -> Result<PathBuf, VerifyError> {
     let charts = super::chart::write_all(dir, report)?;
     write(dir, report, &charts)
 }
-

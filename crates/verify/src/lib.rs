@@ -139,14 +139,7 @@ pub struct Run {
 
 impl Run {
     #[doc(hidden)] // pub for the tests (tests/it/tradeoff.rs), not an API
-    pub fn skipped(
-        scene: &str,
-        runtime: &str,
-        msaa: u32,
-        w: u32,
-        h: u32,
-        why: String,
-    ) -> Run {
+    pub fn skipped(scene: &str, runtime: &str, msaa: u32, w: u32, h: u32, why: String) -> Run {
         Run {
             scene: scene.to_string(),
             runtime: runtime.to_string(),

@@ -1226,4 +1226,3 @@ struct Targets {
     msaa_view: Option<wgpu::TextureView>,
     depth_view: wgpu::TextureView,
 }
-

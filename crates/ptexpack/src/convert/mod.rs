@@ -12,14 +12,15 @@ use serde::Serialize;
 
 pub mod describe;
 
-use crate::plan::budget::{self, BudgetError, BudgetReport, ViewBudget};
-use crate::encode::{self, bc, ArrayKind, Encoded, TextureArray};
-use crate::input::faceset::{FaceSet, FaceSetError, MeshSource};
 use format::manifest::{
     self, ArrayEntry, ClassEntry, FileRef, Input, Manifest, ManifestSettings, NaiveRect, Record,
     RuntimeEntry, Source, TableEntry, Tool, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION,
 };
+
+use crate::encode::{self, bc, ArrayKind, Encoded, TextureArray};
+use crate::input::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::{self, OutputDir, OutputError};
+use crate::plan::budget::{self, BudgetError, BudgetReport, ViewBudget};
 use crate::plan::{Plan, PlanError, TexelFormat};
 use crate::settings::{FloatFormat, OutputFormat, Runtime, Settings};
 
@@ -649,17 +650,14 @@ fn manifest(
         tables,
         runtimes,
         naive_page_size: e.page_size,
-        atlas: e
-            .atlas
-            .as_ref()
-            .map(|b| format::manifest::AtlasEntry {
-                width: b.unwrapped.width,
-                height: b.unwrapped.height,
-                charts: b.unwrapped.charts,
-                padding: b.padding,
-                texels_per_unit: b.texels_per_unit,
-                empty_share: b.empty_share,
-            }),
+        atlas: e.atlas.as_ref().map(|b| format::manifest::AtlasEntry {
+            width: b.unwrapped.width,
+            height: b.unwrapped.height,
+            charts: b.unwrapped.charts,
+            padding: b.padding,
+            texels_per_unit: b.texels_per_unit,
+            empty_share: b.empty_share,
+        }),
         memory: memory.to_vec(),
         savings: c
             .plan

@@ -33,12 +33,13 @@ mod refit7;
 
 pub use hdr::encode as encode_bc6h;
 
+use ptex::format::DataType;
+
 use super::links::Links;
 use super::{ArrayKind, Encoded, TextureArray};
 use crate::input::faceset::FaceSet;
 use crate::output::TexelFormat as Vk;
 use crate::plan::{Plan, TexelFormat};
-use ptex::format::DataType;
 use crate::settings::{BcQuality, Compression, Settings};
 
 /// Why `--compress` cannot apply whatever the source (a usage error, before any work).

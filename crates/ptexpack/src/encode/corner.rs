@@ -3,11 +3,12 @@
 //! value, the coarser side's knots along every shared edge, and the agreed edge samples
 //! stored over each face's level 0.
 
+use ptex::format::Res;
+
 use super::scratch;
 use super::signal::{planned_cells, Extended, Px};
 use super::texel::{clamp_unit, store, store_all, stored};
 use super::Ctx;
-use ptex::format::Res;
 
 /// The face signal along each edge at the edge's corner-sample positions (t = i/n), kept for
 /// the boundary agreement after every face is done.

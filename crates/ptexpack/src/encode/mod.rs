@@ -41,9 +41,10 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
+use ptex::format::DataType;
+
 use crate::input::faceset::{Decoder, FaceSet};
 use crate::plan::{level_size, Plan, TexelFormat};
-use ptex::format::DataType;
 use crate::settings::{Runtime, Settings};
 use links::Links;
 use signal::{planned_cells, AxisMap, AxisWeights, Extended, Px};

@@ -5,10 +5,11 @@
 //! half-texel positions of the corner samples, and box filters of the bilinear reconstruction
 //! for mip levels baked through a shared coordinate mapping (§4.2).
 
+use ptex::format::Res;
+
 use super::links::{from_edge, to_edge, Links};
 use super::scratch;
 use crate::input::faceset::{Decoder, Face, FaceBytes, Texels};
-use ptex::format::Res;
 
 pub type Px = [f32; 4];
 

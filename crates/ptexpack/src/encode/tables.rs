@@ -4,12 +4,13 @@
 //! subface-half flags), `corners` (the diagonal face at regular valence-4 corners, for the
 //! corner variant only) and `naive_rects` (each face's rectangle in the naive atlas pages).
 
-use super::links::{rotation, Links};
-use crate::input::faceset::FaceSet;
 use format::manifest::{
     decode_records, encode_records, CornerLink, CornersRecord, FaceRecord, FieldEntry, NaiveRect,
     Record, TraverseEdge, TraverseRecord,
 };
+
+use super::links::{rotation, Links};
+use crate::input::faceset::FaceSet;
 use crate::plan::Plan;
 
 // The flags live with the records they are stored in; re-exported for the encoder's users.

@@ -2,9 +2,10 @@
 //! [`TexelFormat`] and back, the run store of a whole level, and what a format holds for a
 //! value (its clamp and rounding, which the boundary agreement builds on).
 
+use ptex::utils::f32_to_half;
+
 use super::signal::Px;
 use crate::plan::TexelFormat;
-use ptex::utils::f32_to_half;
 
 /// Stores one texel; `alpha_one` forces A = 1 (coverage in alpha, exact).
 #[inline]
@@ -107,9 +108,8 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
             [v, v, v, a]
         }
         TexelFormat::Rg16Float => {
-            let h = |k: usize| {
-                ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * k], b[2 * k + 1]]))
-            };
+            let h =
+                |k: usize| ptex::utils::half_to_f32(u16::from_le_bytes([b[2 * k], b[2 * k + 1]]));
             let (v, a) = (h(0), h(1));
             [v, v, v, a]
         }

@@ -6,9 +6,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use mesh::faces::{
-    check_out_dir, digits, exr_names, flip_rows, load, FacesError, Spec, SPEC_FILE,
-};
+use mesh::faces::{check_out_dir, digits, exr_names, flip_rows, load, FacesError, Spec, SPEC_FILE};
 use ptex::format::DataType;
 use ptex::read::PtexReader;
 use ptex::write::{write_ptex, FaceInput, TextureSpec};

@@ -16,6 +16,7 @@ use ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
 use ptex::read::PtexReader;
 use ptex::utils::{half_to_f32, PixelFormat};
 use ptex::PtexError;
+
 use crate::settings::ColorSpace;
 
 #[derive(Debug, thiserror::Error)]

@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use format::manifest::{MANIFEST_FILE, MANIFEST_FORMAT, MAX_MANIFEST_BYTES};
+
 use super::{OutputError, OutputErrorKind};
 
 /// Tag in a staging directory's name: `.<name>.ptexpack-staging.<pid>[.<n>]`.

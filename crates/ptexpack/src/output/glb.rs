@@ -24,9 +24,10 @@
 
 use serde_json::json;
 
-use super::{OutputError, OutputErrorKind, WRITER};
 use mesh::topology::Topology;
 use ptex::format::MeshType;
+
+use super::{OutputError, OutputErrorKind, WRITER};
 
 /// The largest face id a FLOAT `_FACEID` holds exactly (2^24).
 pub const MAX_FACE_ID: u32 = 1 << 24;

@@ -32,12 +32,13 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::input::faceset::FaceSet;
 use ptex::format::Res;
 use reference::raster::{visit_samples, UvSample};
 use reference::scene::TextureDesc;
 use reference::views::Views;
 use reference::{Face as SceneFace, ReferenceError, Scene};
+
+use crate::input::faceset::FaceSet;
 use crate::settings::ViewBudgetSettings;
 
 pub use crate::settings::{DEFAULT_ANISOTROPY, DEFAULT_TEXELS_PER_PIXEL};

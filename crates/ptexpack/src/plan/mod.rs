@@ -7,9 +7,10 @@
 
 pub mod budget;
 
-use crate::plan::budget::ViewBudget;
-use crate::input::faceset::FaceSet;
 use ptex::format::{DataType, Res};
+
+use crate::input::faceset::FaceSet;
+use crate::plan::budget::ViewBudget;
 use crate::settings::{ColorSpace, Compression, FloatFormat, Runtime, Settings};
 
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.

@@ -5,10 +5,11 @@
 //! unsigned variant (`BC6H_UFLOAT`): negative values are stored as 0 and values above the
 //! largest half as 65504, as the uncompressed half-float arrays already clamp them.
 
+use ptex::utils::{f32_to_half, half_to_f32};
+
 use super::resample_padded;
 use crate::encode::TextureArray;
 use crate::plan::TexelFormat;
-use ptex::utils::{f32_to_half, half_to_f32};
 use crate::settings::BcQuality;
 
 /// Bytes of one working texel: RGBA half floats, what the kernel reads.
