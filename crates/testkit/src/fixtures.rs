@@ -21,7 +21,9 @@ use std::path::{Path, PathBuf};
 /// The workspace root (the checkout): this crate is `crates/testkit` in it, so every crate's
 /// tests resolve the same paths.
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // Without the `..`s where it can (paths in outputs and messages read as before).
+    root.canonicalize().unwrap_or(root)
 }
 
 /// `fixtures/example/NAME` of the checkout (the example asset the repository ships).
