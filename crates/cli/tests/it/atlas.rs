@@ -3,14 +3,11 @@
 //! atlas and its empty share; the glb carries the atlas uvs; and the verifier renders it on
 //! `plane` and `sphere` beside the Ptex runtimes.
 
-#[path = "support/scratch.rs"]
-mod scratch;
-
 use ptexpack::atlas::{unwrap, AtlasOptions, Unwrapped};
-use ptexpack::reference::asset::{scene_mesh, write_named_scene_asset};
-use ptexpack::reference::Scene;
 use ptexpack::{Runtime, Settings};
-use scratch::Scratch;
+use reference::asset::{scene_mesh, write_named_scene_asset};
+use reference::Scene;
+use testkit::Scratch;
 
 fn quads_of(scene: &str) -> Vec<[[f32; 3]; 4]> {
     let s = Scene::load(scene).expect("preset");
@@ -208,7 +205,8 @@ fn convert_records_the_atlas_and_its_uvs_in_the_files() {
 #[cfg(feature = "verify")]
 #[test]
 fn the_verifier_renders_the_atlas_beside_the_ptex_runtimes() {
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let st = crate::exe()
+        .command()
         .env("NODEVICE_SELECT", "1")
         .args([
             "verify",

@@ -13,25 +13,17 @@
 //! contrast over half a pixel, 1/8 pixel of contrast c in all, twice at a corner, over a texel
 //! W pixels wide: 2c/(8W), plus the quantisation above.
 
-#[path = "support/model.rs"]
-mod model;
-#[path = "support/scratch.rs"]
-mod scratch;
-
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::Command;
 
-use ptexpack::mesh::{self, quads, Topology};
-use ptexpack::ptex::format::MetaValue;
-use ptexpack::ptex::read::PtexReader;
-use scratch::Scratch;
+use mesh::{self, quads, Topology};
+use ptex::format::MetaValue;
+use ptex::read::PtexReader;
+use testkit::model;
+use testkit::Scratch;
 
 fn ptexpack(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-        .args(args)
-        .output()
-        .expect("run ptexpack")
+    crate::exe().run(args)
 }
 
 fn s(p: &Path) -> &str {
@@ -43,7 +35,7 @@ fn s(p: &Path) -> &str {
 fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(f64, f64) -> [f64; 3]) {
     let img = image::RgbImage::from_fn(w, h, |x, y| {
         let c = f((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
-        image::Rgb(c.map(|l| ptexpack::srgb::encode_reference(l as f32)))
+        image::Rgb(c.map(|l| format::srgb::encode_reference(l as f32)))
     });
     img.save(path).unwrap();
 }
@@ -314,7 +306,8 @@ fn bake_output_is_deterministic_and_converts_without_a_mesh() {
     let (a, b) = (d.path().join("a.ptx"), d.path().join("b.ptx"));
     let o = ptexpack(&["bake", s(&obj), "-o", s(&a)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let o = crate::exe()
+        .command()
         .args(["bake", s(&obj), "-o", s(&b)])
         .env("RAYON_NUM_THREADS", "1")
         .output()
@@ -328,7 +321,7 @@ fn bake_output_is_deterministic_and_converts_without_a_mesh() {
     let data = r.face_data_at(0, res).unwrap().into_vec(3);
     let e = expected(corners[0], 5, 7, res.u(), res.v(), &smooth);
     let k = (7 * res.u() + 5) * 3;
-    assert!((ptexpack::srgb::decode(data[k]) as f64 - e[0]).abs() <= 0.008);
+    assert!((format::srgb::decode(data[k]) as f64 - e[0]).abs() <= 0.008);
     let out = d.path().join("conv");
     let o = ptexpack(&[
         "convert",

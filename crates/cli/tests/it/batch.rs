@@ -5,44 +5,22 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::{fixtures, Scratch};
 
 fn run(args: &[&Path]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-        .args(args)
-        .output()
-        .expect("run ptexpack")
+    crate::exe().run(args)
 }
 
 fn p(s: &str) -> &Path {
     Path::new(s)
 }
 
-fn scratch(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "ptexpack-batch-{name}-{}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch dir");
-    d
-}
-
-fn manifest_dir() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// cube.ptx + cube.obj, gen.ptx (meta keys); with `bad`: a truncated .ptx and a triangle mesh.
-fn assets(bad: bool) -> PathBuf {
-    let dir = scratch("in");
-    let ex = manifest_dir().join("fixtures/example");
+fn assets(bad: bool) -> Scratch {
+    let dir = Scratch::new("batch-in");
+    let ex = fixtures::workspace_root().join("fixtures/example");
     for f in ["cube.ptx", "cube.obj"] {
         std::fs::copy(ex.join(f), dir.join(f)).expect("copy example");
     }
@@ -98,7 +76,7 @@ fn bad_assets_fail_alone() {
         return;
     }
     let input = assets(true);
-    let root = scratch("out");
+    let root = Scratch::new("batch-out");
     let out = root.join("lib");
     let report = root.join("r.json");
     let o = run(&[p("batch"), &input, p("-o"), &out, p("--report"), &report]);
@@ -120,7 +98,7 @@ fn bad_assets_fail_alone() {
     assert!(stdout.contains("batch: converted 2, failed 2"), "{stdout}");
 
     // The good ones: byte-identical to a direct convert of the same pair.
-    let direct = scratch("direct");
+    let direct = Scratch::new("batch-direct");
     let cube = direct_convert(
         Some(&input.join("cube.obj")),
         &input.join("cube.ptx"),
@@ -176,15 +154,12 @@ fn bad_assets_fail_alone() {
     assert!(a[3]["error"]
         .as_str()
         .is_some_and(|e| e.contains("triangle")));
-    for d in [input, root, direct] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
 fn all_good_list_and_jobs() {
     let input = assets(false);
-    let root = scratch("out");
+    let root = Scratch::new("batch-out");
     // A directory, one after another.
     let o = run(&[p("batch"), &input, p("-o"), &root.join("j1")]);
     assert_eq!(
@@ -229,14 +204,11 @@ fn all_good_list_and_jobs() {
         .collect();
     dirs.sort();
     assert_eq!(dirs, ["cube", "gen"]);
-    for d in [input, root] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
 fn usage_errors_exit_2() {
-    let root = scratch("usage");
+    let root = Scratch::new("batch-usage");
     // No inputs at all, and a directory without any .ptx.
     let empty = root.join("empty");
     std::fs::create_dir_all(&empty).expect("empty");
@@ -291,9 +263,6 @@ fn usage_errors_exit_2() {
         "{e}"
     );
     assert!(!root.join("o").exists());
-    for d in [input, root] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
@@ -313,7 +282,7 @@ fn shards_together_are_one_batch() {
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let root = scratch("shards");
+    let root = Scratch::new("batch-shards");
     let whole = root.join("whole");
     let o = run(&[p("batch"), &input, p("-o"), &whole, p("--quiet")]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -361,9 +330,6 @@ fn shards_together_are_one_batch() {
         assert!(e.contains("--shard"), "{bad}: {e}");
         assert!(!out.exists(), "--shard {bad} made {}", out.display());
     }
-    for d in [&input, &root] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 /// Modification times of every file under `dir`, by relative path.
@@ -400,7 +366,7 @@ fn a_fixture_library_converts_once_and_then_per_touched_input() {
         return;
     };
     let src = shared.join("ptex");
-    let input = scratch("fixlib");
+    let input = Scratch::new("batch-fixlib");
     for f in [
         "generated/cube_rgb8.ptx",
         "generated/grid3_border_black_periodic_rgb8.ptx",
@@ -425,7 +391,7 @@ fn a_fixture_library_converts_once_and_then_per_touched_input() {
     ];
     let broken = input.join("broken.ptx").display().to_string();
 
-    let root = scratch("fixout");
+    let root = Scratch::new("batch-fixout");
     let (out, out2, report) = (root.join("j1"), root.join("j2"), root.join("r.json"));
     let o = run(&[p("batch"), &input, p("-o"), &out, p("--report"), &report]);
     let (stdout, stderr) = (
@@ -441,7 +407,7 @@ fn a_fixture_library_converts_once_and_then_per_touched_input() {
     );
     assert!(!out.join("broken").exists());
     for name in good {
-        let m = ptexpack::output::manifest::Manifest::read(&out.join(name))
+        let m = format::manifest::Manifest::read(&out.join(name))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(m.faces > 0, "{name}");
     }
@@ -541,9 +507,6 @@ fn a_fixture_library_converts_once_and_then_per_touched_input() {
         now[Path::new("cube_rgb8/manifest.json")],
         first[Path::new("cube_rgb8/manifest.json")]
     );
-    for d in [input, root] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 /// `s` quoted for `sh -c`.
@@ -554,7 +517,7 @@ fn sh_quote(s: &Path) -> String {
 /// `ptexpack ARGS` with a pseudo-terminal as stdin, stdout and stderr (util-linux `script`,
 /// in every Debian install): the transcript and the exit code.
 fn on_terminal(args: &[&Path]) -> (String, Option<i32>) {
-    let mut cmd = sh_quote(Path::new(env!("CARGO_BIN_EXE_ptexpack")));
+    let mut cmd = sh_quote(crate::exe().path());
     for a in args {
         cmd.push(' ');
         cmd.push_str(&sh_quote(a));
@@ -587,7 +550,7 @@ fn untimed(report: &Path) -> Value {
 #[test]
 fn progress_on_a_terminal_only_and_the_same_output() {
     let input = assets(false);
-    let root = scratch("tty");
+    let root = Scratch::new("batch-tty");
     let (tty, pipe, quiet) = (root.join("tty"), root.join("pipe"), root.join("quiet"));
     let (rt, rp) = (root.join("rt.json"), root.join("rp.json"));
 
@@ -624,7 +587,4 @@ fn progress_on_a_terminal_only_and_the_same_output() {
         x["out_dir"] = Value::String(d);
     }
     assert_eq!(a, b);
-    for d in [input, root] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }

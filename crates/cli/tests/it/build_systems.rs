@@ -3,12 +3,13 @@
 //! `batch --emit-ninja` (ninja). Two assets each: the first build converts both, touching one
 //! input rebuilds exactly that asset, and a build with nothing changed does nothing.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, SystemTime};
 
-const EXE: &str = env!("CARGO_BIN_EXE_ptexpack");
+use testkit::Scratch;
+
+const EXE: &str = crate::BIN;
 
 /// Whether `tool` runs; without it the test prints one line and passes, except under CI=true,
 /// where .ci/run installs it and a missing tool is a failure.
@@ -27,29 +28,15 @@ fn have(tool: &str) -> bool {
     ok
 }
 
-struct Scratch(PathBuf);
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 /// cube.ptx + cube.obj (copied from the example) and gen.ptx (mesh in its meta keys).
 fn assets(name: &str) -> Scratch {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "ptexpack-build-{name}-{}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch dir");
-    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example");
+    let d = Scratch::new(&format!("build-{name}"));
+    let ex = testkit::fixtures::workspace_root().join("fixtures/example");
     for f in ["cube.ptx", "cube.obj"] {
         std::fs::copy(ex.join(f), d.join(f)).expect("copy example");
     }
-    let o = Command::new(EXE)
+    let o = crate::exe()
+        .command()
         .args([
             "bench",
             "make-input",
@@ -63,7 +50,7 @@ fn assets(name: &str) -> Scratch {
         .output()
         .expect("run ptexpack");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    Scratch(d)
+    d
 }
 
 fn ok(o: Output, what: &str) -> String {
@@ -109,7 +96,7 @@ fn touch(file: &Path) {
 
 /// The first ```LANG block of the README, so the rules tested are the ones users copy.
 fn readme_block(lang: &str) -> String {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+    let readme = std::fs::read_to_string(testkit::fixtures::workspace_root().join("README.md"))
         .expect("README.md");
     let open = format!("```{lang}\n");
     let start = readme

@@ -5,12 +5,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::Value;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::fixtures;
+use testkit::Scratch;
 
 fn exe() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    crate::exe().command()
 }
 
 fn run(args: &[&str]) -> Output {
@@ -145,7 +144,7 @@ fn info_json_omits_texels_unless_asked() {
 
 #[test]
 fn info_text_summary_of_the_example_asset() {
-    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.ptx");
+    let ex = testkit::fixtures::workspace_root().join("fixtures/example/cube.ptx");
     let o = run(&["info", ex.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr_line(&o));
     let s = String::from_utf8(o.stdout).unwrap();
@@ -253,7 +252,7 @@ fn check_reports_differences_with_exit_1() {
     assert!(s.contains("face count"), "{s}");
     // Same face count, different adjacency: the example cube's rotated face frames against
     // the reference cube's texture.
-    let ex = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.obj");
+    let ex = testkit::fixtures::workspace_root().join("fixtures/example/cube.obj");
     let o = exe()
         .arg("check")
         .arg(&ex)
@@ -274,8 +273,7 @@ fn bad_invocations_get_one_line_and_the_right_exit_code() {
         Some(_) => fixtures::ptex_files(&[".ptx"]),
         None => Vec::new(),
     };
-    let tmp = std::env::temp_dir().join(format!("ptexpack-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = Scratch::new("cli-info");
     let not_ptex = tmp.join("notes.ptx");
     std::fs::write(&not_ptex, b"these are not the texels you are looking for\n").unwrap();
     let cases: [(&Path, i32, &str); 3] = [
@@ -322,12 +320,12 @@ fn bad_invocations_get_one_line_and_the_right_exit_code() {
         .code(),
         Some(2)
     );
-    std::fs::remove_dir_all(&tmp).unwrap();
 }
 
 #[test]
 fn bench_input_reads_back() {
-    let tmp = std::env::temp_dir().join(format!("ptexpack-bench-{}.ptx", std::process::id()));
+    let dir = Scratch::new("cli-bench");
+    let tmp = dir.join("bench.ptx");
     let o = run(&[
         "bench",
         "make-input",
@@ -353,13 +351,11 @@ fn bench_input_reads_back() {
         tmp.to_str().unwrap(),
     ]);
     assert_ne!(o.status.code(), Some(0), "a .ptx is not a mesh");
-    std::fs::remove_file(&tmp).unwrap();
 }
 
 #[test]
 fn reference_and_compare_from_the_command_line() {
-    let tmp = std::env::temp_dir().join(format!("ptexpack-ref-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = Scratch::new("cli-ref");
     let a = tmp.join("a.exr");
     let b = tmp.join("b.exr");
     for (out, seed) in [(&a, "1"), (&b, "2")] {
@@ -425,7 +421,6 @@ fn reference_and_compare_from_the_command_line() {
         "{err}"
     );
     assert!(!tmp.join("c.exr").exists());
-    std::fs::remove_dir_all(&tmp).unwrap();
 }
 
 #[test]

@@ -4,47 +4,14 @@
 //! wrong; lists of differences are capped, with a hint at reversed winding; OBJ errors name
 //! the line. Needs nothing outside the repository.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
+use testkit::fixtures::example;
+use testkit::Scratch;
+
 fn exe() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-}
-
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/example")
-        .join(name)
-}
-
-/// A scratch directory removed when the test ends (passing or not).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let p = std::env::temp_dir().join(format!("ptexpack-errors-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Self(p)
-    }
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-    /// Everything in the directory, sorted (what a failed command left behind).
-    fn entries(&self) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    crate::exe().command()
 }
 
 fn stderr(o: &Output) -> String {
@@ -109,7 +76,7 @@ fn reversed_obj(text: &str) -> String {
 
 #[test]
 fn reversed_winding_lists_twenty_differences_and_a_hint() {
-    let dir = Scratch::new("winding");
+    let dir = Scratch::new("errors-winding");
     let (obj, ptx) = plane_asset(&dir);
     let rev = dir.join("reversed.obj");
     std::fs::write(&rev, reversed_obj(&std::fs::read_to_string(&obj).unwrap())).unwrap();
@@ -187,7 +154,7 @@ fn reversed_winding_lists_twenty_differences_and_a_hint() {
 
 #[test]
 fn obj_errors_name_the_file_and_the_line() {
-    let dir = Scratch::new("obj");
+    let dir = Scratch::new("errors-obj");
     let ptx = example("cube.ptx");
     let cube = std::fs::read_to_string(example("cube.obj")).unwrap();
     let write = |name: &str, text: &[u8]| {
@@ -282,7 +249,7 @@ fn obj_errors_name_the_file_and_the_line() {
 
 #[test]
 fn reference_usage_errors_exit_2_before_any_work() {
-    let dir = Scratch::new("reference");
+    let dir = Scratch::new("errors-reference");
     let p = |name: &str| dir.join(name).display().to_string();
     std::fs::write(dir.join("a-file"), b"").unwrap();
     std::fs::create_dir(dir.join("d.exr")).unwrap();
@@ -356,7 +323,7 @@ fn reference_usage_errors_exit_2_before_any_work() {
 
 #[test]
 fn compare_and_report_outputs_are_checked_first() {
-    let dir = Scratch::new("compare");
+    let dir = Scratch::new("errors-compare");
     plane_asset(&dir);
     let exr = dir.join("plane.exr");
     let before = dir.entries();
@@ -404,7 +371,7 @@ fn compare_and_report_outputs_are_checked_first() {
 
 #[test]
 fn conversion_flags_are_refused_at_parsing() {
-    let dir = Scratch::new("flags");
+    let dir = Scratch::new("errors-flags");
     let outdir = dir.join("out");
     let cases: [(&[&str], &[&str]); 6] = [
         (&["--zstd", "0"], &["--zstd", "'0'", "1..=22"]),

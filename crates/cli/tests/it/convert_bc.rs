@@ -5,22 +5,18 @@
 //! per-face encoding.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use ptexpack::output::manifest::Manifest;
-
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
+use format::manifest::Manifest;
+use testkit::Scratch;
 
 fn example() -> (PathBuf, PathBuf) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example");
+    let root = testkit::fixtures::workspace_root().join("fixtures/example");
     (root.join("cube.obj"), root.join("cube.ptx"))
 }
 
 fn convert(out: &Path, extra: &[&str], threads: Option<&str>) -> std::process::Output {
     let (obj, ptx) = example();
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ptexpack"));
+    let mut c = crate::exe().command();
     c.arg("convert")
         .arg(obj)
         .arg("--ptex")
@@ -192,7 +188,8 @@ fn refused(
     extra: &[&str],
 ) -> (Option<i32>, String) {
     let out = tmp.0.join("o");
-    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let o = crate::exe()
+        .command()
         .arg("convert")
         .arg(obj)
         .arg(source.0)
@@ -219,7 +216,8 @@ fn a_face_folder_without_faces_json_is_checked_before_its_images_load() {
     let tmp = Scratch::new("bc-faces-order");
     let (obj, ptx) = example();
     let dir = tmp.0.join("faces");
-    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let o = crate::exe()
+        .command()
         .args(["export", "--faces"])
         .arg(&dir)
         .arg(&ptx)

@@ -4,51 +4,40 @@
 //! hold the uncompressed conversion's texels within BC6H's usual error — values far above 1
 //! included. HDR sources with alpha or one channel are usage errors before any work.
 
-mod convert_common;
-
 use std::path::{Path, PathBuf};
 
-use convert_common::scratch;
-use ptexpack::mesh::Topology;
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::utils::half_to_f32;
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::utils::half_to_f32;
+use ptex::write::TextureSpec;
 use ptexpack::settings::{Compression, Runtime, Settings};
+use testkit::source::write_ptx;
+use testkit::Scratch;
 
 /// A 3 × 2 grid of faces at mixed resolutions, f32 texels of `channels` channels with values
 /// from 1.5 to about 22 (HDR: beyond any unorm format), within ±25% of each face's level.
 fn write_hdr(dir: &Path, channels: usize) -> PathBuf {
-    let mesh = ptexpack::synth::grid_mesh(6).expect("3 x 2 grid");
-    let topo = Topology::quad(&mesh).expect("topology");
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("3 x 2 grid");
     let res = [(5, 5), (4, 3), (5, 2), (3, 3), (2, 4), (4, 4)];
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = Res::new(res[f].0, res[f].1);
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::new();
-            for j in 0..h {
-                for i in 0..w {
-                    let (u, v) = ((i as f64 + 0.5) / w as f64, (j as f64 + 0.5) / h as f64);
-                    for c in 0..channels {
-                        let wave = ((f + c) as f64 + 2.0 * u + 1.3 * v).sin();
-                        let x = (2.0 + 3.0 * f as f64) * (1.0 + 0.25 * wave);
-                        data.extend_from_slice(&(x as f32).to_le_bytes());
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join(format!("hdr{channels}.ptx"));
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::F32, channels);
     if channels == 4 {
         spec.alpha_channel = Some(3);
     }
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write");
+    write_ptx(
+        &path,
+        &mesh,
+        &spec,
+        &|f| Res::new(res[f].0, res[f].1),
+        &|t, data| {
+            let f = t.face;
+            let [u, v] = t.uv();
+            for c in 0..channels {
+                let wave = ((f + c) as f64 + 2.0 * u + 1.3 * v).sin();
+                let x = (2.0 + 3.0 * f as f64) * (1.0 + 0.25 * wave);
+                data.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        },
+    );
     path
 }
 
@@ -77,7 +66,7 @@ fn level0(path: &Path) -> (u32, usize, usize, usize, Vec<u8>) {
 
 #[test]
 fn hdr_colour_compresses_to_bc6h_with_coverage_in_bc4_one_arrays() {
-    let dir = scratch("convert_bc6h");
+    let dir = Scratch::new("convert_bc6h");
     let ptx = write_hdr(&dir, 3);
     // The uncompressed conversion, in memory: the texels BC6H must reproduce.
     let plain = ptexpack::convert::prepare(&settings(&ptx, &dir.join("unused"), Compression::None))
@@ -167,7 +156,7 @@ fn hdr_colour_compresses_to_bc6h_with_coverage_in_bc4_one_arrays() {
 
 #[test]
 fn hdr_alpha_and_grey_sources_are_usage_errors_before_any_work() {
-    let dir = scratch("convert_bc6h_usage");
+    let dir = Scratch::new("convert_bc6h_usage");
     for (channels, mode, why) in [
         (4, "bc6h", "alpha"),
         (4, "auto", "alpha"),
@@ -176,7 +165,8 @@ fn hdr_alpha_and_grey_sources_are_usage_errors_before_any_work() {
     ] {
         let ptx = write_hdr(&dir, channels);
         let out = dir.join("o");
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        let o = crate::exe()
+            .command()
             .arg("convert")
             .arg("--ptex")
             .arg(&ptx)

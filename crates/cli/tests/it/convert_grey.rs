@@ -3,52 +3,43 @@
 //! hold exactly what the RGBA arrays of the same texels widened to three channels hold — R is
 //! their R (= G = B), G their A — at half the bytes, for every runtime's arrays.
 
-mod convert_common;
-
-use convert_common::{run, scratch, settings};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::TextureSpec;
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::Topology;
 use ptexpack::plan::TexelFormat;
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::source::write_ptx;
+use testkit::Scratch;
+
+use crate::common::{run, settings};
 
 /// A 3 × 2 grid of faces at mixed resolutions, one grey value per texel (as `dt`), written
 /// with `channels` identical channels.
 fn write_grey(dir: &std::path::Path, dt: DataType, channels: usize) -> std::path::PathBuf {
-    let mesh = ptexpack::synth::grid_mesh(6).expect("3 x 2 grid");
-    let topo = Topology::quad(&mesh).expect("topology");
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("3 x 2 grid");
     let res = [(4, 4), (2, 3), (5, 1), (3, 3), (0, 2), (4, 2)];
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = Res::new(res[f].0, res[f].1);
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::new();
-            for j in 0..h {
-                for i in 0..w {
-                    let x = 0.5
-                        + 0.45 * ((f as f64 + 0.3 * i as f64) * 0.9).sin() * (0.2 * j as f64).cos();
-                    for _ in 0..channels {
-                        match dt {
-                            DataType::U8 => data.push((x * 255.0).round() as u8),
-                            DataType::U16 => data
-                                .extend_from_slice(&((x * 65535.0).round() as u16).to_le_bytes()),
-                            _ => data.extend_from_slice(&(x as f32).to_le_bytes()),
-                        }
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join(format!("grey{channels}.ptx"));
     let mut spec = TextureSpec::new(MeshType::Quad, dt, channels);
     spec.mipmaps = false;
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write");
+    write_ptx(
+        &path,
+        &mesh,
+        &spec,
+        &|f| Res::new(res[f].0, res[f].1),
+        &|t, data| {
+            let (f, i, j) = (t.face, t.i, t.j);
+            let x = 0.5 + 0.45 * ((f as f64 + 0.3 * i as f64) * 0.9).sin() * (0.2 * j as f64).cos();
+            for _ in 0..channels {
+                match dt {
+                    DataType::U8 => data.push((x * 255.0).round() as u8),
+                    DataType::U16 => {
+                        data.extend_from_slice(&((x * 65535.0).round() as u16).to_le_bytes())
+                    }
+                    _ => data.extend_from_slice(&(x as f32).to_le_bytes()),
+                }
+            }
+        },
+    );
     path
 }
 
@@ -59,7 +50,7 @@ fn grey_arrays_hold_the_rgba_arrays_r_and_a_in_half_the_bytes() {
         (DataType::U16, FloatFormat::F16, TexelFormat::Rg16Float),
         (DataType::F32, FloatFormat::F32, TexelFormat::Rg32Float),
     ] {
-        let dir = scratch(&format!("convert_grey_{}", want.name()));
+        let dir = Scratch::new(&format!("convert_grey_{}", want.name()));
         let (one, three) = (write_grey(&dir, dt, 1), write_grey(&dir, dt, 3));
         let convert = |p: &std::path::Path| {
             let mut s = settings(None, p.to_path_buf(), &Runtime::ALL);
@@ -103,7 +94,7 @@ fn grey_arrays_hold_the_rgba_arrays_r_and_a_in_half_the_bytes() {
 #[cfg(feature = "verify")]
 #[test]
 fn grey_assets_render_as_their_rgb_copies() {
-    if let Err(e) = ptexpack::verify::Gpu::new() {
+    if let Err(e) = verify::Gpu::new() {
         assert!(
             !std::env::var("CI").is_ok_and(|v| v == "true"),
             "CI=true and no GPU adapter: {e}"
@@ -111,7 +102,7 @@ fn grey_assets_render_as_their_rgb_copies() {
         eprintln!("skipped: no GPU adapter ({e})");
         return;
     }
-    let dir = scratch("convert_grey_gpu");
+    let dir = Scratch::new("convert_grey_gpu");
     let mut means = Vec::new();
     for channels in [1, 3] {
         let ptx = write_grey(&dir, DataType::U16, channels);
@@ -120,7 +111,8 @@ fn grey_assets_render_as_their_rgb_copies() {
         s.runtimes = Runtime::ALL.to_vec();
         ptexpack::convert(&s).expect("convert");
         let report = dir.join(format!("report{channels}"));
-        let st = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        let st = crate::exe()
+            .command()
             .args(["verify", "--asset"])
             .arg(&out)
             .arg("--ptex")
@@ -176,7 +168,7 @@ fn grey_assets_render_as_their_rgb_copies() {
 #[test]
 fn grey_arrays_compress_to_bc5() {
     use ptexpack::settings::Compression;
-    let dir = scratch("convert_grey_bc5");
+    let dir = Scratch::new("convert_grey_bc5");
     let ptx = write_grey(&dir, DataType::U8, 1);
     let out = |tag: &str| dir.join(format!("out-{tag}"));
     let mut s = ptexpack::Settings::new(None, ptx.clone(), out("raw"));

@@ -3,22 +3,17 @@
 //! the byte figures are the real ones; the same input gives the same bytes at any thread
 //! count; bad input fails with one clear line, the right exit code, and no OUTDIR left.
 
-mod convert_common;
-
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use convert_common::*;
-use ptexpack::output::manifest::{FaceRecord, Manifest};
+use format::manifest::{FaceRecord, Manifest};
+use testkit::fixtures::example;
+use testkit::Scratch;
+
+use crate::common::*;
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-}
-
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/example")
-        .join(name)
+    crate::exe().command()
 }
 
 fn convert(args: &[&str], threads: Option<&str>) -> std::process::Output {
@@ -88,7 +83,7 @@ fn check_files(dir: &Path, m: &Manifest) -> u64 {
 
 #[test]
 fn example_asset_manifest_and_files_agree() {
-    let out = scratch("convert_output_example");
+    let out = Scratch::new("convert_output_example");
     let o = convert(
         &[
             example("cube.obj").to_str().unwrap(),
@@ -109,7 +104,7 @@ fn example_asset_manifest_and_files_agree() {
     let rts: Vec<&str> = m.runtimes.iter().map(|r| r.runtime.as_str()).collect();
     assert_eq!(rts, ["discard", "traverse"]);
     // The mesh may come from the .ptx meta keys alone: same output but the manifest's inputs.
-    let out2 = scratch("convert_output_example_meta");
+    let out2 = Scratch::new("convert_output_example_meta");
     ok(&convert(
         &[
             "--ptex",
@@ -159,7 +154,7 @@ fn same_bytes_at_any_thread_count() {
         let runs: Vec<Vec<(String, Vec<u8>)>> = ["1", "2"]
             .iter()
             .map(|t| {
-                let out = scratch(&format!("convert_output_threads_{i}_{t}"));
+                let out = Scratch::new(&format!("convert_output_threads_{i}_{t}"));
                 ok(&convert(
                     &[
                         mesh.to_str().unwrap(),
@@ -195,7 +190,7 @@ fn max_res_caps_every_face_and_reports_real_bytes() {
     if shared_fixtures("converts the reference grid").is_none() {
         return;
     }
-    let out = scratch("convert_output_maxres");
+    let out = Scratch::new("convert_output_maxres");
     ok(&convert(
         &[
             generated("grid5.obj").to_str().unwrap(),
@@ -242,7 +237,7 @@ fn fails(args: &[&str], code: i32, needles: &[&str], out: &Path) {
 
 #[test]
 fn bad_input_fails_cleanly() {
-    let base = scratch("convert_output_bad");
+    let base = Scratch::new("convert_output_bad");
     let out = base.join("out");
     let outs = out.to_str().unwrap();
     let ptx = example("cube.ptx");

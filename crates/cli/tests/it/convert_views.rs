@@ -8,26 +8,22 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use ptexpack::budget::ViewBudget;
+use format::manifest::Manifest;
+use ptex::format::Res;
 use ptexpack::convert::{prepare, Converted};
 use ptexpack::encode::ArrayKind;
-use ptexpack::output::manifest::Manifest;
-use ptexpack::ptex::format::Res;
-use ptexpack::reference::raster::visit_samples;
-use ptexpack::reference::{Camera, Face, Scene};
+use ptexpack::plan::budget::ViewBudget;
 use ptexpack::settings::{Runtime, Settings, ViewBudgetSettings};
+use reference::raster::visit_samples;
+use reference::{Camera, Face, Scene};
+use testkit::Scratch;
 
-mod convert_common;
-#[path = "support/views.rs"]
-mod views;
-use convert_common::face_image;
+use crate::common::{self, face_image};
+use crate::support::views;
 use views::SIDE;
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    crate::exe().command()
 }
 
 fn settings(obj: &Path, ptx: &Path, out: PathBuf, runtimes: &[Runtime]) -> Settings {
@@ -150,7 +146,7 @@ fn layered() -> Scene {
 
 /// The average of a face's texels in the source (RGB), read with the Ptex reader.
 fn source_average(ptx: &Path, face: usize) -> [f64; 3] {
-    let r = ptexpack::ptex::read::PtexReader::open(ptx).expect("ptx");
+    let r = ptex::read::PtexReader::open(ptx).expect("ptx");
     // The scene assets are f32 RGB.
     let px: Vec<f32> = r
         .face_data(face)
@@ -370,16 +366,16 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
         "{n_unseen} {n_reached} {capped}"
     );
     let mut seen_scene = scene.clone();
-    seen_scene.texture = ptexpack::reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
-    let rendered = ptexpack::reference::asset::render_scene(
+    seen_scene.texture = reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
+    let rendered = reference::asset::render_scene(
         &seen_scene,
-        &ptexpack::reference::RenderSettings {
+        &reference::RenderSettings {
             samples_per_axis: 4,
             seed: None,
         },
     )
     .unwrap();
-    let topo = ptexpack::mesh::Topology::quad(&ptexpack::mesh::load(&obj).unwrap()).unwrap();
+    let topo = mesh::Topology::quad(&mesh::load(&obj).unwrap()).unwrap();
     for f in rows.iter().filter(|f| !f["view"].is_null()) {
         assert_eq!(f["view"].as_u64(), Some(0), "the away view sees nothing");
         let (x, y) = (
@@ -506,7 +502,7 @@ fn a_bad_camera_is_a_usage_error_naming_it_before_any_work() {
     let ptx = dir.0.join("junk.ptx");
     std::fs::write(&ptx, b"not a ptex file").unwrap();
     let good = views::views_of(&[views::near_far_camera(), views::near_far_camera()], 64);
-    type Spoil = Box<dyn Fn(&mut ptexpack::reference::views::ViewSpec)>;
+    type Spoil = Box<dyn Fn(&mut reference::views::ViewSpec)>;
     let cases: Vec<(&str, Spoil, &str)> = vec![
         (
             "zero direction",
@@ -649,7 +645,7 @@ struct FaceChain {
 
 impl FaceChain {
     fn of(c: &Converted, f: usize) -> FaceChain {
-        let a = convert_common::array_of(c, ArrayKind::Cell, f);
+        let a = common::array_of(c, ArrayKind::Cell, f);
         FaceChain {
             levels: (0..a.levels.len())
                 .map(|l| {
@@ -705,7 +701,7 @@ impl FaceChain {
 
 /// The model sampler's mean error (largest channel, over pixels the surface covers whole in
 /// the reference) on `scene`'s view, reading conversion `c`.
-fn model_error(c: &Converted, scene: &Scene, reference: &ptexpack::reference::Rendered) -> f64 {
+fn model_error(c: &Converted, scene: &Scene, reference: &reference::Rendered) -> f64 {
     let chains: Vec<FaceChain> = (0..c.set.faces.len())
         .map(|f| FaceChain::of(c, f))
         .collect();
@@ -787,10 +783,10 @@ fn the_minor_axis_keeps_what_a_16x_anisotropic_sampler_reads_and_the_major_axis_
     assert!(texels(&major) < texels(&minor) && texels(&minor) < texels(&source));
 
     let mut seen = scene.clone();
-    seen.texture = ptexpack::reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
-    let reference = ptexpack::reference::asset::render_scene(
+    seen.texture = reference::procedural::TextureDesc::Ptex { file: ptx.clone() };
+    let reference = reference::asset::render_scene(
         &seen,
-        &ptexpack::reference::RenderSettings {
+        &reference::RenderSettings {
             samples_per_axis: 8,
             seed: None,
         },

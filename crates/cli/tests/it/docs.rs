@@ -4,15 +4,12 @@
 //! doc, so a layout change that forgets the doc must fail here rather than in their engine.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use ptexpack::output::manifest::{
-    CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord,
-};
+use format::manifest::{CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord};
+use testkit::Scratch;
 
 fn doc() -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/output-format.md");
+    let p = testkit::fixtures::workspace_root().join("docs/output-format.md");
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
@@ -83,14 +80,6 @@ fn table_layouts_in_the_doc_are_the_records() {
     assert_eq!(documented, code);
 }
 
-/// Removes the scratch directory however the test ends.
-struct Scratch(PathBuf);
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 fn keys_below(v: &serde_json::Value, out: &mut BTreeSet<String>) {
     match v {
         serde_json::Value::Object(m) => {
@@ -106,10 +95,11 @@ fn keys_below(v: &serde_json::Value, out: &mut BTreeSet<String>) {
 
 #[test]
 fn manifest_keys_in_the_doc_are_the_written_ones() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let tmp = Scratch(std::env::temp_dir().join(format!("ptexpack-docs-{}", std::process::id())));
+    let root = testkit::fixtures::workspace_root();
+    let tmp = Scratch::new("docs");
     let out = tmp.0.join("out");
-    let st = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let st = crate::exe()
+        .command()
         .arg("convert")
         .arg(root.join("fixtures/example/cube.obj"))
         .arg("--ptex")
@@ -132,7 +122,8 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     // The same asset block-compressed: its `compression` object's keys are documented too.
     let bc = tmp.0.join("bc");
-    let st = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let st = crate::exe()
+        .command()
         .arg("convert")
         .arg(root.join("fixtures/example/cube.obj"))
         .arg("--ptex")

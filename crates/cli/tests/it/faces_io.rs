@@ -5,25 +5,17 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-use ptexpack::faces_io;
-use ptexpack::mesh::{Mesh, Topology, TopologyOptions};
-use ptexpack::ptex::format::MeshType;
-use ptexpack::ptex::PtexReader;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
-
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
+use mesh::{Mesh, Topology, TopologyOptions};
+use ptex::format::MeshType;
+use ptex::PtexReader;
+use ptexpack::input::faces_export;
+use testkit::fixtures;
+use testkit::Scratch;
 
 fn ptexpack(args: &[&Path]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-        .args(args)
-        .output()
-        .expect("run ptexpack")
+    crate::exe().run(args)
 }
 
 fn p(s: &str) -> &Path {
@@ -31,7 +23,7 @@ fn p(s: &str) -> &Path {
 }
 
 fn example() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example")
+    fixtures::workspace_root().join("fixtures/example")
 }
 
 /// One unconnected unit quad (or triangle) per face: a mesh for a file that has none.
@@ -59,21 +51,19 @@ fn mesh_for(ptx: &Path, r: &PtexReader, dir: &Path) -> (PathBuf, bool) {
         ..Default::default()
     };
     let matches = |m: &Mesh| {
-        Topology::build(m, &options)
-            .is_ok_and(|t| ptexpack::inspect::compare_topology(&t, r).is_empty())
+        Topology::build(m, &options).is_ok_and(|t| mesh::check::compare_topology(&t, r).is_empty())
     };
     let out = dir.join("mesh.obj");
-    let write = |m: &Mesh| {
-        std::fs::write(&out, ptexpack::mesh::obj::to_obj_text(m, "test mesh")).expect("obj")
-    };
-    if let Ok(m) = ptexpack::faceset::mesh_from_meta(r) {
+    let write =
+        |m: &Mesh| std::fs::write(&out, mesh::obj::to_obj_text(m, "test mesh")).expect("obj");
+    if let Ok(m) = ptexpack::input::faceset::mesh_from_meta(r) {
         if matches(&m) {
             write(&m);
             return (out, true);
         }
     }
     let sibling = ptx.with_extension("obj");
-    if let Ok(m) = ptexpack::mesh::load(&sibling) {
+    if let Ok(m) = mesh::load(&sibling) {
         if matches(&m) {
             return (sibling, true);
         }
@@ -97,11 +87,11 @@ fn export_then_pack_keeps_every_texel_of_every_fixture() {
         };
         let s = Scratch::new("faces-rt");
         let dir = s.0.join("faces");
-        faces_io::export(&ptx, &dir).unwrap_or_else(|e| panic!("{}: {e}", ptx.display()));
+        faces_export::export(&ptx, &dir).unwrap_or_else(|e| panic!("{}: {e}", ptx.display()));
         let (mesh, authored) = mesh_for(&ptx, &r, &s.0);
         let out = s.0.join("packed.ptx");
         let info = r.info();
-        faces_io::pack(&mesh, &dir, &out).unwrap_or_else(|e| panic!("{}: {e}", ptx.display()));
+        faces_export::pack(&mesh, &dir, &out).unwrap_or_else(|e| panic!("{}: {e}", ptx.display()));
         let q = PtexReader::open(&out).expect("read the packed file");
         let qi = q.info();
         let name = ptx.display();
@@ -141,7 +131,7 @@ fn export_then_pack_keeps_every_texel_of_every_fixture() {
             }
         }
         if info.mesh_type == MeshType::Triangle
-            && info.data_type == ptexpack::ptex::format::DataType::U8
+            && info.data_type == ptex::format::DataType::U8
             && !refused_non_square
         {
             // A triangle face is square: a 4x8 image for face 0 is refused, naming it.
@@ -152,7 +142,7 @@ fn export_then_pack_keeps_every_texel_of_every_fixture() {
             ));
             image::RgbImage::new(4, 8).save(&bad).expect("png");
             let out = s.0.join("refused.ptx");
-            let e = faces_io::pack(&mesh, &dir, &out)
+            let e = faces_export::pack(&mesh, &dir, &out)
                 .err()
                 .map(|e| e.to_string());
             let e = e.unwrap_or_else(|| panic!("{}: a 4x8 triangle face packed", ptx.display()));
@@ -167,7 +157,7 @@ fn export_then_pack_keeps_every_texel_of_every_fixture() {
     }
     println!("round trips: {done:#?}");
     assert!(refused_non_square, "no triangle-mesh fixture");
-    use ptexpack::ptex::format::DataType as D;
+    use ptex::format::DataType as D;
     let count = |t: &[D]| done.iter().filter(|d| t.contains(&d.1)).count();
     // The 19 8- and 16-bit files the reader opens (all but the malformed ones and
     // `_force_tris`, whose non-square triangle faces it refuses), and the 6 half/float ones.
@@ -230,8 +220,8 @@ fn convert_from_images_is_convert_of_the_packed_file() {
             assert!(tb.get(k) == Some(v), "{k:?} differs");
         }
     }
-    let ma = ptexpack::output::manifest::Manifest::read(&a).expect("manifest a");
-    let mb = ptexpack::output::manifest::Manifest::read(&b).expect("manifest b");
+    let ma = format::manifest::Manifest::read(&a).expect("manifest a");
+    let mb = format::manifest::Manifest::read(&b).expect("manifest b");
     let faces_input = ma.input("faces").expect("a faces input");
     assert_eq!(faces_input.file, "faces");
     assert!(ma.input("ptex").is_none());
@@ -273,7 +263,7 @@ fn convert_from_images_is_convert_of_the_packed_file() {
         .expect("mtime");
     assert!(!again().contains("up to date"));
     assert_ne!(
-        ptexpack::output::manifest::Manifest::read(&a)
+        format::manifest::Manifest::read(&a)
             .expect("manifest")
             .input("faces")
             .map(|i| i.sha256.clone()),
@@ -287,7 +277,7 @@ fn the_bottom_row_is_v_0() {
     let s = Scratch::new("faces-rows");
     let ptx = example().join("cube.ptx");
     let dir = s.0.join("faces");
-    faces_io::export(&ptx, &dir).expect("export");
+    faces_export::export(&ptx, &dir).expect("export");
     let r = PtexReader::open(&ptx).expect("example");
     let ps = r.pixel_size();
     for f in 0..r.nfaces() {

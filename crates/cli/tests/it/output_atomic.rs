@@ -4,39 +4,14 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-use ptexpack::output::manifest::Manifest;
-
-const BIN: &str = env!("CARGO_BIN_EXE_ptexpack");
-
-/// A fresh scratch directory for one test, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new() -> Self {
-        static N: AtomicU32 = AtomicU32::new(0);
-        let p = std::env::temp_dir().join(format!(
-            "ptexpack-output-atomic-{}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&p);
-        fs::create_dir_all(&p).expect("create the scratch directory");
-        Scratch(p)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+use format::manifest::Manifest;
+use testkit::Scratch;
 
 fn ptexpack(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run ptexpack")
+    crate::exe().run(args)
 }
 
 fn names(dir: &Path) -> Vec<String> {
@@ -54,7 +29,7 @@ fn names(dir: &Path) -> Vec<String> {
 }
 
 fn example() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.ptx")
+    testkit::fixtures::workspace_root().join("fixtures/example/cube.ptx")
 }
 
 /// Checks that `dir` is a complete output: its manifest reads, every file it lists is there
@@ -91,7 +66,7 @@ fn siblings(out: &Path) -> Vec<String> {
 
 #[test]
 fn sigkill_at_any_moment_leaves_the_old_output_or_the_new_one() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let input = s.0.join("in");
     fs::create_dir(&input).expect("mkdir");
     let ptx = input.join("big.ptx");
@@ -105,7 +80,7 @@ fn sigkill_at_any_moment_leaves_the_old_output_or_the_new_one() {
     // two would show as a mix of both).
     let runtimes = ["discard,traverse,bordered", "naive,discard-plain"];
     let convert = |i: usize| {
-        let mut c = Command::new(BIN);
+        let mut c = crate::exe().command();
         c.args([
             "convert",
             "--ptex",
@@ -192,13 +167,14 @@ fn sigkill_at_any_moment_leaves_the_old_output_or_the_new_one() {
 
 #[test]
 fn sigterm_removes_the_staging_directory() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let ptx = s.0.join("big.ptx");
     let ptx_s = ptx.to_str().expect("utf-8 path");
     make_big_input(ptx_s);
     let parent = s.0.join("outs");
     let out = parent.join("out");
-    let mut child = Command::new(BIN)
+    let mut child = crate::exe()
+        .command()
         .args([
             "convert",
             "--ptex",
@@ -235,7 +211,7 @@ fn sigterm_removes_the_staging_directory() {
 
 #[test]
 fn a_second_convert_with_other_runtimes_leaves_exactly_its_files() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let out = s.0.join("out");
     let (ptx, out_s) = (example(), out.to_str().expect("utf-8"));
     let ptx_s = ptx.to_str().expect("utf-8");
@@ -263,7 +239,7 @@ fn a_second_convert_with_other_runtimes_leaves_exactly_its_files() {
 
 #[test]
 fn a_foreign_directory_is_refused_with_exit_2_unless_forced() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let out = s.0.join("photos");
     fs::create_dir(&out).expect("mkdir");
     fs::write(out.join("holiday.jpg"), b"mine").expect("write");
@@ -315,7 +291,7 @@ fn mtime(p: &Path) -> std::time::SystemTime {
 
 #[test]
 fn an_identical_convert_is_up_to_date_and_writes_nothing() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let ptx = s.0.join("cube.ptx");
     fs::copy(example(), &ptx).expect("copy the example");
     let out = s.0.join("out");
@@ -415,7 +391,7 @@ fn an_identical_convert_is_up_to_date_and_writes_nothing() {
 
 #[test]
 fn a_second_batch_converts_nothing() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let lib = s.0.join("lib");
     fs::create_dir(&lib).expect("mkdir");
     for name in ["a.ptx", "b.ptx"] {
@@ -440,7 +416,7 @@ fn a_second_batch_converts_nothing() {
 
 #[test]
 fn an_outdir_holding_an_input_or_the_working_directory_is_refused() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-atomic");
     let out = s.0.join("out");
     fs::create_dir(&out).expect("mkdir");
     let ptx = out.join("cube.ptx");
@@ -456,7 +432,8 @@ fn an_outdir_holding_an_input_or_the_working_directory_is_refused() {
     );
     assert!(ptx.is_file());
     // `-o .` would swap the working directory away from under the shell.
-    let o = Command::new(BIN)
+    let o = crate::exe()
+        .command()
         .args([
             "convert",
             "--ptex",

@@ -13,15 +13,13 @@
 //! and passes, except under `CI=true`, where it fails.
 #![cfg(feature = "verify")]
 
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use ptexpack::reference::Scene;
-use ptexpack::verify::Gpu;
+use reference::Scene;
+use testkit::Scratch;
+use verify::Gpu;
 
 fn ci() -> bool {
     std::env::var("CI").is_ok_and(|v| v == "true")
@@ -183,13 +181,14 @@ fn index_html_loads_in_headless_chromium() {
     let dir = Scratch::new("html-page");
     // A scene whose name is markup: the page must show it as text.
     let name = "<b>plane</b> & \"co\"";
-    let safe = ptexpack::verify::file_safe(name);
+    let safe = verify::file_safe(name);
     let mut scene = Scene::preset("plane").expect("preset");
     scene.name = name.to_string();
     let scene_file = dir.0.join("scene.json");
     std::fs::write(&scene_file, scene.to_json()).expect("scene");
     let report = dir.0.join("report");
-    let out = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let out = crate::exe()
+        .command()
         .env("NODEVICE_SELECT", "1")
         .args(["verify", "--scene"])
         .arg(&scene_file)
@@ -381,7 +380,8 @@ fn sweep_usage_errors_exit_2_before_any_work() {
         ),
     ];
     for (args, says) in cases {
-        let out = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        let out = crate::exe()
+            .command()
             .env("NODEVICE_SELECT", "1")
             .arg("verify")
             .args(&args)
@@ -408,7 +408,8 @@ fn compression_report_pairs_each_compressed_run_with_its_8_bit_baseline() {
     }
     let dir = Scratch::new("html-compress");
     let report = dir.0.join("report");
-    let out = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let out = crate::exe()
+        .command()
         .env("NODEVICE_SELECT", "1")
         .args(["verify", "--scene", "plane", "--runtime", "discard,atlas"])
         .args(["--size", "48x48", "--spp", "2", "--frames", "2"])

@@ -11,14 +11,11 @@
 //! `CI=true`, where lavapipe is installed by `.ci/run`.
 #![cfg(feature = "verify")]
 
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
-
-use ptexpack::reference::procedural::TextureDesc;
-use ptexpack::reference::Scene;
 use ptexpack::settings::Compression;
-use ptexpack::verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+use reference::procedural::TextureDesc;
+use reference::Scene;
+use testkit::Scratch;
+use verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
 
 fn gpu() -> Option<Gpu> {
     match Gpu::new() {
@@ -45,8 +42,9 @@ fn runs_of(
     c: Compression,
     eight_bit: bool,
 ) -> Vec<Run> {
-    let (out, ptx) = ptexpack::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, eight_bit)
-        .expect("scene converts");
+    let (out, ptx) =
+        ptexpack_cli::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, eight_bit)
+            .expect("scene converts");
     let asset = Asset::load(&out).expect("output loads");
     verify::check_source(&asset, &ptx).expect("source matches");
     let mut scene = scene.clone();

@@ -7,16 +7,14 @@
 //! Vulkan driver is installed by `.ci/run` and a missing adapter is a failure.
 #![cfg(feature = "verify")]
 
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use ptexpack::reference::procedural::TextureDesc;
-use ptexpack::reference::{Face, Scene};
-use ptexpack::verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+use reference::procedural::TextureDesc;
+use reference::{Face, Scene};
 use std::process::Command;
+use testkit::Scratch;
+use verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
 
 fn gpu() -> Option<&'static Gpu> {
     static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
@@ -65,7 +63,7 @@ struct Converted {
 fn convert(scene: &Scene, tag: &str) -> Converted {
     let dir = Scratch::new(&format!("verify-{tag}"));
     let (out, ptx) =
-        ptexpack::suite::convert_scene(scene, &dir.0, &ALL_RUNTIMES).expect("scene converts");
+        ptexpack_cli::suite::convert_scene(scene, &dir.0, &ALL_RUNTIMES).expect("scene converts");
     Converted {
         _dir: dir,
         out,
@@ -372,9 +370,9 @@ fn no_runtime_breaks_where_its_assumptions_fail() {
 /// a 256x256 one, a 2^10 x 1 strip, an interior vertex of valence 3 and one of valence 8,
 /// the subfaces of a pentagon, and regions of alpha 0 (RGBA8, so coverage goes to one-arrays).
 fn hostile_asset(dir: &Path) -> PathBuf {
-    use ptexpack::mesh::{Mesh, Topology};
-    use ptexpack::ptex::format::{DataType, MeshType, Res};
-    use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+    use mesh::Mesh;
+    use ptex::format::{DataType, MeshType, Res};
+    use ptex::write::TextureSpec;
     let mut pos: Vec<[f32; 3]> = Vec::new();
     let mut polys: Vec<Vec<u32>> = Vec::new();
     // A 4x4 grid of unit quads with a pentagon on its right side.
@@ -424,44 +422,33 @@ fn hostile_asset(dir: &Path) -> PathBuf {
         ]);
     }
     let mesh = Mesh::from_polygons(pos, &polys).expect("hostile mesh");
-    let topo = Topology::quad(&mesh).expect("hostile topology");
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, 4);
     spec.alpha_channel = Some(3);
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(fi, face)| {
-            let mut info = face.info;
-            info.res = match fi {
-                5 => Res::new(8, 8),             // 256 x 256 ...
-                1 | 4 | 6 | 9 => Res::new(0, 0), // ... beside 1 x 1 faces
-                10 => Res::new(10, 0),           // a 2^10 x 1 strip
-                _ => Res::new(2 + (fi % 3) as i8, 2 + (fi % 2) as i8),
-            };
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::with_capacity(w * h * 4);
-            for j in 0..h {
-                for i in 0..w {
-                    let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
-                    // Alpha 0 on a band of some faces and on all of face 2.
-                    let a = if fi == 2 || (fi % 4 == 3 && u < 0.4) {
-                        0.0
-                    } else {
-                        1.0
-                    };
-                    for ch in 0..3 {
-                        let x = 0.55 + 0.3 * ((fi + ch) as f32 * 1.7 + 5.0 * u - 3.0 * v).sin();
-                        data.push((x * a * 255.0).round() as u8);
-                    }
-                    data.push((a * 255.0) as u8);
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
+    let res = |fi: usize| match fi {
+        5 => Res::new(8, 8),             // 256 x 256 ...
+        1 | 4 | 6 | 9 => Res::new(0, 0), // ... beside 1 x 1 faces
+        10 => Res::new(10, 0),           // a 2^10 x 1 strip
+        _ => Res::new(2 + (fi % 3) as i8, 2 + (fi % 2) as i8),
+    };
     let path = dir.join("hostile.ptx");
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("hostile .ptx");
+    testkit::source::write_ptx(&path, &mesh, &spec, &res, &|t, data| {
+        let fi = t.face;
+        let (u, v) = (
+            (t.i as f32 + 0.5) / t.w as f32,
+            (t.j as f32 + 0.5) / t.h as f32,
+        );
+        // Alpha 0 on a band of some faces and on all of face 2.
+        let a = if fi == 2 || (fi % 4 == 3 && u < 0.4) {
+            0.0
+        } else {
+            1.0
+        };
+        for ch in 0..3 {
+            let x = 0.55 + 0.3 * ((fi + ch) as f32 * 1.7 + 5.0 * u - 3.0 * v).sin();
+            data.push((x * a * 255.0).round() as u8);
+        }
+        data.push((a * 255.0) as u8);
+    });
     path
 }
 
@@ -477,7 +464,7 @@ fn the_hostile_asset_renders_without_nan_inf_or_black_holes() {
     let asset = Asset::load(&out).expect("loads");
     assert_eq!(asset.manifest.coverage, "one-arrays");
     for view in 0..4 {
-        let mut scene = ptexpack::reference::asset::asset_scene(&ptx, None, view).expect("view");
+        let mut scene = reference::asset::asset_scene(&ptx, None, view).expect("view");
         scene.width = 96;
         scene.height = 96;
         let runs = runs_of(gpu, &out, &ptx, &scene, &verify::DEFAULT_MSAA);
@@ -543,7 +530,7 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
 }
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ptexpack"));
+    let mut c = crate::exe().command();
     // Mesa's device-select layer complains on stderr without a Wayland socket (.ci/run sets
     // this too); the one-line error rule is about ptexpack's own output.
     c.env("NODEVICE_SELECT", "1");

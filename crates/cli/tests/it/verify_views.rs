@@ -7,20 +7,16 @@
 #![cfg(feature = "verify")]
 
 use std::path::Path;
-use std::process::Command;
 
-use ptexpack::reference::procedural::TextureDesc;
-use ptexpack::reference::views::Views;
-use ptexpack::reference::Scene;
 use ptexpack::settings::{Runtime, Settings, ViewBudgetSettings};
-use ptexpack::verify::{self, Asset, Gpu, Options, Run};
+use reference::procedural::TextureDesc;
+use reference::views::Views;
+use reference::Scene;
+use testkit::Scratch;
+use verify::{self, Asset, Gpu, Options, Run};
 
-#[path = "support/views.rs"]
-mod views;
+use crate::support::views;
 use views::SIDE;
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
 
 fn gpu_with_4x() -> Option<Gpu> {
     match Gpu::new() {
@@ -138,7 +134,8 @@ fn verify_renders_exactly_the_views_of_a_views_file_and_writes_the_views_it_rend
     scene.name = "small".into();
     let (obj, ptx) = views::write_asset(&scene, &dir.0);
     let out = dir.0.join("out");
-    let st = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let st = crate::exe()
+        .command()
         .arg("convert")
         .arg(&obj)
         .arg("--ptex")
@@ -154,7 +151,8 @@ fn verify_renders_exactly_the_views_of_a_views_file_and_writes_the_views_it_rend
     let vf = dir.0.join("mine.json");
     views::write_views(&vf, &vs);
     let verify = |extra: &[&str], rep: &Path| {
-        let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+        let o = crate::exe()
+            .command()
             .args(["verify", "--asset"])
             .arg(&out)
             .arg("--ptex")
@@ -204,12 +202,13 @@ fn verify_renders_exactly_the_views_of_a_views_file_and_writes_the_views_it_rend
     let (_, written) = verify(&["--views", "0,3", "--size", "32x32"], &rep);
     assert_eq!(written.views.len(), 2);
     for (k, v) in [0usize, 3].into_iter().enumerate() {
-        let s = ptexpack::reference::asset::asset_scene(&ptx, Some(&obj), v).unwrap();
+        let s = reference::asset::asset_scene(&ptx, Some(&obj), v).unwrap();
         assert_eq!(written.views[k].camera, s.camera);
         assert_eq!((written.views[k].width, written.views[k].height), (32, 32));
     }
     // A views file and --size conflict (the views carry their sizes).
-    let o = Command::new(env!("CARGO_BIN_EXE_ptexpack"))
+    let o = crate::exe()
+        .command()
         .args(["verify", "--asset"])
         .arg(&out)
         .arg("--ptex")

@@ -4,7 +4,6 @@
 use format::srgb::{decode, encode, encode_reference, oetf, tables};
 use rayon::prelude::*;
 
-
 /// Every threshold against the reference: its own code is ≥ k, its predecessor's < k, and
 /// neither sits so near a rounding boundary that f64 could have decided it wrongly.
 #[test]

@@ -4,20 +4,18 @@
 
 use std::path::PathBuf;
 
-use ptexpack::mesh::Topology;
-use ptexpack::ptex::format::{FaceInfo, MeshType};
+use mesh::Topology;
+use ptex::format::{FaceInfo, MeshType};
 
-#[path = "../support/fixtures.rs"]
-mod support;
 /// A test that reads `fixtures()` calls this first: `None` (after a line saying the test skips)
 /// where the fixtures are missing; a panic instead under CI.
 pub fn shared_fixtures(why: &str) -> Option<PathBuf> {
-    support::shared_fixtures(why)
+    testkit::fixtures::shared_fixtures(why)
 }
 
 /// `../shared/fixtures`; see [`shared_fixtures`].
 pub fn fixtures() -> PathBuf {
-    support::shared_dir()
+    testkit::fixtures::shared_dir()
 }
 
 pub fn read_json(path: &std::path::Path) -> serde_json::Value {

@@ -2,11 +2,11 @@
 //! face as exporters do; u16 and u32 indices; a line primitive) loads, welds and becomes a
 //! consistent subface topology; malformed files are errors, not panics.
 
-mod mesh_common;
+use mesh::gltf::{load_gltf, parse_gltf, GltfOptions};
+use mesh::{MeshErrorKind, Topology};
+use testkit::Scratch;
 
-use mesh_common::assert_adjacency_properties;
-use ptexpack::mesh::gltf::{load_gltf, parse_gltf, GltfOptions};
-use ptexpack::mesh::{MeshErrorKind, Topology};
+use crate::common::assert_adjacency_properties;
 
 /// A GLB container around `json` and `bin`.
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
@@ -168,8 +168,7 @@ fn glb_options_change_what_is_connected() {
 
 #[test]
 fn gltf_file_with_external_buffer() {
-    let dir = std::env::temp_dir().join(format!("ptexpack-mesh-gltf-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("mesh-gltf");
     std::fs::write(dir.join("cube.bin"), cube_bin()).unwrap();
     let json = CUBE_JSON.replace(
         r#""byteLength": 396}"#,
@@ -180,7 +179,6 @@ fn gltf_file_with_external_buffer() {
     let import = load_gltf(&path, &GltfOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(import.mesh.polygon_count(), 24);
     assert_eq!(import.mesh.source.as_deref(), Some(path.as_path()));
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

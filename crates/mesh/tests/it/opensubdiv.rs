@@ -3,11 +3,10 @@
 //! orientation, the notes' degenerate / non-manifold / unused vertex / component / genus /
 //! volume figures; which meshes are refused; and the adjacency properties of the others.
 
-mod mesh_common;
+use mesh::obj::load_obj;
+use mesh::{MeshErrorKind, Topology};
 
-use mesh_common::{assert_adjacency_properties, fixtures, shared_fixtures};
-use ptexpack::mesh::obj::load_obj;
-use ptexpack::mesh::{MeshErrorKind, Topology};
+use crate::common::{assert_adjacency_properties, fixtures, shared_fixtures};
 
 /// Records a mismatch instead of stopping at the first one.
 macro_rules! check_eq {
@@ -146,7 +145,7 @@ fn opensubdiv_meshes_match_index() {
         let t = Topology::quad(&mesh);
         let a = match &t {
             Ok(t) => t.analysis.clone(),
-            Err(_) => ptexpack::mesh::MeshAnalysis::new(&mesh),
+            Err(_) => mesh::MeshAnalysis::new(&mesh),
         };
         let s = &a.stats;
         check_eq!(errs, (s.vertices, s.polygons), (r.v, r.f), "{name}: V, F");

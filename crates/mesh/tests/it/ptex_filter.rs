@@ -2,11 +2,9 @@
 //! (`*.filter.json`, `*.filter_premult.json`), and the continuity of the continuous signal
 //! (`ptex::signal`) across every edge and around every vertex of the fixture meshes.
 
-use ptexpack::ptex::filter::run_filter_samples;
+use ptex::filter::run_filter_samples;
 use serde_json::Value;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::fixtures;
 
 /// Error of one value: absolute, or relative above 1 (the brief's tolerance rule).
 fn err(ours: f64, theirs: f64) -> f64 {
@@ -119,10 +117,10 @@ fn filter_matches_reference_samples() {
 // ---------------------------------------------------------------------------------------------
 // Continuity of the continuous signal
 
-use ptexpack::mesh::{self, Topology};
-use ptexpack::ptex::filter::{FilterOptions, FilterType, PtexFilter};
-use ptexpack::ptex::signal::AssetSignal;
-use ptexpack::ptex::PtexReader;
+use mesh::{self, Topology};
+use ptex::filter::{FilterOptions, FilterType, PtexFilter};
+use ptex::signal::AssetSignal;
+use ptex::PtexReader;
 
 /// Edge parameters sampled per edge: k/128, so a main face's s and a subface's t = 1 − 2s
 /// (or 2 − 2s) land on the same 3-D points.
@@ -349,7 +347,7 @@ fn signal_is_the_reference_bilinear_in_face_interiors() {
         }
         let premultiply = reference["premultiply"].as_bool().unwrap_or(false);
         let ptx = path.with_file_name(reference["file"].as_str().unwrap());
-        let tex = PtexReader::open_with(&ptx, ptexpack::ptex::ReadOptions { premultiply }).unwrap();
+        let tex = PtexReader::open_with(&ptx, ptex::ReadOptions { premultiply }).unwrap();
         let sig = AssetSignal::new(&tex);
         for s in reference["samples"].as_array().unwrap() {
             let f = |k: &str| s[k].as_f64().unwrap() as f32;

@@ -8,8 +8,8 @@ use mesh::Mesh;
 fn both_triangulations_give_the_quad_back() {
     let pos = vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
     for tris in [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]] {
-        let m = Mesh::from_polygons(pos.clone(), &tris.map(|t| t.to_vec()))
-            .expect("a valid test mesh");
+        let m =
+            Mesh::from_polygons(pos.clone(), &tris.map(|t| t.to_vec())).expect("a valid test mesh");
         let r = recover(&m, &RecoverOptions::default());
         assert_eq!((r.quads, r.triangles), (1, 0));
         assert_eq!(r.mesh.polygon(0), &[0, 1, 2, 3]);
@@ -19,8 +19,7 @@ fn both_triangulations_give_the_quad_back() {
 #[test]
 fn uv_seam_keeps_triangles_apart() {
     let pos = vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]];
-    let m =
-        Mesh::from_polygons(pos, &[vec![0, 1, 2], vec![0, 2, 3]]).expect("a valid test mesh");
+    let m = Mesh::from_polygons(pos, &[vec![0, 1, 2], vec![0, 2, 3]]).expect("a valid test mesh");
     let uv = |u: f32, v: f32| Some([u, v]);
     let cont = vec![
         uv(0., 0.),
@@ -55,8 +54,8 @@ fn a_folded_or_concave_pair_stays_triangles() {
     // A dart: vertex 3 pushed past the diagonal makes the quad concave.
     let dart = vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0.7, 0.3, 0.]];
     for pos in [folded, dart] {
-        let m = Mesh::from_polygons(pos, &[vec![0, 1, 2], vec![0, 2, 3]])
-            .expect("a valid test mesh");
+        let m =
+            Mesh::from_polygons(pos, &[vec![0, 1, 2], vec![0, 2, 3]]).expect("a valid test mesh");
         let r = recover(&m, &RecoverOptions::default());
         assert_eq!((r.quads, r.triangles), (0, 2));
     }

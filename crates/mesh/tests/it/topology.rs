@@ -3,17 +3,16 @@
 //! meshes and for the meshes in their standard meta data keys; the adjacency properties on all
 //! of them; and the input validation of the OBJ and meta data paths.
 
-mod mesh_common;
-
 use std::path::Path;
 
-use mesh_common::{assert_adjacency_properties, fixtures, read_json, shared_fixtures};
-use ptexpack::mesh::obj::{load_obj, parse_obj};
-use ptexpack::mesh::{
+use mesh::obj::{load_obj, parse_obj};
+use mesh::{
     BadEdgeKind, DegeneratePolicy, Mesh, MeshErrorKind, Topology, TopologyOptions, VertexKind,
 };
-use ptexpack::ptex::format::MeshType;
+use ptex::format::MeshType;
 use serde_json::Value;
+
+use crate::common::{assert_adjacency_properties, fixtures, read_json, shared_fixtures};
 
 fn ints(v: &Value) -> Vec<i64> {
     v.as_array()

@@ -5,13 +5,11 @@
 
 use std::path::{Path, PathBuf};
 
-use ptexpack::ptex::format::{DataType, MetaValue, Res};
-use ptexpack::ptex::utils::half_to_f32;
-use ptexpack::ptex::{PtexReader, ReadOptions};
+use ptex::format::{DataType, MetaValue, Res};
+use ptex::utils::half_to_f32;
+use ptex::{PtexReader, ReadOptions};
 use serde_json::Value;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::fixtures;
 
 fn dump_of(ptx: &Path) -> Option<PathBuf> {
     let d = ptx.with_extension("dump.json");

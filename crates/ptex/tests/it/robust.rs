@@ -8,8 +8,8 @@ use std::cell::Cell;
 use std::io::{Read, Write};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use ptexpack::ptex::format::{FaceInfo, Header, MeshType, Res, FACE_INFO_SIZE, HEADER_SIZE};
-use ptexpack::ptex::{FaceData, PtexReader, ReadOptions};
+use ptex::format::{FaceInfo, Header, MeshType, Res, FACE_INFO_SIZE, HEADER_SIZE};
+use ptex::{FaceData, PtexReader, ReadOptions};
 
 struct Counting;
 
@@ -69,8 +69,7 @@ fn peak_of(f: impl FnOnce()) -> usize {
     (PEAK.with(|p| p.get()) - base).max(0) as usize
 }
 
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::fixtures;
 
 /// xorshift64*: deterministic, no dependency.
 struct Rng(u64);

@@ -2,13 +2,11 @@
 //! read, written again and read back; face info, meta data, full-resolution data and the
 //! reductions must survive (crc32 equal), and files without edits keep their level structure.
 
-use ptexpack::inspect::dump_reductions;
-use ptexpack::ptex::format::{face_flags, MeshType};
-use ptexpack::ptex::write::{encode_ptex, FaceInput, TextureSpec};
-use ptexpack::ptex::{PtexReader, ReadOptions};
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use ptex::dump::dump_reductions;
+use ptex::format::{face_flags, MeshType};
+use ptex::write::{encode_ptex, FaceInput, TextureSpec};
+use ptex::{PtexReader, ReadOptions};
+use testkit::fixtures;
 
 /// Re-encodes what `r` returns. Constant faces go in as constants (with their logical res),
 /// everything else as full-resolution texels.

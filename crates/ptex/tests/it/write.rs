@@ -7,13 +7,13 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use flate2::read::ZlibDecoder;
-use ptexpack::ptex::format::{
+use ptex::format::{
     face_flags, BorderMode, DataType, EdgeFilterMode, Encoding, ExtHeader, FaceDataHeader,
     FaceInfo, Header, LevelInfo, MeshType, MetaDataType, MetaEntry, MetaValue, Res,
     EXT_HEADER_SIZE, FACE_INFO_SIZE, HEADER_SIZE, LEVEL_INFO_SIZE, MAGIC,
 };
-use ptexpack::ptex::utils::{decode_difference, half_to_f32, planar_to_interleaved, PixelFormat};
-use ptexpack::ptex::write::{
+use ptex::utils::{decode_difference, half_to_f32, planar_to_interleaved, PixelFormat};
+use ptex::write::{
     calc_tile_res, encode_ptex, encode_ptex_to, write_ptex, write_ptex_with, FaceInput, FaceTexels,
     TextureSpec, WriteOptions,
 };
@@ -298,8 +298,7 @@ fn parse_small_meta(raw: &[u8]) -> Vec<MetaEntry> {
 // ---------------------------------------------------------------------------------------------
 // Reference fixtures
 
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::{fixtures, Scratch};
 
 fn fixture(name: &str) -> PathBuf {
     fixtures::ptex_dir().join("generated").join(name)
@@ -917,7 +916,7 @@ fn encode_to_writer_matches_encode() {
 
 fn usage_err(spec: &TextureSpec, faces: &[FaceInput], meta: &[MetaEntry]) -> String {
     let e = encode_ptex(spec, faces, meta).expect_err("invalid input accepted");
-    assert!(matches!(e.kind, ptexpack::ptex::ErrorKind::Usage(_)), "{e}");
+    assert!(matches!(e.kind, ptex::ErrorKind::Usage(_)), "{e}");
     e.to_string()
 }
 
@@ -1021,13 +1020,6 @@ fn invalid_input_is_an_error() {
     .is_ok());
 }
 
-fn scratch_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ptexpack-write-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn dir_entries(d: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(d)
         .unwrap()
@@ -1039,7 +1031,7 @@ fn dir_entries(d: &Path) -> Vec<String> {
 
 #[test]
 fn write_ptex_is_atomic() {
-    let dir = scratch_dir("atomic");
+    let dir = Scratch::new("write-atomic");
     let faces = vec![FaceInput::texels(
         info(Res::new(3, 3)),
         pattern(Res::new(3, 3), 3, 4),
@@ -1062,7 +1054,7 @@ fn write_ptex_is_atomic() {
 
     // Missing directory: an I/O error, nothing created.
     let e = write_ptex(&dir.join("missing/out.ptx"), &rgb8(), &faces, &[]).unwrap_err();
-    assert!(matches!(e.kind, ptexpack::ptex::ErrorKind::Io(_)));
+    assert!(matches!(e.kind, ptex::ErrorKind::Io(_)));
     assert_eq!(dir_entries(&dir), vec!["out.ptx"]);
 
     // The rename fails (the destination is a non-empty directory): the temp file is removed.
@@ -1072,7 +1064,6 @@ fn write_ptex_is_atomic() {
     assert!(write_ptex(&blocker, &rgb8(), &faces, &[]).is_err());
     assert_eq!(dir_entries(&dir), vec!["blocker", "out.ptx"]);
     assert_eq!(dir_entries(&blocker), vec!["keep"]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -8,18 +8,13 @@
 
 use std::path::{Path, PathBuf};
 
-use ptexpack::mesh::Topology;
-use ptexpack::output::manifest::{BoundaryEntry, Manifest};
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use format::manifest::{BoundaryEntry, Manifest};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::TextureSpec;
 use ptexpack::settings::{Compression, Runtime, Settings};
-
-#[path = "support/scratch.rs"]
-mod scratch;
-use scratch::Scratch;
-
-#[path = "support/fixtures.rs"]
-mod fixtures;
+use testkit::fixtures;
+use testkit::source::write_ptx;
+use testkit::Scratch;
 
 /// Resolutions (log2) of the 3 × 2 grid's faces: every edge between two faces of different
 /// resolution in at least one direction, and all classes large enough to compress.
@@ -38,40 +33,26 @@ fn noise(f: usize, i: usize, j: usize, c: usize) -> f32 {
 /// A 3 × 2 grid at the mixed resolutions [`RES`], painted with `synth::paint` at each
 /// texel's point of the plane plus ±3 steps of noise: `channels` 3 (RGB) or 1 (grey).
 fn write_asset(dir: &Path, channels: usize) -> PathBuf {
-    let mesh = ptexpack::synth::grid_mesh(6).expect("grid");
-    let topo = Topology::quad(&mesh).expect("topology");
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = Res::new(RES[f].0, RES[f].1);
-            let (w, h) = (info.res.u(), info.res.v());
-            // grid_mesh(6): face f spans [f % 3, f % 3 + 1] × [f / 3, f / 3 + 1] / 3, u along x.
-            let (x0, y0) = ((f % 3) as f32, (f / 3) as f32);
-            let mut data = Vec::with_capacity(w * h * channels);
-            for j in 0..h {
-                for i in 0..w {
-                    let p = [
-                        (x0 + (i as f32 + 0.5) / w as f32) / 3.0 * 2.0,
-                        (y0 + (j as f32 + 0.5) / h as f32) / 3.0 * 2.0,
-                        0.3,
-                    ];
-                    let rgb = ptexpack::synth::paint(p);
-                    for (c, x) in rgb.iter().enumerate().take(channels) {
-                        let v = x * 255.0 + 3.0 * noise(f, i, j, c);
-                        data.push(v.round().clamp(0.0, 255.0) as u8);
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("grid");
     let path = dir.join(format!("mixed{channels}.ptx"));
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, channels);
     spec.mipmaps = false;
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).expect("write");
+    let res = |f: usize| Res::new(RES[f].0, RES[f].1);
+    write_ptx(&path, &mesh, &spec, &res, &|t, data| {
+        let (f, i, j, w, h) = (t.face, t.i, t.j, t.w, t.h);
+        // grid_mesh(6): face f spans [f % 3, f % 3 + 1] × [f / 3, f / 3 + 1] / 3, u along x.
+        let (x0, y0) = ((f % 3) as f32, (f / 3) as f32);
+        let p = [
+            (x0 + (i as f32 + 0.5) / w as f32) / 3.0 * 2.0,
+            (y0 + (j as f32 + 0.5) / h as f32) / 3.0 * 2.0,
+            0.3,
+        ];
+        let rgb = ptexpack::input::synth::paint(p);
+        for (c, x) in rgb.iter().enumerate().take(channels) {
+            let v = x * 255.0 + 3.0 * noise(f, i, j, c);
+            data.push(v.round().clamp(0.0, 255.0) as u8);
+        }
+    });
     path
 }
 

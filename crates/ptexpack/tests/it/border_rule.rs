@@ -5,16 +5,15 @@
 //! there; with the edge cells extrapolated linearly beyond the border they sat half a texel's
 //! slope away from it (16× the interior samples' error on the smooth source here).
 
-mod convert_common;
-#[path = "support/source.rs"]
-mod source;
-
-use convert_common::*;
+use ptex::format::{DataType, Res};
+use ptex::read::PtexReader;
+use ptex::signal::AssetSignal;
 use ptexpack::encode::ArrayKind;
-use ptexpack::ptex::format::{DataType, Res};
-use ptexpack::ptex::read::PtexReader;
-use ptexpack::ptex::signal::AssetSignal;
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::source;
+use testkit::Scratch;
+
+use crate::common::*;
 use source::*;
 
 /// A smooth signal over the grid (world space), sloped across every border.
@@ -29,7 +28,7 @@ fn smooth(_f: usize, _i: usize, _j: usize, _uv: [f64; 2], p: [f64; 3]) -> [f64; 
 
 #[test]
 fn border_samples_match_the_signal_as_well_as_interior_samples_do() {
-    let dir = scratch("convert_border_rule");
+    let dir = Scratch::new("convert_border_rule");
     let mesh = rotated_grid(3, 3, &|f| (f * 3) % 4);
     let res: Vec<Res> = (0..9)
         .map(|f| [Res::new(4, 4), Res::new(5, 4), Res::new(4, 5)][f % 3])

@@ -21,18 +21,17 @@
 //!   too), the texels of levels ≥ 1 hold that function at their footprint's centre, the
 //!   footprint clipped only at mesh borders.
 
-mod convert_common;
-#[path = "support/source.rs"]
-mod source;
-
 use std::collections::{HashMap, HashSet};
 
-use convert_common::*;
+use mesh::{Mesh, Topology};
+use ptex::format::{DataType, Res};
 use ptexpack::convert::Converted;
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::{Mesh, Topology};
-use ptexpack::ptex::format::{DataType, Res};
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::source;
+use testkit::Scratch;
+
+use crate::common::*;
 use source::*;
 
 /// Centre and half-width (face uv) of texel j of a level with `l` texels on an axis of n
@@ -227,10 +226,10 @@ fn bordered(
 
 #[test]
 fn border_texels_of_levels_0_and_1_are_the_neighbours_texels() {
-    let dir = scratch("convert_bordered_levels_same");
+    let dir = Scratch::new("convert_bordered_levels_same");
     // The example cube's geometry (every rotation, valence 3) at one resolution, and a 4×4
     // grid with rotated frames (valence 4 inside: the corner texels are checked there too).
-    let (cube, _) = ptexpack::synth::example_cube().unwrap();
+    let (cube, _) = ptexpack::input::synth::example_cube().unwrap();
     let grid = rotated_grid(4, 4, &|f| (f * 3 + f / 4) % 4);
     let mut total = 0;
     for (mesh, n, name) in [(&cube, 6, "cube"), (&grid, 16, "grid")] {
@@ -269,7 +268,7 @@ fn lin(p: [f64; 3]) -> [f64; 3] {
 
 #[test]
 fn levels_reproduce_a_linear_function_across_edges() {
-    let dir = scratch("convert_bordered_levels_linear");
+    let dir = Scratch::new("convert_bordered_levels_linear");
     let (gw, gh) = (4, 3);
     let grid = rotated_grid(gw, gh, &|f| (f * 3 + f / 4) % 4);
     let res: Vec<Res> = (0..gw * gh)
@@ -579,7 +578,7 @@ fn filter_check(c: &Converted, lookup: &Lookup<'_>, tol: f64) -> (usize, usize, 
 
 #[test]
 fn border_texels_of_every_level_filter_the_neighbours_texels() {
-    let dir = scratch("convert_bordered_levels_filter");
+    let dir = Scratch::new("convert_bordered_levels_filter");
     // A flat grid, rotated frames, neighbours 2× and 4× finer and coarser along and across
     // their edges; cells placed by the geometry, diagonals included.
     let (gw, gh) = (4, 4);
@@ -605,7 +604,7 @@ fn border_texels_of_every_level_filter_the_neighbours_texels() {
     assert!(beyond > 300, "{beyond}");
     // The shipped example (a cube, mixed resolutions 8 to 64, every rotation, 8-bit: within
     // the rounding of the level and of the level-0 texels it is checked against).
-    let ex = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/example");
+    let ex = testkit::fixtures::workspace_root().join("fixtures/example");
     let c = bordered(
         ex.join("cube.ptx"),
         Some(ex.join("cube.obj")),

@@ -7,9 +7,8 @@ use std::path::PathBuf;
 use ptexpack::convert::{prepare, Converted};
 use ptexpack::encode::{load, ArrayKind, TextureArray};
 use ptexpack::settings::{Runtime, Settings};
+use testkit::{fixtures, Scratch};
 
-#[path = "../support/fixtures.rs"]
-mod fixtures;
 /// A test that reads `shared()` calls this first: `None` (after a line saying the test skips)
 /// where the fixtures are missing; a panic instead under CI.
 pub fn shared_fixtures(why: &str) -> Option<PathBuf> {
@@ -40,15 +39,10 @@ pub fn settings(mesh: Option<PathBuf>, ptx: PathBuf, runtimes: &[Runtime]) -> Se
 /// whose header must declare the array's format, size, layers and level count): the tests
 /// check the written data.
 pub fn run(s: &Settings) -> Converted {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static N: AtomicUsize = AtomicUsize::new(0);
     let mut s = s.clone();
     let stem = s.ptex.file_stem().unwrap().to_string_lossy().to_string();
-    s.out_dir = scratch(&format!(
-        "run-{stem}-{}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
+    let out = Scratch::new(&format!("run-{stem}"));
+    s.out_dir = out.to_path_buf();
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("convert: {e}"));
     let mut c = prepare(&s).unwrap_or_else(|e| panic!("convert: {e}"));
     for a in c.encoded.arrays.iter_mut() {
@@ -132,9 +126,9 @@ pub fn face_image(c: &Converted, kind: ArrayKind, f: usize, l: usize) -> FaceIma
     }
 }
 
-use ptexpack::mesh::{Mesh, Topology};
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
+use mesh::Mesh;
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::TextureSpec;
 
 pub fn bilerp(c: &[[f32; 3]; 4], u: f64, v: f64) -> [f64; 3] {
     let mut p = [0f64; 3];
@@ -152,14 +146,6 @@ pub fn bilerp(c: &[[f32; 3]; 4], u: f64, v: f64) -> [f64; 3] {
     p
 }
 
-/// A scratch directory under the target dir, emptied first.
-pub fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// Writes `mesh` with per-face resolutions `res` as an f32 RGB .ptx whose texels are the
 /// area averages (4×4 Gauss-Legendre per texel) of `f(face, uv, 3-D point)`; returns its path.
 pub fn write_baked(
@@ -168,46 +154,31 @@ pub fn write_baked(
     res: &[Res],
     f: &dyn Fn(usize, [f64; 2], [f64; 3]) -> [f64; 3],
 ) -> PathBuf {
-    let topo = Topology::quad(mesh).unwrap();
     let g = [
         (-0.861_136_311_594_052_6, 0.347_854_845_137_453_85),
         (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
         (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
         (0.861_136_311_594_052_6, 0.347_854_845_137_453_85),
     ];
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(fi, face)| {
-            let mut info = face.info;
-            info.res = res[fi];
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::with_capacity(w * h * 12);
-            for j in 0..h {
-                for i in 0..w {
-                    let mut acc = [0f64; 3];
-                    for &(x, wx) in &g {
-                        for &(y, wy) in &g {
-                            let u = (i as f64 + 0.5 + 0.5 * x) / w as f64;
-                            let v = (j as f64 + 0.5 + 0.5 * y) / h as f64;
-                            let val = f(fi, [u, v], bilerp(&face.corners, u, v));
-                            for c in 0..3 {
-                                acc[c] += val[c] * wx * wy * 0.25;
-                            }
-                        }
-                    }
-                    for a in acc {
-                        data.extend_from_slice(&(a as f32).to_le_bytes());
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join("baked.ptx");
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::F32, 3);
     spec.mipmaps = false;
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).unwrap();
+    testkit::source::write_ptx(&path, mesh, &spec, &|fi| res[fi], &|t, data| {
+        let (i, j, w, h) = (t.i, t.j, t.w, t.h);
+        let mut acc = [0f64; 3];
+        for &(x, wx) in &g {
+            for &(y, wy) in &g {
+                let u = (i as f64 + 0.5 + 0.5 * x) / w as f64;
+                let v = (j as f64 + 0.5 + 0.5 * y) / h as f64;
+                let val = f(t.face, [u, v], bilerp(t.corners, u, v));
+                for c in 0..3 {
+                    acc[c] += val[c] * wx * wy * 0.25;
+                }
+            }
+        }
+        for a in acc {
+            data.extend_from_slice(&(a as f32).to_le_bytes());
+        }
+    });
     path
 }

@@ -5,14 +5,13 @@
 //! here from the mesh (polygon vertex lists and the subface rule), independently of the
 //! converter's own link code.
 
-mod convert_common;
-
 use std::collections::HashMap;
 
-use convert_common::*;
+use mesh::{self, Topology};
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::{self, Topology};
 use ptexpack::settings::Runtime;
+
+use crate::common::*;
 
 /// A point of the surface that face corners can sit on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

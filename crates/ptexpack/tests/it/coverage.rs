@@ -3,11 +3,10 @@
 //! and W = the exact footprint fraction near edges and corners — from A where it holds
 //! coverage, from the "one" arrays where the source has a real alpha.
 
-mod convert_common;
-
-use convert_common::*;
 use ptexpack::encode::{ArrayKind, TextureArray};
 use ptexpack::settings::Runtime;
+
+use crate::common::*;
 
 /// Bilinear sample of channel `ch` of layer `layer`, level `l`, at texture coordinate (s, t)
 /// with transparent black outside.

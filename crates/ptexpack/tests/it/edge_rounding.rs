@@ -6,16 +6,15 @@
 //! values the coarser side really stores. The edges are found from the Ptex adjacency and
 //! the stored rows read from the written KTX2 files.
 
-mod convert_common;
-#[path = "support/source.rs"]
-mod source;
-
-use convert_common::*;
+use ptex::format::{DataType, Res};
 use ptexpack::convert::Converted;
 use ptexpack::encode::ArrayKind;
 use ptexpack::plan::TexelFormat;
-use ptexpack::ptex::format::{DataType, Res};
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::source;
+use testkit::Scratch;
+
+use crate::common::*;
 use source::*;
 
 /// Stored samples of edge e of a face's corner-sampled level 0, in edge-parameter order
@@ -106,10 +105,10 @@ fn paint(f: usize, i: usize, j: usize, _uv: [f64; 2], p: [f64; 3]) -> [f64; 3] {
 
 #[test]
 fn finer_side_is_within_half_a_step_of_the_coarser_side() {
-    let dir = scratch("convert_edge_rounding");
+    let dir = Scratch::new("convert_edge_rounding");
     // The example cube (every rotation, ratios 1 to 8) and a grid whose neighbours differ by
     // 2× and 4× along and across their edges.
-    let (cube, cube_res) = ptexpack::synth::example_cube().unwrap();
+    let (cube, cube_res) = ptexpack::input::synth::example_cube().unwrap();
     let grid = rotated_grid(4, 4, &|f| (f * 3 + f / 4) % 4);
     let grid_res: Vec<Res> = (0..16)
         .map(|f| match (f * 5) % 4 {

@@ -3,13 +3,13 @@
 //! its texel centres' mapped positions uv_j = ((j + ½)·N/2^(u−L) − ½)/(N − 1) (interior
 //! texels, whose box stays a texel away from the edge) within the storage precision.
 
-mod convert_common;
-
-use convert_common::*;
+use mesh::Mesh;
+use ptex::format::Res;
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::Mesh;
-use ptexpack::ptex::format::Res;
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::Scratch;
+
+use crate::common::*;
 
 fn lin(uv: [f64; 2]) -> [f64; 3] {
     [
@@ -21,7 +21,7 @@ fn lin(uv: [f64; 2]) -> [f64; 3] {
 
 #[test]
 fn levels_reproduce_a_linear_function() {
-    let dir = scratch("convert_levels");
+    let dir = Scratch::new("convert_levels");
     let mesh = Mesh::from_polygons(
         vec![
             [0.0, 0.0, 0.0],
@@ -86,7 +86,7 @@ fn levels_reproduce_a_linear_function() {
 /// function at the clipped box's centre (the Ptex filters' border rule).
 #[test]
 fn edge_texels_of_levels_filter_across_shared_edges_and_stop_at_borders() {
-    let dir = scratch("convert_levels_edges");
+    let dir = Scratch::new("convert_levels_edges");
     // Two unit quads side by side: world x = face + u, y = v in both frames.
     let mesh = Mesh::from_polygons(
         vec![

@@ -3,21 +3,18 @@
 //! staged file or made again after the boundary agreement. None of it may change a byte of
 //! the output, and the texels held at once must not grow with the face count.
 
-mod convert_common;
-#[path = "support/scratch.rs"]
-mod scratch;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use convert_common::write_baked;
+use ptex::format::Res;
 use ptexpack::encode::{self, LevelSink, TextureArray};
-use ptexpack::faceset::{FaceSet, Residency};
+use ptexpack::input::faceset::{FaceSet, Residency};
 use ptexpack::output::OutputError;
-use ptexpack::ptex::format::Res;
 use ptexpack::{Runtime, Settings};
-use scratch::Scratch;
+use testkit::Scratch;
+
+use crate::common::{self, write_baked};
 
 /// Every file of a directory tree, by relative path.
 fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
@@ -76,7 +73,7 @@ fn same_bytes_without_memory(dir: &Path, tag: &str, mesh: Option<PathBuf>, ptx: 
 
 /// A 3 × 2 grid of faces at mixed resolutions (1:1 up to 8:1 and non-square).
 fn mixed_asset(dir: &Path) -> PathBuf {
-    let mesh = ptexpack::synth::grid_mesh(6).expect("3 x 2 grid");
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("3 x 2 grid");
     let res = [
         Res::new(5, 5),
         Res::new(2, 2),
@@ -98,17 +95,16 @@ fn mixed_asset(dir: &Path) -> PathBuf {
 fn no_memory_budget_writes_the_same_bytes() {
     let dir = Scratch::new("memory-bytes");
     let grid = dir.0.join("grid.ptx");
-    ptexpack::synth::write_grid_asset(&grid, 40, 32).expect("grid asset");
+    ptexpack::input::synth::write_grid_asset(&grid, 40, 32).expect("grid asset");
     same_bytes_without_memory(&dir.0, "grid", None, &grid);
     let mixed_dir = dir.0.join("mixed");
     std::fs::create_dir_all(&mixed_dir).expect("dir");
     let mixed = mixed_asset(&mixed_dir);
     same_bytes_without_memory(&dir.0, "mixed", None, &mixed);
-    let Some(_) = convert_common::shared_fixtures("budgeted conversions of the reference fixtures")
-    else {
+    let Some(_) = common::shared_fixtures("budgeted conversions of the reference fixtures") else {
         return;
     };
-    let gen = convert_common::shared().join("ptex/generated");
+    let gen = common::shared().join("ptex/generated");
     // Real alpha (separate coverage), subfaces and constant faces, a float source.
     for name in [
         "cube_rgba_f16",
@@ -117,7 +113,7 @@ fn no_memory_budget_writes_the_same_bytes() {
     ] {
         same_bytes_without_memory(&dir.0, name, None, &gen.join(format!("{name}.ptx")));
     }
-    let teapot = convert_common::shared().join("ptex/disney/teapot");
+    let teapot = common::shared().join("ptex/disney/teapot");
     same_bytes_without_memory(
         &dir.0,
         "teapot",
@@ -220,7 +216,7 @@ fn the_texels_held_do_not_grow_with_the_face_count() {
     let mut peaks = Vec::new();
     for faces in [256, 1024] {
         let ptx = dir.0.join(format!("grid{faces}.ptx"));
-        ptexpack::synth::write_grid_asset(&ptx, faces, 16).expect("grid asset");
+        ptexpack::input::synth::write_grid_asset(&ptx, faces, 16).expect("grid asset");
         let residency = Residency { texels: 0, cache };
         let set = FaceSet::load_with(None, &ptx, residency).expect("load");
         let mut s = settings(None, &ptx, dir.0.join("unused"), 0);

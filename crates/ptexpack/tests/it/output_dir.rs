@@ -3,33 +3,10 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU32, Ordering};
 
 use ptexpack::output::dir::{STAGING_TAG, TRASH_TAG};
 use ptexpack::output::{OutputDir, OutputErrorKind};
-
-/// A fresh scratch directory for one test, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new() -> Self {
-        static N: AtomicU32 = AtomicU32::new(0);
-        let p = std::env::temp_dir().join(format!(
-            "ptexpack-output-dir-{}-{}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&p);
-        fs::create_dir_all(&p).unwrap();
-        Scratch(p)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+use testkit::Scratch;
 
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = fs::read_dir(dir)
@@ -42,7 +19,7 @@ fn names(dir: &Path) -> Vec<String> {
 
 #[test]
 fn commit_makes_every_file_appear_and_removes_the_staging_dir() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let out = s.0.join("a/b/out");
     let mut dir = OutputDir::begin(&out).unwrap();
     assert_eq!(dir.path(), out);
@@ -73,7 +50,7 @@ const OUR_MANIFEST: &[u8] = br#"{"format": "ptexpack-manifest"}"#;
 
 #[test]
 fn commit_replaces_the_whole_directory() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let out = s.0.join("out");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("manifest.json"), OUR_MANIFEST).unwrap();
@@ -92,7 +69,7 @@ fn commit_replaces_the_whole_directory() {
 
 #[test]
 fn a_foreign_non_empty_directory_is_refused_unless_forced() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let out = s.0.join("photos");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("notes.txt"), b"mine").unwrap();
@@ -119,7 +96,7 @@ fn a_foreign_non_empty_directory_is_refused_unless_forced() {
 
 #[test]
 fn stale_siblings_of_dead_processes_are_cleaned_up() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let out = s.0.join("out");
     // No pid this high is live (the kernel's limit is 2^22).
     let dead_staging = s.0.join(format!(".out.{STAGING_TAG}.999999999"));
@@ -149,7 +126,7 @@ fn stale_siblings_of_dead_processes_are_cleaned_up() {
 
 #[test]
 fn drop_without_commit_leaves_nothing() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     // OUTDIR (and a parent) created by begin: both go again.
     let out = s.0.join("new/out");
     {
@@ -181,7 +158,7 @@ fn drop_without_commit_leaves_nothing() {
 
 #[test]
 fn uncreatable_output_dirs_are_clear_errors() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let file = s.0.join("file");
     fs::write(&file, b"x").unwrap();
     // Tests run as root, so permission bits stop nothing: use a parent that is a regular
@@ -211,7 +188,7 @@ fn uncreatable_output_dirs_are_clear_errors() {
 
 #[test]
 fn file_names_are_checked() {
-    let s = Scratch::new();
+    let s = Scratch::new("output-dir");
     let mut dir = OutputDir::begin(&s.0).unwrap();
     dir.write("ok.bin", b"").unwrap();
     for bad in ["", "a/b", "../x", ".", "..", ".hidden", "a\\b", "ok.bin"] {

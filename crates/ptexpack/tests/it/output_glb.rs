@@ -1,15 +1,14 @@
 //! glb writer (src/output/glb.rs): parsed back with the `gltf` crate (attributes, counts,
 //! values), and checked with the Khronos glTF validator (npm `gltf-validator`, run by
-//! tests/support/validate_gltf.mjs under node; .ci/run installs it).
+//! crates/testkit/src/validate_gltf.mjs under node; .ci/run installs it).
 
-use std::path::Path;
 use std::process::Command;
 
-use ptexpack::mesh::topology::{Topology, TopologyOptions};
-use ptexpack::mesh::Mesh;
+use mesh::topology::{Topology, TopologyOptions};
+use mesh::Mesh;
+use ptex::format::MeshType;
 use ptexpack::output::glb::MAX_FACE_ID;
 use ptexpack::output::{faces_from_topology, write_glb, GlbFace, GlbOptions, OutputErrorKind};
-use ptexpack::ptex::format::MeshType;
 
 /// A unit cube, 6 quads, counter-clockwise seen from outside.
 fn cube() -> Mesh {
@@ -253,16 +252,14 @@ fn invalid_meshes_are_errors() {
     assert!(write_glb(&f, &opts).is_ok());
 }
 
-#[path = "support/gltf_validator.rs"]
-mod gltf_validator;
+use testkit::{gltf_validator, Scratch};
 
 #[test]
 fn khronos_validator_reports_no_errors() {
     let Some(package) = gltf_validator::package() else {
         return;
     };
-    let dir = std::env::temp_dir().join(format!("ptexpack-output-glb-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("output-glb");
     let mut files = Vec::new();
     for (name, input, options) in cases() {
         let path = dir.join(format!("{name}.glb"));
@@ -270,7 +267,7 @@ fn khronos_validator_reports_no_errors() {
         files.push(path);
     }
     // The mesh.glb of a real conversion (the example asset), as `ptexpack convert` writes it.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = testkit::fixtures::workspace_root();
     let out = dir.join("convert_example");
     let s = ptexpack::Settings::new(
         Some(root.join("fixtures/example/cube.obj")),
@@ -286,14 +283,14 @@ fn khronos_validator_reports_no_errors() {
     s.runtimes = vec![ptexpack::Runtime::Discard, ptexpack::Runtime::Atlas];
     ptexpack::convert(&s).expect("convert the example asset with the atlas");
     files.push(out.join("mesh.glb"));
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.mjs");
+    let script = gltf_validator::script();
     let out = Command::new("node")
         .arg(&script)
         .args(&files)
         .env("PTEXPACK_GLTF_VALIDATOR", &package)
         .output()
         .expect("run node");
-    let _ = std::fs::remove_dir_all(&dir);
+    drop(dir);
     assert!(
         out.status.success(),
         "validator script failed: {}",

@@ -5,9 +5,8 @@ use std::io::Cursor;
 
 use exr::prelude::f16;
 use ptexpack::output::{debug_images, TexelFormat, TextureArray};
+use testkit::pattern;
 
-#[path = "support/pattern.rs"]
-mod pattern;
 use pattern::pattern;
 
 fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u32) -> TextureArray {

@@ -4,9 +4,8 @@
 use ptexpack::output::{
     write_ktx2, Ktx2Options, OutputErrorKind, Supercompression, TexelFormat, TextureArray,
 };
+use testkit::pattern;
 
-#[path = "support/pattern.rs"]
-mod pattern;
 use pattern::pattern;
 
 fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u32) -> TextureArray {

@@ -4,14 +4,13 @@
 //! extrapolated beyond a mesh border. With f16 storage nothing clamps on the way to the file,
 //! so this is checked on what the KTX2 files hold.
 
-mod convert_common;
-#[path = "support/source.rs"]
-mod source;
-
-use convert_common::*;
+use ptex::format::{DataType, Res};
 use ptexpack::encode::load;
-use ptexpack::ptex::format::{DataType, Res};
 use ptexpack::settings::{FloatFormat, Runtime};
+use testkit::source;
+use testkit::Scratch;
+
+use crate::common::*;
 use source::*;
 
 /// Hard steps: a one-texel checker, a single bright texel in black, 4-texel blocks, and a
@@ -30,14 +29,14 @@ fn steps(f: usize, i: usize, j: usize, _uv: [f64; 2], _p: [f64; 3]) -> [f64; 3] 
 
 #[test]
 fn integer_sources_stay_in_range_in_every_array() {
-    let dir = scratch("convert_overshoot");
+    let dir = Scratch::new("convert_overshoot");
     // An open grid (mesh borders, valence-4 vertices, mixed resolutions, rotated frames) and
     // the example cube (closed, valence 3).
     let grid = rotated_grid(3, 3, &|f| f % 4);
     let grid_res: Vec<Res> = (0..9)
         .map(|f| [Res::new(3, 3), Res::new(4, 3), Res::new(3, 4)][f % 3])
         .collect();
-    let (cube, cube_res) = ptexpack::synth::example_cube().unwrap();
+    let (cube, cube_res) = ptexpack::input::synth::example_cube().unwrap();
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     let mut checked = 0usize;
     for (dt, tag) in [(DataType::U16, "u16"), (DataType::U8, "u8")] {

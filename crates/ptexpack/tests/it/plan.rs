@@ -1,15 +1,12 @@
 //! Budgeting (DESIGN §6): the texel-density cap from each face's edge lengths, constant faces to
 //! 1×1, mip chains only as far as asked, and the savings each step reports.
 
-mod convert_common;
-
-use std::path::Path;
-
-use convert_common::*;
 use ptexpack::settings::Runtime;
 
+use crate::common::*;
+
 fn example(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    testkit::fixtures::workspace_root()
         .join("fixtures/example")
         .join(name)
 }

@@ -6,13 +6,13 @@
 //! flat across the outer half texel), not the baking function's continuation
 //! (tests/convert_border_rule.rs checks them against the Ptex signal).
 
-mod convert_common;
-
-use convert_common::*;
+use ptex::format::Res;
 use ptexpack::encode::ArrayKind;
-use ptexpack::ptex::format::Res;
+use ptexpack::input::synth::grid_mesh;
 use ptexpack::settings::{FloatFormat, Reconstruction, Runtime};
-use ptexpack::synth::grid_mesh;
+use testkit::Scratch;
+
+use crate::common::*;
 
 fn signal(p: [f64; 3]) -> [f64; 3] {
     let [x, y, _] = p;
@@ -69,7 +69,7 @@ fn error(k: Reconstruction, ptx: &std::path::Path) -> (f64, f64, f64) {
 
 #[test]
 fn sharper_kernel_halves_the_error_of_the_2x2_average() {
-    let dir = scratch("convert_reconstruction");
+    let dir = Scratch::new("convert_reconstruction");
     // A 4×4 grid over [0,1]² with mixed resolutions (16², 8×16, 32×8) so that ghosts come
     // from coarser and finer neighbours.
     let mesh = grid_mesh(16).unwrap();

@@ -6,22 +6,21 @@
 //! caught and reported as the case's failure; an error must leave no output directory; a
 //! success must write files that agree with the manifest and a continuous discard level 0.
 
-mod convert_common;
-
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use convert_common::{scratch, shared, shared_fixtures};
+use format::manifest::{CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord};
+use mesh::{Mesh, Topology};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::utils::f32_to_half;
+use ptex::write::TextureSpec;
 use ptexpack::convert::{convert, prepare};
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::{Mesh, Topology};
-use ptexpack::output::manifest::{
-    CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord,
-};
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::utils::f32_to_half;
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
 use ptexpack::settings::{OutputFormat, Runtime, Settings};
+use testkit::source::write_ptx;
+use testkit::Scratch;
+
+use crate::common::{shared, shared_fixtures};
 
 /// Budget variations each successful case is converted with (max-res, mip-levels, density).
 const VARIATIONS: [(Option<u32>, Option<u32>, Option<f64>); 6] = [
@@ -284,29 +283,16 @@ fn write_case(
     spec: TextureSpec,
     f: &dyn Fn(usize, f32, f32, usize) -> f32,
 ) -> PathBuf {
-    let topo = Topology::quad(mesh).unwrap();
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(fi, face)| {
-            let mut info = face.info;
-            info.res = res(fi);
-            let (w, h) = (info.res.u(), info.res.v());
-            let mut data = Vec::new();
-            for j in 0..h {
-                for i in 0..w {
-                    let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
-                    for c in 0..spec.nchannels {
-                        push_value(spec.data_type, f(fi, u, v, c), &mut data);
-                    }
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join(format!("{name}.ptx"));
-    write_ptex(&path, &spec, &inputs, &mesh.ptex_meta()).unwrap();
+    write_ptx(&path, mesh, &spec, res, &|t, data| {
+        let (u, v) = (
+            (t.i as f32 + 0.5) / t.w as f32,
+            (t.j as f32 + 0.5) / t.h as f32,
+        );
+        for c in 0..spec.nchannels {
+            push_value(spec.data_type, f(t.face, u, v, c), data);
+        }
+    });
     path
 }
 
@@ -338,7 +324,7 @@ fn rgb8() -> TextureSpec {
 
 #[test]
 fn extreme_resolutions() {
-    let dir = scratch("robust-res");
+    let dir = Scratch::new("robust-res");
     let mut failures = Vec::new();
     let m = grid(2, 2);
     type ResOf = Box<dyn Fn(usize) -> Res>;
@@ -386,7 +372,7 @@ fn extreme_resolutions() {
 
 #[test]
 fn data_types_channels_and_alpha() {
-    let dir = scratch("robust-types");
+    let dir = Scratch::new("robust-types");
     let mut failures = Vec::new();
     let m = grid(2, 1);
     // Alpha 0 over half of face 0, and 0 everywhere on face 1.
@@ -415,7 +401,7 @@ fn data_types_channels_and_alpha() {
 
 #[test]
 fn nan_and_inf_texels() {
-    let dir = scratch("robust-nan");
+    let dir = Scratch::new("robust-nan");
     let mut failures = Vec::new();
     let m = grid(2, 2);
     for dt in [DataType::Half, DataType::F32] {
@@ -456,7 +442,7 @@ fn nan_and_inf_texels() {
 
 #[test]
 fn constant_regions_and_special_meshes() {
-    let dir = scratch("robust-const");
+    let dir = Scratch::new("robust-const");
     let mut failures = Vec::new();
     // All constant (one value), constant in tiles (nbconstant regions), one isolated face.
     let g = grid(3, 3);
@@ -573,7 +559,7 @@ fn constant_regions_and_special_meshes() {
     if shared_fixtures("the OpenSubdiv pole mesh case").is_some() {
         // catmark_pole8.obj (triangles → subfaces) with its own .ptx.
         let obj = shared().join("meshes/opensubdiv/catmark_pole8.obj");
-        let m = ptexpack::mesh::load(&obj).unwrap();
+        let m = mesh::load(&obj).unwrap();
         let p = write_case(
             &dir,
             "pole8",
@@ -676,12 +662,12 @@ fn malformed_files_never_panic() {
 
     // Truncated and byte-flipped copies of real fixtures (mesh from the meta data, and with
     // the mesh file).
-    let work = scratch("robust-malformed");
+    let work = Scratch::new("robust-malformed");
     let gen = shared().join("ptex/generated");
     for (mesh, src) in [
         (
             None,
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.ptx"),
+            testkit::fixtures::workspace_root().join("fixtures/example/cube.ptx"),
         ),
         (
             Some(gen.join("house.obj")),
@@ -739,7 +725,7 @@ fn malformed_files_never_panic() {
 
 #[test]
 fn odd_meshes_from_meta_data() {
-    let dir = scratch("robust-meta");
+    let dir = Scratch::new("robust-meta");
     let mut failures = Vec::new();
     // Huge and tiny vertex positions (texel density and normals from them; non-finite ones
     // are refused by the mesh stage).
@@ -758,7 +744,7 @@ fn odd_meshes_from_meta_data() {
 fn longest_strips() {
     // 2^15 × 1 is the longest face Ptex allows: the naive atlas's square pages would need
     // 2^30 texels, so that runtime refuses it by name (at the plan, before any encoding).
-    let dir = scratch("robust-strip");
+    let dir = Scratch::new("robust-strip");
     let m = grid(2, 1);
     let strip = |l: i8| {
         move |f: usize| {
@@ -794,9 +780,9 @@ fn longest_strips() {
 /// `ptexpack bench strips`.
 #[test]
 fn long_strips() {
-    let dir = scratch("robust-strips");
+    let dir = Scratch::new("robust-strips");
     let ptx = dir.join("strips15.ptx");
-    ptexpack::synth::write_strip_asset(&ptx, 15).unwrap();
+    ptexpack::input::synth::write_strip_asset(&ptx, 15).unwrap();
     let mut failures = Vec::new();
     let all_but_naive: Vec<Runtime> = Runtime::ALL
         .iter()

@@ -2,21 +2,22 @@
 //! constants survive every level, filtering happens in linear light, the Purnomo boundary
 //! agreement stays byte-exact, and the files and manifest declare R8G8B8A8_SRGB.
 
-mod convert_common;
-
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use convert_common::*;
+use mesh::{self, Topology};
+use ptex::format::{DataType, MeshType, Res};
+use ptex::write::TextureSpec;
 use ptexpack::encode::ArrayKind;
-use ptexpack::mesh::{self, Topology};
 use ptexpack::plan::TexelFormat;
-use ptexpack::ptex::format::{DataType, MeshType, Res};
-use ptexpack::ptex::write::{write_ptex, FaceInput, TextureSpec};
 use ptexpack::settings::{ColorSpace, Runtime};
+use testkit::source::write_ptx;
+use testkit::Scratch;
+
+use crate::common::*;
 
 fn example_mesh() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/example/cube.obj")
+    testkit::fixtures::workspace_root().join("fixtures/example/cube.obj")
 }
 
 /// Writes an 8-bit .ptx on the example cube (mesh in the meta keys), every face at `res`,
@@ -30,27 +31,12 @@ fn write_cube(
     texel: &dyn Fn(usize, usize, usize) -> Vec<u8>,
 ) -> PathBuf {
     let m = mesh::load(&example_mesh()).unwrap();
-    let topo = Topology::quad(&m).unwrap();
-    let inputs: Vec<FaceInput> = topo
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, face)| {
-            let mut info = face.info;
-            info.res = res;
-            let mut data = Vec::new();
-            for j in 0..res.v() {
-                for i in 0..res.u() {
-                    data.extend(texel(f, i, j));
-                }
-            }
-            FaceInput::texels(info, data)
-        })
-        .collect();
     let path = dir.join(name);
     let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, nch);
     spec.alpha_channel = alpha.then_some(nch - 1);
-    write_ptex(&path, &spec, &inputs, &m.ptex_meta()).unwrap();
+    write_ptx(&path, &m, &spec, &|_| res, &|t, data| {
+        data.extend(texel(t.face, t.i, t.j))
+    });
     path
 }
 
@@ -83,7 +69,7 @@ fn eotf(b: u8) -> f64 {
 /// chains) come back as the same bytes at every level of every runtime's arrays.
 #[test]
 fn constant_bytes_survive_every_level() {
-    let dir = scratch("srgb-constant");
+    let dir = Scratch::new("srgb-constant");
     for (r, g) in [(0u8, 255u8), (1, 254), (10, 11), (54, 128), (187, 188)] {
         let ptx = write_cube(&dir, "c.ptx", Res::new(3, 3), 3, false, &|f, i, j| {
             vec![r, g, ((f * 37 + i * 29 + j * 53) % 256) as u8]
@@ -117,7 +103,7 @@ fn constant_bytes_survive_every_level() {
 /// the encoded bytes.
 #[test]
 fn mips_average_in_linear_light() {
-    let dir = scratch("srgb-checker");
+    let dir = Scratch::new("srgb-checker");
     let want = oetf8(0.5);
     assert_eq!(want, 188);
     for res in [Res::new(1, 1), Res::new(3, 3)] {
@@ -223,7 +209,7 @@ fn corner_samples_agree_byte_exactly() {
 /// colour space and formats, and PNG debug images hold the stored bytes as they are.
 #[test]
 fn files_and_manifest_declare_srgb() {
-    let dir = scratch("srgb-files");
+    let dir = Scratch::new("srgb-files");
     // RGBA8 with a real alpha: colour premultiplied, coverage in one-arrays.
     let ptx = write_cube(&dir, "a.ptx", Res::new(2, 2), 4, true, &|f, i, _| {
         vec![200, 100 + f as u8, 30, [255, 128, 64, 0][i]]
@@ -267,7 +253,7 @@ fn files_and_manifest_declare_srgb() {
         assert_eq!((t[0], t[1], t[3]), (want[0], want[1], alpha), "texel {i}");
     }
 
-    let m = ptexpack::output::manifest::Manifest::read(&s.out_dir).unwrap();
+    let m = format::manifest::Manifest::read(&s.out_dir).unwrap();
     assert_eq!(m.color_space, "srgb");
     assert_eq!(m.settings.color_space, "srgb");
     assert_eq!(m.texel_format, "rgba8srgb");

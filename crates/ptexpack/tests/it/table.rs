@@ -3,12 +3,11 @@
 //! same 3-D position on the neighbour (positions from the mesh geometry). For T-junctions the
 //! half flags are checked the same way; the corner variant's diagonal records likewise.
 
-mod convert_common;
-
-use convert_common::*;
-use ptexpack::mesh::{self, Topology};
-use ptexpack::output::manifest::{edge_flags, CornersRecord, TraverseRecord};
+use format::manifest::{edge_flags, CornersRecord, TraverseRecord};
+use mesh::{self, Topology};
 use ptexpack::settings::Runtime;
+
+use crate::common::*;
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()

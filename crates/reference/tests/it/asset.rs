@@ -6,35 +6,23 @@
 
 use std::path::{Path, PathBuf};
 
-use ptexpack::inspect::compare_topology;
-use ptexpack::mesh::{self, Topology};
-use ptexpack::ptex::read::PtexReader;
-use ptexpack::ptex::signal::AssetSignal;
-use ptexpack::reference::asset::{
+use mesh::check::compare_topology;
+use mesh::{self, Topology};
+use ptex::read::PtexReader;
+use ptex::signal::AssetSignal;
+use reference::asset::{
     asset_faces, asset_scene, mesh_from_meta, open_asset_texture, render_scene, scene_mesh,
     write_scene_asset, Bounds, ASSET_VIEWS,
 };
-use ptexpack::reference::procedural::{BakeSettings, Space, TextureDesc, Wave};
-use ptexpack::reference::{Camera, Face, RenderSettings, Rendered, Scene};
+use reference::procedural::{BakeSettings, Space, TextureDesc, Wave};
+use reference::{Camera, Face, RenderSettings, Rendered, Scene};
+use testkit::{fixtures, Scratch};
 
-#[path = "support/fixtures.rs"]
-mod fixtures;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 fn generated(name: &str) -> PathBuf {
     fixtures::ptex_dir().join("generated").join(name)
 }
 fn example_ptx() -> PathBuf {
-    root().join("fixtures/example/cube.ptx")
-}
-/// A fresh scratch directory per test.
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("reference_asset_{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    fixtures::example("cube.ptx")
 }
 
 const SPP_AXIS: u32 = 8;
@@ -204,7 +192,7 @@ fn fixture_cube_with_obj_from_scene_json_matches_the_signal_at_interior_pixels()
         return;
     }
     // A scene file next to its asset, paths relative to it.
-    let dir = scratch("json");
+    let dir = Scratch::new("reference-asset-json");
     for f in ["cube_rgb8.ptx", "cube.obj"] {
         std::fs::copy(generated(f), dir.join(f)).unwrap();
     }
@@ -349,7 +337,7 @@ fn errors(a: &Rendered, b: &Rendered) -> (f64, f64, usize) {
 
 #[test]
 fn procedural_plane_written_as_asset_renders_like_the_procedural_scene() {
-    let dir = scratch("plane");
+    let dir = Scratch::new("reference-asset-plane");
     let mut proc_scene = sized(Scene::preset("plane").unwrap(), 96);
     proc_scene.texture = smooth_sines();
     let written = write_scene_asset(&proc_scene, &dir, &BakeSettings::default()).unwrap();
@@ -383,7 +371,8 @@ fn procedural_plane_written_as_asset_renders_like_the_procedural_scene() {
     // The preset's own noise (|k| up to 12 cycles/unit: 1.3–5 texels per wavelength) is far
     // from smooth at texel scale; the asset then loses detail the bake averaged away.
     let noisy = sized(Scene::preset("plane").unwrap(), 96);
-    let w2 = write_scene_asset(&noisy, &scratch("plane_noise"), &BakeSettings::default()).unwrap();
+    let noise_dir = Scratch::new("reference-asset-plane-noise");
+    let w2 = write_scene_asset(&noisy, &noise_dir, &BakeSettings::default()).unwrap();
     let mut asset = asset_scene(&w2.ptx, None, 0).unwrap();
     asset.camera = noisy.camera.clone();
     asset.width = 96;
@@ -401,12 +390,12 @@ fn procedural_plane_written_as_asset_renders_like_the_procedural_scene() {
 /// meta-key mesh; every preset, at small resolutions to keep the bake fast.
 #[test]
 fn every_preset_writes_a_consistent_asset() {
-    let dir = scratch("presets");
+    let dir = Scratch::new("reference-asset-presets");
     let quick = BakeSettings {
-        quadrature: ptexpack::reference::procedural::Quadrature::GaussLegendre(1),
+        quadrature: reference::procedural::Quadrature::GaussLegendre(1),
         ..Default::default()
     };
-    for name in ptexpack::reference::scene::PRESETS {
+    for name in reference::scene::PRESETS {
         let mut scene = Scene::preset(name).unwrap();
         for f in &mut scene.faces {
             f.res = [f.res[0].min(2), f.res[1].min(3)];
@@ -517,7 +506,7 @@ fn alpha_texture_renders_premultiplied_rgb() {
     }
 }
 
-fn err_text<T: std::fmt::Debug>(r: ptexpack::reference::Result<T>) -> String {
+fn err_text<T: std::fmt::Debug>(r: reference::Result<T>) -> String {
     r.expect_err("must fail").to_string()
 }
 
@@ -552,7 +541,7 @@ fn mismatched_or_missing_inputs_are_errors_naming_the_files() {
     // Bad view, in the asset: syntax and in JSON.
     let e = err_text(Scene::load(&format!("asset:{}:4", example_ptx().display())));
     assert!(e.contains("view 4"), "{e}");
-    let dir = scratch("bad_json");
+    let dir = Scratch::new("reference-asset-bad-json");
     let json = dir.join("bad.json");
     let ptx = example_ptx();
     std::fs::write(
@@ -588,7 +577,7 @@ fn mismatched_or_missing_inputs_are_errors_naming_the_files() {
 #[test]
 fn corrupt_face_data_is_a_render_error() {
     let src = std::fs::read(example_ptx()).unwrap();
-    let dir = scratch("corrupt");
+    let dir = Scratch::new("reference-asset-corrupt");
     let bad = dir.join("corrupt.ptx");
     // Find a 16-byte run whose corruption leaves the headers readable but a face broken.
     let mut found = false;
@@ -622,55 +611,4 @@ fn corrupt_face_data_is_a_render_error() {
         break;
     }
     assert!(found, "no corruption of the example broke only face data");
-}
-
-/// The CLI: `--write-asset DIR` writes the scene as an asset that `check` accepts and that
-/// `--scene asset:PTX:VIEW` renders.
-#[test]
-fn cli_writes_and_renders_an_asset() {
-    let dir = scratch("cli");
-    let run = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ptexpack"))
-            .args(args)
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout).into_owned()
-            + &String::from_utf8_lossy(&out.stderr);
-        (out.status.code(), text)
-    };
-    let p = |f: &str| dir.join(f).display().to_string();
-    let (code, text) = run(&[
-        "reference",
-        "--scene",
-        "cube",
-        "--size",
-        "16x16",
-        "--spp",
-        "1",
-        "-o",
-        &p("cube.exr"),
-        "--write-asset",
-        &dir.display().to_string(),
-    ]);
-    assert_eq!(code, Some(0), "{text}");
-    assert!(
-        text.contains("cube.obj") && text.contains("cube.ptx"),
-        "{text}"
-    );
-    let (code, text) = run(&["check", &p("cube.obj"), "--ptex", &p("cube.ptx")]);
-    assert_eq!(code, Some(0), "{text}");
-    let spec = format!("asset:{}:3", p("cube.ptx"));
-    let (code, text) = run(&[
-        "reference",
-        "--scene",
-        &spec,
-        "--size",
-        "16x16",
-        "--spp",
-        "1",
-        "-o",
-        &p("view3.exr"),
-    ]);
-    assert_eq!(code, Some(0), "{text}");
-    assert!(text.contains("cube_view3"), "{text}");
 }

@@ -2,10 +2,8 @@
 //! texels of a quadratic one its exact analytic averages (planar affine faces, where the uv →
 //! 3-D map is affine and both face maps agree).
 
-use ptexpack::reference::procedural::{
-    bake, bake_face, gauss_legendre, BakeSettings, FaceMap, Quadrature,
-};
-use ptexpack::reference::{Face, SurfacePoint};
+use reference::procedural::{bake, bake_face, gauss_legendre, BakeSettings, FaceMap, Quadrature};
+use reference::{Face, SurfacePoint};
 
 /// A tilted, skewed parallelogram in 3-D: p(u, v) = o + u·a + v·b, with 8×4 texels.
 fn parallelogram() -> (Face, [f64; 3], [f64; 3], [f64; 3]) {
@@ -145,13 +143,13 @@ fn gauss_legendre_integrates_polynomials_exactly() {
 
 #[test]
 fn baked_faces_feed_the_ptex_writer() {
-    use ptexpack::ptex::format::FaceInfo;
+    use ptex::format::FaceInfo;
     let (face, ..) = parallelogram();
     let f = |at: &SurfacePoint| [at.uv[0], at.uv[1], 0.25];
     let baked = bake_face(&face, 0, &f, &BakeSettings::default());
     let input = baked.face_input(FaceInfo::default());
     assert_eq!((input.info.res.ulog2, input.info.res.vlog2), (3, 2));
-    let spec = ptexpack::reference::procedural::baked_texture_spec();
-    let bytes = ptexpack::ptex::write::encode_ptex(&spec, &[input], &[]).unwrap();
+    let spec = reference::procedural::baked_texture_spec();
+    let bytes = ptex::write::encode_ptex(&spec, &[input], &[]).unwrap();
     assert!(bytes.starts_with(b"Ptex"));
 }

@@ -1,11 +1,12 @@
 //! Metrics on synthetic image pairs with known answers, the distance transform against brute
 //! force, and the file round trip (EXR, mask PNG, heatmap).
 
-use ptexpack::reference::image_io::{self, FloatImage};
-use ptexpack::reference::metrics::{
+use reference::image_io::{self, FloatImage};
+use reference::metrics::{
     compare, compare_files, edge_distance, Annotations, CompareOptions, CompareReport,
 };
-use ptexpack::reference::{render, RenderSettings, Scene};
+use reference::{render, RenderSettings, Scene};
+use testkit::Scratch;
 
 struct Rng(u64);
 impl Rng {
@@ -257,7 +258,7 @@ fn distance_transform_is_exact() {
         .all(|d| d.is_infinite()));
 }
 
-fn small_render(threads: usize) -> ptexpack::reference::Rendered {
+fn small_render(threads: usize) -> reference::Rendered {
     let mut scene = Scene::preset("cube").unwrap();
     scene.width = 48;
     scene.height = 40;
@@ -281,8 +282,7 @@ fn small_render(threads: usize) -> ptexpack::reference::Rendered {
 
 #[test]
 fn exr_files_round_trip_and_are_identical_at_one_and_two_threads() {
-    let dir = std::env::temp_dir().join(format!("ptexpack-ref-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("metrics-exr");
     let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
     let r1 = small_render(1);
     image_io::write_rendered_exr(&a, &r1).unwrap();
@@ -349,14 +349,12 @@ fn exr_files_round_trip_and_are_identical_at_one_and_two_threads() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("missing.exr"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn render_scene_to_exr_writes_the_exr_and_the_mask() {
-    use ptexpack::reference::{render_scene_to_exr, ReferenceOptions};
-    let dir = std::env::temp_dir().join(format!("ptexpack-ref2-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    use reference::{render_scene_to_exr, ReferenceOptions};
+    let dir = Scratch::new("metrics-torus");
     let out = dir.join("torus.exr");
     let opts = ReferenceOptions {
         samples_per_axis: Some(2),
@@ -375,7 +373,6 @@ fn render_scene_to_exr_writes_the_exr_and_the_mask() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("nope"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

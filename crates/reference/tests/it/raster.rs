@@ -2,8 +2,8 @@
 //! signal, exact area fractions on edges, sampling-error bounds, presets, thread-count
 //! determinism, and scene-file errors.
 
-use ptexpack::reference::procedural::{Space, TextureDesc};
-use ptexpack::reference::{render, Camera, Face, RenderSettings, Rendered, Scene, SurfacePoint};
+use reference::procedural::{Space, TextureDesc};
+use reference::{render, Camera, Face, RenderSettings, Rendered, Scene, SurfacePoint};
 use std::path::Path;
 
 const D: f64 = 2.0; // camera distance to the z = 0 plane
@@ -308,7 +308,7 @@ fn doubling_samples_changes_a_fine_checker_by_less_than_the_sampling_error() {
 
 #[test]
 fn every_preset_validates_renders_and_round_trips_through_json() {
-    for name in ptexpack::reference::scene::PRESETS {
+    for name in reference::scene::PRESETS {
         let mut scene = Scene::preset(name).unwrap();
         scene.width = 32;
         scene.height = 24;

@@ -1,0 +1,7 @@
+//! The verifier crate's tests that need no GPU: charts, the report page, the generated WGSL,
+//! the trade-off analysis.
+
+mod chart;
+mod html;
+mod render;
+mod tradeoff;

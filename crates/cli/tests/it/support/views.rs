@@ -7,9 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
-use ptexpack::reference::procedural::{BakeSettings, TextureDesc};
-use ptexpack::reference::views::{ViewSpec, Views};
-use ptexpack::reference::{Camera, Face, Scene};
+use reference::procedural::{BakeSettings, TextureDesc};
+use reference::views::{ViewSpec, Views};
+use reference::{Camera, Face, Scene};
 
 /// Image side of the views (small, so CI stays fast).
 pub const SIDE: u32 = 128;
@@ -98,7 +98,7 @@ pub fn write_views(path: &Path, views: &Views) {
 
 /// Writes `scene` as an asset in `dir`: (obj, ptx).
 pub fn write_asset(scene: &Scene, dir: &Path) -> (PathBuf, PathBuf) {
-    let w = ptexpack::reference::asset::write_scene_asset(scene, dir, &BakeSettings::default())
+    let w = reference::asset::write_scene_asset(scene, dir, &BakeSettings::default())
         .expect("scene asset");
     (w.obj, w.ptx)
 }
