@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-gpu-report}
 shift || true
-cargo build --release --locked
+cargo build --release --locked -p ptexpack-cli
 # Mesa's device-select layer complains without a Wayland socket; harmless, silenced.
 export NODEVICE_SELECT=${NODEVICE_SELECT:-1}
 exec target/release/ptexpack verify --msaa 1,2,4,8 --frames 20 --time-size 1024x1024 \

@@ -1,4 +1,4 @@
-//! `ptexpack bake` (src/bake.rs): a texture of a known smooth function, written here as an
+//! `ptexpack bake` (input/bake.rs): a texture of a known smooth function, written here as an
 //! 8-bit sRGB PNG, baked onto a UV-mapped plane (OBJ + MTL) and a UV-mapped sphere (GLB, quad
 //! recovery on the way) gives texels within a stated tolerance of the function's analytic area
 //! average over each texel's footprint; a checker shows no jump across the baked faces' shared

@@ -1,4 +1,4 @@
-//! `convert --compress` (src/encode/bc.rs): the compressed KTX2 files read back with the
+//! `convert --compress` (encode/bc.rs): the compressed KTX2 files read back with the
 //! `ktx2` crate and decode with bcdec_rs (neither written here) to texels near the
 //! uncompressed conversion's; block-aligned padded sizes; usage errors before any work;
 //! bytes independent of the thread count; the boundary agreement never worse than plain

@@ -1,4 +1,4 @@
-//! `convert --compress bc6h|auto` on HDR colour (src/encode/bc/hdr.rs): the colour arrays
+//! `convert --compress bc6h|auto` on HDR colour (encode/bc/hdr.rs): the colour arrays
 //! become BC6H (vkFormat 143), the coverage moves to one-arrays (BC4, vkFormat 139), and the
 //! blocks, read back with the `ktx2` crate and decoded with bcdec_rs (neither written here),
 //! hold the uncompressed conversion's texels within BC6H's usual error — values far above 1

@@ -1,4 +1,4 @@
-//! `convert` replaces OUTDIR whole (src/output/dir.rs) and skips an OUTDIR that already holds
+//! `convert` replaces OUTDIR whole (output/dir.rs) and skips an OUTDIR that already holds
 //! its output, seen from outside: the binary killed mid-run, converted twice, pointed at a
 //! directory it did not write.
 

@@ -592,7 +592,7 @@ impl Extended {
     /// store as it is, below 0 for a source that has no negative values. A smooth signal's
     /// sample leaves its taps' range only near an extremum, where the point value rightly
     /// exceeds the cell averages around it; there the clamp costs a little accuracy (the mean
-    /// error of tests/convert_reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
+    /// error of tests/it/reconstruction.rs went from 46.1% to 47.0% of the 2×2 average's).
     ///
     /// On a mesh border the samples keep the Ptex border rule: the Ptex filters drop the part
     /// of a kernel beyond a border and renormalise, so the asset's signal is flat across the
@@ -600,7 +600,7 @@ impl Extended {
     /// there). Those samples are the kernel along the border over the edge row alone (a mesh
     /// corner: its corner cell). The 2-D kernel reached into the linearly extrapolated ghosts
     /// there and landed half a texel's slope off the signal (16× the interior samples'
-    /// error on a smooth source; tests/convert_border_rule.rs). Inside the face the
+    /// error on a smooth source; tests/it/border_rule.rs). Inside the face the
     /// extrapolation stays: one texel in, the signal no longer sees the border.
     pub fn corner_grid(&self, w: [f32; 4]) -> Vec<Px> {
         let mut grid = self.corner_grid_inner(w);

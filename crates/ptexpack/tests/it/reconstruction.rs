@@ -4,7 +4,7 @@
 //! The default must be at most half the error of the 2×2-average construction. Samples on the
 //! mesh border are left out: there the samples keep the Ptex border rule (the asset's signal is
 //! flat across the outer half texel), not the baking function's continuation
-//! (tests/convert_border_rule.rs checks them against the Ptex signal).
+//! (border_rule.rs checks them against the Ptex signal).
 
 use ptex::format::Res;
 use ptexpack::encode::ArrayKind;
