@@ -1135,6 +1135,76 @@ impl Record for CornersRecord {
     }
 }
 
+/// The packed edges of a [`BandRecord`]: bits 0–24 the index of the chain's sample 0 in the
+/// band texture (row-major, the texture's width texels per row), bits 25–28 log2 of the
+/// chain's samples − 1 (n = 2^that, samples at chain parameter k/n, k = 0..n), bits 29–31
+/// the mode: how this face's own edge parameter t (from the edge's start corner,
+/// counter-clockwise) maps to the chain parameter c = base + scale·t —
+/// 0: (0, 1), 1: (1, −1), 2: (0, ½), 3: (½, ½), 4: (½, −½), 5: (1, −½).
+pub mod band_edge {
+    /// `first` must be below 2^25, `log2n` below 16, `mode` below 6.
+    pub fn pack(first: u32, log2n: u32, mode: u8) -> u32 {
+        (first & 0x01ff_ffff) | ((log2n & 15) << 25) | (((mode as u32) & 7) << 29)
+    }
+    /// (first, log2n, mode).
+    pub fn unpack(x: u32) -> (u32, u32, u8) {
+        (x & 0x01ff_ffff, (x >> 25) & 15, (x >> 29) as u8)
+    }
+}
+
+/// `bands`, 28 bytes per face: what `faces` holds (class u32, slice u32, ulog2 u8, vlog2 u8,
+/// flags u8, pad u8), then edges 0–3 packed as [`band_edge`] (u32 each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BandRecord {
+    pub class: u32,
+    pub slice: u32,
+    pub ulog2: u8,
+    pub vlog2: u8,
+    pub flags: u8,
+    pub edges: [u32; 4],
+}
+
+impl Record for BandRecord {
+    const TABLE: &'static str = "bands";
+    const SIZE: usize = 28;
+    fn fields() -> Vec<FieldEntry> {
+        Layout::new()
+            .field("class", FieldType::U32)
+            .field("slice", FieldType::U32)
+            .field("ulog2", FieldType::U8)
+            .field("vlog2", FieldType::U8)
+            .field("flags", FieldType::U8)
+            .field("pad", FieldType::U8)
+            .field("edge0", FieldType::U32)
+            .field("edge1", FieldType::U32)
+            .field("edge2", FieldType::U32)
+            .field("edge3", FieldType::U32)
+            .done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.class.to_le_bytes());
+        out.extend_from_slice(&self.slice.to_le_bytes());
+        out.extend_from_slice(&[self.ulog2, self.vlog2, self.flags, 0]);
+        for e in self.edges {
+            out.extend_from_slice(&e.to_le_bytes());
+        }
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        let (class, slice) = (c.u32(), c.u32());
+        let (ulog2, vlog2, flags) = (c.u8(), c.u8(), c.u8());
+        c.u8();
+        Self {
+            class,
+            slice,
+            ulog2,
+            vlog2,
+            flags,
+            edges: [c.u32(), c.u32(), c.u32(), c.u32()],
+        }
+    }
+}
+
 /// `naive_rects`, 20 bytes per face: its place in the naive atlas — page, x, y, w, h (u32
 /// texels; y = 0 is the first row, v = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

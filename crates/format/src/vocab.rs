@@ -13,6 +13,10 @@ pub enum Runtime {
     Discard,
     /// Discard with plain cell-centred data (the magnification Achilles heel, §4.1).
     DiscardPlain,
+    /// The discard family without the blur (§4.5): the own face's cell-centred texels, blended
+    /// within half a texel of each edge towards the edge's shared function, stored once per
+    /// edge at the finer side's resolution.
+    Banded,
     /// McDonald 2013: per-class arrays plus the per-face neighbour table (§4.3).
     Traverse,
     /// Traverse with the diagonal faces at valence-4 corners in an extra table.
@@ -29,9 +33,10 @@ pub enum Runtime {
 impl Runtime {
     /// The Ptex runtimes and the per-face baselines (what `--runtime` lists by default in
     /// tools that try everything).
-    pub const ALL: [Runtime; 6] = [
+    pub const ALL: [Runtime; 7] = [
         Runtime::Discard,
         Runtime::DiscardPlain,
+        Runtime::Banded,
         Runtime::Traverse,
         Runtime::TraverseCorners,
         Runtime::Bordered,
@@ -39,9 +44,10 @@ impl Runtime {
     ];
     /// [`ALL`](Self::ALL) and the conventional atlas, which re-unwraps the mesh (and so can
     /// refuse meshes with no area that the per-face runtimes take).
-    pub const EVERY: [Runtime; 7] = [
+    pub const EVERY: [Runtime; 8] = [
         Runtime::Discard,
         Runtime::DiscardPlain,
+        Runtime::Banded,
         Runtime::Traverse,
         Runtime::TraverseCorners,
         Runtime::Bordered,
@@ -52,6 +58,7 @@ impl Runtime {
         match self {
             Runtime::Discard => "discard",
             Runtime::DiscardPlain => "discard-plain",
+            Runtime::Banded => "banded",
             Runtime::Traverse => "traverse",
             Runtime::TraverseCorners => "traverse-corners",
             Runtime::Bordered => "bordered",

@@ -48,6 +48,7 @@ fn runtime_colour(name: &str) -> RGBColor {
         RGBColor(23, 190, 207),  // traverse-corners
         RGBColor(148, 103, 189), // discard-plain
         RGBColor(44, 160, 44),   // discard
+        RGBColor(227, 119, 194), // banded
         RGBColor(140, 86, 75),   // atlas
     ];
     ALL_RUNTIMES

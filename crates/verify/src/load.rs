@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use format::manifest::{
-    decode_records, ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record,
-    TraverseRecord,
+    band_edge, decode_records, ArrayEntry, BandRecord, CornersRecord, FaceRecord, Manifest,
+    NaiveRect, Record, TraverseRecord,
 };
 
 use super::error::{Result, VerifyError};
@@ -210,6 +210,7 @@ pub struct Asset {
     pub traverse: Option<Vec<TraverseRecord>>,
     pub corners: Option<Vec<CornersRecord>>,
     pub naive_rects: Option<Vec<NaiveRect>>,
+    pub bands: Option<Vec<BandRecord>>,
 }
 
 /// Largest texture side or layer count the loader accepts before asking the GPU (wgpu's own
@@ -260,6 +261,7 @@ impl Asset {
                     TraverseRecord::TABLE => manifest.read_table_bytes::<TraverseRecord>(dir)?,
                     CornersRecord::TABLE => manifest.read_table_bytes::<CornersRecord>(dir)?,
                     NaiveRect::TABLE => manifest.read_table_bytes::<NaiveRect>(dir)?,
+                    BandRecord::TABLE => manifest.read_table_bytes::<BandRecord>(dir)?,
                     other => {
                         return Err(VerifyError::file(
                             dir.join("manifest.json"),
@@ -277,6 +279,7 @@ impl Asset {
         let traverse = typed::<TraverseRecord>(&tables);
         let corners = typed::<CornersRecord>(&tables);
         let naive_rects = typed::<NaiveRect>(&tables);
+        let bands = typed::<BandRecord>(&tables);
         let asset = Asset {
             dir: dir.to_path_buf(),
             manifest,
@@ -287,6 +290,7 @@ impl Asset {
             traverse,
             corners,
             naive_rects,
+            bands,
         };
         asset.check_records()?;
         Ok(asset)
@@ -363,6 +367,29 @@ impl Asset {
                 }
             }
         }
+        if let Some(t) = &self.bands {
+            count("bands", t.len())?;
+            let samples = self
+                .band_array()
+                .map_or(0, |a| a.entry.width as u64 * a.entry.height as u64);
+            for (i, r) in t.iter().enumerate() {
+                slot(r.class, r.slice).map_err(|m| bad("bands", i, m))?;
+                for (e, &x) in r.edges.iter().enumerate() {
+                    let (first, log2n, mode) = band_edge::unpack(x);
+                    if mode > 5 || first as u64 + (1u64 << log2n) + 1 > samples {
+                        return Err(bad(
+                            "bands",
+                            i,
+                            format!(
+                                "edge {e}: chain of {} samples from {first} (mode {mode}) is \
+                                 not inside the band array's {samples}",
+                                (1u64 << log2n) + 1
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
         if let Some(t) = &self.naive_rects {
             count("naive_rects", t.len())?;
             let p = self.manifest.naive_page_size.ok_or_else(|| {
@@ -399,6 +426,15 @@ impl Asset {
             .iter()
             .filter_map(|a| self.arrays.get(a))
             .find(|a| a.entry.kind == "page" && page_index(&a.entry.name) == Some(page))
+    }
+
+    /// The banded runtime's band array (its edge functions).
+    pub fn band_array(&self) -> Option<&ArrayData> {
+        let rt = self.manifest.runtime("banded")?;
+        rt.arrays
+            .iter()
+            .filter_map(|a| self.arrays.get(a))
+            .find(|a| a.entry.kind == "band")
     }
 
     /// The atlas runtime's one array.

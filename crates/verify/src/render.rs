@@ -40,16 +40,18 @@ pub enum RuntimeKind {
     TraverseCorners,
     DiscardPlain,
     Discard,
+    Banded,
     Atlas,
 }
 
-pub const ALL_RUNTIMES: [RuntimeKind; 7] = [
+pub const ALL_RUNTIMES: [RuntimeKind; 8] = [
     RuntimeKind::Naive,
     RuntimeKind::Bordered,
     RuntimeKind::Traverse,
     RuntimeKind::TraverseCorners,
     RuntimeKind::DiscardPlain,
     RuntimeKind::Discard,
+    RuntimeKind::Banded,
     RuntimeKind::Atlas,
 ];
 
@@ -62,6 +64,7 @@ impl RuntimeKind {
             RuntimeKind::TraverseCorners => "traverse-corners",
             RuntimeKind::DiscardPlain => "discard-plain",
             RuntimeKind::Discard => "discard",
+            RuntimeKind::Banded => "banded",
             RuntimeKind::Atlas => "atlas",
         }
     }
@@ -77,6 +80,7 @@ impl RuntimeKind {
             }
             RuntimeKind::DiscardPlain => include_str!("shaders/discard_plain.wgsl"),
             RuntimeKind::Discard => include_str!("shaders/discard.wgsl"),
+            RuntimeKind::Banded => include_str!("shaders/banded.wgsl"),
             RuntimeKind::Atlas => include_str!("shaders/atlas.wgsl"),
         }
     }
@@ -104,13 +108,14 @@ impl RuntimeKind {
         match self {
             RuntimeKind::Naive => "naive_rects",
             RuntimeKind::Traverse | RuntimeKind::TraverseCorners => "traverse",
+            RuntimeKind::Banded => "bands",
             _ => "faces",
         }
     }
     fn needs_border(self) -> bool {
         !matches!(
             self,
-            RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas
+            RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas | RuntimeKind::Banded
         )
     }
     /// Traverse or traverse with corners (the runtimes with the neighbour tables).
@@ -460,7 +465,17 @@ impl<'g> Prepared<'g> {
             (true, Some(k)) => asset.class_arrays(name, k)?,
             _ => Vec::new(),
         };
-        for a in colour.iter().chain(&coverage) {
+        let band = if runtime == RuntimeKind::Banded {
+            Some(asset.band_array().ok_or_else(|| {
+                VerifyError::file(
+                    asset.dir.join("manifest.json"),
+                    "runtime banded has no band array",
+                )
+            })?)
+        } else {
+            None
+        };
+        for a in colour.iter().chain(&coverage).chain(&band) {
             if let Some(why) = unfit(gpu, a) {
                 return Ok(Prepare::Skipped(why));
             }
@@ -523,7 +538,7 @@ impl<'g> Prepared<'g> {
 
         gpu.scoped(&format!("preparing {name}"), || {
             Self::build(
-                gpu, asset, runtime, separate, &colour, &coverage, table, corners,
+                gpu, asset, runtime, separate, &colour, &coverage, band, table, corners,
             )
         })?
         .map(|p| Prepare::Ready(Box::new(p)))
@@ -537,6 +552,7 @@ impl<'g> Prepared<'g> {
         separate: bool,
         colour: &[&ArrayData],
         coverage: &[&ArrayData],
+        band: Option<&ArrayData>,
         table: &[u8],
         corners: Option<&Vec<u8>>,
     ) -> Result<Prepared<'g>> {
@@ -607,7 +623,7 @@ impl<'g> Prepared<'g> {
         } else {
             let g1_count = match runtime {
                 RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas => 1,
-                RuntimeKind::Discard | RuntimeKind::DiscardPlain => 2,
+                RuntimeKind::Discard | RuntimeKind::DiscardPlain | RuntimeKind::Banded => 2,
                 _ => colour.len() * if separate { 2 } else { 1 },
             };
             (0..g1_count as u32).map(texture_entry).collect()
@@ -703,7 +719,13 @@ impl<'g> Prepared<'g> {
         let cover_views: Vec<wgpu::TextureView> = coverage.iter().map(|a| upload(gpu, a)).collect();
         let view_refs: Vec<&wgpu::TextureView> = views.iter().collect();
         let cover_refs: Vec<&wgpu::TextureView> = cover_views.iter().collect();
-        let mut gpu_bytes: u64 = colour.iter().chain(coverage).map(|a| a.bytes()).sum();
+        let band_view = band.map(|a| upload(gpu, a));
+        let mut gpu_bytes: u64 = colour
+            .iter()
+            .chain(coverage)
+            .chain(&band)
+            .map(|a| a.bytes())
+            .sum();
         if runtime != RuntimeKind::Atlas {
             gpu_bytes += table.len() as u64 + corners.map_or(0, |c| c.len() as u64);
         }
@@ -753,7 +775,7 @@ impl<'g> Prepared<'g> {
                         resource: wgpu::BindingResource::TextureView(&views[g]),
                     }]
                 }
-                RuntimeKind::Discard | RuntimeKind::DiscardPlain => vec![
+                RuntimeKind::Discard | RuntimeKind::DiscardPlain | RuntimeKind::Banded => vec![
                     wgpu::BindGroupEntry {
                         binding: 0,
                         resource: wgpu::BindingResource::TextureView(&views[g]),
@@ -761,7 +783,10 @@ impl<'g> Prepared<'g> {
                     wgpu::BindGroupEntry {
                         binding: 1,
                         resource: wgpu::BindingResource::TextureView(
-                            cover_views.get(g).unwrap_or(&views[g]),
+                            band_view
+                                .as_ref()
+                                .or(cover_views.get(g))
+                                .unwrap_or(&views[g]),
                         ),
                     },
                 ],

@@ -368,6 +368,7 @@ fn holds(kind: ArrayKind) -> &'static str {
         ArrayKind::CellOne => "coverage: one slice of ones for the cell-centred class",
         ArrayKind::Page => "naive atlas page: faces edge to edge, no border",
         ArrayKind::Atlas => "conventional UV atlas: xatlas charts at the Ptex texel density, padding dilated from the charts; sampled with mesh.glb's TEXCOORD_1",
+        ArrayKind::Band => "edge functions of the banded runtime: each edge's chain of samples at the finer side's resolution, row-major, read by index through the bands table",
     }
 }
 
@@ -378,6 +379,7 @@ fn table_notes(name: &str) -> &'static str {
         "traverse" => "per face id: own class and slice; per edge e: neighbour face (-1 border), its class, rotation k = (e' - e + 2) mod 4 (quarter turns (u,v) -> (1-v,u) after the shift across e), flags (1: the neighbour is a subface covering the first half of this edge, the second half's subface is its neighbour across edge (e'+3) mod 4, neighbour uv units twice ours; 2/4: this subface's edge is the first/second half of the main neighbour's edge e', neighbour uv units half ours), its slice",
         "corners" => "per face id, per corner c: the diagonal face at a regular valence-4 vertex (-1 otherwise), its class, rotation k, its corner at the vertex, its slice; p beyond corner c maps to R_k(p - uv(c)) + uv(corner), R_k: (du,dv) -> (-dv,du) k times",
         "naive_rects" => "per face id: atlas page, x, y, w, h in texels (row 0 = v 0)",
+        "bands" => "per face id: its class and slice, planned ulog2/vlog2, flags (as faces); per edge e a packed u32: bits 0-24 the index of the edge chain's sample 0 in the band texture (row-major), bits 25-28 log2 n (the chain's samples sit at chain parameter k/n, k = 0..n), bits 29-31 the mode mapping this face's edge parameter t (from corner e, counter-clockwise) to the chain parameter c = base + scale t: 0 (0,1), 1 (1,-1), 2 (0,1/2), 3 (1/2,1/2), 4 (1/2,-1/2), 5 (1,-1/2)",
         _ => "",
     }
 }
@@ -417,6 +419,8 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         };
         // The faces' own texels at level 0; the rest of level 0 is border or padding.
         let own: u64 = match a.class {
+            // Boundary data, like a border.
+            None if a.kind == ArrayKind::Band => 0,
             None if a.kind == ArrayKind::Atlas => {
                 // The texels the charts cover; the rest is padding and gaps.
                 let empty = c.encoded.atlas.as_ref().map_or(1.0, |b| b.empty_share);

@@ -21,6 +21,9 @@ pub enum ArrayKind {
     Page,
     /// The conventional UV atlas (xatlas unwrap, padded charts): atlas.
     Atlas,
+    /// The banded runtime's edge functions: every edge's chain of samples, one after another
+    /// in rows (one layer, one level).
+    Band,
 }
 
 impl ArrayKind {
@@ -33,6 +36,7 @@ impl ArrayKind {
             ArrayKind::CellOne => "cell-one",
             ArrayKind::Page => "page",
             ArrayKind::Atlas => "atlas",
+            ArrayKind::Band => "band",
         }
     }
 }

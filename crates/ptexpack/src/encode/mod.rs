@@ -8,6 +8,7 @@
 //!
 //! * `array`: the arrays' layout (kinds, shapes, a face's slices);
 //! * [`atlas`]: the atlas runtime's unwrap and its baked array;
+//! * `band`: the banded runtime's shared edge functions, texture and table (§4.5);
 //! * [`bc`]: block compression of the arrays and the boundary agreement under it;
 //! * `bordered`: the bordered arrays (§4.4) and the diagonal ghosts the mapped levels use;
 //! * `corner`: the corner-sampled level 0 and the Purnomo boundary agreement (§4.2);
@@ -24,6 +25,7 @@
 
 mod array;
 pub mod atlas;
+mod band;
 pub mod bc;
 mod bordered;
 mod corner;
@@ -54,6 +56,7 @@ pub use stream::LevelSink;
 pub use tables::{Field, Table};
 pub use texel::load;
 
+use band::{BandLayout, FaceBand};
 use corner::{edge_len, edge_sample_index, Boundary};
 use mips::store_chain;
 use stream::{stream_pass1, FirstError, Level0};
@@ -111,6 +114,17 @@ struct Ctx<'a> {
     /// Mapped-level weights by (layout, cells, level texels): the same for every face of a
     /// class (and set of linked sides), so made once (they were a per-face, per-level cost).
     weights: HashMap<(Layout, usize, usize), AxisWeights>,
+    /// Every edge's chain, when the banded runtime is made.
+    band: Option<BandLayout>,
+}
+
+/// What pass 1 keeps of a face for the agreements after it (O(perimeter)).
+#[derive(Default)]
+pub(super) struct Kept {
+    /// The corner-sampled edges (discard).
+    pub corner: Option<Boundary>,
+    /// The face's signal at its edges' chain samples (banded).
+    pub band: Option<FaceBand>,
 }
 
 /// Which mapped levels an axis's weights are for.
@@ -185,16 +199,22 @@ impl Ctx<'_> {
         }
     }
 
-    fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Option<Boundary> {
+    fn encode_face(&self, f: usize, t: &mut Targets<'_>) -> Kept {
         let face = &self.set.faces[f];
         let res = self.plan.faces[f].res;
         let (w, h) = (res.u(), res.v());
         let fmt = self.plan.format;
         let cells = planned_cells(face, &self.dec, res);
-        let mut ext = (!t.corner.is_empty() || !t.bordered.is_empty())
+        let mut ext = (!t.corner.is_empty() || !t.bordered.is_empty() || self.band.is_some())
             .then(|| Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells));
         let mut boundary = None;
+        let mut band = None;
         if let Some(ext) = &mut ext {
+            // Before the corner pass: its diagonal ghosts for the mapped levels replace the
+            // extrapolated ones the edge functions' corner values read.
+            if self.band.is_some() {
+                band = Some(self.band_values(f, ext));
+            }
             if !t.corner.is_empty() {
                 let grid = self.corner_samples(ext);
                 let b: Boundary = [0, 1, 2, 3].map(|e| {
@@ -238,7 +258,10 @@ impl Ctx<'_> {
         } else {
             scratch::give(cells);
         }
-        boundary
+        Kept {
+            corner: boundary,
+            band,
+        }
     }
 }
 
@@ -275,24 +298,37 @@ pub fn encode_streamed(
 ) -> Result<Encoded, crate::output::OutputError> {
     let rts = settings.runtime_set();
     let want_corner = rts.contains(&Runtime::Discard);
+    let want_band = rts.contains(&Runtime::Banded);
     let want_cell = rts.iter().any(|r| {
         matches!(
             r,
-            Runtime::DiscardPlain | Runtime::Traverse | Runtime::TraverseCorners
+            Runtime::DiscardPlain | Runtime::Banded | Runtime::Traverse | Runtime::TraverseCorners
         )
     });
     let want_bordered = rts.contains(&Runtime::Bordered);
     let fmt = plan.format;
     let sep = plan.separate_coverage;
+    let links = Links::build(&set.faces);
+    let band = want_band.then(|| BandLayout::build(set, plan, &links));
+    if let Some(b) = band.as_ref().filter(|b| b.samples > band::MAX_BAND_SAMPLES) {
+        return Err(crate::output::OutputErrorKind::InvalidTexture(format!(
+            "the banded runtime's edge functions need {} samples, more than its records \
+             address ({}): leave banded out, or lower --max-res",
+            b.samples,
+            band::MAX_BAND_SAMPLES
+        ))
+        .into());
+    }
     let ctx = Ctx {
         set,
         plan,
         dec: Decoder::with_color_space(set.format, settings.color_space),
-        links: Links::build(&set.faces),
+        links,
         settings,
         alpha_one: !sep,
         unit_range: matches!(set.format.data_type, DataType::U8 | DataType::U16),
         weights: class_weights(plan, want_corner, want_bordered),
+        band,
     };
 
     // The class arrays without their level data (they go to the sink).
@@ -392,8 +428,9 @@ pub fn encode_streamed(
 
     // Pass 1: every face into its slices; the corner-sampled edges are kept for pass 2.
     let errors = FirstError::default();
-    let boundaries: Vec<Option<Boundary>> =
-        stream_pass1(&ctx, &mut arrays, sink, &errors, progress, level0);
+    let kept: Vec<Kept> = stream_pass1(&ctx, &mut arrays, sink, &errors, progress, level0);
+    let (boundaries, band_values): (Vec<Option<Boundary>>, Vec<Option<FaceBand>>) =
+        kept.into_iter().map(|k| (k.corner, k.band)).unzip();
     if errors.failed() {
         return Err(errors.into_result().err().unwrap_or_else(|| {
             crate::output::OutputErrorKind::InvalidTexture("lost write error".into()).into()
@@ -454,6 +491,12 @@ pub fn encode_streamed(
         errors.into_result()?;
     }
 
+    // The banded runtime's edge functions, from every face's values along its edges.
+    if let Some(b) = &ctx.band {
+        arrays.push(b.texture(&band_values, &ctx.links, fmt, !sep, ctx.unit_range));
+    }
+    drop(band_values);
+
     // Naive pages.
     let mut page_size = None;
     let mut rects = Vec::new();
@@ -478,6 +521,9 @@ pub fn encode_streamed(
     if rts.contains(&Runtime::Naive) {
         tabs.push(tables::rects_table(&rects));
     }
+    if let Some(b) = &ctx.band {
+        tabs.push(b.table(set, plan));
+    }
     let names = |k: &[ArrayKind]| -> Vec<String> {
         arrays
             .iter()
@@ -496,6 +542,8 @@ pub fn encode_streamed(
                 Runtime::DiscardPlain => {
                     (names(&[ArrayKind::Cell, ArrayKind::CellOne]), vec!["faces"])
                 }
+                // Premultiplied colour through clamp-to-edge: no coverage arrays.
+                Runtime::Banded => (names(&[ArrayKind::Cell, ArrayKind::Band]), vec!["bands"]),
                 Runtime::Traverse => (
                     names(&[ArrayKind::Cell, ArrayKind::CellOne]),
                     vec!["traverse"],

@@ -4,8 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::corner::Boundary;
-use super::{ArrayKind, Ctx, Targets, TextureArray};
+use super::{ArrayKind, Ctx, Kept, Targets, TextureArray};
 
 /// Where [`encode_streamed`](super::encode_streamed) puts the level data of the corner-sampled, cell-centred and
 /// bordered arrays: `put(array, level, offset, bytes)` places `bytes` at byte `offset` of level
@@ -289,12 +288,12 @@ pub(super) fn stream_pass1(
     errors: &FirstError,
     progress: &(dyn Fn() + Sync),
     level0: Level0,
-) -> Vec<Option<Boundary>> {
+) -> Vec<Kept> {
     let keep_l0 = level0 == Level0::Kept;
     /// Bytes of one batch's buffers.
     const BATCH_BYTES: usize = 16 << 20;
     let plan = ctx.plan;
-    let mut boundaries: Vec<Option<Boundary>> = (0..plan.faces.len()).map(|_| None).collect();
+    let mut boundaries: Vec<Kept> = (0..plan.faces.len()).map(|_| Kept::default()).collect();
     for (ci, class) in plan.classes.iter().enumerate() {
         let n = class.faces.len();
         let find = |k: ArrayKind| {
@@ -394,7 +393,7 @@ pub(super) fn encode_batch(
     l0: &mut [u8],
     l0_slice: usize,
     progress: &(dyn Fn() + Sync),
-) -> Vec<(usize, Option<Boundary>)> {
+) -> Vec<(usize, Kept)> {
     let m = faces.len();
     let mut per: Vec<Targets<'_>> = (0..m).map(|_| Targets::default()).collect();
     if l0_slice > 0 {

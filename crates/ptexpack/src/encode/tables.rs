@@ -10,7 +10,7 @@ use format::manifest::{
 };
 
 use super::links::{rotation, Links};
-use crate::input::faceset::FaceSet;
+use crate::input::faceset::{Face, FaceSet};
 use crate::plan::Plan;
 
 // The flags live with the records they are stored in; re-exported for the encoder's users.
@@ -63,27 +63,30 @@ impl Table {
     }
 }
 
+/// A face's [`face_flags`].
+pub(super) fn face_flags_of(face: &Face) -> u8 {
+    let mut flags = 0;
+    if face.is_subface() {
+        flags |= face_flags::SUBFACE;
+    }
+    if face.constant {
+        flags |= face_flags::CONSTANT;
+    }
+    flags
+}
+
 /// The `faces` table ([`FaceRecord`]): per face its class and slice, planned size, flags.
 pub fn faces_table(set: &FaceSet, plan: &Plan) -> Table {
     let records: Vec<FaceRecord> = plan
         .faces
         .iter()
         .zip(&set.faces)
-        .map(|(p, face)| {
-            let mut flags = 0;
-            if face.is_subface() {
-                flags |= face_flags::SUBFACE;
-            }
-            if face.constant {
-                flags |= face_flags::CONSTANT;
-            }
-            FaceRecord {
-                class: p.class,
-                slice: p.slice,
-                ulog2: p.res.ulog2 as u8,
-                vlog2: p.res.vlog2 as u8,
-                flags,
-            }
+        .map(|(p, face)| FaceRecord {
+            class: p.class,
+            slice: p.slice,
+            ulog2: p.res.ulog2 as u8,
+            vlog2: p.res.vlog2 as u8,
+            flags: face_flags_of(face),
         })
         .collect();
     Table::of(&records)

@@ -1,0 +1,580 @@
+//! The shared edge functions of the banded runtime (DESIGN §4.5). Every physical edge gets one
+//! chain of samples B(k/n), k = 0..n, at the finer side's resolution (n a power of two, so the
+//! coarser side's texel boundaries are sample positions too), stored once in the `band` texture
+//! and read by every face along it: the faces meeting at an edge blend towards the same
+//! function, so the lookup is continuous across every edge and vertex at any mix of
+//! resolutions, while each face's interior keeps its own cell-centred texels exactly.
+//!
+//! B is the boundary function of the asset's signal (`ptex::signal`): on each edge segment the
+//! mean of both faces' width-0 bilinear values, `E = ½(S_F + S_G)` (F's own on a mesh border),
+//! tapered over half a texel of the coarser side to the vertex value `V` (the mean of every
+//! face's value at the vertex: corners of any valence and T-junction midpoints), which the
+//! chain's end samples hold exactly. `S_F` is read from the face's cells and ghost cells
+//! ([`Extended`]): across a mesh border the Ptex border rule clamps the kernel into the face.
+//!
+//! Flow: [`BandLayout::build`] assigns every face edge its chain (before any face is encoded);
+//! pass 1 samples each face's `S_F` at its chains' sample positions ([`Ctx::band_values`], kept
+//! per face: O(perimeter)); after pass 1 [`BandLayout::texture`] makes the chains and the
+//! texture, and [`BandLayout::table`] the per-face records.
+
+use format::manifest::{band_edge, BandRecord};
+use ptex::format::Res;
+
+use super::array::{ArrayKind, TextureArray};
+use super::links::Links;
+use super::signal::{Extended, Px};
+use super::tables::Table;
+use super::texel::store;
+use super::Ctx;
+use crate::input::faceset::FaceSet;
+use crate::plan::{Plan, TexelFormat};
+
+/// Texels per row of the band texture (a chain may continue on the next row: the lookup
+/// loads its two samples by index).
+const BAND_WIDTH: usize = 1024;
+
+/// The most samples the records can address (25 bits of first-sample index).
+pub const MAX_BAND_SAMPLES: u64 = 1 << 25;
+
+/// Which part of a chain a face edge reads, and in which direction: chain parameter
+/// c = base + scale·t for the face's own edge parameter t (t runs from the edge's start
+/// corner, counter-clockwise). The codes are the records' `mode` ([`band_edge`]).
+const MODES: [(f32, f32); 6] = [
+    (0.0, 1.0),
+    (1.0, -1.0),
+    (0.0, 0.5),
+    (0.5, 0.5),
+    (0.5, -0.5),
+    (1.0, -0.5),
+];
+
+fn mode_of(base: f32, scale: f32) -> u8 {
+    MODES
+        .iter()
+        .position(|&(b, s)| (b - base).abs() < 1e-6 && (s - scale).abs() < 1e-6)
+        .unwrap_or(0) as u8
+}
+
+/// One face edge's part of a chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct EdgeRef {
+    pub chain: u32,
+    pub mode: u8,
+}
+
+impl EdgeRef {
+    /// The chain sample indices this edge covers, ascending, and their own parameters.
+    fn samples(&self, n: usize) -> std::ops::RangeInclusive<usize> {
+        let (base, scale) = MODES[self.mode as usize];
+        let (a, b) = (base, base + scale);
+        let (lo, hi) = (a.min(b), a.max(b));
+        ((lo * n as f32).round() as usize)..=((hi * n as f32).round() as usize)
+    }
+}
+
+/// A piece of a chain between two vertices, with the partner across it.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    c0: f32,
+    c1: f32,
+    /// Vertex groups at c0 and c1.
+    v0: u32,
+    v1: u32,
+    /// Taper length in units of the piece (half a texel of the coarser side).
+    rho: f32,
+}
+
+#[derive(Debug, Clone)]
+pub(super) struct Chain {
+    /// Samples − 1 (a power of two).
+    pub n: u32,
+    /// Index of sample 0 in the band texture.
+    pub first: u32,
+    /// The faces reading it: (face, edge), the owner first.
+    parties: Vec<(u32, u8)>,
+    pieces: Vec<Piece>,
+}
+
+/// Every edge's chain: the layout of the band texture and the per-face records.
+#[derive(Debug, Clone)]
+pub(super) struct BandLayout {
+    pub chains: Vec<Chain>,
+    pub refs: Vec<[EdgeRef; 4]>,
+    pub samples: u64,
+}
+
+/// Per face, `S_F` at the chain samples of each edge, in ascending chain-sample order.
+pub(super) type FaceBand = [Vec<Px>; 4];
+
+/// Samples of a chain of n + 1 with all its levels: level l holds n/2^l + 1 samples, from
+/// sample [`level_offset`]`(n, l)`, down to level log2 n (its two vertex values).
+pub(super) fn chain_len(n: u32) -> u32 {
+    level_offset(n, n.trailing_zeros() + 1)
+}
+
+/// Where level l of a chain of n + 1 samples starts: Σ_{j<l} (n/2^j + 1) = 2n − 2(n/2^l) + l.
+pub(super) fn level_offset(n: u32, l: u32) -> u32 {
+    2 * n - 2 * (n >> l) + l
+}
+
+fn along(res: Res, e: usize) -> usize {
+    if e % 2 == 0 {
+        res.u()
+    } else {
+        res.v()
+    }
+}
+
+/// The point of edge e at own parameter t (§3.1; t from the edge's start corner).
+fn edge_point(e: usize, t: f32) -> (f32, f32) {
+    match e {
+        0 => (t, 0.0),
+        1 => (1.0, t),
+        2 => (1.0 - t, 1.0),
+        _ => (0.0, 1.0 - t),
+    }
+}
+
+impl BandLayout {
+    /// Assigns every face edge its chain, in face and edge order (so the texture's layout is
+    /// a function of the mesh and the planned resolutions alone).
+    pub fn build(set: &FaceSet, plan: &Plan, links: &Links) -> Self {
+        let nf = set.faces.len();
+        let res = |f: usize| plan.faces[f].res;
+        let sub = |f: usize| set.faces[f].is_subface();
+        let unset = EdgeRef {
+            chain: u32::MAX,
+            mode: 0,
+        };
+        let mut refs = vec![[unset; 4]; nf];
+        let mut chains: Vec<Chain> = Vec::new();
+        let mut first = 0u64;
+        for f in 0..nf {
+            for e in 0..4 {
+                if refs[f][e].chain != u32::MAX {
+                    continue;
+                }
+                let segs = &links.segments[f][e];
+                // The owner is the main face of a T-junction edge, else this side (the first
+                // met in face order).
+                if sub(f) && segs.iter().any(|s| !sub(s.face as usize)) {
+                    // Claimed when the main face is met; a main face earlier in the order
+                    // already did.
+                    let s = segs[0];
+                    let (g, ge) = (s.face as usize, s.edge as usize);
+                    if refs[g][ge].chain == u32::MAX {
+                        Self::add(&mut chains, &mut refs, &mut first, set, plan, links, g, ge);
+                    }
+                    continue;
+                }
+                Self::add(&mut chains, &mut refs, &mut first, set, plan, links, f, e);
+            }
+        }
+        let _ = res;
+        Self {
+            chains,
+            refs,
+            samples: first,
+        }
+    }
+
+    /// The chain of owner (f, e): its resolution, its parties' references and its pieces.
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        chains: &mut Vec<Chain>,
+        refs: &mut [[EdgeRef; 4]],
+        first: &mut u64,
+        set: &FaceSet,
+        plan: &Plan,
+        links: &Links,
+        f: usize,
+        e: usize,
+    ) {
+        let res = |g: usize| plan.faces[g].res;
+        let id = chains.len() as u32;
+        let own = along(res(f), e) as f32;
+        let segs = &links.segments[f][e];
+        // Samples: the finer side's texels over the whole chain (a partner on half the edge
+        // counts double).
+        let mut n = own;
+        for s in segs {
+            n = n.max(along(res(s.face as usize), s.edge as usize) as f32 / s.len());
+        }
+        let n = (n.max(1.0) as u32).next_power_of_two();
+        refs[f][e] = EdgeRef { chain: id, mode: 0 };
+        let mut parties = vec![(f as u32, e as u8)];
+        for s in segs {
+            let (g, ge) = (s.face as usize, s.edge as usize);
+            // Own t ↔ partner s: t = t0 + (s − s0)(t1 − t0)/(s1 − s0), so the partner's chain
+            // parameter is base + scale·s.
+            let scale = (s.t1 - s.t0) / (s.s1 - s.s0);
+            let base = s.t0 - s.s0 * scale;
+            refs[g][ge] = EdgeRef {
+                chain: id,
+                mode: mode_of(base, scale),
+            };
+            parties.push((g as u32, ge as u8));
+        }
+        // Pieces: split at a T-junction midpoint.
+        let v_start = links.corner_group[f][e];
+        let v_end = links.corner_group[f][(e + 1) % 4];
+        let partner_texels = |c0: f32, c1: f32| -> f32 {
+            segs.iter()
+                .find(|s| s.t0 <= c0 + 1e-6 && s.t1 >= c1 - 1e-6)
+                .map(|s| along(res(s.face as usize), s.edge as usize) as f32)
+                .unwrap_or(f32::INFINITY)
+        };
+        let piece = |c0: f32, c1: f32, v0: u32, v1: u32| {
+            let texels = (own * (c1 - c0)).min(partner_texels(c0, c1));
+            Piece {
+                c0,
+                c1,
+                v0,
+                v1,
+                rho: (0.5 / texels.max(1e-6)).min(0.5),
+            }
+        };
+        let pieces = match links.mid_group[f][e] {
+            Some(m) if !set.faces[f].is_subface() => {
+                vec![piece(0.0, 0.5, v_start, m), piece(0.5, 1.0, m, v_end)]
+            }
+            _ => vec![piece(0.0, 1.0, v_start, v_end)],
+        };
+        chains.push(Chain {
+            n,
+            first: *first as u32,
+            parties,
+            pieces,
+        });
+        *first += chain_len(n) as u64;
+    }
+
+    /// The band texture (rows of [`BAND_WIDTH`] texels, chains one after another) from every
+    /// face's kept edge values, and the chains' samples written into it.
+    pub fn texture(
+        &self,
+        values: &[Option<FaceBand>],
+        links: &Links,
+        fmt: TexelFormat,
+        alpha_one: bool,
+        unit_range: bool,
+    ) -> TextureArray {
+        let total = self.samples as usize;
+        let width = BAND_WIDTH.min(total.max(1));
+        let height = total.div_ceil(width).max(1);
+        let mut a = TextureArray::new(
+            "band".to_string(),
+            ArrayKind::Band,
+            None,
+            fmt,
+            width,
+            height,
+            1,
+            1,
+        );
+        let vertex = self.vertex_values(values, links);
+        let mut level: Vec<Vec<Px>> = self
+            .chains
+            .iter()
+            .map(|ch| self.chain_samples(ch, values, &vertex))
+            .collect();
+        let touches = self.vertex_positions(links);
+        let bpp = fmt.bytes();
+        let out = &mut a.levels[0];
+        let mut put = |ch: &Chain, l: u32, samples: &[Px]| {
+            let at = ch.first as usize + level_offset(ch.n, l) as usize;
+            for (k, &p) in samples.iter().enumerate() {
+                let mut p = p;
+                if unit_range {
+                    for x in &mut p {
+                        *x = x.clamp(0.0, 1.0);
+                    }
+                }
+                let o = (at + k) * bpp;
+                store(fmt, p, alpha_one, &mut out[o..o + bpp]);
+            }
+        };
+        for (ch, s) in self.chains.iter().zip(&level) {
+            put(ch, 0, s);
+        }
+        // Levels 1 and up: each the [1 2 1]/4 filter of the one before (ends: the mean of the
+        // end pair), then every vertex's samples set to the mean over the chains meeting
+        // there, so the chains agree at every vertex at every level (C0 when minified too).
+        let max_levels = self
+            .chains
+            .iter()
+            .map(|c| c.n.trailing_zeros())
+            .max()
+            .unwrap_or(0);
+        for l in 1..=max_levels {
+            for (ch, s) in self.chains.iter().zip(level.iter_mut()) {
+                if ch.n >> l == 0 {
+                    continue;
+                }
+                *s = reduce(s);
+            }
+            for group in &touches {
+                let mut sum = [0f32; 4];
+                let mut m = 0usize;
+                for &(c, k2) in group {
+                    let (ch, s) = (&self.chains[c as usize], &level[c as usize]);
+                    if let Some(k) = position(ch.n >> l, k2) {
+                        if ch.n >> l > 0 {
+                            for q in 0..4 {
+                                sum[q] += s[k][q];
+                            }
+                            m += 1;
+                        }
+                    }
+                }
+                if m == 0 {
+                    continue;
+                }
+                let v = sum.map(|x| x / m as f32);
+                for &(c, k2) in group {
+                    let ch = &self.chains[c as usize];
+                    if ch.n >> l == 0 {
+                        continue;
+                    }
+                    if let Some(k) = position(ch.n >> l, k2) {
+                        level[c as usize][k] = v;
+                    }
+                }
+            }
+            for (ch, s) in self.chains.iter().zip(&level) {
+                if ch.n >> l > 0 {
+                    put(ch, l, s);
+                }
+            }
+        }
+        a
+    }
+
+    /// Per vertex group, the chain samples at that vertex: (chain, position in halves of the
+    /// chain: 0 start, 1 midpoint, 2 end), without repeats.
+    fn vertex_positions(&self, links: &Links) -> Vec<Vec<(u32, u8)>> {
+        let mut out: Vec<Vec<(u32, u8)>> = vec![Vec::new(); links.groups.len()];
+        for (gi, g) in links.groups.iter().enumerate() {
+            let v = &mut out[gi];
+            for &(f, c) in &g.members {
+                let (f, c) = (f as usize, c as usize);
+                // Corner c: edge c at t = 0 and edge c − 1 at t = 1.
+                for (e, t) in [(c, 0.0f32), ((c + 3) % 4, 1.0)] {
+                    let r = self.refs[f][e];
+                    let (base, scale) = MODES[r.mode as usize];
+                    v.push((r.chain, ((base + scale * t) * 2.0).round() as u8));
+                }
+            }
+            if let Some((m, e)) = g.t_junction {
+                v.push((self.refs[m as usize][e as usize].chain, 1));
+            }
+            v.sort_unstable();
+            v.dedup();
+        }
+        out
+    }
+
+    /// Face f's value at chain sample k of its edge e (None where the edge does not cover it).
+    fn value_at(&self, values: &[Option<FaceBand>], f: usize, e: usize, k: usize) -> Option<Px> {
+        let r = self.refs[f][e];
+        let n = self.chains[r.chain as usize].n as usize;
+        let range = r.samples(n);
+        if !range.contains(&k) {
+            return None;
+        }
+        values[f].as_ref()?[e].get(k - range.start()).copied()
+    }
+
+    /// V of every vertex group: the mean of its members' values there, in member order.
+    fn vertex_values(&self, values: &[Option<FaceBand>], links: &Links) -> Vec<Px> {
+        links
+            .groups
+            .iter()
+            .map(|g| {
+                let mut sum = [0f32; 4];
+                let mut k = 0usize;
+                let mut add = |p: Option<Px>| {
+                    if let Some(p) = p {
+                        for c in 0..4 {
+                            sum[c] += p[c];
+                        }
+                        k += 1;
+                    }
+                };
+                for &(f, c) in &g.members {
+                    // Corner c is edge c's start.
+                    let (f, c) = (f as usize, c as usize);
+                    let r = self.refs[f][c];
+                    let n = self.chains[r.chain as usize].n as usize;
+                    let (base, _) = MODES[r.mode as usize];
+                    let kc = (base * n as f32).round() as usize;
+                    add(self.value_at(values, f, c, kc));
+                }
+                if let Some((m, e)) = g.t_junction {
+                    let (m, e) = (m as usize, e as usize);
+                    let n = self.chains[self.refs[m][e].chain as usize].n as usize;
+                    add(self.value_at(values, m, e, n / 2));
+                }
+                let k = k.max(1) as f32;
+                sum.map(|s| s / k)
+            })
+            .collect()
+    }
+
+    /// B at every sample of one chain (ends and T-junction midpoints exactly V).
+    fn chain_samples(&self, ch: &Chain, values: &[Option<FaceBand>], vertex: &[Px]) -> Vec<Px> {
+        let n = ch.n as usize;
+        // E: the mean of the parties' values at each sample.
+        let e: Vec<Px> = (0..=n)
+            .map(|k| {
+                let mut sum = [0f32; 4];
+                let mut m = 0usize;
+                for &(f, ed) in &ch.parties {
+                    if let Some(p) = self.value_at(values, f as usize, ed as usize, k) {
+                        for c in 0..4 {
+                            sum[c] += p[c];
+                        }
+                        m += 1;
+                    }
+                }
+                let m = m.max(1) as f32;
+                sum.map(|s| s / m)
+            })
+            .collect();
+        let mut b = e.clone();
+        for p in &ch.pieces {
+            let (k0, k1) = (
+                (p.c0 * n as f32).round() as usize,
+                (p.c1 * n as f32).round() as usize,
+            );
+            let (v0, v1) = (vertex[p.v0 as usize], vertex[p.v1 as usize]);
+            for k in k0..=k1 {
+                let tau = (k - k0) as f32 / (k1 - k0).max(1) as f32;
+                let l0 = (1.0 - tau / p.rho).max(0.0);
+                let l1 = (1.0 - (1.0 - tau) / p.rho).max(0.0);
+                for c in 0..4 {
+                    b[k][c] = e[k][c] + l0 * (v0[c] - e[k0][c]) + l1 * (v1[c] - e[k1][c]);
+                }
+            }
+            b[k0] = v0;
+            b[k1] = v1;
+        }
+        b
+    }
+
+    /// The `bands` table: per face its class and slice (as `faces`) and its four edges' chains.
+    pub fn table(&self, set: &FaceSet, plan: &Plan) -> Table {
+        let records: Vec<BandRecord> = plan
+            .faces
+            .iter()
+            .zip(&set.faces)
+            .zip(&self.refs)
+            .map(|((p, face), refs)| {
+                let edges = refs.map(|r| {
+                    let ch = &self.chains[r.chain as usize];
+                    band_edge::pack(ch.first, ch.n.trailing_zeros(), r.mode)
+                });
+                BandRecord {
+                    class: p.class,
+                    slice: p.slice,
+                    ulog2: p.res.ulog2 as u8,
+                    vlog2: p.res.vlog2 as u8,
+                    flags: super::tables::face_flags_of(face),
+                    edges,
+                }
+            })
+            .collect();
+        Table::of(&records)
+    }
+}
+
+/// Sample index of chain position `halves` (0 start, 1 midpoint, 2 end) in a level of n + 1
+/// samples (`None`: the midpoint of a level with no sample there).
+fn position(n: u32, halves: u8) -> Option<usize> {
+    match halves {
+        0 => Some(0),
+        2 => Some(n as usize),
+        _ if n >= 2 => Some(n as usize / 2),
+        _ => None,
+    }
+}
+
+/// The next level of a chain: [1 2 1]/4 at its samples, the mean of the end pair at the ends.
+fn reduce(p: &[Px]) -> Vec<Px> {
+    let n = (p.len() - 1) / 2;
+    let last = p.len() - 1;
+    (0..=n)
+        .map(|k| {
+            let mut q = [0f32; 4];
+            for c in 0..4 {
+                q[c] = if k == 0 {
+                    0.5 * (p[0][c] + p[1][c])
+                } else if k == n {
+                    0.5 * (p[last][c] + p[last - 1][c])
+                } else {
+                    0.25 * p[2 * k - 1][c] + 0.5 * p[2 * k][c] + 0.25 * p[2 * k + 1][c]
+                };
+            }
+            q
+        })
+        .collect()
+}
+
+impl Ctx<'_> {
+    /// `S_F` of face f at its chains' sample positions, from its extended cells.
+    pub(super) fn band_values(&self, f: usize, ext: &Extended) -> FaceBand {
+        let layout = self
+            .band
+            .as_ref()
+            .expect("band values without a band layout");
+        let (w, h) = (ext.w, ext.h);
+        [0, 1, 2, 3].map(|e| {
+            let r = layout.refs[f][e];
+            let n = layout.chains[r.chain as usize].n as usize;
+            let (base, scale) = MODES[r.mode as usize];
+            r.samples(n)
+                .map(|k| {
+                    let c = k as f32 / n as f32;
+                    let t = ((c - base) / scale).clamp(0.0, 1.0);
+                    let (u, v) = edge_point(e, t);
+                    bilinear(ext, w, h, u, v)
+                })
+                .collect()
+        })
+    }
+}
+
+/// The width-0 bilinear value of the extended cells at (u, v): the ghosts beyond a linked
+/// edge, the Ptex border rule (taps clamped into the face) beyond a mesh border.
+fn bilinear(ext: &Extended, w: usize, h: usize, u: f32, v: f32) -> Px {
+    let tap = |x: f32, n: usize, lo_border: bool, hi_border: bool| {
+        let x = x * n as f32 - 0.5;
+        let i0 = x.floor();
+        let f = x - i0;
+        let clamp = |i: isize| {
+            let mut i = i;
+            if lo_border {
+                i = i.max(0);
+            }
+            if hi_border {
+                i = i.min(n as isize - 1);
+            }
+            i.clamp(-2, n as isize + 1)
+        };
+        let i0 = i0 as isize;
+        [(clamp(i0), 1.0 - f), (clamp(i0 + 1), f)]
+    };
+    let xs = tap(u, w, ext.border[3], ext.border[1]);
+    let ys = tap(v, h, ext.border[0], ext.border[2]);
+    let mut out = [0f32; 4];
+    for &(j, wy) in &ys {
+        for &(i, wx) in &xs {
+            let p = ext.at(i, j);
+            let wt = wx * wy;
+            for c in 0..4 {
+                out[c] += wt * p[c];
+            }
+        }
+    }
+    out
+}
