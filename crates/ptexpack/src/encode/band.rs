@@ -107,9 +107,14 @@ pub(super) struct BandLayout {
 pub(super) type FaceBand = [Vec<Px>; 4];
 
 /// Samples of a chain of n + 1 with all its levels: level l holds n/2^l + 1 samples, from
-/// sample [`level_offset`]`(n, l)`, down to level log2 n (its two vertex values).
+/// sample [`level_offset`]`(n, l)`, down to level log2 n − 1 (three samples: the last level
+/// with a midpoint; a chain of n = 1 has its level 0 only).
 pub(super) fn chain_len(n: u32) -> u32 {
-    level_offset(n, n.trailing_zeros() + 1)
+    if n == 1 {
+        2
+    } else {
+        level_offset(n, n.trailing_zeros())
+    }
 }
 
 /// Where level l of a chain of n + 1 samples starts: Σ_{j<l} (n/2^j + 1) = 2n − 2(n/2^l) + l.
@@ -278,7 +283,6 @@ impl BandLayout {
             .iter()
             .map(|ch| self.chain_samples(ch, values, &vertex))
             .collect();
-        let touches = self.vertex_positions(links);
         let bpp = fmt.bytes();
         let out = &mut a.levels[0];
         let mut put = |ch: &Chain, l: u32, samples: &[Px]| {
@@ -297,81 +301,27 @@ impl BandLayout {
         for (ch, s) in self.chains.iter().zip(&level) {
             put(ch, 0, s);
         }
-        // Levels 1 and up: each the [1 2 1]/4 filter of the one before (ends: the mean of the
-        // end pair), then every vertex's samples set to the mean over the chains meeting
-        // there, so the chains agree at every vertex at every level (C0 when minified too).
-        let max_levels = self
-            .chains
-            .iter()
-            .map(|c| c.n.trailing_zeros())
-            .max()
-            .unwrap_or(0);
-        for l in 1..=max_levels {
-            for (ch, s) in self.chains.iter().zip(level.iter_mut()) {
-                if ch.n >> l == 0 {
-                    continue;
+        // Levels 1 to a − 1 of a chain of n = 2^a (the lookup never reads a level without a
+        // midpoint sample): each the [1 2 1]/4 filter of the level before, with its vertex
+        // samples — the ends, and the midpoint where subfaces meet a quad — kept at level 0's
+        // V. The faces at a vertex pick their levels each from their own footprint along
+        // their own edges, which differ in length, so no finer rule could make them agree;
+        // with V at every level they agree at every vertex whatever levels they read.
+        for (ch, s) in self.chains.iter().zip(level.iter_mut()) {
+            let mid = ch.pieces.len() > 1;
+            for l in 1..ch.n.trailing_zeros() {
+                let mut next = reduce(s);
+                let m = next.len() - 1;
+                next[0] = s[0];
+                next[m] = s[s.len() - 1];
+                if mid {
+                    next[m / 2] = s[(s.len() - 1) / 2];
                 }
-                *s = reduce(s);
-            }
-            for group in &touches {
-                let mut sum = [0f32; 4];
-                let mut m = 0usize;
-                for &(c, k2) in group {
-                    let (ch, s) = (&self.chains[c as usize], &level[c as usize]);
-                    if let Some(k) = position(ch.n >> l, k2) {
-                        if ch.n >> l > 0 {
-                            for q in 0..4 {
-                                sum[q] += s[k][q];
-                            }
-                            m += 1;
-                        }
-                    }
-                }
-                if m == 0 {
-                    continue;
-                }
-                let v = sum.map(|x| x / m as f32);
-                for &(c, k2) in group {
-                    let ch = &self.chains[c as usize];
-                    if ch.n >> l == 0 {
-                        continue;
-                    }
-                    if let Some(k) = position(ch.n >> l, k2) {
-                        level[c as usize][k] = v;
-                    }
-                }
-            }
-            for (ch, s) in self.chains.iter().zip(&level) {
-                if ch.n >> l > 0 {
-                    put(ch, l, s);
-                }
+                *s = next;
+                put(ch, l, s);
             }
         }
         a
-    }
-
-    /// Per vertex group, the chain samples at that vertex: (chain, position in halves of the
-    /// chain: 0 start, 1 midpoint, 2 end), without repeats.
-    fn vertex_positions(&self, links: &Links) -> Vec<Vec<(u32, u8)>> {
-        let mut out: Vec<Vec<(u32, u8)>> = vec![Vec::new(); links.groups.len()];
-        for (gi, g) in links.groups.iter().enumerate() {
-            let v = &mut out[gi];
-            for &(f, c) in &g.members {
-                let (f, c) = (f as usize, c as usize);
-                // Corner c: edge c at t = 0 and edge c − 1 at t = 1.
-                for (e, t) in [(c, 0.0f32), ((c + 3) % 4, 1.0)] {
-                    let r = self.refs[f][e];
-                    let (base, scale) = MODES[r.mode as usize];
-                    v.push((r.chain, ((base + scale * t) * 2.0).round() as u8));
-                }
-            }
-            if let Some((m, e)) = g.t_junction {
-                v.push((self.refs[m as usize][e as usize].chain, 1));
-            }
-            v.sort_unstable();
-            v.dedup();
-        }
-        out
     }
 
     /// Face f's value at chain sample k of its edge e (None where the edge does not cover it).
@@ -485,17 +435,6 @@ impl BandLayout {
             })
             .collect();
         Table::of(&records)
-    }
-}
-
-/// Sample index of chain position `halves` (0 start, 1 midpoint, 2 end) in a level of n + 1
-/// samples (`None`: the midpoint of a level with no sample there).
-fn position(n: u32, halves: u8) -> Option<usize> {
-    match halves {
-        0 => Some(0),
-        2 => Some(n as usize),
-        _ if n >= 2 => Some(n as usize / 2),
-        _ => None,
     }
 }
 

@@ -15,7 +15,7 @@ use crate::common::*;
 
 /// A point of the surface that face corners can sit on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-enum Point {
+pub(crate) enum Point {
     Vertex(u32),
     Midpoint(u32, u32),
     Centre(u32),
@@ -27,7 +27,7 @@ fn mid(a: u32, b: u32) -> Point {
 
 /// Corner c's point of every Ptex face (quads: the polygon's vertices; subface i of polygon P:
 /// P[i], m(i,i+1), centre, m(i−1,i)).
-fn corner_points(mesh: &mesh::Mesh, topo: &Topology) -> Vec<[Point; 4]> {
+pub(crate) fn corner_points(mesh: &mesh::Mesh, topo: &Topology) -> Vec<[Point; 4]> {
     topo.faces
         .iter()
         .map(|pf| {

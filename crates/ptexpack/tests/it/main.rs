@@ -1,6 +1,7 @@
 //! The converter's tests: each stage's output (levels, borders, coverage, tables, continuity,
 //! compression agreement, containers, the output directory) through the library.
 
+mod bands;
 mod bc_agree;
 mod border_rule;
 mod bordered_levels;

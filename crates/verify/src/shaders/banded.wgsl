@@ -38,14 +38,16 @@ fn band_scale(mode: u32) -> f32 {
 }
 
 // B of packed edge `e` at the face's own edge parameter t, at the chain level nearest the
-// footprint along the edge (`dt`: the largest screen derivative of t): level l's samples
-// k/(n/2^l), linearly, from sample 2n - 2(n/2^l) + l of the chain.
+// footprint along the edge (`dt`: the largest screen derivative of t), at most level
+// log2 n - 1 (the last with a midpoint): level l's samples k/(n/2^l), linearly, from sample
+// 2n - 2(n/2^l) + l of the chain. Every level holds the vertex values V at the vertices.
 fn band_at(e: u32, t: f32, dt: f32) -> vec4<f32> {
     let first = e & 0x1ffffffu;
     let log2n = (e >> 25u) & 15u;
     let mode = e >> 29u;
     let n0 = 1u << log2n;
-    let l = u32(clamp(round(log2(max(dt * band_scale(mode) * f32(n0), 1e-20))), 0.0, f32(log2n)));
+    let top = f32(max(log2n, 1u) - 1u);
+    let l = u32(clamp(round(log2(max(dt * band_scale(mode) * f32(n0), 1e-20))), 0.0, top));
     let n = n0 >> l;
     let base = first + 2u * n0 - 2u * n + l;
     let x = band_mode(mode, clamp(t, 0.0, 1.0)) * f32(n);
