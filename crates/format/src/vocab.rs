@@ -13,7 +13,7 @@ pub enum Runtime {
     Discard,
     /// Discard with plain cell-centred data (the magnification Achilles heel, §4.1).
     DiscardPlain,
-    /// The discard family without the blur (§4.5): the own face's cell-centred texels, blended
+    /// The discard family without the blur (docs/output-format.md §7): the own face's cell-centred texels, blended
     /// within half a texel of each edge towards the edge's shared function, stored once per
     /// edge at the finer side's resolution.
     Banded,

@@ -5,7 +5,9 @@
 
 use std::collections::BTreeSet;
 
-use format::manifest::{CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord};
+use format::manifest::{
+    BandRecord, CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord,
+};
 use testkit::Scratch;
 
 fn doc() -> String {
@@ -76,6 +78,7 @@ fn table_layouts_in_the_doc_are_the_records() {
         layout::<TraverseRecord>(),
         layout::<CornersRecord>(),
         layout::<NaiveRect>(),
+        layout::<BandRecord>(),
     ];
     assert_eq!(documented, code);
 }
@@ -108,7 +111,7 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
         .arg(&out)
         .args([
             "--runtime",
-            "discard,discard-plain,traverse,traverse-corners,bordered,naive",
+            "discard,discard-plain,banded,traverse,traverse-corners,bordered,naive",
             "-q",
         ])
         .output()

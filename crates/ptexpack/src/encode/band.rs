@@ -1,4 +1,4 @@
-//! The shared edge functions of the banded runtime (DESIGN §4.5). Every physical edge gets one
+//! The shared edge functions of the banded runtime (docs/output-format.md §7). Every physical edge gets one
 //! chain of samples B(k/n), k = 0..n, at the finer side's resolution (n a power of two, so the
 //! coarser side's texel boundaries are sample positions too), stored once in the `band` texture
 //! and read by every face along it: the faces meeting at an edge blend towards the same

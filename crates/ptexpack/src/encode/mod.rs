@@ -8,7 +8,7 @@
 //!
 //! * `array`: the arrays' layout (kinds, shapes, a face's slices);
 //! * [`atlas`]: the atlas runtime's unwrap and its baked array;
-//! * `band`: the banded runtime's shared edge functions, texture and table (§4.5);
+//! * `band`: the banded runtime's shared edge functions, texture and table (docs/output-format.md §7);
 //! * [`bc`]: block compression of the arrays and the boundary agreement under it;
 //! * `bordered`: the bordered arrays (§4.4) and the diagonal ghosts the mapped levels use;
 //! * `corner`: the corner-sampled level 0 and the Purnomo boundary agreement (§4.2);

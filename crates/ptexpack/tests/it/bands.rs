@@ -1,4 +1,4 @@
-//! The banded runtime's edge functions (DESIGN §4.5), read back from the written files the way
+//! The banded runtime's edge functions (docs/output-format.md §7), read back from the written files the way
 //! its shader reads them (bands.bin's packed edges, the band array's samples): two faces that
 //! share an edge read the same function along it — bit-exact where they read the same sample,
 //! continuous in between — at every level; at every vertex every edge reads the same value at

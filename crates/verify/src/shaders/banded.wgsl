@@ -1,4 +1,4 @@
-// banded (DESIGN §4.5): the face's own cell-centred slice through clamp-to-edge, and within half
+// banded (docs/output-format.md §7): the face's own cell-centred slice through clamp-to-edge, and within half
 // a texel of each edge (of the level sampled, at most level BAND_MAX_LEVEL's) a blend towards
 // the edge's shared function B, stored once per edge in `band`: the faces meeting at an edge
 // blend towards the same values, so the lookup is continuous across every edge and vertex at
