@@ -1140,9 +1140,13 @@ impl Record for CornersRecord {
 /// chain's samples − 1 (n = 2^that, samples at chain parameter k/n, k = 0..n), bits 29–31
 /// the mode: how this face's own edge parameter t (from the edge's start corner,
 /// counter-clockwise) maps to the chain parameter c = base + scale·t —
-/// 0: (0, 1), 1: (1, −1), 2: (0, ½), 3: (½, ½), 4: (½, −½), 5: (1, −½).
+/// 0: (0, 1), 1: (1, −1), 2: (0, ½), 3: (½, ½), 4: (½, −½), 5: (1, −½); mode 7 (first and
+/// log2 n 0): no band on this edge — the face's own lookup equals the edge function along it
+/// (a 1×1 face in a constant region), so it reads none.
 pub mod band_edge {
-    /// `first` must be below 2^25, `log2n` below 16, `mode` below 6.
+    /// Mode 7: the face reads no band on this edge.
+    pub const NONE: u8 = 7;
+    /// `first` must be below 2^25, `log2n` below 16, `mode` below 6 or [`NONE`].
     pub fn pack(first: u32, log2n: u32, mode: u8) -> u32 {
         (first & 0x01ff_ffff) | ((log2n & 15) << 25) | (((mode as u32) & 7) << 29)
     }

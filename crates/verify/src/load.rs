@@ -376,6 +376,9 @@ impl Asset {
                 slot(r.class, r.slice).map_err(|m| bad("bands", i, m))?;
                 for (e, &x) in r.edges.iter().enumerate() {
                     let (first, log2n, mode) = band_edge::unpack(x);
+                    if mode == band_edge::NONE {
+                        continue;
+                    }
                     if mode > 5 || first as u64 + (1u64 << log2n) + 1 > samples {
                         return Err(bad(
                             "bands",

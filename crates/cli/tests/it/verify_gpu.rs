@@ -175,9 +175,12 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
                 None => {
                     // Lookups per shaded sample, counted on the GPU: one for the single-lookup
                     // runtimes (coverage in A, no W < W_min fallback on a plane seen whole),
-                    // one to five for traverse, up to nine with the diagonals.
+                    // one to five for traverse, up to nine with the diagonals, and for banded
+                    // one plus a band lookup per edge band the sample is in (two, and the
+                    // vertex value, in a corner square): a small share of the samples.
                     let f = r.fetches_per_sample.expect("counted");
                     match rt {
+                        RuntimeKind::Banded => assert!((1.0..=1.5).contains(&f), "{f}"),
                         RuntimeKind::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
                         RuntimeKind::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
                         _ => assert!((f - 1.0).abs() < 1e-9, "{}: {f}", rt.name()),

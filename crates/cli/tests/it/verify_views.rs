@@ -113,9 +113,14 @@ fn the_budget_keeps_the_error_and_the_seams_at_its_views() {
             // by the face's size (a one-texel border around each face; faces edge to edge in
             // atlas pages), and discard's levels ≥ 1 reach half a fine cell into the
             // neighbour's signal, so a smaller face changes what their filters blend at its
-            // edges and the ratio moves with the resolution: there it must not rise.
+            // edges and the ratio moves with the resolution: there it must not rise. Banded's
+            // edge functions are made from both sides' planned faces at the finer side's
+            // resolution, so a neighbour the budget makes smaller changes a seen face's bands.
             let (sa, sb) = (ra.seam_excess.unwrap(), rb.seam_excess.unwrap());
-            let layout_moves = matches!(ra.runtime.as_str(), "bordered" | "naive" | "discard");
+            let layout_moves = matches!(
+                ra.runtime.as_str(),
+                "bordered" | "naive" | "discard" | "banded"
+            );
             if sb - sa > 0.05 || (!layout_moves && sa - sb > 0.05) {
                 bad.push(format!("{}: seam excess {sa} -> {sb}", ra.runtime));
             }

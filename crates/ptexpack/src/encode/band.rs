@@ -103,8 +103,22 @@ pub(super) struct BandLayout {
     pub samples: u64,
 }
 
-/// Per face, `S_F` at the chain samples of each edge, in ascending chain-sample order.
-pub(super) type FaceBand = [Vec<Px>; 4];
+/// Per face, `S_F` at the chain samples of each edge, in ascending chain-sample order, and a
+/// 1×1 face's one cell.
+pub(crate) struct FaceBand {
+    edges: [Vec<Px>; 4],
+    single: Option<Px>,
+}
+
+/// A made band texture, with what the table needs of it.
+pub(super) struct BandTexture {
+    pub array: TextureArray,
+    /// Per chain, its stored bytes where every level-0 sample has the same ones.
+    flat: Vec<Option<Vec<u8>>>,
+}
+
+/// The packed edge of a face whose lookup equals B along that edge (`band_edge` mode 7).
+const NO_BAND: u8 = 7;
 
 /// Samples of a chain of n + 1 with all its levels: level l holds n/2^l + 1 samples, from
 /// sample [`level_offset`]`(n, l)`, down to level log2 n − 1 (three samples: the last level
@@ -263,7 +277,7 @@ impl BandLayout {
         fmt: TexelFormat,
         alpha_one: bool,
         unit_range: bool,
-    ) -> TextureArray {
+    ) -> BandTexture {
         let total = self.samples as usize;
         let width = BAND_WIDTH.min(total.max(1));
         let height = total.div_ceil(width).max(1);
@@ -321,7 +335,18 @@ impl BandLayout {
                 put(ch, l, s);
             }
         }
-        a
+        let flat: Vec<Option<Vec<u8>>> = self
+            .chains
+            .iter()
+            .map(|ch| {
+                let at = |k: usize| (ch.first as usize + k) * bpp;
+                let first = &a.levels[0][at(0)..at(0) + bpp];
+                (1..=ch.n as usize)
+                    .all(|k| &a.levels[0][at(k)..at(k) + bpp] == first)
+                    .then(|| first.to_vec())
+            })
+            .collect();
+        BandTexture { array: a, flat }
     }
 
     /// Face f's value at chain sample k of its edge e (None where the edge does not cover it).
@@ -332,7 +357,7 @@ impl BandLayout {
         if !range.contains(&k) {
             return None;
         }
-        values[f].as_ref()?[e].get(k - range.start()).copied()
+        values[f].as_ref()?.edges[e].get(k - range.start()).copied()
     }
 
     /// V of every vertex group: the mean of its members' values there, in member order.
@@ -413,15 +438,37 @@ impl BandLayout {
     }
 
     /// The `bands` table: per face its class and slice (as `faces`) and its four edges' chains.
-    pub fn table(&self, set: &FaceSet, plan: &Plan) -> Table {
+    /// A 1×1 face whose edge's chain holds its own cell throughout (a constant region) gets
+    /// no band on that edge: its lookup is B there already, and it reads nothing more.
+    #[allow(clippy::too_many_arguments)]
+    pub fn table(
+        &self,
+        set: &FaceSet,
+        plan: &Plan,
+        tex: &BandTexture,
+        values: &[Option<FaceBand>],
+        fmt: TexelFormat,
+        alpha_one: bool,
+    ) -> Table {
+        let bpp = fmt.bytes();
         let records: Vec<BandRecord> = plan
             .faces
             .iter()
             .zip(&set.faces)
             .zip(&self.refs)
-            .map(|((p, face), refs)| {
+            .zip(values)
+            .map(|(((p, face), refs), vals)| {
+                let own = vals.as_ref().and_then(|v| v.single).map(|px| {
+                    let mut b = vec![0u8; bpp];
+                    store(fmt, px, alpha_one, &mut b);
+                    b
+                });
                 let edges = refs.map(|r| {
                     let ch = &self.chains[r.chain as usize];
+                    let flat = tex.flat[r.chain as usize].as_ref();
+                    if own.is_some() && flat == own.as_ref() {
+                        return band_edge::pack(0, 0, NO_BAND);
+                    }
                     band_edge::pack(ch.first, ch.n.trailing_zeros(), r.mode)
                 });
                 BandRecord {
@@ -467,7 +514,7 @@ impl Ctx<'_> {
             .as_ref()
             .expect("band values without a band layout");
         let (w, h) = (ext.w, ext.h);
-        [0, 1, 2, 3].map(|e| {
+        let edges = [0, 1, 2, 3].map(|e| {
             let r = layout.refs[f][e];
             let n = layout.chains[r.chain as usize].n as usize;
             let (base, scale) = MODES[r.mode as usize];
@@ -479,7 +526,11 @@ impl Ctx<'_> {
                     bilinear(ext, w, h, u, v)
                 })
                 .collect()
-        })
+        });
+        FaceBand {
+            edges,
+            single: (w == 1 && h == 1).then(|| ext.at(0, 0)),
+        }
     }
 }
 

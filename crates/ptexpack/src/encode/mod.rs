@@ -122,9 +122,9 @@ struct Ctx<'a> {
 #[derive(Default)]
 pub(super) struct Kept {
     /// The corner-sampled edges (discard).
-    pub corner: Option<Boundary>,
+    pub(super) corner: Option<Boundary>,
     /// The face's signal at its edges' chain samples (banded).
-    pub band: Option<FaceBand>,
+    pub(super) band: Option<FaceBand>,
 }
 
 /// Which mapped levels an axis's weights are for.
@@ -492,10 +492,10 @@ pub fn encode_streamed(
     }
 
     // The banded runtime's edge functions, from every face's values along its edges.
-    if let Some(b) = &ctx.band {
-        arrays.push(b.texture(&band_values, &ctx.links, fmt, !sep, ctx.unit_range));
-    }
-    drop(band_values);
+    let band_tex = ctx
+        .band
+        .as_ref()
+        .map(|b| b.texture(&band_values, &ctx.links, fmt, !sep, ctx.unit_range));
 
     // Naive pages.
     let mut page_size = None;
@@ -521,8 +521,12 @@ pub fn encode_streamed(
     if rts.contains(&Runtime::Naive) {
         tabs.push(tables::rects_table(&rects));
     }
-    if let Some(b) = &ctx.band {
-        tabs.push(b.table(set, plan));
+    if let (Some(b), Some(t)) = (&ctx.band, &band_tex) {
+        tabs.push(b.table(set, plan, t, &band_values, fmt, !sep));
+    }
+    drop(band_values);
+    if let Some(t) = band_tex {
+        arrays.push(t.array);
     }
     let names = |k: &[ArrayKind]| -> Vec<String> {
         arrays

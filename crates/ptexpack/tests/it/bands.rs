@@ -31,6 +31,8 @@ const MODES: [(f64, f64); 6] = [
 
 struct Bands {
     records: Vec<BandRecord>,
+    /// A 1×1 face's one texel (raw and decoded), what it reads on an edge without a band.
+    own: Vec<Option<(Vec<u8>, [f32; 4])>>,
     /// The band array's samples (raw bytes, and decoded).
     raw: Vec<Vec<u8>>,
     px: Vec<[f32; 4]>,
@@ -56,7 +58,33 @@ impl Bands {
         let b = a.format.bytes();
         let raw: Vec<Vec<u8>> = a.levels[0].chunks_exact(b).map(|x| x.to_vec()).collect();
         let px = raw.iter().map(|x| load(a.format, x)).collect();
-        Self { records, raw, px }
+        let own = records
+            .iter()
+            .map(|r| {
+                ((r.ulog2, r.vlog2) == (0, 0)).then(|| {
+                    let cell = c
+                        .encoded
+                        .arrays_of(ArrayKind::Cell)
+                        .find(|x| x.class == Some(r.class))
+                        .expect("the 1x1 class's cell array");
+                    let b = cell.format.bytes();
+                    let bytes = cell.levels[0][r.slice as usize * b..][..b].to_vec();
+                    let v = load(cell.format, &bytes);
+                    (bytes, v)
+                })
+            })
+            .collect();
+        Self {
+            records,
+            own,
+            raw,
+            px,
+        }
+    }
+
+    /// Whether face f reads a band on edge e (mode 7: its own lookup is B there).
+    fn reads(&self, f: usize, e: usize) -> bool {
+        band_edge::unpack(self.records[f].edges[e]).2 != band_edge::NONE
     }
 
     /// (first index of level l, samples − 1 at level l, mode) of face f's edge e.
@@ -71,7 +99,27 @@ impl Bands {
 
     /// Levels stored: log2 n of them (the last with a midpoint), one for n = 1.
     fn levels(&self, f: usize, e: usize) -> u32 {
+        if !self.reads(f, e) {
+            return 1;
+        }
         band_edge::unpack(self.records[f].edges[e]).1.max(1)
+    }
+
+    /// Samples − 1 of level l of face f's edge e, or of (g, e2)'s where f reads no band.
+    fn level_len(&self, f: usize, e: usize, g: usize, e2: usize, l: u32) -> usize {
+        if self.reads(f, e) {
+            self.chain(f, e, l).1
+        } else if self.reads(g, e2) {
+            self.chain(g, e2, l).1
+        } else {
+            1
+        }
+    }
+
+    fn own(&self, f: usize, e: usize) -> &(Vec<u8>, [f32; 4]) {
+        self.own[f]
+            .as_ref()
+            .unwrap_or_else(|| panic!("face {f} edge {e} reads no band but is not 1x1"))
     }
 
     /// The sample index face f's edge e reads at own parameter t on level l, when t falls on
@@ -85,12 +133,18 @@ impl Bands {
     }
 
     fn value(&self, f: usize, e: usize, t: f64, l: u32) -> [f64; 4] {
+        if !self.reads(f, e) {
+            return self.own(f, e).1.map(|x| x as f64);
+        }
         let (a, b, w) = self.lookup(f, e, t, l);
         [0, 1, 2, 3].map(|q| self.px[a][q] as f64 * (1.0 - w) + self.px[b][q] as f64 * w)
     }
 
     /// The raw sample at own parameter t, which must fall on a sample.
     fn raw_at(&self, f: usize, e: usize, t: f64, l: u32) -> &[u8] {
+        if !self.reads(f, e) {
+            return &self.own(f, e).0;
+        }
         let (a, b, w) = self.lookup(f, e, t, l);
         if w < 1e-9 {
             &self.raw[a]
@@ -135,7 +189,7 @@ fn check_continuity(c: &Converted, mesh_path: &std::path::Path) -> Stats {
         let levels = bands.levels(f, e).max(bands.levels(g, e2));
         for l in 0..levels {
             // Every sample position of the finer chain level (the chain is one: both read it).
-            let (_, nl, _) = bands.chain(f, e, l);
+            let nl = bands.level_len(f, e, g, e2, l);
             let steps = 4 * nl.max(1) * 2;
             for k in 0..=steps {
                 let s = k as f64 / steps as f64; // g's parameter runs 1 → 0 along f's piece
@@ -153,8 +207,13 @@ fn check_continuity(c: &Converted, mesh_path: &std::path::Path) -> Stats {
                 }
                 if k % 8 == 0 {
                     // On a sample of this level from both sides: the same bytes.
-                    let (_, _, w) = bands.lookup(f, e, tf, l);
-                    if w < 1e-9 || (w - 1.0).abs() < 1e-9 {
+                    let on = |f: usize, e: usize, t: f64| {
+                        !bands.reads(f, e) || {
+                            let (_, _, w) = bands.lookup(f, e, t, l);
+                            w < 1e-9 || (w - 1.0).abs() < 1e-9
+                        }
+                    };
+                    if on(f, e, tf) && on(g, e2, tg) {
                         assert_eq!(
                             bands.raw_at(f, e, tf, l),
                             bands.raw_at(g, e2, tg, l),
@@ -269,6 +328,9 @@ fn check_signal(c: &Converted, ptx: &std::path::Path) -> (usize, f64, f64) {
     let (mut checked, mut max_mid, mut max_near) = (0usize, 0f64, 0f64);
     for (f, face) in c.set.faces.iter().enumerate() {
         for e in 0..4 {
+            if !bands.reads(f, e) {
+                continue;
+            }
             let (_, n, mode) = bands.chain(f, e, 0);
             let (base, scale) = MODES[mode];
             let along = if e % 2 == 0 {

@@ -9,7 +9,9 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use format::manifest::{CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord};
+use format::manifest::{
+    BandRecord, CornersRecord, FaceRecord, Manifest, NaiveRect, Record, TraverseRecord,
+};
 use mesh::{Mesh, Topology};
 use ptex::format::{DataType, MeshType, Res};
 use ptex::utils::f32_to_half;
@@ -111,6 +113,7 @@ fn check_files(dir: &Path, ktx: bool) -> Result<(), String> {
             TraverseRecord::TABLE => count::<TraverseRecord>(&m, dir)?,
             CornersRecord::TABLE => count::<CornersRecord>(&m, dir)?,
             NaiveRect::TABLE => count::<NaiveRect>(&m, dir)?,
+            BandRecord::TABLE => count::<BandRecord>(&m, dir)?,
             other => return Err(format!("table {other:?} of no known record type")),
         };
         if len != m.faces as usize {

@@ -77,18 +77,22 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let dv = max(abs(dx.y), abs(dy.y));
     let dt = vec4<f32>(du, dv, du, dv);
     let h = vec4<f32>(half.y, half.x, half.y, half.x);
-    let beta = clamp(vec4<f32>(1.0) - d / h, vec4<f32>(0.0), vec4<f32>(1.0));
+    // Edges marked mode 7 read no band (the face's lookup is B there: a constant region).
+    let edges = vec4<u32>(word(in.face, 7u, 3u), word(in.face, 7u, 4u), word(in.face, 7u, 5u), word(in.face, 7u, 6u));
+    let banded = vec4<f32>((edges >> vec4<u32>(29u)) != vec4<u32>(7u));
+    let beta = banded * clamp(vec4<f32>(1.0) - d / h, vec4<f32>(0.0), vec4<f32>(1.0));
     var out = s;
     for (var e = 0u; e < 4u; e++) {
         if beta[e] > 0.0 {
-            out += beta[e] * (band_at(word(in.face, 7u, 3u + e), t[e], dt[e]) - s);
+            out += beta[e] * (band_at(edges[e], t[e], dt[e]) - s);
         }
     }
-    // Corner c joins edge c (which starts there) and edge c - 1; V is edge c's B at t = 0.
+    // Corner c joins edge c (which starts there) and edge c - 1; V is edge c's B at t = 0
+    // (both edges hold it; where edge c reads no band, V is the face's own value: no term).
     for (var c = 0u; c < 4u; c++) {
         let bb = beta[c] * beta[(c + 3u) % 4u];
         if bb > 0.0 {
-            out -= bb * (band_at(word(in.face, 7u, 3u + c), 0.0, dt[c]) - s);
+            out -= bb * (band_at(edges[c], 0.0, dt[c]) - s);
         }
     }
     return shade(out.rgb);
