@@ -32,6 +32,13 @@ pub struct Chart {
 
 /// The error measures drawn side by side (report field, axis name).
 const MEASURES: [(&str, &str); 2] = [("p999", "p99.9 error"), ("mean", "mean error")];
+/// The runs' charts add the edge error (within 1 px of a face edge), the seam measure that
+/// compares runtimes.
+const RUN_MEASURES: [(&str, &str); 3] = [
+    ("p999", "p99.9 error"),
+    ("mean", "mean error"),
+    ("edge", "edge error (≤ 1 px from an edge)"),
+];
 
 const FONT: &str = "sans-serif";
 const PANEL_W: u32 = 440;
@@ -245,6 +252,7 @@ fn binary_axis(lo: f64, hi: f64) -> Axis {
 fn error_of(r: &Run, measure: &str) -> Option<f64> {
     match measure {
         "p999" => r.p999,
+        "edge" => r.edge_error,
         _ => r.mean,
     }
 }
@@ -332,7 +340,7 @@ fn log_chart<'a, 'b>(
     Ok(chart)
 }
 
-/// Error (p99.9 and mean) against frame time, the Pareto front as a staircase and traverse
+/// Error (p99.9, mean and edge) against frame time, the Pareto front as a staircase and traverse
 /// 1x's time (the iso-time budget) as a dashed line.
 fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
     let runs: Vec<&Run> = report
@@ -363,8 +371,8 @@ fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     }
     let (t0, t1, _) = log_range(runs.iter().filter_map(|r| r.time_ms));
     let title = format!("{scene}: error against frame time ({timer})");
-    let svg = svg(&title, 2, 2, &keys, |i, panel| {
-        let (measure, axis) = MEASURES[i];
+    let svg = svg(&title, 3, RUN_MEASURES.len(), &keys, |i, panel| {
+        let (measure, axis) = RUN_MEASURES[i];
         let (y0, y1, floor) = log_range(runs.iter().filter_map(|r| error_of(r, measure)));
         let mut chart = log_chart(
             panel,
@@ -423,7 +431,7 @@ fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     Ok(Some(svg))
 }
 
-/// Error (p99.9 and mean) against MSAA rate, one line per runtime.
+/// Error (p99.9, mean and edge) against MSAA rate, one line per runtime.
 fn msaa_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
     let runs: Vec<&Run> = report
         .runs
@@ -442,8 +450,8 @@ fn msaa_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     let mhi = runs.iter().map(|r| r.msaa).max().unwrap_or(1) as f64;
     let (x0, x1) = (mlo / 1.5, mhi * 1.5);
     let title = format!("{scene}: error against MSAA rate");
-    let svg = svg(&title, 2, 2, &keys, |i, panel| {
-        let (measure, axis) = MEASURES[i];
+    let svg = svg(&title, 3, RUN_MEASURES.len(), &keys, |i, panel| {
+        let (measure, axis) = RUN_MEASURES[i];
         let (y0, y1, floor) = log_range(runs.iter().filter_map(|r| error_of(r, measure)));
         let mut chart = log_chart(
             panel,

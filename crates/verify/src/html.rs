@@ -95,30 +95,10 @@ fn adapter(h: &mut String, report: &Report) {
 
 fn runs_table(h: &mut String, report: &Report) {
     heading(h, "runs-heading", "Runs");
-    let cols = [
-        "scene",
-        "runtime",
-        "msaa",
-        "status",
-        "mean",
-        "p99.9",
-        "max",
-        "seam",
-        "face seam",
-        "step",
-        "NaN",
-        "Inf",
-        "black",
-        "GPU bytes",
-        "time ms",
-        "min–max ms",
-        "timer",
-        "lookups/sample",
-        "note",
-    ];
     h.push_str("<table id=\"runs\"><thead><tr>");
-    for c in cols {
-        let _ = write!(h, "<th>{}</th>", esc(c));
+    // Each header carries its explanation (also listed under the table).
+    for (c, what) in RUN_COLUMNS {
+        let _ = write!(h, "<th title=\"{}\">{}</th>", esc(what), esc(c));
     }
     h.push_str("</tr></thead><tbody>\n");
     for r in &report.runs {
@@ -129,6 +109,9 @@ fn runs_table(h: &mut String, report: &Report) {
             (true, format!("{}x", r.msaa)),
             (false, r.status.clone()),
             (true, opt(r.mean, 6)),
+            (true, opt(r.edge_error, 6)),
+            (true, opt(r.interior_error, 6)),
+            (true, opt(r.edge_vs_best_interior, 2)),
             (true, opt(r.p999, 5)),
             (true, opt(r.max, 4)),
             (true, opt(r.seam_excess, 3)),
@@ -176,7 +159,39 @@ fn runs_table(h: &mut String, report: &Report) {
         h.push_str("</tr>\n");
     }
     h.push_str("</tbody></table>\n");
+    h.push_str("<dl id=\"runs-columns\">\n");
+    for (c, what) in RUN_COLUMNS {
+        let _ = writeln!(h, "<dt>{}</dt><dd>{}</dd>", esc(c), esc(what));
+    }
+    h.push_str("</dl>\n");
 }
+
+/// What each column of the runs table means (errors: per pixel the largest channel error
+/// against the CPU reference, linear units).
+pub const RUN_COLUMNS: [(&str, &str); 22] = [
+    ("scene", "the scene (a preset, a scene file, or an asset's view)"),
+    ("runtime", "how the converted files are sampled (docs/output-format.md §7)"),
+    ("msaa", "MSAA samples per pixel"),
+    ("status", "ok, or skipped (see the note)"),
+    ("mean", "mean error over the measured pixels"),
+    ("edge", "mean error within 1 px of a projected face edge: where seams show"),
+    ("interior", "mean error at least 4 px from every face edge: how sharp the faces are"),
+    ("edge / best interior", "this run's edge error over the lowest interior error of any runtime on the scene at this rate: a seam measure that compares runtimes (1: edges as good as the best interiors)"),
+    ("p99.9", "the error that 1 pixel in 1000 reaches or exceeds"),
+    ("max", "the largest pixel error"),
+    ("seam", "seam excess: edge error over the run's own other pixels' error (a ratio: a runtime that blurs every face scores well; compare runtimes by edge and interior)"),
+    ("face seam", "seam excess with each edge pixel's error over its own face's interior error"),
+    ("step", "mean jump of the signed error between neighbouring pixels at edges over the same away from them: a step, not a blur"),
+    ("NaN", "pixels with a NaN in any channel (must be 0)"),
+    ("Inf", "pixels with an infinity in any channel (must be 0)"),
+    ("black", "pixels rendered black where the reference is not (holes; must be 0)"),
+    ("GPU bytes", "texel and table bytes this runtime put on the GPU"),
+    ("time ms", "median frame time of the timed frames"),
+    ("min–max ms", "fastest and slowest timed frame"),
+    ("timer", "gpu-timestamp, or cpu (submit to wait; on a CPU adapter neither is a GPU figure)"),
+    ("lookups/sample", "texture and band lookups per shaded sample, counted by an instrumented shader"),
+    ("note", "why a run was skipped"),
+];
 
 /// The rates of `runs` in ascending order.
 fn rates(runs: &[Run]) -> Vec<u32> {

@@ -106,6 +106,16 @@ pub struct Run {
     pub seam_excess: Option<f64>,
     pub face_seam_excess: Option<f64>,
     pub step_ratio: Option<f64>,
+    /// Mean error of the measured pixels within 1 px of a face edge (the profile's first two
+    /// bins): judge runtimes by this and `interior_error`, not by `seam_excess`, a ratio that
+    /// a runtime which blurs every interior scores well on (DESIGN §7.3).
+    pub edge_error: Option<f64>,
+    /// Mean error of the measured pixels at least 4 px from every face edge.
+    pub interior_error: Option<f64>,
+    /// `edge_error` over the lowest `interior_error` of any runtime on this scene (and view)
+    /// at this rate: a seam measure that compares runtimes (1: the edges as good as the best
+    /// interiors).
+    pub edge_vs_best_interior: Option<f64>,
     /// Pixels with a NaN / an Inf in any channel.
     pub nan: usize,
     pub inf: usize,
@@ -160,6 +170,9 @@ impl Run {
             seam_excess: None,
             face_seam_excess: None,
             step_ratio: None,
+            edge_error: None,
+            interior_error: None,
+            edge_vs_best_interior: None,
             nan: 0,
             inf: 0,
             black: 0,
@@ -222,7 +235,7 @@ impl Report {
     /// The runs as an aligned text table.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "adapter: {} ({}, {}, {})\n{:<22} {:<16} {:>4} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
+            "adapter: {} ({}, {}, {})\n{:<22} {:<16} {:>4} {:>9} {:>9} {:>9} {:>8} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
             self.adapter.name,
             self.adapter.backend,
             self.adapter.device_type,
@@ -231,6 +244,9 @@ impl Report {
             "runtime",
             "msaa",
             "mean",
+            "edge",
+            "interior",
+            "e/best i",
             "p99.9",
             "max",
             "seam",
@@ -254,11 +270,14 @@ impl Report {
                 continue;
             }
             s.push_str(&format!(
-                "{:<22} {:<16} {:>3}x {:>9} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
+                "{:<22} {:<16} {:>3}x {:>9} {:>9} {:>9} {:>8} {:>9} {:>9} {:>7} {:>7} {:>7} {:>5} {:>10} {:>9} {:>7}\n",
                 r.scene,
                 r.runtime,
                 r.msaa,
                 opt(r.mean, 6),
+                opt(r.edge_error, 6),
+                opt(r.interior_error, 6),
+                opt(r.edge_vs_best_interior, 2),
                 opt(r.p999, 5),
                 opt(r.max, 4),
                 opt(r.seam_excess, 3),
@@ -625,6 +644,9 @@ pub fn verify_scene(
                 seam_excess: cmp.seam_excess,
                 face_seam_excess: cmp.face_normalised_seam_excess,
                 step_ratio: cmp.step_ratio,
+                edge_error: profile_mean(&cmp.profile, 0.0, Some(1.0)),
+                interior_error: profile_mean(&cmp.profile, 4.0, None),
+                edge_vs_best_interior: None,
                 nan,
                 inf,
                 black,
@@ -665,5 +687,46 @@ pub fn verify_scene(
             runs.push(run);
         }
     }
+    edge_vs_best_interior(&mut runs);
     Ok(runs)
+}
+
+/// The mean error of the profile bins within [from, to) pixels of an edge (`to` None: no
+/// upper bound), weighted by their pixels; `None` without pixels there.
+pub fn profile_mean(profile: &[metrics::ProfileBin], from: f64, to: Option<f64>) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for b in profile {
+        let inside = b.from >= from
+            && match (to, b.to) {
+                (Some(t), Some(bt)) => bt <= t,
+                (Some(_), None) => false,
+                (None, _) => true,
+            };
+        if let (true, Some(m)) = (inside, b.mean_error) {
+            sum += m * b.pixels as f64;
+            n += b.pixels;
+        }
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// Sets each run's `edge_vs_best_interior`: its edge error over the lowest interior error of
+/// any runtime with the same scene label and rate.
+pub fn edge_vs_best_interior(runs: &mut [Run]) {
+    let best: Vec<Option<f64>> = runs
+        .iter()
+        .map(|r| {
+            runs.iter()
+                .filter(|o| o.scene == r.scene && o.msaa == r.msaa)
+                .filter_map(|o| o.interior_error)
+                .filter(|x| *x > 0.0)
+                .min_by(f64::total_cmp)
+        })
+        .collect();
+    for (r, b) in runs.iter_mut().zip(best) {
+        r.edge_vs_best_interior = match (r.edge_error, b) {
+            (Some(e), Some(b)) => Some(e / b),
+            _ => None,
+        };
+    }
 }

@@ -44,7 +44,7 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Front {
     pub scene: String,
-    /// Error measure the front is over ("p999" or "mean").
+    /// Error measure the front is over ("p999", "mean" or "edge": the edge error).
     pub error: String,
     pub runs: Vec<String>,
 }
@@ -76,17 +76,25 @@ fn timed(r: &Run) -> Option<(f64, f64, f64)> {
     Some((r.time_ms?, r.p999?, r.mean?))
 }
 
+/// The error measures the fronts are over: (report field, the run's value).
+const FRONT_MEASURES: [(&str, fn(&Run) -> Option<f64>); 3] = [
+    ("p999", |r| r.p999),
+    ("mean", |r| r.mean),
+    ("edge", |r| r.edge_error),
+];
+
 /// Per scene (in order of first appearance) and error measure: the Pareto front of its timed
 /// runs.
 pub fn fronts(runs: &[Run]) -> Vec<Front> {
     let mut out = Vec::new();
     for scene in scenes(runs) {
         let rs = timed_runs(runs, &scene);
-        for (name, pick) in [("p999", 1usize), ("mean", 2)] {
+        for (name, pick) in FRONT_MEASURES {
+            // Runs without the measure (no edge pixels) stay off that front.
+            let rs: Vec<&Run> = rs.iter().copied().filter(|r| pick(r).is_some()).collect();
             let pts: Vec<(f64, f64)> = rs
                 .iter()
-                .filter_map(|r| timed(r))
-                .map(|(t, p, m)| (t, if pick == 1 { p } else { m }))
+                .filter_map(|r| Some((r.time_ms?, pick(r)?)))
                 .collect();
             let runs = pareto_front(&pts)
                 .into_iter()

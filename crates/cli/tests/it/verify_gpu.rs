@@ -359,6 +359,77 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
     assert!(good <= 1.3 && bad > 1.3, "{good} -> {bad}");
 }
 
+fn of<'a>(runs: &'a [Run], rt: RuntimeKind, msaa: u32) -> &'a Run {
+    runs.iter()
+        .find(|r| r.runtime == rt.name() && r.msaa == msaa && r.status == "ok")
+        .unwrap_or_else(|| panic!("no {} run at {msaa}x", rt.name()))
+}
+
+/// The banded runtime on magnify (texels 12–50 px wide, 96 px, the issue's scene): its edges
+/// at most 0.7 of traverse's error, its interiors within 1.1 of discard-plain's (the
+/// cell-centred bilinear), its mean at most traverse's. And the bound can fail: with one
+/// shared edge sample of face (4, 4)'s bottom edge (x in [0, 0.25] at y = 0, in view) set to
+/// black in a copy of the band array, its edge error rises above the bound.
+#[test]
+fn banded_beats_traverse_at_magnified_edges_and_a_wrong_edge_sample_shows() {
+    let Some(gpu) = gpu_with_4x() else { return };
+    let s = preset("magnify", 96, true);
+    let c = convert(&s, "banded-magnify");
+    let runs = runs_of(gpu, &c.out, &c.ptx, &s, &[1, 4]);
+    assert_stable(&runs);
+    let edge = |r: &Run| r.edge_error.expect("edge error");
+    for m in [1, 4] {
+        let (b, t, p) = (
+            of(&runs, RuntimeKind::Banded, m),
+            of(&runs, RuntimeKind::Traverse, m),
+            of(&runs, RuntimeKind::DiscardPlain, m),
+        );
+        eprintln!(
+            "magnify {m}x: edge banded {:.5} traverse {:.5}; interior banded {:.5} \
+             discard-plain {:.5}; mean banded {:.5} traverse {:.5}",
+            edge(b),
+            edge(t),
+            b.interior_error.unwrap(),
+            p.interior_error.unwrap(),
+            b.mean.unwrap(),
+            t.mean.unwrap()
+        );
+        assert!(
+            edge(b) <= 0.7 * edge(t),
+            "{m}x: edge {} vs {}",
+            edge(b),
+            edge(t)
+        );
+        assert!(b.interior_error.unwrap() <= 1.1 * p.interior_error.unwrap());
+        assert!(b.mean.unwrap() <= t.mean.unwrap());
+    }
+    let bound = 0.7 * edge(of(&runs, RuntimeKind::Traverse, 4));
+    const FACE: usize = 36;
+    let asset = Asset::load(&c.out).expect("loads");
+    let rec = asset.bands.as_ref().expect("bands")[FACE];
+    let (first, log2n, mode) = format::manifest::band_edge::unpack(rec.edges[0]);
+    assert!(mode < 6, "face {FACE} reads its bottom edge's band");
+    // The chain sample a quarter along the edge from its start corner (x = 1/16, in view):
+    // chain parameter ¼ (mode 0) or ¾ (mode 1, the chain run the other way).
+    assert!(mode < 2, "a whole edge");
+    let n = 1usize << log2n;
+    let k = first as usize + if mode == 0 { n / 4 } else { 3 * n / 4 };
+    let band = asset.band_array().expect("band array");
+    let texel = band.format.bytes();
+    let bad_dir = c._dir.0.join("tampered");
+    copy_dir(&c.out, &bad_dir);
+    let path = bad_dir.join(format!("{}.ktx2", band.entry.name));
+    let mut bytes = std::fs::read(&path).expect("read");
+    let level0 = u64::from_le_bytes(bytes[80..88].try_into().expect("8 bytes")) as usize;
+    let at = level0 + k * texel;
+    bytes[at..at + 3 * texel / 4].fill(0);
+    std::fs::write(&path, &bytes).expect("write");
+    let bad = runs_of(gpu, &bad_dir, &c.ptx, &s, &[4]);
+    let tampered = edge(of(&bad, RuntimeKind::Banded, 4));
+    eprintln!("magnify 4x: banded edge error {tampered:.5} tampered (bound {bound:.5})");
+    assert!(tampered > bound, "{tampered} <= {bound}");
+}
+
 #[test]
 fn no_runtime_breaks_where_its_assumptions_fail() {
     let Some(gpu) = gpu() else { return };

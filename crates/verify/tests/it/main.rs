@@ -2,6 +2,7 @@
 //! the trade-off analysis.
 
 mod chart;
+mod edge_metrics;
 mod html;
 mod render;
 mod tradeoff;
