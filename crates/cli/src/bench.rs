@@ -527,8 +527,8 @@ pub fn scale(
 /// and the whole `--compress` step (every array and level, the agreement passes) on all
 /// threads. Timings only.
 pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, ptexpack::ConvertError> {
+    use format::TexelFormat;
     use ptexpack::encode::bc as bcm;
-    use ptexpack::output::TexelFormat as Vk;
     use ptexpack::settings::{BcQuality, Compression, Runtime, Settings};
     let mut s = Settings::new(
         None,
@@ -570,9 +570,11 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, ptexpack::ConvertErro
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let mut cases: Vec<(Vk, BcQuality)> =
-        BcQuality::ALL.iter().map(|&q| (Vk::Bc7Unorm, q)).collect();
-    cases.push((Vk::Bc1Unorm, BcQuality::Fast));
+    let mut cases: Vec<(TexelFormat, BcQuality)> = BcQuality::ALL
+        .iter()
+        .map(|&q| (TexelFormat::Bc7Unorm, q))
+        .collect();
+    cases.push((TexelFormat::Bc1Unorm, BcQuality::Fast));
     for (f, q) in cases {
         let t = median(
             (0..runs.max(1))
@@ -585,10 +587,14 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, ptexpack::ConvertErro
                 })
                 .collect(),
         );
-        let name = if f == Vk::Bc1Unorm { "bc1" } else { q.name() };
+        let name = if f == TexelFormat::Bc1Unorm {
+            "bc1"
+        } else {
+            q.name()
+        };
         out.push(format!(
             "  {:<12} 1 thread: {:7.1} MB/s ({:.0} ms)",
-            if f == Vk::Bc1Unorm {
+            if f == TexelFormat::Bc1Unorm {
                 name.to_string()
             } else {
                 format!("bc7 {name}")

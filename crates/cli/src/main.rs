@@ -89,8 +89,8 @@ struct VerifyArgs {
     views: Option<String>,
     /// Runtimes: naive, bordered, traverse, traverse-corners, discard-plain, discard (default:
     /// all; for --asset, those it was converted for).
-    #[arg(long, value_delimiter = ',')]
-    runtime: Vec<String>,
+    #[arg(long, value_delimiter = ',', hide_possible_values = true)]
+    runtime: Vec<format::Runtime>,
     /// MSAA rates; a rate the adapter lacks is reported as skipped.
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
     msaa: Vec<u32>,
@@ -113,7 +113,12 @@ struct VerifyArgs {
     /// Also convert each scene block-compressed in these modes (e.g. bc7) and verify it as
     /// scene NAME+MODE beside the uncompressed runs (the adapter needs BC textures, else the
     /// runs are reported skipped).
-    #[arg(long, value_delimiter = ',', value_name = "MODE,...")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "MODE,...",
+        hide_possible_values = true
+    )]
     compress: Vec<ptexpack::settings::Compression>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
@@ -163,7 +168,12 @@ struct ConvertArgs {
 struct ConvertOptions {
     /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive,
     /// atlas.
-    #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "discard,traverse",
+        hide_possible_values = true
+    )]
     runtime: Vec<ptexpack::Runtime>,
     /// No face gets more than N texels on a side (a power of two).
     #[arg(long, value_name = "N", value_parser = parse_power_of_two)]
@@ -182,7 +192,12 @@ struct ConvertOptions {
     float: String,
     /// Encoding of the source's 8-bit colour channels: linear, or srgb (decoded to linear
     /// for filtering, stored as RGBA8 sRGB; alpha stays linear). 8-bit sources only.
-    #[arg(long, default_value = "linear", value_name = "SPACE")]
+    #[arg(
+        long,
+        default_value = "linear",
+        value_name = "SPACE",
+        hide_possible_values = true
+    )]
     color_space: ptexpack::settings::ColorSpace,
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
@@ -199,10 +214,20 @@ struct ConvertOptions {
     /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, HDR colour
     /// BC6H, one-arrays BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources), bc6h (HDR
     /// colour without alpha; coverage moves to BC4 one-arrays). KTX2 only.
-    #[arg(long, default_value = "none", value_name = "FORMAT")]
+    #[arg(
+        long,
+        default_value = "none",
+        value_name = "FORMAT",
+        hide_possible_values = true
+    )]
     compress: ptexpack::settings::Compression,
     /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
-    #[arg(long, default_value = "fast", value_name = "Q")]
+    #[arg(
+        long,
+        default_value = "fast",
+        value_name = "Q",
+        hide_possible_values = true
+    )]
     bc_quality: ptexpack::settings::BcQuality,
     /// Boundary agreement passes after compressing (0: plain per-face encoding).
     #[arg(long, value_name = "N", default_value_t = ptexpack::settings::DEFAULT_BC_AGREE_PASSES,
@@ -458,7 +483,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes to emit.
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// Convert the long-strip asset (2^LOG2 x 1 beside 1 x 2^LOG2) with each runtime alone.
@@ -470,7 +500,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes, each converted alone.
-        #[arg(long, value_delimiter = ',', default_value = "discard,bordered")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,bordered",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// `bench convert` on generated grids of each face count: time and peak RSS per size.
@@ -485,7 +520,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes to emit.
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// One part of `bench convert`, run once in this process; prints seconds, peak RSS bytes
@@ -495,7 +535,12 @@ enum BenchCommand {
         /// decode, discard-sink, disk or write-floor.
         part: String,
         file: PathBuf,
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
         /// Output directory of `disk`, and the layout `write-floor` copies.
         #[arg(long)]
@@ -1346,27 +1391,9 @@ fn bench(b: BenchCommand) -> Outcome {
 #[cfg(feature = "verify")]
 fn verify(a: VerifyArgs) -> Outcome {
     use ptexpack_cli::suite::{self, AssetInput, SuiteOptions};
-    use verify::{self, Gpu, RuntimeKind};
+    use verify::{self, Gpu};
     let usage = |m: String| Failure::Usage(anyhow!(m));
-    let runtimes = if a.runtime.is_empty() {
-        None
-    } else {
-        Some(
-            a.runtime
-                .iter()
-                .map(|r| {
-                    RuntimeKind::parse(r).ok_or_else(|| {
-                        let names: Vec<&str> =
-                            verify::ALL_RUNTIMES.iter().map(|r| r.name()).collect();
-                        usage(format!(
-                            "unknown runtime {r:?} (one of: {})",
-                            names.join(", ")
-                        ))
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?,
-        )
-    };
+    let runtimes = (!a.runtime.is_empty()).then_some(a.runtime);
     if let Some(m) = a.msaa.iter().find(|&&m| !matches!(m, 1 | 2 | 4 | 8 | 16)) {
         return Err(usage(format!("--msaa {m}: rates are 1, 2, 4, 8 or 16")));
     }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use ptexpack::settings::{Runtime, Settings};
 use reference::{self, Scene};
-use verify::{self, Asset, Gpu, Report, RuntimeKind, VerifyError};
+use verify::{self, Asset, Gpu, Report, VerifyError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
@@ -83,17 +83,12 @@ pub struct SuiteOptions {
     pub compress: Vec<ptexpack::settings::Compression>,
 }
 
-/// The converter's runtime for a verifier runtime (the same names).
-pub(crate) fn settings_runtime(r: RuntimeKind) -> Option<Runtime> {
-    Runtime::EVERY.into_iter().find(|x| x.name() == r.name())
-}
-
 /// Writes `scene` as an asset under `dir` and converts it for `runtimes`; returns the
 /// output directory and the .ptx.
 pub fn convert_scene(
     scene: &Scene,
     dir: &Path,
-    runtimes: &[RuntimeKind],
+    runtimes: &[Runtime],
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
     convert_scene_with(
         scene,
@@ -109,7 +104,7 @@ pub fn convert_scene(
 pub fn convert_scene_with(
     scene: &Scene,
     dir: &Path,
-    runtimes: &[RuntimeKind],
+    runtimes: &[Runtime],
     compress: ptexpack::settings::Compression,
     eight_bit: bool,
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
@@ -125,10 +120,7 @@ pub fn convert_scene_with(
     };
     let mut s = Settings::new(Some(written.obj.clone()), written.ptx.clone(), out.clone());
     s.compress = compress;
-    s.runtimes = runtimes
-        .iter()
-        .filter_map(|&r| settings_runtime(r))
-        .collect();
+    s.runtimes = runtimes.to_vec();
     ptexpack::convert(&s)?;
     Ok((out, written.ptx))
 }
@@ -143,7 +135,7 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         .verify
         .runtimes
         .clone()
-        .unwrap_or_else(|| verify::ALL_RUNTIMES.to_vec());
+        .unwrap_or_else(|| verify::report_order().to_vec());
     let mut vopts = opts.verify.clone();
     vopts.runtimes = Some(runtimes.clone());
     if vopts.images.is_none() {

@@ -8,9 +8,9 @@ use std::path::Path;
 use ptexpack::settings::Settings;
 use reference::Scene;
 use verify::tradeoff::SweepPoint;
-use verify::{self, Asset, Gpu, RuntimeKind};
+use verify::{self, Asset, Gpu, Runtime};
 
-use crate::suite::{settings_runtime, SuiteError};
+use crate::suite::SuiteError;
 
 /// Converts `ptx` (which carries its mesh in the standard meta keys, as the suite writes it)
 /// into `work/max-res-N/` for each `max_res`, and verifies `scene` (whose texture is `ptx`)
@@ -24,10 +24,10 @@ pub fn sweep_scene(
     opts: &verify::Options,
     max_res: &[u32],
 ) -> Result<Vec<SweepPoint>, SuiteError> {
-    let runtimes: Vec<RuntimeKind> = opts
+    let runtimes: Vec<Runtime> = opts
         .runtimes
         .clone()
-        .unwrap_or_else(|| verify::ALL_RUNTIMES.to_vec());
+        .unwrap_or_else(|| verify::report_order().to_vec());
     let vopts = verify::Options {
         images: None,
         frames: 0,
@@ -37,10 +37,7 @@ pub fn sweep_scene(
     for &n in max_res {
         let out = work.join(format!("max-res-{n}"));
         let mut s = Settings::new(None, ptx.to_path_buf(), out.clone());
-        s.runtimes = runtimes
-            .iter()
-            .filter_map(|&r| settings_runtime(r))
-            .collect();
+        s.runtimes = runtimes.clone();
         s.max_res = Some(n);
         ptexpack::convert(&s)?;
         let asset = Asset::load(&out)?;

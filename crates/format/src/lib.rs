@@ -3,8 +3,9 @@
 //! other crate of the workspace (only serde and a hash), so an engine's loader can use it
 //! without the converter.
 //!
-//! - [`vocab`]: the closed vocabularies (runtimes, storage, colour space, container,
-//!   reconstruction, block compression and its effort), re-exported here;
+//! - [`vocab`]: the closed vocabularies, each declared once (runtimes, array kinds, texel
+//!   formats with their VkFormat, coverage, colour space, storage, container, reconstruction,
+//!   block compression and its effort, and the manifest's small ones), re-exported here;
 //! - [`manifest`]: `manifest.json` and the binary table records, the on-disk contract;
 //! - [`srgb`]: the sRGB transfer functions both sides encode and decode 8-bit colour with.
 //!
@@ -16,5 +17,6 @@ pub mod srgb;
 pub mod vocab;
 
 pub use vocab::{
-    BcQuality, ColorSpace, Compression, FloatFormat, OutputFormat, Reconstruction, Runtime,
+    ArrayKind, BcQuality, ColorSpace, Compression, Coverage, DataType, Endianness, FieldType,
+    FloatFormat, InputRole, MeshOrigin, OutputFormat, Reconstruction, Runtime, TexelFormat,
 };

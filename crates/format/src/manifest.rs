@@ -17,6 +17,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::vocab::{
+    ArrayKind, BcQuality, ColorSpace, Compression, Coverage, DataType, FloatFormat, InputRole,
+    MeshOrigin, OutputFormat, Reconstruction, Runtime, TexelFormat,
+};
+pub use crate::vocab::{Endianness, FieldType};
+
 /// Version of the manifest's schema; bumped on any incompatible change.
 pub const MANIFEST_VERSION: u32 = 1;
 /// The manifest's file name in the output directory.
@@ -51,7 +57,7 @@ impl Tool {
 pub struct Input {
     /// "ptex", "faces" (per-face images, `convert --faces DIR`), "mesh" or "views" (the
     /// VIEWS.json of a view budget).
-    pub role: String,
+    pub role: InputRole,
     /// The file (or, for "faces", directory) name only.
     pub file: String,
     /// Lower-case hex SHA-256 of the file's bytes; for "faces", of the text `NAME\0SHA256\n`
@@ -63,7 +69,7 @@ pub struct Input {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Source {
     /// "uint8", "uint16", "float16", "float32".
-    pub data_type: String,
+    pub data_type: DataType,
     pub channels: u32,
     /// Index of the real alpha channel, if there is one.
     pub alpha_channel: Option<u32>,
@@ -72,7 +78,7 @@ pub struct Source {
 /// The conversion options that shaped the output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ManifestSettings {
-    pub runtimes: Vec<String>,
+    pub runtimes: Vec<Runtime>,
     pub max_res: Option<u32>,
     pub texel_density: Option<f64>,
     /// The view budget's texels per pixel and sampler anisotropy (`--views`; the views file
@@ -82,22 +88,22 @@ pub struct ManifestSettings {
     #[serde(default)]
     pub anisotropy: Option<u32>,
     pub mip_levels: Option<u32>,
-    pub reconstruction: String,
+    pub reconstruction: Reconstruction,
     pub zstd: Option<i32>,
-    pub color_space: String,
+    pub color_space: ColorSpace,
     /// Storage of 16-bit and float sources ("f16", "f32") and the texture container ("ktx2",
     /// "png"): they shape the files too, so an incremental run compares them. Missing in
     /// manifests written before they were recorded (such an output is reconverted).
     #[serde(default)]
-    pub float: Option<String>,
+    pub float: Option<FloatFormat>,
     #[serde(default)]
-    pub container: Option<String>,
+    pub container: Option<OutputFormat>,
     /// Block compression (`--compress`: "none", "bc7", …) and the encoder effort
     /// (`--bc-quality`), with the agreement passes; missing before compression existed.
     #[serde(default)]
-    pub compress: Option<String>,
+    pub compress: Option<Compression>,
     #[serde(default)]
-    pub bc_quality: Option<String>,
+    pub bc_quality: Option<BcQuality>,
     #[serde(default)]
     pub bc_agree_passes: Option<u32>,
     /// Texels between the atlas runtime's charts (only with that runtime).
@@ -152,14 +158,15 @@ pub struct FileRef {
 pub struct ArrayEntry {
     /// File stem, unique within the output.
     pub name: String,
-    /// "corner", "cell", "bordered", "corner-one", "cell-one", "page".
-    pub kind: String,
-    /// What it holds, in words.
+    /// "corner", "cell", "bordered", "corner-one", "cell-one", "page", "atlas".
+    pub kind: ArrayKind,
+    /// What it holds, in words ([`ArrayKind::holds`]).
     pub holds: String,
     /// Resolution class (`None` for naive pages).
     pub class: Option<u32>,
-    /// "rgba8unorm", "rgba8srgb", "rgba16float", "rgba32float", "r8unorm".
-    pub format: String,
+    /// "rgba8unorm", "rgba8srgb", "rgba16float", "rgba32float", "r8unorm", the grey
+    /// two-channel formats, the block formats ([`TexelFormat`]).
+    pub format: TexelFormat,
     pub width: u32,
     pub height: u32,
     pub layers: u32,
@@ -218,8 +225,8 @@ pub struct BoundaryEntry {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CompressionEntry {
     /// `--compress` as given ("auto", "bc7", …).
-    pub mode: String,
-    pub quality: String,
+    pub mode: Compression,
+    pub quality: BcQuality,
     /// Arrays stored compressed, and those left as they are.
     pub compressed_arrays: u32,
     pub uncompressed_arrays: u32,
@@ -231,9 +238,9 @@ pub struct CompressionEntry {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FieldEntry {
     pub name: String,
-    /// "u8", "u16", "u32", "i32" ([`FieldType::name`]).
+    /// "u8", "u16", "u32", "i32".
     #[serde(rename = "type")]
-    pub ty: String,
+    pub ty: FieldType,
     /// Byte offset in the record.
     pub offset: u32,
 }
@@ -247,7 +254,7 @@ pub struct TableEntry {
     pub records: u32,
     pub record_size: u32,
     /// "little".
-    pub endianness: String,
+    pub endianness: Endianness,
     pub fields: Vec<FieldEntry>,
     pub payload_bytes: u64,
     /// What the records mean, in words.
@@ -257,7 +264,7 @@ pub struct TableEntry {
 /// What one runtime reads.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RuntimeEntry {
-    pub runtime: String,
+    pub runtime: Runtime,
     /// Array names ([`ArrayEntry::name`]).
     pub arrays: Vec<String>,
     /// Table names ([`TableEntry::name`]).
@@ -268,7 +275,7 @@ pub struct RuntimeEntry {
 /// serializes this struct directly.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
-    pub runtime: String,
+    pub runtime: Runtime,
     /// All texel bytes (every array, level and slice) the runtime reads.
     pub texel_bytes: u64,
     pub table_bytes: u64,
@@ -303,17 +310,17 @@ pub struct Manifest {
     pub tool: Tool,
     pub inputs: Vec<Input>,
     /// Where the mesh came from: "file" or "ptex meta data".
-    pub mesh: String,
+    pub mesh: MeshOrigin,
     pub faces: u32,
     pub source: Source,
     pub settings: ManifestSettings,
     /// Of the colour channels (R, G, B) of 8-bit arrays; alpha, coverage and the one-arrays
     /// are linear in every case.
-    pub color_space: String,
-    pub texel_format: String,
+    pub color_space: ColorSpace,
+    pub texel_format: TexelFormat,
     /// "alpha" (coverage in A; in G of the two-channel grey formats) or "one-arrays" (A, or
     /// G, holds a real alpha; coverage in the one-arrays).
-    pub coverage: String,
+    pub coverage: Coverage,
     pub mesh_file: String,
     pub classes: Vec<ClassEntry>,
     pub arrays: Vec<ArrayEntry>,
@@ -524,16 +531,10 @@ impl Manifest {
             }
         };
 
-        if let Some(r) = duplicate(self.inputs.iter().map(|i| i.role.as_str())) {
+        if let Some(r) = duplicate(self.inputs.iter().map(|i| i.role.name())) {
             return bad(format!("inputs: role {r:?} listed twice"));
         }
         for (k, i) in self.inputs.iter().enumerate() {
-            if !["ptex", "faces", "mesh", "views"].contains(&i.role.as_str()) {
-                return bad(format!(
-                    "inputs[{k}]: role {:?} is not \"ptex\", \"faces\", \"mesh\" or \"views\"",
-                    i.role
-                ));
-            }
             name_ok(&format!("inputs[{k}].file"), &i.file)?;
             if i.sha256.len() != 64 || !i.sha256.bytes().all(|b| b.is_ascii_hexdigit()) {
                 return bad(format!(
@@ -542,14 +543,8 @@ impl Manifest {
                 ));
             }
         }
-        if self.input("ptex").is_some() == self.input("faces").is_some() {
+        if self.input(InputRole::Ptex).is_some() == self.input(InputRole::Faces).is_some() {
             return bad("inputs: not exactly one \"ptex\" or \"faces\" input".to_string());
-        }
-        if self.coverage != "alpha" && self.coverage != "one-arrays" {
-            return bad(format!(
-                "coverage: {:?} is neither \"alpha\" nor \"one-arrays\"",
-                self.coverage
-            ));
         }
         name_ok("mesh_file", &self.mesh_file)?;
 
@@ -603,12 +598,6 @@ impl Manifest {
         }
         for t in &self.tables {
             name_ok(&format!("table {:?}", t.name), &t.file)?;
-            if t.endianness != "little" {
-                return bad(format!(
-                    "table {:?}: endianness {:?}, not \"little\"",
-                    t.name, t.endianness
-                ));
-            }
             if t.records as u64 * t.record_size as u64 != t.payload_bytes {
                 return bad(format!(
                     "table {:?}: {} records of {} bytes are not its payload_bytes {}",
@@ -620,13 +609,7 @@ impl Manifest {
             }
             let mut spans = Vec::with_capacity(t.fields.len());
             for f in &t.fields {
-                let Some(ty) = FieldType::from_name(&f.ty) else {
-                    return bad(format!(
-                        "table {:?}: field {:?}: unknown type {:?}",
-                        t.name, f.name, f.ty
-                    ));
-                };
-                let end = f.offset as u64 + ty.size() as u64;
+                let end = f.offset as u64 + f.ty.size() as u64;
                 if end > t.record_size as u64 {
                     return bad(format!(
                         "table {:?}: field {:?} ends at byte {end}, past the {}-byte record",
@@ -644,7 +627,7 @@ impl Manifest {
             }
         }
 
-        if let Some(r) = duplicate(self.runtimes.iter().map(|r| r.runtime.as_str())) {
+        if let Some(r) = duplicate(self.runtimes.iter().map(|r| r.runtime.name())) {
             return bad(format!("runtimes: {r:?} listed twice"));
         }
         for r in &self.runtimes {
@@ -661,17 +644,17 @@ impl Manifest {
                 ));
             }
         }
-        if let Some(r) = duplicate(self.memory.iter().map(|m| m.runtime.as_str())) {
+        if let Some(r) = duplicate(self.memory.iter().map(|m| m.runtime.name())) {
             return bad(format!("memory: {r:?} listed twice"));
         }
         if let Some(m) = self
             .memory
             .iter()
-            .find(|m| self.runtime(&m.runtime).is_none())
+            .find(|m| self.runtime(m.runtime).is_none())
         {
             return bad(format!(
                 "memory: runtime {:?} is not in runtimes",
-                m.runtime
+                m.runtime.name()
             ));
         }
         Ok(())
@@ -707,8 +690,8 @@ impl Manifest {
         v
     }
 
-    pub fn runtime(&self, name: &str) -> Option<&RuntimeEntry> {
-        self.runtimes.iter().find(|r| r.runtime == name)
+    pub fn runtime(&self, runtime: Runtime) -> Option<&RuntimeEntry> {
+        self.runtimes.iter().find(|r| r.runtime == runtime)
     }
     pub fn array(&self, name: &str) -> Option<&ArrayEntry> {
         self.arrays.iter().find(|a| a.name == name)
@@ -716,11 +699,25 @@ impl Manifest {
     pub fn table(&self, name: &str) -> Option<&TableEntry> {
         self.tables.iter().find(|t| t.name == name)
     }
-    pub fn memory_of(&self, runtime: &str) -> Option<&Memory> {
+    pub fn memory_of(&self, runtime: Runtime) -> Option<&Memory> {
         self.memory.iter().find(|m| m.runtime == runtime)
     }
-    pub fn input(&self, role: &str) -> Option<&Input> {
+    pub fn input(&self, role: InputRole) -> Option<&Input> {
         self.inputs.iter().find(|i| i.role == role)
+    }
+
+    /// The naive runtime's atlas pages, page P at index P ([`NaiveRect::page`]): the arrays
+    /// of kind `page` in the order the naive runtime's entry lists them (empty without that
+    /// runtime).
+    pub fn naive_pages(&self) -> Vec<&ArrayEntry> {
+        let Some(rt) = self.runtime(Runtime::Naive) else {
+            return Vec::new();
+        };
+        rt.arrays
+            .iter()
+            .filter_map(|n| self.array(n))
+            .filter(|a| a.kind == ArrayKind::Page)
+            .collect()
     }
 
     /// Reads `DIR/<table file>` as records of `R`: the table must be listed, its listed layout
@@ -753,9 +750,6 @@ impl Manifest {
                 t.record_size,
                 R::SIZE
             )));
-        }
-        if t.endianness != "little" {
-            return Err(layout(format!("endianness {:?}", t.endianness)));
         }
         let want = R::fields();
         if t.fields != want {
@@ -804,38 +798,6 @@ impl Manifest {
 
 // ---------------------------------------------------------------------------------------------
 // Table records
-
-/// The type of a table field, as the manifest names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FieldType {
-    U8,
-    U16,
-    U32,
-    I32,
-}
-
-impl FieldType {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::U8 => "u8",
-            Self::U16 => "u16",
-            Self::U32 => "u32",
-            Self::I32 => "i32",
-        }
-    }
-    pub fn size(self) -> u32 {
-        match self {
-            Self::U8 => 1,
-            Self::U16 => 2,
-            Self::U32 | Self::I32 => 4,
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        [Self::U8, Self::U16, Self::U32, Self::I32]
-            .into_iter()
-            .find(|t| t.name() == s)
-    }
-}
 
 /// A fixed-layout little-endian table record; its layout is described once, here, by
 /// [`Record::fields`] beside the [`write`](Record::write) and [`read`](Record::read) that
@@ -887,7 +849,7 @@ impl Layout {
     fn field(&mut self, name: impl Into<String>, ty: FieldType) -> &mut Self {
         self.fields.push(FieldEntry {
             name: name.into(),
-            ty: ty.name().to_string(),
+            ty,
             offset: self.end,
         });
         self.end += ty.size();

@@ -15,7 +15,7 @@ use plotters::coord::combinators::WithKeyPoints;
 use plotters::prelude::*;
 
 use super::tradeoff::{CompressionPoint, RuntimeMemory, SweepPoint, U8_VARIANT};
-use super::{file_safe, Report, Run, VerifyError, ALL_RUNTIMES};
+use super::{file_safe, Report, Run, Runtime, VerifyError};
 
 /// The charts' directory inside the report directory.
 pub const CHART_DIR: &str = "charts";
@@ -39,21 +39,18 @@ const LEGEND_W: u32 = 170;
 const CHART_H: u32 = 380;
 const MESH: RGBColor = RGBColor(225, 225, 225);
 
-/// A fixed colour per runtime, in [`ALL_RUNTIMES`] order (grey for any other name).
+/// A fixed colour per runtime (grey for a name that is none).
 fn runtime_colour(name: &str) -> RGBColor {
-    const C: [RGBColor; ALL_RUNTIMES.len()] = [
-        RGBColor(214, 39, 40),   // naive
-        RGBColor(255, 127, 14),  // bordered
-        RGBColor(31, 119, 180),  // traverse
-        RGBColor(23, 190, 207),  // traverse-corners
-        RGBColor(148, 103, 189), // discard-plain
-        RGBColor(44, 160, 44),   // discard
-        RGBColor(140, 86, 75),   // atlas
-    ];
-    ALL_RUNTIMES
-        .iter()
-        .position(|r| r.name() == name)
-        .map_or(RGBColor(127, 127, 127), |i| C[i])
+    match name.parse::<Runtime>() {
+        Ok(Runtime::Naive) => RGBColor(214, 39, 40),
+        Ok(Runtime::Bordered) => RGBColor(255, 127, 14),
+        Ok(Runtime::Traverse) => RGBColor(31, 119, 180),
+        Ok(Runtime::TraverseCorners) => RGBColor(23, 190, 207),
+        Ok(Runtime::DiscardPlain) => RGBColor(148, 103, 189),
+        Ok(Runtime::Discard) => RGBColor(44, 160, 44),
+        Ok(Runtime::Atlas) => RGBColor(140, 86, 75),
+        Err(_) => RGBColor(127, 127, 127),
+    }
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;

@@ -34,9 +34,10 @@ use reference::metrics::{self, Annotations};
 use reference::{image_io, RenderSettings, Scene};
 
 pub use error::VerifyError;
+pub use format::Runtime;
 pub use gpu::{AdapterReport, Gpu};
 pub use load::Asset;
-pub use render::{Prepare, Prepared, RuntimeKind, View, ALL_RUNTIMES};
+pub use render::{report_order, report_rank, Prepare, Prepared, View};
 
 /// MSAA rates the verifier asks for by default.
 pub const DEFAULT_MSAA: [u32; 4] = [1, 2, 4, 8];
@@ -50,7 +51,7 @@ pub const BLACK_REFERENCE: f32 = 0.3;
 #[derive(Debug, Clone)]
 pub struct Options {
     /// Runtimes to render (`None`: every runtime the asset was converted for).
-    pub runtimes: Option<Vec<RuntimeKind>>,
+    pub runtimes: Option<Vec<Runtime>>,
     pub msaa: Vec<u32>,
     /// n of the reference's n×n samples per pixel.
     pub spp: u32,
@@ -386,12 +387,15 @@ impl Report {
 
 /// Checks that `ptx` is the .ptx the asset was converted from (the manifest's sha256).
 pub fn check_source(asset: &Asset, ptx: &Path) -> Result<(), VerifyError> {
-    let input = asset.manifest.input("ptex").ok_or_else(|| {
-        VerifyError::file(
-            asset.dir.join("manifest.json"),
-            "no ptex input recorded".to_string(),
-        )
-    })?;
+    let input = asset
+        .manifest
+        .input(format::InputRole::Ptex)
+        .ok_or_else(|| {
+            VerifyError::file(
+                asset.dir.join("manifest.json"),
+                "no ptex input recorded".to_string(),
+            )
+        })?;
     let have = format::manifest::sha256_file(ptx)
         .map_err(|e| VerifyError::file(ptx, format!("cannot read: {e}")))?;
     if have != input.sha256 {
@@ -527,18 +531,18 @@ pub fn verify_scene(
         let p = dir.join(reference_png(label));
         image_io::write_rgb_png(&p, w as usize, h as usize, &srgb_png(&reference_full))?;
     }
-    let runtimes: Vec<RuntimeKind> = match &opts.runtimes {
+    let runtimes: Vec<Runtime> = match &opts.runtimes {
         Some(r) => r.clone(),
-        None => ALL_RUNTIMES
+        None => report_order()
             .into_iter()
-            .filter(|r| asset.manifest.runtime(r.name()).is_some())
+            .filter(|r| asset.manifest.runtime(*r).is_some())
             .collect(),
     };
     let mut runs = Vec::new();
     for rt in runtimes {
         let manifest_bytes = asset
             .manifest
-            .memory_of(rt.name())
+            .memory_of(rt)
             .map_or(0, |m| m.texel_bytes + m.table_bytes);
         let prepared = Prepared::prepare(gpu, asset, rt)?;
         for &samples in &opts.msaa {

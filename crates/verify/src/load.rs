@@ -12,146 +12,30 @@ use format::manifest::{
     decode_records, ArrayEntry, CornersRecord, FaceRecord, Manifest, NaiveRect, Record,
     TraverseRecord,
 };
+use format::{ArrayKind, Runtime, TexelFormat};
 
 use super::error::{Result, VerifyError};
 
-/// Storage format of an array, from the manifest's name (checked against the KTX2 header).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ArrayFormat {
-    Rgba8Unorm,
-    Rgba8Srgb,
-    Rgba16Float,
-    Rgba32Float,
-    R8Unorm,
-    /// Grey: the value in R, the alpha role (coverage, or alpha with one-arrays) in G.
-    Rg8Unorm,
-    Rg16Float,
-    Rg32Float,
-    /// Block-compressed (4×4 blocks; uploaded as they are where the adapter has BC).
-    Bc1Unorm,
-    Bc1Srgb,
-    Bc4Unorm,
-    Bc5Unorm,
-    Bc6hUfloat,
-    Bc7Unorm,
-    Bc7Srgb,
-}
-
-impl ArrayFormat {
-    pub fn parse(name: &str) -> Option<ArrayFormat> {
-        Some(match name {
-            "rgba8unorm" => ArrayFormat::Rgba8Unorm,
-            "rgba8srgb" | "rgba8unorm-srgb" => ArrayFormat::Rgba8Srgb,
-            "rgba16float" => ArrayFormat::Rgba16Float,
-            "rgba32float" => ArrayFormat::Rgba32Float,
-            "r8unorm" => ArrayFormat::R8Unorm,
-            "rg8unorm" => ArrayFormat::Rg8Unorm,
-            "rg16float" => ArrayFormat::Rg16Float,
-            "rg32float" => ArrayFormat::Rg32Float,
-            "bc1unorm" => ArrayFormat::Bc1Unorm,
-            "bc1srgb" => ArrayFormat::Bc1Srgb,
-            "bc4unorm" => ArrayFormat::Bc4Unorm,
-            "bc5unorm" => ArrayFormat::Bc5Unorm,
-            "bc6hufloat" => ArrayFormat::Bc6hUfloat,
-            "bc7unorm" => ArrayFormat::Bc7Unorm,
-            "bc7srgb" => ArrayFormat::Bc7Srgb,
-            _ => return None,
-        })
-    }
-    /// Bytes of a texel, or of a 4×4 block ([`block_side`](Self::block_side) 4).
-    pub fn bytes(self) -> usize {
-        match self {
-            ArrayFormat::R8Unorm => 1,
-            ArrayFormat::Rgba8Unorm | ArrayFormat::Rgba8Srgb => 4,
-            ArrayFormat::Rgba16Float => 8,
-            ArrayFormat::Rgba32Float => 16,
-            ArrayFormat::Rg8Unorm => 2,
-            ArrayFormat::Rg16Float => 4,
-            ArrayFormat::Rg32Float => 8,
-            ArrayFormat::Bc1Unorm | ArrayFormat::Bc1Srgb | ArrayFormat::Bc4Unorm => 8,
-            ArrayFormat::Bc5Unorm
-            | ArrayFormat::Bc6hUfloat
-            | ArrayFormat::Bc7Unorm
-            | ArrayFormat::Bc7Srgb => 16,
-        }
-    }
-    /// Two channels: grey value and the alpha role (the shaders widen them to RGBA).
-    pub fn is_grey(self) -> bool {
-        matches!(
-            self,
-            ArrayFormat::Rg8Unorm
-                | ArrayFormat::Rg16Float
-                | ArrayFormat::Rg32Float
-                | ArrayFormat::Bc5Unorm
-        )
-    }
-    /// 32-bit float channels (filterable only with FLOAT32_FILTERABLE).
-    pub fn is_f32(self) -> bool {
-        matches!(self, ArrayFormat::Rgba32Float | ArrayFormat::Rg32Float)
-    }
-    pub fn block_side(self) -> u32 {
-        if self.is_compressed() {
-            4
-        } else {
-            1
-        }
-    }
-    pub fn is_compressed(self) -> bool {
-        !matches!(
-            self,
-            ArrayFormat::R8Unorm
-                | ArrayFormat::Rgba8Unorm
-                | ArrayFormat::Rgba8Srgb
-                | ArrayFormat::Rgba16Float
-                | ArrayFormat::Rgba32Float
-                | ArrayFormat::Rg8Unorm
-                | ArrayFormat::Rg16Float
-                | ArrayFormat::Rg32Float
-        )
-    }
-    /// Bytes of one w × h image (whole blocks).
-    pub fn image_bytes(self, w: u32, h: u32) -> u64 {
-        let b = self.block_side();
-        w.div_ceil(b) as u64 * h.div_ceil(b) as u64 * self.bytes() as u64
-    }
-    /// The Vulkan format number a KTX2 file of this format carries.
-    pub fn vk(self) -> u32 {
-        match self {
-            ArrayFormat::R8Unorm => 9,
-            ArrayFormat::Rgba8Unorm => 37,
-            ArrayFormat::Rgba8Srgb => 43,
-            ArrayFormat::Rgba16Float => 97,
-            ArrayFormat::Rgba32Float => 109,
-            ArrayFormat::Rg8Unorm => 16,
-            ArrayFormat::Rg16Float => 83,
-            ArrayFormat::Rg32Float => 103,
-            ArrayFormat::Bc1Unorm => 133,
-            ArrayFormat::Bc1Srgb => 134,
-            ArrayFormat::Bc4Unorm => 139,
-            ArrayFormat::Bc5Unorm => 141,
-            ArrayFormat::Bc6hUfloat => 143,
-            ArrayFormat::Bc7Unorm => 145,
-            ArrayFormat::Bc7Srgb => 146,
-        }
-    }
-    pub fn wgpu(self) -> wgpu::TextureFormat {
-        match self {
-            ArrayFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
-            ArrayFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
-            ArrayFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
-            ArrayFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
-            ArrayFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
-            ArrayFormat::Rg8Unorm => wgpu::TextureFormat::Rg8Unorm,
-            ArrayFormat::Rg16Float => wgpu::TextureFormat::Rg16Float,
-            ArrayFormat::Rg32Float => wgpu::TextureFormat::Rg32Float,
-            ArrayFormat::Bc1Unorm => wgpu::TextureFormat::Bc1RgbaUnorm,
-            ArrayFormat::Bc1Srgb => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
-            ArrayFormat::Bc4Unorm => wgpu::TextureFormat::Bc4RUnorm,
-            ArrayFormat::Bc5Unorm => wgpu::TextureFormat::Bc5RgUnorm,
-            ArrayFormat::Bc6hUfloat => wgpu::TextureFormat::Bc6hRgbUfloat,
-            ArrayFormat::Bc7Unorm => wgpu::TextureFormat::Bc7RgbaUnorm,
-            ArrayFormat::Bc7Srgb => wgpu::TextureFormat::Bc7RgbaUnormSrgb,
-        }
+/// The wgpu format of a texel format (what an array is uploaded as; the block formats as
+/// they are, where the adapter has BC).
+pub fn wgpu_format(f: TexelFormat) -> wgpu::TextureFormat {
+    match f {
+        TexelFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
+        TexelFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+        TexelFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
+        TexelFormat::Rgba16Unorm => wgpu::TextureFormat::Rgba16Unorm,
+        TexelFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+        TexelFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        TexelFormat::Rg8Unorm => wgpu::TextureFormat::Rg8Unorm,
+        TexelFormat::Rg16Float => wgpu::TextureFormat::Rg16Float,
+        TexelFormat::Rg32Float => wgpu::TextureFormat::Rg32Float,
+        TexelFormat::Bc1Unorm => wgpu::TextureFormat::Bc1RgbaUnorm,
+        TexelFormat::Bc1Srgb => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
+        TexelFormat::Bc4Unorm => wgpu::TextureFormat::Bc4RUnorm,
+        TexelFormat::Bc5Unorm => wgpu::TextureFormat::Bc5RgUnorm,
+        TexelFormat::Bc6hUfloat => wgpu::TextureFormat::Bc6hRgbUfloat,
+        TexelFormat::Bc7Unorm => wgpu::TextureFormat::Bc7RgbaUnorm,
+        TexelFormat::Bc7Srgb => wgpu::TextureFormat::Bc7RgbaUnormSrgb,
     }
 }
 
@@ -159,7 +43,7 @@ impl ArrayFormat {
 #[derive(Debug, Clone)]
 pub struct ArrayData {
     pub entry: ArrayEntry,
-    pub format: ArrayFormat,
+    pub format: TexelFormat,
     /// Level l: all layers' level-l images, layer after layer, rows of v (row 0 = v 0).
     pub levels: Vec<Vec<u8>>,
 }
@@ -392,26 +276,23 @@ impl Asset {
         Ok(())
     }
 
-    /// The naive runtime's page array `page`.
+    /// The naive runtime's page array `page` ([`Manifest::naive_pages`]).
     pub fn page_array(&self, page: u32) -> Option<&ArrayData> {
-        let rt = self.manifest.runtime("naive")?;
-        rt.arrays
-            .iter()
-            .filter_map(|a| self.arrays.get(a))
-            .find(|a| a.entry.kind == "page" && page_index(&a.entry.name) == Some(page))
+        let entry = *self.manifest.naive_pages().get(page as usize)?;
+        self.arrays.get(&entry.name)
     }
 
     /// The atlas runtime's one array.
     pub fn atlas_array(&self) -> Option<&ArrayData> {
-        let rt = self.manifest.runtime("atlas")?;
+        let rt = self.manifest.runtime(Runtime::Atlas)?;
         rt.arrays
             .iter()
             .filter_map(|a| self.arrays.get(a))
-            .find(|a| a.entry.kind == "atlas")
+            .find(|a| a.entry.kind == ArrayKind::Atlas)
     }
 
     /// The arrays of `runtime` of kind `kind` by class index.
-    pub fn class_arrays(&self, runtime: &str, kind: &str) -> Result<Vec<&ArrayData>> {
+    pub fn class_arrays(&self, runtime: Runtime, kind: ArrayKind) -> Result<Vec<&ArrayData>> {
         let rt = self.manifest.runtime(runtime).ok_or_else(|| {
             VerifyError::Usage(format!(
                 "{} was not converted for runtime {runtime} (it has {})",
@@ -419,7 +300,7 @@ impl Asset {
                 self.manifest
                     .runtimes
                     .iter()
-                    .map(|r| r.runtime.as_str())
+                    .map(|r| r.runtime.name())
                     .collect::<Vec<_>>()
                     .join(", ")
             ))
@@ -483,11 +364,6 @@ fn read_sized(path: &Path, min: u64, max: u64) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))
 }
 
-/// `page_P_SxS` → P.
-fn page_index(name: &str) -> Option<u32> {
-    name.strip_prefix("page_")?.split('_').next()?.parse().ok()
-}
-
 /// Reads one KTX2 array and checks it against its manifest entry.
 fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     let file = entry
@@ -508,8 +384,14 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
         ));
     }
     let bad = |msg: String| VerifyError::file(&path, msg);
-    let format = ArrayFormat::parse(&entry.format)
-        .ok_or_else(|| bad(format!("unknown array format {:?}", entry.format)))?;
+    let format = entry.format;
+    // The 16-bit unorm format is the KTX2 writer's, never the converter's, and no runtime
+    // samples it.
+    if format == TexelFormat::Rgba16Unorm {
+        return Err(bad(format!(
+            "array format {format}: the runtimes sample none"
+        )));
+    }
     if entry.width == 0
         || entry.height == 0
         || entry.layers == 0
@@ -532,7 +414,7 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     // A compressed array: level 0 in whole blocks (what a GPU accepts), and the used size
     // (what the runtimes sample) inside it.
     let b = format.block_side();
-    if entry.compressed != format.is_compressed()
+    if entry.compressed != format.is_block_compressed()
         || !entry.width.is_multiple_of(b)
         || !entry.height.is_multiple_of(b)
     {
@@ -565,11 +447,11 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     let reader = ktx2::Reader::new(&bytes[..]).map_err(|e| bad(format!("not KTX2: {e}")))?;
     let h = reader.header();
     let vk = h.format.map(|f| f.value()).unwrap_or(0);
-    if vk != format.vk() {
+    if vk != format.vk_format() {
         return Err(bad(format!(
             "vkFormat {vk}, the manifest says {} ({})",
             entry.format,
-            format.vk()
+            format.vk_format()
         )));
     }
     let layers = h.layer_count.max(1);

@@ -10,6 +10,8 @@
 
 use std::fmt::Write as _;
 
+use format::manifest::{FaceRecord, NaiveRect, Record, TraverseRecord};
+use format::{ArrayKind, Coverage, Runtime};
 use wgpu::util::DeviceExt;
 
 use super::error::{Result, VerifyError};
@@ -31,92 +33,76 @@ fn count_invocation() { atomicAdd(&counters[1], 1u); }\n";
 /// Coverage below which a runtime falls back to a clamp-to-edge sample (DESIGN §4.1).
 pub const W_MIN: f32 = 1.0 / 64.0;
 
-/// The runtimes the verifier renders, by their manifest names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum RuntimeKind {
-    Naive,
-    Bordered,
-    Traverse,
-    TraverseCorners,
-    DiscardPlain,
-    Discard,
-    Atlas,
+/// Where a runtime stands in the verifier's tables, charts and report: the baselines first
+/// (naive, bordered), then traverse, then discard, the conventional atlas last. Exhaustive,
+/// so a new runtime gets a place.
+pub fn report_rank(runtime: Runtime) -> usize {
+    match runtime {
+        Runtime::Naive => 0,
+        Runtime::Bordered => 1,
+        Runtime::Traverse => 2,
+        Runtime::TraverseCorners => 3,
+        Runtime::DiscardPlain => 4,
+        Runtime::Discard => 5,
+        Runtime::Atlas => 6,
+    }
 }
 
-pub const ALL_RUNTIMES: [RuntimeKind; 7] = [
-    RuntimeKind::Naive,
-    RuntimeKind::Bordered,
-    RuntimeKind::Traverse,
-    RuntimeKind::TraverseCorners,
-    RuntimeKind::DiscardPlain,
-    RuntimeKind::Discard,
-    RuntimeKind::Atlas,
-];
+/// Every runtime ([`Runtime::ALL`]) in [`report_rank`] order: what the verifier renders
+/// unless told otherwise.
+pub fn report_order() -> [Runtime; Runtime::ALL.len()] {
+    let mut all = Runtime::ALL;
+    all.sort_by_key(|&r| report_rank(r));
+    all
+}
 
-impl RuntimeKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            RuntimeKind::Naive => "naive",
-            RuntimeKind::Bordered => "bordered",
-            RuntimeKind::Traverse => "traverse",
-            RuntimeKind::TraverseCorners => "traverse-corners",
-            RuntimeKind::DiscardPlain => "discard-plain",
-            RuntimeKind::Discard => "discard",
-            RuntimeKind::Atlas => "atlas",
+/// The runtime's fragment shader (after `common.wgsl`).
+fn shader(runtime: Runtime) -> &'static str {
+    match runtime {
+        Runtime::Naive => include_str!("shaders/naive.wgsl"),
+        Runtime::Bordered => include_str!("shaders/bordered.wgsl"),
+        Runtime::Traverse | Runtime::TraverseCorners => include_str!("shaders/traverse.wgsl"),
+        Runtime::DiscardPlain => include_str!("shaders/discard_plain.wgsl"),
+        Runtime::Discard => include_str!("shaders/discard.wgsl"),
+        Runtime::Atlas => include_str!("shaders/atlas.wgsl"),
+    }
+}
+
+/// The kind of the arrays holding the runtime's colour.
+fn colour_kind(runtime: Runtime) -> ArrayKind {
+    match runtime {
+        Runtime::Naive => ArrayKind::Page,
+        Runtime::Atlas => ArrayKind::Atlas,
+        Runtime::Bordered => ArrayKind::Bordered,
+        Runtime::Discard => ArrayKind::Corner,
+        Runtime::DiscardPlain | Runtime::Traverse | Runtime::TraverseCorners => ArrayKind::Cell,
+    }
+}
+
+/// The kind of the one-arrays the runtime reads its coverage from where the colour arrays'
+/// A holds a real alpha (`None`: its coverage is never separate).
+fn coverage_kind(runtime: Runtime) -> Option<ArrayKind> {
+    match runtime {
+        Runtime::Discard => Some(ArrayKind::CornerOne),
+        Runtime::DiscardPlain | Runtime::Traverse | Runtime::TraverseCorners => {
+            Some(ArrayKind::CellOne)
         }
+        Runtime::Naive | Runtime::Bordered | Runtime::Atlas => None,
     }
-    pub fn parse(s: &str) -> Option<RuntimeKind> {
-        ALL_RUNTIMES.into_iter().find(|r| r.name() == s)
+}
+
+/// The table the shader reads at group 0, binding 3.
+fn table_name(runtime: Runtime) -> &'static str {
+    match runtime {
+        Runtime::Naive => NaiveRect::TABLE,
+        Runtime::Traverse | Runtime::TraverseCorners => TraverseRecord::TABLE,
+        _ => FaceRecord::TABLE,
     }
-    fn shader(self) -> &'static str {
-        match self {
-            RuntimeKind::Naive => include_str!("shaders/naive.wgsl"),
-            RuntimeKind::Bordered => include_str!("shaders/bordered.wgsl"),
-            RuntimeKind::Traverse | RuntimeKind::TraverseCorners => {
-                include_str!("shaders/traverse.wgsl")
-            }
-            RuntimeKind::DiscardPlain => include_str!("shaders/discard_plain.wgsl"),
-            RuntimeKind::Discard => include_str!("shaders/discard.wgsl"),
-            RuntimeKind::Atlas => include_str!("shaders/atlas.wgsl"),
-        }
-    }
-    /// The array kind (manifest `kind`) holding the runtime's colour.
-    fn colour_kind(self) -> &'static str {
-        match self {
-            RuntimeKind::Naive => "page",
-            RuntimeKind::Atlas => "atlas",
-            RuntimeKind::Bordered => "bordered",
-            RuntimeKind::Discard => "corner",
-            _ => "cell",
-        }
-    }
-    fn coverage_kind(self) -> Option<&'static str> {
-        match self {
-            RuntimeKind::Discard => Some("corner-one"),
-            RuntimeKind::DiscardPlain | RuntimeKind::Traverse | RuntimeKind::TraverseCorners => {
-                Some("cell-one")
-            }
-            _ => None,
-        }
-    }
-    /// The table the shader reads at group 0, binding 3.
-    fn table(self) -> &'static str {
-        match self {
-            RuntimeKind::Naive => "naive_rects",
-            RuntimeKind::Traverse | RuntimeKind::TraverseCorners => "traverse",
-            _ => "faces",
-        }
-    }
-    fn needs_border(self) -> bool {
-        !matches!(
-            self,
-            RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas
-        )
-    }
-    /// Traverse or traverse with corners (the runtimes with the neighbour tables).
-    pub fn is_traverse(self) -> bool {
-        matches!(self, RuntimeKind::Traverse | RuntimeKind::TraverseCorners)
-    }
+}
+
+/// Samples clamp-to-border (transparent black outside the face).
+fn needs_border(runtime: Runtime) -> bool {
+    !matches!(runtime, Runtime::Naive | Runtime::Bordered | Runtime::Atlas)
 }
 
 /// A camera and an image size to render.
@@ -138,7 +124,7 @@ pub struct Image {
 /// One runtime of one asset, on the GPU, ready to render at any view and sample count.
 pub struct Prepared<'g> {
     gpu: &'g Gpu,
-    pub runtime: RuntimeKind,
+    pub runtime: Runtime,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     constants: Vec<(&'static str, f64)>,
@@ -218,7 +204,7 @@ fn upload(gpu: &Gpu, a: &ArrayData) -> wgpu::TextureView {
         mip_level_count: a.levels.len() as u32,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: a.format.wgpu(),
+        format: super::load::wgpu_format(a.format),
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
         texture_binding_view_dimension: Some(wgpu::TextureViewDimension::D2Array),
@@ -271,13 +257,13 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
             a.entry.name, a.entry.layers, c.max_texture_layers
         ));
     }
-    if a.format.is_compressed() && !c.texture_compression_bc {
+    if a.format.is_block_compressed() && !c.texture_compression_bc {
         return Some(format!(
             "array {} is {} and {} has no BC texture compression",
             a.entry.name, a.entry.format, gpu.report.name
         ));
     }
-    if a.format.is_f32() && !c.float32_filterable {
+    if a.format.is_float32() && !c.float32_filterable {
         return Some(format!(
             "array {} is {} and {} cannot filter it",
             a.entry.name, a.entry.format, gpu.report.name
@@ -290,7 +276,7 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
 /// traverse the generated class access, then the runtime's own file.
 #[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
 pub fn shader_source(
-    runtime: RuntimeKind,
+    runtime: Runtime,
     interpolation: &str,
     counters: &str,
     classes: usize,
@@ -311,7 +297,7 @@ pub fn shader_source(
     if runtime.is_traverse() {
         source.push_str(&traverse_bindings(classes, separate, arrays));
     }
-    source.push_str(runtime.shader());
+    source.push_str(shader(runtime));
     source
 }
 
@@ -409,22 +395,23 @@ fn traverse_bindings(classes: usize, separate: bool, arrays: bool) -> String {
 
 impl<'g> Prepared<'g> {
     /// Uploads what `runtime` reads from `asset` and builds its bind groups and draws.
-    pub fn prepare(gpu: &'g Gpu, asset: &Asset, runtime: RuntimeKind) -> Result<Prepare<'g>> {
+    pub fn prepare(gpu: &'g Gpu, asset: &Asset, runtime: Runtime) -> Result<Prepare<'g>> {
         let name = runtime.name();
-        if asset.manifest.runtime(name).is_none() {
+        if asset.manifest.runtime(runtime).is_none() {
             return Ok(Prepare::Skipped(format!(
                 "the asset was not converted for {name}"
             )));
         }
-        if runtime.needs_border() && !gpu.caps.clamp_to_border {
+        if needs_border(runtime) && !gpu.caps.clamp_to_border {
             return Ok(Prepare::Skipped(format!(
                 "{} has no clamp-to-border sampling (ADDRESS_MODE_CLAMP_TO_BORDER)",
                 gpu.report.name
             )));
         }
-        let separate = asset.manifest.coverage == "one-arrays" && runtime.coverage_kind().is_some();
+        let separate =
+            asset.manifest.coverage == Coverage::OneArrays && coverage_kind(runtime).is_some();
         // The arrays, per class (or per page for naive).
-        let colour: Vec<&ArrayData> = if runtime == RuntimeKind::Atlas {
+        let colour: Vec<&ArrayData> = if runtime == Runtime::Atlas {
             if asset.mesh.atlas_uvs.is_empty() {
                 return Err(VerifyError::file(
                     asset.dir.join("mesh.glb"),
@@ -437,7 +424,7 @@ impl<'g> Prepared<'g> {
                     "runtime atlas has no atlas array",
                 )
             })?]
-        } else if runtime == RuntimeKind::Naive {
+        } else if runtime == Runtime::Naive {
             let pages = asset
                 .naive_rects
                 .as_ref()
@@ -454,10 +441,10 @@ impl<'g> Prepared<'g> {
                 })
                 .collect::<Result<_>>()?
         } else {
-            asset.class_arrays(name, runtime.colour_kind())?
+            asset.class_arrays(runtime, colour_kind(runtime))?
         };
-        let coverage: Vec<&ArrayData> = match (separate, runtime.coverage_kind()) {
-            (true, Some(k)) => asset.class_arrays(name, k)?,
+        let coverage: Vec<&ArrayData> = match (separate, coverage_kind(runtime)) {
+            (true, Some(k)) => asset.class_arrays(runtime, k)?,
             _ => Vec::new(),
         };
         for a in colour.iter().chain(&coverage) {
@@ -490,18 +477,18 @@ impl<'g> Prepared<'g> {
         }
         // The atlas reads no table; its binding gets a word of zeros (not the runtime's bytes).
         static NO_TABLE: [u8; 4] = [0; 4];
-        let table = if runtime == RuntimeKind::Atlas {
+        let table = if runtime == Runtime::Atlas {
             Some(&NO_TABLE[..])
         } else {
-            asset.tables.get(runtime.table()).map(|t| &t[..])
+            asset.tables.get(table_name(runtime)).map(|t| &t[..])
         };
         let table = table.ok_or_else(|| {
             VerifyError::file(
                 asset.dir.join("manifest.json"),
-                format!("runtime {name} has no {} table", runtime.table()),
+                format!("runtime {name} has no {} table", table_name(runtime)),
             )
         })?;
-        let corners = if runtime == RuntimeKind::TraverseCorners {
+        let corners = if runtime == Runtime::TraverseCorners {
             Some(asset.tables.get("corners").ok_or_else(|| {
                 VerifyError::file(
                     asset.dir.join("manifest.json"),
@@ -533,7 +520,7 @@ impl<'g> Prepared<'g> {
     fn build(
         gpu: &'g Gpu,
         asset: &Asset,
-        runtime: RuntimeKind,
+        runtime: Runtime,
         separate: bool,
         colour: &[&ArrayData],
         coverage: &[&ArrayData],
@@ -606,8 +593,8 @@ impl<'g> Prepared<'g> {
                 .collect()
         } else {
             let g1_count = match runtime {
-                RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas => 1,
-                RuntimeKind::Discard | RuntimeKind::DiscardPlain => 2,
+                Runtime::Naive | Runtime::Bordered | Runtime::Atlas => 1,
+                Runtime::Discard | Runtime::DiscardPlain => 2,
                 _ => colour.len() * if separate { 2 } else { 1 },
             };
             (0..g1_count as u32).map(texture_entry).collect()
@@ -654,7 +641,7 @@ impl<'g> Prepared<'g> {
             sampler(gpu, wgpu::AddressMode::ClampToEdge, "clamp-to-edge")
         };
         let table_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(runtime.table()),
+            label: Some(table_name(runtime)),
             contents: table,
             usage: wgpu::BufferUsages::STORAGE,
         });
@@ -704,7 +691,7 @@ impl<'g> Prepared<'g> {
         let view_refs: Vec<&wgpu::TextureView> = views.iter().collect();
         let cover_refs: Vec<&wgpu::TextureView> = cover_views.iter().collect();
         let mut gpu_bytes: u64 = colour.iter().chain(coverage).map(|a| a.bytes()).sum();
-        if runtime != RuntimeKind::Atlas {
+        if runtime != Runtime::Atlas {
             gpu_bytes += table.len() as u64 + corners.map_or(0, |c| c.len() as u64);
         }
 
@@ -713,12 +700,12 @@ impl<'g> Prepared<'g> {
         let key = |t: usize| -> usize {
             let f = mesh.triangle_face(t) as usize;
             match runtime {
-                RuntimeKind::Naive => asset
+                Runtime::Naive => asset
                     .naive_rects
                     .as_ref()
                     .and_then(|r| r.get(f))
                     .map_or(0, |r| r.page as usize),
-                RuntimeKind::Traverse | RuntimeKind::TraverseCorners | RuntimeKind::Atlas => 0,
+                Runtime::Traverse | Runtime::TraverseCorners | Runtime::Atlas => 0,
                 _ => asset
                     .faces
                     .as_ref()
@@ -747,13 +734,13 @@ impl<'g> Prepared<'g> {
             indices.extend_from_slice(idx);
             let range = start..indices.len() as u32;
             let entries: Vec<wgpu::BindGroupEntry> = match runtime {
-                RuntimeKind::Naive | RuntimeKind::Bordered | RuntimeKind::Atlas => {
+                Runtime::Naive | Runtime::Bordered | Runtime::Atlas => {
                     vec![wgpu::BindGroupEntry {
                         binding: 0,
                         resource: wgpu::BindingResource::TextureView(&views[g]),
                     }]
                 }
-                RuntimeKind::Discard | RuntimeKind::DiscardPlain => vec![
+                Runtime::Discard | Runtime::DiscardPlain => vec![
                     wgpu::BindGroupEntry {
                         binding: 0,
                         resource: wgpu::BindingResource::TextureView(&views[g]),
@@ -797,7 +784,7 @@ impl<'g> Prepared<'g> {
         }
         let mut vdata: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
         // The atlas samples its texture at the atlas uv, the others at the face uv.
-        let uvs = if runtime == RuntimeKind::Atlas {
+        let uvs = if runtime == Runtime::Atlas {
             &mesh.atlas_uvs
         } else {
             &mesh.uvs
@@ -821,11 +808,11 @@ impl<'g> Prepared<'g> {
         // Grey arrays (rg*: value, alpha role) are widened to RGBA after each lookup.
         let grey = colour.first().is_some_and(|a| a.format.is_grey());
         constants.push(("GREY", if grey { 1.0 } else { 0.0 }));
-        if runtime.coverage_kind().is_some() {
+        if coverage_kind(runtime).is_some() {
             constants.push(("SEPARATE_COVERAGE", if separate { 1.0 } else { 0.0 }));
         }
         if runtime.is_traverse() {
-            let corners = runtime == RuntimeKind::TraverseCorners;
+            let corners = runtime == Runtime::TraverseCorners;
             constants.push(("CORNERS", if corners { 1.0 } else { 0.0 }));
         }
         Ok(Prepared {

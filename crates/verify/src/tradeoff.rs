@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use super::{Asset, Run, RuntimeKind};
+use super::{Asset, Run, Runtime};
 
 /// Indices of the points on the Pareto front of `(time, error)`, both minimised, in order of
 /// time (then error, then index). A point is on the front when no other point is at least as
@@ -260,13 +260,13 @@ pub struct RuntimeMemory {
 }
 
 /// The memory split of each of `runtimes` that `asset` was converted for, labelled `scene`.
-pub fn memory(asset: &Asset, scene: &str, runtimes: &[RuntimeKind]) -> Vec<RuntimeMemory> {
+pub fn memory(asset: &Asset, scene: &str, runtimes: &[Runtime]) -> Vec<RuntimeMemory> {
     runtimes
         .iter()
-        .filter_map(|r| asset.manifest.memory_of(r.name()))
+        .filter_map(|r| asset.manifest.memory_of(*r))
         .map(|m| RuntimeMemory {
             scene: scene.to_string(),
-            runtime: m.runtime.clone(),
+            runtime: m.runtime.to_string(),
             face_bytes: m.face_bytes,
             border_padding_bytes: m.border_padding_bytes,
             mip_bytes: m.mip_bytes,

@@ -96,7 +96,7 @@ fn compressed_files_parse_are_block_aligned_and_decode_near_the_source() {
             "{}: BC7_UNORM",
             a.name
         );
-        assert_eq!(a.format, "bc7unorm");
+        assert_eq!(a.format.name(), "bc7unorm");
         // Level 0 padded to whole blocks, by less than a block.
         assert!(a.width % 4 == 0 && a.height % 4 == 0, "{}", a.name);
         assert!(

@@ -43,7 +43,7 @@ fn write_hdr(dir: &Path, channels: usize) -> PathBuf {
 
 fn settings(ptx: &Path, out: &Path, compress: Compression) -> Settings {
     let mut s = Settings::new(None, ptx.to_path_buf(), out.to_path_buf());
-    s.runtimes = Runtime::ALL.to_vec();
+    s.runtimes = Runtime::per_face();
     s.compress = compress;
     s
 }

@@ -53,7 +53,7 @@ fn grey_arrays_hold_the_rgba_arrays_r_and_a_in_half_the_bytes() {
         let dir = Scratch::new(&format!("convert_grey_{}", want.name()));
         let (one, three) = (write_grey(&dir, dt, 1), write_grey(&dir, dt, 3));
         let convert = |p: &std::path::Path| {
-            let mut s = settings(None, p.to_path_buf(), &Runtime::ALL);
+            let mut s = settings(None, p.to_path_buf(), &Runtime::per_face());
             s.float_format = float;
             run(&s)
         };
@@ -108,7 +108,7 @@ fn grey_assets_render_as_their_rgb_copies() {
         let ptx = write_grey(&dir, DataType::U16, channels);
         let out = dir.join(format!("out{channels}"));
         let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
-        s.runtimes = Runtime::ALL.to_vec();
+        s.runtimes = Runtime::per_face();
         ptexpack::convert(&s).expect("convert");
         let report = dir.join(format!("report{channels}"));
         let st = crate::exe()

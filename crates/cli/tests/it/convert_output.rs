@@ -51,7 +51,7 @@ fn check_files(dir: &Path, m: &Manifest) -> u64 {
         assert_eq!(h.pixel_height, a.height, "{f}");
         assert_eq!(h.layer_count.max(1), a.layers, "{f}");
         assert_eq!(h.level_count, a.levels, "{f}");
-        let fmt = match a.format.as_str() {
+        let fmt = match a.format.name() {
             "rgba8unorm" => 37,
             "rgba16float" => 97,
             "rgba32float" => 109,
@@ -70,7 +70,7 @@ fn check_files(dir: &Path, m: &Manifest) -> u64 {
     }
     // Per runtime: texel bytes = the payloads of the arrays it lists.
     for r in &m.memory {
-        let rt = m.runtime(&r.runtime).unwrap();
+        let rt = m.runtime(r.runtime).unwrap();
         let sum: u64 = rt
             .arrays
             .iter()
@@ -101,7 +101,7 @@ fn example_asset_manifest_and_files_agree() {
     let total = check_files(&out, &m);
     eprintln!("example: {} arrays, {total} texel bytes", m.arrays.len());
     // Default runtimes only.
-    let rts: Vec<&str> = m.runtimes.iter().map(|r| r.runtime.as_str()).collect();
+    let rts: Vec<&str> = m.runtimes.iter().map(|r| r.runtime.name()).collect();
     assert_eq!(rts, ["discard", "traverse"]);
     // The mesh may come from the .ptx meta keys alone: same output but the manifest's inputs.
     let out2 = Scratch::new("convert_output_example_meta");

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use format::manifest::Manifest;
+use format::InputRole;
 use ptex::format::Res;
 use ptexpack::convert::{prepare, Converted};
 use ptexpack::encode::ArrayKind;
@@ -284,7 +285,7 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
     );
     // Every runtime's data falls by half, not only the sum.
     for m in &mb.memory {
-        let a = mv.memory_of(&m.runtime).unwrap().texel_bytes;
+        let a = mv.memory_of(m.runtime).unwrap().texel_bytes;
         assert!(
             a * 2 <= m.texel_bytes,
             "{}: {} -> {a}",
@@ -295,7 +296,7 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
 
     // The manifest: the views file by name and hash, the settings, and each rule's faces and
     // bytes.
-    let views_in = mv.input("views").expect("views input");
+    let views_in = mv.input(InputRole::Views).expect("views input");
     let bytes = std::fs::read(&vf).unwrap();
     use sha2::Digest;
     let hex: String = sha2::Sha256::digest(&bytes)
@@ -308,7 +309,7 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
     );
     assert_eq!(mv.settings.texels_per_pixel, Some(1.0));
     assert_eq!(mv.settings.anisotropy, Some(16));
-    assert!(mb.input("views").is_none() && mb.settings.texels_per_pixel.is_none());
+    assert!(mb.input(InputRole::Views).is_none() && mb.settings.texels_per_pixel.is_none());
     let unseen = mv
         .savings
         .iter()
@@ -449,7 +450,11 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
     let changed = convert(&bud, &["--views", vf.to_str().unwrap()]);
     assert!(!changed.contains("up to date"), "{changed}");
     assert_ne!(
-        Manifest::read(&bud).unwrap().input("views").unwrap().sha256,
+        Manifest::read(&bud)
+            .unwrap()
+            .input(InputRole::Views)
+            .unwrap()
+            .sha256,
         hex
     );
 }

@@ -56,7 +56,9 @@ fn doc_tables(doc: &str) -> Vec<(String, usize, Vec<FieldEntry>)> {
                     .parse()
                     .unwrap_or_else(|_| panic!("{name}: offset {:?}", c[0])),
                 name: c[1].clone(),
-                ty: c[2].clone(),
+                ty: c[2]
+                    .parse()
+                    .unwrap_or_else(|e| panic!("{name}: field type: {e}")),
             })
             .collect();
         out.push((name, size, fields));

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+use format::InputRole;
 use mesh::{Mesh, Topology, TopologyOptions};
 use ptex::format::MeshType;
 use ptex::PtexReader;
@@ -222,9 +223,9 @@ fn convert_from_images_is_convert_of_the_packed_file() {
     }
     let ma = format::manifest::Manifest::read(&a).expect("manifest a");
     let mb = format::manifest::Manifest::read(&b).expect("manifest b");
-    let faces_input = ma.input("faces").expect("a faces input");
+    let faces_input = ma.input(InputRole::Faces).expect("a faces input");
     assert_eq!(faces_input.file, "faces");
-    assert!(ma.input("ptex").is_none());
+    assert!(ma.input(InputRole::Ptex).is_none());
     let (mut ma2, mut mb2) = (ma.clone(), mb.clone());
     ma2.inputs.clear();
     mb2.inputs.clear();
@@ -265,7 +266,7 @@ fn convert_from_images_is_convert_of_the_packed_file() {
     assert_ne!(
         format::manifest::Manifest::read(&a)
             .expect("manifest")
-            .input("faces")
+            .input(InputRole::Faces)
             .map(|i| i.sha256.clone()),
         Some(faces_input.sha256.clone())
     );

@@ -13,6 +13,7 @@ use format::manifest::{
     encode_records, CornersRecord, FaceRecord, Manifest, ManifestError, NaiveRect, Record,
     TraverseRecord, MANIFEST_FILE,
 };
+use format::{ArrayKind, FieldType, InputRole, Runtime};
 use sha2::{Digest, Sha256};
 use testkit::fixtures;
 use testkit::Scratch;
@@ -139,12 +140,12 @@ fn same_bytes_from_any_working_directory() {
     }
     // The inputs are recorded by name and by the hash of their bytes.
     let m = Manifest::read(&a).unwrap();
-    let p = m.input("ptex").unwrap();
+    let p = m.input(InputRole::Ptex).unwrap();
     assert_eq!(
         (p.file.as_str(), p.sha256.clone()),
         ("cube.ptx", sha256(&ptx))
     );
-    let q = m.input("mesh").unwrap();
+    let q = m.input(InputRole::Mesh).unwrap();
     assert_eq!(
         (q.file.as_str(), q.sha256.clone()),
         ("cube.obj", sha256(&mesh))
@@ -190,7 +191,7 @@ fn check_output(dir: &Path, quad: bool) -> (usize, usize) {
         );
     }
     // Each class array has one layer per slice.
-    for a in m.arrays.iter().filter(|a| a.kind == "cell") {
+    for a in m.arrays.iter().filter(|a| a.kind == ArrayKind::Cell) {
         let c = &m.classes[a.class.unwrap() as usize];
         assert_eq!(a.layers, c.slices, "{}", a.name);
         assert_eq!(
@@ -248,7 +249,11 @@ fn check_output(dir: &Path, quad: bool) -> (usize, usize) {
     let rects: Vec<NaiveRect> = table(&m, dir);
     assert_eq!(rects.len(), n);
     let page = m.naive_page_size.expect("naive page size");
-    let pages = m.arrays.iter().filter(|a| a.kind == "page").count() as u32;
+    let pages = m
+        .arrays
+        .iter()
+        .filter(|a| a.kind == ArrayKind::Page)
+        .count() as u32;
     for (f, r) in rects.iter().enumerate() {
         assert!(r.page < pages, "face {f}: page {} of {pages}", r.page);
         assert!(r.x + r.w <= page && r.y + r.h <= page, "face {f}: {r:?}");
@@ -366,6 +371,32 @@ fn hostile_manifests_and_tables_fail_naming_the_file() {
             text.replace("\"mesh_file\": \"mesh.glb\",", ""),
             "mesh_file",
         ),
+        // The closed vocabularies are types: a value outside one fails where it stands.
+        (
+            "an unknown field type",
+            text.replacen("\"type\": \"u32\"", "\"type\": \"u64\"", 1),
+            "tables[0].fields[0].type: unknown variant `u64`",
+        ),
+        (
+            "an unknown coverage",
+            text.replace("\"coverage\": \"alpha\"", "\"coverage\": \"beta\""),
+            "coverage: unknown variant `beta`",
+        ),
+        (
+            "an unknown array kind",
+            text.replacen("\"kind\": \"corner\"", "\"kind\": \"corners\"", 1),
+            "kind: unknown variant `corners`",
+        ),
+        (
+            "an unknown runtime",
+            text.replacen("\"runtime\": \"discard\"", "\"runtime\": \"fancy\"", 1),
+            "unknown variant `fancy`",
+        ),
+        (
+            "big-endian tables",
+            text.replacen("\"endianness\": \"little\"", "\"endianness\": \"big\"", 1),
+            "endianness: unknown variant `big`",
+        ),
     ];
     for (case, t, needle) in text_cases {
         assert_ne!(t, text, "{case}: the edit took");
@@ -422,18 +453,18 @@ fn hostile_manifests_and_tables_fail_naming_the_file() {
             "past",
         ),
         (
-            "an unknown field type",
-            Box::new(|m| m.tables[0].fields[0].ty = "u64".into()),
-            "unknown type",
-        ),
-        (
             "payload not records x size",
             Box::new(|m| m.tables[0].records += 1),
             "payload_bytes",
         ),
         (
             "memory of a runtime not listed",
-            Box::new(|m| m.memory[0].runtime = "nowhere".into()),
+            Box::new(|m| {
+                m.memory[0].runtime = Runtime::ALL
+                    .into_iter()
+                    .find(|r| m.runtime(*r).is_none())
+                    .expect("a runtime not converted for")
+            }),
             "not in runtimes",
         ),
         (
@@ -466,7 +497,7 @@ fn hostile_manifests_and_tables_fail_naming_the_file() {
     fails("swapped fields", r, &mpath, "\"class\" u32 at 4");
     let mut m2 = base.clone();
     let t = m2.tables.iter_mut().find(|t| t.name == "traverse").unwrap();
-    t.fields[1].ty = "i32".into();
+    t.fields[1].ty = FieldType::I32;
     let r = no_panic("retyped field", || m2.read_table::<TraverseRecord>(&dir));
     fails("retyped field", r, &mpath, "\"slice\" i32");
 

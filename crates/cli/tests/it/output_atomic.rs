@@ -51,7 +51,7 @@ fn complete(dir: &Path) -> Result<Vec<String>, String> {
     if have != want {
         return Err(format!("files {have:?}, manifest lists {want:?}"));
     }
-    Ok(m.settings.runtimes)
+    Ok(m.settings.runtimes.iter().map(|r| r.to_string()).collect())
 }
 
 /// The entries beside OUTDIR other than OUTDIR itself (staging or trash left behind).

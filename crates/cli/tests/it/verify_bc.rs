@@ -15,7 +15,7 @@ use ptexpack::settings::Compression;
 use reference::procedural::TextureDesc;
 use reference::Scene;
 use testkit::Scratch;
-use verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+use verify::{self, Asset, Gpu, Options, Run, Runtime};
 
 fn gpu() -> Option<Gpu> {
     match Gpu::new() {
@@ -43,7 +43,7 @@ fn runs_of(
     eight_bit: bool,
 ) -> Vec<Run> {
     let (out, ptx) =
-        ptexpack_cli::suite::convert_scene_with(scene, dir, &ALL_RUNTIMES, c, eight_bit)
+        ptexpack_cli::suite::convert_scene_with(scene, dir, &verify::report_order(), c, eight_bit)
             .expect("scene converts");
     let asset = Asset::load(&out).expect("output loads");
     verify::check_source(&asset, &ptx).expect("source matches");
@@ -51,10 +51,10 @@ fn runs_of(
     scene.texture = TextureDesc::Ptex { file: ptx };
     let opts = Options {
         runtimes: Some(vec![
-            RuntimeKind::Discard,
-            RuntimeKind::Traverse,
-            RuntimeKind::Bordered,
-            RuntimeKind::Atlas,
+            Runtime::Discard,
+            Runtime::Traverse,
+            Runtime::Bordered,
+            Runtime::Atlas,
         ]),
         msaa: vec![4],
         spp: 8,
@@ -79,7 +79,7 @@ fn runs_of(
     runs
 }
 
-fn find(runs: &[Run], rt: RuntimeKind) -> &Run {
+fn find(runs: &[Run], rt: Runtime) -> &Run {
     runs.iter()
         .find(|r| r.runtime == rt.name())
         .expect("the runtime ran")
@@ -128,10 +128,7 @@ fn all_rendered(name: &str, plain: &[Run], bc: &[Run]) -> bool {
 /// mean error at most 0.03 above it (compression costs accuracy, boundedly); returns the
 /// compressed seam excess.
 fn discard_within(name: &str, mode: &str, plain: &[Run], bc: &[Run]) -> f64 {
-    let (p, b) = (
-        find(plain, RuntimeKind::Discard),
-        find(bc, RuntimeKind::Discard),
-    );
+    let (p, b) = (find(plain, Runtime::Discard), find(bc, Runtime::Discard));
     let (sp, sb) = (p.seam_excess.unwrap(), b.seam_excess.unwrap());
     assert!(
         sb <= 1.1 * sp,
@@ -163,7 +160,7 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         let sb = discard_within(name, "BC7", &plain, &bc);
         // The conventional atlas, compressed the same way, is the reference point: its block
         // edges and chart borders are seams too, and discard's must not be worse.
-        let sa = find(&bc, RuntimeKind::Atlas).seam_excess.unwrap();
+        let sa = find(&bc, Runtime::Atlas).seam_excess.unwrap();
         assert!(
             sb <= sa,
             "{name}: BC7 discard seam excess {sb:.3} vs {sa:.3} for the BC7 atlas"
@@ -175,12 +172,12 @@ fn bc7_discard_keeps_its_seams_and_every_runtime_renders() {
         // block-padded small mips.
         let least = if name == "plane" { 2.5 } else { 1.2 };
         for rt in [
-            RuntimeKind::Discard,
-            RuntimeKind::Traverse,
-            RuntimeKind::Bordered,
-            RuntimeKind::Atlas,
+            Runtime::Discard,
+            Runtime::Traverse,
+            Runtime::Bordered,
+            Runtime::Atlas,
         ] {
-            let least = if rt == RuntimeKind::Atlas { 3.5 } else { least };
+            let least = if rt == Runtime::Atlas { 3.5 } else { least };
             let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
             assert!(
                 a as f64 >= least * c as f64,
@@ -212,11 +209,7 @@ fn bc6h_keeps_discard_seams_and_every_runtime_renders() {
         }
         discard_within(name, "BC6H", &plain, &bc);
         if name == "plane" {
-            for rt in [
-                RuntimeKind::Discard,
-                RuntimeKind::Traverse,
-                RuntimeKind::Atlas,
-            ] {
+            for rt in [Runtime::Discard, Runtime::Traverse, Runtime::Atlas] {
                 let (a, c) = (find(&plain, rt).gpu_bytes, find(&bc, rt).gpu_bytes);
                 assert!(
                     a as f64 >= 2.5 * c as f64,

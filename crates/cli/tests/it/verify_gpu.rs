@@ -14,7 +14,7 @@ use reference::procedural::TextureDesc;
 use reference::{Face, Scene};
 use std::process::Command;
 use testkit::Scratch;
-use verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+use verify::{self, Asset, Gpu, Options, Run, Runtime};
 
 fn gpu() -> Option<&'static Gpu> {
     static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
@@ -62,8 +62,8 @@ struct Converted {
 
 fn convert(scene: &Scene, tag: &str) -> Converted {
     let dir = Scratch::new(&format!("verify-{tag}"));
-    let (out, ptx) =
-        ptexpack_cli::suite::convert_scene(scene, &dir.0, &ALL_RUNTIMES).expect("scene converts");
+    let (out, ptx) = ptexpack_cli::suite::convert_scene(scene, &dir.0, &verify::report_order())
+        .expect("scene converts");
     Converted {
         _dir: dir,
         out,
@@ -113,7 +113,7 @@ fn runs_of(gpu: &Gpu, out: &Path, ptx: &Path, scene: &Scene, msaa: &[u32]) -> Ve
     runs
 }
 
-fn seam(runs: &[Run], rt: RuntimeKind, msaa: u32) -> Option<f64> {
+fn seam(runs: &[Run], rt: Runtime, msaa: u32) -> Option<f64> {
     runs.iter()
         .find(|r| r.runtime == rt.name() && r.msaa == msaa && r.status == "ok")
         .and_then(|r| r.seam_excess)
@@ -164,7 +164,7 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
     let c = convert(&s, "constant");
     let runs = runs_of(gpu, &c.out, &c.ptx, &s, &verify::DEFAULT_MSAA);
     assert_stable(&runs);
-    for rt in ALL_RUNTIMES {
+    for rt in verify::report_order() {
         for m in verify::DEFAULT_MSAA {
             let r = runs
                 .iter()
@@ -178,8 +178,8 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
                     // one to five for traverse, up to nine with the diagonals.
                     let f = r.fetches_per_sample.expect("counted");
                     match rt {
-                        RuntimeKind::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
-                        RuntimeKind::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
+                        Runtime::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
+                        Runtime::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
                         _ => assert!((f - 1.0).abs() < 1e-9, "{}: {f}", rt.name()),
                     }
                     let max = r.max.expect("measured");
@@ -208,9 +208,9 @@ fn seams_where_each_method_is_expected_to_show_them() {
         let at = |rt| seam(&runs, rt, 4).expect("seam excess measured");
         found.push((
             name,
-            at(RuntimeKind::Discard),
-            at(RuntimeKind::DiscardPlain),
-            at(RuntimeKind::Naive),
+            at(Runtime::Discard),
+            at(Runtime::DiscardPlain),
+            at(Runtime::Naive),
         ));
     }
     for (name, discard, plain, naive) in &found {
@@ -237,7 +237,7 @@ fn traverse_is_seamless_where_neighbours_share_a_resolution() {
     let c = convert(&s, "uniform");
     let runs = runs_of(gpu, &c.out, &c.ptx, &s, &[4]);
     assert_stable(&runs);
-    let t = seam(&runs, RuntimeKind::Traverse, 4).expect("measured");
+    let t = seam(&runs, Runtime::Traverse, 4).expect("measured");
     assert!(t <= 1.2, "traverse on equal resolutions: {t}");
 }
 
@@ -256,7 +256,7 @@ fn tampered_seam(
     gpu: &Gpu,
     s: &Scene,
     tag: &str,
-    rt: RuntimeKind,
+    rt: Runtime,
     file: &dyn Fn(&Asset) -> String,
     edit: &dyn Fn(&Asset, &mut Vec<u8>),
 ) -> (f64, f64) {
@@ -288,7 +288,7 @@ fn the_verifier_catches_a_wrong_traverse_rotation() {
         gpu,
         &uniform("plane", 128, 5),
         "tamper-rot",
-        RuntimeKind::Traverse,
+        Runtime::Traverse,
         &|_| "traverse.bin".into(),
         &|_, t| {
             let at = INTERIOR_FACE * 56 + 8 + 6;
@@ -306,7 +306,7 @@ fn the_verifier_catches_a_wrong_diagonal() {
         gpu,
         &uniform("plane", 128, 5),
         "tamper-corner",
-        RuntimeKind::TraverseCorners,
+        Runtime::TraverseCorners,
         &|_| "corners.bin".into(),
         &|_, t| {
             let r = INTERIOR_FACE * 48;
@@ -329,7 +329,7 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
         a.manifest
             .arrays
             .iter()
-            .find(|x| x.kind == "corner" && x.class == Some(class))
+            .find(|x| x.kind == format::ArrayKind::Corner && x.class == Some(class))
             .expect("the face's corner array")
             .clone()
     };
@@ -337,15 +337,13 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
         gpu,
         &preset("magnify", 128, true),
         "tamper-row",
-        RuntimeKind::Discard,
+        Runtime::Discard,
         &|a| corner_array(a).files[0].file.clone(),
         &|a, k| {
             let array = corner_array(a);
             let slice = a.faces.as_ref().expect("faces")[FACE].slice as usize;
             let level0 = u64::from_le_bytes(k[80..88].try_into().expect("8 bytes")) as usize;
-            let texel = verify::load::ArrayFormat::parse(&array.format)
-                .expect("format")
-                .bytes();
+            let texel = array.format.bytes();
             let row = array.width as usize * texel;
             let at = level0 + slice * array.height as usize * row;
             for t in k[at..at + row].chunks_exact_mut(texel) {
@@ -459,10 +457,10 @@ fn the_hostile_asset_renders_without_nan_inf_or_black_holes() {
     let ptx = hostile_asset(&dir.0);
     let out = dir.0.join("converted");
     let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
-    s.runtimes = ptexpack::settings::Runtime::ALL.to_vec();
+    s.runtimes = Runtime::per_face();
     ptexpack::convert(&s).expect("the hostile asset converts");
     let asset = Asset::load(&out).expect("loads");
-    assert_eq!(asset.manifest.coverage, "one-arrays");
+    assert_eq!(asset.manifest.coverage, format::Coverage::OneArrays);
     for view in 0..4 {
         let mut scene = reference::asset::asset_scene(&ptx, None, view).expect("view");
         scene.width = 96;
@@ -505,17 +503,13 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
     assert_eq!(asset.manifest.classes.len(), 49);
     let limit = gpu.caps.max_sampled_textures;
     // Per-class runtimes draw class by class: any count works.
-    for rt in [
-        RuntimeKind::Discard,
-        RuntimeKind::DiscardPlain,
-        RuntimeKind::Bordered,
-    ] {
+    for rt in [Runtime::Discard, Runtime::DiscardPlain, Runtime::Bordered] {
         assert!(matches!(
             verify::Prepared::prepare(gpu, &asset, rt),
             Ok(verify::Prepare::Ready(_))
         ));
     }
-    match verify::Prepared::prepare(gpu, &asset, RuntimeKind::Traverse) {
+    match verify::Prepared::prepare(gpu, &asset, Runtime::Traverse) {
         Err(e) if limit < 49 => {
             let m = e.to_string();
             assert!(

@@ -61,7 +61,7 @@ fn the_budget_keeps_the_error_and_the_seams_at_its_views() {
     views::write_views(&vf, &vs);
     let convert = |out: &str, budget: bool| {
         let mut s = Settings::new(Some(obj.clone()), ptx.clone(), dir.0.join(out));
-        s.runtimes = Runtime::ALL.to_vec();
+        s.runtimes = Runtime::per_face();
         if budget {
             s.views = Some(ViewBudgetSettings::new(vf.clone()));
         }
@@ -79,7 +79,7 @@ fn the_budget_keeps_the_error_and_the_seams_at_its_views() {
             runs(&gpu, &base, &seen, &label),
             runs(&gpu, &bud, &seen, &label),
         );
-        assert_eq!(a.len(), Runtime::ALL.len());
+        assert_eq!(a.len(), Runtime::per_face().len());
         let mut bad = Vec::new();
         for (ra, rb) in a.iter().zip(&b) {
             assert_eq!(

@@ -14,7 +14,7 @@ fn by_layout<R: Record>(record: &[u8], name: &str) -> i64 {
         .expect("the record lists the field");
     let o = f.offset as usize;
     let b = &record[o..];
-    match FieldType::from_name(&f.ty).expect("the record lists the field") {
+    match f.ty {
         FieldType::U8 => b[0] as i64,
         FieldType::U16 => u16::from_le_bytes([b[0], b[1]]) as i64,
         FieldType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
@@ -29,9 +29,7 @@ fn agree<R: Record + PartialEq + std::fmt::Debug>(r: R, want: &[(String, i64)]) 
     let mut end = 0;
     for f in &fields {
         assert_eq!(f.offset, end, "{}: {} not packed", R::TABLE, f.name);
-        end += FieldType::from_name(&f.ty)
-            .expect("the record lists the field")
-            .size();
+        end += f.ty.size();
     }
     assert_eq!(end as usize, R::SIZE, "{}", R::TABLE);
     let bytes = encode_records(std::slice::from_ref(&r));

@@ -30,7 +30,11 @@ pub fn manifest_summary(m: &Manifest, dir: &Path) -> String {
         "  budget: max-res {}, texel-density {}, views {}, mip-levels {}",
         opt(st.max_res.map(|x| x.to_string())),
         opt(st.texel_density.map(|x| x.to_string())),
-        match (m.input("views"), st.texels_per_pixel, st.anisotropy) {
+        match (
+            m.input(format::InputRole::Views),
+            st.texels_per_pixel,
+            st.anisotropy
+        ) {
             (Some(v), Some(k), Some(a)) =>
                 format!("{} ({k} texels per pixel, anisotropy {a})", v.file),
             _ => "-".to_string(),

@@ -16,13 +16,14 @@ use format::manifest::{
     self, ArrayEntry, ClassEntry, FileRef, Input, Manifest, ManifestSettings, NaiveRect, Record,
     RuntimeEntry, Source, TableEntry, Tool, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION,
 };
+use format::vocab::{Coverage, Endianness, InputRole, MeshOrigin};
 
 use crate::encode::{self, bc, ArrayKind, Encoded, TextureArray};
 use crate::input::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::budget::{self, BudgetError, BudgetReport, ViewBudget};
-use crate::plan::{Plan, PlanError, TexelFormat};
-use crate::settings::{FloatFormat, OutputFormat, Runtime, Settings};
+use crate::plan::{Plan, PlanError};
+use crate::settings::{OutputFormat, Runtime, Settings};
 
 // The manifest's memory figures are the report's.
 pub use format::manifest::Memory;
@@ -345,29 +346,14 @@ fn sha256_file(path: &Path) -> Result<String, ConvertError> {
     })
 }
 
-fn output_format(f: TexelFormat) -> output::TexelFormat {
-    match f {
-        TexelFormat::Rgba8Unorm => output::TexelFormat::Rgba8Unorm,
-        TexelFormat::Rgba8Srgb => output::TexelFormat::Rgba8Srgb,
-        TexelFormat::Rgba16Float => output::TexelFormat::Rgba16Float,
-        TexelFormat::Rgba32Float => output::TexelFormat::Rgba32Float,
-        TexelFormat::R8Unorm => output::TexelFormat::R8Unorm,
-        TexelFormat::Rg8Unorm => output::TexelFormat::Rg8Unorm,
-        TexelFormat::Rg16Float => output::TexelFormat::Rg16Float,
-        TexelFormat::Rg32Float => output::TexelFormat::Rg32Float,
-    }
-}
-
-/// What an array holds, for the manifest.
-fn holds(kind: ArrayKind) -> &'static str {
-    match kind {
-        ArrayKind::Corner => "corner-sampled colour (Purnomo level 0, mapped levels); coverage in A unless a one-array is listed",
-        ArrayKind::Cell => "cell-centred colour at the planned resolution with box mips; coverage in A unless a one-array is listed",
-        ArrayKind::Bordered => "colour with a one-texel border copied from the neighbours",
-        ArrayKind::CornerOne => "coverage: one slice of ones for the corner-sampled class",
-        ArrayKind::CellOne => "coverage: one slice of ones for the cell-centred class",
-        ArrayKind::Page => "naive atlas page: faces edge to edge, no border",
-        ArrayKind::Atlas => "conventional UV atlas: xatlas charts at the Ptex texel density, padding dilated from the charts; sampled with mesh.glb's TEXCOORD_1",
+/// The manifest's name of the source's Ptex data type.
+fn manifest_data_type(d: ptex::format::DataType) -> format::DataType {
+    use ptex::format::DataType as P;
+    match d {
+        P::U8 => format::DataType::Uint8,
+        P::U16 => format::DataType::Uint16,
+        P::Half => format::DataType::Float16,
+        P::F32 => format::DataType::Float32,
     }
 }
 
@@ -412,7 +398,7 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         mips += total - l0;
         // Bytes per texel ×16 (a BC1 texel is half a byte).
         let px16 = match bc {
-            Some(b) => b.format.block_bytes() as u64,
+            Some(b) => b.format.bytes() as u64,
             None => 16 * c.plan.format.bytes() as u64,
         };
         // The faces' own texels at level 0; the rest of level 0 is border or padding.
@@ -456,7 +442,7 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         }
     };
     Memory {
-        runtime: rd.runtime.name().to_string(),
+        runtime: rd.runtime,
         texel_bytes: texel,
         table_bytes: table,
         face_bytes: face,
@@ -474,16 +460,7 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
         OutputFormat::Png => {
             // 8-bit arrays: PNG, the stored bytes as they are (sRGB ones need no conversion:
             // PNG is sRGB by convention).
-            let ext = match a.format {
-                TexelFormat::Rgba8Unorm
-                | TexelFormat::Rgba8Srgb
-                | TexelFormat::R8Unorm
-                | TexelFormat::Rg8Unorm => "png",
-                TexelFormat::Rgba16Float
-                | TexelFormat::Rgba32Float
-                | TexelFormat::Rg16Float
-                | TexelFormat::Rg32Float => "exr",
-            };
+            let ext = if a.format.is_float() { "exr" } else { "png" };
             (0..a.levels.len())
                 .map(|l| format!("{}.level{l}.{ext}", a.name))
                 .collect()
@@ -496,38 +473,22 @@ fn array_files(a: &TextureArray, settings: &Settings) -> Vec<String> {
 /// compares them).
 fn manifest_settings(settings: &Settings) -> ManifestSettings {
     ManifestSettings {
-        runtimes: settings
-            .runtime_set()
-            .iter()
-            .map(|r| r.name().to_string())
-            .collect(),
+        runtimes: settings.runtime_set(),
         max_res: settings.max_res,
         texel_density: settings.texel_density,
         texels_per_pixel: settings.views.as_ref().map(|v| v.texels_per_pixel),
         anisotropy: settings.views.as_ref().map(|v| v.anisotropy),
         mip_levels: settings.mip_levels,
-        reconstruction: settings.reconstruction.name().to_string(),
+        reconstruction: settings.reconstruction,
         zstd: settings.zstd,
-        color_space: settings.color_space.name().to_string(),
-        float: Some(
-            match settings.float_format {
-                FloatFormat::F16 => "f16",
-                FloatFormat::F32 => "f32",
-            }
-            .to_string(),
-        ),
-        container: Some(
-            match settings.format {
-                OutputFormat::Ktx2 => "ktx2",
-                OutputFormat::Png => "png",
-            }
-            .to_string(),
-        ),
+        color_space: settings.color_space,
+        float: Some(settings.float_format),
+        container: Some(settings.format),
         atlas_padding: settings
             .wants(Runtime::Atlas)
             .then_some(settings.atlas_padding),
-        compress: Some(settings.compress.name().to_string()),
-        bc_quality: Some(settings.bc_quality.name().to_string()),
+        compress: Some(settings.compress),
+        bc_quality: Some(settings.bc_quality),
         bc_agree_passes: Some(settings.bc_agree_passes),
     }
 }
@@ -565,13 +526,10 @@ fn manifest(
             let bc = c.compressed.arrays.get(i).and_then(Option::as_ref);
             ArrayEntry {
                 name: a.name.clone(),
-                kind: a.kind.name().to_string(),
-                holds: holds(a.kind).to_string(),
+                kind: a.kind,
+                holds: a.kind.holds().to_string(),
                 class: a.class,
-                format: match bc {
-                    Some(b) => bc::format_name(b.format).to_string(),
-                    None => a.format.name().to_string(),
-                },
+                format: bc.map_or(a.format, |b| b.format),
                 width: bc.map_or(a.width, |b| b.width),
                 height: bc.map_or(a.height, |b| b.height),
                 layers: a.layers,
@@ -604,7 +562,7 @@ fn manifest(
             file: format!("{}.bin", t.name),
             records: t.records,
             record_size: t.record_size,
-            endianness: "little".to_string(),
+            endianness: Endianness::Little,
             fields: t.fields.clone(),
             payload_bytes: t.bytes.len() as u64,
             notes: table_notes(&t.name).to_string(),
@@ -614,7 +572,7 @@ fn manifest(
         .runtimes
         .iter()
         .map(|r| RuntimeEntry {
-            runtime: r.runtime.name().to_string(),
+            runtime: r.runtime,
             arrays: r.arrays.clone(),
             tables: r.tables.clone(),
         })
@@ -625,25 +583,23 @@ fn manifest(
         tool: Tool::current(),
         inputs,
         mesh: match &c.set.mesh_source {
-            MeshSource::File(_) => "file",
-            MeshSource::PtexMeta => "ptex meta data",
-        }
-        .to_string(),
+            MeshSource::File(_) => MeshOrigin::File,
+            MeshSource::PtexMeta => MeshOrigin::PtexMeta,
+        },
         faces: c.set.faces.len() as u32,
         source: Source {
-            data_type: c.set.format.data_type.name().to_string(),
+            data_type: manifest_data_type(c.set.format.data_type),
             channels: c.set.format.nchannels as u32,
             alpha_channel: c.set.format.alpha.map(|a| a as u32),
         },
         settings: manifest_settings(settings),
-        color_space: settings.color_space.name().to_string(),
-        texel_format: c.plan.format.name().to_string(),
+        color_space: settings.color_space,
+        texel_format: c.plan.format,
         coverage: if c.plan.separate_coverage {
-            "one-arrays"
+            Coverage::OneArrays
         } else {
-            "alpha"
-        }
-        .to_string(),
+            Coverage::Alpha
+        },
         mesh_file: "mesh.glb".to_string(),
         classes,
         arrays,
@@ -685,8 +641,8 @@ fn compression_entry(c: &Converted, settings: &Settings) -> Option<manifest::Com
         count: x.count,
     };
     Some(manifest::CompressionEntry {
-        mode: settings.compress.name().to_string(),
-        quality: settings.bc_quality.name().to_string(),
+        mode: settings.compress,
+        quality: settings.bc_quality,
         compressed_arrays: n,
         uncompressed_arrays: c.encoded.arrays.len() as u32 - n,
         boundary: c
@@ -706,7 +662,7 @@ fn compression_entry(c: &Converted, settings: &Settings) -> Option<manifest::Com
 
 /// An input as the manifest records it: by file name and content hash, not by the path as
 /// typed, so that the same inputs give the same manifest from any working directory.
-fn input(role: &str, path: &Path) -> Result<Input, ConvertError> {
+fn input(role: InputRole, path: &Path) -> Result<Input, ConvertError> {
     let sha256 = sha256_file(path)?;
     // A path without a file name ("..", "/") cannot be hashed as a file, so the fallback to
     // the path as typed is never written; it only keeps this total.
@@ -714,11 +670,7 @@ fn input(role: &str, path: &Path) -> Result<Input, ConvertError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| path.display().to_string());
-    Ok(Input {
-        role: role.to_string(),
-        file,
-        sha256,
-    })
+    Ok(Input { role, file, sha256 })
 }
 
 /// A KTX2 file being written from the encoder's batches.
@@ -746,7 +698,7 @@ impl encode::LevelSink for KtxSink<'_> {
                 continue;
             }
             let shape = output::TextureArray {
-                format: output_format(a.format),
+                format: a.format,
                 width: a.width,
                 height: a.height,
                 layers: a.layers,
@@ -940,7 +892,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                     levels: std::mem::take(&mut b.levels),
                 },
                 None => output::TextureArray {
-                    format: output_format(a.format),
+                    format: a.format,
                     width: a.width,
                     height: a.height,
                     layers: a.layers,
@@ -1182,7 +1134,7 @@ fn faces_input(dir: &Path) -> Result<Input, ConvertError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| dir.display().to_string());
     Ok(Input {
-        role: "faces".to_string(),
+        role: InputRole::Faces,
         file,
         sha256: hex,
     })
@@ -1191,14 +1143,14 @@ fn faces_input(dir: &Path) -> Result<Input, ConvertError> {
 /// The inputs as the manifest records them.
 fn hash_inputs(settings: &Settings) -> Result<Vec<Input>, ConvertError> {
     let mut v = match &settings.faces {
-        None => vec![input("ptex", &settings.ptex)?],
+        None => vec![input(InputRole::Ptex, &settings.ptex)?],
         Some(dir) => vec![faces_input(dir)?],
     };
     if let Some(m) = &settings.mesh {
-        v.push(input("mesh", m)?);
+        v.push(input(InputRole::Mesh, m)?);
     }
     if let Some(views) = &settings.views {
-        v.push(input("views", &views.file)?);
+        v.push(input(InputRole::Views, &views.file)?);
     }
     Ok(v)
 }

@@ -5,37 +5,8 @@ use super::signal::Px;
 use super::texel::load;
 use crate::plan::{level_size, TexelFormat};
 
-/// What a texture array holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ArrayKind {
-    /// Corner-sampled level 0 ((2^u+1) × (2^v+1)), mapped levels: discard.
-    Corner,
-    /// Cell-centred 2^u × 2^v with box mips: discard-plain, traverse.
-    Cell,
-    /// (2^u+2) × (2^v+2) with one-texel neighbour borders: bordered.
-    Bordered,
-    /// One slice of ones per class (coverage where A holds a real alpha).
-    CornerOne,
-    CellOne,
-    /// Naive atlas pages (faces edge to edge).
-    Page,
-    /// The conventional UV atlas (xatlas unwrap, padded charts): atlas.
-    Atlas,
-}
-
-impl ArrayKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            ArrayKind::Corner => "corner",
-            ArrayKind::Cell => "cell",
-            ArrayKind::Bordered => "bordered",
-            ArrayKind::CornerOne => "corner-one",
-            ArrayKind::CellOne => "cell-one",
-            ArrayKind::Page => "page",
-            ArrayKind::Atlas => "atlas",
-        }
-    }
-}
+/// What a texture array holds: the format crate's one vocabulary.
+pub use format::vocab::ArrayKind;
 
 /// A 2D texture array with its whole mip chain, in memory.
 #[derive(Debug, Clone, PartialEq)]

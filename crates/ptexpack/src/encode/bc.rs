@@ -38,7 +38,6 @@ use ptex::format::DataType;
 use super::links::Links;
 use super::{ArrayKind, Encoded, TextureArray};
 use crate::input::faceset::FaceSet;
-use crate::output::TexelFormat as Vk;
 use crate::plan::{Plan, TexelFormat};
 use crate::settings::{BcQuality, Compression, Settings};
 
@@ -115,7 +114,7 @@ pub fn check(
 /// One compressed array: the block data of every level at the padded size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Compressed {
-    pub format: Vk,
+    pub format: TexelFormat,
     /// Level 0 size in the file (multiples of 4).
     pub width: u32,
     pub height: u32,
@@ -129,20 +128,6 @@ pub struct Compressed {
 impl Compressed {
     pub fn payload_bytes(&self) -> u64 {
         self.levels.iter().map(|l| l.len() as u64).sum()
-    }
-}
-
-/// The manifest's name of a block format (`format` of an array).
-pub fn format_name(f: Vk) -> &'static str {
-    match f {
-        Vk::Bc1Unorm => "bc1unorm",
-        Vk::Bc1Srgb => "bc1srgb",
-        Vk::Bc4Unorm => "bc4unorm",
-        Vk::Bc5Unorm => "bc5unorm",
-        Vk::Bc6hUfloat => "bc6hufloat",
-        Vk::Bc7Unorm => "bc7unorm",
-        Vk::Bc7Srgb => "bc7srgb",
-        _ => "uncompressed",
     }
 }
 
@@ -177,7 +162,7 @@ pub struct BcOutput {
 }
 
 /// The block format an array takes under `mode`, or `None` (stays as it is).
-fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk> {
+fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<TexelFormat> {
     if mode == Compression::None {
         return None;
     }
@@ -201,23 +186,23 @@ fn target_format(mode: Compression, a: &TextureArray, plan: &Plan) -> Option<Vk>
         return None;
     }
     match a.format {
-        TexelFormat::R8Unorm => Some(Vk::Bc4Unorm),
+        TexelFormat::R8Unorm => Some(TexelFormat::Bc4Unorm),
         // `check` let only bc5 and auto through for grey sources.
-        TexelFormat::Rg8Unorm => Some(Vk::Bc5Unorm),
+        TexelFormat::Rg8Unorm => Some(TexelFormat::Bc5Unorm),
         TexelFormat::Rgba8Unorm => Some(if mode == Compression::Bc1 {
-            Vk::Bc1Unorm
+            TexelFormat::Bc1Unorm
         } else {
-            Vk::Bc7Unorm
+            TexelFormat::Bc7Unorm
         }),
         TexelFormat::Rgba8Srgb => Some(if mode == Compression::Bc1 {
-            Vk::Bc1Srgb
+            TexelFormat::Bc1Srgb
         } else {
-            Vk::Bc7Srgb
+            TexelFormat::Bc7Srgb
         }),
         // `check` let only bc6h and auto through for HDR colour.
-        TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => Some(Vk::Bc6hUfloat),
-        // Refused by `check` (HDR).
-        TexelFormat::Rg16Float | TexelFormat::Rg32Float => None,
+        TexelFormat::Rgba16Float | TexelFormat::Rgba32Float => Some(TexelFormat::Bc6hUfloat),
+        // Refused by `check` (HDR); the encoder makes no other format.
+        _ => None,
     }
 }
 
@@ -347,7 +332,7 @@ fn bc7_settings(q: BcQuality, alpha: bool) -> intel_tex_2::bc7::EncodeSettings {
 /// Encodes one image of whole blocks (`w`, `h` multiples of 4; texels as `format` expects:
 /// RGBA8, or R8 for BC4).
 pub fn encode_image(
-    format: Vk,
+    format: TexelFormat,
     q: BcQuality,
     alpha: bool,
     data: &[u8],
@@ -357,7 +342,7 @@ pub fn encode_image(
     use intel_tex_2::{RSurface, RgSurface, RgbaSurface};
     match format {
         // The working image holds (R, G, 0, 255) per texel (see `working_image`).
-        Vk::Bc5Unorm => {
+        TexelFormat::Bc5Unorm => {
             let rg: Vec<u8> = data.chunks_exact(4).flat_map(|t| [t[0], t[1]]).collect();
             intel_tex_2::bc5::compress_blocks(&RgSurface {
                 data: &rg,
@@ -366,18 +351,20 @@ pub fn encode_image(
                 stride: 2 * w as u32,
             })
         }
-        Vk::Bc4Unorm => intel_tex_2::bc4::compress_blocks(&RSurface {
+        TexelFormat::Bc4Unorm => intel_tex_2::bc4::compress_blocks(&RSurface {
             data,
             width: w as u32,
             height: h as u32,
             stride: w as u32,
         }),
-        Vk::Bc1Unorm | Vk::Bc1Srgb => intel_tex_2::bc1::compress_blocks(&RgbaSurface {
-            data,
-            width: w as u32,
-            height: h as u32,
-            stride: 4 * w as u32,
-        }),
+        TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => {
+            intel_tex_2::bc1::compress_blocks(&RgbaSurface {
+                data,
+                width: w as u32,
+                height: h as u32,
+                stride: 4 * w as u32,
+            })
+        }
         _ => intel_tex_2::bc7::compress_blocks(
             &bc7_settings(q, alpha),
             &RgbaSurface {
@@ -391,24 +378,24 @@ pub fn encode_image(
 }
 
 /// Decodes one block to RGBA8 (BC4: R in every channel but A = 255).
-pub fn decode_block(format: Vk, block: &[u8]) -> [[u8; 4]; 16] {
+pub fn decode_block(format: TexelFormat, block: &[u8]) -> [[u8; 4]; 16] {
     let mut out = [[0u8; 4]; 16];
     match format {
-        Vk::Bc5Unorm => {
+        TexelFormat::Bc5Unorm => {
             let mut rg = [0u8; 32];
             bcdec_rs::bc5(block, &mut rg, 8, false);
             for (o, t) in out.iter_mut().zip(rg.chunks_exact(2)) {
                 *o = [t[0], t[1], 0, 255];
             }
         }
-        Vk::Bc4Unorm => {
+        TexelFormat::Bc4Unorm => {
             let mut r = [0u8; 16];
             bcdec_rs::bc4(block, &mut r, 4, false);
             for (o, v) in out.iter_mut().zip(r) {
                 *o = [v, v, v, 255];
             }
         }
-        Vk::Bc1Unorm | Vk::Bc1Srgb => {
+        TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => {
             let mut d = [0u8; 64];
             bcdec_rs::bc1(block, &mut d, 16);
             for (i, o) in out.iter_mut().enumerate() {
@@ -427,8 +414,8 @@ pub fn decode_block(format: Vk, block: &[u8]) -> [[u8; 4]; 16] {
 }
 
 /// Decodes a whole image of `w` × `h` texels (whole blocks) to RGBA8.
-pub fn decode_image(format: Vk, blocks: &[u8], w: usize, h: usize) -> Vec<[u8; 4]> {
-    let bb = format.block_bytes() as usize;
+pub fn decode_image(format: TexelFormat, blocks: &[u8], w: usize, h: usize) -> Vec<[u8; 4]> {
+    let bb = format.bytes();
     let bw = w / 4;
     let mut out = vec![[0u8; 4]; w * h];
     for by in 0..h / 4 {
@@ -449,7 +436,7 @@ pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settin
     let mode = settings.compress;
     let alpha = plan.separate_coverage;
     let q = settings.bc_quality;
-    let formats: Vec<Option<Vk>> = encoded
+    let formats: Vec<Option<TexelFormat>> = encoded
         .arrays
         .iter()
         .map(|a| target_format(mode, a, plan))
@@ -469,8 +456,8 @@ pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settin
         .map(|&(i, l, s)| {
             let a = &encoded.arrays[i];
             let p = (padded(a.width), padded(a.height));
-            let f = formats[i].unwrap_or(Vk::Bc7Unorm);
-            if f == Vk::Bc6hUfloat {
+            let f = formats[i].unwrap_or(TexelFormat::Bc7Unorm);
+            if f == TexelFormat::Bc6hUfloat {
                 let (img, w, h) = hdr::working_image(a, l, s, p);
                 return hdr::encode(q, &img, w, h);
             }
@@ -750,7 +737,7 @@ const VERTEX_WEIGHT: f32 = 32.0;
 /// One corner-sampled array's level 0 under the passes.
 struct AgreeArray {
     a: usize,
-    format: Vk,
+    format: TexelFormat,
     /// Padded width (texels) of a layer, and rows of all layers stacked.
     w: usize,
     /// The padded original texels (the agreed values on the boundary), and the adjusted
@@ -869,7 +856,7 @@ fn agree(
         .filter(|&i| {
             arrays[i]
                 .as_ref()
-                .is_some_and(|c| c.format != Vk::Bc6hUfloat)
+                .is_some_and(|c| c.format != TexelFormat::Bc6hUfloat)
         })
         .collect();
     if corner.is_empty() {
@@ -975,7 +962,7 @@ fn agree(
             .par_iter()
             .map(|wk| {
                 let dec = l0.decoded[wk.a].as_deref().unwrap_or(&[]);
-                let bb = wk.format.block_bytes() as usize;
+                let bb = wk.format.bytes();
                 let cur_dec = |by: usize, bx: usize| -> [[u8; 4]; 16] {
                     let mut d = [[0u8; 4]; 16];
                     for (i, t) in d.iter_mut().enumerate() {
@@ -1028,7 +1015,7 @@ fn agree(
             let Some(c) = arrays[wk.a].as_mut() else {
                 continue;
             };
-            let bb = wk.format.block_bytes() as usize;
+            let bb = wk.format.bytes();
             let bw = wk.w / 4;
             let Some(dec) = l0.decoded[wk.a].as_mut() else {
                 continue;
@@ -1127,7 +1114,7 @@ fn edit_indices(
             let (k, block, texel, at) = locate(t)?;
             let wk = &work[k];
             let c = arrays[wk.a].as_ref()?;
-            let bb = wk.format.block_bytes() as usize;
+            let bb = wk.format.bytes();
             let blk = c.levels[0].get(block * bb..(block + 1) * bb)?;
             let fmt = wk.format;
             let choices: Vec<_> = index::choices(fmt, blk, texel, &|x| decode_block(fmt, x))
@@ -1309,7 +1296,7 @@ fn edit_indices(
         let Some(c) = arrays[v.a].as_mut() else {
             continue;
         };
-        let bb = c.format.block_bytes() as usize;
+        let bb = c.format.bytes();
         let blk = &mut c.levels[0][v.block * bb..(v.block + 1) * bb];
         index::apply(c.format, blk, v.texel, &v.choices[v.cur].0);
         touched.push((v.a, v.block));
@@ -1320,7 +1307,7 @@ fn edit_indices(
         let (Some(c), Some(dec)) = (arrays[a].as_ref(), l0.decoded[a].as_mut()) else {
             continue;
         };
-        let bb = c.format.block_bytes() as usize;
+        let bb = c.format.bytes();
         let w = dims(a).0;
         let (by, bx) = (block / (w / 4), block % (w / 4));
         let d = decode_block(c.format, &c.levels[0][block * bb..(block + 1) * bb]);
@@ -1352,7 +1339,7 @@ fn refit_bc7(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeAr
     let (wt, wv) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT);
     for wk in work
         .iter()
-        .filter(|w| matches!(w.format, Vk::Bc7Unorm | Vk::Bc7Srgb))
+        .filter(|w| matches!(w.format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb))
     {
         let (Some(c), Some(dec)) = (arrays[wk.a].as_mut(), l0.decoded[wk.a].as_mut()) else {
             continue;
@@ -1396,7 +1383,7 @@ fn refit_bc7(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeAr
 
 fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeArray]) {
     let (wt, wv, rr) = (REFIT_WEIGHT, REFIT_VERTEX_WEIGHT, REFIT_RANGE);
-    for wk in work.iter().filter(|w| w.format == Vk::Bc5Unorm) {
+    for wk in work.iter().filter(|w| w.format == TexelFormat::Bc5Unorm) {
         let (Some(c), Some(dec)) = (arrays[wk.a].as_mut(), l0.decoded[wk.a].as_mut()) else {
             continue;
         };
@@ -1443,7 +1430,7 @@ fn refit_bc5(l0: &mut Level0, arrays: &mut [Option<Compressed>], work: &[AgreeAr
             let Some(n) = n else { continue };
             let k = by * bw + bx;
             c.levels[0][16 * k..16 * k + 16].copy_from_slice(&n);
-            for (i, t) in decode_block(Vk::Bc5Unorm, &n).iter().enumerate() {
+            for (i, t) in decode_block(TexelFormat::Bc5Unorm, &n).iter().enumerate() {
                 dec[at(by, bx, i)] = *t;
             }
         }

@@ -67,7 +67,21 @@ pub(super) fn store(fmt: TexelFormat, px: Px, alpha_one: bool, out: &mut [u8]) {
                 out[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
             }
         }
+        TexelFormat::Rgba16Unorm => {
+            for c in 0..4 {
+                let v = (p[c].clamp(0.0, 1.0) * 65535.0 + 0.5) as u16;
+                out[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+        f => no_texels(f),
     }
+}
+
+/// The block formats hold 4×4 blocks, not texels: the encoder's arrays are in the texel
+/// format the plan chose, and only the compression stage (`bc`) makes blocks.
+#[cold]
+fn no_texels(f: TexelFormat) -> ! {
+    unreachable!("{f} holds blocks, not texels: the encoder stores only texel formats")
 }
 
 /// `(x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8` (the unorm store) in operations that vectorise
@@ -119,6 +133,10 @@ pub fn load(fmt: TexelFormat, b: &[u8]) -> Px {
             let (v, a) = (f(0), f(1));
             [v, v, v, a]
         }
+        TexelFormat::Rgba16Unorm => {
+            [0, 1, 2, 3].map(|c| u16::from_le_bytes([b[2 * c], b[2 * c + 1]]) as f32 / 65535.0)
+        }
+        f => no_texels(f),
     }
 }
 

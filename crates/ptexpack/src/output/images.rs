@@ -63,7 +63,7 @@ fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> 
     };
     let height = h.checked_mul(t.layers).ok_or_else(too_big)?;
     let data = &t.levels[level as usize];
-    let tb = t.format.texel_bytes() as usize;
+    let tb = t.format.bytes();
     let (wu, hu) = (w as usize, h as usize);
     // Image row → the texel bytes of that row: slice = row / h, flipped within the slice.
     let row = |y: usize| -> &[u8] {

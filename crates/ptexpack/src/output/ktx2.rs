@@ -54,176 +54,9 @@ const KHR_DF_SAMPLE_DATATYPE_FLOAT: u8 = 0x80;
 const DFD_BASIC_FIXED_BYTES: usize = 24;
 const DFD_SAMPLE_BYTES: usize = 16;
 
-/// The texel formats the converter emits (DESIGN.md §5): 8-bit sources stay 8-bit, 16-bit and
-/// float sources go to RGBA16F or RGBA32F; R8 holds single-channel data such as the coverage
-/// "one" array. All little-endian, channels in the order of the name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TexelFormat {
-    /// `VK_FORMAT_R8_UNORM` (9).
-    R8Unorm,
-    /// `VK_FORMAT_R8G8B8A8_UNORM` (37).
-    Rgba8Unorm,
-    /// `VK_FORMAT_R8G8B8A8_SRGB` (43): RGB sRGB-encoded, alpha linear.
-    Rgba8Srgb,
-    /// `VK_FORMAT_R16G16B16A16_UNORM` (91).
-    Rgba16Unorm,
-    /// `VK_FORMAT_R16G16B16A16_SFLOAT` (97): IEEE half floats.
-    Rgba16Float,
-    /// `VK_FORMAT_R32G32B32A32_SFLOAT` (109).
-    Rgba32Float,
-    /// `VK_FORMAT_R8G8_UNORM` (16).
-    Rg8Unorm,
-    /// `VK_FORMAT_R16G16_SFLOAT` (83).
-    Rg16Float,
-    /// `VK_FORMAT_R32G32_SFLOAT` (103).
-    Rg32Float,
-    /// Block-compressed formats (`crate::encode::bc`): 4×4 texel blocks of 8 or 16 bytes.
-    /// `VK_FORMAT_BC1_RGBA_UNORM_BLOCK` (133): RGB 5:6:5 endpoints, opaque blocks only here.
-    Bc1Unorm,
-    /// `VK_FORMAT_BC1_RGBA_SRGB_BLOCK` (134).
-    Bc1Srgb,
-    /// `VK_FORMAT_BC4_UNORM_BLOCK` (139): one channel (the coverage one-arrays).
-    Bc4Unorm,
-    /// `VK_FORMAT_BC5_UNORM_BLOCK` (141): two channels.
-    Bc5Unorm,
-    /// `VK_FORMAT_BC6H_UFLOAT_BLOCK` (143): RGB half floats ≥ 0, no alpha.
-    Bc6hUfloat,
-    /// `VK_FORMAT_BC7_UNORM_BLOCK` (145).
-    Bc7Unorm,
-    /// `VK_FORMAT_BC7_SRGB_BLOCK` (146): RGB sRGB-encoded, alpha linear.
-    Bc7Srgb,
-}
-
-impl TexelFormat {
-    pub const ALL: [TexelFormat; 9] = [
-        TexelFormat::R8Unorm,
-        TexelFormat::Rgba8Unorm,
-        TexelFormat::Rgba8Srgb,
-        TexelFormat::Rgba16Unorm,
-        TexelFormat::Rgba16Float,
-        TexelFormat::Rgba32Float,
-        TexelFormat::Rg8Unorm,
-        TexelFormat::Rg16Float,
-        TexelFormat::Rg32Float,
-    ];
-
-    /// The `VkFormat` value written as `vkFormat`.
-    pub fn vk_format(self) -> u32 {
-        match self {
-            TexelFormat::R8Unorm => 9,
-            TexelFormat::Rgba8Unorm => 37,
-            TexelFormat::Rgba8Srgb => 43,
-            TexelFormat::Rgba16Unorm => 91,
-            TexelFormat::Rgba16Float => 97,
-            TexelFormat::Rgba32Float => 109,
-            TexelFormat::Rg8Unorm => 16,
-            TexelFormat::Rg16Float => 83,
-            TexelFormat::Rg32Float => 103,
-            TexelFormat::Bc1Unorm => 133,
-            TexelFormat::Bc1Srgb => 134,
-            TexelFormat::Bc4Unorm => 139,
-            TexelFormat::Bc5Unorm => 141,
-            TexelFormat::Bc6hUfloat => 143,
-            TexelFormat::Bc7Unorm => 145,
-            TexelFormat::Bc7Srgb => 146,
-        }
-    }
-
-    /// The block-compressed formats (not in [`ALL`](Self::ALL), whose formats hold texels).
-    pub const BLOCK_COMPRESSED: [TexelFormat; 7] = [
-        TexelFormat::Bc1Unorm,
-        TexelFormat::Bc1Srgb,
-        TexelFormat::Bc4Unorm,
-        TexelFormat::Bc5Unorm,
-        TexelFormat::Bc6hUfloat,
-        TexelFormat::Bc7Unorm,
-        TexelFormat::Bc7Srgb,
-    ];
-
-    /// True for the 4×4 block formats.
-    pub fn is_block_compressed(self) -> bool {
-        Self::BLOCK_COMPRESSED.contains(&self)
-    }
-
-    /// Bytes of one 4×4 block (block formats), or of one texel.
-    pub fn block_bytes(self) -> u32 {
-        match self {
-            TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb | TexelFormat::Bc4Unorm => 8,
-            TexelFormat::Bc5Unorm
-            | TexelFormat::Bc6hUfloat
-            | TexelFormat::Bc7Unorm
-            | TexelFormat::Bc7Srgb => 16,
-            _ => self.texel_bytes(),
-        }
-    }
-
-    /// Texel block side: 4 for the block formats, else 1.
-    pub fn block_side(self) -> u32 {
-        if self.is_block_compressed() {
-            4
-        } else {
-            1
-        }
-    }
-
-    /// Bytes of one w × h image of this format (whole blocks: a level smaller than a block
-    /// still takes one, as Vulkan and KTX2 lay them out).
-    pub fn image_bytes(self, w: u32, h: u32) -> u64 {
-        let b = self.block_side();
-        w.div_ceil(b) as u64 * h.div_ceil(b) as u64 * self.block_bytes() as u64
-    }
-
-    /// Channels per texel (1, 2 or 4; BC1/BC6H/BC7 count as 4: what a shader reads).
-    pub fn channels(self) -> u32 {
-        match self {
-            TexelFormat::R8Unorm | TexelFormat::Bc4Unorm => 1,
-            TexelFormat::Bc5Unorm => 2,
-            TexelFormat::Rg8Unorm | TexelFormat::Rg16Float | TexelFormat::Rg32Float => 2,
-            _ => 4,
-        }
-    }
-
-    /// Bytes per channel: the header's `typeSize`.
-    pub fn component_bytes(self) -> u32 {
-        match self {
-            TexelFormat::R8Unorm
-            | TexelFormat::Rg8Unorm
-            | TexelFormat::Rgba8Unorm
-            | TexelFormat::Rgba8Srgb => 1,
-            TexelFormat::Rgba16Unorm | TexelFormat::Rgba16Float | TexelFormat::Rg16Float => 2,
-            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => 4,
-            // KTX2: typeSize 1 for block-compressed formats.
-            _ => 1,
-        }
-    }
-
-    /// Bytes per texel of the uncompressed formats (1×1 blocks); for the block formats the
-    /// bytes of a block ([`block_bytes`](Self::block_bytes)).
-    pub fn texel_bytes(self) -> u32 {
-        if self.is_block_compressed() {
-            return self.block_bytes();
-        }
-        self.channels() * self.component_bytes()
-    }
-
-    pub fn is_float(self) -> bool {
-        matches!(
-            self,
-            TexelFormat::Rgba16Float
-                | TexelFormat::Rgba32Float
-                | TexelFormat::Rg16Float
-                | TexelFormat::Rg32Float
-                | TexelFormat::Bc6hUfloat
-        )
-    }
-
-    pub fn is_srgb(self) -> bool {
-        matches!(
-            self,
-            TexelFormat::Rgba8Srgb | TexelFormat::Bc1Srgb | TexelFormat::Bc7Srgb
-        )
-    }
-}
+/// The texel formats (DESIGN.md §5), with their `VkFormat`, sizes and block layout: the
+/// format crate's one vocabulary.
+pub use format::vocab::TexelFormat;
 
 /// One 2D array texture with its whole baked mip chain: the input of [`write_ktx2`] and
 /// [`debug_images`](super::debug_images).
@@ -306,7 +139,7 @@ impl TextureArray {
         (w.div_ceil(b) as u64)
             .checked_mul(h.div_ceil(b) as u64)?
             .checked_mul(self.layers as u64)?
-            .checked_mul(self.format.block_bytes() as u64)
+            .checked_mul(self.format.bytes() as u64)
     }
 }
 
@@ -479,7 +312,7 @@ fn lay_out(
 
     // Level placement, smallest level first in the file.
     let alignment = match scheme {
-        SCHEME_NONE => lcm(format.texel_bytes() as u64, 4),
+        SCHEME_NONE => lcm(format.bytes() as u64, 4),
         _ => 1,
     };
     let mut placed = vec![(0u64, 0u64); level_count];
@@ -654,7 +487,7 @@ pub(crate) fn basic_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
         premultiplied,
         KHR_DF_MODEL_RGBSDA,
         [0; 4],
-        format.texel_bytes(),
+        format.bytes() as u32,
         &samples,
     )
 }
@@ -757,7 +590,7 @@ fn block_dfd(format: TexelFormat, premultiplied: bool) -> Vec<u8> {
         premultiplied,
         model,
         [3, 3, 0, 0],
-        format.block_bytes(),
+        format.bytes() as u32,
         &samples,
     )
 }

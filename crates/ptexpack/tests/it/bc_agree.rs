@@ -79,7 +79,7 @@ fn accuracy(bc: &Path, raw: &Path) -> (f64, u32) {
     for a in mb
         .arrays
         .iter()
-        .filter(|a| a.compressed && a.kind == "corner")
+        .filter(|a| a.compressed && a.kind == format::ArrayKind::Corner)
     {
         let u = mr.array(&a.name).expect("same arrays");
         let bytes = std::fs::read(bc.join(&a.files[0].file)).unwrap();

@@ -82,6 +82,14 @@ pub fn vk_format(f: ptexpack::plan::TexelFormat) -> u32 {
         T::Rg8Unorm => 16,
         T::Rg16Float => 83,
         T::Rg32Float => 103,
+        T::Rgba16Unorm => 91,
+        T::Bc1Unorm => 133,
+        T::Bc1Srgb => 134,
+        T::Bc4Unorm => 139,
+        T::Bc5Unorm => 141,
+        T::Bc6hUfloat => 143,
+        T::Bc7Unorm => 145,
+        T::Bc7Srgb => 146,
     }
 }
 

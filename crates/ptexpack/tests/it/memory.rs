@@ -36,7 +36,7 @@ fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 
 fn settings(mesh: Option<PathBuf>, ptx: &Path, out: PathBuf, memory: u64) -> Settings {
     let mut s = Settings::new(mesh, ptx.to_path_buf(), out);
-    s.runtimes = Runtime::ALL.to_vec();
+    s.runtimes = Runtime::per_face();
     s.memory = memory;
     s
 }

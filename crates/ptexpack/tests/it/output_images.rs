@@ -23,22 +23,17 @@ fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u3
         let n = (w * h * layers) as usize;
         let data = match format {
             // Finite floats (random bits would include NaNs, which compare unequal).
-            TexelFormat::Rgba16Float | TexelFormat::Rg16Float => (0..n * format.channels()
-                as usize)
+            TexelFormat::Rgba16Float | TexelFormat::Rg16Float => (0..n * format.channels())
                 .flat_map(|i| {
                     f16::from_f32((i as f32 * 0.37 + l as f32).sin() * 100.0)
                         .to_bits()
                         .to_le_bytes()
                 })
                 .collect(),
-            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => (0..n * format.channels()
-                as usize)
+            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => (0..n * format.channels())
                 .flat_map(|i| ((i as f32 * 0.37 + l as f32).sin() * 1e5).to_le_bytes())
                 .collect(),
-            _ => pattern(
-                n * format.texel_bytes() as usize,
-                l + 17 * format.vk_format(),
-            ),
+            _ => pattern(n * format.bytes(), l + 17 * format.vk_format()),
         };
         t.levels.push(data);
     }
@@ -50,7 +45,7 @@ fn texel(t: &TextureArray, l: u32, x: u32, y: u32) -> &[u8] {
     let (w, h) = t.level_size(l);
     let (slice, r) = (y / h, y % h);
     let v = h - 1 - r; // image rows go down, v goes up
-    let tb = t.format.texel_bytes() as usize;
+    let tb = t.format.bytes();
     let i = (((slice * h + v) * w + x) as usize) * tb;
     &t.levels[l as usize][i..i + tb]
 }
@@ -160,7 +155,7 @@ fn check_exr(t: &TextureArray, l: u32, bytes: &[u8]) {
 
 #[test]
 fn every_format_reads_back_texel_exact() {
-    for format in TexelFormat::ALL {
+    for format in TexelFormat::UNCOMPRESSED {
         check(&texture(format, 8, 4, 3, 4));
         // Corner-sampled and one slice.
         check(&texture(format, 5, 3, 1, 3));

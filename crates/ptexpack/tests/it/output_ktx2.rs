@@ -19,7 +19,7 @@ fn texture(format: TexelFormat, width: u32, height: u32, layers: u32, levels: u3
     };
     for l in 0..levels {
         let (w, h) = t.level_size(l);
-        let n = (w * h * layers * format.texel_bytes()) as usize;
+        let n = (w * h * layers) as usize * format.bytes();
         t.levels.push(pattern(n, l * 7919 + format.vk_format()));
     }
     t
@@ -84,7 +84,7 @@ fn check(t: &TextureArray, options: &Ktx2Options) {
         if zstd {
             assert_eq!(off, prev_end, "no padding between supercompressed levels");
         } else {
-            let align = lcm4(t.format.texel_bytes() as u64);
+            let align = lcm4(t.format.bytes() as u64);
             assert_eq!(off % align, 0, "level {l} aligned to {align}");
             assert!(off - prev_end < align, "padding is minimal");
             assert_eq!(len, ulen);
@@ -113,7 +113,7 @@ fn check(t: &TextureArray, options: &Ktx2Options) {
         assert_eq!(level.uncompressed_byte_length, data.len() as u64);
         assert_eq!(data, t.levels[l], "level {l} round trip");
         let (w, hh) = t.level_size(l as u32);
-        let layer_bytes = (w * hh * t.format.texel_bytes()) as usize;
+        let layer_bytes = (w * hh) as usize * t.format.bytes();
         assert_eq!(data.len(), layer_bytes * t.layers as usize);
         for s in 0..t.layers as usize {
             assert_eq!(
@@ -137,8 +137,8 @@ fn check(t: &TextureArray, options: &Ktx2Options) {
             ktx2::TransferFunction::Linear
         })
     );
-    assert_eq!(dfd.sample_information.len() as u32, t.format.channels());
-    assert_eq!(dfd.bytes_planes[0] as u32, t.format.texel_bytes());
+    assert_eq!(dfd.sample_information.len(), t.format.channels());
+    assert_eq!(dfd.bytes_planes[0] as usize, t.format.bytes());
     assert_eq!(reader.is_alpha_premultiplied(), Some(t.alpha_premultiplied));
     let format = ktx2::Format::new(t.format.vk_format()).unwrap();
     let (expected, type_size) =
@@ -171,7 +171,7 @@ fn check(t: &TextureArray, options: &Ktx2Options) {
 
 #[test]
 fn every_format_round_trips_uncompressed_and_zstd() {
-    for format in TexelFormat::ALL {
+    for format in TexelFormat::UNCOMPRESSED {
         // Full chain of a non-square power-of-two class, 3 slices.
         let t = texture(format, 16, 4, 3, 5);
         check(&t, &Ktx2Options::default());

@@ -42,7 +42,7 @@ fn integer_sources_stay_in_range_in_every_array() {
     for (dt, tag) in [(DataType::U16, "u16"), (DataType::U8, "u8")] {
         for (mesh, res, name) in [(&grid, &grid_res, "grid"), (&cube, &cube_res, "cube")] {
             let ptx = write_source(&dir, &format!("{name}_{tag}.ptx"), mesh, res, dt, &steps);
-            let mut s = settings(None, ptx, &Runtime::ALL);
+            let mut s = settings(None, ptx, &Runtime::per_face());
             s.float_format = FloatFormat::F16;
             let c = run(&s);
             // Per array kind, so that a failure says which runtime's data overshoots.

@@ -46,7 +46,7 @@ fn out_dir(tag: &str) -> PathBuf {
 
 fn base_settings(mesh: Option<&Path>, ptx: &Path, out: PathBuf) -> Settings {
     let mut s = Settings::new(mesh.map(Path::to_path_buf), ptx.to_path_buf(), out);
-    s.runtimes = Runtime::ALL.to_vec();
+    s.runtimes = Runtime::per_face();
     s
 }
 
@@ -420,7 +420,7 @@ fn nan_and_inf_texels() {
             expect_ok(&name, None, &p, &mut failures);
             // What the output holds: every stored value finite.
             let mut s = base_settings(None, &p, out_dir("nan"));
-            s.runtimes = Runtime::ALL.to_vec();
+            s.runtimes = Runtime::per_face();
             let c = prepare(&s).unwrap();
             for arr in &c.encoded.arrays {
                 for (l, level) in arr.levels.iter().enumerate() {
@@ -784,15 +784,11 @@ fn long_strips() {
     let ptx = dir.join("strips15.ptx");
     ptexpack::input::synth::write_strip_asset(&ptx, 15).unwrap();
     let mut failures = Vec::new();
-    let all_but_naive: Vec<Runtime> = Runtime::ALL
-        .iter()
-        .copied()
+    let all_but_naive: Vec<Runtime> = Runtime::per_face()
+        .into_iter()
         .filter(|&r| r != Runtime::Naive)
         .collect();
-    for (runtimes, max_res) in [
-        (all_but_naive, None),
-        (Runtime::ALL.to_vec(), Some(1 << 10)),
-    ] {
+    for (runtimes, max_res) in [(all_but_naive, None), (Runtime::per_face(), Some(1 << 10))] {
         let out = out_dir("strips");
         let mut s = base_settings(None, &ptx, out.clone());
         s.runtimes = runtimes;

@@ -254,12 +254,18 @@ fn files_and_manifest_declare_srgb() {
     }
 
     let m = format::manifest::Manifest::read(&s.out_dir).unwrap();
-    assert_eq!(m.color_space, "srgb");
-    assert_eq!(m.settings.color_space, "srgb");
-    assert_eq!(m.texel_format, "rgba8srgb");
+    use format::{ColorSpace, TexelFormat};
+    assert_eq!(m.color_space, ColorSpace::Srgb);
+    assert_eq!(m.settings.color_space, ColorSpace::Srgb);
+    assert_eq!(m.texel_format, TexelFormat::Rgba8Srgb);
     for a in &m.arrays {
-        let one = a.kind.ends_with("-one");
-        assert_eq!(a.format, if one { "r8unorm" } else { "rgba8srgb" });
+        let one = a.kind.is_one();
+        let want = if one {
+            TexelFormat::R8Unorm
+        } else {
+            TexelFormat::Rgba8Srgb
+        };
+        assert_eq!(a.format, want);
     }
     assert!(rep.files.iter().any(|f| f.file.ends_with(".ktx2")));
 

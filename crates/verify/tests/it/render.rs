@@ -1,7 +1,7 @@
 //! Every runtime's generated WGSL parses and validates with naga.
 
 use verify::render::{shader_source, COUNTERS, NO_COUNTERS};
-use verify::ALL_RUNTIMES;
+use verify::Runtime;
 
 /// Every runtime's shader as generated — both interpolations, counted or not, separate
 /// coverage or not, and for traverse both binding modes — parses and validates with naga
@@ -11,7 +11,7 @@ use verify::ALL_RUNTIMES;
 fn generated_shaders_validate() {
     use wgpu::naga;
     let mut cases = Vec::new();
-    for rt in ALL_RUNTIMES {
+    for rt in Runtime::ALL {
         for arrays in [false, true]
             .into_iter()
             .filter(|&a| !a || rt.is_traverse())
@@ -25,7 +25,7 @@ fn generated_shaders_validate() {
             }
         }
     }
-    assert_eq!(cases.len(), ALL_RUNTIMES.len() * 8 + 2 * 8);
+    assert_eq!(cases.len(), Runtime::ALL.len() * 8 + 2 * 8);
     for (rt, arrays, separate, counters, interpolation) in cases {
         {
             let source = shader_source(rt, interpolation, counters, 5, separate, arrays);

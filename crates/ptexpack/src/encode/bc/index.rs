@@ -11,7 +11,7 @@
 //! its palette with MSB 0 (swapping the subset's endpoints would reach the rest, at the price
 //! of rewriting all of the subset's indices).
 
-use crate::output::TexelFormat as Vk;
+use crate::plan::TexelFormat;
 
 /// One index field of a texel: first bit in the block and width.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -174,18 +174,18 @@ fn bc7_fields(block: &[u8], t: usize) -> Vec<Field> {
 
 /// The index fields of texel `t` (0-15, row-major) of `block` in `format`; empty where the
 /// format is not edited here (BC6H) or the block is the reserved BC7 mode.
-pub fn fields(format: Vk, block: &[u8], t: usize) -> Vec<Field> {
+pub fn fields(format: TexelFormat, block: &[u8], t: usize) -> Vec<Field> {
     let t32 = t as u32;
     match format {
-        Vk::Bc1Unorm | Vk::Bc1Srgb => vec![Field {
+        TexelFormat::Bc1Unorm | TexelFormat::Bc1Srgb => vec![Field {
             at: 32 + 2 * t32,
             bits: 2,
         }],
-        Vk::Bc4Unorm => vec![Field {
+        TexelFormat::Bc4Unorm => vec![Field {
             at: 16 + 3 * t32,
             bits: 3,
         }],
-        Vk::Bc5Unorm => vec![
+        TexelFormat::Bc5Unorm => vec![
             Field {
                 at: 16 + 3 * t32,
                 bits: 3,
@@ -195,7 +195,7 @@ pub fn fields(format: Vk, block: &[u8], t: usize) -> Vec<Field> {
                 bits: 3,
             },
         ],
-        Vk::Bc7Unorm | Vk::Bc7Srgb => bc7_fields(block, t),
+        TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb => bc7_fields(block, t),
         _ => Vec::new(),
     }
 }
@@ -210,7 +210,7 @@ pub struct Choice {
 /// Every distinct value texel `t` of `block` can take by its index fields alone, decoded
 /// with `decode` (the decoder the measure uses), the block's current value first.
 pub fn choices(
-    format: Vk,
+    format: TexelFormat,
     block: &[u8],
     t: usize,
     decode: &dyn Fn(&[u8]) -> [[u8; 4]; 16],
@@ -245,7 +245,7 @@ pub fn choices(
 }
 
 /// Writes choice `c` of texel `t` into `block`.
-pub fn apply(format: Vk, block: &mut [u8], t: usize, c: &Choice) {
+pub fn apply(format: TexelFormat, block: &mut [u8], t: usize, c: &Choice) {
     let f = fields(format, block, t);
     for (k, &g) in f.iter().enumerate() {
         set(block, g, c.values[k]);
@@ -289,7 +289,7 @@ mod tests {
     /// Every index edit changes the edited texel and no other, to the value `choices` said,
     /// and every offered value is reachable; checked with bcdec_rs on every BC7 mode, BC5,
     /// BC4 and BC1.
-    fn check_block(format: Vk, block: &[u8]) {
+    fn check_block(format: TexelFormat, block: &[u8]) {
         let dec = |b: &[u8]| decode_block(format, b);
         let before = dec(block);
         for t in 0..16 {
@@ -316,7 +316,7 @@ mod tests {
         let mut modes = [0usize; 8];
         for b in bc7_blocks() {
             modes[bc7_mode(&b) as usize] += 1;
-            check_block(Vk::Bc7Unorm, &b);
+            check_block(TexelFormat::Bc7Unorm, &b);
         }
         assert!(modes.iter().all(|&n| n == 40), "{modes:?}");
     }
@@ -325,10 +325,12 @@ mod tests {
     fn bc7_field_widths_fill_the_block() {
         // The last texel's last field ends at bit 128 in every mode: the layout adds up.
         for b in bc7_blocks() {
-            let f = fields(Vk::Bc7Unorm, &b, 15);
+            let f = fields(TexelFormat::Bc7Unorm, &b, 15);
             let last = f.last().expect("a field");
             assert_eq!(last.at + last.bits, 128, "mode {}", bc7_mode(&b));
-            let widths: u32 = (0..16).map(|t| fields(Vk::Bc7Unorm, &b, t)[0].bits).sum();
+            let widths: u32 = (0..16)
+                .map(|t| fields(TexelFormat::Bc7Unorm, &b, t)[0].bits)
+                .sum();
             let ns = [3, 2, 3, 2, 1, 1, 1, 2][bc7_mode(&b) as usize];
             let ib = [3, 3, 2, 2, 2, 2, 4, 2][bc7_mode(&b) as usize];
             assert_eq!(widths, 16 * ib - ns, "one bit less per anchor");
@@ -348,17 +350,21 @@ mod tests {
                     as u8
             })
             .collect();
-        for format in [Vk::Bc7Unorm, Vk::Bc5Unorm, Vk::Bc1Unorm] {
+        for format in [
+            TexelFormat::Bc7Unorm,
+            TexelFormat::Bc5Unorm,
+            TexelFormat::Bc1Unorm,
+        ] {
             let enc = encode_image(format, BcQuality::Fast, true, &img, w, h);
-            let bb = format.block_bytes() as usize;
+            let bb = format.bytes();
             for blk in enc.chunks_exact(bb) {
                 check_block(format, blk);
             }
         }
         let r: Vec<u8> = img.chunks_exact(4).map(|t| t[0]).collect();
-        let enc = encode_image(Vk::Bc4Unorm, BcQuality::Fast, false, &r, w, h);
+        let enc = encode_image(TexelFormat::Bc4Unorm, BcQuality::Fast, false, &r, w, h);
         for blk in enc.chunks_exact(8) {
-            check_block(Vk::Bc4Unorm, blk);
+            check_block(TexelFormat::Bc4Unorm, blk);
         }
     }
 
@@ -371,7 +377,9 @@ mod tests {
         b[1] = 0;
         b[8] = 200;
         b[9] = 10;
-        let cs = choices(Vk::Bc5Unorm, &b, 5, &|x| decode_block(Vk::Bc5Unorm, x));
+        let cs = choices(TexelFormat::Bc5Unorm, &b, 5, &|x| {
+            decode_block(TexelFormat::Bc5Unorm, x)
+        });
         assert_eq!(cs.len(), 64);
     }
 }
