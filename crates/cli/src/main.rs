@@ -996,10 +996,10 @@ impl ConvertOptions {
         v
     }
 
-    fn settings(self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
+    fn settings(&self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
         use ptexpack::settings::{FloatFormat, OutputFormat};
         let mut s = ptexpack::Settings::new(mesh, ptex, out);
-        s.runtimes = self.runtime;
+        s.runtimes = self.runtime.clone();
         s.max_res = self.max_res;
         s.texel_density = self.texel_density;
         s.mip_levels = self.mip_levels;
@@ -1041,26 +1041,7 @@ fn convert_failure(e: ptexpack::ConvertError) -> Failure {
 }
 
 fn convert(a: ConvertArgs) -> Outcome {
-    if let Some(m) = &a.mesh {
-        input_file(m)?;
-    }
-    if let Some(p) = &a.ptex {
-        input_file(p)?;
-    }
-    if let Some(d) = &a.faces {
-        input_dir(d)?;
-    }
-    if let Some(r) = &a.report {
-        output_file(r, "--report", None)?;
-    }
     let target = a.out.join(format::manifest::MANIFEST_FILE);
-    if let Some(d) = &a.depfile {
-        // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
-        // need not exist yet.
-        if d.parent() != Some(a.out.as_path()) {
-            writable_dir_of(d, "depfile")?;
-        }
-    }
     let mut s = a
         .options
         .settings(a.mesh, a.ptex.unwrap_or_default(), a.out);
@@ -1071,6 +1052,25 @@ fn convert(a: ConvertArgs) -> Outcome {
         v.texels_per_pixel = a.texels_per_pixel.unwrap_or(v.texels_per_pixel);
         v.anisotropy = a.anisotropy.unwrap_or(v.anisotropy);
         s.views = Some(v);
+    }
+    // The options first: a bad value is refused before any path is looked at.
+    s.validate().map_err(|e| Failure::Usage(e.into()))?;
+    if let Some(m) = &s.mesh {
+        input_file(m)?;
+    }
+    match &s.faces {
+        Some(d) => input_dir(d)?,
+        None => input_file(&s.ptex)?,
+    }
+    if let Some(r) = &s.report {
+        output_file(r, "--report", None)?;
+    }
+    if let Some(d) = &a.depfile {
+        // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
+        // need not exist yet.
+        if d.parent() != Some(s.out_dir.as_path()) {
+            writable_dir_of(d, "depfile")?;
+        }
     }
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     if let Some(d) = &a.depfile {
@@ -1096,6 +1096,8 @@ fn batch(a: BatchArgs) -> Outcome {
     if a.jobs == 0 {
         return Err(usage(batch::BatchError::Jobs));
     }
+    let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
+    template.validate().map_err(|e| Failure::Usage(e.into()))?;
     if let Some(r) = &a.report {
         writable_dir_of(r, "report")?;
     }
@@ -1124,7 +1126,6 @@ fn batch(a: BatchArgs) -> Outcome {
         return print(&format!("{}: {} build edges\n", n.display(), edges.len()));
     }
     let created = batch::prepare_out_root(&a.out).map_err(usage)?;
-    let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
     let summary = batch::run(&template, &assets, a.jobs, &|o| match o.error_line() {
         Some(e) => eprintln!("ptexpack: {e}"),
         None if o.up_to_date() => {

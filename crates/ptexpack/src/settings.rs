@@ -12,10 +12,36 @@ pub use format::vocab::{
 /// Boundary agreement passes under compression unless given (`--bc-agree-passes`).
 pub const DEFAULT_BC_AGREE_PASSES: u32 = 4;
 
+/// Largest `--bc-agree-passes`.
+pub const MAX_BC_AGREE_PASSES: u32 = 32;
+
 /// `--texels-per-pixel` unless given.
 pub const DEFAULT_TEXELS_PER_PIXEL: f64 = 1.0;
+/// Range of `--texels-per-pixel` (a budget outside it is a typo, not a budget).
+pub const TEXELS_PER_PIXEL_RANGE: (f64, f64) = (1.0 / 64.0, 64.0);
 /// `--anisotropy` unless given: what the runtimes' samplers use (DESIGN §4).
 pub const DEFAULT_ANISOTROPY: u32 = 16;
+/// Largest `--anisotropy` (what GPUs offer).
+pub const MAX_ANISOTROPY: u32 = 16;
+
+/// `--atlas-padding` unless given.
+pub const DEFAULT_ATLAS_PADDING: u32 = 4;
+/// Largest `--atlas-padding`.
+pub const MAX_ATLAS_PADDING: u32 = 64;
+
+/// zstd's levels (`--zstd`).
+pub const ZSTD_LEVELS: std::ops::RangeInclusive<i32> = 1..=22;
+
+/// `--memory` unless given: 768 MiB.
+pub const DEFAULT_MEMORY: u64 = 768 << 20;
+/// Range of `--memory` in MiB.
+pub const MEMORY_MIB: std::ops::RangeInclusive<u64> = 16..=1 << 30;
+
+/// An option that is wrong whatever the input (a usage error), found by
+/// [`Settings::validate`] before any file is read. The message names the flag.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SettingsError(pub String);
 
 /// The budget from the views the scene will be seen from (`--views`, `crate::plan::budget`).
 #[derive(Debug, Clone, PartialEq)]
@@ -95,9 +121,6 @@ pub struct Settings {
     pub atlas_padding: u32,
 }
 
-/// `--memory` unless given: 768 MiB.
-pub const DEFAULT_MEMORY: u64 = 768 << 20;
-
 impl Settings {
     /// The defaults of the CLI: discard and traverse, RGBA16F for non-8-bit sources, KTX2.
     pub fn new(mesh: Option<PathBuf>, ptex: PathBuf, out_dir: PathBuf) -> Self {
@@ -124,7 +147,7 @@ impl Settings {
             force: false,
             incremental: false,
             memory: DEFAULT_MEMORY,
-            atlas_padding: 4,
+            atlas_padding: DEFAULT_ATLAS_PADDING,
         }
     }
 
@@ -138,5 +161,74 @@ impl Settings {
 
     pub fn wants(&self, r: Runtime) -> bool {
         self.runtimes.contains(&r)
+    }
+
+    /// Refuses every option value that is wrong whatever the input — a range, or a
+    /// combination of options that cannot go together — before a byte of input is read (the
+    /// conversion calls it first; the CLI before it looks at any path). What depends on the
+    /// input (sRGB of a float source, a compression the source's channels cannot take) is
+    /// checked once the input's header is read.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |m: String| Err(SettingsError(m));
+        if self.max_res == Some(0) {
+            return bad("--max-res must be at least 1".into());
+        }
+        if let Some(d) = self.texel_density {
+            if !(d > 0.0 && d.is_finite()) {
+                return bad("--texel-density must be a positive number".into());
+            }
+        }
+        if self.mip_levels == Some(0) {
+            return bad("--mip-levels must be at least 1".into());
+        }
+        if let Some(z) = self.zstd {
+            if !ZSTD_LEVELS.contains(&z) {
+                return bad(format!(
+                    "--zstd {z}: must be in {}..={}",
+                    ZSTD_LEVELS.start(),
+                    ZSTD_LEVELS.end()
+                ));
+            }
+        }
+        // `memory` takes any byte count (0: every face streamed); the flag's MiB range
+        // (MEMORY_MIB) is the CLI's, which checks it while parsing.
+        if self.bc_agree_passes > MAX_BC_AGREE_PASSES {
+            return bad(format!(
+                "--bc-agree-passes {}: must be in 0..={MAX_BC_AGREE_PASSES}",
+                self.bc_agree_passes
+            ));
+        }
+        if self.atlas_padding > MAX_ATLAS_PADDING {
+            return bad(format!(
+                "--atlas-padding {}: must be in 0..={MAX_ATLAS_PADDING}",
+                self.atlas_padding
+            ));
+        }
+        if let Some(v) = &self.views {
+            let k = v.texels_per_pixel;
+            let (lo, hi) = TEXELS_PER_PIXEL_RANGE;
+            if !(k.is_finite() && (lo..=hi).contains(&k)) {
+                return bad(format!("--texels-per-pixel {k}: must be in [{lo}, {hi}]"));
+            }
+            if !(1..=MAX_ANISOTROPY).contains(&v.anisotropy) {
+                return bad(format!(
+                    "--anisotropy {}: must be in 1..={MAX_ANISOTROPY}",
+                    v.anisotropy
+                ));
+            }
+        }
+        if self.compress != Compression::None && self.format != OutputFormat::Ktx2 {
+            return bad(format!(
+                "--compress {} needs --format ktx2 (debug images hold texels)",
+                self.compress.name()
+            ));
+        }
+        if let (Some(dir), None) = (&self.faces, &self.mesh) {
+            return bad(format!(
+                "--faces {}: per-face images need the mesh (give it as MESH)",
+                dir.display()
+            ));
+        }
+        Ok(())
     }
 }

@@ -422,3 +422,61 @@ fn conversion_flags_are_refused_at_parsing() {
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Every option that is wrong whatever the input is refused (exit 2, one line about the flag)
+/// before any input is opened: here the mesh and the .ptx do not exist, so an error about
+/// them would mean a file was looked at first. (A 2 GB asset costs nothing to refuse.)
+#[test]
+fn bad_options_are_refused_before_any_input_is_read() {
+    let dir = Scratch::new("errors-before-input");
+    let outdir = dir.join("out");
+    let missing = dir.join("no/such/asset");
+    let (mesh, ptx) = (missing.join("big.obj"), missing.join("big.ptx"));
+    let cases: [(&[&str], &[&str]); 7] = [
+        (&["--max-res", "0"], &["--max-res", "0"]),
+        (&["--mip-levels", "0"], &["--mip-levels", "at least 1"]),
+        (&["--texel-density", "0"], &["--texel-density", "positive"]),
+        (
+            &["--texel-density", "inf"],
+            &["--texel-density", "positive"],
+        ),
+        (
+            &["--compress", "bc7", "--format", "png"],
+            &["--compress bc7", "--format ktx2"],
+        ),
+        (
+            &["--views", "v.json", "--anisotropy", "0"],
+            &["--anisotropy 0", "1..=16"],
+        ),
+        (
+            &["--views", "v.json", "--texels-per-pixel", "100"],
+            &["--texels-per-pixel 100"],
+        ),
+    ];
+    for (flags, needles) in cases {
+        for sub in ["convert", "batch"] {
+            // batch has no view budget.
+            if sub == "batch" && flags.contains(&"--views") {
+                continue;
+            }
+            let mut c = exe();
+            c.arg(sub);
+            if sub == "convert" {
+                c.arg(&mesh).arg("--ptex");
+            }
+            c.arg(&ptx).arg("-o").arg(&outdir).args(flags);
+            let o = c.output().unwrap();
+            let first = fails(&o, 2, needles);
+            one_line(&o);
+            assert!(
+                !first.contains("big.") && !first.contains("no/such"),
+                "{sub} {flags:?}: the error is about a file: {first}"
+            );
+            assert!(
+                dir.entries().is_empty(),
+                "{sub} {flags:?} left {:?}",
+                dir.entries()
+            );
+        }
+    }
+}

@@ -23,13 +23,16 @@ use crate::input::faceset::{FaceSet, FaceSetError, MeshSource};
 use crate::output::{self, OutputDir, OutputError};
 use crate::plan::budget::{self, BudgetError, BudgetReport, ViewBudget};
 use crate::plan::{Plan, PlanError};
-use crate::settings::{OutputFormat, Runtime, Settings};
+use crate::settings::{OutputFormat, Runtime, Settings, SettingsError};
 
 // The manifest's memory figures are the report's.
 pub use format::manifest::Memory;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ConvertError {
+    /// An option wrong whatever the input ([`Settings::validate`]; a usage error).
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
     #[error(transparent)]
     Input(#[from] FaceSetError),
     #[error(transparent)]
@@ -55,7 +58,7 @@ impl ConvertError {
     /// Bad flags (as opposed to bad input files or a failed write).
     pub fn is_usage(&self) -> bool {
         match self {
-            ConvertError::Plan(PlanError::Settings(_)) => true,
+            ConvertError::Settings(_) | ConvertError::Plan(PlanError::Settings(_)) => true,
             ConvertError::Budget(e) => e.is_usage(),
             ConvertError::Compress(_) => true,
             _ => false,
@@ -185,6 +188,7 @@ fn atlas_preview(e: &encode::Encoded) -> Result<Option<Vec<u8>>, OutputError> {
 
 /// Loads, plans and encodes without writing anything.
 pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
+    settings.validate()?;
     check_compress_early(settings)?;
     let views = load_views(settings)?;
     prepare_with(settings, views.as_ref())
@@ -226,7 +230,6 @@ fn check_compress_early(settings: &Settings) -> Result<(), ConvertError> {
     if settings.compress == crate::settings::Compression::None {
         return Ok(());
     }
-    bc::check_settings(settings).map_err(ConvertError::Compress)?;
     let (data_type, nchannels, alpha) = match &settings.faces {
         Some(dir) => match mesh::faces::read_spec(dir) {
             Ok(Some((_, t))) => (t.data_type, t.nchannels, t.alpha_channel.is_some()),
@@ -788,6 +791,7 @@ type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
 /// [`OutputDir`]); with [`Settings::incremental`], returns at once (`up_to_date`) when it
 /// already holds this output.
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
+    settings.validate()?;
     // A directory we may not replace is refused before any work.
     output::dir::preflight(&settings.out_dir, settings.force)?;
     refuse_outdir_holding_inputs(settings)?;

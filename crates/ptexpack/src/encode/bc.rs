@@ -41,19 +41,8 @@ use crate::input::faceset::FaceSet;
 use crate::plan::{Plan, TexelFormat};
 use crate::settings::{BcQuality, Compression, Settings};
 
-/// Why `--compress` cannot apply whatever the source (a usage error, before any work).
-pub fn check_settings(settings: &Settings) -> Result<(), String> {
-    let c = settings.compress;
-    if c != Compression::None && settings.format != crate::settings::OutputFormat::Ktx2 {
-        return Err(format!(
-            "--compress {} needs --format ktx2 (debug images hold texels)",
-            c.name()
-        ));
-    }
-    Ok(())
-}
-
-/// Why `--compress` cannot apply to this source (a usage error, before any work).
+/// Why `--compress` cannot apply to this source (a usage error, before any work; what
+/// cannot apply whatever the source, `Settings::validate` refused already).
 pub fn check(
     settings: &Settings,
     data_type: DataType,
@@ -64,7 +53,6 @@ pub fn check(
     if c == Compression::None {
         return Ok(());
     }
-    check_settings(settings)?;
     let hdr = data_type != DataType::U8;
     let src = format!(
         "{} holds {} data{}",

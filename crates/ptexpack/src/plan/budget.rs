@@ -41,19 +41,11 @@ use reference::{Face as SceneFace, ReferenceError, Scene};
 use crate::input::faceset::FaceSet;
 use crate::settings::ViewBudgetSettings;
 
-pub use crate::settings::{DEFAULT_ANISOTROPY, DEFAULT_TEXELS_PER_PIXEL};
-/// Largest `--anisotropy` (what GPUs offer).
-pub const MAX_ANISOTROPY: u32 = 16;
 /// Samples per pixel axis of the rasterisation that finds what each view sees.
 pub const SAMPLES_PER_AXIS: u32 = 2;
-/// Range of `--texels-per-pixel` (a budget outside it is a typo, not a budget).
-pub const TEXELS_PER_PIXEL_RANGE: (f64, f64) = (1.0 / 64.0, 64.0);
 
 #[derive(Debug, thiserror::Error)]
 pub enum BudgetError {
-    /// Bad options (a usage error).
-    #[error("{0}")]
-    Settings(String),
     /// VIEWS.json cannot be read or holds a bad view (a usage error; the message names the
     /// file and the camera).
     #[error(transparent)]
@@ -69,25 +61,13 @@ pub enum BudgetError {
 
 impl BudgetError {
     pub fn is_usage(&self) -> bool {
-        matches!(self, BudgetError::Settings(_) | BudgetError::Views(_))
+        matches!(self, BudgetError::Views(_))
     }
 }
 
-/// Checks the budget's options and reads its views: called before any other work.
+/// Reads the budget's views: called before any other input (its options were checked by
+/// `Settings::validate`).
 pub fn load(settings: &ViewBudgetSettings) -> Result<Views, BudgetError> {
-    let k = settings.texels_per_pixel;
-    let (lo, hi) = TEXELS_PER_PIXEL_RANGE;
-    if !(k.is_finite() && (lo..=hi).contains(&k)) {
-        return Err(BudgetError::Settings(format!(
-            "--texels-per-pixel {k}: must be in [{lo}, {hi}]"
-        )));
-    }
-    if !(1..=MAX_ANISOTROPY).contains(&settings.anisotropy) {
-        return Err(BudgetError::Settings(format!(
-            "--anisotropy {}: must be in 1..={MAX_ANISOTROPY}",
-            settings.anisotropy
-        )));
-    }
     Views::read(&settings.file).map_err(BudgetError::Views)
 }
 

@@ -115,30 +115,16 @@ fn floor_log2(x: f64) -> i8 {
 }
 
 impl Plan {
-    /// The plan of `set` under `settings`; `views` is what the views need
-    /// ([`ViewBudget::compute`]) when `settings.views` asks for a view budget.
+    /// The plan of `set` under `settings` (which [`Settings::validate`] accepted); `views` is
+    /// what the views need ([`ViewBudget::compute`]) when `settings.views` asks for a view
+    /// budget.
     pub fn new(
         set: &FaceSet,
         settings: &Settings,
         views: Option<&ViewBudget>,
     ) -> Result<Self, PlanError> {
-        if let Some(m) = settings.max_res {
-            if m == 0 {
-                return Err(PlanError::Settings("--max-res must be at least 1".into()));
-            }
-        }
-        if let Some(d) = settings.texel_density {
-            if !(d > 0.0 && d.is_finite()) {
-                return Err(PlanError::Settings(
-                    "--texel-density must be a positive number".into(),
-                ));
-            }
-        }
-        if settings.mip_levels == Some(0) {
-            return Err(PlanError::Settings(
-                "--mip-levels must be at least 1".into(),
-            ));
-        }
+        // The options alone were checked before any input was read (Settings::validate);
+        // what is left depends on the source.
         let dt = set.format.data_type;
         if settings.color_space == ColorSpace::Srgb && dt != DataType::U8 {
             // sRGB is an 8-bit storage encoding; 16-bit and float Ptex data is linear by

@@ -59,3 +59,66 @@ fn constant_faces_collapse_and_mips_stop_where_asked() {
     assert_eq!(names, ["constant faces to 1x1", "--mip-levels 2"]);
     eprintln!("savings: {:?}", c.plan.savings);
 }
+
+/// `Settings::validate` refuses each option that is wrong whatever the input, with a message
+/// naming the flag, and `convert` / `prepare` call it before they open anything: the inputs
+/// here do not exist, so an input error would mean a file was read first.
+#[test]
+fn options_are_checked_before_any_input() {
+    use ptexpack::settings::{Compression, OutputFormat, Settings, ViewBudgetSettings};
+    use ptexpack::ConvertError;
+    let missing = std::path::Path::new("/nonexistent/ptexpack");
+    let base = Settings::new(
+        Some(missing.join("big.obj")),
+        missing.join("big.ptx"),
+        missing.join("out"),
+    );
+    assert_eq!(base.validate(), Ok(()));
+    type Edit = fn(&mut Settings);
+    let cases: [(Edit, &str); 10] = [
+        (|s| s.max_res = Some(0), "--max-res"),
+        (|s| s.mip_levels = Some(0), "--mip-levels"),
+        (|s| s.texel_density = Some(0.0), "--texel-density"),
+        (|s| s.texel_density = Some(f64::NAN), "--texel-density"),
+        (|s| s.zstd = Some(23), "--zstd 23"),
+        (|s| s.bc_agree_passes = 33, "--bc-agree-passes 33"),
+        (|s| s.atlas_padding = 65, "--atlas-padding 65"),
+        (
+            |s| {
+                s.compress = Compression::Bc7;
+                s.format = OutputFormat::Png;
+            },
+            "--format ktx2",
+        ),
+        (
+            |s| {
+                let mut v = ViewBudgetSettings::new("v.json".into());
+                v.anisotropy = 17;
+                s.views = Some(v);
+            },
+            "--anisotropy 17",
+        ),
+        (
+            |s| {
+                s.faces = Some("faces".into());
+                s.mesh = None;
+            },
+            "need the mesh",
+        ),
+    ];
+    for (edit, needle) in cases {
+        let mut s = base.clone();
+        edit(&mut s);
+        let e = s.validate().expect_err(needle);
+        assert!(e.to_string().contains(needle), "{needle}: {e}");
+        for r in [
+            ptexpack::convert(&s).map(|_| ()),
+            ptexpack::convert::prepare(&s).map(|_| ()),
+        ] {
+            match r {
+                Err(e @ ConvertError::Settings(_)) => assert!(e.is_usage(), "{e}"),
+                r => panic!("{needle}: {:?}", r.err()),
+            }
+        }
+    }
+}
