@@ -11,7 +11,6 @@ use std::process::ExitCode;
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
 
-use mesh::check;
 use ptex::dump;
 use ptex::read::{PtexReader, ReadOptions};
 use ptexpack::convert::describe;
@@ -851,43 +850,9 @@ fn check(a: CheckArgs) -> Outcome {
     input_file(&a.mesh)?;
     input_file(&a.ptex)?;
     let r = PtexReader::open(&a.ptex)?;
-    let m = mesh::load_for(&a.mesh, r.info().mesh_type)?;
-    let options = mesh::TopologyOptions {
-        mesh_type: r.info().mesh_type,
-        ..Default::default()
-    };
-    let topo = mesh::Topology::build(&m, &options)?;
-    let mut diffs = check::compare_topology(&topo, &r);
-    if !diffs.is_empty() && check::unrecovered_match(&a.mesh, &options, &r)?.is_some() {
-        diffs.clear();
-    }
-    if diffs.is_empty() {
-        print(&format!(
-            "{} and {}: consistent ({} faces)\n",
-            a.mesh.display(),
-            a.ptex.display(),
-            r.info().nfaces
-        ))
-    } else {
-        let mut s = format!(
-            "{} and {}: {} difference{}\n",
-            a.mesh.display(),
-            a.ptex.display(),
-            diffs.len(),
-            if diffs.len() == 1 { "" } else { "s" }
-        );
-        for d in check::capped_differences(&diffs) {
-            s.push_str(&format!("  {d}\n"));
-        }
-        if check::reversed_winding_matches(&m, &options, &r) {
-            s.push_str(&format!("hint: {}\n", check::REVERSED_WINDING_HINT));
-        }
-        if mesh::is_gltf(&a.mesh) && r.info().mesh_type == ptex::format::MeshType::Quad {
-            s.push_str(&format!("hint: {}\n", check::recovery_hint(&m)));
-        }
-        print(&s)?;
-        Ok(ExitCode::from(1))
-    }
+    let c = mesh::asset::compare(Some(&a.mesh), &r)?;
+    print(&c.report(&r))?;
+    Ok(ExitCode::from(if c.diffs.is_empty() { 0 } else { 1 }))
 }
 
 fn filter(a: FilterArgs) -> Outcome {

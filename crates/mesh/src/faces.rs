@@ -32,7 +32,7 @@ use ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res, MAX_RES_
 use ptex::write::TextureSpec;
 use ptex::PtexError;
 
-use crate::{MeshError, Topology, TopologyOptions};
+use crate::{MeshError, Topology};
 
 /// The most bytes one face image may decode to: the `image` crate's default allocation limit
 /// for PNG, applied to EXR too.
@@ -604,35 +604,6 @@ pub fn read(
         (None, None) => TextureSpec::new(topo.mesh_type, DataType::U8, 3),
     };
     Ok(FaceImages { spec, faces, files })
-}
-
-/// The mesh, its Ptex faces (mesh type from `faces.json`, else quad) and the face images.
-pub fn load(
-    mesh_path: &Path,
-    dir: &Path,
-) -> Result<(FaceImages, Topology, crate::Mesh), FacesError> {
-    let spec = read_spec(dir)?;
-    let options = TopologyOptions {
-        mesh_type: spec.as_ref().map_or(MeshType::Quad, |s| s.1.mesh_type),
-        ..Default::default()
-    };
-    let mut mesh = crate::load_for(mesh_path, options.mesh_type)?;
-    let mut topo = Topology::build(&mesh, &options)?;
-    // A glTF whose images were made on its triangles (3 subfaces each) rather than on the
-    // recovered quads: take the triangles where their face count is the images'.
-    if options.mesh_type == MeshType::Quad && crate::is_gltf(mesh_path) {
-        let images = list(dir)?.len();
-        if images != topo.face_count() {
-            let raw = crate::load(mesh_path)?;
-            let raw_topo = Topology::build(&raw, &options)?;
-            if raw_topo.face_count() == images {
-                (mesh, topo) = (raw, raw_topo);
-            }
-        }
-    }
-    let name = mesh_path.display().to_string();
-    let images = read(dir, &topo, spec.as_ref().map(|s| &s.1), &name)?;
-    Ok((images, topo, mesh))
 }
 
 /// Refuses an export directory that exists and holds something (or is not a directory).

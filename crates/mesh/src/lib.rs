@@ -9,11 +9,15 @@
 //! * The [`topology`] module: [`MeshAnalysis`] (statistics and problems of any mesh, for
 //!   `ptexpack info`) and [`Topology`] (the Ptex face records with their
 //!   [`FaceInfo`](ptex::format::FaceInfo) adjacency).
+//! * [`asset`]: the one checked loader of an asset — a mesh with its .ptx or per-face images,
+//!   the mesh from the .ptx's meta keys when none is given, its Ptex faces checked against the
+//!   texels' — used by the converter, the reference, the verifier and `ptexpack check`.
 //! * [`check`]: a mesh's Ptex faces compared with a .ptx file's, and the hints for a mismatch.
 //! * [`faces`]: per-face images (a directory of PNG/EXR, one per face), the read side.
 //!
 //! Vertex and polygon indices in this module and in its error messages are 0-based.
 
+pub mod asset;
 pub mod check;
 mod error;
 pub mod faces;
@@ -26,6 +30,7 @@ use std::path::{Path, PathBuf};
 
 use ptex::format::{MeshType, MetaEntry, MetaValue};
 
+pub use asset::{load_asset, Asset, AssetError, MeshSource};
 pub use error::{BadEdge, BadEdgeKind, MeshError, MeshErrorKind};
 pub use topology::{
     Degeneracy, DegeneratePolicy, DegeneratePolygon, MeshAnalysis, MeshStats, PtexFace, Topology,

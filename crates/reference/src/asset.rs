@@ -41,7 +41,7 @@ use std::sync::Mutex;
 use serde::Deserialize;
 
 use mesh::{self, Mesh, Topology};
-use ptex::format::{MeshType, MetaValue};
+use ptex::format::MeshType;
 use ptex::read::{PtexReader, ReadOptions};
 use ptex::signal::AssetSignal;
 use ptex::PtexError;
@@ -196,39 +196,10 @@ pub fn open_asset_texture(ptx: &Path) -> Result<PtexReader> {
     PtexReader::open_with(ptx, ReadOptions { premultiply: true }).map_err(ptex_err)
 }
 
-/// The mesh in a .ptx file's standard meta keys (`PtexFaceVertCounts`,
-/// `PtexFaceVertIndices`, `PtexVertPositions`).
-pub fn mesh_from_meta(r: &PtexReader) -> Result<Mesh> {
-    let ptx = r.path();
-    let missing = |key: &str, want: &str| {
-        ReferenceError::scene(
-            ptx,
-            format!(
-                "no mesh given and the file has no {want} meta key {key}; name the mesh \
-                 (\"mesh\": {{\"file\": ...}})"
-            ),
-        )
-    };
-    let ints = |key: &str| match r.meta_value(key) {
-        Some(MetaValue::Int32(v)) => Ok(v.as_slice()),
-        _ => Err(missing(key, "int32")),
-    };
-    let counts = ints("PtexFaceVertCounts")?;
-    let indices = ints("PtexFaceVertIndices")?;
-    let positions: Vec<f32> = match r.meta_value("PtexVertPositions") {
-        Some(MetaValue::Float(v)) => v.clone(),
-        // Some writers store doubles; the mesh stage is f32.
-        Some(MetaValue::Double(v)) => v.iter().map(|&x| x as f32).collect(),
-        _ => return Err(missing("PtexVertPositions", "float")),
-    };
-    let mesh =
-        Mesh::from_ptex_meta(counts, indices, &positions).map_err(|e| e.with_path(Some(ptx)))?;
-    Ok(mesh.with_source(ptx))
-}
-
 /// The faces of an asset: the Ptex faces of the mesh (`mesh`, or the .ptx's meta keys when
-/// `None`) with the file's resolutions, after checking that mesh and file agree (face count,
-/// subface flags, adjacency). Face id = Ptex face id.
+/// `None`) with the file's resolutions, loaded and checked by the mesh crate's one loader
+/// ([`mesh::asset`]: quad recovery of a glTF, face count, subface flags, adjacency), so an
+/// asset that `convert` takes draws here too. Face id = Ptex face id.
 pub fn asset_faces(ptx: &Path, mesh_path: Option<&Path>) -> Result<Vec<Face>> {
     let r = PtexReader::open(ptx).map_err(ptex_err)?;
     if r.info().mesh_type != MeshType::Quad {
@@ -240,25 +211,7 @@ pub fn asset_faces(ptx: &Path, mesh_path: Option<&Path>) -> Result<Vec<Face>> {
             ),
         ));
     }
-    let (mesh, mesh_name) = match mesh_path {
-        Some(p) => (
-            mesh::load(p)?.with_source(p),
-            format!("the mesh {}", p.display()),
-        ),
-        None => (mesh_from_meta(&r)?, "the mesh in its meta keys".to_string()),
-    };
-    let topo = Topology::quad(&mesh)?;
-    let diffs = mesh::check::compare_topology(&topo, &r);
-    if let Some(first) = diffs.first() {
-        return Err(ReferenceError::scene(
-            ptx,
-            format!(
-                "does not match {mesh_name}: {} difference{}, first: {first}",
-                diffs.len(),
-                if diffs.len() == 1 { "" } else { "s" }
-            ),
-        ));
-    }
+    let topo = mesh::load_asset(mesh_path, &r)?.topology;
     let infos = r.face_infos();
     let mut faces = Vec::with_capacity(topo.faces.len());
     for (i, (f, info)) in topo.faces.iter().zip(infos).enumerate() {

@@ -28,6 +28,10 @@ pub enum ReferenceError {
     /// An asset's mesh could not be read or has no Ptex topology (the message names the file).
     #[error(transparent)]
     Mesh(#[from] mesh::MeshError),
+    /// An asset's mesh and .ptx do not load together or disagree ([`mesh::asset`]; the message
+    /// names both).
+    #[error(transparent)]
+    Asset(#[from] mesh::AssetError),
 }
 
 impl ReferenceError {

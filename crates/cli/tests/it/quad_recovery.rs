@@ -168,3 +168,143 @@ fn unrecoverable_gltf_says_so_and_suggests_the_obj() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stdout).contains("its OBJ"));
 }
+
+/// The whole tool chain on a triangulated glTF of a quad asset: `convert` joins it with its
+/// .ptx through quad recovery, and `verify --asset OUT --ptex P.ptx --mesh it.glb` draws the
+/// reference from the same mesh through the same loader (it used to take the triangles as
+/// they are, 3 subfaces each, and refuse the asset). The .ptx has no mesh meta keys, so the
+/// verifier's mesh is the glTF. Skips without a GPU adapter, except under `CI=true`.
+#[cfg(feature = "verify")]
+#[test]
+fn triangulated_gltf_converts_and_verifies() {
+    let gpu_ok = match verify::Gpu::new() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and no GPU adapter: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipped the verify step: no GPU adapter ({e})");
+            false
+        }
+    };
+    let s = Scratch::new("quads-verify");
+    let g = model::grid(3);
+    let quads = Mesh::from_polygons(g.positions.clone(), &g.polygons).unwrap();
+    // One colour per face, so that the renders show which face is where.
+    let topo = Topology::quad(&quads).unwrap();
+    let texels: Vec<Vec<u8>> = (0..topo.faces.len())
+        .map(|i| {
+            [
+                40 + 20 * i as u8,
+                200 - 15 * i as u8,
+                90 + 10 * (i % 3) as u8,
+            ]
+            .repeat(16)
+        })
+        .collect();
+    let faces: Vec<FaceInput> = topo
+        .faces
+        .iter()
+        .zip(&texels)
+        .map(|(f, t)| {
+            let mut info = f.info;
+            info.res = Res::new(2, 2);
+            FaceInput::texels(info, t)
+        })
+        .collect();
+    let ptx = s.path().join("grid.ptx");
+    let spec = TextureSpec::new(MeshType::Quad, DataType::U8, 3);
+    write_ptex(&ptx, &spec, &faces, &[]).unwrap();
+    let (pos, _, tris) = g.triangulated(false);
+    let glb = s.path().join("grid.glb");
+    model::write_glb(&glb, &pos, None, &tris, None);
+
+    // The same quads as an OBJ: the ground truth the glTF's recovered quads must equal.
+    let obj = s.path().join("grid.obj");
+    std::fs::write(&obj, g.obj(None)).unwrap();
+
+    let convert = |mesh: &Path, out: &str| {
+        let out = s.path().join(out);
+        let o = exe().run([
+            "convert",
+            mesh.to_str().unwrap(),
+            "--ptex",
+            ptx.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (out, out_obj) = (convert(&glb, "out"), convert(&obj, "out-obj"));
+    let m = format::manifest::Manifest::read(&out).unwrap();
+    assert_eq!(
+        m.faces, 9,
+        "the recovered quads, not 18 triangles' subfaces"
+    );
+
+    // The reference's own join of the same files: the OBJ's faces.
+    let scene_faces = reference::asset::asset_faces(&ptx, Some(&glb)).unwrap();
+    assert_eq!(
+        scene_faces,
+        reference::asset::asset_faces(&ptx, Some(&obj)).unwrap()
+    );
+
+    if !gpu_ok {
+        return;
+    }
+    let verify = |out: &Path, mesh: Option<&Path>, report: &str| {
+        let mut c = exe().command();
+        c.env("NODEVICE_SELECT", "1")
+            .args(["verify", "--views", "0", "--size", "32x32", "--spp", "2"])
+            .args(["--msaa", "1", "--frames", "0", "--asset"])
+            .arg(out)
+            .arg("--ptex")
+            .arg(&ptx)
+            .arg("-o")
+            .arg(s.path().join(report));
+        if let Some(m) = mesh {
+            c.arg("--mesh").arg(m);
+        }
+        c.output().expect("runs")
+    };
+    let runs = |report: &str| -> Vec<serde_json::Value> {
+        let json: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(s.path().join(report).join("report.json")).unwrap(),
+        )
+        .unwrap();
+        json["runs"].as_array().expect("runs").clone()
+    };
+    for (out, mesh, report) in [(&out, &glb, "report"), (&out_obj, &obj, "report-obj")] {
+        let o = verify(out, Some(mesh), report);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let ok = |runs: Vec<serde_json::Value>| -> Vec<serde_json::Value> {
+        runs.into_iter().filter(|r| r["status"] == "ok").collect()
+    };
+    let (got, want) = (ok(runs("report")), ok(runs("report-obj")));
+    assert_eq!(got.len(), 2, "discard and traverse at 1x: {got:?}");
+    assert_eq!(want.len(), 2, "{want:?}");
+    for (r, w) in got.iter().zip(&want) {
+        assert_eq!(
+            (r["nan"].as_u64(), r["inf"].as_u64()),
+            (Some(0), Some(0)),
+            "{r}"
+        );
+        assert!(r["mean"].as_f64().is_some_and(|e| e < 0.1), "{r}");
+        // Drawn from the glTF, measured against a reference drawn from the glTF: the same
+        // numbers as from the OBJ.
+        for k in ["runtime", "mean", "p999", "pixels", "seam_pixels"] {
+            assert_eq!(r[k], w[k], "{k}: {r} against the OBJ's {w}");
+        }
+    }
+    // Without --mesh there is no mesh to draw: the .ptx carries none.
+    let o = verify(&out, None, "report-no-mesh");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("grid.ptx") && err.contains("meta data"),
+        "{err}"
+    );
+}

@@ -6,7 +6,8 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use mesh::faces::{check_out_dir, digits, exr_names, flip_rows, load, FacesError, Spec, SPEC_FILE};
+use mesh::asset::{load_asset_images, AssetError};
+use mesh::faces::{check_out_dir, digits, exr_names, flip_rows, FacesError, Spec, SPEC_FILE};
 use ptex::format::DataType;
 use ptex::read::PtexReader;
 use ptex::write::{write_ptex, FaceInput, TextureSpec};
@@ -49,8 +50,9 @@ pub struct PackReport {
 
 /// Reads `mesh` and the face images of `dir` and writes `out` (atomically): the faces'
 /// adjacency from the mesh, the standard mesh meta keys, reductions generated.
-pub fn pack(mesh_path: &Path, dir: &Path, out: &Path) -> Result<PackReport, FacesError> {
-    let (images, topo, mesh) = load(mesh_path, dir)?;
+pub fn pack(mesh_path: &Path, dir: &Path, out: &Path) -> Result<PackReport, AssetError> {
+    let (asset, images) = load_asset_images(mesh_path, dir)?;
+    let (topo, mesh) = (&asset.topology, &asset.mesh);
     let inputs: Vec<FaceInput> = images
         .faces
         .iter()

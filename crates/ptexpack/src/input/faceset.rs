@@ -1,8 +1,9 @@
 //! Stage **face set** (DESIGN §2): what the later stages know about every Ptex face — its
 //! resolution, its texels (still in the source's data type; converted only at encode), the
-//! constant flag, its adjacency and its corners in 3-D. Built from a mesh and a .ptx whose
-//! adjacency must agree with the mesh's, or from a mesh and its per-face images (`--faces
-//! DIR`, [`mesh::faces`]), whose adjacency is the mesh's own ([`TexelSource`]).
+//! constant flag, its adjacency and its corners in 3-D. Built from an asset that the mesh
+//! crate's one checked loader ([`mesh::asset`]) accepts: a mesh and a .ptx whose adjacency
+//! agrees with the mesh's, or a mesh and its per-face images (`--faces DIR`), whose adjacency
+//! is the mesh's own ([`TexelSource`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -10,9 +11,9 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use mesh::check;
-use mesh::{self, Mesh, MeshError, Topology, TopologyOptions};
-use ptex::format::{DataType, FaceInfo, MeshType, MetaValue, Res};
+use mesh::asset::{load_asset, load_asset_images, AssetError};
+pub use mesh::asset::{mesh_from_meta, MeshSource};
+use ptex::format::{DataType, FaceInfo, MeshType, Res};
 use ptex::read::PtexReader;
 use ptex::utils::{half_to_f32, PixelFormat};
 use ptex::PtexError;
@@ -21,35 +22,20 @@ use crate::settings::ColorSpace;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FaceSetError {
+    /// Decoding a face.
     #[error(transparent)]
     Ptex(#[from] PtexError),
+    /// The asset's mesh and texels do not load or do not agree ([`mesh::asset`]).
     #[error(transparent)]
-    Mesh(#[from] MeshError),
-    /// The mesh's derived adjacency and the file's face info disagree. One line: the first
-    /// [`check::LISTED_DIFFERENCES`] differences, a count of the rest, and a hint when the
-    /// mesh matches with its winding reversed.
-    #[error(
-        "{mesh} and {ptex} disagree ({} difference{}): {}{}",
-        diffs.len(),
-        if diffs.len() == 1 { "" } else { "s" },
-        check::capped_differences(diffs).join("; "),
-        if *reversed_winding { format!("; hint: {}", check::REVERSED_WINDING_HINT) } else { String::new() }
-            + &recovery.as_ref().map_or(String::new(), |r| format!("; {r}"))
-    )]
-    Adjacency {
-        mesh: String,
-        ptex: PathBuf,
-        diffs: Vec<String>,
-        /// [`check::reversed_winding_matches`].
-        reversed_winding: bool,
-        /// For a glTF mesh: what quad recovery made of its triangles, and the advice to give
-        /// the quad mesh itself (its OBJ) where that did not reproduce the file's faces.
-        recovery: Option<String>,
-    },
+    Asset(#[from] AssetError),
     #[error("{path}: {what}")]
     Unsupported { path: PathBuf, what: String },
-    #[error(transparent)]
-    Faces(#[from] mesh::faces::FacesError),
+}
+
+impl From<mesh::faces::FacesError> for FaceSetError {
+    fn from(e: mesh::faces::FacesError) -> Self {
+        FaceSetError::Asset(e.into())
+    }
 }
 
 /// Where the texels come from.
@@ -291,35 +277,15 @@ pub struct FaceSet {
     pub store: Option<Arc<TexelStore>>,
 }
 
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum MeshSource {
-    File(PathBuf),
-    PtexMeta,
-}
-
-/// Rebuilds the mesh from a .ptx's standard meta keys (PtexFaceVertCounts,
-/// PtexFaceVertIndices, PtexVertPositions).
-pub fn mesh_from_meta(r: &PtexReader) -> Result<Mesh, FaceSetError> {
-    let missing = |k: &str| FaceSetError::Unsupported {
-        path: r.path().to_path_buf(),
-        what: format!(
-            "no mesh given and the file has no usable {k} meta data (give the mesh as MESH)"
-        ),
-    };
-    let ints = |k: &'static str| match r.meta_value(k) {
-        Some(MetaValue::Int32(v)) => Ok(v.clone()),
-        _ => Err(missing(k)),
-    };
-    let counts = ints("PtexFaceVertCounts")?;
-    let indices = ints("PtexFaceVertIndices")?;
-    let positions = match r.meta_value("PtexVertPositions") {
-        Some(MetaValue::Float(v)) => v.clone(),
-        Some(MetaValue::Double(v)) => v.iter().map(|&x| x as f32).collect(),
-        _ => return Err(missing("PtexVertPositions")),
-    };
-    Mesh::from_ptex_meta(&counts, &indices, &positions)
-        .map(|m| m.with_source(r.path()))
-        .map_err(|e| e.with_path(Some(r.path())).into())
+/// Refuses a triangle-mesh texture: the runtimes draw quad faces.
+fn check_quads(mesh_type: MeshType, path: &Path) -> Result<(), FaceSetError> {
+    if mesh_type != MeshType::Quad {
+        return Err(FaceSetError::Unsupported {
+            path: path.to_path_buf(),
+            what: "triangle-mesh Ptex is not supported by the converter's runtimes".into(),
+        });
+    }
+    Ok(())
 }
 
 impl FaceSet {
@@ -338,50 +304,12 @@ impl FaceSet {
         residency: Residency,
     ) -> Result<Self, FaceSetError> {
         let r = PtexReader::open(ptex)?;
-        let (mesh, mesh_source) = match mesh_path {
-            Some(p) => (
-                mesh::load_for(p, r.info().mesh_type)?,
-                MeshSource::File(p.to_path_buf()),
-            ),
-            None => (mesh_from_meta(&r)?, MeshSource::PtexMeta),
-        };
-        let info = r.info();
-        if info.mesh_type != MeshType::Quad {
-            return Err(FaceSetError::Unsupported {
-                path: ptex.to_path_buf(),
-                what: "triangle-mesh Ptex is not supported by the converter's runtimes".into(),
-            });
-        }
+        // What the runtimes cannot hold is refused on the header, before the mesh is read.
+        check_quads(r.info().mesh_type, ptex)?;
         let pf = r.pixel_format();
         check_channels(pf, ptex)?;
-        let options = TopologyOptions {
-            mesh_type: info.mesh_type,
-            ..Default::default()
-        };
-        let mut topo = Topology::build(&mesh, &options)?;
-        let mut diffs = check::compare_topology(&topo, &r);
-        if let (false, MeshSource::File(p)) = (diffs.is_empty(), &mesh_source) {
-            if let Some((_, t)) = check::unrecovered_match(p, &options, &r)? {
-                topo = t;
-                diffs.clear();
-            }
-        }
-        if !diffs.is_empty() {
-            let name = match &mesh_source {
-                MeshSource::File(p) => p.display().to_string(),
-                MeshSource::PtexMeta => format!("the mesh meta data of {}", ptex.display()),
-            };
-            return Err(FaceSetError::Adjacency {
-                mesh: name,
-                ptex: ptex.to_path_buf(),
-                diffs,
-                reversed_winding: check::reversed_winding_matches(&mesh, &options, &r),
-                recovery: match &mesh_source {
-                    MeshSource::File(p) if mesh::is_gltf(p) => Some(check::recovery_hint(&mesh)),
-                    _ => None,
-                },
-            });
-        }
+        let asset = load_asset(mesh_path, &r)?;
+        let (topo, mesh_source) = (asset.topology, asset.mesh_source);
         let ps = pf.pixel_size();
         let decoded: u64 = r
             .face_infos()
@@ -463,13 +391,9 @@ impl FaceSet {
     /// mesh's. A face whose texels are all equal becomes a constant face, as the .ptx that
     /// `pack` writes from the same images would hold it, so both convert alike.
     pub fn load_faces(mesh_path: &Path, dir: &Path) -> Result<Self, FaceSetError> {
-        let (images, topo, _) = mesh::faces::load(mesh_path, dir)?;
-        if images.spec.mesh_type != MeshType::Quad {
-            return Err(FaceSetError::Unsupported {
-                path: dir.to_path_buf(),
-                what: "triangle-mesh Ptex is not supported by the converter's runtimes".into(),
-            });
-        }
+        let (asset, images) = load_asset_images(mesh_path, dir)?;
+        let topo = asset.topology;
+        check_quads(images.spec.mesh_type, dir)?;
         let pf = images.spec.pixel_format();
         check_channels(pf, dir)?;
         let ps = pf.pixel_size();
@@ -497,7 +421,7 @@ impl FaceSet {
             .collect();
         Ok(Self {
             source: TexelSource::FaceImages(dir.to_path_buf()),
-            mesh_source: MeshSource::File(mesh_path.to_path_buf()),
+            mesh_source: asset.mesh_source,
             format: pf,
             faces,
             store: None,

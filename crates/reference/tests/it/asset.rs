@@ -6,13 +6,14 @@
 
 use std::path::{Path, PathBuf};
 
+use mesh::asset::mesh_from_meta;
 use mesh::check::compare_topology;
 use mesh::{self, Topology};
 use ptex::read::PtexReader;
 use ptex::signal::AssetSignal;
 use reference::asset::{
-    asset_faces, asset_scene, mesh_from_meta, open_asset_texture, render_scene, scene_mesh,
-    write_scene_asset, Bounds, ASSET_VIEWS,
+    asset_faces, asset_scene, open_asset_texture, render_scene, scene_mesh, write_scene_asset,
+    Bounds, ASSET_VIEWS,
 };
 use reference::procedural::{BakeSettings, Space, TextureDesc, Wave};
 use reference::{Camera, Face, RenderSettings, Rendered, Scene};
