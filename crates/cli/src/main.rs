@@ -11,7 +11,6 @@ use std::process::ExitCode;
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
 
-use mesh::check;
 use ptex::dump;
 use ptex::read::{PtexReader, ReadOptions};
 use ptexpack::convert::describe;
@@ -89,8 +88,8 @@ struct VerifyArgs {
     views: Option<String>,
     /// Runtimes: naive, bordered, traverse, traverse-corners, discard-plain, discard (default:
     /// all; for --asset, those it was converted for).
-    #[arg(long, value_delimiter = ',')]
-    runtime: Vec<String>,
+    #[arg(long, value_delimiter = ',', hide_possible_values = true)]
+    runtime: Vec<format::Runtime>,
     /// MSAA rates; a rate the adapter lacks is reported as skipped.
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
     msaa: Vec<u32>,
@@ -113,7 +112,12 @@ struct VerifyArgs {
     /// Also convert each scene block-compressed in these modes (e.g. bc7) and verify it as
     /// scene NAME+MODE beside the uncompressed runs (the adapter needs BC textures, else the
     /// runs are reported skipped).
-    #[arg(long, value_delimiter = ',', value_name = "MODE,...")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "MODE,...",
+        hide_possible_values = true
+    )]
     compress: Vec<ptexpack::settings::Compression>,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
@@ -163,7 +167,12 @@ struct ConvertArgs {
 struct ConvertOptions {
     /// Runtimes to emit: discard, discard-plain, traverse, traverse-corners, bordered, naive,
     /// atlas.
-    #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "discard,traverse",
+        hide_possible_values = true
+    )]
     runtime: Vec<ptexpack::Runtime>,
     /// No face gets more than N texels on a side (a power of two).
     #[arg(long, value_name = "N", value_parser = parse_power_of_two)]
@@ -182,7 +191,12 @@ struct ConvertOptions {
     float: String,
     /// Encoding of the source's 8-bit colour channels: linear, or srgb (decoded to linear
     /// for filtering, stored as RGBA8 sRGB; alpha stays linear). 8-bit sources only.
-    #[arg(long, default_value = "linear", value_name = "SPACE")]
+    #[arg(
+        long,
+        default_value = "linear",
+        value_name = "SPACE",
+        hide_possible_values = true
+    )]
     color_space: ptexpack::settings::ColorSpace,
     /// zstd supercompression of the KTX2 levels at this level (1-22).
     #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
@@ -199,10 +213,20 @@ struct ConvertOptions {
     /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, HDR colour
     /// BC6H, one-arrays BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources), bc6h (HDR
     /// colour without alpha; coverage moves to BC4 one-arrays). KTX2 only.
-    #[arg(long, default_value = "none", value_name = "FORMAT")]
+    #[arg(
+        long,
+        default_value = "none",
+        value_name = "FORMAT",
+        hide_possible_values = true
+    )]
     compress: ptexpack::settings::Compression,
     /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
-    #[arg(long, default_value = "fast", value_name = "Q")]
+    #[arg(
+        long,
+        default_value = "fast",
+        value_name = "Q",
+        hide_possible_values = true
+    )]
     bc_quality: ptexpack::settings::BcQuality,
     /// Boundary agreement passes after compressing (0: plain per-face encoding).
     #[arg(long, value_name = "N", default_value_t = ptexpack::settings::DEFAULT_BC_AGREE_PASSES,
@@ -458,7 +482,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes to emit.
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// Convert the long-strip asset (2^LOG2 x 1 beside 1 x 2^LOG2) with each runtime alone.
@@ -470,7 +499,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes, each converted alone.
-        #[arg(long, value_delimiter = ',', default_value = "discard,bordered")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,bordered",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// `bench convert` on generated grids of each face count: time and peak RSS per size.
@@ -485,7 +519,12 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         runs: usize,
         /// Runtimes to emit.
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
     },
     /// One part of `bench convert`, run once in this process; prints seconds, peak RSS bytes
@@ -495,7 +534,12 @@ enum BenchCommand {
         /// decode, discard-sink, disk or write-floor.
         part: String,
         file: PathBuf,
-        #[arg(long, value_delimiter = ',', default_value = "discard,traverse")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "discard,traverse",
+            hide_possible_values = true
+        )]
         runtime: Vec<ptexpack::Runtime>,
         /// Output directory of `disk`, and the layout `write-floor` copies.
         #[arg(long)]
@@ -806,43 +850,9 @@ fn check(a: CheckArgs) -> Outcome {
     input_file(&a.mesh)?;
     input_file(&a.ptex)?;
     let r = PtexReader::open(&a.ptex)?;
-    let m = mesh::load_for(&a.mesh, r.info().mesh_type)?;
-    let options = mesh::TopologyOptions {
-        mesh_type: r.info().mesh_type,
-        ..Default::default()
-    };
-    let topo = mesh::Topology::build(&m, &options)?;
-    let mut diffs = check::compare_topology(&topo, &r);
-    if !diffs.is_empty() && check::unrecovered_match(&a.mesh, &options, &r)?.is_some() {
-        diffs.clear();
-    }
-    if diffs.is_empty() {
-        print(&format!(
-            "{} and {}: consistent ({} faces)\n",
-            a.mesh.display(),
-            a.ptex.display(),
-            r.info().nfaces
-        ))
-    } else {
-        let mut s = format!(
-            "{} and {}: {} difference{}\n",
-            a.mesh.display(),
-            a.ptex.display(),
-            diffs.len(),
-            if diffs.len() == 1 { "" } else { "s" }
-        );
-        for d in check::capped_differences(&diffs) {
-            s.push_str(&format!("  {d}\n"));
-        }
-        if check::reversed_winding_matches(&m, &options, &r) {
-            s.push_str(&format!("hint: {}\n", check::REVERSED_WINDING_HINT));
-        }
-        if mesh::is_gltf(&a.mesh) && r.info().mesh_type == ptex::format::MeshType::Quad {
-            s.push_str(&format!("hint: {}\n", check::recovery_hint(&m)));
-        }
-        print(&s)?;
-        Ok(ExitCode::from(1))
-    }
+    let c = mesh::asset::compare(Some(&a.mesh), &r)?;
+    print(&c.report(&r))?;
+    Ok(ExitCode::from(if c.diffs.is_empty() { 0 } else { 1 }))
 }
 
 fn filter(a: FilterArgs) -> Outcome {
@@ -951,10 +961,10 @@ impl ConvertOptions {
         v
     }
 
-    fn settings(self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
+    fn settings(&self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> ptexpack::Settings {
         use ptexpack::settings::{FloatFormat, OutputFormat};
         let mut s = ptexpack::Settings::new(mesh, ptex, out);
-        s.runtimes = self.runtime;
+        s.runtimes = self.runtime.clone();
         s.max_res = self.max_res;
         s.texel_density = self.texel_density;
         s.mip_levels = self.mip_levels;
@@ -996,26 +1006,7 @@ fn convert_failure(e: ptexpack::ConvertError) -> Failure {
 }
 
 fn convert(a: ConvertArgs) -> Outcome {
-    if let Some(m) = &a.mesh {
-        input_file(m)?;
-    }
-    if let Some(p) = &a.ptex {
-        input_file(p)?;
-    }
-    if let Some(d) = &a.faces {
-        input_dir(d)?;
-    }
-    if let Some(r) = &a.report {
-        output_file(r, "--report", None)?;
-    }
     let target = a.out.join(format::manifest::MANIFEST_FILE);
-    if let Some(d) = &a.depfile {
-        // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
-        // need not exist yet.
-        if d.parent() != Some(a.out.as_path()) {
-            writable_dir_of(d, "depfile")?;
-        }
-    }
     let mut s = a
         .options
         .settings(a.mesh, a.ptex.unwrap_or_default(), a.out);
@@ -1026,6 +1017,25 @@ fn convert(a: ConvertArgs) -> Outcome {
         v.texels_per_pixel = a.texels_per_pixel.unwrap_or(v.texels_per_pixel);
         v.anisotropy = a.anisotropy.unwrap_or(v.anisotropy);
         s.views = Some(v);
+    }
+    // The options first: a bad value is refused before any path is looked at.
+    s.validate().map_err(|e| Failure::Usage(e.into()))?;
+    if let Some(m) = &s.mesh {
+        input_file(m)?;
+    }
+    match &s.faces {
+        Some(d) => input_dir(d)?,
+        None => input_file(&s.ptex)?,
+    }
+    if let Some(r) = &s.report {
+        output_file(r, "--report", None)?;
+    }
+    if let Some(d) = &a.depfile {
+        // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
+        // need not exist yet.
+        if d.parent() != Some(s.out_dir.as_path()) {
+            writable_dir_of(d, "depfile")?;
+        }
     }
     let report = ptexpack::convert(&s).map_err(convert_failure)?;
     if let Some(d) = &a.depfile {
@@ -1051,6 +1061,8 @@ fn batch(a: BatchArgs) -> Outcome {
     if a.jobs == 0 {
         return Err(usage(batch::BatchError::Jobs));
     }
+    let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
+    template.validate().map_err(|e| Failure::Usage(e.into()))?;
     if let Some(r) = &a.report {
         writable_dir_of(r, "report")?;
     }
@@ -1079,7 +1091,6 @@ fn batch(a: BatchArgs) -> Outcome {
         return print(&format!("{}: {} build edges\n", n.display(), edges.len()));
     }
     let created = batch::prepare_out_root(&a.out).map_err(usage)?;
-    let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
     let summary = batch::run(&template, &assets, a.jobs, &|o| match o.error_line() {
         Some(e) => eprintln!("ptexpack: {e}"),
         None if o.up_to_date() => {
@@ -1346,27 +1357,9 @@ fn bench(b: BenchCommand) -> Outcome {
 #[cfg(feature = "verify")]
 fn verify(a: VerifyArgs) -> Outcome {
     use ptexpack_cli::suite::{self, AssetInput, SuiteOptions};
-    use verify::{self, Gpu, RuntimeKind};
+    use verify::{self, Gpu};
     let usage = |m: String| Failure::Usage(anyhow!(m));
-    let runtimes = if a.runtime.is_empty() {
-        None
-    } else {
-        Some(
-            a.runtime
-                .iter()
-                .map(|r| {
-                    RuntimeKind::parse(r).ok_or_else(|| {
-                        let names: Vec<&str> =
-                            verify::ALL_RUNTIMES.iter().map(|r| r.name()).collect();
-                        usage(format!(
-                            "unknown runtime {r:?} (one of: {})",
-                            names.join(", ")
-                        ))
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?,
-        )
-    };
+    let runtimes = (!a.runtime.is_empty()).then_some(a.runtime);
     if let Some(m) = a.msaa.iter().find(|&&m| !matches!(m, 1 | 2 | 4 | 8 | 16)) {
         return Err(usage(format!("--msaa {m}: rates are 1, 2, 4, 8 or 16")));
     }

@@ -137,7 +137,7 @@ pub(super) fn level_offset(n: u32, l: u32) -> u32 {
 }
 
 fn along(res: Res, e: usize) -> usize {
-    if e % 2 == 0 {
+    if e.is_multiple_of(2) {
         res.u()
     } else {
         res.v()

@@ -6,6 +6,8 @@
 //! verifier's reference renders). Edges and vertices are found here from the mesh (polygon
 //! vertex lists and the subface rule), independently of the converter's link code.
 
+#![allow(clippy::needless_range_loop)] // faces and corners by index: the records, points and chains are per face
+
 use std::collections::HashMap;
 
 use format::manifest::{band_edge, BandRecord};
