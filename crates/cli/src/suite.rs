@@ -30,7 +30,7 @@ impl SuiteError {
         match self {
             SuiteError::Usage(_) => true,
             SuiteError::Verify(e) => e.is_usage(),
-            SuiteError::Reference(e) => matches!(e, reference::ReferenceError::Usage(_)),
+            SuiteError::Reference(e) => e.is_usage(),
             SuiteError::Convert(e) => e.is_usage(),
         }
     }

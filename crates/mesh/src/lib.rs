@@ -131,6 +131,15 @@ pub fn load_for(path: &Path, mesh_type: MeshType) -> Result<Mesh, MeshError> {
     Ok(mesh)
 }
 
+/// True for a name [`load`] takes: `.obj`, `.gltf`, `.glb` (any case).
+pub fn is_mesh(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        ["obj", "gltf", "glb"]
+            .iter()
+            .any(|x| e.eq_ignore_ascii_case(x))
+    })
+}
+
 /// True for a `.gltf` / `.glb` name.
 pub fn is_gltf(path: &Path) -> bool {
     path.extension()

@@ -1,7 +1,68 @@
 //! What build systems read from ptexpack: Make/Ninja depfiles for `convert --depfile` and the
-//! ninja file of `batch --emit-ninja`.
+//! ninja file of `batch --emit-ninja`, whose commands carry the batch's options as `convert`
+//! flags again ([`convert_args`]).
 
 use std::path::Path;
+
+use crate::settings::{
+    BcQuality, Compression, Settings, DEFAULT_ATLAS_PADDING, DEFAULT_BC_AGREE_PASSES,
+    DEFAULT_MEMORY,
+};
+
+/// The `convert` flags that give `settings`' conversion options again (not its paths, nor a
+/// view budget, which `batch` has not), for the command a build file runs. `--runtime`,
+/// `--format`, `--float` and `--color-space` are always written; the others where set, and
+/// the newer ones (`--memory`, `--atlas-padding`, the compression flags) only where not
+/// their defaults, so the commands of existing build files stay as they were.
+pub fn convert_args(settings: &Settings) -> Vec<String> {
+    let names: Vec<&str> = settings.runtimes.iter().map(|r| r.name()).collect();
+    let mut v = vec!["--runtime".to_string(), names.join(",")];
+    let mut opt = |flag: &str, value: Option<String>| {
+        if let Some(x) = value {
+            v.push(flag.to_string());
+            v.push(x);
+        }
+    };
+    opt("--max-res", settings.max_res.map(|x| x.to_string()));
+    opt(
+        "--texel-density",
+        settings.texel_density.map(|x| x.to_string()),
+    );
+    opt("--mip-levels", settings.mip_levels.map(|x| x.to_string()));
+    opt("--format", Some(settings.format.to_string()));
+    opt("--float", Some(settings.float_format.to_string()));
+    opt("--color-space", Some(settings.color_space.to_string()));
+    opt("--zstd", settings.zstd.map(|x| x.to_string()));
+    opt(
+        "--memory",
+        (settings.memory != DEFAULT_MEMORY).then(|| (settings.memory >> 20).to_string()),
+    );
+    opt(
+        "--atlas-padding",
+        (settings.atlas_padding != DEFAULT_ATLAS_PADDING)
+            .then(|| settings.atlas_padding.to_string()),
+    );
+    opt(
+        "--compress",
+        (settings.compress != Compression::None).then(|| settings.compress.to_string()),
+    );
+    opt(
+        "--bc-quality",
+        (settings.bc_quality != BcQuality::default()).then(|| settings.bc_quality.to_string()),
+    );
+    opt(
+        "--bc-agree-passes",
+        (settings.bc_agree_passes != DEFAULT_BC_AGREE_PASSES)
+            .then(|| settings.bc_agree_passes.to_string()),
+    );
+    if !settings.progress {
+        v.push("--quiet".to_string());
+    }
+    if settings.force {
+        v.push("--force".to_string());
+    }
+    v
+}
 
 /// One path as a Make (and Ninja) depfile spells it. Make splits on spaces, expands `$` and
 /// reads `#` as a comment, so those are escaped; ninja's depfile parser reads the same forms.
@@ -70,6 +131,16 @@ pub struct NinjaEdge<'a> {
     pub mesh: Option<&'a Path>,
     pub ptex: &'a Path,
     pub out_dir: &'a Path,
+}
+
+impl<'a> From<&'a crate::batch::Asset> for NinjaEdge<'a> {
+    fn from(a: &'a crate::batch::Asset) -> Self {
+        Self {
+            mesh: a.mesh.as_deref(),
+            ptex: &a.ptex,
+            out_dir: &a.out_dir,
+        }
+    }
 }
 
 /// A ninja file converting each edge's asset with `exe convert ... <flags>`. The target is

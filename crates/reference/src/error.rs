@@ -35,6 +35,10 @@ pub enum ReferenceError {
 }
 
 impl ReferenceError {
+    /// A request no file is to blame for (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(self, ReferenceError::Usage(_))
+    }
     pub fn io(path: impl Into<PathBuf>, source: io::Error) -> Self {
         Self::Io {
             path: path.into(),

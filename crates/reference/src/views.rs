@@ -14,7 +14,7 @@
 //! (0, 180), 0 < near < far, 1 ≤ width, height ≤ [`MAX_IMAGE_SIDE`]); a bad one is a usage
 //! error that names the file and the view ("views[1] (camera 1): camera.fov_y_deg: ...").
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +35,51 @@ pub struct ViewSpec {
     pub camera: Camera,
     pub width: u32,
     pub height: u32,
+}
+
+/// The views of an asset that `verify --views` names: orbit views (indices into
+/// [`ASSET_VIEWS`](super::asset::ASSET_VIEWS)), or a VIEWS.json file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ViewChoice {
+    Orbit(Vec<usize>),
+    File(PathBuf),
+}
+
+impl ViewChoice {
+    /// Every orbit view (what `verify --asset` renders unless told otherwise).
+    pub fn all_orbits() -> Self {
+        ViewChoice::Orbit((0..super::asset::ASSET_VIEWS.len()).collect())
+    }
+
+    /// A comma-separated list of numbers is orbit views, each of which must exist (a usage
+    /// error otherwise); anything else names a views file (read with [`Views::read`]).
+    pub fn parse(s: &str) -> Result<Self> {
+        let numbers = !s.is_empty()
+            && s.split(',')
+                .all(|v| !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()));
+        if !numbers {
+            return Ok(ViewChoice::File(PathBuf::from(s)));
+        }
+        let last = super::asset::ASSET_VIEWS.len() - 1;
+        let mut views = Vec::new();
+        for v in s.split(',') {
+            match v.parse::<usize>() {
+                Ok(n) if n <= last => views.push(n),
+                // Too many digits for a number: the list as given.
+                Err(_) => {
+                    return Err(ReferenceError::Usage(format!(
+                        "--views {s}: orbit views are 0-{last}"
+                    )))
+                }
+                Ok(n) => {
+                    return Err(ReferenceError::Usage(format!(
+                        "--views {n}: orbit views are 0-{last}"
+                    )))
+                }
+            }
+        }
+        Ok(ViewChoice::Orbit(views))
+    }
 }
 
 /// VIEWS.json.

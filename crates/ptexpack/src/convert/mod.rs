@@ -55,9 +55,11 @@ pub enum ConvertError {
 }
 
 impl ConvertError {
-    /// Bad flags (as opposed to bad input files or a failed write).
+    /// The request is to blame (exit code 2), not an input file: bad options, or an output
+    /// directory that cannot be written where asked.
     pub fn is_usage(&self) -> bool {
         match self {
+            ConvertError::Output(_) => true,
             ConvertError::Settings(_) | ConvertError::Plan(PlanError::Settings(_)) => true,
             ConvertError::Budget(e) => e.is_usage(),
             ConvertError::Compress(_) => true,

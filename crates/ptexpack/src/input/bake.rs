@@ -74,6 +74,56 @@ pub struct BakeOptions {
     pub storage: Storage,
 }
 
+/// Largest texels per source pixel (`--texel-density`).
+pub const MAX_DENSITY: f64 = 64.0;
+
+impl BakeOptions {
+    /// The options `bake`'s flags ask for, checked; an error names the flag (a usage error):
+    /// every face `res` × `res` (a power of two from 1 to 2^[`MAX_LOG2`]), else `density`
+    /// texels per source pixel (over 0, at most [`MAX_DENSITY`]; default 1); `samples` per
+    /// texel axis (1 to [`MAX_SAMPLES`]); `data_type` uint8 (colour sRGB-encoded as the
+    /// source) or float32 (linear).
+    pub fn from_flags(
+        res: Option<u32>,
+        density: Option<f64>,
+        samples: u32,
+        data_type: format::DataType,
+    ) -> Result<Self, String> {
+        let resolution = match (res, density) {
+            (Some(n), _) => {
+                if !n.is_power_of_two() || n > 1 << MAX_LOG2 {
+                    return Err(format!(
+                        "--res {n}: give a power of two from 1 to {}",
+                        1u32 << MAX_LOG2
+                    ));
+                }
+                Resolution::Fixed {
+                    log2: n.trailing_zeros() as i8,
+                }
+            }
+            (None, Some(d)) if !(d.is_finite() && d > 0.0 && d <= MAX_DENSITY) => {
+                return Err(format!(
+                    "--texel-density {d}: give a number over 0, at most {MAX_DENSITY}"
+                ));
+            }
+            (None, d) => Resolution::Density(d.unwrap_or(1.0)),
+        };
+        if !(1..=MAX_SAMPLES).contains(&samples) {
+            return Err(format!("--samples {samples}: give 1 to {MAX_SAMPLES}"));
+        }
+        let storage = match data_type {
+            format::DataType::Uint8 => Storage::Srgb8,
+            format::DataType::Float32 => Storage::Linear32,
+            t => return Err(format!("--data-type {t}: bake writes uint8 or float32")),
+        };
+        Ok(Self {
+            resolution,
+            samples,
+            storage,
+        })
+    }
+}
+
 impl Default for BakeOptions {
     fn default() -> Self {
         Self {

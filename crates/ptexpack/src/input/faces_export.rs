@@ -27,6 +27,13 @@ pub enum ExportError {
     Write(#[from] OutputError),
 }
 
+impl ExportError {
+    /// The export directory cannot be written where asked (exit code 2), not a bad .ptx.
+    pub fn is_usage(&self) -> bool {
+        matches!(self, ExportError::Faces(FacesError::Output { .. }))
+    }
+}
+
 impl From<PtexError> for ExportError {
     fn from(e: PtexError) -> Self {
         ExportError::Faces(e.into())

@@ -62,6 +62,43 @@ pub fn remove_live_staging() {
     std::mem::forget(list);
 }
 
+/// Makes SIGINT and SIGTERM remove this process's staging directories
+/// ([`remove_live_staging`]) before they end it, as if there were no handler; without it a
+/// Ctrl-C would leave a staging directory as large as the output behind. The signals go to
+/// one thread (blocked everywhere else; threads inherit the mask, so call this before any
+/// other thread exists, first thing in `main`), which then ends the process by the same
+/// signal. Where that thread cannot be started, the signals act as they would without it.
+pub fn clean_up_on_signals() {
+    // SAFETY: sigset_t is plain data that sigemptyset initialises; the calls only read and
+    // write that set and this thread's signal mask.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGINT);
+        libc::sigaddset(&mut set, libc::SIGTERM);
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        let spawned = std::thread::Builder::new()
+            .name("signals".into())
+            .spawn(move || {
+                let mut sig: libc::c_int = 0;
+                if libc::sigwait(&set, &mut sig) != 0 {
+                    return;
+                }
+                remove_live_staging();
+                libc::signal(sig, libc::SIG_DFL);
+                libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+                libc::raise(sig);
+                // Not reached; in case the signal is ignored after all.
+                libc::_exit(128 + sig);
+            });
+        if spawned.is_err() {
+            libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        }
+    }
+}
+
 /// The sibling names that belong to OUTDIR `name`: `.<name>.<tag>.`.
 fn sibling_prefix(name: &OsStr, tag: &str) -> String {
     format!(".{}.{tag}.", name.to_string_lossy())
