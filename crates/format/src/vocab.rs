@@ -5,7 +5,7 @@
 //!
 //! Each value has one name: what the flags take (`clap::ValueEnum`, behind the `clap`
 //! feature), what the manifest records (serde), what `name()`, `Display` and `FromStr` give
-//! and take. The [`vocabulary!`] macro writes all of those from one list, so they cannot
+//! and take. The `vocabulary!` macro writes all of those from one list, so they cannot
 //! drift apart; `ALL` lists every value in declaration order.
 
 use std::fmt;

@@ -6,9 +6,11 @@
 //! (Cargo enforces both: these are separate crates).
 //!
 //! The stages, in data-flow order: `settings` carries every conversion option (the closed
-//! vocabularies are `format`'s, re-exported there); `input` joins mesh and texels into the
-//! face set (`input::faceset`) and makes inputs (`bake` from UV-mapped models, `faces_export`
-//! to and from per-face images, `synth` by code); `plan` budgets the faces (`plan::budget`:
+//! vocabularies are `format`'s, re-exported there; `Settings::validate` refuses bad options
+//! before any input is read); `input` joins mesh and texels, loaded and checked by the mesh
+//! crate's one loader (`mesh::asset`), into the face set (`input::faceset`) and makes inputs
+//! (`bake` from UV-mapped models, `faces_export` to and from per-face images, `synth` by
+//! code); `plan` budgets the faces (`plan::budget`:
 //! what the views need of each face); `atlas` unwraps the faces for the conventional-atlas
 //! baseline; `encode` makes each runtime's data (`encode::atlas` bakes that atlas);
 //! `output` writes the containers (KTX2, glb, debug images) into the output directory as one

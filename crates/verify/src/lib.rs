@@ -7,7 +7,10 @@
 //! typed manifest of `format` (KTX2 through the `ktx2` reader, the tables, `mesh.glb` through
 //! `gltf`), so a writer bug shows in its renders. It depends on `format`, `reference` and
 //! `ptex` (half floats, the atomic writer), never on the converter crate `ptexpack` — not even
-//! in its tests — so it cannot see the converter's memory; nor does it use the Ptex filters:
+//! in its tests, which the manifests' layering test checks (crates/cli/tests/it/layering.rs)
+//! — so it cannot see the converter's memory; it reads the vocabulary (runtimes, array kinds,
+//! texel formats) as the manifest's typed values, never out of names. Nor does it use the Ptex
+//! filters:
 //! the reference of an asset is its continuous signal (`reference::asset`), so an error
 //! measured here is the runtime's, not the bake's.
 //!

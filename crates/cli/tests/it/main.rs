@@ -32,6 +32,7 @@ mod convert_output;
 mod convert_views;
 mod docs;
 mod faces_io;
+mod layering;
 mod manifest;
 mod output_atomic;
 mod quad_recovery;

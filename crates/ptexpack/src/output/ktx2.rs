@@ -64,8 +64,8 @@ pub use format::vocab::TexelFormat;
 /// `levels[l]` holds level l of every layer, layer after layer; a layer of level l is
 /// `max(1, width >> l)` × `max(1, height >> l)` texels, tightly packed rows (no row padding),
 /// row 0 first (Ptex v = 0), texel 0 of a row first (u = 0), each texel
-/// [`TexelFormat::texel_bytes`] little-endian bytes. So texel (x, y) of layer s in level l
-/// starts at byte `((s * h_l + y) * w_l + x) * texel_bytes`.
+/// [`TexelFormat::bytes`] little-endian bytes. So texel (x, y) of layer s in level l
+/// starts at byte `((s * h_l + y) * w_l + x) * bytes`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextureArray {
     pub format: TexelFormat,
