@@ -391,7 +391,7 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
         let bc = c.compressed.arrays.get(i).and_then(Option::as_ref);
         let total = payload_bytes(c, i);
         texel += total;
-        if matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne) {
+        if a.kind.is_one() {
             cov += total;
             continue;
         }
@@ -527,7 +527,7 @@ fn manifest(
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            let one = matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne);
+            let one = a.kind.is_one();
             let bc = c.compressed.arrays.get(i).and_then(Option::as_ref);
             ArrayEntry {
                 name: a.name.clone(),
@@ -539,7 +539,7 @@ fn manifest(
                 height: bc.map_or(a.height, |b| b.height),
                 layers: a.layers,
                 levels: a.levels.len() as u32,
-                corner_sampled: matches!(a.kind, ArrayKind::Corner | ArrayKind::CornerOne),
+                corner_sampled: a.kind.is_corner_sampled(),
                 premultiplied_alpha: c.set.format.alpha.is_some() && !one,
                 payload_bytes: payload_bytes(c, i),
                 compressed: bc.is_some(),
@@ -707,8 +707,7 @@ impl encode::LevelSink for KtxSink<'_> {
                 width: a.width,
                 height: a.height,
                 layers: a.layers,
-                alpha_premultiplied: self.premultiplied
-                    && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne),
+                alpha_premultiplied: self.premultiplied && !a.kind.is_one(),
                 levels: vec![Vec::new(); a.levels.len()],
             };
             let name = format!("{}.ktx2", a.name);
@@ -886,8 +885,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         .iter_mut()
         .zip(bcs.iter_mut())
         .map(|(a, bc)| {
-            let alpha_premultiplied =
-                premult && !matches!(a.kind, ArrayKind::CornerOne | ArrayKind::CellOne);
+            let alpha_premultiplied = premult && !a.kind.is_one();
             match bc {
                 Some(b) => output::TextureArray {
                     format: b.format,
