@@ -122,13 +122,14 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The defaults of the CLI: discard and traverse, RGBA16F for non-8-bit sources, KTX2.
+    /// The defaults of the CLI: the banded runtime (docs/runtimes.md: the most accurate on
+    /// every preset at about one lookup per sample), RGBA16F for non-8-bit sources, KTX2.
     pub fn new(mesh: Option<PathBuf>, ptex: PathBuf, out_dir: PathBuf) -> Self {
         Self {
             mesh,
             ptex,
             out_dir,
-            runtimes: vec![Runtime::Discard, Runtime::Traverse],
+            runtimes: vec![Runtime::Banded],
             max_res: None,
             texel_density: None,
             views: None,

@@ -102,7 +102,7 @@ fn example_asset_manifest_and_files_agree() {
     eprintln!("example: {} arrays, {total} texel bytes", m.arrays.len());
     // Default runtimes only.
     let rts: Vec<&str> = m.runtimes.iter().map(|r| r.runtime.name()).collect();
-    assert_eq!(rts, ["discard", "traverse"]);
+    assert_eq!(rts, ["banded"]);
     // The mesh may come from the .ptx meta keys alone: same output but the manifest's inputs.
     let out2 = Scratch::new("convert_output_example_meta");
     ok(&convert(
@@ -114,12 +114,7 @@ fn example_asset_manifest_and_files_agree() {
         ],
         None,
     ));
-    for f in [
-        "corner_c5_65x33.ktx2",
-        "traverse.bin",
-        "faces.bin",
-        "mesh.glb",
-    ] {
+    for f in ["cell_c5_64x32.ktx2", "band.ktx2", "bands.bin", "mesh.glb"] {
         assert_eq!(
             std::fs::read(out.join(f)).unwrap(),
             std::fs::read(out2.join(f)).unwrap(),

@@ -217,7 +217,7 @@ fn a_second_convert_with_other_runtimes_leaves_exactly_its_files() {
     let ptx_s = ptx.to_str().expect("utf-8");
     let o = ptexpack(&["convert", "--ptex", ptx_s, "-o", out_s]);
     assert!(o.status.success(), "{o:?}");
-    assert_eq!(complete(&out).expect("complete"), ["discard", "traverse"]);
+    assert_eq!(complete(&out).expect("complete"), ["banded"]);
     let first = names(&out).len();
     let o = ptexpack(&[
         "convert",

@@ -284,8 +284,8 @@ fn triangulated_gltf_converts_and_verifies() {
         runs.into_iter().filter(|r| r["status"] == "ok").collect()
     };
     let (got, want) = (ok(runs("report")), ok(runs("report-obj")));
-    assert_eq!(got.len(), 2, "discard and traverse at 1x: {got:?}");
-    assert_eq!(want.len(), 2, "{want:?}");
+    assert_eq!(got.len(), 1, "the default runtime (banded) at 1x: {got:?}");
+    assert_eq!(want.len(), 1, "{want:?}");
     for (r, w) in got.iter().zip(&want) {
         assert_eq!(
             (r["nan"].as_u64(), r["inf"].as_u64()),
