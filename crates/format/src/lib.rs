@@ -15,8 +15,9 @@
 pub mod manifest;
 pub mod srgb;
 pub mod vocab;
+pub mod wgsl;
 
 pub use vocab::{
     ArrayKind, BcQuality, ColorSpace, Compression, Coverage, DataType, Endianness, FieldType,
-    FloatFormat, InputRole, MeshOrigin, OutputFormat, Reconstruction, Runtime, TexelFormat,
+    FloatFormat, InputRole, Layout, MeshOrigin, OutputFormat, Reconstruction, Runtime, TexelFormat,
 };

@@ -109,6 +109,9 @@ pub struct ManifestSettings {
     /// Texels between the atlas runtime's charts (only with that runtime).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub atlas_padding: Option<u32>,
+    /// `--layout` (absent: classes).
+    #[serde(default, skip_serializing_if = "crate::vocab::Layout::is_classes")]
+    pub layout: crate::vocab::Layout,
 }
 
 /// The conventional atlas (runtime `atlas`): one array, sampled with mesh.glb's TEXCOORD_1.
@@ -265,6 +268,9 @@ pub struct TableEntry {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RuntimeEntry {
     pub runtime: Runtime,
+    /// How its faces lie in its arrays; absent: `classes`.
+    #[serde(default, skip_serializing_if = "crate::vocab::Layout::is_classes")]
+    pub layout: crate::vocab::Layout,
     /// Array names ([`ArrayEntry::name`]).
     pub arrays: Vec<String>,
     /// Table names ([`TableEntry::name`]).
@@ -1096,6 +1102,93 @@ impl Record for CornersRecord {
         }
     }
 }
+
+/// `pages`, 12 bytes per face (`--layout pages`): where its levels lie in the page array of
+/// its runtime's layout — layer u16, x u16, y u16 (texels, level 0's rectangle's corner; row
+/// y = 0 is the first row), levels u8 (how many of its levels are stored), flags u8
+/// ([`face_flags`]), ulog2 u8, vlog2 u8, pad u16 (0). Level 0 (w0 × h0) lies at (x, y);
+/// level l ≥ 1 at (x + w0, y + h1 + … + h(l−1)), the levels stacked beside level 0, where
+/// w_l × h_l are the level sizes of the layout (`cell`: max(1, 2^u >> l); `corner`:
+/// 2^u + 1 at level 0, max(1, (2^u + 1) >> l) above; `bordered`: max(1, (2^u + 2) >> l)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PageRecord {
+    pub layer: u16,
+    pub x: u16,
+    pub y: u16,
+    pub levels: u8,
+    pub flags: u8,
+    pub ulog2: u8,
+    pub vlog2: u8,
+}
+
+impl Record for PageRecord {
+    const TABLE: &'static str = "pages";
+    const SIZE: usize = 12;
+    fn fields() -> Vec<FieldEntry> {
+        Layout::new()
+            .field("layer", FieldType::U16)
+            .field("x", FieldType::U16)
+            .field("y", FieldType::U16)
+            .field("levels", FieldType::U8)
+            .field("flags", FieldType::U8)
+            .field("ulog2", FieldType::U8)
+            .field("vlog2", FieldType::U8)
+            .field("pad", FieldType::U16)
+            .done()
+    }
+    fn write(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.layer.to_le_bytes());
+        out.extend_from_slice(&self.x.to_le_bytes());
+        out.extend_from_slice(&self.y.to_le_bytes());
+        out.extend_from_slice(&[self.levels, self.flags, self.ulog2, self.vlog2, 0, 0]);
+    }
+    fn read(bytes: &[u8]) -> Self {
+        let mut c = Cursor::new(bytes);
+        Self {
+            layer: c.u16(),
+            x: c.u16(),
+            y: c.u16(),
+            levels: c.u8(),
+            flags: c.u8(),
+            ulog2: c.u8(),
+            vlog2: c.u8(),
+        }
+    }
+}
+
+/// A [`PageRecord`] table under another name: the page tables of the corner-sampled
+/// (`corner_pages`, discard) and bordered (`bordered_pages`) layouts, whose faces lie in their
+/// own page arrays.
+macro_rules! page_table {
+    ($(#[$m:meta])* $name:ident = $table:literal) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+        pub struct $name(pub PageRecord);
+
+        impl Record for $name {
+            const TABLE: &'static str = $table;
+            const SIZE: usize = PageRecord::SIZE;
+            fn fields() -> Vec<FieldEntry> {
+                PageRecord::fields()
+            }
+            fn write(&self, out: &mut Vec<u8>) {
+                self.0.write(out)
+            }
+            fn read(bytes: &[u8]) -> Self {
+                Self(PageRecord::read(bytes))
+            }
+        }
+    };
+}
+
+page_table!(
+    /// `corner_pages`: where each face's corner-sampled levels lie (discard, `--layout pages`).
+    CornerPageRecord = "corner_pages"
+);
+page_table!(
+    /// `bordered_pages`: where each face's bordered levels lie (bordered, `--layout pages`).
+    BorderedPageRecord = "bordered_pages"
+);
 
 /// The packed edges of a [`BandRecord`]: bits 0–24 the index of the chain's sample 0 in the
 /// band texture (row-major, the texture's width texels per row), bits 25–28 log2 of the

@@ -138,6 +138,14 @@ vocabulary! {
         /// The banded runtime's edge functions: every edge's chain of samples, one after
         /// another in rows (one layer, one level).
         Band = "band",
+        /// Pages of the cell-centred faces with their levels (`--layout pages`).
+        CellPages = "cell-pages",
+        /// Pages of the corner-sampled faces with their levels.
+        CornerPages = "corner-pages",
+        /// Pages of the bordered faces with their levels.
+        BorderedPages = "bordered-pages",
+        /// The naive atlas pages as the layers of one array (`--layout pages`).
+        NaivePages = "naive-pages",
     }
     what = "array kind";
 }
@@ -154,11 +162,25 @@ impl ArrayKind {
             ArrayKind::Page => "naive atlas page: faces edge to edge, no border",
             ArrayKind::Atlas => "conventional UV atlas: xatlas charts at the Ptex texel density, padding dilated from the charts; sampled with mesh.glb's TEXCOORD_1",
             ArrayKind::Band => "edge functions of the banded runtime: each edge's chain of samples at the finer side's resolution, row-major, read by index through the bands table",
+            ArrayKind::CellPages => "pages of cell-centred colour: each face's levels in one rectangle of a layer (level 0, its levels beside it), located by the pages table; coverage in A unless premultiplied",
+            ArrayKind::CornerPages => "pages of corner-sampled colour (Purnomo level 0, mapped levels): each face's levels in one rectangle of a layer, located by the pages table",
+            ArrayKind::BorderedPages => "pages of bordered colour: each face's levels in one rectangle of a layer, located by the pages table",
+            ArrayKind::NaivePages => "naive atlas pages as the layers of one array: faces edge to edge at their naive_rects, no border",
         }
     }
     /// The coverage one-arrays.
     pub fn is_one(self) -> bool {
         matches!(self, ArrayKind::CornerOne | ArrayKind::CellOne)
+    }
+    /// The page arrays of `--layout pages` (every face's levels in rectangles of layers).
+    pub fn is_pages(self) -> bool {
+        matches!(
+            self,
+            ArrayKind::CellPages
+                | ArrayKind::CornerPages
+                | ArrayKind::BorderedPages
+                | ArrayKind::NaivePages
+        )
     }
     /// Corner-sampled level 0 (`corner` and `corner-one`).
     pub fn is_corner_sampled(self) -> bool {
@@ -418,6 +440,30 @@ vocabulary! {
         Srgb = "srgb",
     }
     what = "colour space";
+}
+
+vocabulary! {
+    /// How a runtime's faces lie in its textures (`--layout`; manifest `runtimes[].layout`).
+    #[derive(Default)]
+    pub enum Layout {
+        /// One 2D array per resolution class, one face per layer, each with its own mip
+        /// chain: bound and drawn class by class (traverse binds every class at once).
+        #[default]
+        Classes = "classes",
+        /// Every face's levels in rectangles of a few 2D array layers ("pages", one level
+        /// each), located by the `pages` table: any class count within two textures and one
+        /// draw per asset; lookups are clamped to the face's rectangle and filtered between
+        /// levels in the shader.
+        Pages = "pages",
+    }
+    what = "layout";
+}
+
+impl Layout {
+    /// The default (so the manifest leaves it out).
+    pub fn is_classes(&self) -> bool {
+        *self == Layout::Classes
+    }
 }
 
 vocabulary! {
