@@ -51,6 +51,10 @@ pub fn convert_args(settings: &Settings) -> Vec<String> {
         (settings.bc_quality != BcQuality::default()).then(|| settings.bc_quality.to_string()),
     );
     opt(
+        "--layout",
+        (settings.layout != format::Layout::Classes).then(|| settings.layout.to_string()),
+    );
+    opt(
         "--bc-agree-passes",
         (settings.bc_agree_passes != DEFAULT_BC_AGREE_PASSES)
             .then(|| settings.bc_agree_passes.to_string()),

@@ -119,6 +119,8 @@ pub struct Settings {
     pub memory: u64,
     /// Texels of padding between the atlas runtime's charts (`--atlas-padding`, default 4).
     pub atlas_padding: u32,
+    /// How the per-face runtimes' faces lie in their textures (`--layout`).
+    pub layout: format::Layout,
 }
 
 impl Settings {
@@ -149,6 +151,7 @@ impl Settings {
             incremental: false,
             memory: DEFAULT_MEMORY,
             atlas_padding: DEFAULT_ATLAS_PADDING,
+            layout: format::Layout::Classes,
         }
     }
 
@@ -228,6 +231,13 @@ impl Settings {
             return bad(format!(
                 "--faces {}: per-face images need the mesh (give it as MESH)",
                 dir.display()
+            ));
+        }
+        if self.layout == format::Layout::Pages && self.compress != Compression::None {
+            return bad(format!(
+                "--compress {} takes --layout classes: block compression needs rectangles on \
+                 4×4 blocks, which pages of small faces do not have",
+                self.compress.name()
             ));
         }
         Ok(())

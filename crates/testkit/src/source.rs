@@ -157,3 +157,29 @@ pub fn noise(f: usize, i: usize, j: usize, c: usize) -> f64 {
     h ^= h >> 15;
     h as f64 / u32::MAX as f64 * 2.0 - 1.0
 }
+
+/// The every-class asset: an 8 × 8 grid of unit quads (rotated vertex lists, so neighbours
+/// meet in every rotation), face f = x + 8y at 2^x × 2^y texels — one face in each (ulog2,
+/// vlog2) of 0..7 × 0..7, 64 resolution classes — as an RGBA8 .ptx with alpha (0.35..1, never
+/// 0, so every face is seen) and a smooth colour of position, so the runtimes' errors show
+/// the filtering, not the signal. Returns `dir/classes64.ptx` (the mesh in its meta data).
+pub fn write_class_grid(dir: &Path) -> PathBuf {
+    let mesh = rotated_grid(8, 8, &|f| (f * 3 + f / 8) % 4);
+    let path = dir.join("classes64.ptx");
+    let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, 4);
+    spec.alpha_channel = Some(3);
+    spec.mipmaps = false;
+    let res = |f: usize| Res::new((f % 8) as i8, (f / 8) as i8);
+    write_ptx(&path, &mesh, &spec, &res, &|t, data| {
+        let uv = t.uv();
+        let p = point(t.corners, uv[0], uv[1]);
+        let c = [
+            0.5 + 0.4 * (6.0 * p[0]).sin(),
+            0.5 + 0.4 * (5.0 * p[1] + 1.0).cos(),
+            0.5 + 0.4 * (4.0 * (p[0] + p[1])).sin(),
+            0.675 + 0.325 * (7.0 * p[0] - 3.0 * p[1]).sin(),
+        ];
+        data.extend(c.iter().map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8));
+    });
+    path
+}

@@ -103,6 +103,12 @@ pub struct ConvertOptions {
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64)
         .range(*MEMORY_MIB.start()..=*MEMORY_MIB.end()))]
     memory: Option<u64>,
+    /// How the per-face runtimes' faces lie in their textures: classes (one 2D array per
+    /// resolution class, drawn class by class; traverse binds every class at once) or pages
+    /// (every face's levels in rectangles of a few layers of one array per layout: any class
+    /// count within WebGPU's texture limits, one draw per asset; not with --compress).
+    #[arg(long, default_value = "classes")]
+    layout: format::Layout,
     /// Texels of padding between the atlas runtime's charts (dilated from the charts).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_ATLAS_PADDING,
           value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_ATLAS_PADDING)))]
@@ -155,6 +161,7 @@ impl ConvertOptions {
             s.memory = m << 20;
         }
         s.atlas_padding = self.atlas_padding;
+        s.layout = self.layout;
         s.compress = self.compress;
         s.bc_quality = self.bc_quality;
         s.bc_agree_passes = self.bc_agree_passes;

@@ -46,6 +46,9 @@ pub enum ConvertError {
     /// `--compress` cannot apply to this source (a usage error).
     #[error("{0}")]
     Compress(String),
+    /// The faces do not fit the page layout (a usage error: the other layout takes them).
+    #[error("{0}")]
+    Pages(String),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -62,7 +65,7 @@ impl ConvertError {
             ConvertError::Output(_) => true,
             ConvertError::Settings(_) | ConvertError::Plan(PlanError::Settings(_)) => true,
             ConvertError::Budget(e) => e.is_usage(),
-            ConvertError::Compress(_) => true,
+            ConvertError::Compress(_) | ConvertError::Pages(_) => true,
             _ => false,
         }
     }
@@ -208,6 +211,18 @@ fn prepare_with(
     pb.finish_and_clear();
     deferred_ok(&set)?;
     let mut encoded = encoded;
+    if settings.layout == format::Layout::Pages {
+        encoded.into_pages(&set, &plan).map_err(|t| {
+            ConvertError::Pages(format!(
+                "face {}: its levels take {}x{} texels, above the largest page ({}); use \
+                 --layout classes, or lower --max-res",
+                t.face,
+                t.width,
+                t.height,
+                encode::pages::MAX_PAGE
+            ))
+        })?;
+    }
     add_atlas(&set, &plan, settings, &mut encoded)?;
     let compressed = if settings.compress == crate::settings::Compression::None {
         bc::BcOutput::default()
@@ -396,6 +411,14 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
             cov += total;
             continue;
         }
+        if let Some((own, levels)) = encode::pages::face_bytes(a, &c.plan) {
+            // Pages hold every level in one level: the faces' level 0, their other levels,
+            // and the packing's gaps.
+            face += own;
+            mips += levels;
+            pad += total.saturating_sub(own + levels);
+            continue;
+        }
         let l0 = match bc {
             Some(b) => b.levels.first().map_or(0, |l| l.len() as u64),
             None if a.levels.is_empty() => 0,
@@ -421,14 +444,15 @@ fn memory(c: &Converted, rd: &encode::RuntimeData) -> Memory {
                 cl.faces.len() as u64 * cl.res.size() as u64 * px16 / 16
             }
             None => {
-                // A naive page: the faces placed on it.
+                // A naive page (or all of them, as one array's layers): the faces placed on it.
                 let page = a.name.split('_').nth(1).and_then(|s| s.parse::<u32>().ok());
+                let all = a.kind == ArrayKind::NaivePages;
                 c.encoded
                     .table(NaiveRect::TABLE)
                     .and_then(|t| t.records::<NaiveRect>())
                     .unwrap_or_default()
                     .iter()
-                    .filter(|r| Some(r.page) == page)
+                    .filter(|r| all || Some(r.page) == page)
                     .map(|r| r.w as u64 * r.h as u64 * px16 / 16)
                     .sum()
             }
@@ -498,6 +522,7 @@ fn manifest_settings(settings: &Settings) -> ManifestSettings {
         compress: Some(settings.compress),
         bc_quality: Some(settings.bc_quality),
         bc_agree_passes: Some(settings.bc_agree_passes),
+        layout: settings.layout,
     }
 }
 
@@ -581,6 +606,7 @@ fn manifest(
         .iter()
         .map(|r| RuntimeEntry {
             runtime: r.runtime,
+            layout: r.layout,
             arrays: r.arrays.clone(),
             tables: r.tables.clone(),
         })
@@ -819,6 +845,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         },
         || -> Result<Prepared, ConvertError> {
             if settings.format != OutputFormat::Ktx2
+                || settings.layout == format::Layout::Pages
                 || settings.zstd.is_some()
                 || settings.compress != crate::settings::Compression::None
             {

@@ -15,6 +15,7 @@
 //! * [`links`]: which edge parts and corners coincide (§3.2, §15.2);
 //! * `mips`: box mip chains of cell-centred images;
 //! * `naive`: naive atlas pages;
+//! * [`pages`]: the page layout (`--layout pages`), made from the class arrays;
 //! * `scratch`: per-thread texel buffers reused from face to face;
 //! * [`signal`]: cells with neighbour ghosts, the level-0 kernels, mapped box-filtered levels;
 //! * `stream`: the batched per-face pass and the [`LevelSink`] its levels go to;
@@ -32,6 +33,7 @@ mod corner;
 pub mod links;
 mod mips;
 mod naive;
+pub mod pages;
 mod scratch;
 pub mod signal;
 mod stream;
@@ -66,6 +68,8 @@ use texel::{clamp_unit, store_all};
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuntimeData {
     pub runtime: Runtime,
+    /// How its faces lie in its arrays.
+    pub layout: format::Layout,
     pub arrays: Vec<String>,
     pub tables: Vec<String>,
 }
@@ -563,6 +567,7 @@ pub fn encode_streamed(
             };
             RuntimeData {
                 runtime: r,
+                layout: format::Layout::Classes,
                 arrays: a,
                 tables: t.into_iter().map(String::from).collect(),
             }
@@ -575,4 +580,57 @@ pub fn encode_streamed(
         page_size,
         atlas: None,
     })
+}
+
+impl Encoded {
+    /// Moves every per-face runtime to the page layout ([`pages`]): the class arrays become
+    /// page arrays (the one-arrays go: in pages the runtimes know a face's coverage from its
+    /// rectangle), the naive pages one array, and each runtime reads its layout's page table
+    /// in place of `faces`.
+    pub fn into_pages(&mut self, set: &FaceSet, plan: &Plan) -> Result<(), pages::TooLarge> {
+        use format::manifest::{BorderedPageRecord, CornerPageRecord, PageRecord, Record};
+        let (arrays, tables) = pages::repack(std::mem::take(&mut self.arrays), set, plan)?;
+        self.arrays = arrays;
+        self.tables.retain(|t| t.name != "faces");
+        self.tables.extend(tables);
+        let names = |k: &[ArrayKind]| -> Vec<String> {
+            self.arrays
+                .iter()
+                .filter(|a| k.contains(&a.kind))
+                .map(|a| a.name.clone())
+                .collect()
+        };
+        for rd in &mut self.runtimes {
+            let (arrays, tables): (Vec<String>, Vec<&str>) = match rd.runtime {
+                Runtime::Discard => (
+                    names(&[ArrayKind::CornerPages]),
+                    vec![CornerPageRecord::TABLE],
+                ),
+                Runtime::DiscardPlain => (names(&[ArrayKind::CellPages]), vec![PageRecord::TABLE]),
+                Runtime::Banded => (
+                    names(&[ArrayKind::CellPages, ArrayKind::Band]),
+                    vec![PageRecord::TABLE, "bands"],
+                ),
+                Runtime::Traverse => (
+                    names(&[ArrayKind::CellPages]),
+                    vec![PageRecord::TABLE, "traverse"],
+                ),
+                Runtime::TraverseCorners => (
+                    names(&[ArrayKind::CellPages]),
+                    vec![PageRecord::TABLE, "traverse", "corners"],
+                ),
+                Runtime::Bordered => (
+                    names(&[ArrayKind::BorderedPages]),
+                    vec![BorderedPageRecord::TABLE],
+                ),
+                Runtime::Naive => (names(&[ArrayKind::NaivePages]), vec!["naive_rects"]),
+                // Its own one texture, untouched.
+                Runtime::Atlas => continue,
+            };
+            rd.layout = format::Layout::Pages;
+            rd.arrays = arrays;
+            rd.tables = tables.into_iter().map(String::from).collect();
+        }
+        Ok(())
+    }
 }

@@ -17,6 +17,7 @@ mod output_glb;
 mod output_images;
 mod output_ktx2;
 mod overshoot;
+mod pages;
 mod plan;
 mod reconstruction;
 mod robust;
