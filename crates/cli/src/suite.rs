@@ -81,6 +81,8 @@ pub struct SuiteOptions {
     /// Each scene also converted block-compressed in each of these modes (`--compress`) and
     /// verified as scene `NAME+MODE`, beside the uncompressed runs.
     pub compress: Vec<ptexpack::settings::Compression>,
+    /// How the scenes' conversions lay out their faces (`--layout`).
+    pub layout: format::Layout,
 }
 
 /// Writes `scene` as an asset under `dir` and converts it for `runtimes`; returns the
@@ -96,6 +98,7 @@ pub fn convert_scene(
         runtimes,
         ptexpack::settings::Compression::None,
         false,
+        format::Layout::Classes,
     )
 }
 
@@ -107,6 +110,7 @@ pub fn convert_scene_with(
     runtimes: &[Runtime],
     compress: ptexpack::settings::Compression,
     eight_bit: bool,
+    layout: format::Layout,
 ) -> Result<(PathBuf, PathBuf), SuiteError> {
     let written = reference::asset::write_scene_asset_as(
         scene,
@@ -121,6 +125,7 @@ pub fn convert_scene_with(
     let mut s = Settings::new(Some(written.obj.clone()), written.ptx.clone(), out.clone());
     s.compress = compress;
     s.runtimes = runtimes.to_vec();
+    s.layout = layout;
     ptexpack::convert(&s)?;
     Ok((out, written.ptx))
 }
@@ -150,7 +155,8 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         let label = scene.name.clone();
         // The scene name is the user's (a JSON file may say "../x"): a safe file name only.
         let work = dir.join("assets").join(verify::file_safe(&label));
-        let (out, ptx) = convert_scene(&scene, &work, &runtimes)?;
+        let none = ptexpack::settings::Compression::None;
+        let (out, ptx) = convert_scene_with(&scene, &work, &runtimes, none, false, opts.layout)?;
         // The compressed conversions (before the scene points at its .ptx): BC7, BC1 and BC5
         // take 8-bit data, so the bake is quantised to 8 bits in u8/ and converted there both
         // uncompressed (scene NAME+u8, the baseline) and in each mode (NAME+MODE); each is
@@ -168,16 +174,15 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             .partition(|c| *c == ptexpack::settings::Compression::Bc6h);
         if !eight.is_empty() {
             let u8dir = work.join("u8");
-            let none = ptexpack::settings::Compression::None;
-            let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, none, true)?;
+            let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, none, true, opts.layout)?;
             compressed.push((verify::tradeoff::U8_VARIANT.to_string(), o, p));
             for c in eight {
-                let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, c, true)?;
+                let (o, p) = convert_scene_with(&scene, &u8dir, &runtimes, c, true, opts.layout)?;
                 compressed.push((c.name().to_string(), o, p));
             }
         }
         for c in hdr {
-            let (o, p) = convert_scene_with(&scene, &work, &runtimes, c, false)?;
+            let (o, p) = convert_scene_with(&scene, &work, &runtimes, c, false, opts.layout)?;
             compressed.push((c.name().to_string(), o, p));
         }
         write_views(&work.join("views.json"), vec![view_of(&scene)])?;

@@ -21,6 +21,21 @@ pub struct AdapterReport {
     pub interpolation_note: Option<String>,
     /// How traverse reaches the classes: "binding-array" or "switch".
     pub class_bindings: String,
+    /// The device's limits and features: "adapter" (all the adapter has) or "webgpu"
+    /// (WebGPU's defaults: 16 sampled textures per stage, 4 bind groups, no native-only
+    /// features such as clamp-to-border or binding arrays).
+    pub limits: String,
+}
+
+/// Which limits and features the verifier's device asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DeviceLimits {
+    /// Everything the adapter offers.
+    #[default]
+    Adapter,
+    /// What a browser's WebGPU gives without asking: `wgpu::Limits::default()` and only
+    /// WebGPU's optional features (timestamps, BC, float32 filtering).
+    WebGpu,
 }
 
 /// What the runtimes need of the adapter, queried once.
@@ -124,6 +139,11 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 impl Gpu {
     /// The default adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and friends are honoured).
     pub fn new() -> Result<Gpu, VerifyError> {
+        Self::with_limits(DeviceLimits::Adapter)
+    }
+
+    /// The default adapter, its device opened with `limits`.
+    pub fn with_limits(which: DeviceLimits) -> Result<Gpu, VerifyError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -145,8 +165,15 @@ impl Gpu {
             | wgpu::Features::FLOAT32_FILTERABLE
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
             | wgpu::Features::TEXTURE_COMPRESSION_BC;
-        let features = have & wanted;
-        let limits = adapter.limits();
+        let (features, limits) = match which {
+            DeviceLimits::Adapter => (have & wanted, adapter.limits()),
+            DeviceLimits::WebGpu => (
+                have & (wgpu::Features::TIMESTAMP_QUERY
+                    | wgpu::Features::FLOAT32_FILTERABLE
+                    | wgpu::Features::TEXTURE_COMPRESSION_BC),
+                wgpu::Limits::default(),
+            ),
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("ptexpack verify"),
             required_features: features,
@@ -187,6 +214,11 @@ impl Gpu {
                 "binding-array"
             } else {
                 "switch"
+            }
+            .to_string(),
+            limits: match which {
+                DeviceLimits::Adapter => "adapter",
+                DeviceLimits::WebGpu => "webgpu",
             }
             .to_string(),
         };

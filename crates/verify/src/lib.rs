@@ -38,7 +38,7 @@ use reference::{image_io, RenderSettings, Scene};
 
 pub use error::VerifyError;
 pub use format::Runtime;
-pub use gpu::{AdapterReport, Gpu};
+pub use gpu::{AdapterReport, DeviceLimits, Gpu};
 pub use load::Asset;
 pub use render::{report_order, report_rank, Prepare, Prepared, View};
 
@@ -127,6 +127,9 @@ pub struct Run {
     /// where the reference is above [`BLACK_REFERENCE`] across the pixel (in some channel, its
     /// mean less two standard deviations of its samples).
     pub black: usize,
+    /// Draw calls per frame (1 for every runtime in the page layout; per class or naive page
+    /// in the class layout).
+    pub draws: usize,
     /// Texel and table bytes the runtime put on the GPU.
     pub gpu_bytes: u64,
     /// The manifest's figure for the runtime (texel_bytes + table_bytes), to compare.
@@ -180,6 +183,7 @@ impl Run {
             nan: 0,
             inf: 0,
             black: 0,
+            draws: 0,
             gpu_bytes: 0,
             manifest_bytes: 0,
             time_ms: None,
@@ -566,7 +570,11 @@ pub fn verify_scene(
             .manifest
             .memory_of(rt)
             .map_or(0, |m| m.texel_bytes + m.table_bytes);
-        let prepared = Prepared::prepare(gpu, asset, rt)?;
+        // A runtime that cannot run here is a skipped row; the others still run.
+        let prepared = match Prepared::prepare(gpu, asset, rt) {
+            Err(e) if !e.is_usage() => Prepare::Skipped(e.to_string()),
+            other => other?,
+        };
         for &samples in &opts.msaa {
             let p = match &prepared {
                 Prepare::Skipped(why) => {
@@ -579,12 +587,22 @@ pub fn verify_scene(
                 runs.push(Run::skipped(label, rt.name(), samples, w, h, why));
                 continue;
             }
-            let img = p.render(&view, samples)?;
-            let fetches = p.fetches_per_sample(&view, samples)?;
-            let timing = if opts.frames > 0 {
-                Some(p.time(&time_view, samples, WARMUP_FRAMES, opts.frames)?)
-            } else {
-                None
+            let result = p.render(&view, samples).and_then(|img| {
+                let fetches = p.fetches_per_sample(&view, samples)?;
+                let timing = if opts.frames > 0 {
+                    Some(p.time(&time_view, samples, WARMUP_FRAMES, opts.frames)?)
+                } else {
+                    None
+                };
+                Ok((img, fetches, timing))
+            });
+            let (img, fetches, timing) = match result {
+                Ok(r) => r,
+                Err(e) if !e.is_usage() => {
+                    runs.push(Run::skipped(label, rt.name(), samples, w, h, e.to_string()));
+                    continue;
+                }
+                Err(e) => return Err(e),
             };
             let test = image_io::FloatImage {
                 width: w as usize,
@@ -657,6 +675,7 @@ pub fn verify_scene(
                 nan,
                 inf,
                 black,
+                draws: p.draw_calls(),
                 gpu_bytes: p.gpu_bytes,
                 manifest_bytes,
                 time_ms: timing.map(|t| t.median_ms),

@@ -9,10 +9,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use format::manifest::{
-    band_edge, decode_records, ArrayEntry, BandRecord, CornersRecord, FaceRecord, Manifest,
-    NaiveRect, Record, TraverseRecord,
+    band_edge, decode_records, ArrayEntry, BandRecord, BorderedPageRecord, CornerPageRecord,
+    CornersRecord, FaceRecord, Manifest, NaiveRect, PageRecord, Record, TraverseRecord,
 };
-use format::{ArrayKind, Runtime, TexelFormat};
+use format::{ArrayKind, Layout, Runtime, TexelFormat};
 
 use super::error::{Result, VerifyError};
 
@@ -95,6 +95,9 @@ pub struct Asset {
     pub corners: Option<Vec<CornersRecord>>,
     pub naive_rects: Option<Vec<NaiveRect>>,
     pub bands: Option<Vec<BandRecord>>,
+    /// The page tables of `--layout pages`, by table name (`pages`, `corner_pages`,
+    /// `bordered_pages`).
+    pub pages: BTreeMap<String, Vec<PageRecord>>,
 }
 
 /// Largest texture side or layer count the loader accepts before asking the GPU (wgpu's own
@@ -146,6 +149,13 @@ impl Asset {
                     CornersRecord::TABLE => manifest.read_table_bytes::<CornersRecord>(dir)?,
                     NaiveRect::TABLE => manifest.read_table_bytes::<NaiveRect>(dir)?,
                     BandRecord::TABLE => manifest.read_table_bytes::<BandRecord>(dir)?,
+                    PageRecord::TABLE => manifest.read_table_bytes::<PageRecord>(dir)?,
+                    CornerPageRecord::TABLE => {
+                        manifest.read_table_bytes::<CornerPageRecord>(dir)?
+                    }
+                    BorderedPageRecord::TABLE => {
+                        manifest.read_table_bytes::<BorderedPageRecord>(dir)?
+                    }
                     other => {
                         return Err(VerifyError::file(
                             dir.join("manifest.json"),
@@ -164,6 +174,17 @@ impl Asset {
         let corners = typed::<CornersRecord>(&tables);
         let naive_rects = typed::<NaiveRect>(&tables);
         let bands = typed::<BandRecord>(&tables);
+        let pages = [
+            PageRecord::TABLE,
+            CornerPageRecord::TABLE,
+            BorderedPageRecord::TABLE,
+        ]
+        .into_iter()
+        .filter_map(|t| {
+            let b = tables.get(t)?;
+            Some((t.to_string(), decode_records::<PageRecord>(b)?))
+        })
+        .collect();
         let asset = Asset {
             dir: dir.to_path_buf(),
             manifest,
@@ -175,8 +196,10 @@ impl Asset {
             corners,
             naive_rects,
             bands,
+            pages,
         };
         asset.check_records()?;
+        asset.check_pages()?;
         Ok(asset)
     }
 
@@ -294,12 +317,106 @@ impl Asset {
                         format!("rectangle {r:?} is not inside the {p}x{p} page"),
                     ));
                 }
-                if self.page_array(r.page).is_none() {
+                if self.page_array(r.page).is_none() && !self.naive_layer(r.page) {
                     return Err(bad(
                         "naive_rects",
                         i,
                         format!("page {} has no array", r.page),
                     ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `page` is a layer of the naive runtime's one array of pages (`--layout pages`).
+    fn naive_layer(&self, page: u32) -> bool {
+        self.runtime_pages(Runtime::Naive)
+            .is_some_and(|(a, _)| a.entry.kind == ArrayKind::NaivePages && page < a.entry.layers)
+    }
+
+    /// A runtime converted with `--layout pages`: its page array and its page table (`None`
+    /// for naive, whose rectangles are `naive_rects`). `None` for the class layout.
+    pub fn runtime_pages(&self, runtime: Runtime) -> Option<(&ArrayData, Option<&str>)> {
+        let rt = self.manifest.runtime(runtime)?;
+        if rt.layout != Layout::Pages {
+            return None;
+        }
+        let array = rt
+            .arrays
+            .iter()
+            .filter_map(|a| self.arrays.get(a))
+            .find(|a| a.entry.kind.is_pages())?;
+        let table = rt
+            .tables
+            .iter()
+            .map(String::as_str)
+            .find(|t| self.pages.contains_key(*t));
+        Some((array, table))
+    }
+
+    /// Every page record lies inside its runtime's page array: its layer, and its levels'
+    /// rectangle (level 0 and the levels stacked beside it, at the array kind's level sizes),
+    /// so no lookup, clamped to a level's rectangle, reads outside the texture.
+    fn check_pages(&self) -> Result<()> {
+        let n = self.manifest.faces as usize;
+        for rt in &self.manifest.runtimes {
+            if rt.layout != Layout::Pages
+                || rt.runtime == Runtime::Naive
+                || rt.runtime == Runtime::Atlas
+            {
+                continue;
+            }
+            let Some((array, Some(table))) = self.runtime_pages(rt.runtime) else {
+                return Err(VerifyError::file(
+                    self.manifest_path(),
+                    format!(
+                        "runtime {} (layout pages) has no page array and page table",
+                        rt.runtime
+                    ),
+                ));
+            };
+            let records = &self.pages[table];
+            if records.len() != n {
+                return Err(VerifyError::file(
+                    self.dir.join(format!("{table}.bin")),
+                    format!("{} records for {n} faces", records.len()),
+                ));
+            }
+            let e = &array.entry;
+            let extra = match e.kind {
+                ArrayKind::CornerPages => 1,
+                ArrayKind::BorderedPages => 2,
+                _ => 0,
+            };
+            for (i, r) in records.iter().enumerate() {
+                let bad = |msg: String| {
+                    VerifyError::file(
+                        self.dir.join(format!("{table}.bin")),
+                        format!("record {i}: {msg}"),
+                    )
+                };
+                if r.ulog2 > 15 || r.vlog2 > 15 || r.levels == 0 || r.levels > 17 {
+                    return Err(bad(format!(
+                        "resolution 2^{} x 2^{} with {} levels",
+                        r.ulog2, r.vlog2, r.levels
+                    )));
+                }
+                if r.layer as u32 >= e.layers {
+                    return Err(bad(format!("layer {} of {}", r.layer, e.layers)));
+                }
+                let size =
+                    |log2: u8, l: u32| ((1u64 << log2) + extra).checked_shr(l).unwrap_or(0).max(1);
+                let w0 = size(r.ulog2, 0);
+                let h0 = size(r.vlog2, 0);
+                let w1 = if r.levels > 1 { size(r.ulog2, 1) } else { 0 };
+                let stacked: u64 = (1..r.levels as u32).map(|l| size(r.vlog2, l)).sum();
+                let (w, h) = (w0 + w1, h0.max(stacked));
+                if r.x as u64 + w > e.width as u64 || r.y as u64 + h > e.height as u64 {
+                    return Err(bad(format!(
+                        "its {w}x{h} rectangle at ({}, {}) is not inside the {}x{} page",
+                        r.x, r.y, e.width, e.height
+                    )));
                 }
             }
         }

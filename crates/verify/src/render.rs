@@ -18,16 +18,20 @@ use super::error::{Result, VerifyError};
 use super::gpu::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
 use super::load::{ArrayData, Asset};
 
+mod pages;
+
 const COMMON: &str = include_str!("shaders/common.wgsl");
 
 /// What `COUNTERS_PRELUDE` in common.wgsl becomes: nothing counted (what is timed and shown),
 /// or every lookup and invocation added to a storage buffer (the instrumented variant).
 #[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
-pub const NO_COUNTERS: &str = "fn count_fetch() {}\nfn count_invocation() {}\n";
+pub const NO_COUNTERS: &str =
+    "fn count_fetch() {}\nfn count_fetches(n: u32) {}\nfn count_invocation() {}\n";
 #[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
 pub const COUNTERS: &str =
     "@group(2) @binding(0) var<storage, read_write> counters: array<atomic<u32>, 2>;\n\
 fn count_fetch() { atomicAdd(&counters[0], 1u); }\n\
+fn count_fetches(n: u32) { atomicAdd(&counters[0], n); }\n\
 fn count_invocation() { atomicAdd(&counters[1], 1u); }\n";
 
 /// Coverage below which a runtime falls back to a clamp-to-edge sample (DESIGN §4.1).
@@ -404,6 +408,116 @@ fn traverse_bindings(classes: usize, separate: bool, arrays: bool) -> String {
     s
 }
 
+/// Group 0's layout: the frame uniform (0), the border and edge samplers (1, 2) and `tables`
+/// read-only storage tables from binding 3.
+fn frame_layout(dev: &wgpu::Device, tables: u32) -> wgpu::BindGroupLayout {
+    let mut g0 = vec![
+        wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 2,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+    ];
+    g0.extend((0..tables).map(|t| storage_entry(3 + t)));
+    dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("frame"),
+        entries: &g0,
+    })
+}
+
+/// The pipeline layout, its instrumented variant (counters at group 2) and the counters'
+/// group layout.
+fn pipeline_layouts(
+    dev: &wgpu::Device,
+    runtime: Runtime,
+    layout0: &wgpu::BindGroupLayout,
+    layout1: &wgpu::BindGroupLayout,
+) -> (
+    wgpu::PipelineLayout,
+    wgpu::PipelineLayout,
+    wgpu::BindGroupLayout,
+) {
+    let layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(runtime.name()),
+        bind_group_layouts: &[Some(layout0), Some(layout1)],
+        immediate_size: 0,
+    });
+    let counter_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("counters"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let layout_counted = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("counted"),
+        bind_group_layouts: &[Some(layout0), Some(layout1), Some(&counter_layout)],
+        immediate_size: 0,
+    });
+    (layout, layout_counted, counter_layout)
+}
+
+/// The frame uniform (the camera and W_min, [`Prepared::set_view`]).
+fn frame_buffer(dev: &wgpu::Device) -> wgpu::Buffer {
+    dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("frame"),
+        size: 80,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The vertex buffer (position, uv, face id: 24 bytes) and the index buffer. The atlas
+/// samples its texture at the atlas uv, the others at the face uv.
+fn mesh_buffers(
+    dev: &wgpu::Device,
+    mesh: &super::load::Mesh,
+    atlas: bool,
+    indices: &[u32],
+) -> (wgpu::Buffer, wgpu::Buffer) {
+    let mut vdata: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
+    let uvs = if atlas { &mesh.atlas_uvs } else { &mesh.uvs };
+    for ((p, uv), id) in mesh.positions.iter().zip(uvs).zip(&mesh.face_ids) {
+        vdata.extend_from_slice(p);
+        vdata.extend_from_slice(uv);
+        vdata.push(*id);
+    }
+    let vertices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("vertices"),
+        contents: bytemuck::cast_slice(&vdata),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let indices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("indices"),
+        contents: bytemuck::cast_slice(indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    (vertices, indices)
+}
+
 impl<'g> Prepared<'g> {
     /// Uploads what `runtime` reads from `asset` and builds its bind groups and draws.
     pub fn prepare(gpu: &'g Gpu, asset: &Asset, runtime: Runtime) -> Result<Prepare<'g>> {
@@ -412,6 +526,14 @@ impl<'g> Prepared<'g> {
             return Ok(Prepare::Skipped(format!(
                 "the asset was not converted for {name}"
             )));
+        }
+        if asset
+            .manifest
+            .runtime(runtime)
+            .is_some_and(|r| r.layout == format::Layout::Pages)
+            && runtime != Runtime::Atlas
+        {
+            return pages::prepare(gpu, asset, runtime);
         }
         if needs_border(runtime) && !gpu.caps.clamp_to_border {
             return Ok(Prepare::Skipped(format!(
@@ -475,9 +597,9 @@ impl<'g> Prepared<'g> {
         }
         if runtime.is_traverse() && gpu.caps.binding_arrays {
             if colour.len() as u32 > gpu.caps.max_binding_array_elements {
-                return Err(VerifyError::Usage(format!(
+                return Ok(Prepare::Skipped(format!(
                     "{name}: the asset has {} resolution classes, above the {} binding-array \
-                     elements per shader stage of {}",
+                     elements per shader stage of {} (convert with --layout pages)",
                     colour.len(),
                     gpu.caps.max_binding_array_elements,
                     gpu.report.name
@@ -486,10 +608,10 @@ impl<'g> Prepared<'g> {
         } else if runtime.is_traverse() {
             let need = colour.len() * if separate { 2 } else { 1 };
             if need as u32 > gpu.caps.max_sampled_textures {
-                return Err(VerifyError::Usage(format!(
+                return Ok(Prepare::Skipped(format!(
                     "{name}: the asset has {} resolution classes ({need} sampled textures with \
                      coverage), above the {} sampled textures per shader stage of {} (and it \
-                     has no binding arrays)",
+                     has no binding arrays; convert with --layout pages)",
                     colour.len(),
                     gpu.caps.max_sampled_textures,
                     gpu.report.name
@@ -573,38 +695,7 @@ impl<'g> Prepared<'g> {
         let module = module_with(NO_COUNTERS);
         let module_counted = module_with(COUNTERS);
 
-        let mut g0 = vec![
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            storage_entry(3),
-        ];
-        if runtime.is_traverse() {
-            g0.push(storage_entry(4));
-        }
-        let layout0 = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &g0,
-        });
+        let layout0 = frame_layout(dev, if runtime.is_traverse() { 2 } else { 1 });
         let g1: Vec<wgpu::BindGroupLayoutEntry> = if arrays {
             let count = std::num::NonZeroU32::new(colour.len() as u32);
             (0..if separate { 2 } else { 1 })
@@ -625,36 +716,9 @@ impl<'g> Prepared<'g> {
             label: Some("arrays"),
             entries: &g1,
         });
-        let layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(runtime.name()),
-            bind_group_layouts: &[Some(&layout0), Some(&layout1)],
-            immediate_size: 0,
-        });
-        let counter_layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("counters"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: false },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let layout_counted = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("counted"),
-            bind_group_layouts: &[Some(&layout0), Some(&layout1), Some(&counter_layout)],
-            immediate_size: 0,
-        });
-
-        let frame = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: 80,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let (layout, layout_counted, counter_layout) =
+            pipeline_layouts(dev, runtime, &layout0, &layout1);
+        let frame = frame_buffer(dev);
         let edge = sampler(gpu, wgpu::AddressMode::ClampToEdge, "clamp-to-edge");
         let border = if gpu.caps.clamp_to_border {
             sampler(gpu, wgpu::AddressMode::ClampToBorder, "clamp-to-border")
@@ -814,28 +878,7 @@ impl<'g> Prepared<'g> {
             });
             draws.push((bg, range));
         }
-        let mut vdata: Vec<f32> = Vec::with_capacity(mesh.positions.len() * 6);
-        // The atlas samples its texture at the atlas uv, the others at the face uv.
-        let uvs = if runtime == Runtime::Atlas {
-            &mesh.atlas_uvs
-        } else {
-            &mesh.uvs
-        };
-        for ((p, uv), id) in mesh.positions.iter().zip(uvs).zip(&mesh.face_ids) {
-            vdata.extend_from_slice(p);
-            vdata.extend_from_slice(uv);
-            vdata.push(*id);
-        }
-        let vertices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("vertices"),
-            contents: bytemuck::cast_slice(&vdata),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let (vertices, indices) = mesh_buffers(dev, mesh, runtime == Runtime::Atlas, &indices);
         let mut constants = Vec::new();
         // Grey arrays (rg*: value, alpha role) are widened to RGBA after each lookup.
         let grey = colour.first().is_some_and(|a| a.format.is_grey());
@@ -1050,6 +1093,11 @@ impl<'g> Prepared<'g> {
             pass.set_bind_group(1, bg, &[]);
             pass.draw_indexed(range.clone(), 0, 0..1);
         }
+    }
+
+    /// Draw calls per frame.
+    pub fn draw_calls(&self) -> usize {
+        self.draws.len()
     }
 
     /// Renders `view` with `samples` per pixel, resolves and reads back.

@@ -68,6 +68,15 @@ pub struct VerifyArgs {
         hide_possible_values = true
     )]
     compress: Vec<Compression>,
+    /// How the presets are converted: classes (one array per resolution class) or pages (any
+    /// class count in one texture, one draw; what an engine within WebGPU's limits needs).
+    #[arg(long, default_value = "classes")]
+    layout: format::Layout,
+    /// The device's limits: adapter (all it has) or webgpu (WebGPU's defaults: 16 sampled
+    /// textures per stage, 4 bind groups, no clamp-to-border or binding arrays), to check that
+    /// an asset renders in a browser's budget.
+    #[arg(long, default_value = "adapter", value_parser = ["adapter", "webgpu"])]
+    limits: String,
     /// Report directory: report.json, images/, and the presets' converted assets in assets/.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
@@ -164,8 +173,14 @@ pub fn run(a: VerifyArgs) -> Outcome {
         report_dir: a.out,
         sweep_max_res: a.sweep_max_res,
         compress: a.compress,
+        layout: a.layout,
     };
-    let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
+    let limits = if a.limits == "webgpu" {
+        verify::DeviceLimits::WebGpu
+    } else {
+        verify::DeviceLimits::Adapter
+    };
+    let gpu = Gpu::with_limits(limits).map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(classified)?;
     print(&format!(
         "{}{}report: {}\npage: {}\n",

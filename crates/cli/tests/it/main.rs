@@ -35,6 +35,7 @@ mod faces_io;
 mod layering;
 mod manifest;
 mod output_atomic;
+mod pages_gpu;
 mod quad_recovery;
 mod reference_asset;
 mod report_html;

@@ -42,9 +42,15 @@ fn runs_of(
     c: Compression,
     eight_bit: bool,
 ) -> Vec<Run> {
-    let (out, ptx) =
-        ptexpack_cli::suite::convert_scene_with(scene, dir, &verify::report_order(), c, eight_bit)
-            .expect("scene converts");
+    let (out, ptx) = ptexpack_cli::suite::convert_scene_with(
+        scene,
+        dir,
+        &verify::report_order(),
+        c,
+        eight_bit,
+        format::Layout::Classes,
+    )
+    .expect("scene converts");
     let asset = Asset::load(&out).expect("output loads");
     verify::check_source(&asset, &ptx).expect("source matches");
     let mut scene = scene.clone();

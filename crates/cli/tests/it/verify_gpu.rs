@@ -31,6 +31,14 @@ fn gpu() -> Option<&'static Gpu> {
     .as_ref()
 }
 
+/// The adapter's device opened at WebGPU's default limits (what a browser gives).
+fn webgpu() -> Option<&'static Gpu> {
+    gpu()?;
+    static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
+    GPU.get_or_init(|| Gpu::with_limits(verify::DeviceLimits::WebGpu).ok())
+        .as_ref()
+}
+
 /// The adapter, where it renders 4x MSAA (the seam bounds are at 4x); else says why not.
 fn gpu_with_4x() -> Option<&'static Gpu> {
     let gpu = gpu()?;
@@ -529,18 +537,39 @@ fn the_hostile_asset_renders_without_nan_inf_or_black_holes() {
     let Some(gpu) = gpu() else { return };
     let dir = Scratch::new("verify-hostile");
     let ptx = hostile_asset(&dir.0);
-    let out = dir.0.join("converted");
-    let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
-    s.runtimes = Runtime::per_face();
-    ptexpack::convert(&s).expect("the hostile asset converts");
-    let asset = Asset::load(&out).expect("loads");
-    assert_eq!(asset.manifest.coverage, format::Coverage::OneArrays);
-    for view in 0..4 {
-        let mut scene = reference::asset::asset_scene(&ptx, None, view).expect("view");
-        scene.width = 96;
-        scene.height = 96;
-        let runs = runs_of(gpu, &out, &ptx, &scene, &verify::DEFAULT_MSAA);
-        assert_stable(&runs);
+    // The class layout on the adapter, and the page layout at WebGPU's default limits.
+    let Some(webgpu) = webgpu() else {
+        panic!("the adapter opens at WebGPU's default limits")
+    };
+    for (layout, gpu) in [
+        (format::Layout::Classes, gpu),
+        (format::Layout::Pages, webgpu),
+    ] {
+        let out = dir.0.join(format!("converted-{layout}"));
+        let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
+        s.runtimes = Runtime::per_face();
+        s.layout = layout;
+        ptexpack::convert(&s).expect("the hostile asset converts");
+        let asset = Asset::load(&out).expect("loads");
+        assert_eq!(asset.manifest.coverage, format::Coverage::OneArrays);
+        for view in 0..4 {
+            let mut scene = reference::asset::asset_scene(&ptx, None, view).expect("view");
+            scene.width = 96;
+            scene.height = 96;
+            let runs = runs_of(gpu, &out, &ptx, &scene, &verify::DEFAULT_MSAA);
+            assert!(
+                runs.iter().all(|r| r.status == "ok"
+                    || r.skip_reason
+                        .as_deref()
+                        .is_some_and(|w| w.contains("MSAA") || w.contains("sample"))),
+                "{layout}: {:?}",
+                runs.iter()
+                    .filter(|r| r.status != "ok")
+                    .map(|r| (&r.runtime, r.msaa, &r.skip_reason))
+                    .collect::<Vec<_>>()
+            );
+            assert_stable(&runs);
+        }
     }
 }
 
@@ -583,9 +612,9 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
             Ok(verify::Prepare::Ready(_))
         ));
     }
+    // Above the limit traverse is skipped with its reason (the rest of a report goes on).
     match verify::Prepared::prepare(gpu, &asset, Runtime::Traverse) {
-        Err(e) if limit < 49 => {
-            let m = e.to_string();
+        Ok(verify::Prepare::Skipped(m)) if limit < 49 => {
             assert!(
                 m.contains("49 resolution classes") && m.contains(&limit.to_string()),
                 "{m}"
@@ -593,6 +622,7 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
         }
         Ok(verify::Prepare::Ready(_)) if limit >= 49 => {}
         Err(e) => panic!("limit {limit}: {e}"),
+        Ok(verify::Prepare::Skipped(m)) => panic!("limit {limit}: skipped: {m}"),
         Ok(_) => panic!("limit {limit}: traverse should not have been prepared"),
     }
 }
