@@ -150,3 +150,62 @@ fn a_runtime_that_cannot_bind_the_classes_is_a_skipped_row_and_the_rest_complete
         }
     }
 }
+
+/// The integration example (examples/engine: the format crate, its WGSL library and wgpu,
+/// nothing of the converter or the verifier) renders the every-class grid as the verifier
+/// does: the same 8-bit sRGB within 1/255 per channel, for each runtime it draws.
+#[test]
+fn the_integration_example_renders_what_the_verifier_renders() {
+    if !adapter() {
+        return;
+    }
+    let s = Scratch::new("pages-example");
+    let ptx = testkit::source::write_class_grid(s.path());
+    let out = convert(&ptx, s.path(), Layout::Pages);
+    let gpu = verify::Gpu::new().expect("adapter");
+    let asset = verify::Asset::load(&out).expect("loads");
+    let scene = reference::asset::asset_scene(&ptx, None, 0).expect("view 0");
+    let (w, h) = (160, 120);
+    let view_proj = scene.camera.view_projection(w as f64 / h as f64);
+    let view = verify::View {
+        view_proj,
+        width: w,
+        height: h,
+    };
+    let srgb = format::srgb::tables();
+    for rt in [Runtime::Banded, Runtime::DiscardPlain] {
+        let verify::Prepare::Ready(p) = verify::Prepared::prepare(&gpu, &asset, rt).unwrap() else {
+            panic!("{rt}: not prepared")
+        };
+        let theirs: Vec<u8> = p
+            .render(&view, 1)
+            .unwrap()
+            .rgba
+            .chunks_exact(4)
+            .flat_map(|px| {
+                px[..3]
+                    .iter()
+                    .map(|&c| srgb.encode(if c.is_finite() { c } else { 0.0 }))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let vp = view_proj.map(|r| r.map(|x| x as f32));
+        let ours = engine_example::render(&out, rt, vp, (w, h), 1).unwrap();
+        assert_eq!(ours.len(), theirs.len());
+        let worst = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        let lit = theirs.iter().filter(|&&x| x > 8).count();
+        assert!(
+            lit > ours.len() / 8,
+            "{rt}: the grid fills the view ({lit} lit channels)"
+        );
+        assert!(
+            worst <= 1,
+            "{rt}: the example differs from the verifier by {worst}/255"
+        );
+    }
+}
