@@ -6,7 +6,8 @@
 use std::collections::BTreeSet;
 
 use format::manifest::{
-    BandRecord, CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord,
+    BandRecord, CornersRecord, FaceRecord, FieldEntry, NaiveRect, PageRecord, Record,
+    TraverseRecord,
 };
 use testkit::Scratch;
 
@@ -81,6 +82,7 @@ fn table_layouts_in_the_doc_are_the_records() {
         layout::<CornersRecord>(),
         layout::<NaiveRect>(),
         layout::<BandRecord>(),
+        layout::<PageRecord>(),
     ];
     assert_eq!(documented, code);
 }
@@ -165,6 +167,35 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
     // Every key at any depth is named somewhere in the doc.
     let mut all = BTreeSet::new();
     keys_below(&v, &mut all);
+    // And those of the page layout (`layout` in settings and runtimes).
+    let pages = tmp.0.join("pages");
+    let st = crate::exe()
+        .command()
+        .arg("convert")
+        .arg(root.join("fixtures/example/cube.obj"))
+        .arg("--ptex")
+        .arg(root.join("fixtures/example/cube.ptx"))
+        .arg("-o")
+        .arg(&pages)
+        .args([
+            "--runtime",
+            "discard,banded,traverse",
+            "--layout",
+            "pages",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let pages_v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(pages.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(pages_v["runtimes"][0]["layout"], "pages");
+    keys_below(&pages_v, &mut all);
     let missing: Vec<&String> = all
         .iter()
         .filter(|k| !doc.contains(&format!("`{k}`")))

@@ -18,6 +18,8 @@ const ORDER: [&str; 7] = [
 ];
 /// The tests' support crate: may use the lowest stages only.
 const TESTKIT: &str = "ptexpack-testkit";
+/// The integration example (examples/engine): what an engine links, and nothing else.
+const EXAMPLE: &str = "ptexpack-engine-example";
 
 /// Per member: its dependencies on other members, (name, kind: "normal", "build" or "dev").
 fn member_dependencies() -> BTreeMap<String, Vec<(String, String)>> {
@@ -65,19 +67,29 @@ fn member_dependencies() -> BTreeMap<String, Vec<(String, String)>> {
 fn every_crate_depends_only_on_the_stages_above_it() {
     let deps = member_dependencies();
     let mut members: Vec<&str> = ORDER.to_vec();
-    members.push(TESTKIT);
+    members.extend([TESTKIT, EXAMPLE]);
     assert_eq!(
         deps.keys().map(String::as_str).collect::<BTreeSet<_>>(),
         members.into_iter().collect(),
-        "the workspace's members are the stages and the test support"
+        "the workspace's members are the stages, the test support and the example"
+    );
+    // The example reads the files through the format crate alone.
+    assert_eq!(
+        deps[EXAMPLE],
+        [("ptexpack-format".to_string(), "normal".to_string())],
+        "the integration example links only the format crate"
     );
     let rank = |n: &str| ORDER.iter().position(|&o| o == n);
     for (name, ds) in &deps {
         for (dep, kind) in ds {
+            if name == EXAMPLE {
+                continue;
+            }
             if kind == "dev" {
-                // Tests may use the test support, and only it beyond the stages above.
+                // Tests may use the test support and the example, and only them beyond the
+                // stages above.
                 assert!(
-                    dep == TESTKIT || rank(dep) < rank(name),
+                    dep == TESTKIT || dep == EXAMPLE || rank(dep) < rank(name),
                     "{name}'s tests use {dep}"
                 );
                 continue;
