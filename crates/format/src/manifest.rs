@@ -1106,10 +1106,11 @@ impl Record for CornersRecord {
 /// `pages`, 12 bytes per face (`--layout pages`): where its levels lie in the page array of
 /// its runtime's layout — layer u16, x u16, y u16 (texels, level 0's rectangle's corner; row
 /// y = 0 is the first row), levels u8 (how many of its levels are stored), flags u8
-/// ([`face_flags`]), ulog2 u8, vlog2 u8, pad u16 (0). Level 0 (w0 × h0) lies at (x, y);
-/// level l ≥ 1 at (x + w0, y + h1 + … + h(l−1)), the levels stacked beside level 0, where
-/// w_l × h_l are the level sizes of the layout (`cell`: max(1, 2^u >> l); `corner`:
-/// 2^u + 1 at level 0, max(1, (2^u + 1) >> l) above; `bordered`: max(1, (2^u + 2) >> l)).
+/// ([`face_flags`]), ulog2 u8, vlog2 u8, pad u16 (0). Level 0 (w0 × h0) lies at (x, y); for
+/// ulog2 ≥ vlog2 level l ≥ 1 lies at (x + w1 + … + w(l−1), y + h0) (a row under level 0),
+/// otherwise at (x + w0, y + h1 + … + h(l−1)) (a column beside it), where w_l × h_l are the
+/// level sizes of the layout (`cell`: max(1, 2^u >> l); `corner`: max(1, (2^u + 1) >> l);
+/// `bordered`: max(1, (2^u + 2) >> l)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PageRecord {
     pub layer: u16,

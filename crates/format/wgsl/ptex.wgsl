@@ -232,18 +232,23 @@ fn ptex_level_size(kind: u32, p: PtexPage, l: u32) -> vec2<u32> {
     return max(n >> vec2<u32>(l), vec2<u32>(1u));
 }
 
-// Where level l of a face lies in its layer: level 0 at (x, y), the others beside it, one
-// under the other.
+// Where level l of a face lies in its layer: level 0 at (x, y); the others in a row under it
+// for a face at least as wide as tall (ulog2 >= vlog2), else in a column beside it.
 fn ptex_level_origin(kind: u32, p: PtexPage, l: u32) -> vec2<u32> {
+    let s0 = ptex_level_size(kind, p, 0u);
     if l == 0u {
         return vec2<u32>(p.x, p.y);
     }
-    let w0 = ptex_level_size(kind, p, 0u).x;
-    var y = p.y;
+    var along = 0u;
+    let row = p.ulog2 >= p.vlog2;
     for (var k = 1u; k < l; k++) {
-        y += ptex_level_size(kind, p, k).y;
+        let s = ptex_level_size(kind, p, k);
+        along += select(s.y, s.x, row);
     }
-    return vec2<u32>(p.x + w0, y);
+    if row {
+        return vec2<u32>(p.x + along, p.y + s0.y);
+    }
+    return vec2<u32>(p.x + s0.x, p.y + along);
 }
 
 // The face's coordinate s over its level 0 (0..1 across the stored texels), and ds/duv: uv

@@ -356,8 +356,9 @@ impl Asset {
     }
 
     /// Every page record lies inside its runtime's page array: its layer, and its levels'
-    /// rectangle (level 0 and the levels stacked beside it, at the array kind's level sizes),
-    /// so no lookup, clamped to a level's rectangle, reads outside the texture.
+    /// rectangle (level 0 and its other levels in a row under it or a column beside it, at
+    /// the array kind's level sizes), so no lookup, clamped to a level's rectangle, reads
+    /// outside the texture.
     fn check_pages(&self) -> Result<()> {
         let n = self.manifest.faces as usize;
         for rt in &self.manifest.runtimes {
@@ -409,9 +410,19 @@ impl Asset {
                     |log2: u8, l: u32| ((1u64 << log2) + extra).checked_shr(l).unwrap_or(0).max(1);
                 let w0 = size(r.ulog2, 0);
                 let h0 = size(r.vlog2, 0);
-                let w1 = if r.levels > 1 { size(r.ulog2, 1) } else { 0 };
-                let stacked: u64 = (1..r.levels as u32).map(|l| size(r.vlog2, l)).sum();
-                let (w, h) = (w0 + w1, h0.max(stacked));
+                let (w1, h1) = if r.levels > 1 {
+                    (size(r.ulog2, 1), size(r.vlog2, 1))
+                } else {
+                    (0, 0)
+                };
+                // Levels 1.. in a row under level 0 (ulog2 >= vlog2), else a column beside it.
+                let (w, h) = if r.ulog2 >= r.vlog2 {
+                    let row: u64 = (1..r.levels as u32).map(|l| size(r.ulog2, l)).sum();
+                    (w0.max(row), h0 + h1)
+                } else {
+                    let column: u64 = (1..r.levels as u32).map(|l| size(r.vlog2, l)).sum();
+                    (w0 + w1, h0.max(column))
+                };
                 if r.x as u64 + w > e.width as u64 || r.y as u64 + h > e.height as u64 {
                     return Err(bad(format!(
                         "its {w}x{h} rectangle at ({}, {}) is not inside the {}x{} page",

@@ -108,6 +108,30 @@ fn every_class_renders_at_webgpus_default_limits_in_one_draw_per_runtime() {
             "{what}: the grid is in view"
         );
     }
+    // The same texels in the class layout measure alike: a level read from the wrong place of
+    // a page (the view minifies every face) would not.
+    let classes = convert(&ptx, s.path(), Layout::Classes);
+    let c = verify(&classes, &ptx, &s.path().join("report-classes"), "adapter");
+    for x in runs {
+        let Some(y) = c["runs"].as_array().unwrap().iter().find(|y| {
+            y["runtime"] == x["runtime"] && y["msaa"] == x["msaa"] && y["status"] == "ok"
+        }) else {
+            continue;
+        };
+        let (p, q) = (x["mean"].as_f64().unwrap(), y["mean"].as_f64().unwrap());
+        assert!(
+            (0.8..=1.1).contains(&(p / q)),
+            "{} {}x: mean error {p} in pages, {q} in classes",
+            x["runtime"],
+            x["msaa"]
+        );
+        eprintln!(
+            "{} {}x: mean pages/classes {:.3}",
+            x["runtime"],
+            x["msaa"],
+            p / q
+        );
+    }
 }
 
 #[test]

@@ -2,9 +2,9 @@
 //! rectangle of a few 2D array layers, located by a per-face table, so a runtime reads any
 //! class count from one texture of its layout kind (two with banded's band array) and draws
 //! the whole asset at once. Made from the per-class arrays after encoding: the same texels,
-//! moved. Level 0 of a face lies at its rectangle's corner and levels 1, 2, … beside it, one
-//! under the other (the packed mip layout), so a face's rectangle is level 0's width plus
-//! level 1's by the larger of level 0's height and the levels' total. Rectangles are packed
+//! moved. Level 0 of a face lies at its rectangle's corner and levels 1, 2, … in a row under
+//! it (faces at least as wide as tall) or in a column beside it (taller faces): the packed
+//! mip layout, [`level_offsets`]. Rectangles are packed
 //! in shelves (tallest first), at the page width that needs the fewest texels in all. Pages
 //! have one level: the runtimes filter between a face's levels themselves, with every lookup
 //! clamped to its level's rectangle, so no filter reads another face.
@@ -37,17 +37,26 @@ pub fn level_sizes(w: usize, h: usize, levels: u32) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// The offset of each level in a face's rectangle, and the rectangle's size.
+/// The offset of each level in a face's rectangle, and the rectangle's size. A face at
+/// least as wide as tall (2^u ≥ 2^v) has its levels 1, 2, … in a row under level 0; a taller
+/// one in a column beside it — so a long thin face does not pay for a rectangle as tall as
+/// its level count.
 pub fn level_offsets(sizes: &[(usize, usize)]) -> (Vec<(usize, usize)>, (usize, usize)) {
     let (w0, h0) = sizes[0];
+    let row = w0 >= h0;
     let mut offs = vec![(0, 0)];
-    let mut y = 0;
-    for &(_, h) in &sizes[1..] {
-        offs.push((w0, y));
-        y += h;
+    let mut along = 0;
+    for &(w, h) in &sizes[1..] {
+        offs.push(if row { (along, h0) } else { (w0, along) });
+        along += if row { w } else { h };
     }
-    let w1 = sizes.get(1).map_or(0, |s| s.0);
-    (offs, (w0 + w1, h0.max(y)))
+    let (w1, h1) = sizes.get(1).copied().unwrap_or((0, 0));
+    let rect = if row {
+        (w0.max(along), h0 + h1)
+    } else {
+        (w0 + w1, h0.max(along))
+    };
+    (offs, rect)
 }
 
 /// Shelf packing of rectangles (w, h) into layers of `width × MAX_PAGE`, in the order given:

@@ -89,8 +89,13 @@ fn every_faces_levels_lie_in_its_page_rectangle_as_the_classes_store_them() {
             );
             let a = array_of(&classes, class_kind, f);
             assert_eq!(r.levels as usize, a.levels.len(), "face {f}: levels");
-            let w0 = level_size(page_kind, r.ulog2, 0);
-            let mut y_off = 0;
+            let (w0, h0) = (
+                level_size(page_kind, r.ulog2, 0),
+                level_size(page_kind, r.vlog2, 0),
+            );
+            // Levels 1.. in a row under level 0 (at least as wide as tall), else a column.
+            let row = r.ulog2 >= r.vlog2;
+            let mut along = 0;
             for l in 0..a.levels.len() {
                 let (lw, lh) = (
                     level_size(page_kind, r.ulog2, l),
@@ -100,9 +105,13 @@ fn every_faces_levels_lie_in_its_page_rectangle_as_the_classes_store_them() {
                     let (w, h) = a.level_dims(l);
                     (w as usize, h as usize)
                 });
-                let (ox, oy) = if l == 0 { (0, 0) } else { (w0, y_off) };
+                let (ox, oy) = match (l, row) {
+                    (0, _) => (0, 0),
+                    (_, true) => (along, h0),
+                    (_, false) => (w0, along),
+                };
                 if l > 0 {
-                    y_off += lh;
+                    along += if row { lw } else { lh };
                 }
                 let want = face_image(&classes, class_kind, f, l);
                 for y in 0..lh {
