@@ -128,6 +128,12 @@ pub enum MeshErrorKind {
     Io(#[from] std::io::Error),
     #[error("unknown mesh format (expected .obj, .gltf or .glb)")]
     UnknownFormat,
+    /// A Ptex file named where a mesh goes.
+    #[error(
+        "is a Ptex texture, not a mesh (.obj, .gltf or .glb): give it as --ptex, or alone \
+         where its mesh meta keys stand in for the mesh"
+    )]
+    PtexNotMesh,
     #[error("OBJ: {0}")]
     Obj(#[source] tobj::LoadError),
     #[error("OBJ: the parser failed on malformed input")]

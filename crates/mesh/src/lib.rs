@@ -14,6 +14,9 @@
 //!   texels' — used by the converter, the reference, the verifier and `ptexpack check`.
 //! * [`check`]: a mesh's Ptex faces compared with a .ptx file's, and the hints for a mismatch.
 //! * [`faces`]: per-face images (a directory of PNG/EXR, one per face), the read side.
+//! * [`paths`]: the rule every command of the workspace checks before any work — no output
+//!   is, or is inside, one of its inputs or another of its outputs (here, beside the inputs it
+//!   guards, so the converter and the verifier share it).
 //!
 //! Vertex and polygon indices in this module and in its error messages are 0-based.
 
@@ -23,6 +26,7 @@ mod error;
 pub mod faces;
 pub mod gltf;
 pub mod obj;
+pub mod paths;
 pub mod quads;
 pub mod topology;
 
@@ -111,7 +115,7 @@ pub fn load_textured(path: &Path) -> Result<TexturedMesh, MeshError> {
                 v_up: false,
             }
         }
-        _ => return Err(MeshError::from(MeshErrorKind::UnknownFormat).with_path(Some(path))),
+        _ => return Err(unknown_format(path)),
     };
     if t.mesh.polygon_count() == 0 {
         return Err(MeshError::from(MeshErrorKind::NoPolygons).with_path(Some(path)));
@@ -129,6 +133,32 @@ pub fn load_for(path: &Path, mesh_type: MeshType) -> Result<Mesh, MeshError> {
         return Ok(quads::recover(&mesh, &quads::RecoverOptions::default()).mesh);
     }
     Ok(mesh)
+}
+
+/// The error for a file [`load`] does not take: a Ptex file (by name or by its magic number)
+/// says so, anything else is an unknown format.
+fn unknown_format(path: &Path) -> MeshError {
+    let kind = if is_ptex_file(path) {
+        MeshErrorKind::PtexNotMesh
+    } else {
+        MeshErrorKind::UnknownFormat
+    };
+    MeshError::from(kind).with_path(Some(path))
+}
+
+/// True for a `.ptx` name, or a file that starts with the Ptex magic number.
+pub fn is_ptex_file(path: &Path) -> bool {
+    let by_name = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ptx"));
+    by_name || {
+        use std::io::Read;
+        let mut magic = [0u8; 4];
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_exact(&mut magic))
+            .is_ok_and(|()| u32::from_le_bytes(magic) == ptex::format::MAGIC)
+    }
 }
 
 /// True for a name [`load`] takes: `.obj`, `.gltf`, `.glb` (any case).
@@ -159,7 +189,7 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         Some("gltf" | "glb") => {
             gltf::load_gltf(path, &gltf::GltfOptions::default()).map(|i| i.mesh)
         }
-        _ => Err(MeshError::from(MeshErrorKind::UnknownFormat).with_path(Some(path))),
+        _ => Err(unknown_format(path)),
     }?;
     // A file named as a mesh that holds none is its own error, not "0 Ptex faces" later.
     if mesh.polygon_count() == 0 {

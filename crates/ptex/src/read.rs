@@ -1160,13 +1160,49 @@ impl PtexReader {
 // ---------------------------------------------------------------------------------------------
 // Validation helpers (§19)
 
+/// What a file that does not start with "Ptex" looks like instead, from its first 4 bytes.
+fn not_ptex(b: [u8; 4]) -> String {
+    let what = match &b {
+        b"glTF" => Some("a binary glTF (.glb) mesh"),
+        [0x89, b'P', b'N', b'G'] => Some("a PNG image"),
+        [0x76, 0x2f, 0x31, 0x01] => Some("an OpenEXR image"),
+        [0xab, b'K', b'T', b'X'] => Some("a KTX texture"),
+        [0xff, 0xd8, 0xff, _] => Some("a JPEG image"),
+        _ if b
+            .iter()
+            .all(|c| c.is_ascii_graphic() || c.is_ascii_whitespace()) =>
+        {
+            let t = b.trim_ascii_start();
+            Some(match t.first() {
+                Some(b'{' | b'[') => "JSON text",
+                Some(b'#' | b'v' | b'o' | b'g' | b'f' | b'm') => "text (an OBJ mesh, perhaps)",
+                _ => "text",
+            })
+        }
+        _ => None,
+    };
+    let shown: String = b
+        .iter()
+        .map(|&c| {
+            if c.is_ascii_graphic() || c == b' ' {
+                (c as char).to_string()
+            } else {
+                format!("\\x{c:02x}")
+            }
+        })
+        .collect();
+    match what {
+        Some(w) => {
+            format!("not a Ptex file: it starts with \"{shown}\", not \"Ptex\" (it looks like {w})")
+        }
+        None => format!("not a Ptex file: it starts with \"{shown}\", not \"Ptex\""),
+    }
+}
+
 fn check_header(h: &Header, flen: u64) -> R<(DataType, MeshType)> {
     let bad = |m: String| Err(Fail::Format(m));
     if h.magic != MAGIC {
-        return bad(format!(
-            "not a Ptex file (wrong magic number {:#010x})",
-            h.magic
-        ));
+        return bad(not_ptex(h.magic.to_le_bytes()));
     }
     if h.version != 1 {
         return bad(format!("unsupported Ptex major version {}", h.version));

@@ -11,7 +11,7 @@ use crate::settings::{
 
 /// The `convert` flags that give `settings`' conversion options again (not its paths, nor a
 /// view budget, which `batch` has not), for the command a build file runs. `--runtime`,
-/// `--format`, `--float` and `--color-space` are always written; the others where set, and
+/// `--format`, `--float`, `--color-space` and `--quiet` are always written; the others where set, and
 /// the newer ones (`--memory`, `--atlas-padding`, the compression flags) only where not
 /// their defaults, so the commands of existing build files stay as they were.
 pub fn convert_args(settings: &Settings) -> Vec<String> {
@@ -55,9 +55,8 @@ pub fn convert_args(settings: &Settings) -> Vec<String> {
         (settings.bc_agree_passes != DEFAULT_BC_AGREE_PASSES)
             .then(|| settings.bc_agree_passes.to_string()),
     );
-    if !settings.progress {
-        v.push("--quiet".to_string());
-    }
+    // A build step prints nothing on success (ninja prints its own line per edge).
+    v.push("--quiet".to_string());
     if settings.force {
         v.push("--force".to_string());
     }

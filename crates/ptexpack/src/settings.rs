@@ -37,11 +37,60 @@ pub const DEFAULT_MEMORY: u64 = 768 << 20;
 /// Range of `--memory` in MiB.
 pub const MEMORY_MIB: std::ops::RangeInclusive<u64> = 16..=1 << 30;
 
+/// The names and extensions of the files a conversion writes into OUTDIR (what a depfile or a
+/// report inside it may not be called).
+pub const OUTDIR_FILES: &[&str] = &["manifest.json", "mesh.glb"];
+pub const OUTDIR_EXTENSIONS: &[&str] = &["ktx2", "bin", "png", "exr"];
+
+/// Extensions of files (inputs and outputs of the workspace) that `-o OUTDIR` is surely not
+/// meant to be.
+const FILE_EXTENSIONS: &[&str] = &[
+    "ktx2", "ktx", "ptx", "obj", "gltf", "glb", "json", "png", "exr", "bin", "d",
+];
+
 /// An option that is wrong whatever the input (a usage error), found by
 /// [`Settings::validate`] before any file is read. The message names the flag.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{0}")]
 pub struct SettingsError(pub String);
+
+/// The mesh and the .ptx of a conversion as the user named them, sorted out before any input
+/// is read: a Ptex file where the mesh goes (`convert FILE.ptx`, by name or magic number) is
+/// the texels, its mesh meta keys standing in for the mesh — also when `--ptex` names that
+/// same file again. Returns (mesh, ptex); `ptex` is `None` only where `faces` gives the texels.
+pub fn mesh_and_ptex(
+    mesh: Option<PathBuf>,
+    ptex: Option<PathBuf>,
+    faces: bool,
+) -> Result<(Option<PathBuf>, Option<PathBuf>), SettingsError> {
+    let ptex_as_mesh = mesh.as_deref().is_some_and(mesh::is_ptex_file) && !faces;
+    match (mesh, ptex) {
+        (Some(m), None) if ptex_as_mesh => Ok((None, Some(m))),
+        (Some(m), Some(p)) if ptex_as_mesh => {
+            if mesh::paths::resolve(&m) == mesh::paths::resolve(&p) {
+                Ok((None, Some(p)))
+            } else {
+                Err(SettingsError(format!(
+                    "{}: is a Ptex file, not a mesh, and --ptex names another ({}): give the \
+                     mesh (.obj, .gltf, .glb) first, or leave it out when the .ptx carries the \
+                     mesh meta keys",
+                    m.display(),
+                    p.display()
+                )))
+            }
+        }
+        (m, None) if !faces => Err(SettingsError(match m {
+            Some(m) => format!(
+                "{}: no texels for this mesh: give --ptex FILE.ptx or --faces DIR",
+                m.display()
+            ),
+            None => "no input: give FILE.ptx (its mesh meta keys stand in for the mesh), \
+                     MESH --ptex FILE.ptx, or MESH --faces DIR"
+                .to_string(),
+        })),
+        (m, p) => Ok((m, p)),
+    }
+}
 
 /// The budget from the views the scene will be seen from (`--views`, `crate::plan::budget`).
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +148,9 @@ pub struct Settings {
     pub bc_agree_passes: u32,
     /// Also write the report as JSON here.
     pub report: Option<PathBuf>,
+    /// Also write a Make/Ninja depfile here (target OUTDIR/manifest.json, prerequisites every
+    /// file read), after a conversion or an up-to-date skip.
+    pub depfile: Option<PathBuf>,
     pub reconstruction: Reconstruction,
     /// Per-face images ([`mesh::faces`]) to read instead of `ptex` (which is then
     /// unused); they need `mesh`.
@@ -142,6 +194,7 @@ impl Settings {
             bc_quality: BcQuality::default(),
             bc_agree_passes: DEFAULT_BC_AGREE_PASSES,
             report: None,
+            depfile: None,
             reconstruction: Reconstruction::default(),
             faces: None,
             progress: false,
@@ -162,6 +215,35 @@ impl Settings {
 
     pub fn wants(&self, r: Runtime) -> bool {
         self.runtimes.contains(&r)
+    }
+
+    /// What the conversion reads and writes, for the output-path rule ([`mesh::paths`]): the
+    /// texels, mesh and views file are inputs; OUTDIR is replaced whole (so it may hold none
+    /// of them, nor the current directory); the report and the depfile are written after it,
+    /// so they may sit directly in it (ninja's `$out.d`) but not be one of its files.
+    pub fn paths(&self) -> mesh::paths::Paths {
+        let mut p = mesh::paths::Paths::new();
+        match &self.faces {
+            Some(d) => p.input("--faces", d),
+            None => p.input("--ptex", &self.ptex),
+        };
+        if let Some(m) = &self.mesh {
+            p.input("MESH", m);
+        }
+        if let Some(v) = &self.views {
+            p.input("--views", &v.file);
+        }
+        if let Ok(cwd) = std::env::current_dir() {
+            p.kept("the current directory", &cwd);
+        }
+        p.replaced_dir("-o", &self.out_dir, OUTDIR_FILES, OUTDIR_EXTENSIONS);
+        if let Some(r) = &self.report {
+            p.output_after("--report", r);
+        }
+        if let Some(d) = &self.depfile {
+            p.output_after("--depfile", d);
+        }
+        p
     }
 
     /// Refuses every option value that is wrong whatever the input — a range, or a
@@ -215,6 +297,21 @@ impl Settings {
                 return bad(format!(
                     "--anisotropy {}: must be in 1..={MAX_ANISOTROPY}",
                     v.anisotropy
+                ));
+            }
+        }
+        if self.zstd.is_some() && self.format != OutputFormat::Ktx2 {
+            return bad("--zstd supercompresses KTX2 levels; it needs --format ktx2".into());
+        }
+        if !self.out_dir.is_dir() {
+            let ext = self.out_dir.extension().and_then(|e| e.to_str());
+            if let Some(e) =
+                ext.filter(|e| FILE_EXTENSIONS.iter().any(|f| f.eq_ignore_ascii_case(e)))
+            {
+                return bad(format!(
+                    "-o {}: names the output directory, and this looks like a .{e} file; \
+                     convert writes a directory of files (name it without the extension)",
+                    self.out_dir.display()
                 ));
             }
         }

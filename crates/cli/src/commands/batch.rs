@@ -53,17 +53,20 @@ pub fn run(a: BatchArgs) -> Outcome {
     }
     let template = a.options.settings(None, PathBuf::new(), PathBuf::new());
     template.validate().map_err(|e| Failure::Usage(e.into()))?;
-    if let Some(r) = &a.report {
-        writable_dir_of(r, "report")?;
-    }
-    if let Some(n) = &a.emit_ninja {
-        writable_dir_of(n, "ninja file")?;
-    }
     let mut assets = batch::collect(&a.inputs, &a.out).map_err(classified)?;
     if let Some(sh) = a.shard {
         // Collected (and checked for clashes) whole first, so every shard refuses the same
         // bad inputs; a shard may end up empty, which is success.
         assets.retain(|x| sh.holds(x));
+    }
+    // No output may be an input or inside an asset's output, before any work.
+    batch::check_paths(&assets, a.report.as_deref(), a.emit_ninja.as_deref())
+        .map_err(classified)?;
+    if let Some(r) = &a.report {
+        writable_dir_of(r, "report")?;
+    }
+    if let Some(n) = &a.emit_ninja {
+        writable_dir_of(n, "ninja file")?;
     }
     if let Some(n) = &a.emit_ninja {
         let exe = std::env::current_exe().context("the path of the running ptexpack")?;

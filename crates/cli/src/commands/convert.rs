@@ -1,9 +1,8 @@
 //! `ptexpack convert`: a mesh and its texels into what the real-time runtimes read; its
 //! options (shared with `batch`) become one [`ptexpack::Settings`].
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
 
 use format::{BcQuality, ColorSpace, Compression, FloatFormat, OutputFormat, Runtime};
@@ -19,19 +18,20 @@ use super::{
 
 #[derive(Args)]
 pub struct ConvertArgs {
-    /// The mesh (.obj, .gltf, .glb). Leave out when the .ptx carries the standard mesh meta
-    /// keys (PtexFaceVertCounts, PtexFaceVertIndices, PtexVertPositions).
+    /// The mesh (.obj, .gltf, .glb); or the .ptx alone (no --ptex) when it carries the
+    /// standard mesh meta keys (PtexFaceVertCounts, PtexFaceVertIndices, PtexVertPositions).
+    #[arg(value_name = "MESH|FILE.ptx")]
     mesh: Option<PathBuf>,
-    /// The per-face texels.
-    #[arg(long, required_unless_present = "faces")]
+    /// The per-face texels (leave out when the .ptx is given first, in the mesh's place).
+    #[arg(long, value_name = "FILE.ptx")]
     ptex: Option<PathBuf>,
-    /// Per-face images instead of a .ptx (the layout `export --faces` writes: ID.png or
-    /// ID.exr per face, bottom row v = 0); needs MESH.
+    /// Per-face images instead of a .ptx (the layout `export` writes: ID.png or ID.exr per
+    /// face, bottom row v = 0); needs MESH.
     #[arg(long, value_name = "DIR", conflicts_with = "ptex", requires = "mesh")]
     faces: Option<PathBuf>,
     /// Output directory: replaced whole at the end, or left as it was. Skipped ("up to date")
     /// when it already holds this output; see --force.
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "OUTDIR")]
     out: PathBuf,
     #[command(flatten)]
     options: ConvertOptions,
@@ -39,11 +39,12 @@ pub struct ConvertArgs {
     /// renderer's form with their image sizes); faces no view sees become 1x1.
     #[arg(long, value_name = "VIEWS.json")]
     views: Option<PathBuf>,
-    /// With --views: keep at least K texels per pixel along each pixel's filter probe.
+    /// With --views: keep at least K texels per pixel along each pixel's filter probe (1/64
+    /// to 64; default 1).
     #[arg(long, value_name = "K", requires = "views")]
     texels_per_pixel: Option<f64>,
-    /// With --views: the runtimes' sampler anisotropy (1-16; 1: isotropic, where the
-    /// footprint's major axis decides the level).
+    /// With --views: the runtimes' sampler anisotropy (1-16, default 16; 1: isotropic, where
+    /// the footprint's major axis decides the level).
     #[arg(long, value_name = "N", requires = "views")]
     anisotropy: Option<u32>,
     /// Also write the report as JSON to this file (with --views: a per-face table).
@@ -71,7 +72,8 @@ pub struct ConvertOptions {
     /// No face gets more than N texels on a side (a power of two).
     #[arg(long, value_name = "N", value_parser = parse_power_of_two)]
     max_res: Option<u32>,
-    /// No face gets more than D texels per world unit along its sides.
+    /// No face gets more than D texels per world unit (of the mesh's positions) along its
+    /// sides. (bake's --texel-density is per source-texture pixel instead.)
     #[arg(long, value_name = "D")]
     texel_density: Option<f64>,
     /// At most N mip levels per texture (1: level 0 only).
@@ -103,10 +105,11 @@ pub struct ConvertOptions {
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64)
         .range(*MEMORY_MIB.start()..=*MEMORY_MIB.end()))]
     memory: Option<u64>,
-    /// Texels of padding between the atlas runtime's charts (dilated from the charts).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_ATLAS_PADDING,
+    /// Texels of padding between the atlas runtime's charts (dilated from the charts; 0-64,
+    /// default 4). With the atlas runtime only.
+    #[arg(long, value_name = "N",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_ATLAS_PADDING)))]
-    atlas_padding: u32,
+    atlas_padding: Option<u32>,
     /// Block-compress the arrays: none, auto (8-bit colour BC7, grey 8-bit BC5, HDR colour
     /// BC6H, one-arrays BC4), bc7, bc1 (opaque sources), bc5 (grey 8-bit sources), bc6h (HDR
     /// colour without alpha; coverage moves to BC4 one-arrays). KTX2 only.
@@ -117,21 +120,19 @@ pub struct ConvertOptions {
         hide_possible_values = true
     )]
     compress: Compression,
-    /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow.
-    #[arg(
-        long,
-        default_value = "fast",
-        value_name = "Q",
-        hide_possible_values = true
-    )]
-    bc_quality: BcQuality,
-    /// Boundary agreement passes after compressing (0: plain per-face encoding).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_BC_AGREE_PASSES,
+    /// Encoder effort for BC7: ultra-fast, very-fast, fast, basic, slow (default fast). With
+    /// --compress only.
+    #[arg(long, value_name = "Q", hide_possible_values = true)]
+    bc_quality: Option<BcQuality>,
+    /// Boundary agreement passes after compressing (0-32, default 4; 0: plain per-face
+    /// encoding). With --compress only.
+    #[arg(long, value_name = "N",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_BC_AGREE_PASSES)))]
-    bc_agree_passes: u32,
-    /// No progress bar.
+    bc_agree_passes: Option<u32>,
+    /// Print nothing on success (no summary, no progress bar); errors and warnings still go
+    /// to stderr. What a build step wants.
     #[arg(short, long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Convert even when the output directory already holds this output (same inputs,
     /// settings and ptexpack version), and replace a non-empty output directory that ptexpack
     /// did not write.
@@ -140,6 +141,28 @@ pub struct ConvertOptions {
 }
 
 impl ConvertOptions {
+    /// Refuses a flag that can do nothing with the others given (what only the flags decide;
+    /// the settings carry defaults and cannot tell a flag given from its default).
+    pub fn check(&self) -> Result<(), Failure> {
+        let uncompressed = self.compress == Compression::None;
+        if self.bc_quality.is_some() && uncompressed {
+            return Err(Failure::usage(
+                "--bc-quality sets the BC7 encoder's effort and does nothing without --compress",
+            ));
+        }
+        if self.bc_agree_passes.is_some() && uncompressed {
+            return Err(Failure::usage(
+                "--bc-agree-passes agrees compressed boundaries and does nothing without --compress",
+            ));
+        }
+        if self.atlas_padding.is_some() && !self.runtime.contains(&Runtime::Atlas) {
+            return Err(Failure::usage(
+                "--atlas-padding does nothing without the atlas runtime (--runtime ...,atlas)",
+            ));
+        }
+        Ok(())
+    }
+
     /// The settings these options give a conversion of `ptex` (with `mesh`) into `out`.
     pub fn settings(&self, mesh: Option<PathBuf>, ptex: PathBuf, out: PathBuf) -> Settings {
         let mut s = Settings::new(mesh, ptex, out);
@@ -154,10 +177,10 @@ impl ConvertOptions {
         if let Some(m) = self.memory {
             s.memory = m << 20;
         }
-        s.atlas_padding = self.atlas_padding;
+        s.atlas_padding = self.atlas_padding.unwrap_or(DEFAULT_ATLAS_PADDING);
         s.compress = self.compress;
-        s.bc_quality = self.bc_quality;
-        s.bc_agree_passes = self.bc_agree_passes;
+        s.bc_quality = self.bc_quality.unwrap_or_default();
+        s.bc_agree_passes = self.bc_agree_passes.unwrap_or(DEFAULT_BC_AGREE_PASSES);
         s.progress = !self.quiet;
         s.force = self.force;
         s.incremental = !self.force;
@@ -166,12 +189,14 @@ impl ConvertOptions {
 }
 
 pub fn run(a: ConvertArgs) -> Outcome {
-    let target = a.out.join(format::manifest::MANIFEST_FILE);
-    let mut s = a
-        .options
-        .settings(a.mesh, a.ptex.unwrap_or_default(), a.out);
+    a.options.check()?;
+    let (mesh, ptex) = ptexpack::settings::mesh_and_ptex(a.mesh, a.ptex, a.faces.is_some())
+        .map_err(|e| Failure::Usage(e.into()))?;
+    let quiet = a.options.quiet;
+    let mut s = a.options.settings(mesh, ptex.unwrap_or_default(), a.out);
     s.faces = a.faces;
     s.report = a.report;
+    s.depfile = a.depfile;
     if let Some(file) = a.views {
         let mut v = ViewBudgetSettings::new(file);
         v.texels_per_pixel = a.texels_per_pixel.unwrap_or(v.texels_per_pixel);
@@ -180,6 +205,8 @@ pub fn run(a: ConvertArgs) -> Outcome {
     }
     // The options first: a bad value is refused before any path is looked at.
     s.validate().map_err(|e| Failure::Usage(e.into()))?;
+    // Then no output may be an input or another output (the library checks it again).
+    s.paths().check().map_err(|e| Failure::Usage(e.into()))?;
     if let Some(m) = &s.mesh {
         input_file(m)?;
     }
@@ -190,7 +217,7 @@ pub fn run(a: ConvertArgs) -> Outcome {
     if let Some(r) = &s.report {
         output_file(r, "--report", None)?;
     }
-    if let Some(d) = &a.depfile {
+    if let Some(d) = &s.depfile {
         // Inside OUTDIR (ninja's `$out.d`) it is written after the swap, so that directory
         // need not exist yet.
         if d.parent() != Some(s.out_dir.as_path()) {
@@ -198,13 +225,11 @@ pub fn run(a: ConvertArgs) -> Outcome {
         }
     }
     let report = ptexpack::convert(&s).map_err(classified)?;
-    if let Some(d) = &a.depfile {
-        // Also on an up-to-date skip: a build system that lost its deps log still learns them.
-        let read = ptexpack::convert::input_files(&s).map_err(classified)?;
-        let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
-        let text = ptexpack::buildsys::depfile(&target, &read);
-        ptex::write_atomic(d, text.as_bytes(), false)
-            .with_context(|| format!("{}: writing the depfile", d.display()))?;
+    for w in &report.warnings {
+        eprintln!("ptexpack: warning: {w}");
+    }
+    if quiet {
+        return Ok(std::process::ExitCode::SUCCESS);
     }
     print(&report.to_string())
 }

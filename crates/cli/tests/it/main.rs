@@ -32,6 +32,7 @@ mod convert_output;
 mod convert_views;
 mod docs;
 mod faces_io;
+mod first_use;
 mod layering;
 mod manifest;
 mod output_atomic;

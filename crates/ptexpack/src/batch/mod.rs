@@ -70,6 +70,13 @@ pub enum BatchError {
         #[source]
         source: io::Error,
     },
+    /// A file named as an asset that is not a .ptx (a mesh given where its .ptx goes).
+    #[error("{}: not a .ptx file: batch takes .ptx files (a sibling STEM.obj/.gltf/.glb is found \
+             beside each), directories holding them, or @LIST files", path.display())]
+    NotPtex { path: PathBuf },
+    /// An output that is, or is inside, an input or another output ([`check_paths`]).
+    #[error(transparent)]
+    Paths(#[from] mesh::paths::PathClash),
     #[error("{}: cannot write the batch report", path.display())]
     Report {
         path: PathBuf,
@@ -239,8 +246,12 @@ pub fn collect(inputs: &[PathBuf], out_root: &Path) -> Result<Vec<Asset>, BatchE
             let mut found = Vec::new();
             walk(input, &mut found)?;
             pairs.extend(found.into_iter().map(|p| (sibling_mesh(&p), p)));
-        } else {
+        } else if is_ptx(input) || mesh::is_ptex_file(input) {
             pairs.push((sibling_mesh(input), input.clone()));
+        } else {
+            return Err(BatchError::NotPtex {
+                path: input.clone(),
+            });
         }
     }
     if pairs.is_empty() {
@@ -267,6 +278,42 @@ pub fn collect(inputs: &[PathBuf], out_root: &Path) -> Result<Vec<Asset>, BatchE
         });
     }
     Ok(assets)
+}
+
+/// The output-path rule ([`mesh::paths`]) for a batch, before any work: each asset's output
+/// directory (replaced whole) may hold no input, and the report and the ninja file may be no
+/// input nor inside an asset's output directory (OUTROOT itself may hold them).
+pub fn check_paths(
+    assets: &[Asset],
+    report: Option<&Path>,
+    ninja: Option<&Path>,
+) -> Result<(), BatchError> {
+    use crate::settings::{OUTDIR_EXTENSIONS, OUTDIR_FILES};
+    let mut p = mesh::paths::Paths::new();
+    for a in assets {
+        p.input("an asset's .ptx", &a.ptex);
+        if let Some(m) = &a.mesh {
+            p.input("an asset's mesh", m);
+        }
+    }
+    if let Ok(cwd) = std::env::current_dir() {
+        p.kept("the current directory", &cwd);
+    }
+    for a in assets {
+        p.replaced_dir(
+            "an asset's output",
+            &a.out_dir,
+            OUTDIR_FILES,
+            OUTDIR_EXTENSIONS,
+        );
+    }
+    if let Some(r) = report {
+        p.output("--report", r);
+    }
+    if let Some(n) = ninja {
+        p.output("--emit-ninja", n);
+    }
+    Ok(p.check()?)
 }
 
 /// Creates `out_root` (and parents) and checks that files can be made in it. Returns whether

@@ -12,12 +12,13 @@ pub fn manifest_summary(m: &Manifest, dir: &Path) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{}: ptexpack output ({} {}), {} faces in {} resolution classes, {} texels",
+        "{}: ptexpack output ({} {}), {} faces in {} resolution class{}, {} texels",
         dir.display(),
         m.tool.name,
         m.tool.version,
         m.faces,
         m.classes.len(),
+        if m.classes.len() == 1 { "" } else { "es" },
         m.texel_format
     );
     for i in &m.inputs {

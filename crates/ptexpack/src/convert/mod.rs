@@ -33,6 +33,10 @@ pub enum ConvertError {
     /// An option wrong whatever the input ([`Settings::validate`]; a usage error).
     #[error(transparent)]
     Settings(#[from] SettingsError),
+    /// An output that is, or is inside, an input or another output ([`Settings::paths`]; a
+    /// usage error).
+    #[error(transparent)]
+    Paths(#[from] mesh::paths::PathClash),
     #[error(transparent)]
     Input(#[from] FaceSetError),
     #[error(transparent)]
@@ -61,6 +65,7 @@ impl ConvertError {
         match self {
             ConvertError::Output(_) => true,
             ConvertError::Settings(_) | ConvertError::Plan(PlanError::Settings(_)) => true,
+            ConvertError::Paths(_) => true,
             ConvertError::Budget(e) => e.is_usage(),
             ConvertError::Compress(_) => true,
             _ => false,
@@ -287,6 +292,25 @@ pub struct Report {
     /// Nothing was converted: OUTDIR already held this output (see [`Settings::incremental`]);
     /// the figures are its manifest's.
     pub up_to_date: bool,
+    /// Options that did nothing with this input ([`ineffective`]), one line each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// The options that can do nothing with a source of `data_type` (its texels are stored as they
+/// are): said, not refused, since the same flags may serve a whole library.
+pub fn ineffective(settings: &Settings, data_type: format::DataType) -> Vec<String> {
+    let mut v = Vec::new();
+    if data_type == format::DataType::Uint8
+        && settings.float_format == crate::settings::FloatFormat::F32
+    {
+        v.push(
+            "--float f32 does nothing here: the source is 8-bit, stored as 8-bit (--float is \
+             for 16-bit and float sources)"
+                .to_string(),
+        );
+    }
+    v
 }
 
 impl fmt::Display for Report {
@@ -297,10 +321,11 @@ impl fmt::Display for Report {
         let total: u64 = self.files.iter().map(|e| e.file_bytes).sum();
         writeln!(
             f,
-            "{}: {} faces in {} resolution classes, {} files, {:.2} MB",
+            "{}: {} faces in {} resolution class{}, {} files, {:.2} MB",
             self.out_dir.display(),
             self.faces,
             self.classes,
+            if self.classes == 1 { "" } else { "es" },
             self.files.len(),
             total as f64 / 1e6
         )?;
@@ -796,16 +821,17 @@ type Prepared = (Converted, Option<OutputDir>, Vec<Option<Staged>>);
 /// already holds this output.
 pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
     settings.validate()?;
+    // No output may be an input or inside one, nor OUTDIR hold one: before any work.
+    settings.paths().check()?;
     // A directory we may not replace is refused before any work.
     output::dir::preflight(&settings.out_dir, settings.force)?;
-    refuse_outdir_holding_inputs(settings)?;
     check_compress_early(settings)?;
     let views = load_views(settings)?;
     let mut hashed = None;
     if settings.incremental {
         match existing(settings)? {
             Existing::Current(report) => {
-                write_report(settings, &report)?;
+                write_side_files(settings, &report)?;
                 return Ok(report);
             }
             Existing::Stale(inputs) => hashed = inputs,
@@ -1052,48 +1078,31 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             _ => None,
         },
         up_to_date: false,
+        warnings: ineffective(settings, manifest_data_type(c.set.format.data_type)),
     };
-    write_report(settings, &report)?;
+    write_side_files(settings, &report)?;
     Ok(report)
 }
 
-/// Writes the report as JSON where `--report` asks.
-fn write_report(settings: &Settings, report: &Report) -> Result<(), ConvertError> {
+/// Writes the report as JSON where `--report` asks, and the depfile where `--depfile` asks
+/// (also after an up-to-date skip: a build system that lost its deps log learns them again).
+fn write_side_files(settings: &Settings, report: &Report) -> Result<(), ConvertError> {
+    let write = |p: &PathBuf, text: &str| {
+        ptex::write_atomic(p, text.as_bytes(), false).map_err(|source| ConvertError::Io {
+            path: p.clone(),
+            source,
+        })
+    };
     if let Some(p) = &settings.report {
         let mut s = serde_json::to_string_pretty(&report).unwrap_or_default();
         s.push('\n');
-        ptex::write_atomic(p, s.as_bytes(), false).map_err(|source| ConvertError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        write(p, &s)?;
     }
-    Ok(())
-}
-
-/// Refuses an OUTDIR that holds an input or the current directory: the commit replaces
-/// OUTDIR whole (even with `force`), which would delete them. A missing OUTDIR holds nothing.
-fn refuse_outdir_holding_inputs(settings: &Settings) -> Result<(), ConvertError> {
-    let Ok(out) = std::fs::canonicalize(&settings.out_dir) else {
-        return Ok(());
-    };
-    let texels = settings.faces.as_ref().unwrap_or(&settings.ptex);
-    let mut held: Vec<(String, PathBuf)> =
-        vec![(format!("the input {}", texels.display()), texels.clone())];
-    if let Some(m) = &settings.mesh {
-        held.push((format!("the input {}", m.display()), m.clone()));
-    }
-    if let Some(v) = &settings.views {
-        held.push((format!("the input {}", v.file.display()), v.file.clone()));
-    }
-    if let Ok(cwd) = std::env::current_dir() {
-        held.push(("the current directory".to_string(), cwd));
-    }
-    for (what, p) in held {
-        if std::fs::canonicalize(&p).is_ok_and(|p| p.starts_with(&out)) {
-            return Err(OutputError::from(output::OutputErrorKind::HoldsInput(what))
-                .in_file(&settings.out_dir)
-                .into());
-        }
+    if let Some(d) = &settings.depfile {
+        let read = input_files(settings)?;
+        let read: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
+        let target = settings.out_dir.join(MANIFEST_FILE);
+        write(d, &crate::buildsys::depfile(&target, &read))?;
     }
     Ok(())
 }
@@ -1210,6 +1219,13 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
             payload_bytes: on_disk,
         });
     }
+    // The manifest itself last, as a conversion lists it: the same files and bytes either way.
+    let manifest_bytes = std::fs::metadata(dir.join(MANIFEST_FILE)).map_or(0, |md| md.len());
+    files.push(FileEntry {
+        file: MANIFEST_FILE.to_string(),
+        file_bytes: manifest_bytes,
+        payload_bytes: manifest_bytes,
+    });
     let inputs = hash_inputs(settings)?;
     if inputs != m.inputs {
         return Ok(Existing::Stale(Some(inputs)));
@@ -1243,5 +1259,6 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
             .collect(),
         view_budget: None,
         up_to_date: true,
+        warnings: ineffective(settings, m.source.data_type),
     }))
 }

@@ -99,10 +99,6 @@ pub enum OutputErrorKind {
         format::manifest::MANIFEST_FORMAT
     )]
     NotOurs,
-    /// OUTDIR holds something that must outlive the conversion (an input, the current
-    /// directory): replacing it whole would delete that.
-    #[error("holds {0}, which replacing the output directory whole would delete")]
-    HoldsInput(String),
     #[error("zstd compression failed")]
     Zstd(#[source] std::io::Error),
     #[error("image encoding failed")]
