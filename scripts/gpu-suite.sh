@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 out=${1:-gpu-report}
 shift || true
 cargo build --release --locked -p ptexpack-cli
-# Mesa's device-select layer complains without a Wayland socket; harmless, silenced.
-export NODEVICE_SELECT=${NODEVICE_SELECT:-1}
-exec target/release/ptexpack verify --msaa 1,2,4,8 --frames 20 --time-size 1024x1024 \
+# Where Cargo put the binary: CARGO_TARGET_DIR when set (relative to here, as Cargo reads it).
+bin=${CARGO_TARGET_DIR:-target}/release/ptexpack
+exec "$bin" verify --msaa 1,2,4,8 --frames 20 --time-size 1024x1024 \
     --sweep-max-res 4,8,16,32,64,128 -o "$out" "$@"

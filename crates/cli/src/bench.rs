@@ -119,10 +119,10 @@ impl fmt::Display for ReferenceTiming {
     }
 }
 
-/// Renders every procedural preset at `size`² with `spp`² jittered samples per pixel, `runs`
-/// times each, with its own texture: what the verifier's ground truth costs.
+/// Renders every procedural preset at `size` (width, height) with `spp`² jittered samples per
+/// pixel, `runs` times each, with its own texture: what the verifier's ground truth costs.
 pub fn reference(
-    size: u32,
+    size: (u32, u32),
     spp: u32,
     runs: usize,
 ) -> Result<Vec<ReferenceTiming>, reference::ReferenceError> {
@@ -136,8 +136,7 @@ pub fn reference(
         .iter()
         .map(|name| {
             let mut scene = Scene::load(name)?;
-            scene.width = size;
-            scene.height = size;
+            (scene.width, scene.height) = size;
             let signal = scene.texture.build();
             let mut seconds = Vec::with_capacity(runs.max(1));
             let mut triangles = 0;

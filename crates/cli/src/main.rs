@@ -17,7 +17,8 @@ use commands::Failure;
 #[command(
     name = "ptexpack",
     version,
-    about = "Seam-free real-time Ptex: inspect, check, convert and benchmark Ptex assets"
+    about = "Seam-free real-time Ptex: inspect, check, bake, convert, verify (on the GPU) and \
+             benchmark Ptex assets"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -63,6 +64,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Before any other thread exists (it sets an environment variable): Mesa's
+    // device-selection layer would print an error line without a display session.
+    #[cfg(feature = "verify")]
+    verify::gpu::quiet_device_select();
     // Before any other thread exists: a Ctrl-C removes the output staging.
     ptexpack::output::dir::clean_up_on_signals();
     let cli = match Cli::try_parse() {

@@ -81,6 +81,43 @@ pub struct SuiteOptions {
     /// Each scene also converted block-compressed in each of these modes (`--compress`) and
     /// verified as scene `NAME+MODE`, beside the uncompressed runs.
     pub compress: Vec<ptexpack::settings::Compression>,
+    /// The command line, recorded in report.json and the page (empty: not from the CLI).
+    pub command: String,
+}
+
+/// The runtimes to verify `asset` with: those asked for, each of which it must have been
+/// converted for (else a usage error naming what it has), or by default every runtime it was
+/// converted for, in report order.
+pub fn asset_runtimes(
+    asset: &Asset,
+    out_dir: &Path,
+    asked: Option<&[Runtime]>,
+) -> Result<Vec<Runtime>, SuiteError> {
+    let has: Vec<Runtime> = verify::report_order()
+        .into_iter()
+        .filter(|r| asset.manifest.runtime(*r).is_some())
+        .collect();
+    let Some(asked) = asked else {
+        return Ok(has);
+    };
+    let missing: Vec<&str> = asked
+        .iter()
+        .filter(|r| !has.contains(r))
+        .map(|r| r.name())
+        .collect();
+    if !missing.is_empty() {
+        let names: Vec<&str> = has.iter().map(|r| r.name()).collect();
+        return Err(SuiteError::Usage(format!(
+            "{}: --runtime {}: the asset was not converted for {} (it has {}); convert it with \
+             --runtime {} or leave --runtime out",
+            out_dir.display(),
+            asked.iter().map(|r| r.name()).collect::<Vec<_>>().join(","),
+            missing.join(", "),
+            names.join(", "),
+            asked.iter().map(|r| r.name()).collect::<Vec<_>>().join(","),
+        )));
+    }
+    Ok(asked.to_vec())
 }
 
 /// Writes `scene` as an asset under `dir` and converts it for `runtimes`; returns the
@@ -127,6 +164,16 @@ pub fn convert_scene_with(
 
 /// Runs the whole suite on `gpu`: every scene and the asset views; writes report.json.
 pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
+    // The asset first: a runtime it was not converted for is a usage error before anything is written.
+    let user_asset = match &opts.asset {
+        Some(a) => {
+            let asset = Asset::load(&a.out_dir)?;
+            verify::check_source(&asset, &a.ptex)?;
+            let rts = asset_runtimes(&asset, &a.out_dir, opts.verify.runtimes.as_deref())?;
+            Some((asset, rts))
+        }
+        None => None,
+    };
     let dir = &opts.report_dir;
     std::fs::create_dir_all(dir)
         .map_err(|e| VerifyError::file(dir, format!("cannot create the report directory: {e}")))?;
@@ -138,6 +185,32 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         .unwrap_or_else(|| verify::report_order().to_vec());
     let mut vopts = opts.verify.clone();
     vopts.runtimes = Some(runtimes.clone());
+    // Rates the adapter lacks are said once, not as a skipped run per runtime and scene.
+    let (rates, lacking): (Vec<u32>, Vec<u32>) = opts
+        .verify
+        .msaa
+        .iter()
+        .partition(|&&m| gpu.msaa_unsupported(m).is_none());
+    for m in lacking {
+        let reason = gpu.msaa_unsupported(m).unwrap_or_default();
+        report
+            .skipped_rates
+            .push(verify::SkippedRate { msaa: m, reason });
+    }
+    vopts.msaa = rates;
+    report.invocation = verify::Invocation {
+        command: opts.command.clone(),
+        spp: opts.verify.spp,
+        frames: opts.verify.frames,
+        time_size: opts.verify.time_size.map(|(w, h)| [w, h]),
+        msaa: opts.verify.msaa.clone(),
+        heatmap_scale: if opts.verify.heatmap_per_image {
+            "image"
+        } else {
+            "scene"
+        }
+        .to_string(),
+    };
     if vopts.images.is_none() {
         vopts.images = Some(dir.join("images"));
     }
@@ -215,9 +288,9 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
             )?);
         }
     }
-    if let Some(a) = &opts.asset {
-        let asset = Asset::load(&a.out_dir)?;
-        verify::check_source(&asset, &a.ptex)?;
+    if let (Some(a), Some((asset, asset_rts))) = (&opts.asset, &user_asset) {
+        let mut vopts = vopts.clone();
+        vopts.runtimes = Some(asset_rts.clone());
         let stem = a
             .ptex
             .file_stem()
@@ -249,10 +322,10 @@ pub fn run(gpu: &Gpu, opts: &SuiteOptions) -> Result<Report, SuiteError> {
         for (label, scene) in &scenes {
             report
                 .runs
-                .extend(verify::verify_scene(gpu, &asset, scene, label, &vopts)?);
+                .extend(verify::verify_scene(gpu, asset, scene, label, &vopts)?);
             report
                 .memory
-                .extend(verify::tradeoff::memory(&asset, label, &runtimes));
+                .extend(verify::tradeoff::memory(asset, label, asset_rts));
         }
     }
     report.summarise();

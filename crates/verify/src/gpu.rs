@@ -121,9 +121,32 @@ pub struct Gpu {
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// Keeps Mesa's Vulkan device-selection layer quiet where there is no display session: without
+/// `XDG_RUNTIME_DIR` it tries to reach a Wayland compositor and prints "error: XDG_RUNTIME_DIR
+/// is invalid or not set" (twice a run) after a success. There it selects nothing (a headless
+/// verifier enumerates every adapter itself), so it is turned off (`NODEVICE_SELECT=1`) unless
+/// the user set `NODEVICE_SELECT` either way. Call it before other threads start (`main`);
+/// [`Gpu::new`] calls it too, once.
+pub fn quiet_device_select() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let no_session = std::env::var_os("XDG_RUNTIME_DIR").is_none_or(|d| d.is_empty());
+        if no_session && std::env::var_os("NODEVICE_SELECT").is_none() {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    });
+}
+
 impl Gpu {
+    /// The adapter renders on the CPU (lavapipe, llvmpipe, SwiftShader): its times are not
+    /// GPU figures.
+    pub fn is_cpu(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The default adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and friends are honoured).
     pub fn new() -> Result<Gpu, VerifyError> {
+        quiet_device_select();
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {

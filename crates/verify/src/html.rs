@@ -509,6 +509,134 @@ fn scene_section(h: &mut String, dir: &Path, report: &Report, scene: &str, chart
     h.push_str("</tbody></table>\n");
 }
 
+/// The command and settings, the CPU-adapter caveat and the rates the adapter lacks, once.
+fn invocation(h: &mut String, report: &Report) {
+    let i = &report.invocation;
+    if report.cpu_adapter {
+        let _ = writeln!(
+            h,
+            "<p id=\"cpu-adapter\"><strong>{} renders on the CPU</strong> (device type cpu): \
+             its frame times are the CPU rasteriser's, not GPU figures, and rank the runtimes \
+             differently from a GPU. Use the errors; time on a GPU (scripts/gpu-suite.sh).</p>",
+            esc(&report.adapter.name)
+        );
+    }
+    h.push_str("<table id=\"invocation\"><tbody>\n");
+    let time = match i.time_size {
+        Some([w, hh]) => format!("{w}x{hh}"),
+        None => "each view's render size".to_string(),
+    };
+    let rates: Vec<String> = i.msaa.iter().map(|m| format!("{m}x")).collect();
+    let rows = [
+        (
+            "command",
+            if i.command.is_empty() {
+                "–".to_string()
+            } else {
+                i.command.clone()
+            },
+        ),
+        (
+            "reference samples (--spp)",
+            format!("{0}x{0} per pixel", i.spp),
+        ),
+        (
+            "timed frames (--frames)",
+            if i.frames == 0 {
+                "untimed".to_string()
+            } else {
+                format!("{} after 3 warm-up frames, at {time}", i.frames)
+            },
+        ),
+        ("MSAA rates asked (--msaa)", rates.join(", ")),
+        ("heatmap scale (--heatmap-scale)", i.heatmap_scale.clone()),
+    ];
+    for (k, v) in rows {
+        let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(&v));
+    }
+    h.push_str("</tbody></table>\n");
+    if !report.skipped_rates.is_empty() {
+        h.push_str("<p id=\"skipped-rates\">Not run, the adapter lacks them: ");
+        let v: Vec<String> = report
+            .skipped_rates
+            .iter()
+            .map(|s| format!("{}x ({})", s.msaa, esc(&s.reason)))
+            .collect();
+        h.push_str(&v.join("; "));
+        h.push_str(".</p>\n");
+    }
+}
+
+/// What each column of the verdict table means.
+pub const VERDICT_COLUMNS: [(&str, &str); 7] = [
+    (
+        "scene",
+        "the scene (a preset, a scene file, or an asset's view)",
+    ),
+    ("msaa", "MSAA samples per pixel"),
+    (
+        "use",
+        "the recommended runtime, by the rule below the table",
+    ),
+    (
+        "its cost",
+        "the recommended runtime's median frame time and GPU bytes",
+    ),
+    (
+        "its mean error",
+        "the recommended runtime's mean error over the measured pixels",
+    ),
+    (
+        "most accurate",
+        "the runtime with the lowest mean error, and that error",
+    ),
+    (
+        "fastest",
+        "the runtime with the lowest median frame time, and that time",
+    ),
+];
+
+/// Which runtime to use, per scene and rate.
+fn verdicts(h: &mut String, report: &Report) {
+    heading(h, "verdicts-heading", "Which runtime to use");
+    let ms = |t: Option<f64>| t.map_or("untimed".to_string(), |t| format!("{t:.3} ms"));
+    h.push_str("<table id=\"verdicts\"><thead><tr>");
+    for (c, what) in VERDICT_COLUMNS {
+        let _ = write!(h, "<th title=\"{}\">{}</th>", esc(what), esc(c));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for v in &report.verdicts {
+        let r = &v.recommended;
+        let cells = [
+            v.scene.clone(),
+            format!("{}x", v.msaa),
+            r.runtime.clone(),
+            format!("{}, {}", ms(r.time_ms), fmt_bytes(r.gpu_bytes as f64)),
+            format!("{:.6}", r.mean),
+            format!("{} ({:.6})", v.most_accurate.runtime, v.most_accurate.mean),
+            v.fastest.as_ref().map_or("untimed".to_string(), |f| {
+                format!("{} ({})", f.runtime, ms(f.time_ms))
+            }),
+        ];
+        h.push_str("<tr class=\"verdict\">");
+        for c in cells {
+            let _ = write!(h, "<td>{}</td>", esc(&c));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+    let _ = writeln!(
+        h,
+        "<p id=\"verdict-rule\">{}.</p>",
+        esc(&report.verdict_rule)
+    );
+    h.push_str("<dl id=\"verdicts-columns\">\n");
+    for (c, what) in VERDICT_COLUMNS {
+        let _ = writeln!(h, "<dt>{}</dt><dd>{}</dd>", esc(c), esc(what));
+    }
+    h.push_str("</dl>\n");
+}
+
 /// The page for `report` whose files are under `dir` (`images/`, `charts/`).
 pub fn page(dir: &Path, report: &Report, charts: &[(String, Vec<Chart>)]) -> String {
     let mut h = String::new();
@@ -529,6 +657,8 @@ pub fn page(dir: &Path, report: &Report, charts: &[(String, Vec<Chart>)]) -> Str
         );
     }
     h.push_str("</ul>\n");
+    invocation(&mut h, report);
+    verdicts(&mut h, report);
     adapter(&mut h, report);
     runs_table(&mut h, report);
     stability(&mut h, report);

@@ -62,8 +62,12 @@ pub struct Options {
     pub images: Option<PathBuf>,
     /// Timed frames per run after [`WARMUP_FRAMES`] (0: no timing).
     pub frames: u32,
-    /// Image size of the timed frames (separate from the accuracy size).
-    pub time_size: (u32, u32),
+    /// Image size of the timed frames (separate from the accuracy size); `None`: each view's
+    /// own render size (the default on a CPU adapter, where 1024x1024 takes minutes a scene).
+    pub time_size: Option<(u32, u32)>,
+    /// Each heatmap on its own scale (its run's p99.9) instead of one scale per scene (the
+    /// largest p99.9 of the scene's runs, so colours compare across runtimes and rates).
+    pub heatmap_per_image: bool,
 }
 
 /// Frames rendered and thrown away before a run is timed (pipeline compilation, caches).
@@ -71,6 +75,10 @@ pub const WARMUP_FRAMES: u32 = 3;
 /// Defaults of `--frames` and `--time-size`.
 pub const DEFAULT_FRAMES: u32 = 10;
 pub const DEFAULT_TIME_SIZE: (u32, u32) = (1024, 1024);
+/// Defaults of `--frames` on a CPU adapter (lavapipe, llvmpipe), where the time is the
+/// rasteriser's on the CPU, not a GPU figure, and the timing is at the render size: a default
+/// `verify` in minutes, not most of an hour.
+pub const CPU_DEFAULT_FRAMES: u32 = 3;
 
 impl Default for Options {
     fn default() -> Self {
@@ -80,7 +88,8 @@ impl Default for Options {
             spp: reference::conventions::DEFAULT_SAMPLES_PER_AXIS,
             images: None,
             frames: DEFAULT_FRAMES,
-            time_size: DEFAULT_TIME_SIZE,
+            time_size: Some(DEFAULT_TIME_SIZE),
+            heatmap_per_image: false,
         }
     }
 }
@@ -213,6 +222,41 @@ pub struct Report {
     pub sweep: Vec<tradeoff::SweepPoint>,
     /// `--compress`: each compressed run against its uncompressed 8-bit baseline.
     pub compression: Vec<tradeoff::CompressionPoint>,
+    /// How the report was made: the command line and the settings that shape every run.
+    pub invocation: Invocation,
+    /// The adapter renders on the CPU (lavapipe, llvmpipe, SwiftShader): its frame times are
+    /// the CPU's, not GPU figures, and rank the runtimes differently.
+    pub cpu_adapter: bool,
+    /// Rates asked for that the adapter cannot render: listed once here, not as runs.
+    pub skipped_rates: Vec<SkippedRate>,
+    /// Per scene and rate: the most accurate, the fastest and the recommended runtime
+    /// ([`tradeoff::VERDICT_RULE`], also in `verdict_rule`).
+    pub verdicts: Vec<tradeoff::Verdict>,
+    pub verdict_rule: String,
+}
+
+/// The command line and the settings of a report (`report.json`'s `invocation`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Invocation {
+    /// The command as run (arguments joined by spaces; empty when not run from the CLI).
+    pub command: String,
+    /// Reference samples per pixel axis (`--spp`).
+    pub spp: u32,
+    /// Timed frames per run (`--frames`; 0: untimed).
+    pub frames: u32,
+    /// Size of the timed frames, `null`: each view's render size (`--time-size`).
+    pub time_size: Option<[u32; 2]>,
+    /// MSAA rates asked for (`--msaa`).
+    pub msaa: Vec<u32>,
+    /// "scene": one heatmap scale per scene; "image": each its own run's p99.9.
+    pub heatmap_scale: String,
+}
+
+/// An MSAA rate the adapter cannot render, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SkippedRate {
+    pub msaa: u32,
+    pub reason: String,
 }
 
 impl Report {
@@ -226,6 +270,11 @@ impl Report {
             memory: Vec::new(),
             sweep: Vec::new(),
             compression: Vec::new(),
+            invocation: Invocation::default(),
+            cpu_adapter: gpu.is_cpu(),
+            skipped_rates: Vec::new(),
+            verdicts: Vec::new(),
+            verdict_rule: tradeoff::VERDICT_RULE.to_string(),
         }
     }
 
@@ -234,6 +283,7 @@ impl Report {
         self.pareto = tradeoff::fronts(&self.runs);
         self.iso_time = tradeoff::iso_time(&self.runs);
         self.compression = tradeoff::compression(&self.runs);
+        self.verdicts = tradeoff::verdicts(&self.runs);
     }
 
     /// The runs as an aligned text table.
@@ -291,6 +341,29 @@ impl Report {
                 r.gpu_bytes,
                 opt(r.time_ms, 3),
                 opt(r.fetches_per_sample, 2)
+            ));
+        }
+        for sr in &self.skipped_rates {
+            s.push_str(&format!("not run: {}x MSAA ({})\n", sr.msaa, sr.reason));
+        }
+        if self.cpu_adapter {
+            s.push_str(&format!(
+                "note: {} renders on the CPU: its frame times are not GPU figures\n",
+                self.adapter.name
+            ));
+        }
+        for v in &self.verdicts {
+            let r = &v.recommended;
+            s.push_str(&format!(
+                "use: {} {}x: {} (mean {:.6}, {}, {} GPU bytes; most accurate {})\n",
+                v.scene,
+                v.msaa,
+                r.runtime,
+                r.mean,
+                r.time_ms
+                    .map_or("untimed".to_string(), |t| format!("{t:.3} ms")),
+                r.gpu_bytes,
+                v.most_accurate.runtime
             ));
         }
         s
@@ -541,7 +614,7 @@ pub fn verify_scene(
         width: w,
         height: h,
     };
-    let (tw, th) = opts.time_size;
+    let (tw, th) = opts.time_size.unwrap_or((w, h));
     let time_view = View {
         view_proj: scene.camera.view_projection(tw as f64 / th.max(1) as f64),
         width: tw,
@@ -561,6 +634,8 @@ pub fn verify_scene(
             .collect(),
     };
     let mut runs = Vec::new();
+    // Error maps kept until every run's p99.9 is known, for one heatmap scale per scene.
+    let mut maps = Vec::new();
     for rt in runtimes {
         let manifest_bytes = asset
             .manifest
@@ -684,14 +759,28 @@ pub fn verify_scene(
                     h as usize,
                     &srgb_png(&img.rgba),
                 )?;
-                let heat = format!("{stem}_error.png");
-                let scale = cmp.p999.max(1e-6);
-                let (rgb, hw) = metrics::heatmap(&map, scale);
-                image_io::write_rgb_png(&dir.join(&heat), hw, h as usize, &rgb)?;
                 run.render_png = Some(render);
-                run.heatmap_png = Some(heat);
+                run.heatmap_png = Some(format!("{stem}_error.png"));
+                maps.push((runs.len(), map));
             }
             runs.push(run);
+        }
+    }
+    if let Some(dir) = &opts.images {
+        // One scale for the scene (the largest p99.9 of its runs), so a colour means the same
+        // error in every heatmap of it; or each run's own.
+        let scene_scale = runs.iter().filter_map(|r| r.p999).fold(0.0f64, f64::max);
+        for (i, map) in &maps {
+            let r = &runs[*i];
+            let scale = if opts.heatmap_per_image {
+                r.p999.unwrap_or(0.0)
+            } else {
+                scene_scale
+            };
+            let (rgb, hw) = metrics::heatmap(map, scale.max(1e-6));
+            if let Some(heat) = &r.heatmap_png {
+                image_io::write_rgb_png(&dir.join(heat), hw, h as usize, &rgb)?;
+            }
         }
     }
     edge_vs_best_interior(&mut runs);

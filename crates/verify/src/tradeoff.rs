@@ -325,3 +325,99 @@ impl SweepPoint {
         }
     }
 }
+
+/// The rule by which [`verdicts`] recommends a runtime, as the page and report.json state it.
+pub const VERDICT_RULE: &str = "recommended: the fastest runtime whose mean error is at most \
+     1.1 times the most accurate one's (on the Pareto front of frame time and mean error: \
+     nothing is both faster and more accurate); without timings, the most accurate";
+
+/// How far above the lowest mean error a recommended runtime may be ([`VERDICT_RULE`]).
+pub const VERDICT_TOLERANCE: f64 = 1.1;
+
+/// One runtime picked by [`verdicts`], with what it costs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Pick {
+    pub runtime: String,
+    pub mean: f64,
+    pub time_ms: Option<f64>,
+    pub gpu_bytes: u64,
+}
+
+/// Which runtime to use on one scene at one rate: the most accurate (lowest mean error), the
+/// fastest (lowest median frame time; `None` untimed) and the recommended one
+/// ([`VERDICT_RULE`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    pub scene: String,
+    pub msaa: u32,
+    pub most_accurate: Pick,
+    pub fastest: Option<Pick>,
+    pub recommended: Pick,
+}
+
+fn pick(r: &Run) -> Option<Pick> {
+    Some(Pick {
+        runtime: r.runtime.clone(),
+        mean: r.mean?,
+        time_ms: r.time_ms,
+        gpu_bytes: r.gpu_bytes,
+    })
+}
+
+/// One [`Verdict`] per scene and rate with a measured run, in the runs' order.
+pub fn verdicts(runs: &[Run]) -> Vec<Verdict> {
+    let mut out = Vec::new();
+    for scene in scenes(runs) {
+        let mut rates: Vec<u32> = Vec::new();
+        for r in runs.iter().filter(|r| r.scene == scene) {
+            if !rates.contains(&r.msaa) {
+                rates.push(r.msaa);
+            }
+        }
+        for msaa in rates {
+            let rs: Vec<&Run> = runs
+                .iter()
+                .filter(|r| r.scene == scene && r.msaa == msaa && r.status == "ok")
+                .filter(|r| r.mean.is_some_and(f64::is_finite))
+                .collect();
+            let by_mean = |a: &&&Run, b: &&&Run| {
+                let (a, b) = (
+                    a.mean.unwrap_or(f64::INFINITY),
+                    b.mean.unwrap_or(f64::INFINITY),
+                );
+                a.total_cmp(&b)
+            };
+            let by_time = |a: &&&Run, b: &&&Run| {
+                let t = |r: &Run| r.time_ms.unwrap_or(f64::INFINITY);
+                t(a).total_cmp(&t(b)).then(by_mean(a, b))
+            };
+            let Some(best) = rs.iter().min_by(by_mean) else {
+                continue;
+            };
+            let timed: Vec<&&Run> = rs.iter().filter(|r| r.time_ms.is_some()).collect();
+            let fastest = timed.iter().copied().min_by(by_time);
+            let limit = best.mean.unwrap_or(0.0) * VERDICT_TOLERANCE;
+            let recommended = if timed.is_empty() {
+                best
+            } else {
+                timed
+                    .iter()
+                    .copied()
+                    .filter(|r| r.mean.is_some_and(|m| m <= limit))
+                    .min_by(by_time)
+                    .unwrap_or(best)
+            };
+            let (Some(most_accurate), Some(recommended)) = (pick(best), pick(recommended)) else {
+                continue;
+            };
+            out.push(Verdict {
+                scene: scene.clone(),
+                msaa,
+                most_accurate,
+                fastest: fastest.and_then(|r| pick(r)),
+                recommended,
+            });
+        }
+    }
+    out
+}

@@ -18,8 +18,9 @@ pub struct BakeArgs {
     /// The .ptx to write (atomically).
     #[arg(short, long, value_name = "OUT.ptx")]
     out: PathBuf,
-    /// Texels per source pixel along a face's edges: each face side is the next power of two
-    /// of D × its length in texture pixels. Default 1.
+    /// Texels per source-texture pixel along a face's edges: each face side is the next power
+    /// of two of D × its length in texture pixels. Default 1. (convert's --texel-density is
+    /// per world unit instead.)
     #[arg(long, value_name = "D", conflicts_with = "res")]
     texel_density: Option<f64>,
     /// Every face N×N texels (a power of two, 1 to 4096).

@@ -8,15 +8,24 @@ use clap::Subcommand;
 
 use format::Runtime;
 
-use super::{classified, input_file, print, Failure, Outcome};
+use super::{classified, input_file, parse_size, print, Failure, Outcome};
+
+/// `WIDTHxHEIGHT`, or a bare `N` for NxN (what `bench reference --size` took before).
+fn parse_square_or_size(s: &str) -> Result<(u32, u32), String> {
+    match s.parse::<u32>() {
+        Ok(0) => Err("0: the size must be at least 1".to_string()),
+        Ok(n) => Ok((n, n)),
+        Err(_) => parse_size(s),
+    }
+}
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
     /// Time the CPU reference renderer on every procedural preset.
     Reference {
-        /// Image width and height in pixels.
-        #[arg(long, default_value_t = 128)]
-        size: u32,
+        /// Image size, WIDTHxHEIGHT (as everywhere else; a bare N is NxN).
+        #[arg(long, value_name = "WxH", default_value = "128x128", value_parser = parse_square_or_size)]
+        size: (u32, u32),
         /// Samples per pixel axis.
         #[arg(long, default_value_t = 16)]
         spp: u32,
@@ -133,17 +142,17 @@ pub enum BenchCommand {
 pub fn run(b: BenchCommand) -> Outcome {
     match b {
         BenchCommand::Reference { size, spp, runs } => {
-            if size == 0 || spp == 0 || runs == 0 {
-                return Err(Failure::usage(
-                    "--size, --spp and --runs must be at least 1",
-                ));
+            if spp == 0 || runs == 0 {
+                return Err(Failure::usage("--spp and --runs must be at least 1"));
             }
             let lines: Vec<String> = ptexpack_cli::bench::reference(size, spp, runs)?
                 .iter()
                 .map(|t| t.to_string())
                 .collect();
             print(&format!(
-                "{size}x{size} px, {spp}x{spp} samples/px:\n{}\n",
+                "{}x{} px, {spp}x{spp} samples/px:\n{}\n",
+                size.0,
+                size.1,
                 lines.join("\n")
             ))
         }

@@ -13,8 +13,9 @@ use super::{classified, input_file, print, Failure, Outcome};
 pub struct ExportArgs {
     /// The texture.
     file: PathBuf,
-    /// The directory to create (it must not exist, or be empty).
-    #[arg(long, value_name = "DIR")]
+    /// The directory to write (an output: it must not exist, or be empty); convert --faces
+    /// and pack --faces read it back. `--faces DIR` is an older name of it.
+    #[arg(short, long = "out", alias = "faces", value_name = "DIR")]
     faces: PathBuf,
 }
 

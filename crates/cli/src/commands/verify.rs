@@ -35,11 +35,13 @@ pub struct VerifyArgs {
     /// (the form `convert --views` reads; each view renders at its own size).
     #[arg(long, value_name = "LIST|VIEWS.json")]
     views: Option<String>,
-    /// Runtimes: naive, bordered, traverse, traverse-corners, discard-plain, discard (default:
-    /// all; for --asset, those it was converted for).
+    /// Runtimes: banded, discard, discard-plain, traverse, traverse-corners, bordered, naive,
+    /// atlas (default: all for the --scene presets; for --asset, those it was converted for,
+    /// and naming one it was not converted for is a usage error).
     #[arg(long, value_delimiter = ',', hide_possible_values = true)]
     runtime: Vec<Runtime>,
-    /// MSAA rates; a rate the adapter lacks is reported as skipped.
+    /// MSAA rates (1, 2, 4, 8; 16 where the adapter has it); the rates the adapter lacks are
+    /// listed once in the report, not run.
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8")]
     msaa: Vec<u32>,
     /// Image size, WIDTHxHEIGHT (default: the scene's, 256x256 for the presets).
@@ -48,12 +50,24 @@ pub struct VerifyArgs {
     /// Reference samples per pixel axis (n of n x n).
     #[arg(long, default_value_t = 16)]
     spp: u32,
-    /// Timed frames per run, after 3 warm-up frames (median, min, max; 0: no timing).
-    #[arg(long, default_value_t = verify::DEFAULT_FRAMES)]
-    frames: u32,
-    /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size).
-    #[arg(long, value_parser = parse_size, default_value = "1024x1024")]
-    time_size: (u32, u32),
+    /// Timed frames per run, after 3 warm-up frames (median, min, max; 0: no timing). Default
+    /// 10, or 3 on a CPU adapter (lavapipe), whose times are not GPU figures.
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// Image size of the timed frames, WIDTHxHEIGHT (separate from --size). Default
+    /// 1024x1024, or each view's render size on a CPU adapter (a default verify there takes
+    /// minutes, not most of an hour).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    time_size: Option<(u32, u32)>,
+    /// Heatmap colour scale: scene (one per scene, its runs' largest p99.9, so colours compare
+    /// across runtimes and rates) or image (each its own run's p99.9).
+    #[arg(long, value_name = "SCALE", default_value = "scene",
+          value_parser = clap::builder::PossibleValuesParser::new(["scene", "image"]))]
+    heatmap_scale: String,
+    /// Remove the presets' converted assets (REPORTDIR/assets/: most of a report's bytes) when
+    /// done; report.json, index.html, images/ and charts/ stay.
+    #[arg(long)]
+    no_assets: bool,
     /// Budget sweep: convert each scene again at each --max-res N (powers of two) and verify
     /// it untimed; report.json's `sweep` and the error-against-GPU-bytes charts.
     #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = parse_power_of_two)]
@@ -68,17 +82,67 @@ pub struct VerifyArgs {
         hide_possible_values = true
     )]
     compress: Vec<Compression>,
-    /// Report directory: report.json, images/, and the presets' converted assets in assets/.
+    /// Report directory: report.json, index.html, images/, charts/, and the presets'
+    /// converted assets in assets/. A new or empty directory, or an earlier report's.
     #[arg(short, long, value_name = "REPORTDIR")]
     out: PathBuf,
 }
 
+/// REPORTDIR must be a directory that is new, empty or an earlier report (it holds
+/// report.json), and none of the inputs may be inside it nor it inside them.
+fn check_report_dir(a: &VerifyArgs) -> Result<(), Failure> {
+    let out = &a.out;
+    let usage = |m: &str| Err(Failure::usage(format!("{}: {m}", out.display())));
+    match std::fs::metadata(out) {
+        Ok(m) if !m.is_dir() => {
+            return usage(
+                "is a file; -o names the report directory (report.json, index.html, images/)",
+            )
+        }
+        Ok(_) => {
+            let empty = std::fs::read_dir(out)
+                .map_err(|e| Failure::usage(format!("{}: {e}", out.display())))?
+                .next()
+                .is_none();
+            if out.join(MANIFEST_FILE).is_file() {
+                return usage(
+                    "is a converted output directory (it holds manifest.json); verify it with \
+                     --asset and give -o a new report directory",
+                );
+            }
+            if !empty && !out.join("report.json").is_file() {
+                return usage(
+                    "is not empty and holds no earlier report (report.json); name a new or \
+                     empty directory",
+                );
+            }
+        }
+        Err(_) => {}
+    }
+    let mut p = mesh::paths::Paths::new();
+    if let Some(d) = &a.asset {
+        p.input("--asset", d);
+    }
+    if let Some(f) = &a.ptex {
+        p.input("--ptex", f);
+    }
+    if let Some(f) = &a.mesh {
+        p.input("--mesh", f);
+    }
+    if let Some(v) = a.views.as_deref().filter(|v| v.ends_with(".json")) {
+        p.input("--views", std::path::Path::new(v));
+    }
+    p.output("-o", out);
+    p.check().map_err(|e| Failure::Usage(e.into()))
+}
+
 /// Checks every flag (and a views file) before the device or any conversion is touched.
 pub fn run(a: VerifyArgs) -> Outcome {
+    check_report_dir(&a)?;
     let runtimes = (!a.runtime.is_empty()).then_some(a.runtime);
     if let Some(m) = a.msaa.iter().find(|&&m| !matches!(m, 1 | 2 | 4 | 8 | 16)) {
         return Err(Failure::usage(format!(
-            "--msaa {m}: rates are 1, 2, 4, 8 or 16"
+            "--msaa {m}: not an MSAA rate (1, 2, 4 or 8 samples; 16 where the adapter has it)"
         )));
     }
     if a.spp == 0 || a.spp > MAX_SAMPLES_PER_AXIS {
@@ -149,6 +213,27 @@ pub fn run(a: VerifyArgs) -> Outcome {
             "--sweep-max-res converts the --scene presets again; there are none with --asset alone",
         ));
     }
+    let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
+    // On a CPU adapter the defaults time fewer frames at the render size: its times are not
+    // GPU figures, and 1024x1024 there takes minutes a scene.
+    let (frames, time_size) = if gpu.is_cpu() {
+        (a.frames.unwrap_or(verify::CPU_DEFAULT_FRAMES), a.time_size)
+    } else {
+        (
+            a.frames.unwrap_or(verify::DEFAULT_FRAMES),
+            Some(a.time_size.unwrap_or(verify::DEFAULT_TIME_SIZE)),
+        )
+    };
+    let command = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || c == '\'') {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
     let opts = SuiteOptions {
         scenes,
         asset,
@@ -157,16 +242,25 @@ pub fn run(a: VerifyArgs) -> Outcome {
             msaa: a.msaa,
             spp: a.spp,
             images: None,
-            frames: a.frames,
-            time_size: a.time_size,
+            frames,
+            time_size,
+            heatmap_per_image: a.heatmap_scale == "image",
         },
         size: a.size,
         report_dir: a.out,
         sweep_max_res: a.sweep_max_res,
         compress: a.compress,
+        command,
     };
-    let gpu = Gpu::new().map_err(|e| Failure::Usage(e.into()))?;
     let report = suite::run(&gpu, &opts).map_err(classified)?;
+    if a.no_assets {
+        let assets = opts.report_dir.join("assets");
+        if assets.is_dir() {
+            std::fs::remove_dir_all(&assets).map_err(|e| {
+                Failure::Input(anyhow::anyhow!("{}: cannot remove: {e}", assets.display()))
+            })?;
+        }
+    }
     print(&format!(
         "{}{}report: {}\npage: {}\n",
         report.table(),

@@ -66,9 +66,14 @@ addEventListener('load', function () {
     var r = s.getBoundingClientRect(); return { w: r.width, h: r.height };
   });
   var rows = document.querySelectorAll('#runs tbody tr').length;
+  var verdicts = document.querySelectorAll('#verdicts tbody tr').length;
+  var untitled = Array.prototype.filter.call(
+    document.querySelectorAll('#verdicts thead th, #runs thead th'),
+    function (th) { return !th.title; }).map(function (th) { return th.textContent; });
   var pre = document.createElement('pre');
   pre.id = 'ptexpack-check';
-  pre.textContent = JSON.stringify({ imgs: imgs, svgs: svgs, rows: rows, errors: __errors });
+  pre.textContent = JSON.stringify({ imgs: imgs, svgs: svgs, rows: rows, verdicts: verdicts,
+    untitled: untitled, errors: __errors });
   document.body.appendChild(pre);
 });
 </script>
@@ -214,6 +219,30 @@ fn index_html_loads_in_headless_chromium() {
             .expect("JSON");
     let runs = json["runs"].as_array().expect("runs");
     assert_eq!(runs.len(), 2 * 2, "two runtimes at two rates");
+    // The command and the settings are recorded; a verdict per scene and rate.
+    let inv = &json["invocation"];
+    assert!(
+        inv["command"]
+            .as_str()
+            .is_some_and(|c| c.contains("verify") && c.contains("--spp 2")),
+        "{inv}"
+    );
+    assert_eq!(
+        (inv["spp"].as_u64(), inv["frames"].as_u64()),
+        (Some(2), Some(2)),
+        "{inv}"
+    );
+    assert_eq!(inv["time_size"], serde_json::json!([64, 64]), "{inv}");
+    let verdicts = json["verdicts"].as_array().expect("verdicts");
+    assert_eq!(verdicts.len(), 2, "{verdicts:?}");
+    for v in verdicts {
+        let names = ["discard", "traverse"];
+        assert!(
+            names.contains(&v["recommended"]["runtime"].as_str().unwrap_or("")),
+            "{v}"
+        );
+        assert!(v["recommended"]["mean"].as_f64().is_some(), "{v}");
+    }
 
     // The sweep: a point per max-res, runtime and rate. At 4096 (above every face's
     // resolution) the conversion is the main one, so bytes and errors are the main run's; at 8
@@ -321,6 +350,17 @@ fn index_html_loads_in_headless_chromium() {
     assert_eq!(seen.check["errors"], serde_json::json!([]), "page errors");
     assert!(seen.console.is_empty(), "console: {:?}", seen.console);
     assert_eq!(seen.check["rows"].as_u64(), Some(runs.len() as u64));
+    // Which runtime to use: a verdict row per scene and rate, every header explained.
+    assert_eq!(
+        seen.check["verdicts"].as_u64(),
+        Some(2),
+        "one scene at 1x and 4x"
+    );
+    assert_eq!(
+        seen.check["untitled"],
+        serde_json::json!([]),
+        "headers without a title"
+    );
 
     // The control: one image broken and a console error; the check must see both.
     let broken = instrumented(&html)
@@ -357,7 +397,9 @@ fn sweep_usage_errors_exit_2_before_any_work() {
     std::fs::write(dir.0.join("manifest.json"), "{}").expect("write");
     let ptx = dir.0.join("a.ptx");
     std::fs::write(&ptx, b"x").expect("write");
-    let report = dir.0.join("report");
+    // Beside the asset, not inside it (a report inside an input is refused first).
+    let reports = Scratch::new("html-usage-report");
+    let report = reports.0.join("report");
     let cases: [(Vec<std::ffi::OsString>, &str); 3] = [
         (
             vec!["--sweep-max-res".into(), "8,12".into()],

@@ -59,7 +59,8 @@ fn runs_of(
         msaa: vec![4],
         spp: 8,
         frames: 0,
-        time_size: (64, 64),
+        time_size: Some((64, 64)),
+        heatmap_per_image: false,
         images: None,
     };
     let label = format!("{}+{}", scene.name, c.name());

@@ -84,7 +84,8 @@ fn runs_of(gpu: &Gpu, out: &Path, ptx: &Path, scene: &Scene, msaa: &[u32]) -> Ve
         spp: 8,
         // Timing is checked through the command (verify_command_writes_...).
         frames: 0,
-        time_size: (64, 64),
+        time_size: Some((64, 64)),
+        heatmap_per_image: false,
         images: std::env::var("VERIFY_TEST_IMAGES").ok().map(|d| {
             PathBuf::from(d)
                 .join(out.file_name().unwrap_or_default())
@@ -637,7 +638,26 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
         assert!(json["adapter"][k].is_string(), "adapter.{k}");
     }
     let runs = json["runs"].as_array().expect("runs");
-    assert_eq!(runs.len(), 2 * 3, "two runtimes at three rates");
+    // The rates the adapter lacks are listed once, not run.
+    let lacking: Vec<u32> = [1, 2, 4]
+        .into_iter()
+        .filter(|&m| gpu.msaa_unsupported(m).is_some())
+        .collect();
+    let listed: Vec<u64> = json["skipped_rates"]
+        .as_array()
+        .expect("skipped_rates")
+        .iter()
+        .map(|s| s["msaa"].as_u64().expect("msaa"))
+        .collect();
+    assert_eq!(
+        listed,
+        lacking.iter().map(|&m| u64::from(m)).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        runs.len(),
+        2 * (3 - lacking.len()),
+        "two runtimes at the rates it has"
+    );
     for r in runs {
         for k in [
             "scene",
@@ -756,6 +776,37 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // By default the runtimes the asset was converted for, and no skipped rows.
+    let asset_json: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.0.join("asset-report/report.json")).expect("report.json"),
+    )
+    .expect("JSON");
+    let asset_runs = asset_json["runs"].as_array().expect("runs");
+    assert!(!asset_runs.is_empty());
+    for r in asset_runs {
+        assert!(
+            r["runtime"] == "discard" || r["runtime"] == "traverse",
+            "{r}"
+        );
+        assert_eq!(r["status"], "ok", "{r}");
+    }
+    // A runtime the asset was not converted for: exit 2, naming it, nothing written.
+    let out = bin()
+        .args(["verify", "--runtime", "naive", "--asset"])
+        .arg(&converted)
+        .arg("--ptex")
+        .arg(&ptx)
+        .arg("-o")
+        .arg(dir.0.join("naive-report"))
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("naive") && err.contains("not converted for"),
+        "{err}"
+    );
+    assert!(!dir.0.join("naive-report").exists());
     // Another .ptx than the one converted: exit 2, naming it.
     let other = dir.0.join("other.ptx");
     let mut bytes = std::fs::read(&ptx).expect("ptx");
@@ -798,4 +849,48 @@ fn verify_usage_errors_exit_2_before_any_work() {
         assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
     }
     let _ = std::fs::remove_dir_all("/tmp/ptexpack-verify-nosuch");
+    // -o a file, a non-empty directory that is no report, or a converted OUTDIR: exit 2.
+    let dir = Scratch::new("verify-out");
+    std::fs::write(dir.0.join("file"), "x").expect("write");
+    std::fs::create_dir(dir.0.join("full")).expect("mkdir");
+    std::fs::write(dir.0.join("full/notes.txt"), "x").expect("write");
+    for (out, needle) in [("file", "is a file"), ("full", "not empty")] {
+        let o = bin()
+            .args(["verify", "--scene", "plane", "-o"])
+            .arg(dir.0.join(out))
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{out}: {err}");
+        assert!(err.contains(needle), "{out}: {err}");
+    }
+    assert_eq!(dir.entries(), ["file", "full"]);
+    assert_eq!(
+        std::fs::read_dir(dir.0.join("full")).expect("dir").count(),
+        1
+    );
+}
+
+#[test]
+fn verify_prints_no_device_select_error_without_a_session() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = Scratch::new("verify-quiet");
+    // As a fresh shell without a display session has it: no NODEVICE_SELECT, no
+    // XDG_RUNTIME_DIR. Mesa's device-select layer then printed "error: XDG_RUNTIME_DIR ...".
+    let out = crate::exe()
+        .command()
+        .env_remove("NODEVICE_SELECT")
+        .env_remove("XDG_RUNTIME_DIR")
+        .args([
+            "verify", "--scene", "plane", "--size", "16x16", "--spp", "1",
+        ])
+        .args(["--msaa", "1", "--frames", "0", "--runtime", "discard", "-o"])
+        .arg(dir.0.join("r"))
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("error"), "{err}");
 }

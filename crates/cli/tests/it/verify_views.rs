@@ -44,8 +44,9 @@ fn runs(gpu: &Gpu, out: &Path, scene: &Scene, label: &str) -> Vec<Run> {
         msaa: vec![4],
         spp: 8,
         frames: 0,
-        time_size: (64, 64),
+        time_size: Some((64, 64)),
         images: None,
+        heatmap_per_image: false,
     };
     verify::verify_scene(gpu, &asset, scene, label, &opts).expect("verifies")
 }
