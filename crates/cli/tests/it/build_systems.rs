@@ -1,4 +1,4 @@
-//! ptexpack under real build systems: the README's Makefile rule and CMake rule with
+//! ptexpack under real build systems: docs/build-systems.md's Makefile rule and CMake rule with
 //! `convert --depfile` (GNU make; CMake with its Ninja and Makefile generators) and
 //! `batch --emit-ninja` (ninja). Two assets each: the first build converts both, touching one
 //! input rebuilds exactly that asset, and a build with nothing changed does nothing.
@@ -94,14 +94,15 @@ fn touch(file: &Path) {
         .expect("touch");
 }
 
-/// The first ```LANG block of the README, so the rules tested are the ones users copy.
+/// The first ```LANG block of docs/build-systems.md, so the rules tested are the ones users
+/// copy.
 fn readme_block(lang: &str) -> String {
-    let readme = std::fs::read_to_string(testkit::fixtures::workspace_root().join("README.md"))
-        .expect("README.md");
+    let doc = "docs/build-systems.md";
+    let readme = std::fs::read_to_string(testkit::fixtures::workspace_root().join(doc)).expect(doc);
     let open = format!("```{lang}\n");
     let start = readme
         .find(&open)
-        .unwrap_or_else(|| panic!("no {open} in README"))
+        .unwrap_or_else(|| panic!("no {open} in {doc}"))
         + open.len();
     let len = readme[start..].find("```").expect("closing fence");
     readme[start..start + len].to_string()
@@ -155,6 +156,30 @@ fn make_rebuilds_exactly_the_touched_asset() {
     assert!(
         in_dir(d, "make", &["-q", &var]).status.success(),
         "make has work left after a build"
+    );
+    // Without PTEXPACK= the rule runs `ptexpack` from the PATH (not ImageMagick's convert),
+    // and a successful step prints only make's own command line.
+    let bin = d.join("bin");
+    std::fs::create_dir(&bin).expect("mkdir");
+    std::os::unix::fs::symlink(EXE, bin.join("ptexpack")).expect("symlink");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    touch(&d.join("gen.ptx"));
+    let o = Command::new("make")
+        .current_dir(d)
+        .env("PATH", path)
+        .env_remove("PTEXPACK")
+        .output()
+        .expect("make");
+    let out = ok(o, "make with the default PTEXPACK");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 1, "{out}");
+    assert!(
+        lines[0].starts_with("ptexpack convert") && lines[0].contains("gen.ptx"),
+        "{out}"
     );
 }
 

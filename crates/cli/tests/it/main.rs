@@ -31,6 +31,7 @@ mod convert_grey;
 mod convert_output;
 mod convert_views;
 mod docs;
+mod docs_cli;
 mod faces_io;
 mod first_use;
 mod layering;

@@ -634,6 +634,8 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
     assert!(json["tool"]
         .as_str()
         .is_some_and(|t| t.starts_with("ptexpack")));
+    // Every key as docs/report.schema.json documents it, and nothing it does not.
+    crate::docs_cli::check_report_schema(&json);
     for k in ["name", "backend", "device_type", "driver"] {
         assert!(json["adapter"][k].is_string(), "adapter.{k}");
     }
