@@ -59,6 +59,23 @@ pub struct BadEdge {
     pub vertices: [u32; 2],
     pub polygons: Vec<u32>,
     pub kind: BadEdgeKind,
+    /// The 1-based OBJ line of each of `polygons` (its `f` line), where the mesh is an OBJ
+    /// file; empty otherwise.
+    pub lines: Vec<usize>,
+}
+
+impl BadEdge {
+    /// The polygons, each with its OBJ line where known.
+    fn polygons_shown(&self) -> Vec<String> {
+        self.polygons
+            .iter()
+            .enumerate()
+            .map(|(i, p)| match self.lines.get(i) {
+                Some(&l) if l > 0 => format!("{p} (line {l})"),
+                _ => p.to_string(),
+            })
+            .collect()
+    }
 }
 
 impl fmt::Display for BadEdge {
@@ -69,12 +86,12 @@ impl fmt::Display for BadEdge {
                 f,
                 "edge {a}–{b} is used by {} polygons ({})",
                 self.polygons.len(),
-                list(&self.polygons, 8)
+                list(&self.polygons_shown(), 8)
             ),
             BadEdgeKind::SameDirection => write!(
                 f,
                 "edge {a}–{b} is used in the same direction by polygons {} (inconsistent orientation)",
-                list(&self.polygons, 8)
+                list(&self.polygons_shown(), 8)
             ),
         }
     }

@@ -32,6 +32,27 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh, MeshError> {
         .map_err(|e| e.with_path(Some(path)))
 }
 
+/// The 1-based line of each polygon (`f` line) of the OBJ file `path`, in polygon order;
+/// `None` when it is not an `.obj` or cannot be read. For error messages only.
+pub fn face_lines(path: &Path) -> Option<Vec<usize>> {
+    let obj = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    if !obj {
+        return None;
+    }
+    let bytes = std::fs::read(path).ok()?;
+    let text = String::from_utf8_lossy(&bytes);
+    Some(
+        text.lines()
+            .enumerate()
+            .filter(|(_, l)| l.split_whitespace().next() == Some("f"))
+            .map(|(i, _)| i + 1)
+            .collect(),
+    )
+}
+
 /// Parses OBJ text: `v` positions (with an optional `w`, divided out) and `f` polygons
 /// (`v`, `v/vt`, `v//vn`, `v/vt/vn`, negative = relative indices). Vertex i of the file
 /// (1-based in OBJ) is vertex i − 1 of the mesh; every `f` line is one polygon, in file order,

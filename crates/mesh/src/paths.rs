@@ -219,6 +219,8 @@ fn clash(o: &Entry, p: &Entry) -> Option<ClashKind> {
     if o.resolved.starts_with(&p.resolved) {
         return match p.role {
             Role::Kept => None,
+            // A directory written into (not replaced) may take other outputs.
+            Role::Output | Role::After => None,
             // A depfile or report directly in a replaced directory, not one of its files.
             Role::Replaced if o.role == Role::After => {
                 let direct = o.resolved.parent() == Some(p.resolved.as_path());

@@ -301,6 +301,7 @@ impl MeshAnalysis {
                 vertices: [a, b],
                 polygons: Vec::new(),
                 kind,
+                lines: Vec::new(),
             });
             match kind {
                 BadEdgeKind::OverUsed => stats.over_used_edges += 1,
@@ -449,7 +450,19 @@ impl MeshAnalysis {
     /// The error [`Topology::build`] refuses the mesh with, if any.
     fn refusal(&self, policy: DegeneratePolicy) -> Option<MeshErrorKind> {
         if !self.bad_edges.is_empty() {
-            return Some(MeshErrorKind::NonManifoldEdges(self.bad_edges.clone()));
+            let mut edges = self.bad_edges.clone();
+            // An OBJ's polygons are its `f` lines: name them too (read again, on this error
+            // path only).
+            if let Some(lines) = self.source.as_deref().and_then(crate::obj::face_lines) {
+                for e in &mut edges {
+                    e.lines = e
+                        .polygons
+                        .iter()
+                        .map(|&p| lines.get(p as usize).copied().unwrap_or(0))
+                        .collect();
+                }
+            }
+            return Some(MeshErrorKind::NonManifoldEdges(edges));
         }
         let unrepairable: Vec<_> = self
             .degenerate

@@ -114,7 +114,13 @@ impl Views {
         let views: Views = serde_path_to_error::deserialize(de).map_err(|e| {
             let field = e.path().to_string();
             let inner = e.into_inner();
-            if field.is_empty() || field == "." {
+            if inner.is_syntax() || inner.is_eof() {
+                // Not JSON at all (a text file, a mesh): say so before the parser's position.
+                usage(format!(
+                    "not a JSON views file ({inner}); VIEWS.json is {{\"views\": [{{\"camera\": \
+                     ..., \"width\": W, \"height\": H}}]}}"
+                ))
+            } else if field.is_empty() || field == "." {
                 usage(inner.to_string())
             } else {
                 usage(format!("{field}: {inner}"))

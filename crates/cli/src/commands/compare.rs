@@ -32,6 +32,17 @@ pub fn run(a: CompareArgs) -> Outcome {
     if let Some(p) = &a.heatmap {
         output_file(p, "--heatmap", Some("png"))?;
     }
+    let mut paths = mesh::paths::Paths::new();
+    paths
+        .input("TEST", &a.test)
+        .input("REFERENCE", &a.reference);
+    if let Some(e) = &a.edges {
+        paths.input("--edges", e);
+    }
+    if let Some(h) = &a.heatmap {
+        paths.output("--heatmap", h);
+    }
+    paths.check().map_err(|e| super::Failure::Usage(e.into()))?;
     let opts = reference::metrics::CompareOptions {
         edges: a.edges,
         heatmap: a.heatmap,

@@ -22,6 +22,12 @@ pub fn run(a: PackArgs) -> Outcome {
     input_file(&a.mesh)?;
     input_dir(&a.faces)?;
     output_file(&a.out, "-o", Some("ptx"))?;
+    mesh::paths::Paths::new()
+        .input("MESH", &a.mesh)
+        .input("--faces", &a.faces)
+        .output("-o", &a.out)
+        .check()
+        .map_err(|e| Failure::Usage(e.into()))?;
     let r = ptexpack::input::faces_export::pack(&a.mesh, &a.faces, &a.out)
         .map_err(|e| Failure::Input(e.into()))?;
     print(&format!(

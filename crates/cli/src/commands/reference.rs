@@ -39,6 +39,27 @@ pub fn run(a: ReferenceArgs) -> Outcome {
     if let Some(p) = &a.edges_png {
         output_file(p, "--edges-png", Some("png"))?;
     }
+    let mut paths = mesh::paths::Paths::new();
+    let scene_file = a
+        .scene
+        .strip_prefix("asset:")
+        .map_or(a.scene.as_str(), |s| {
+            // asset:FILE.ptx[:VIEW]
+            s.rsplit_once(':')
+                .filter(|(_, v)| v.parse::<usize>().is_ok())
+                .map_or(s, |(f, _)| f)
+        });
+    if std::path::Path::new(scene_file).is_file() {
+        paths.input("--scene", std::path::Path::new(scene_file));
+    }
+    paths.output("-o", &a.out);
+    if let Some(p) = &a.edges_png {
+        paths.output("--edges-png", p);
+    }
+    if let Some(d) = &a.write_asset {
+        paths.output("--write-asset", d);
+    }
+    paths.check().map_err(|e| super::Failure::Usage(e.into()))?;
     // An unknown preset or view is refused before the asset is written or anything rendered.
     reference::Scene::load(&a.scene).map_err(classified)?;
     let opts = reference::ReferenceOptions {

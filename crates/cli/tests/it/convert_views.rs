@@ -253,7 +253,7 @@ fn the_issue_plane_halves_its_bytes_and_the_manifest_info_and_report_say_why() {
             .arg(&ptx)
             .arg("-o")
             .arg(out)
-            .args(["--runtime", &rts, "-q"])
+            .args(["--runtime", &rts])
             .args(extra)
             .output()
             .unwrap();

@@ -340,3 +340,127 @@ fn flags_that_do_nothing_are_refused_and_quiet_is_quiet() {
     );
     assert!(o.stderr.is_empty(), "{}", stderr(&o));
 }
+
+#[test]
+fn error_texts_say_what_the_file_is_and_where() {
+    let dir = Scratch::new("first-use-errors");
+    let (obj, _) = cube(&dir);
+    // A views file that is not JSON says so.
+    std::fs::write(dir.join("notes.txt"), "hello\n").unwrap();
+    refused(
+        &dir,
+        &[
+            "convert",
+            "cube.obj",
+            "--ptex",
+            "cube.ptx",
+            "-o",
+            "o",
+            "--views",
+            "notes.txt",
+        ],
+        &["notes.txt", "not a JSON views file"],
+    );
+    // One face reversed: the error names the polygons with their OBJ lines.
+    let text = std::fs::read_to_string(&obj).unwrap();
+    let flipped = text.replace("f 3/1 7/2 6/3 2/4", "f 3/1 2/4 6/3 7/2");
+    assert_ne!(flipped, text);
+    std::fs::write(&obj, flipped).unwrap();
+    let o = crate::exe()
+        .command()
+        .current_dir(&dir.0)
+        .args(["convert", "cube.obj", "--ptex", "cube.ptx", "-o", "o"])
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    // Polygon 5 is the file's sixth `f` line, line 19.
+    assert!(err.contains("5 (line 19)"), "{err}");
+}
+
+#[test]
+fn an_up_to_date_batch_totals_what_a_converting_one_does() {
+    let dir = Scratch::new("first-use-totals");
+    cube(&dir);
+    let total = |o: &Output| -> String {
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("batch:"))
+            .unwrap_or_default();
+        // "batch: converted N, failed M, up to date U, B bytes (MB), T s": the bytes.
+        line.split(", ")
+            .find(|p| p.contains(" bytes"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    let run = || {
+        let o = crate::exe()
+            .command()
+            .current_dir(&dir.0)
+            .args(["batch", "cube.ptx", "-o", "out"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let (first, again) = (run(), run());
+    assert!(String::from_utf8_lossy(&again.stdout).contains("up to date"));
+    assert!(
+        !total(&first).is_empty(),
+        "{}",
+        String::from_utf8_lossy(&first.stdout)
+    );
+    assert_eq!(total(&first), total(&again));
+}
+
+#[test]
+fn image_outputs_never_overwrite_an_input() {
+    let dir = Scratch::new("first-use-images");
+    let o = crate::exe()
+        .command()
+        .current_dir(&dir.0)
+        .args([
+            "reference",
+            "--scene",
+            "plane",
+            "--spp",
+            "1",
+            "--size",
+            "8x8",
+        ])
+        .args(["-o", "r.exr", "--edges-png", "m.png"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = tree(&dir);
+    // The heatmap aimed at the edge mask it reads.
+    refused(
+        &dir,
+        &[
+            "compare",
+            "r.exr",
+            "r.exr",
+            "--edges",
+            "m.png",
+            "--heatmap",
+            "m.png",
+        ],
+        &["--heatmap", "m.png", "overwrite"],
+    );
+    // Two outputs of one file.
+    refused(
+        &dir,
+        &[
+            "reference",
+            "--scene",
+            "plane",
+            "-o",
+            "x.exr",
+            "--edges-png",
+            "./x.exr",
+        ],
+        &[],
+    );
+    assert_eq!(tree(&dir), before);
+}

@@ -4,6 +4,7 @@
 mod common;
 mod gltf;
 mod opensubdiv;
+mod paths;
 mod ptex_filter;
 mod quad_recovery;
 mod quads;
