@@ -832,7 +832,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
         match existing(settings)? {
             Existing::Current(report) => {
                 write_side_files(settings, &report)?;
-                return Ok(report);
+                return Ok(*report);
             }
             Existing::Stale(inputs) => hashed = inputs,
         }
@@ -1174,7 +1174,7 @@ fn hash_inputs(settings: &Settings) -> Result<Vec<Input>, ConvertError> {
 /// What an incremental run found in OUTDIR.
 enum Existing {
     /// OUTDIR holds this very output: the report from its manifest.
-    Current(Report),
+    Current(Box<Report>),
     /// Something else (or nothing); the inputs' hashes where they were computed on the way.
     Stale(Option<Vec<Input>>),
 }
@@ -1241,7 +1241,7 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
             }
         }
     }
-    Ok(Existing::Current(Report {
+    Ok(Existing::Current(Box::new(Report {
         out_dir: dir.clone(),
         faces: m.faces as usize,
         classes: m.classes.len(),
@@ -1260,5 +1260,5 @@ fn existing(settings: &Settings) -> Result<Existing, ConvertError> {
         view_budget: None,
         up_to_date: true,
         warnings: ineffective(settings, m.source.data_type),
-    }))
+    })))
 }
