@@ -109,6 +109,21 @@ fn every_command_is_in_the_readme() {
             "README.md does not name `{c}`"
         );
     }
+    // Installs build the tested versions (Cargo.lock), never fresh ones.
+    for doc in [
+        "README.md",
+        "docs/testing.md",
+        "docs/commands.md",
+        "docs/build-systems.md",
+    ] {
+        let text = std::fs::read_to_string(root().join(doc)).expect(doc);
+        for l in text.lines().filter(|l| l.contains("cargo install")) {
+            assert!(
+                l.contains("--locked"),
+                "{doc}: an install without --locked: {l}"
+            );
+        }
+    }
 }
 
 /// The JSON schema of report.json, docs/report.schema.json (docs/verify.md describes it).

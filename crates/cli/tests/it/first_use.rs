@@ -464,3 +464,24 @@ fn image_outputs_never_overwrite_an_input() {
     );
     assert_eq!(tree(&dir), before);
 }
+
+#[test]
+fn a_float_flag_on_an_8_bit_source_warns() {
+    let dir = Scratch::new("first-use-float");
+    cube(&dir);
+    let o = crate::exe()
+        .command()
+        .current_dir(&dir.0)
+        .args([
+            "convert", "cube.obj", "--ptex", "cube.ptx", "-o", "o", "--float", "f32", "-q",
+        ])
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: --float f32 does nothing here"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty());
+}
