@@ -265,6 +265,15 @@ fn ptex_layout_s(kind: u32, p: PtexPage, uv: vec2<f32>) -> vec2<f32> {
     return (uv * ptex_layout_scale(kind, p) * n + 0.5 * (n - vec2<f32>(f32(1u << p.ulog2), f32(1u << p.vlog2)))) / n;
 }
 
+// The level of a footprint of rho texels: log2 rho, linear between powers of two (e + m - 1
+// for rho = m 2^e, 1 <= m < 2; what GPUs' fast log2 gives), a little sharper than log2
+// between them.
+fn ptex_lod(rho: f32) -> f32 {
+    let x = max(rho, 1e-20);
+    let e = floor(log2(x));
+    return e + x / exp2(e) - 1.0;
+}
+
 // One bilinear lookup of level l at s, clamped to the level's rectangle (so it never reads
 // another face): the clamp-to-edge value, and the weight of the bilinear taps inside the face
 // (what a transparent-black border would keep; for a bilinear footprint the zero-border value
@@ -324,7 +333,7 @@ fn ptex_lookup(
     let gy = abs(dy * k);
     let rho = max(max(gx.x, gx.y), max(gy.x, gy.y));
     let top = f32(max(p.levels, 1u) - 1u);
-    let lod = clamp(log2(max(rho, 1e-20)), 0.0, top);
+    let lod = clamp(ptex_lod(rho), 0.0, top);
     let l0 = u32(floor(lod));
     let t = lod - f32(l0);
     let s = ptex_layout_s(kind, p, uv);

@@ -18,7 +18,8 @@ use super::error::{Result, VerifyError};
 use super::gpu::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
 use super::load::{ArrayData, Asset};
 
-mod pages;
+#[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
+pub mod pages;
 
 const COMMON: &str = include_str!("shaders/common.wgsl");
 

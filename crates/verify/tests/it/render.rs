@@ -47,3 +47,28 @@ fn generated_shaders_validate() {
         }
     }
 }
+
+/// The page layout's shaders (the format crate's library under each runtime's thin wrapper)
+/// validate with both counter variants and interpolations, with no capabilities beyond
+/// WebGPU's.
+#[test]
+fn page_layout_shaders_validate() {
+    use wgpu::naga;
+    for rt in Runtime::ALL {
+        for counters in [NO_COUNTERS, COUNTERS] {
+            for interpolation in ["centroid", "sample"] {
+                let source = verify::render::pages::shader_source(rt, interpolation, counters);
+                let module = naga::front::wgsl::parse_str(&source)
+                    .unwrap_or_else(|e| panic!("{}: {}", rt.name(), e.emit_to_string(&source)));
+                // Per-sample interpolation (the CI driver's) is naga's multisampled shading.
+                let caps = match interpolation {
+                    "sample" => naga::valid::Capabilities::MULTISAMPLED_SHADING,
+                    _ => naga::valid::Capabilities::empty(),
+                };
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+                    .validate(&module)
+                    .unwrap_or_else(|e| panic!("{}: {}", rt.name(), e.emit_to_string(&source)));
+            }
+        }
+    }
+}
