@@ -105,6 +105,12 @@ pub struct ConvertOptions {
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64)
         .range(*MEMORY_MIB.start()..=*MEMORY_MIB.end()))]
     memory: Option<u64>,
+    /// How the per-face runtimes' faces lie in their textures: classes (one 2D array per
+    /// resolution class, drawn class by class; traverse binds every class at once) or pages
+    /// (every face's levels in rectangles of a few layers of one array per layout: any class
+    /// count within WebGPU's texture limits, one draw per asset; not with --compress).
+    #[arg(long, default_value = "classes")]
+    layout: format::Layout,
     /// Texels of padding between the atlas runtime's charts (dilated from the charts; 0-64,
     /// default 4). With the atlas runtime only.
     #[arg(long, value_name = "N",
@@ -178,6 +184,7 @@ impl ConvertOptions {
             s.memory = m << 20;
         }
         s.atlas_padding = self.atlas_padding.unwrap_or(DEFAULT_ATLAS_PADDING);
+        s.layout = self.layout;
         s.compress = self.compress;
         s.bc_quality = self.bc_quality.unwrap_or_default();
         s.bc_agree_passes = self.bc_agree_passes.unwrap_or(DEFAULT_BC_AGREE_PASSES);

@@ -37,6 +37,7 @@ mod first_use;
 mod layering;
 mod manifest;
 mod output_atomic;
+mod pages_gpu;
 mod quad_recovery;
 mod reference_asset;
 mod report_html;
