@@ -213,7 +213,7 @@ impl Gpu {
             max_sampled_textures: limits.max_sampled_textures_per_shader_stage,
             max_texture_layers: limits.max_texture_array_layers,
             max_texture_side: limits.max_texture_dimension_2d,
-            max_storage_binding: limits.max_storage_buffer_binding_size as u64,
+            max_storage_binding: limits.max_storage_buffer_binding_size,
             anisotropy,
             centroid,
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),

@@ -101,10 +101,7 @@ fn every_faces_levels_lie_in_its_page_rectangle_as_the_classes_store_them() {
                     level_size(page_kind, r.ulog2, l),
                     level_size(page_kind, r.vlog2, l),
                 );
-                assert_eq!((lw, lh), {
-                    let (w, h) = a.level_dims(l);
-                    (w as usize, h as usize)
-                });
+                assert_eq!((lw, lh), a.level_dims(l));
                 let (ox, oy) = match (l, row) {
                     (0, _) => (0, 0),
                     (_, true) => (along, h0),
