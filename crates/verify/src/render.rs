@@ -311,6 +311,10 @@ pub fn shader_source(
     if runtime.is_traverse() {
         source.push_str(&traverse_bindings(classes, separate, arrays));
     }
+    if runtime == Runtime::Banded {
+        // Its band lookups are the library's.
+        source.push_str(format::wgsl::LIBRARY);
+    }
     source.push_str(shader(runtime));
     source
 }
@@ -441,6 +445,28 @@ fn frame_layout(dev: &wgpu::Device, tables: u32) -> wgpu::BindGroupLayout {
         label: Some("frame"),
         entries: &g0,
     })
+}
+
+/// Group 0's first entries: the frame uniform and the border and edge samplers.
+fn frame_entries<'a>(
+    frame: &'a wgpu::Buffer,
+    border: &'a wgpu::Sampler,
+    edge: &'a wgpu::Sampler,
+) -> Vec<wgpu::BindGroupEntry<'a>> {
+    vec![
+        wgpu::BindGroupEntry {
+            binding: 0,
+            resource: frame.as_entire_binding(),
+        },
+        wgpu::BindGroupEntry {
+            binding: 1,
+            resource: wgpu::BindingResource::Sampler(border),
+        },
+        wgpu::BindGroupEntry {
+            binding: 2,
+            resource: wgpu::BindingResource::Sampler(edge),
+        },
+    ]
 }
 
 /// The pipeline layout, its instrumented variant (counters at group 2) and the counters'
@@ -739,24 +765,11 @@ impl<'g> Prepared<'g> {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         });
-        let mut e0 = vec![
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&border),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::Sampler(&edge),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: table_buf.as_entire_binding(),
-            },
-        ];
+        let mut e0 = frame_entries(&frame, &border, &edge);
+        e0.push(wgpu::BindGroupEntry {
+            binding: 3,
+            resource: table_buf.as_entire_binding(),
+        });
         if runtime.is_traverse() {
             // Plain traverse never reads binding 4; the traverse table stands in for it.
             e0.push(wgpu::BindGroupEntry {
@@ -799,6 +812,12 @@ impl<'g> Prepared<'g> {
                     .and_then(|r| r.get(f))
                     .map_or(0, |r| r.page as usize),
                 Runtime::Traverse | Runtime::TraverseCorners | Runtime::Atlas => 0,
+                // Banded's own table holds the class (it reads no `faces`).
+                Runtime::Banded => asset
+                    .bands
+                    .as_ref()
+                    .and_then(|r| r.get(f))
+                    .map_or(0, |r| r.class as usize),
                 _ => asset
                     .faces
                     .as_ref()

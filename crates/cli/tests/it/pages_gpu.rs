@@ -30,9 +30,13 @@ fn adapter() -> bool {
 }
 
 fn convert(ptx: &Path, dir: &Path, layout: Layout) -> PathBuf {
-    let out = dir.join(format!("out-{layout}"));
+    convert_for(ptx, dir, layout, &Runtime::ALL)
+}
+
+fn convert_for(ptx: &Path, dir: &Path, layout: Layout, runtimes: &[Runtime]) -> PathBuf {
+    let out = dir.join(format!("out-{layout}-{}", runtimes.len()));
     let mut s = Settings::new(None, ptx.to_path_buf(), out.clone());
-    s.runtimes = Runtime::ALL.to_vec();
+    s.runtimes = runtimes.to_vec();
     s.layout = layout;
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("convert {layout}: {e}"));
     out
@@ -151,6 +155,22 @@ fn a_runtime_that_cannot_bind_the_classes_is_a_skipped_row_and_the_rest_complete
         Runtime::ALL.len() * 2,
         "every runtime at 1x and 4x"
     );
+    // Converted for banded alone (convert's default), it renders as beside the others: its
+    // draws find each face's class in its own table (they once drew every face with class 0's
+    // array when no other runtime brought the faces table).
+    let alone = convert_for(&ptx, s.path(), Layout::Classes, &[Runtime::Banded]);
+    let a = verify(&alone, &ptx, &s.path().join("report-banded"), "adapter");
+    for y in crate::pages_gpu::runs(&a) {
+        let x = runs
+            .iter()
+            .find(|x| x["runtime"] == "banded" && x["msaa"] == y["msaa"])
+            .expect("banded beside the others");
+        assert_eq!(
+            x["mean"], y["mean"],
+            "banded {}x: alone and beside the others",
+            y["msaa"]
+        );
+    }
     for x in runs {
         let what = format!("{} {}x", x["runtime"], x["msaa"]);
         let traverse = matches!(x["runtime"].as_str(), Some("traverse" | "traverse-corners"));

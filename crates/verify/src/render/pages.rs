@@ -10,8 +10,8 @@ use format::Runtime;
 use wgpu::util::DeviceExt;
 
 use super::{
-    frame_buffer, frame_layout, mesh_buffers, pipeline_layouts, sampler, texture_entry, unfit,
-    upload, Prepare, Prepared, COMMON,
+    frame_buffer, frame_entries, frame_layout, mesh_buffers, pipeline_layouts, sampler,
+    texture_entry, unfit, upload, Prepare, Prepared, COMMON,
 };
 use crate::error::{Result, VerifyError};
 use crate::gpu::Gpu;
@@ -151,20 +151,7 @@ fn build<'g>(
             })
         })
         .collect();
-    let mut e0 = vec![
-        wgpu::BindGroupEntry {
-            binding: 0,
-            resource: frame.as_entire_binding(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 1,
-            resource: wgpu::BindingResource::Sampler(&edge),
-        },
-        wgpu::BindGroupEntry {
-            binding: 2,
-            resource: wgpu::BindingResource::Sampler(&edge),
-        },
-    ];
+    let mut e0 = frame_entries(&frame, &edge, &edge);
     e0.extend(
         buffers
             .iter()

@@ -1,5 +1,5 @@
 // banded (docs/output-format.md §7): the face's own cell-centred slice through clamp-to-edge, and within half
-// a texel of each edge (of the level sampled, at most level BAND_MAX_LEVEL's) a blend towards
+// a texel of each edge (of the level sampled, at most level PTEX_BAND_MAX_LEVEL's) a blend towards
 // the edge's shared function B, stored once per edge in `band`: the faces meeting at an edge
 // blend towards the same values, so the lookup is continuous across every edge and vertex at
 // any mix of resolutions, and the interior is exactly the cell-centred bilinear. Corner
@@ -11,49 +11,12 @@
 @group(1) @binding(0) var colour: texture_2d_array<f32>;
 @group(1) @binding(1) var band: texture_2d_array<f32>;
 
-// The band reaches half a texel of the level sampled, but no further than level 2's: beyond
-// it the resolve hides what is left, and the band would cover most of a minified face.
-const BAND_MAX_LEVEL: f32 = 2.0;
-
-// Chain parameter c = base + scale * t of each mode (the manifest's band_edge).
-fn band_mode(mode: u32, t: f32) -> f32 {
-    switch mode {
-        case 1u: { return 1.0 - t; }
-        case 2u: { return 0.5 * t; }
-        case 3u: { return 0.5 + 0.5 * t; }
-        case 4u: { return 0.5 - 0.5 * t; }
-        case 5u: { return 1.0 - 0.5 * t; }
-        default: { return t; }
-    }
-}
-
-fn band_texel(i: u32) -> vec4<f32> {
-    let w = textureDimensions(band, 0).x;
-    return texel(textureLoad(band, vec2<u32>(i % w, i / w), 0, 0));
-}
-
-// Scale of each mode's chain parameter per unit of the own edge parameter.
-fn band_scale(mode: u32) -> f32 {
-    return select(1.0, 0.5, mode >= 2u);
-}
-
-// B of packed edge `e` at the face's own edge parameter t, at the chain level nearest the
-// footprint along the edge (`dt`: the largest screen derivative of t), at most level
-// log2 n - 1 (the last with a midpoint): level l's samples k/(n/2^l), linearly, from sample
-// 2n - 2(n/2^l) + l of the chain. Every level holds the vertex values V at the vertices.
+// The band and its edge functions are the runtime library's (format's ptex.wgsl, prepended by
+// render.rs): the class layout's banded differs from the page layout's only in its lookup of
+// the face's own texels.
 fn band_at(e: u32, t: f32, dt: f32) -> vec4<f32> {
-    let first = e & 0x1ffffffu;
-    let log2n = (e >> 25u) & 15u;
-    let mode = e >> 29u;
-    let n0 = 1u << log2n;
-    let top = f32(max(log2n, 1u) - 1u);
-    let l = u32(clamp(round(log2(max(dt * band_scale(mode) * f32(n0), 1e-20))), 0.0, top));
-    let n = n0 >> l;
-    let base = first + 2u * n0 - 2u * n + l;
-    let x = band_mode(mode, clamp(t, 0.0, 1.0)) * f32(n);
-    let i = min(u32(floor(x)), n - 1u);
     count_fetch();
-    return mix(band_texel(base + i), band_texel(base + i + 1u), x - f32(i));
+    return ptex_band_at(band, e, t, dt, GREY);
 }
 
 @fragment
@@ -67,7 +30,7 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     count_fetch();
     let size = vec2<f32>(textureDimensions(colour, 0));
     let rho = max(length(dx * size), length(dy * size));
-    let level = clamp(log2(max(rho, 1e-20)), 0.0, BAND_MAX_LEVEL);
+    let level = clamp(log2(max(rho, 1e-20)), 0.0, PTEX_BAND_MAX_LEVEL);
     let half = min(0.5 * exp2(level) / size, vec2<f32>(0.5));
     // Per edge e: the distance to it, the own parameter along it, the band's half-width.
     let d = vec4<f32>(uv.y, 1.0 - uv.x, 1.0 - uv.y, uv.x);
