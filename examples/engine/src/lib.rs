@@ -1,7 +1,5 @@
-//! The integration example (docs/integration.md): what an engine does with a ptexpack OUTDIR
-//! converted with `--layout pages`, using the format crate alone — the manifest, the page
-//! and band tables, the KTX2 page arrays and mesh.glb — and the runtime WGSL library, drawn
-//! in one draw call headless with wgpu and read back as sRGB.
+//! The integration example (docs/integration.md): an OUTDIR of `--layout pages` read through
+//! the format crate alone and its runtime WGSL library, drawn in one draw headless with wgpu.
 
 use std::path::Path;
 
@@ -11,8 +9,7 @@ use wgpu::{util::DeviceExt, TextureView as View};
 
 pub type Error = Box<dyn std::error::Error>;
 
-/// Uploads an array's level 0 (pages and bands have one level; zstd levels inflated) as a
-/// 2D array texture.
+/// Uploads an array's level 0 (pages have one level; zstd inflated) as a 2D array texture.
 fn texture(dev: &wgpu::Device, q: &wgpu::Queue, dir: &Path, a: &ArrayEntry) -> Result<View, Error> {
     let file = &a.files.first().ok_or("an array without files")?.file;
     let bytes = std::fs::read(dir.join(file)).map_err(|e| format!("{file}: {e}"))?;
@@ -54,20 +51,16 @@ fn texture(dev: &wgpu::Device, q: &wgpu::Queue, dir: &Path, a: &ArrayEntry) -> R
 /// mesh.glb's triangles: (position, face uv, face id) per vertex, and the indices.
 pub fn mesh(path: &Path) -> Result<(Vec<f32>, Vec<u32>), Error> {
     let (doc, buffers, _) = gltf::import(path)?;
+    let data = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
     let (mut v, mut idx) = (Vec::new(), Vec::new());
     for prim in doc.meshes().flat_map(|m| m.primitives().collect::<Vec<_>>()) {
-        let r = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let r = prim.reader(data);
         let base = (v.len() / 6) as u32;
         let pos = r.read_positions().ok_or("no POSITION")?;
         let uv = r.read_tex_coords(0).ok_or("no TEXCOORD_0")?.into_f32();
-        let acc = prim
-            .attributes()
-            .find(|(s, _)| *s == gltf::Semantic::Extras("FACEID".into()))
-            .ok_or("no _FACEID")?
-            .1;
-        let ids =
-            gltf::accessor::Iter::<f32>::new(acc, |b| buffers.get(b.index()).map(|d| &d.0[..]))
-                .ok_or("_FACEID unreadable")?;
+        let id = gltf::Semantic::Extras("FACEID".into());
+        let acc = prim.attributes().find(|(s, _)| *s == id).ok_or("no _FACEID")?.1;
+        let ids = gltf::accessor::Iter::<f32>::new(acc, data).ok_or("_FACEID unreadable")?;
         for ((p, t), id) in pos.zip(uv).zip(ids) {
             v.extend_from_slice(&[p[0], p[1], p[2], t[0], t[1], id]);
         }

@@ -1,6 +1,5 @@
-//! `ptexpack-engine-example OUTDIR [RUNTIME] [OUT.png]`: renders an OUTDIR converted with
-//! `--layout pages` (default runtime banded), straight on from +z, 512x512 at
-//! 4x MSAA.
+//! `ptexpack-engine-example OUTDIR [RUNTIME] [OUT.png]`: an OUTDIR of `--layout pages`
+//! (default runtime banded) straight on from +z, 512x512 at 4x MSAA.
 
 use std::path::PathBuf;
 
@@ -12,12 +11,9 @@ fn main() -> Result<(), engine_example::Error> {
     let runtime = args.get(1).map_or("banded", |s| s.as_str()).parse()?;
     let out = args.get(2).map_or("engine.png", |s| s.as_str());
     let (v, _) = engine_example::mesh(&dir.join("mesh.glb"))?;
-    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-    for p in v.chunks_exact(6) {
-        for k in 0..3 {
-            (lo[k], hi[k]) = (lo[k].min(p[k]), hi[k].max(p[k]));
-        }
-    }
+    let axis = |k: usize| v.chunks_exact(6).map(move |p| p[k]);
+    let lo: [f32; 3] = std::array::from_fn(|k| axis(k).fold(f32::MAX, f32::min));
+    let hi: [f32; 3] = std::array::from_fn(|k| axis(k).fold(f32::MIN, f32::max));
     // Straight on from +z, 40 degrees high: perspective (depth 0..1) times a translation.
     let c: [f32; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
     let r = (0..3).map(|k| hi[k] - lo[k]).fold(0f32, f32::max).max(1e-6);
@@ -30,7 +26,5 @@ fn main() -> Result<(), engine_example::Error> {
         [0.0, 0.0, -1.0, z],
     ];
     let rgb = engine_example::render(&dir, runtime, view_proj, (512, 512), 4)?;
-    image::save_buffer(out, &rgb, 512, 512, image::ExtendedColorType::Rgb8)?;
-    println!("{out}");
-    Ok(())
+    Ok(image::save_buffer(out, &rgb, 512, 512, image::ExtendedColorType::Rgb8)?)
 }
