@@ -100,3 +100,22 @@ pub fn ptex_files(suffixes: &[&str]) -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// The inputs kept from the findings of fuzz target `target` (`fuzz/regressions/TARGET/`), by
+/// file name, sorted. Each is a crash, leak, time-out or limit hit that was fixed; the crate's
+/// `fuzz_regressions` test module replays them.
+pub fn fuzz_regressions(target: &str) -> Vec<(String, Vec<u8>)> {
+    let dir = workspace_root().join("fuzz/regressions").join(target);
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| {
+            let p = e.expect("directory entry").path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            (name, bytes)
+        })
+        .filter(|(n, _)| !n.starts_with('.') && !n.ends_with(".md"))
+        .collect();
+    out.sort();
+    out
+}
