@@ -1176,6 +1176,7 @@ fn bake(a: BakeArgs) -> Outcome {
             "float32" => Storage::Linear32,
             _ => Storage::Srgb8,
         },
+        ..Default::default()
     };
     let started = std::time::Instant::now();
     let r = bake::bake(&a.model, &a.out, &options).map_err(|e| Failure::Input(e.into()))?;

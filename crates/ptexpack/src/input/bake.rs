@@ -72,6 +72,9 @@ pub struct BakeOptions {
     /// Sample points per texel and axis (K in K×K), 1..=[`MAX_SAMPLES`].
     pub samples: u32,
     pub storage: Storage,
+    /// Most texels the bake may make, all faces together ([`MAX_TEXELS`] by default): checked
+    /// face by face before anything is baked, so a caller with less memory to give sets less.
+    pub max_texels: u64,
 }
 
 impl Default for BakeOptions {
@@ -80,6 +83,7 @@ impl Default for BakeOptions {
             resolution: Resolution::Density(1.0),
             samples: 4,
             storage: Storage::Srgb8,
+            max_texels: MAX_TEXELS,
         }
     }
 }
@@ -337,12 +341,13 @@ pub fn bake(model: &Path, out: &Path, options: &BakeOptions) -> Result<BakeRepor
             }
         };
         total += res.size() as u64;
-        if total > MAX_TEXELS {
+        if total > options.max_texels {
             return Err(bad(
                 model,
                 format!(
-                    "the faces up to face {f} already need over {MAX_TEXELS} texels: lower \
-                     --texel-density or give --res"
+                    "the faces up to face {f} already need over {} texels: lower \
+                     --texel-density or give --res",
+                    options.max_texels
                 ),
             ));
         }
