@@ -80,21 +80,76 @@ pub fn parse_gltf(
     base: Option<&Path>,
     options: &GltfOptions,
 ) -> Result<GltfImport, MeshError> {
-    // The gltf crate subtracts the header size from the declared GLB length unchecked.
-    if bytes.starts_with(b"glTF") {
-        let declared = bytes
-            .get(8..12)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
-        if declared.is_none_or(|n| n < 12) {
-            return Err(content(
-                "the GLB header is truncated or declares a length under 12 bytes",
-            ));
-        }
-    }
+    precheck(bytes).map_err(content)?;
     // The gltf crate has a few panicking paths on malformed input (checked for below where
     // known); the guard keeps any other one from taking the process down.
     std::panic::catch_unwind(|| parse_checked(bytes, base, options))
         .unwrap_or_else(|_| Err(content("the glTF parser failed on malformed input")))
+}
+
+/// Refuses what the `gltf` crate would panic on rather than report, naming the field: a GLB
+/// header that declares a length under its own 12 bytes (the GLB reader subtracts the header
+/// size unchecked), and a primitive whose `POSITION` accessor index is past the accessor list
+/// (gltf-json 1.4's validation indexes it unchecked to look at its `min` and `max`). Anything
+/// else malformed is left to `gltf`, which reports it. For every reader of glTF bytes in the
+/// workspace (the verifier's `mesh.glb` too).
+pub fn precheck(bytes: &[u8]) -> Result<(), String> {
+    let le32 = |o: usize| {
+        bytes
+            .get(o..o + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let json = if bytes.starts_with(b"glTF") {
+        if le32(8).is_none_or(|n| n < 12) {
+            return Err("the GLB header is truncated or declares a length under 12 bytes".into());
+        }
+        // The JSON chunk comes first; a malformed one is gltf's to report.
+        match (le32(12), bytes.get(16..20)) {
+            (Some(n), Some(b"JSON")) => match bytes.get(20..20usize.saturating_add(n)) {
+                Some(j) => j,
+                None => return Ok(()),
+            },
+            _ => return Ok(()),
+        }
+    } else {
+        bytes
+    };
+    // Parsed as gltf-json parses it: typed, unknown fields skipped unread (so bytes that are
+    // not UTF-8 there pass here as they pass there), only what the check needs kept. Where
+    // this does not parse, gltf does not either and reports why.
+    #[derive(serde::Deserialize)]
+    struct Doc {
+        #[serde(default)]
+        accessors: Vec<serde::de::IgnoredAny>,
+        #[serde(default)]
+        meshes: Vec<Mesh>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Mesh {
+        #[serde(default)]
+        primitives: Vec<Primitive>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Primitive {
+        #[serde(default)]
+        attributes: std::collections::BTreeMap<String, serde_json::Value>,
+    }
+    let Ok(doc) = serde_json::from_slice::<Doc>(json) else {
+        return Ok(());
+    };
+    let accessors = doc.accessors.len();
+    for (m, mesh) in doc.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let index = prim.attributes.get("POSITION").and_then(|i| i.as_u64());
+            if let Some(i) = index.filter(|&i| i >= accessors as u64) {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes.POSITION is accessor {i}, but the \
+                     file has {accessors} accessors"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn content(msg: impl Into<String>) -> MeshError {

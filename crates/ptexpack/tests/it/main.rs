@@ -9,6 +9,7 @@ mod continuity;
 mod coverage;
 mod edge_rounding;
 mod fixtures;
+mod fuzz_regressions;
 mod levels;
 mod memory;
 mod output_dir;
