@@ -488,6 +488,50 @@ fn page_index(name: &str) -> Option<u32> {
     name.strip_prefix("page_")?.split('_').next()?.parse().ok()
 }
 
+/// Refuses what the `ktx2` reader (0.5) would panic on rather than report: a basic data format
+/// descriptor block whose texel block dimension byte is 255 (it adds 1 to the byte unchecked).
+/// The descriptor blocks are walked as that reader walks them; anything else malformed is left
+/// to it, which reports it.
+fn ktx2_precheck(bytes: &[u8]) -> std::result::Result<(), String> {
+    let le32 = |o: usize| {
+        bytes
+            .get(o..o + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let (Some(off), Some(len)) = (le32(48), le32(52)) else {
+        return Ok(());
+    };
+    let (off, len) = (off as usize, len as usize);
+    let Some(mut data) = off
+        .checked_add(4)
+        .zip(off.checked_add(len))
+        .and_then(|(a, b)| bytes.get(a..b))
+    else {
+        return Ok(());
+    };
+    let mut block = 0;
+    while data.len() >= 8 {
+        let word = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+        let version = u16::from_le_bytes([data[4], data[5]]);
+        let size = u16::from_le_bytes([data[6], data[7]]) as usize;
+        if size < 8 || size > data.len() {
+            return Ok(());
+        }
+        let basic = word & 0x1_ffff == 0 && word >> 17 == 0 && version == 2;
+        if let Some(dims) = data.get(12..16).filter(|_| basic && size >= 16) {
+            if let Some(d) = dims.iter().position(|&d| d == u8::MAX) {
+                return Err(format!(
+                    "data format descriptor block {block}: texel block dimension {d} is 256 \
+                     texels, more than a KTX2 reader takes"
+                ));
+            }
+        }
+        data = &data[size..];
+        block += 1;
+    }
+    Ok(())
+}
+
 /// Reads one KTX2 array and checks it against its manifest entry.
 fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     let file = entry
@@ -562,6 +606,7 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     // A KTX2 file holds at most the payload plus its header, indices, data format descriptor
     // and key/value data, and the level alignment.
     let bytes = read_sized(&path, 80, payload + KTX2_OVERHEAD)?;
+    ktx2_precheck(&bytes).map_err(|m| bad(format!("not KTX2: {m}")))?;
     let reader = ktx2::Reader::new(&bytes[..]).map_err(|e| bad(format!("not KTX2: {e}")))?;
     let h = reader.header();
     let vk = h.format.map(|f| f.value()).unwrap_or(0);
@@ -641,6 +686,8 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
 fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
     let bad = |msg: String| VerifyError::file(path, msg);
     let bytes = read_sized(path, 12, MAX_GLB_BYTES)?;
+    // What the gltf crate would panic on is an error here (mesh::gltf::precheck).
+    mesh::gltf::precheck(&bytes).map_err(|m| bad(format!("glTF: {m}")))?;
     // Buffers only: images (which the verifier never uses) are not decoded.
     let gltf::Gltf {
         document: doc,

@@ -2,6 +2,7 @@
 //! the trade-off analysis.
 
 mod chart;
+mod fuzz_regressions;
 mod html;
 mod render;
 mod tradeoff;
