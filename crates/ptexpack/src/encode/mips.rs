@@ -75,3 +75,42 @@ pub(super) fn store_chain(
     }
     scratch::give(cur);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `reduce` takes the multiversioned 2×2 path for even sides and the general loop for an
+    /// axis at 1; both give each texel the mean of its box, summed in row order.
+    #[test]
+    fn reductions_are_the_box_means() {
+        let px = |i: usize, j: usize| -> Px {
+            let x = (i * 7 + j * 13) as f32 / 17.0;
+            [x, 1.0 - x, x * x, 0.5]
+        };
+        for (w, h) in [(8, 6), (2, 2), (16, 1), (1, 4), (6, 3)] {
+            let src: Vec<Px> = (0..w * h).map(|k| px(k % w, k / w)).collect();
+            let (out, w2, h2) = reduce(&src, w, h);
+            assert_eq!((w2, h2), ((w / 2).max(1), (h / 2).max(1)));
+            let (sx, sy) = (w / w2, h / h2);
+            for j in 0..h2 {
+                for i in 0..w2 {
+                    let mut want = [0f32; 4];
+                    for y in 0..sy {
+                        for x in 0..sx {
+                            let p = src[(j * sy + y) * w + i * sx + x];
+                            for c in 0..4 {
+                                want[c] += p[c];
+                            }
+                        }
+                    }
+                    let got = out[j * w2 + i];
+                    for c in 0..4 {
+                        let want = want[c] / (sx * sy) as f32;
+                        assert!((got[c] - want).abs() <= 1e-6, "{w}x{h} ({i},{j}) {c}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1222,4 +1222,64 @@ mod tests {
         // The boxes did go through the running sums (not the direct sum).
         assert!(fast > 0);
     }
+
+    /// The corner samples (the multiversioned `corner_grid_n`, one instance per tap count)
+    /// are the separable 4 × 4 kernel over the cells around each grid corner, clamped to the
+    /// range of the cells it takes, here summed directly.
+    #[test]
+    fn corner_samples_are_the_clamped_kernel() {
+        let (w, h) = (5usize, 3usize);
+        let stride = w + 2 * RING;
+        let data: Vec<Px> = (0..stride * (h + 2 * RING))
+            .map(|k| {
+                let x = ((k * 37) % 23) as f32 / 23.0;
+                [x, 1.0 - x, (x * 5.0).fract(), 1.0]
+            })
+            .collect();
+        let ext = Extended {
+            w,
+            h,
+            stride,
+            data,
+            border: [false; 4],
+        };
+        for wts in [
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.5, 0.5, 0.0],
+            [-0.0625, 0.5625, 0.5625, 0.0],
+            [-1.0 / 12.0, 7.0 / 12.0, 7.0 / 12.0, -1.0 / 12.0],
+        ] {
+            let grid = ext.corner_grid(wts);
+            assert_eq!(grid.len(), (w + 1) * (h + 1));
+            for j in 0..=h {
+                for i in 0..=w {
+                    let mut want = [0f32; 4];
+                    let (mut lo, mut hi) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
+                    for (s, &ws) in wts.iter().enumerate() {
+                        for (t, &wt) in wts.iter().enumerate() {
+                            if ws == 0.0 || wt == 0.0 {
+                                continue;
+                            }
+                            let c =
+                                ext.at(i as isize - 2 + t as isize, j as isize - 2 + s as isize);
+                            for q in 0..4 {
+                                want[q] += ws * wt * c[q];
+                                lo[q] = lo[q].min(c[q]);
+                                hi[q] = hi[q].max(c[q]);
+                            }
+                        }
+                    }
+                    let got = grid[j * (w + 1) + i];
+                    for q in 0..4 {
+                        let want = want[q].clamp(lo[q], hi[q]);
+                        assert!(
+                            (got[q] - want).abs() <= 1e-5,
+                            "taps {wts:?} corner ({i},{j}) channel {q}: {} vs {want}",
+                            got[q]
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

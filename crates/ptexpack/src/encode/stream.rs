@@ -203,23 +203,28 @@ impl LevelSink for MemorySink {
 pub(super) fn zeroed_large(len: usize) -> Vec<u8> {
     let v = vec![0u8; len];
     #[cfg(target_os = "linux")]
-    {
-        const PAGE: usize = 4096;
-        let p = v.as_ptr() as usize;
-        let (start, end) = (p.next_multiple_of(PAGE), (p + len) / PAGE * PAGE);
-        if end > start + (1 << 20) {
-            // SAFETY: advice on whole pages inside v's allocation, which stays valid and
-            // zeroed (populating maps zero pages for writing); no memory is read or written.
-            unsafe {
-                libc::madvise(
-                    start as *mut libc::c_void,
-                    end - start,
-                    libc::MADV_POPULATE_WRITE,
-                );
-            }
+    if let Some((start, n)) = populate_range(v.as_ptr() as usize, len) {
+        // Miri has no madvise (a system call it does not model); the advice changes no byte,
+        // so what runs under Miri is the same buffer and the range the call would be given.
+        #[cfg(not(miri))]
+        // SAFETY: advice on whole pages inside v's allocation (populate_range), which stays
+        // valid and zeroed (populating maps zero pages for writing); no memory is read or
+        // written.
+        unsafe {
+            libc::madvise(start as *mut libc::c_void, n, libc::MADV_POPULATE_WRITE);
         }
+        #[cfg(miri)]
+        let _ = (start, n);
     }
     v
+}
+
+/// The whole 4 KiB pages inside the `len` bytes at address `p`, as (start address, bytes),
+/// where they are worth one call (over 1 MiB).
+fn populate_range(p: usize, len: usize) -> Option<(usize, usize)> {
+    const PAGE: usize = 4096;
+    let (start, end) = (p.next_multiple_of(PAGE), (p + len) / PAGE * PAGE);
+    (end > start + (1 << 20)).then(|| (start, end - start))
 }
 
 /// Where pass 2 finds the corner-sampled level 0 (§4.2) whose edges
@@ -421,4 +426,49 @@ pub(super) fn encode_batch(
             (f, b)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The buffer is `len` zeros whatever its size, and the pages advised lie inside it: the
+    /// range is taken as a slice of the buffer and written (out of bounds would panic here and
+    /// be undefined behaviour for the kernel call; Miri checks the slice).
+    #[test]
+    fn zeroed_large_is_zeroed_and_advises_only_its_own_pages() {
+        for len in [0, 1, 4095, (1 << 20) + 3 * 4096 + 17, (3 << 20) + 5] {
+            let mut v = zeroed_large(len);
+            assert_eq!(v.len(), len);
+            assert!(v.iter().all(|&b| b == 0), "len {len}");
+            let base = v.as_ptr() as usize;
+            match populate_range(base, len) {
+                Some((start, n)) => {
+                    assert!(len > 1 << 20, "len {len}");
+                    assert_eq!(start % 4096, 0);
+                    assert_eq!(n % 4096, 0);
+                    let pages = &mut v[start - base..start - base + n];
+                    pages.fill(1);
+                    assert!(n + 2 * 4096 > len, "len {len}: {n} bytes advised");
+                }
+                None => assert!(len < (1 << 20) + 2 * 4096, "len {len}"),
+            }
+        }
+    }
+
+    #[test]
+    fn populate_range_stays_inside() {
+        assert_eq!(populate_range(4096, 1 << 20), None);
+        assert_eq!(
+            populate_range(4096, (1 << 20) + 4096),
+            Some((4096, (1 << 20) + 4096))
+        );
+        // Unaligned: one page less than the bytes, which is then not over 1 MiB.
+        assert_eq!(populate_range(1, (1 << 20) + 4096), None);
+        // Unaligned at both ends: the whole pages between.
+        assert_eq!(
+            populate_range(100, (2 << 20) + 4000),
+            Some((4096, (2 << 20)))
+        );
+    }
 }

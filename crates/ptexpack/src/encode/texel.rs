@@ -188,3 +188,42 @@ pub(super) fn store_all(fmt: TexelFormat, src: &[Px], alpha_one: bool, out: &mut
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The multiversioned run store writes what the per-texel store writes, for every format,
+    /// with and without forcing alpha to one.
+    #[test]
+    fn store_all_is_store_texel_by_texel() {
+        let src: Vec<Px> = (0..37)
+            .map(|k| {
+                let x = k as f32 / 36.0;
+                [x, 1.0 - x, (x * 3.0).fract(), 0.25 + 0.5 * x]
+            })
+            .chain([[-0.5, 2.0, f32::NAN, 1.5]])
+            .collect();
+        for fmt in [
+            TexelFormat::Rgba8Unorm,
+            TexelFormat::Rgba8Srgb,
+            TexelFormat::Rgba16Float,
+            TexelFormat::Rgba32Float,
+            TexelFormat::R8Unorm,
+            TexelFormat::Rg8Unorm,
+            TexelFormat::Rg16Float,
+            TexelFormat::Rg32Float,
+        ] {
+            for alpha_one in [false, true] {
+                let b = fmt.bytes();
+                let mut run = vec![0u8; src.len() * b];
+                store_all(fmt, &src, alpha_one, &mut run);
+                let mut one = vec![0u8; src.len() * b];
+                for (p, o) in src.iter().zip(one.chunks_exact_mut(b)) {
+                    store(fmt, *p, alpha_one, o);
+                }
+                assert_eq!(run, one, "{fmt:?} alpha_one {alpha_one}");
+            }
+        }
+    }
+}

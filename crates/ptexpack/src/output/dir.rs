@@ -50,6 +50,13 @@ fn unregister(list: &mut Vec<PathBuf>, p: &Path) {
 /// to end the process. Takes the lock for good, so no commit starts afterwards.
 pub fn remove_live_staging() {
     let mut list = live();
+    remove_all(&mut list);
+    // Keep the lock: the process is about to exit, and a commit must not start now.
+    std::mem::forget(list);
+}
+
+/// Removes every directory of `list` and empties it.
+fn remove_all(list: &mut Vec<PathBuf>) {
     for p in list.drain(..) {
         // A worker thread may still be creating files there: try again a few times.
         for _ in 0..3 {
@@ -58,8 +65,6 @@ pub fn remove_live_staging() {
             }
         }
     }
-    // Keep the lock: the process is about to exit, and a commit must not start now.
-    std::mem::forget(list);
 }
 
 /// The sibling names that belong to OUTDIR `name`: `.<name>.<tag>.`.
@@ -97,7 +102,9 @@ fn written_by_ptexpack(dir: &Path) -> bool {
 /// Swaps two existing paths atomically. `Unsupported` where the system or the file system
 /// cannot (the caller falls back to two renames).
 fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
-    #[cfg(target_os = "linux")]
+    // Miri does not model renameat2: there the two-rename fallback runs, as on a file system
+    // without RENAME_EXCHANGE.
+    #[cfg(all(target_os = "linux", not(miri)))]
     {
         use std::os::unix::ffi::OsStrExt;
         let c = |p: &Path| {
@@ -126,7 +133,7 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
             _ => Err(e),
         }
     }
-    #[cfg(not(target_os = "linux"))]
+    #[cfg(any(not(target_os = "linux"), miri))]
     {
         let _ = (a, b);
         Err(std::io::ErrorKind::Unsupported.into())
@@ -559,5 +566,190 @@ impl Drop for OutputDir {
         for d in self.created.iter().rev() {
             let _ = fs::remove_dir(d);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The transaction's guarantees on a real file system, and the clean-up the SIGINT/SIGTERM
+    //! handler runs (`remove_live_staging`). These run under Miri too (fuzz/README.md), with
+    //! the two-rename swap in place of `renameat2`.
+    use super::*;
+
+    /// A scratch directory, removed when dropped.
+    struct Tmp(PathBuf);
+
+    impl Tmp {
+        fn new(tag: &str) -> Tmp {
+            let p = std::env::temp_dir()
+                .join(format!("ptexpack-output-dir-{tag}-{}", std::process::id()));
+            let _ = fs::remove_dir_all(&p);
+            fs::create_dir_all(&p).unwrap();
+            Tmp(p)
+        }
+    }
+
+    impl Drop for Tmp {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    fn listed(p: &Path) -> bool {
+        live().iter().any(|q| q == p)
+    }
+
+    const MANIFEST: &[u8] = br#"{"format": "ptexpack-manifest"}"#;
+
+    fn output(out: &Path, files: &[(&str, &[u8])]) {
+        let mut d = OutputDir::begin(out).unwrap();
+        for (n, b) in files {
+            d.write(n, b).unwrap();
+        }
+        d.commit().unwrap();
+    }
+
+    #[test]
+    fn commit_puts_the_files_in_place_and_leaves_no_staging() {
+        let t = Tmp::new("commit");
+        let out = t.0.join("a/b/out");
+        let mut d = OutputDir::begin(&out).unwrap();
+        let staging = d.staging.clone();
+        assert!(listed(&staging));
+        d.write("manifest.json", MANIFEST).unwrap();
+        d.write("x.bin", &[1, 2, 3]).unwrap();
+        for bad in ["x.bin", ".hidden", "a/b", ""] {
+            assert!(d.write(bad, &[]).is_err(), "{bad:?}");
+        }
+        assert!(!out.exists(), "nothing shows before the commit");
+        let files = d.commit().unwrap();
+        assert_eq!(files, vec![out.join("manifest.json"), out.join("x.bin")]);
+        assert_eq!(fs::read(out.join("x.bin")).unwrap(), [1, 2, 3]);
+        assert_eq!(names(&t.0.join("a/b")), ["out"]);
+        assert!(!listed(&staging));
+    }
+
+    #[test]
+    fn a_second_commit_replaces_the_first_whole() {
+        let t = Tmp::new("replace");
+        let out = t.0.join("out");
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
+        output(&out, &[("manifest.json", MANIFEST), ("new.bin", b"new")]);
+        assert_eq!(names(&out), ["manifest.json", "new.bin"]);
+        assert_eq!(names(&t.0), ["out"], "no staging or trash left");
+        assert!(!live().iter().any(|p| p.starts_with(&t.0)));
+    }
+
+    #[test]
+    fn the_two_rename_swap_moves_the_old_output_aside() {
+        let t = Tmp::new("swap");
+        let out = t.0.join("out");
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
+        let mut d = OutputDir::begin(&out).unwrap();
+        d.write("new.bin", b"new").unwrap();
+        let trash = {
+            let mut list = live();
+            let trash = d.swap_by_two_renames(&mut list).unwrap();
+            assert!(list.contains(&trash) && !list.contains(&d.staging));
+            trash
+        };
+        d.done = true;
+        assert_eq!(names(&out), ["new.bin"]);
+        assert_eq!(names(&trash), ["manifest.json", "old.bin"]);
+        let name = trash.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(name.starts_with(".out.ptexpack-trash."), "{name}");
+        fs::remove_dir_all(&trash).unwrap();
+        unregister(&mut live(), &trash);
+    }
+
+    #[test]
+    fn dropped_without_commit_everything_is_as_it_was() {
+        let t = Tmp::new("drop");
+        // Missing parents: created by begin, removed again.
+        let deep = t.0.join("x/y/out");
+        let mut d = OutputDir::begin(&deep).unwrap();
+        let staging = d.staging.clone();
+        d.write("a.bin", b"a").unwrap();
+        drop(d);
+        assert_eq!(names(&t.0), Vec::<String>::new());
+        assert!(!listed(&staging));
+        // An existing output stays as it was.
+        let out = t.0.join("out");
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
+        let mut d = OutputDir::begin(&out).unwrap();
+        d.write("new.bin", b"new").unwrap();
+        drop(d);
+        assert_eq!(names(&out), ["manifest.json", "old.bin"]);
+        assert_eq!(names(&t.0), ["out"]);
+    }
+
+    #[test]
+    fn refuses_a_directory_it_did_not_write() {
+        let t = Tmp::new("notours");
+        let out = t.0.join("out");
+        fs::create_dir(&out).unwrap();
+        fs::write(out.join("keep.txt"), b"mine").unwrap();
+        let e = OutputDir::begin(&out).unwrap_err();
+        assert!(matches!(e.kind, OutputErrorKind::NotOurs), "{e}");
+        assert!(preflight(&out, false).is_err());
+        assert!(preflight(&out, true).is_ok());
+        drop(OutputDir::begin_with(&out, true).unwrap());
+        assert_eq!(names(&out), ["keep.txt"]);
+        assert_eq!(names(&t.0), ["out"]);
+        // A regular file is not an output directory, forced or not.
+        fs::write(t.0.join("file"), b"").unwrap();
+        assert!(OutputDir::begin_with(t.0.join("file"), true).is_err());
+    }
+
+    /// What the signal handler runs on the process's list of staging and trash directories.
+    #[test]
+    fn removing_the_live_staging_leaves_nothing() {
+        let t = Tmp::new("signal");
+        let a = t.0.join(".out.ptexpack-staging.1");
+        let b = t.0.join(".out.ptexpack-trash.1");
+        fs::create_dir_all(a.join("deep/er")).unwrap();
+        fs::write(a.join("deep/er/f.bin"), b"x").unwrap();
+        fs::create_dir_all(&b).unwrap();
+        fs::write(b.join("manifest.json"), MANIFEST).unwrap();
+        let missing = t.0.join("gone");
+        let mut list = vec![a.clone(), b.clone(), missing];
+        remove_all(&mut list);
+        assert!(list.is_empty());
+        assert_eq!(names(&t.0), Vec::<String>::new());
+    }
+
+    #[test]
+    #[cfg_attr(
+        miri,
+        ignore = "kill(2), which tells a dead run's staging from a live one's, is a system call Miri does not model"
+    )]
+    fn a_dead_runs_staging_goes_and_its_trash_comes_back() {
+        let t = Tmp::new("stale");
+        let out = t.0.join("out");
+        // No process has pid i32::MAX (pid_max is at most 2^22).
+        let dead = i32::MAX;
+        let staging = t.0.join(format!(".out.ptexpack-staging.{dead}"));
+        let trash = t.0.join(format!(".out.ptexpack-trash.{dead}.3"));
+        let ours =
+            t.0.join(format!(".out.ptexpack-staging.{}.999", std::process::id()));
+        for d in [&staging, &trash, &ours] {
+            fs::create_dir(d).unwrap();
+        }
+        fs::write(trash.join("manifest.json"), MANIFEST).unwrap();
+        preflight(&out, false).unwrap();
+        assert_eq!(names(&out), ["manifest.json"], "the old output is back");
+        let mut left = names(&t.0);
+        left.sort();
+        let ours_name = ours.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(left, [ours_name, "out".to_string()]);
     }
 }
