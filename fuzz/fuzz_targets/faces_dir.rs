@@ -1,0 +1,56 @@
+//! A per-face image folder with its mesh (`convert --faces`, `pack --faces`): a bundle
+//! (fuzz/src/lib.rs) of a mesh file at the top (the first `.obj`, `.gltf` or `.glb`, with any
+//! buffers beside it) and `faces/` holding `faces.json` and the images (`ID.png`, `ID.exr`).
+//!
+//! Read as `mesh::faces::load` reads it, packed into a .ptx as `ptexpack pack --faces` does
+//! (which must read back with the images' texels, face by face), and that .ptx exported to a
+//! folder again (`export --faces`) that must load back to the same texels.
+//!
+//! -max_len=65536 (fuzz/README.md).
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use ptex::PtexReader;
+use ptexpack::input::faces_export::{export, pack};
+
+fuzz_target!(|data: &[u8]| {
+    let bundle = ptexpack_fuzz::split(data);
+    let Some(mesh_name) = bundle.files.iter().map(|(n, _)| n).find(|n| {
+        !n.contains('/') && (n.ends_with(".obj") || n.ends_with(".gltf") || n.ends_with(".glb"))
+    }) else {
+        return;
+    };
+    let dir = ptexpack_fuzz::scratch("faces_dir");
+    bundle.write_to(&dir);
+    let faces = dir.join("faces");
+    let mesh_path = dir.join(mesh_name);
+    let _ = mesh::faces::first_image_format(&faces);
+    let Ok((images, topo, _)) = mesh::faces::load(&mesh_path, &faces) else {
+        return;
+    };
+    assert_eq!(images.faces.len(), topo.face_count());
+    let ps = images.spec.pixel_format().pixel_size();
+    for (res, texels) in &images.faces {
+        assert_eq!(texels.len(), res.size() * ps);
+    }
+
+    let ptx = dir.join("packed.ptx");
+    pack(&mesh_path, &faces, &ptx).expect("a folder that loads packs");
+    let r = PtexReader::open(&ptx).expect("packed .ptx opens");
+    assert_eq!(r.nfaces(), images.faces.len());
+    for (f, (res, texels)) in images.faces.iter().enumerate() {
+        assert_eq!(r.face_info(f).map(|i| i.res), Some(*res), "face {f}");
+        assert!(
+            r.face_data(f).expect("packed face reads") == *texels,
+            "face {f} texels"
+        );
+    }
+
+    let back = dir.join("exported");
+    export(&ptx, &back).expect("a packed .ptx exports");
+    let (again, _, _) = mesh::faces::load(&mesh_path, &back).expect("an exported folder loads");
+    assert!(
+        again.faces == images.faces,
+        "faces changed through pack and export"
+    );
+});

@@ -1,0 +1,79 @@
+//! A mesh file from memory through the mesh stage: OBJ text, or glTF JSON / GLB (told apart by
+//! their first bytes, as the loaders' callers would by extension), then what every later stage
+//! does with a mesh — the analysis (`ptexpack info`), the Ptex faces of both mesh types under
+//! both degenerate policies, quad recovery and the faces of the recovered mesh, and the round
+//! trip through the standard Ptex meta keys.
+//!
+//! glTF is read without a base folder (only the GLB blob and `data:` URIs resolve), welded and
+//! transformed (the defaults), then unwelded and untransformed.
+//!
+//! -max_len=65536 (fuzz/README.md).
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use mesh::gltf::{parse_gltf, GltfOptions};
+use mesh::quads::{recover, RecoverOptions};
+use mesh::{DegeneratePolicy, Mesh, MeshAnalysis, Topology, TopologyOptions};
+use ptex::format::{MeshType, MetaValue};
+
+fn topology(mesh: &Mesh) {
+    let a = MeshAnalysis::new(mesh);
+    for policy in [DegeneratePolicy::Keep, DegeneratePolicy::Reject] {
+        let _ = a.is_ptex_ready(policy);
+        for mesh_type in [MeshType::Quad, MeshType::Triangle] {
+            let opts = TopologyOptions {
+                mesh_type,
+                degenerate: policy,
+            };
+            if let Ok(t) = Topology::build(mesh, &opts) {
+                let infos = t.face_infos();
+                let n = infos.len() as i32;
+                for fi in &infos {
+                    for &adj in &fi.adjfaces {
+                        assert!(adj >= -1 && adj < n, "adjacent face {adj} of {n}");
+                    }
+                }
+                assert_eq!(t.poly_first_ptex_face.len(), mesh.polygon_count());
+            }
+        }
+    }
+}
+
+fn stages(mesh: &Mesh) {
+    topology(mesh);
+    let r = recover(mesh, &RecoverOptions::default());
+    assert!(r.mesh.polygon_count() <= mesh.polygon_count());
+    topology(&r.mesh);
+    for p in 0..mesh.polygon_count().min(64) {
+        let _ = (mesh.polygon_uvs(p), mesh.polygon_material(p));
+    }
+    // The meta-key round trip is the converter's mesh when none is given.
+    let meta = mesh.ptex_meta();
+    let (MetaValue::Int32(c), MetaValue::Int32(i), MetaValue::Float(p)) =
+        (&meta[0].value, &meta[1].value, &meta[2].value)
+    else {
+        panic!("ptex_meta layout");
+    };
+    let back = Mesh::from_ptex_meta(c, i, p).expect("a valid mesh's own meta keys");
+    assert_eq!(back.face_vertex_indices(), mesh.face_vertex_indices());
+}
+
+fuzz_target!(|data: &[u8]| {
+    let first = data.iter().find(|b| !b.is_ascii_whitespace());
+    if data.starts_with(b"glTF") || first == Some(&b'{') {
+        for options in [
+            GltfOptions::default(),
+            GltfOptions {
+                weld: false,
+                transforms: false,
+            },
+        ] {
+            if let Ok(g) = parse_gltf(data, None, &options) {
+                assert!(g.mesh.polygons().all(|p| p.len() == 3));
+                stages(&g.mesh);
+            }
+        }
+    } else if let Ok(m) = mesh::obj::parse_obj(data) {
+        stages(&m);
+    }
+});

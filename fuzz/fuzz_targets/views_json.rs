@@ -1,0 +1,51 @@
+//! VIEWS.json from memory: parse and check it as `convert --views` and `verify --views` do,
+//! write it back (`verify` writes this form) and parse that again — it must read back equal —
+//! then budget the example cube's faces from it (`plan::budget`: every view rasterised with
+//! the reference renderer's rules), where the views ask for at most [`MAX_PIXELS`] pixels in
+//! all: their cost is the pixel count a caller can see up front.
+//!
+//! -max_len=16384 (fuzz/README.md).
+#![no_main]
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use libfuzzer_sys::fuzz_target;
+use ptexpack::input::faceset::FaceSet;
+use ptexpack::plan::budget::ViewBudget;
+use reference::views::Views;
+
+/// Most pixels (all views together) budgeted per input.
+const MAX_PIXELS: u64 = 1 << 16;
+
+fn cube() -> &'static FaceSet {
+    static SET: OnceLock<FaceSet> = OnceLock::new();
+    SET.get_or_init(|| {
+        let dir = ptexpack_fuzz::scratch("views_json");
+        ptexpack::input::synth::write_example(&dir).expect("example asset");
+        FaceSet::load(Some(&dir.join("cube.obj")), &dir.join("cube.ptx")).expect("example faces")
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let origin = Path::new("VIEWS.json");
+    let Ok(views) = Views::parse(data, origin) else {
+        return;
+    };
+    let text = views.to_json();
+    let back = Views::parse(text.as_bytes(), origin).expect("written views read back");
+    assert_eq!(back, views, "views changed through to_json");
+
+    let pixels: u64 = views
+        .views
+        .iter()
+        .map(|v| v.width as u64 * v.height as u64)
+        .sum();
+    if pixels <= MAX_PIXELS {
+        for (tpp, aniso) in [(1.0, 16), (0.25, 1)] {
+            if let Ok(b) = ViewBudget::compute(cube(), &views, tpp, aniso) {
+                assert!(b.seen() + b.reached() <= cube().faces.len());
+            }
+        }
+    }
+});
