@@ -170,9 +170,11 @@ fn with_edits(mut file: Vec<u8>, ps: usize, nch: usize) -> Vec<u8> {
         }
     }
     let block = zlib(&planar);
-    let mut fi = FaceInfo::default();
-    fi.res = res;
-    fi.adjfaces = [-1, -1, -1, -1];
+    let fi = FaceInfo {
+        res,
+        adjfaces: [-1, -1, -1, -1],
+        ..Default::default()
+    };
     let mut body = Vec::new();
     body.extend_from_slice(&1u32.to_le_bytes());
     body.extend_from_slice(&fi.encode());
@@ -188,10 +190,12 @@ fn with_edits(mut file: Vec<u8>, ps: usize, nch: usize) -> Vec<u8> {
     records.extend_from_slice(&body);
 
     // Face 2: constant.
-    let mut fc = FaceInfo::default();
-    fc.res = Res::new(3, 3);
-    fc.flags = ptex::format::face_flags::CONSTANT;
-    fc.adjfaces = [-1, -1, -1, -1];
+    let fc = FaceInfo {
+        res: Res::new(3, 3),
+        flags: ptex::format::face_flags::CONSTANT,
+        adjfaces: [-1, -1, -1, -1],
+        ..Default::default()
+    };
     let mut body = Vec::new();
     body.extend_from_slice(&2u32.to_le_bytes());
     body.extend_from_slice(&fc.encode());
@@ -261,12 +265,12 @@ fn ptx_seeds() {
     put(
         &d,
         "cube_rgb8_small.ptx",
-        &ptx(&cube, &rgb8, &small, &[note.clone()]),
+        &ptx(&cube, &rgb8, &small, std::slice::from_ref(&note)),
     );
     put(
         &d,
         "cube_rgb8_edits.ptx",
-        &with_edits(ptx(&cube, &rgb8, &small, &[note.clone()]), 3, 3),
+        &with_edits(ptx(&cube, &rgb8, &small, std::slice::from_ref(&note)), 3, 3),
     );
     // Tiled: one 512x256 grey face (2 tiles of 256x256 at the writer's 64 KiB tiles).
     let one = ptexpack::input::synth::grid_mesh(1).unwrap();
@@ -687,7 +691,7 @@ fn outdir_seeds() {
     let d = seeds("verify_outdir");
     let t = tmp("outdir");
     let (p, o) = small_cube(&t, &TextureSpec::new(MeshType::Quad, DataType::U8, 3));
-    let all = Runtime::EVERY;
+    let all = Runtime::ALL;
     put(
         &d,
         "every_runtime",
@@ -753,7 +757,7 @@ fn convert_seeds() {
     put(&d, "meta_mesh_default", &bundle(b"", &ptx_only));
     // Heads: field order of `Opts` in fuzz_targets/convert.rs.
     let every: &[u8] = &[
-        0x7f, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 3, 1,
+        0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 3, 1,
     ];
     put(&d, "every_runtime", &bundle(every, &files));
     let views_png: &[u8] = &[0x05, 3, 0, 2, 1, 0, 1, 0, 0, 0, 0, 1, 1, 0, 1, 2, 3, 1];

@@ -4,7 +4,7 @@
 //! bake options in the bundle's head. A bake that succeeds must have written a .ptx that opens
 //! with the faces it reports, every face readable.
 //!
-//! -max_len=65536 (fuzz/README.md).
+//! -max_len=16384 (fuzz/run.sh).
 #![no_main]
 
 use arbitrary::Arbitrary;

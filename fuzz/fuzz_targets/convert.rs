@@ -14,7 +14,7 @@
 //! 64×64 get a `max_res`, files of more than 256 faces and views of more than 2^16 pixels in
 //! all are skipped.
 //!
-//! -max_len=65536 (fuzz/README.md).
+//! -max_len=65536 (fuzz/run.sh).
 #![no_main]
 
 use std::path::Path;
@@ -28,7 +28,7 @@ use ptexpack::settings::{
 
 #[derive(Debug, Default, Arbitrary)]
 struct Opts {
-    /// Bit i: `Runtime::EVERY[i]` (none: the defaults).
+    /// Bit i: `Runtime::ALL[i]` (none: the defaults).
     runtimes: u8,
     /// 0: no cap; else 2^(n % 7).
     max_res: u8,
@@ -67,7 +67,7 @@ fn settings(o: &Opts, dir: &Path, ptx: &Path, mesh: Option<&str>) -> Option<Sett
         ptx.to_path_buf(),
         dir.join("out"),
     );
-    let r: Vec<Runtime> = Runtime::EVERY
+    let r: Vec<Runtime> = Runtime::ALL
         .into_iter()
         .enumerate()
         .filter(|(i, _)| o.runtimes & (1 << i) != 0)

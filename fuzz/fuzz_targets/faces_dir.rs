@@ -2,14 +2,15 @@
 //! (fuzz/src/lib.rs) of a mesh file at the top (the first `.obj`, `.gltf` or `.glb`, with any
 //! buffers beside it) and `faces/` holding `faces.json` and the images (`ID.png`, `ID.exr`).
 //!
-//! Read as `mesh::faces::load` reads it, packed into a .ptx as `ptexpack pack --faces` does
+//! Read as `mesh::asset::load_asset_images` reads it, packed into a .ptx as `ptexpack pack --faces` does
 //! (which must read back with the images' texels, face by face), and that .ptx exported to a
 //! folder again (`export --faces`) that must load back to the same texels.
 //!
-//! -max_len=65536 (fuzz/README.md).
+//! -max_len=16384 (fuzz/run.sh).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
+use mesh::asset::load_asset_images;
 use ptex::PtexReader;
 use ptexpack::input::faces_export::{export, pack};
 
@@ -25,10 +26,10 @@ fuzz_target!(|data: &[u8]| {
     let faces = dir.join("faces");
     let mesh_path = dir.join(mesh_name);
     let _ = mesh::faces::first_image_format(&faces);
-    let Ok((images, topo, _)) = mesh::faces::load(&mesh_path, &faces) else {
+    let Ok((asset, images)) = load_asset_images(&mesh_path, &faces) else {
         return;
     };
-    assert_eq!(images.faces.len(), topo.face_count());
+    assert_eq!(images.faces.len(), asset.topology.face_count());
     let ps = images.spec.pixel_format().pixel_size();
     for (res, texels) in &images.faces {
         assert_eq!(texels.len(), res.size() * ps);
@@ -48,7 +49,7 @@ fuzz_target!(|data: &[u8]| {
 
     let back = dir.join("exported");
     export(&ptx, &back).expect("a packed .ptx exports");
-    let (again, _, _) = mesh::faces::load(&mesh_path, &back).expect("an exported folder loads");
+    let (_, again) = load_asset_images(&mesh_path, &back).expect("an exported folder loads");
     assert!(
         again.faces == images.faces,
         "faces changed through pack and export"

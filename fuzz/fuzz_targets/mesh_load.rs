@@ -7,7 +7,7 @@
 //! glTF is read without a base folder (only the GLB blob and `data:` URIs resolve), welded and
 //! transformed (the defaults), then unwelded and untransformed.
 //!
-//! -max_len=65536 (fuzz/README.md).
+//! -max_len=65536 (fuzz/run.sh).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

@@ -8,7 +8,7 @@
 //! tiled) data is the caller's choice, so this caller checks `expanded_len` first, as the
 //! converter does.
 //!
-//! -max_len=65536 (fuzz/README.md).
+//! -max_len=16384 (fuzz/run.sh).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

@@ -12,21 +12,22 @@
 //! that from a few bytes, so the declared size is the caller's budget to check, as an engine
 //! checks what it will upload.
 //!
-//! -max_len=131072 (fuzz/README.md).
+//! -max_len=65536 (fuzz/run.sh).
 #![no_main]
 
+use format::ArrayKind;
 use libfuzzer_sys::fuzz_target;
-use verify::load::{ArrayFormat, Asset};
+use verify::load::Asset;
 
 /// Most texel bytes (all arrays, every level and layer) loaded per input.
 const MAX_TEXEL_BYTES: u64 = 16 << 20;
 
-/// The texel bytes the manifest's arrays declare (unknown formats count as RGBA32F).
+/// The texel bytes the manifest's arrays declare.
 fn declared(m: &format::manifest::Manifest) -> u64 {
     m.arrays
         .iter()
         .map(|a| {
-            let f = ArrayFormat::parse(&a.format).unwrap_or(ArrayFormat::Rgba32Float);
+            let f = a.format;
             (0..a.levels.min(32))
                 .map(|l| {
                     f.image_bytes((a.width >> l).max(1), (a.height >> l).max(1))
@@ -70,11 +71,11 @@ fuzz_target!(|data: &[u8]| {
         assert!(m.triangle_face(t) < asset.manifest.faces);
     }
     for rt in &asset.manifest.runtimes {
-        for kind in ["corner", "cell", "bordered", "corner-one", "cell-one"] {
-            let _ = asset.class_arrays(&rt.runtime, kind);
+        for kind in ArrayKind::ALL {
+            let _ = asset.class_arrays(rt.runtime, kind);
         }
     }
-    let _ = asset.atlas_array();
+    let _ = (asset.atlas_array(), asset.band_array());
     if let Some(rects) = &asset.naive_rects {
         for r in rects {
             assert!(asset.page_array(r.page).is_some());

@@ -4,7 +4,7 @@
 //! the reference renderer's rules), where the views ask for at most [`MAX_PIXELS`] pixels in
 //! all: their cost is the pixel count a caller can see up front.
 //!
-//! -max_len=16384 (fuzz/README.md).
+//! -max_len=16384 (fuzz/run.sh).
 #![no_main]
 
 use std::path::Path;

@@ -28,9 +28,17 @@ pub enum ReferenceError {
     /// An asset's mesh could not be read or has no Ptex topology (the message names the file).
     #[error(transparent)]
     Mesh(#[from] mesh::MeshError),
+    /// An asset's mesh and .ptx do not load together or disagree ([`mesh::asset`]; the message
+    /// names both).
+    #[error(transparent)]
+    Asset(#[from] mesh::AssetError),
 }
 
 impl ReferenceError {
+    /// A request no file is to blame for (exit code 2).
+    pub fn is_usage(&self) -> bool {
+        matches!(self, ReferenceError::Usage(_))
+    }
     pub fn io(path: impl Into<PathBuf>, source: io::Error) -> Self {
         Self::Io {
             path: path.into(),

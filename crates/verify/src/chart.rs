@@ -15,7 +15,7 @@ use plotters::coord::combinators::WithKeyPoints;
 use plotters::prelude::*;
 
 use super::tradeoff::{CompressionPoint, RuntimeMemory, SweepPoint, U8_VARIANT};
-use super::{file_safe, Report, Run, VerifyError, ALL_RUNTIMES};
+use super::{file_safe, Report, Run, Runtime, VerifyError};
 
 /// The charts' directory inside the report directory.
 pub const CHART_DIR: &str = "charts";
@@ -32,6 +32,13 @@ pub struct Chart {
 
 /// The error measures drawn side by side (report field, axis name).
 const MEASURES: [(&str, &str); 2] = [("p999", "p99.9 error"), ("mean", "mean error")];
+/// The runs' charts add the edge error (within 1 px of a face edge), the seam measure that
+/// compares runtimes.
+const RUN_MEASURES: [(&str, &str); 3] = [
+    ("p999", "p99.9 error"),
+    ("mean", "mean error"),
+    ("edge", "edge error (≤ 1 px from an edge)"),
+];
 
 const FONT: &str = "sans-serif";
 const PANEL_W: u32 = 440;
@@ -39,21 +46,19 @@ const LEGEND_W: u32 = 170;
 const CHART_H: u32 = 380;
 const MESH: RGBColor = RGBColor(225, 225, 225);
 
-/// A fixed colour per runtime, in [`ALL_RUNTIMES`] order (grey for any other name).
+/// A fixed colour per runtime (grey for a name that is none).
 fn runtime_colour(name: &str) -> RGBColor {
-    const C: [RGBColor; ALL_RUNTIMES.len()] = [
-        RGBColor(214, 39, 40),   // naive
-        RGBColor(255, 127, 14),  // bordered
-        RGBColor(31, 119, 180),  // traverse
-        RGBColor(23, 190, 207),  // traverse-corners
-        RGBColor(148, 103, 189), // discard-plain
-        RGBColor(44, 160, 44),   // discard
-        RGBColor(140, 86, 75),   // atlas
-    ];
-    ALL_RUNTIMES
-        .iter()
-        .position(|r| r.name() == name)
-        .map_or(RGBColor(127, 127, 127), |i| C[i])
+    match name.parse::<Runtime>() {
+        Ok(Runtime::Naive) => RGBColor(214, 39, 40),
+        Ok(Runtime::Bordered) => RGBColor(255, 127, 14),
+        Ok(Runtime::Traverse) => RGBColor(31, 119, 180),
+        Ok(Runtime::TraverseCorners) => RGBColor(23, 190, 207),
+        Ok(Runtime::DiscardPlain) => RGBColor(148, 103, 189),
+        Ok(Runtime::Discard) => RGBColor(44, 160, 44),
+        Ok(Runtime::Banded) => RGBColor(227, 119, 194),
+        Ok(Runtime::Atlas) => RGBColor(140, 86, 75),
+        Err(_) => RGBColor(127, 127, 127),
+    }
 }
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
@@ -244,6 +249,7 @@ fn binary_axis(lo: f64, hi: f64) -> Axis {
 fn error_of(r: &Run, measure: &str) -> Option<f64> {
     match measure {
         "p999" => r.p999,
+        "edge" => r.edge_error,
         _ => r.mean,
     }
 }
@@ -331,7 +337,7 @@ fn log_chart<'a, 'b>(
     Ok(chart)
 }
 
-/// Error (p99.9 and mean) against frame time, the Pareto front as a staircase and traverse
+/// Error (p99.9, mean and edge) against frame time, the Pareto front as a staircase and traverse
 /// 1x's time (the iso-time budget) as a dashed line.
 fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
     let runs: Vec<&Run> = report
@@ -362,8 +368,8 @@ fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     }
     let (t0, t1, _) = log_range(runs.iter().filter_map(|r| r.time_ms));
     let title = format!("{scene}: error against frame time ({timer})");
-    let svg = svg(&title, 2, 2, &keys, |i, panel| {
-        let (measure, axis) = MEASURES[i];
+    let svg = svg(&title, 3, RUN_MEASURES.len(), &keys, |i, panel| {
+        let (measure, axis) = RUN_MEASURES[i];
         let (y0, y1, floor) = log_range(runs.iter().filter_map(|r| error_of(r, measure)));
         let mut chart = log_chart(
             panel,
@@ -422,7 +428,7 @@ fn time_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     Ok(Some(svg))
 }
 
-/// Error (p99.9 and mean) against MSAA rate, one line per runtime.
+/// Error (p99.9, mean and edge) against MSAA rate, one line per runtime.
 fn msaa_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError> {
     let runs: Vec<&Run> = report
         .runs
@@ -441,8 +447,8 @@ fn msaa_chart(report: &Report, scene: &str) -> Result<Option<String>, DrawError>
     let mhi = runs.iter().map(|r| r.msaa).max().unwrap_or(1) as f64;
     let (x0, x1) = (mlo / 1.5, mhi * 1.5);
     let title = format!("{scene}: error against MSAA rate");
-    let svg = svg(&title, 2, 2, &keys, |i, panel| {
-        let (measure, axis) = MEASURES[i];
+    let svg = svg(&title, 3, RUN_MEASURES.len(), &keys, |i, panel| {
+        let (measure, axis) = RUN_MEASURES[i];
         let (y0, y1, floor) = log_range(runs.iter().filter_map(|r| error_of(r, measure)));
         let mut chart = log_chart(
             panel,

@@ -238,9 +238,9 @@ fn the_verifier_renders_the_atlas_beside_the_ptex_runtimes() {
                 .unwrap_or_else(|| panic!("no {scene} {rt} row in\n{stdout}"));
             eprintln!("{line}");
             let cols: Vec<&str> = line.split_whitespace().collect();
-            // scene runtime msaa mean p99.9 max seam fseam step bad bytes
-            let seam: f64 = cols[6].parse().expect("seam excess");
-            let bad: u64 = cols[9].parse().expect("bad pixels");
+            // scene runtime msaa mean edge interior e/best-i p99.9 max seam fseam step bad
+            let seam: f64 = cols[9].parse().expect("seam excess");
+            let bad: u64 = cols[12].parse().expect("bad pixels");
             assert!(seam.is_finite() && seam > 0.0, "{line}");
             assert_eq!(bad, 0, "{line}");
         }

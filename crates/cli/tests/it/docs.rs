@@ -5,7 +5,9 @@
 
 use std::collections::BTreeSet;
 
-use format::manifest::{CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord};
+use format::manifest::{
+    BandRecord, CornersRecord, FaceRecord, FieldEntry, NaiveRect, Record, TraverseRecord,
+};
 use testkit::Scratch;
 
 fn doc() -> String {
@@ -56,7 +58,9 @@ fn doc_tables(doc: &str) -> Vec<(String, usize, Vec<FieldEntry>)> {
                     .parse()
                     .unwrap_or_else(|_| panic!("{name}: offset {:?}", c[0])),
                 name: c[1].clone(),
-                ty: c[2].clone(),
+                ty: c[2]
+                    .parse()
+                    .unwrap_or_else(|e| panic!("{name}: field type: {e}")),
             })
             .collect();
         out.push((name, size, fields));
@@ -76,6 +80,7 @@ fn table_layouts_in_the_doc_are_the_records() {
         layout::<TraverseRecord>(),
         layout::<CornersRecord>(),
         layout::<NaiveRect>(),
+        layout::<BandRecord>(),
     ];
     assert_eq!(documented, code);
 }
@@ -108,7 +113,7 @@ fn manifest_keys_in_the_doc_are_the_written_ones() {
         .arg(&out)
         .args([
             "--runtime",
-            "discard,discard-plain,traverse,traverse-corners,bordered,naive",
+            "discard,discard-plain,banded,traverse,traverse-corners,bordered,naive",
             "-q",
         ])
         .output()

@@ -51,7 +51,7 @@ fn complete(dir: &Path) -> Result<Vec<String>, String> {
     if have != want {
         return Err(format!("files {have:?}, manifest lists {want:?}"));
     }
-    Ok(m.settings.runtimes)
+    Ok(m.settings.runtimes.iter().map(|r| r.to_string()).collect())
 }
 
 /// The entries beside OUTDIR other than OUTDIR itself (staging or trash left behind).
@@ -217,7 +217,7 @@ fn a_second_convert_with_other_runtimes_leaves_exactly_its_files() {
     let ptx_s = ptx.to_str().expect("utf-8");
     let o = ptexpack(&["convert", "--ptex", ptx_s, "-o", out_s]);
     assert!(o.status.success(), "{o:?}");
-    assert_eq!(complete(&out).expect("complete"), ["discard", "traverse"]);
+    assert_eq!(complete(&out).expect("complete"), ["banded"]);
     let first = names(&out).len();
     let o = ptexpack(&[
         "convert",

@@ -14,7 +14,7 @@ use reference::procedural::TextureDesc;
 use reference::{Face, Scene};
 use std::process::Command;
 use testkit::Scratch;
-use verify::{self, Asset, Gpu, Options, Run, RuntimeKind, ALL_RUNTIMES};
+use verify::{self, Asset, Gpu, Options, Run, Runtime};
 
 fn gpu() -> Option<&'static Gpu> {
     static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
@@ -62,8 +62,8 @@ struct Converted {
 
 fn convert(scene: &Scene, tag: &str) -> Converted {
     let dir = Scratch::new(&format!("verify-{tag}"));
-    let (out, ptx) =
-        ptexpack_cli::suite::convert_scene(scene, &dir.0, &ALL_RUNTIMES).expect("scene converts");
+    let (out, ptx) = ptexpack_cli::suite::convert_scene(scene, &dir.0, &verify::report_order())
+        .expect("scene converts");
     Converted {
         _dir: dir,
         out,
@@ -113,7 +113,7 @@ fn runs_of(gpu: &Gpu, out: &Path, ptx: &Path, scene: &Scene, msaa: &[u32]) -> Ve
     runs
 }
 
-fn seam(runs: &[Run], rt: RuntimeKind, msaa: u32) -> Option<f64> {
+fn seam(runs: &[Run], rt: Runtime, msaa: u32) -> Option<f64> {
     runs.iter()
         .find(|r| r.runtime == rt.name() && r.msaa == msaa && r.status == "ok")
         .and_then(|r| r.seam_excess)
@@ -164,7 +164,7 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
     let c = convert(&s, "constant");
     let runs = runs_of(gpu, &c.out, &c.ptx, &s, &verify::DEFAULT_MSAA);
     assert_stable(&runs);
-    for rt in ALL_RUNTIMES {
+    for rt in verify::report_order() {
         for m in verify::DEFAULT_MSAA {
             let r = runs
                 .iter()
@@ -175,11 +175,14 @@ fn constant_colour_renders_exactly_in_every_runtime_and_rate() {
                 None => {
                     // Lookups per shaded sample, counted on the GPU: one for the single-lookup
                     // runtimes (coverage in A, no W < W_min fallback on a plane seen whole),
-                    // one to five for traverse, up to nine with the diagonals.
+                    // one to five for traverse, up to nine with the diagonals, and for banded
+                    // one plus a band lookup per edge band the sample is in (two, and the
+                    // vertex value, in a corner square): a small share of the samples.
                     let f = r.fetches_per_sample.expect("counted");
                     match rt {
-                        RuntimeKind::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
-                        RuntimeKind::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
+                        Runtime::Banded => assert!((1.0..=1.5).contains(&f), "{f}"),
+                        Runtime::Traverse => assert!((1.0..=5.0).contains(&f), "{f}"),
+                        Runtime::TraverseCorners => assert!((1.0..=9.0).contains(&f), "{f}"),
                         _ => assert!((f - 1.0).abs() < 1e-9, "{}: {f}", rt.name()),
                     }
                     let max = r.max.expect("measured");
@@ -208,9 +211,9 @@ fn seams_where_each_method_is_expected_to_show_them() {
         let at = |rt| seam(&runs, rt, 4).expect("seam excess measured");
         found.push((
             name,
-            at(RuntimeKind::Discard),
-            at(RuntimeKind::DiscardPlain),
-            at(RuntimeKind::Naive),
+            at(Runtime::Discard),
+            at(Runtime::DiscardPlain),
+            at(Runtime::Naive),
         ));
     }
     for (name, discard, plain, naive) in &found {
@@ -237,7 +240,7 @@ fn traverse_is_seamless_where_neighbours_share_a_resolution() {
     let c = convert(&s, "uniform");
     let runs = runs_of(gpu, &c.out, &c.ptx, &s, &[4]);
     assert_stable(&runs);
-    let t = seam(&runs, RuntimeKind::Traverse, 4).expect("measured");
+    let t = seam(&runs, Runtime::Traverse, 4).expect("measured");
     assert!(t <= 1.2, "traverse on equal resolutions: {t}");
 }
 
@@ -256,7 +259,7 @@ fn tampered_seam(
     gpu: &Gpu,
     s: &Scene,
     tag: &str,
-    rt: RuntimeKind,
+    rt: Runtime,
     file: &dyn Fn(&Asset) -> String,
     edit: &dyn Fn(&Asset, &mut Vec<u8>),
 ) -> (f64, f64) {
@@ -288,7 +291,7 @@ fn the_verifier_catches_a_wrong_traverse_rotation() {
         gpu,
         &uniform("plane", 128, 5),
         "tamper-rot",
-        RuntimeKind::Traverse,
+        Runtime::Traverse,
         &|_| "traverse.bin".into(),
         &|_, t| {
             let at = INTERIOR_FACE * 56 + 8 + 6;
@@ -306,7 +309,7 @@ fn the_verifier_catches_a_wrong_diagonal() {
         gpu,
         &uniform("plane", 128, 5),
         "tamper-corner",
-        RuntimeKind::TraverseCorners,
+        Runtime::TraverseCorners,
         &|_| "corners.bin".into(),
         &|_, t| {
             let r = INTERIOR_FACE * 48;
@@ -329,7 +332,7 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
         a.manifest
             .arrays
             .iter()
-            .find(|x| x.kind == "corner" && x.class == Some(class))
+            .find(|x| x.kind == format::ArrayKind::Corner && x.class == Some(class))
             .expect("the face's corner array")
             .clone()
     };
@@ -337,15 +340,13 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
         gpu,
         &preset("magnify", 128, true),
         "tamper-row",
-        RuntimeKind::Discard,
+        Runtime::Discard,
         &|a| corner_array(a).files[0].file.clone(),
         &|a, k| {
             let array = corner_array(a);
             let slice = a.faces.as_ref().expect("faces")[FACE].slice as usize;
             let level0 = u64::from_le_bytes(k[80..88].try_into().expect("8 bytes")) as usize;
-            let texel = verify::load::ArrayFormat::parse(&array.format)
-                .expect("format")
-                .bytes();
+            let texel = array.format.bytes();
             let row = array.width as usize * texel;
             let at = level0 + slice * array.height as usize * row;
             for t in k[at..at + row].chunks_exact_mut(texel) {
@@ -354,6 +355,77 @@ fn the_verifier_catches_a_zeroed_boundary_row() {
         },
     );
     assert!(good <= 1.3 && bad > 1.3, "{good} -> {bad}");
+}
+
+fn of(runs: &[Run], rt: Runtime, msaa: u32) -> &Run {
+    runs.iter()
+        .find(|r| r.runtime == rt.name() && r.msaa == msaa && r.status == "ok")
+        .unwrap_or_else(|| panic!("no {} run at {msaa}x", rt.name()))
+}
+
+/// The banded runtime on magnify (texels 12–50 px wide, 96 px, the issue's scene): its edges
+/// at most 0.7 of traverse's error, its interiors within 1.1 of discard-plain's (the
+/// cell-centred bilinear), its mean at most traverse's. And the bound can fail: with one
+/// shared edge sample of face (4, 4)'s bottom edge (x in [0, 0.25] at y = 0, in view) set to
+/// black in a copy of the band array, its edge error rises above the bound.
+#[test]
+fn banded_beats_traverse_at_magnified_edges_and_a_wrong_edge_sample_shows() {
+    let Some(gpu) = gpu_with_4x() else { return };
+    let s = preset("magnify", 96, true);
+    let c = convert(&s, "banded-magnify");
+    let runs = runs_of(gpu, &c.out, &c.ptx, &s, &[1, 4]);
+    assert_stable(&runs);
+    let edge = |r: &Run| r.edge_error.expect("edge error");
+    for m in [1, 4] {
+        let (b, t, p) = (
+            of(&runs, Runtime::Banded, m),
+            of(&runs, Runtime::Traverse, m),
+            of(&runs, Runtime::DiscardPlain, m),
+        );
+        eprintln!(
+            "magnify {m}x: edge banded {:.5} traverse {:.5}; interior banded {:.5} \
+             discard-plain {:.5}; mean banded {:.5} traverse {:.5}",
+            edge(b),
+            edge(t),
+            b.interior_error.unwrap(),
+            p.interior_error.unwrap(),
+            b.mean.unwrap(),
+            t.mean.unwrap()
+        );
+        assert!(
+            edge(b) <= 0.7 * edge(t),
+            "{m}x: edge {} vs {}",
+            edge(b),
+            edge(t)
+        );
+        assert!(b.interior_error.unwrap() <= 1.1 * p.interior_error.unwrap());
+        assert!(b.mean.unwrap() <= t.mean.unwrap());
+    }
+    let bound = 0.7 * edge(of(&runs, Runtime::Traverse, 4));
+    const FACE: usize = 36;
+    let asset = Asset::load(&c.out).expect("loads");
+    let rec = asset.bands.as_ref().expect("bands")[FACE];
+    let (first, log2n, mode) = format::manifest::band_edge::unpack(rec.edges[0]);
+    assert!(mode < 6, "face {FACE} reads its bottom edge's band");
+    // The chain sample a quarter along the edge from its start corner (x = 1/16, in view):
+    // chain parameter ¼ (mode 0) or ¾ (mode 1, the chain run the other way).
+    assert!(mode < 2, "a whole edge");
+    let n = 1usize << log2n;
+    let k = first as usize + if mode == 0 { n / 4 } else { 3 * n / 4 };
+    let band = asset.band_array().expect("band array");
+    let texel = band.format.bytes();
+    let bad_dir = c._dir.0.join("tampered");
+    copy_dir(&c.out, &bad_dir);
+    let path = bad_dir.join(format!("{}.ktx2", band.entry.name));
+    let mut bytes = std::fs::read(&path).expect("read");
+    let level0 = u64::from_le_bytes(bytes[80..88].try_into().expect("8 bytes")) as usize;
+    let at = level0 + k * texel;
+    bytes[at..at + 3 * texel / 4].fill(0);
+    std::fs::write(&path, &bytes).expect("write");
+    let bad = runs_of(gpu, &bad_dir, &c.ptx, &s, &[4]);
+    let tampered = edge(of(&bad, Runtime::Banded, 4));
+    eprintln!("magnify 4x: banded edge error {tampered:.5} tampered (bound {bound:.5})");
+    assert!(tampered > bound, "{tampered} <= {bound}");
 }
 
 #[test]
@@ -459,10 +531,10 @@ fn the_hostile_asset_renders_without_nan_inf_or_black_holes() {
     let ptx = hostile_asset(&dir.0);
     let out = dir.0.join("converted");
     let mut s = ptexpack::Settings::new(None, ptx.clone(), out.clone());
-    s.runtimes = ptexpack::settings::Runtime::ALL.to_vec();
+    s.runtimes = Runtime::per_face();
     ptexpack::convert(&s).expect("the hostile asset converts");
     let asset = Asset::load(&out).expect("loads");
-    assert_eq!(asset.manifest.coverage, "one-arrays");
+    assert_eq!(asset.manifest.coverage, format::Coverage::OneArrays);
     for view in 0..4 {
         let mut scene = reference::asset::asset_scene(&ptx, None, view).expect("view");
         scene.width = 96;
@@ -505,17 +577,13 @@ fn traverse_names_the_class_count_and_the_binding_limit() {
     assert_eq!(asset.manifest.classes.len(), 49);
     let limit = gpu.caps.max_sampled_textures;
     // Per-class runtimes draw class by class: any count works.
-    for rt in [
-        RuntimeKind::Discard,
-        RuntimeKind::DiscardPlain,
-        RuntimeKind::Bordered,
-    ] {
+    for rt in [Runtime::Discard, Runtime::DiscardPlain, Runtime::Bordered] {
         assert!(matches!(
             verify::Prepared::prepare(gpu, &asset, rt),
             Ok(verify::Prepare::Ready(_))
         ));
     }
-    match verify::Prepared::prepare(gpu, &asset, RuntimeKind::Traverse) {
+    match verify::Prepared::prepare(gpu, &asset, Runtime::Traverse) {
         Err(e) if limit < 49 => {
             let m = e.to_string();
             assert!(
@@ -631,9 +699,17 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
     }
     // The fronts name timed runs of the scene, and no run on a front is dominated by another.
     let fronts = json["pareto"].as_array().expect("pareto");
-    assert_eq!(fronts.len(), 2, "p99.9 and mean fronts of the one scene");
+    assert_eq!(
+        fronts.len(),
+        3,
+        "p99.9, mean and edge-error fronts of the one scene"
+    );
     for f in fronts {
-        let key = if f["error"] == "p999" { "p999" } else { "mean" };
+        let key = match f["error"].as_str() {
+            Some("p999") => "p999",
+            Some("edge") => "edge_error",
+            _ => "mean",
+        };
         let point = |name: &str| {
             let r = runs
                 .iter()

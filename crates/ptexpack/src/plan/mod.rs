@@ -39,90 +39,8 @@ pub enum PlanError {
     Settings(String),
 }
 
-/// Storage format of colour textures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TexelFormat {
-    Rgba8Unorm,
-    /// RGB sRGB-encoded, A linear (VK_FORMAT_R8G8B8A8_SRGB).
-    Rgba8Srgb,
-    Rgba16Float,
-    Rgba32Float,
-    /// Single-channel coverage ("one" arrays).
-    R8Unorm,
-    /// One-channel (grey) sources: the value in R, in G what A holds in the RGBA formats
-    /// (coverage, or the real alpha where coverage is in one-arrays). Half the bytes of RGBA.
-    Rg8Unorm,
-    Rg16Float,
-    Rg32Float,
-}
-
-impl TexelFormat {
-    pub fn bytes(self) -> usize {
-        match self {
-            TexelFormat::Rgba8Unorm | TexelFormat::Rgba8Srgb => 4,
-            TexelFormat::Rgba16Float => 8,
-            TexelFormat::Rgba32Float => 16,
-            TexelFormat::R8Unorm => 1,
-            TexelFormat::Rg8Unorm => 2,
-            TexelFormat::Rg16Float => 4,
-            TexelFormat::Rg32Float => 8,
-        }
-    }
-    pub fn channels(self) -> usize {
-        match self {
-            TexelFormat::R8Unorm => 1,
-            TexelFormat::Rg8Unorm | TexelFormat::Rg16Float | TexelFormat::Rg32Float => 2,
-            _ => 4,
-        }
-    }
-    /// A grey value in R and the alpha role in G ([`TexelFormat::Rg8Unorm`]).
-    pub fn is_grey(self) -> bool {
-        self.channels() == 2
-    }
-    /// The two-channel format of the same precision (for one-channel sources), where the
-    /// GPU has one: 8-bit sRGB has no two-channel format in WebGPU, so it stays RGBA.
-    pub fn grey(self) -> TexelFormat {
-        match self {
-            TexelFormat::Rgba8Unorm => TexelFormat::Rg8Unorm,
-            TexelFormat::Rgba16Float => TexelFormat::Rg16Float,
-            TexelFormat::Rgba32Float => TexelFormat::Rg32Float,
-            f => f,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            TexelFormat::Rgba8Unorm => "rgba8unorm",
-            TexelFormat::Rgba8Srgb => "rgba8srgb",
-            TexelFormat::Rgba16Float => "rgba16float",
-            TexelFormat::Rgba32Float => "rgba32float",
-            TexelFormat::R8Unorm => "r8unorm",
-            TexelFormat::Rg8Unorm => "rg8unorm",
-            TexelFormat::Rg16Float => "rg16float",
-            TexelFormat::Rg32Float => "rg32float",
-        }
-    }
-    /// One unit of the storage precision at value `x` (for tolerances).
-    pub fn unit(self, x: f32) -> f32 {
-        match self {
-            TexelFormat::Rgba8Unorm | TexelFormat::R8Unorm | TexelFormat::Rg8Unorm => 1.0 / 255.0,
-            // The wider of the sRGB steps on either side of x's code (alpha's step, 1/255, at
-            // least: the unit does not know the channel).
-            TexelFormat::Rgba8Srgb => {
-                let d = &format::srgb::tables().decode;
-                let s = format::srgb::encode(x) as usize;
-                let up = d[(s + 1).min(255)] - d[s];
-                let down = d[s] - d[s.saturating_sub(1)];
-                up.max(down).max(1.0 / 255.0)
-            }
-            TexelFormat::Rgba16Float | TexelFormat::Rg16Float => {
-                (x.abs().max(6.1e-5)) * (1.0 / 1024.0)
-            }
-            TexelFormat::Rgba32Float | TexelFormat::Rg32Float => {
-                (x.abs().max(1e-30)) * f32::EPSILON
-            }
-        }
-    }
-}
+/// Storage format of the arrays: the format crate's one vocabulary.
+pub use format::vocab::TexelFormat;
 
 /// A face after budgeting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -197,30 +115,16 @@ fn floor_log2(x: f64) -> i8 {
 }
 
 impl Plan {
-    /// The plan of `set` under `settings`; `views` is what the views need
-    /// ([`ViewBudget::compute`]) when `settings.views` asks for a view budget.
+    /// The plan of `set` under `settings` (which [`Settings::validate`] accepted); `views` is
+    /// what the views need ([`ViewBudget::compute`]) when `settings.views` asks for a view
+    /// budget.
     pub fn new(
         set: &FaceSet,
         settings: &Settings,
         views: Option<&ViewBudget>,
     ) -> Result<Self, PlanError> {
-        if let Some(m) = settings.max_res {
-            if m == 0 {
-                return Err(PlanError::Settings("--max-res must be at least 1".into()));
-            }
-        }
-        if let Some(d) = settings.texel_density {
-            if !(d > 0.0 && d.is_finite()) {
-                return Err(PlanError::Settings(
-                    "--texel-density must be a positive number".into(),
-                ));
-            }
-        }
-        if settings.mip_levels == Some(0) {
-            return Err(PlanError::Settings(
-                "--mip-levels must be at least 1".into(),
-            ));
-        }
+        // The options alone were checked before any input was read (Settings::validate);
+        // what is left depends on the source.
         let dt = set.format.data_type;
         if settings.color_space == ColorSpace::Srgb && dt != DataType::U8 {
             // sRGB is an 8-bit storage encoding; 16-bit and float Ptex data is linear by
