@@ -89,10 +89,12 @@ pub fn parse_gltf(
 
 /// Refuses what the `gltf` crate would panic on rather than report, naming the field: a GLB
 /// header that declares a length under its own 12 bytes (the GLB reader subtracts the header
-/// size unchecked), and a primitive whose `POSITION` accessor index is past the accessor list
-/// (gltf-json 1.4's validation indexes it unchecked to look at its `min` and `max`). Anything
-/// else malformed is left to `gltf`, which reports it. For every reader of glTF bytes in the
-/// workspace (the verifier's `mesh.glb` too).
+/// size unchecked), a primitive whose `POSITION` accessor index is past the accessor list
+/// (gltf-json 1.4's validation indexes it unchecked to look at its `min` and `max`), and a
+/// material's base colour image with a `bufferView` but no `mimeType`, or with neither a
+/// `bufferView` nor a `uri` (gltf 1.4's `Image::source` unwraps both; the glTF spec requires
+/// them, but its validation does not check). Anything else malformed is left to `gltf`, which
+/// reports it. For every reader of glTF bytes in the workspace (the verifier's `mesh.glb` too).
 pub fn precheck(bytes: &[u8]) -> Result<(), String> {
     let le32 = |o: usize| {
         bytes
@@ -117,12 +119,48 @@ pub fn precheck(bytes: &[u8]) -> Result<(), String> {
     // Parsed as gltf-json parses it: typed, unknown fields skipped unread (so bytes that are
     // not UTF-8 there pass here as they pass there), only what the check needs kept. Where
     // this does not parse, gltf does not either and reports why.
+    use serde::de::IgnoredAny;
     #[derive(serde::Deserialize)]
     struct Doc {
         #[serde(default)]
-        accessors: Vec<serde::de::IgnoredAny>,
+        accessors: Vec<IgnoredAny>,
         #[serde(default)]
         meshes: Vec<Mesh>,
+        #[serde(default)]
+        materials: Vec<Material>,
+        #[serde(default)]
+        textures: Vec<Texture>,
+        #[serde(default)]
+        images: Vec<Image>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Material {
+        #[serde(default, rename = "pbrMetallicRoughness")]
+        pbr: Option<Pbr>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Pbr {
+        #[serde(default, rename = "baseColorTexture")]
+        base_color: Option<TextureRef>,
+    }
+    #[derive(serde::Deserialize)]
+    struct TextureRef {
+        #[serde(default)]
+        index: serde_json::Value,
+    }
+    #[derive(serde::Deserialize)]
+    struct Texture {
+        #[serde(default)]
+        source: serde_json::Value,
+    }
+    #[derive(serde::Deserialize)]
+    struct Image {
+        #[serde(default, rename = "bufferView")]
+        view: Option<IgnoredAny>,
+        #[serde(default, rename = "mimeType")]
+        mime_type: Option<IgnoredAny>,
+        #[serde(default)]
+        uri: Option<IgnoredAny>,
     }
     #[derive(serde::Deserialize)]
     struct Mesh {
@@ -148,6 +186,30 @@ pub fn precheck(bytes: &[u8]) -> Result<(), String> {
                 ));
             }
         }
+    }
+    // Indices past their lists are gltf's validation to report.
+    let index = |v: &serde_json::Value| v.as_u64().and_then(|i| usize::try_from(i).ok());
+    for (m, material) in doc.materials.iter().enumerate() {
+        let Some(t) = material.pbr.as_ref().and_then(|p| p.base_color.as_ref()) else {
+            continue;
+        };
+        let Some(i) = index(&t.index)
+            .and_then(|t| doc.textures.get(t))
+            .and_then(|t| index(&t.source))
+        else {
+            continue;
+        };
+        let Some(image) = doc.images.get(i) else {
+            continue;
+        };
+        let what = match (&image.view, &image.mime_type, &image.uri) {
+            (Some(_), None, _) => "has a bufferView but no mimeType",
+            (None, _, None) => "has neither a uri nor a bufferView",
+            _ => continue,
+        };
+        return Err(format!(
+            "materials[{m}]'s base colour texture is images[{i}], which {what}"
+        ));
     }
     Ok(())
 }

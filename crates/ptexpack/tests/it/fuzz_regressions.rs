@@ -49,10 +49,23 @@ fn replay(
 fn bake_model_findings_are_errors_naming_the_model() {
     replay(
         "bake_model",
-        &[(
-            "gltf-position-accessor-past-the-list",
-            "t.gltf: glTF: meshes[0].primitives[0].attributes.POSITION is accessor 1, but the file has 0 accessors",
-        )],
+        &[
+            (
+                "gltf-position-accessor-past-the-list",
+                "t.gltf: glTF: meshes[0].primitives[0].attributes.POSITION is accessor 1, but the file has 0 accessors",
+            ),
+            // gltf 1.4's Image::source unwraps the uri where there is no bufferView.
+            (
+                "gltf-base-colour-image-without-uri-or-buffer-view",
+                "grid.glb: glTF: materials[0]'s base colour texture is images[0], which has neither a uri nor a bufferView",
+            ),
+            // And the mimeType where there is one (the input above, its image given a
+            // bufferView and nothing else).
+            (
+                "gltf-base-colour-image-buffer-view-without-mime-type",
+                "grid.glb: glTF: materials[0]'s base colour texture is images[0], which has a bufferView but no mimeType",
+            ),
+        ],
         |dir, b| {
             let model = top(b, &[".obj", ".gltf", ".glb"]).expect("a model");
             let out = dir.join("baked.ptx");
