@@ -5,8 +5,8 @@
 #   fuzz/run.sh TARGET SECONDS [CORPUS]   one target for SECONDS (CORPUS: where new inputs go,
 #                                         default fuzz/corpus/TARGET), seeds from fuzz/seeds/TARGET
 #   fuzz/run.sh --smoke [SECONDS]         CI: build every target, then run each for SECONDS
-#                                         (default 30) on a copy of its seeds, two at a time;
-#                                         fails when any target finds something
+#                                         (default 30) on a copy of its seeds, FUZZ_JOBS at a
+#                                         time (default 2); fails when any target finds something
 #   FUZZ_TARGET_DIR=DIR                   build there instead of fuzz/target
 #
 # Limits per target: -max_len is the largest input the target is given; -rss_limit_mb and
@@ -70,10 +70,11 @@ if [ "${1:-}" = "--smoke" ]; then
   trap 'rm -rf "$tmp"' EXIT
   names=("${TARGETS[@]%% *}")
   failed=()
-  # Two at a time (the CI machine has 2 cores).
-  for ((i = 0; i < ${#names[@]}; i += 2)); do
+  # Two at a time by default (the CI machine has 2 cores).
+  jobs=${FUZZ_JOBS:-2}
+  for ((i = 0; i < ${#names[@]}; i += jobs)); do
     pids=()
-    for t in "${names[@]:i:2}"; do
+    for t in "${names[@]:i:jobs}"; do
       run "$t" "$secs" "$tmp/$t" >"$tmp/$t.log" 2>&1 &
       pids+=("$!:$t")
     done
