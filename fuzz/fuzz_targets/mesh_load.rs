@@ -76,4 +76,18 @@ fuzz_target!(|data: &[u8]| {
     } else if let Ok(m) = mesh::obj::parse_obj(data) {
         stages(&m);
     }
+    // The same bytes as a file, through the loaders the commands call (by extension).
+    let name = if data.starts_with(b"glTF") {
+        "m.glb"
+    } else if first == Some(&b'{') {
+        "m.gltf"
+    } else {
+        "m.obj"
+    };
+    let path = ptexpack_fuzz::scratch("mesh_load").join(name);
+    std::fs::write(&path, data).expect("scratch file");
+    assert!(mesh::is_mesh(&path));
+    if mesh::load(&path).is_ok() {
+        let _ = mesh::load_for(&path, MeshType::Quad);
+    }
 });
