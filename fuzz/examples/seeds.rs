@@ -21,7 +21,7 @@ use ptex::format::{
     HEADER_SIZE,
 };
 use ptex::write::{encode_ptex, FaceInput, TextureSpec};
-use ptexpack::settings::{Compression, OutputFormat, Runtime, Settings};
+use ptexpack::settings::{ColorSpace, Compression, OutputFormat, Runtime, Settings};
 use ptexpack_fuzz::pack;
 
 fn root() -> PathBuf {
@@ -722,6 +722,42 @@ fn outdir_seeds() {
                 &t.join("o3"),
                 &[Runtime::Traverse, Runtime::TraverseCorners],
                 |s| s.compress = Compression::Bc7,
+            ),
+        ),
+    );
+    // The banded runtime with BC7 and zstd, and with sRGB and two mip levels (the same
+    // seeds were written by `ptexpack convert` from this cube).
+    put(
+        &d,
+        "banded_bc7_zstd",
+        &bundle(
+            b"",
+            &convert_to(
+                &p,
+                &o,
+                &t.join("o4"),
+                &[Runtime::Banded, Runtime::Atlas],
+                |s| {
+                    s.compress = Compression::Bc7;
+                    s.zstd = Some(1);
+                },
+            ),
+        ),
+    );
+    put(
+        &d,
+        "banded_srgb_mips2",
+        &bundle(
+            b"",
+            &convert_to(
+                &p,
+                &o,
+                &t.join("o5"),
+                &[Runtime::Banded, Runtime::Bordered],
+                |s| {
+                    s.color_space = ColorSpace::Srgb;
+                    s.mip_levels = Some(2);
+                },
             ),
         ),
     );

@@ -78,7 +78,7 @@ fn settings(o: &Opts, dir: &Path, ptx: &Path, mesh: Option<&str>) -> Option<Sett
     }
     s.max_res = (o.max_res != 0).then(|| 1 << (o.max_res % 7));
     s.texel_density = (o.density != 0).then(|| o.density as f64 / 8.0);
-    s.mip_levels = (o.mip_levels != 0).then(|| (o.mip_levels % 8) as u32);
+    s.mip_levels = (o.mip_levels != 0).then_some((o.mip_levels % 8) as u32);
     s.float_format = if o.float32 {
         FloatFormat::F32
     } else {
@@ -94,7 +94,7 @@ fn settings(o: &Opts, dir: &Path, ptx: &Path, mesh: Option<&str>) -> Option<Sett
     } else {
         OutputFormat::Ktx2
     };
-    s.zstd = (o.zstd != 0).then(|| (o.zstd % 4) as i32);
+    s.zstd = (o.zstd != 0).then_some((o.zstd % 4) as i32);
     s.compress = Compression::ALL[o.compress as usize % Compression::ALL.len()];
     s.bc_quality = BcQuality::ALL[o.bc_quality as usize % BcQuality::ALL.len()];
     s.bc_agree_passes = (o.bc_agree_passes % 3) as u32;

@@ -42,16 +42,13 @@ fuzz_target!(|data: &[u8]| {
     let bundle = ptexpack_fuzz::split(data);
     let dir = ptexpack_fuzz::scratch("verify_outdir");
     bundle.write_to(&dir);
-    // The engine-side manifest reader alone first (format crate), then the whole loader.
-    match format::manifest::Manifest::read(&dir) {
-        Ok(m) => {
-            let _ = (m.listed_files(), m.to_json());
-            if declared(&m) > MAX_TEXEL_BYTES {
-                return;
-            }
+    // The engine-side manifest reader alone first (format crate), then the whole loader
+    // (which reads the same manifest first and fails the same way where this does).
+    if let Ok(m) = format::manifest::Manifest::read(&dir) {
+        let _ = (m.listed_files(), m.to_json());
+        if declared(&m) > MAX_TEXEL_BYTES {
+            return;
         }
-        // The loader reads the same manifest first and fails the same way.
-        Err(_) => {}
     }
     let Ok(asset) = Asset::load(&dir) else {
         return;
