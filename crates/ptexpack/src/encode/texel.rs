@@ -227,6 +227,7 @@ mod tests {
             TexelFormat::Rgba8Srgb,
             TexelFormat::Rgba16Float,
             TexelFormat::Rgba32Float,
+            TexelFormat::Rgba16Unorm,
             TexelFormat::R8Unorm,
             TexelFormat::Rg8Unorm,
             TexelFormat::Rg16Float,
