@@ -21,6 +21,21 @@ pub struct AdapterReport {
     pub interpolation_note: Option<String>,
     /// How traverse reaches the classes: "binding-array" or "switch".
     pub class_bindings: String,
+    /// The device's limits and features: "adapter" (all the adapter has) or "webgpu"
+    /// (WebGPU's defaults: 16 sampled textures per stage, 4 bind groups, no native-only
+    /// features such as clamp-to-border or binding arrays).
+    pub limits: String,
+}
+
+/// Which limits and features the verifier's device asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DeviceLimits {
+    /// Everything the adapter offers.
+    #[default]
+    Adapter,
+    /// What a browser's WebGPU gives without asking: `wgpu::Limits::default()` and only
+    /// WebGPU's optional features (timestamps, BC, float32 filtering).
+    WebGpu,
 }
 
 /// What the runtimes need of the adapter, queried once.
@@ -121,9 +136,37 @@ pub struct Gpu {
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// Keeps Mesa's Vulkan device-selection layer quiet where there is no display session: without
+/// `XDG_RUNTIME_DIR` it tries to reach a Wayland compositor and prints "error: XDG_RUNTIME_DIR
+/// is invalid or not set" (twice a run) after a success. There it selects nothing (a headless
+/// verifier enumerates every adapter itself), so it is turned off (`NODEVICE_SELECT=1`) unless
+/// the user set `NODEVICE_SELECT` either way. Call it before other threads start (`main`);
+/// [`Gpu::new`] calls it too, once.
+pub fn quiet_device_select() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let no_session = std::env::var_os("XDG_RUNTIME_DIR").is_none_or(|d| d.is_empty());
+        if no_session && std::env::var_os("NODEVICE_SELECT").is_none() {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    });
+}
+
 impl Gpu {
+    /// The adapter renders on the CPU (lavapipe, llvmpipe, SwiftShader): its times are not
+    /// GPU figures.
+    pub fn is_cpu(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The default adapter (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and friends are honoured).
     pub fn new() -> Result<Gpu, VerifyError> {
+        Self::with_limits(DeviceLimits::Adapter)
+    }
+
+    /// The default adapter, its device opened with `limits`.
+    pub fn with_limits(which: DeviceLimits) -> Result<Gpu, VerifyError> {
+        quiet_device_select();
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -145,8 +188,15 @@ impl Gpu {
             | wgpu::Features::FLOAT32_FILTERABLE
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
             | wgpu::Features::TEXTURE_COMPRESSION_BC;
-        let features = have & wanted;
-        let limits = adapter.limits();
+        let (features, limits) = match which {
+            DeviceLimits::Adapter => (have & wanted, adapter.limits()),
+            DeviceLimits::WebGpu => (
+                have & (wgpu::Features::TIMESTAMP_QUERY
+                    | wgpu::Features::FLOAT32_FILTERABLE
+                    | wgpu::Features::TEXTURE_COMPRESSION_BC),
+                wgpu::Limits::default(),
+            ),
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("ptexpack verify"),
             required_features: features,
@@ -163,7 +213,7 @@ impl Gpu {
             max_sampled_textures: limits.max_sampled_textures_per_shader_stage,
             max_texture_layers: limits.max_texture_array_layers,
             max_texture_side: limits.max_texture_dimension_2d,
-            max_storage_binding: limits.max_storage_buffer_binding_size as u64,
+            max_storage_binding: limits.max_storage_buffer_binding_size,
             anisotropy,
             centroid,
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
@@ -187,6 +237,11 @@ impl Gpu {
                 "binding-array"
             } else {
                 "switch"
+            }
+            .to_string(),
+            limits: match which {
+                DeviceLimits::Adapter => "adapter",
+                DeviceLimits::WebGpu => "webgpu",
             }
             .to_string(),
         };
