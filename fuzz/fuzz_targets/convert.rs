@@ -3,7 +3,8 @@
 //! and a `faces/` folder, with every option of [`Settings`] drawn from the bundle's head: any
 //! set of runtimes, caps, mips, float format, colour space, KTX2 or PNG, zstd, block
 //! compression and its quality and agreement passes, reconstruction, the view budget, the
-//! streaming path (a small `--memory`), a report, atlas padding, and a second, incremental run.
+//! streaming path (a small `--memory`), a report, atlas padding, the page layout, and a
+//! second, incremental run.
 //!
 //! The output directory must be complete or absent: after an error it does not exist and
 //! nothing is left beside it; after success every file the manifest lists is there with its
@@ -55,6 +56,8 @@ struct Opts {
     stream: bool,
     atlas_padding: u8,
     again: bool,
+    /// The page layout (`--layout pages`) instead of the class layout.
+    pages: bool,
 }
 
 const MAX_FACES: usize = 256;
@@ -131,6 +134,9 @@ fn settings(o: &Opts, dir: &Path, ptx: &Path, mesh: Option<&str>) -> Option<Sett
         s.memory = 64 << 10;
     }
     s.atlas_padding = (o.atlas_padding % 9) as u32;
+    if o.pages {
+        s.layout = format::Layout::Pages;
+    }
     Some(s)
 }
 
