@@ -3,6 +3,7 @@
 
 mod chart;
 mod edge_metrics;
+mod fuzz_regressions;
 mod html;
 mod render;
 mod tradeoff;
