@@ -78,7 +78,9 @@ fn read_all(r: &PtexReader, filter: bool) {
         };
         let flt = PtexFilter::with_cache(r, opts, cache.clone());
         for f in 0..r.nfaces().min(FILTERED_FACES) {
-            let fi = r.face_info(f).copied().unwrap();
+            let Some(fi) = r.face_info(f).copied() else {
+                continue;
+            };
             if fi.res.size() * ps > EXPAND_LIMIT {
                 continue;
             }

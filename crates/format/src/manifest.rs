@@ -1157,6 +1157,37 @@ impl Record for PageRecord {
     }
 }
 
+/// The page layout's level sizes of a face whose level 0 is `w × h` with `levels` levels
+/// (each axis halved, at least 1: what the per-class arrays hold); `levels` ≤ 64.
+pub fn page_level_sizes(w: usize, h: usize, levels: u32) -> Vec<(usize, usize)> {
+    (0..levels)
+        .map(|l| ((w >> l).max(1), (h >> l).max(1)))
+        .collect()
+}
+
+/// The offset of each level in a face's page rectangle ([`PageRecord`]), and the rectangle's
+/// size, from [`page_level_sizes`]; `sizes` is not empty. A face at
+/// least as wide as tall (2^u ≥ 2^v) has its levels 1, 2, … in a row under level 0; a taller
+/// one in a column beside it — so a long thin face does not pay for a rectangle as tall as
+/// its level count.
+pub fn page_level_offsets(sizes: &[(usize, usize)]) -> (Vec<(usize, usize)>, (usize, usize)) {
+    let (w0, h0) = sizes[0];
+    let row = w0 >= h0;
+    let mut offs = vec![(0, 0)];
+    let mut along = 0;
+    for &(w, h) in &sizes[1..] {
+        offs.push(if row { (along, h0) } else { (w0, along) });
+        along += if row { w } else { h };
+    }
+    let (w1, h1) = sizes.get(1).copied().unwrap_or((0, 0));
+    let rect = if row {
+        (w0.max(along), h0 + h1)
+    } else {
+        (w0 + w1, h0.max(along))
+    };
+    (offs, rect)
+}
+
 /// A [`PageRecord`] table under another name: the page tables of the corner-sampled
 /// (`corner_pages`, discard) and bordered (`bordered_pages`) layouts, whose faces lie in their
 /// own page arrays.

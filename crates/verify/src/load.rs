@@ -9,8 +9,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use format::manifest::{
-    band_edge, decode_records, ArrayEntry, BandRecord, BorderedPageRecord, CornerPageRecord,
-    CornersRecord, FaceRecord, Manifest, NaiveRect, PageRecord, Record, TraverseRecord,
+    band_edge, decode_records, page_level_offsets, page_level_sizes, ArrayEntry, BandRecord,
+    BorderedPageRecord, CornerPageRecord, CornersRecord, FaceRecord, Manifest, NaiveRect,
+    PageRecord, Record, TraverseRecord,
 };
 use format::{ArrayKind, Layout, Runtime, TexelFormat};
 
@@ -406,24 +407,10 @@ impl Asset {
                 if r.layer as u32 >= e.layers {
                     return Err(bad(format!("layer {} of {}", r.layer, e.layers)));
                 }
-                let size =
-                    |log2: u8, l: u32| ((1u64 << log2) + extra).checked_shr(l).unwrap_or(0).max(1);
-                let w0 = size(r.ulog2, 0);
-                let h0 = size(r.vlog2, 0);
-                let (w1, h1) = if r.levels > 1 {
-                    (size(r.ulog2, 1), size(r.vlog2, 1))
-                } else {
-                    (0, 0)
-                };
-                // Levels 1.. in a row under level 0 (ulog2 >= vlog2), else a column beside it.
-                let (w, h) = if r.ulog2 >= r.vlog2 {
-                    let row: u64 = (1..r.levels as u32).map(|l| size(r.ulog2, l)).sum();
-                    (w0.max(row), h0 + h1)
-                } else {
-                    let column: u64 = (1..r.levels as u32).map(|l| size(r.vlog2, l)).sum();
-                    (w0 + w1, h0.max(column))
-                };
-                if r.x as u64 + w > e.width as u64 || r.y as u64 + h > e.height as u64 {
+                let side = |log2: u8| (1usize << log2) + extra;
+                let sizes = page_level_sizes(side(r.ulog2), side(r.vlog2), r.levels as u32);
+                let (w, h) = page_level_offsets(&sizes).1;
+                if r.x as usize + w > e.width as usize || r.y as usize + h > e.height as usize {
                     return Err(bad(format!(
                         "its {w}x{h} rectangle at ({}, {}) is not inside the {}x{} page",
                         r.x, r.y, e.width, e.height

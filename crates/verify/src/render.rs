@@ -286,6 +286,17 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
     None
 }
 
+/// Why a table's bytes cannot be bound as a storage buffer here, if they cannot.
+fn unfit_table(gpu: &Gpu, t: &[u8]) -> Option<String> {
+    (t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding).then(|| {
+        format!(
+            "a {}-byte table does not fit a storage binding of {}",
+            t.len(),
+            gpu.report.name
+        )
+    })
+}
+
 /// A runtime's whole WGSL: common.wgsl (with its interpolation and counters filled in), for
 /// traverse the generated class access, then the runtime's own file.
 #[doc(hidden)] // pub for the tests (tests/it/render.rs), not an API
@@ -669,12 +680,8 @@ impl<'g> Prepared<'g> {
             None
         };
         for t in std::iter::once(table).chain(corners.map(|c| &c[..])) {
-            if t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding {
-                return Ok(Prepare::Skipped(format!(
-                    "a {}-byte table does not fit a storage binding of {}",
-                    t.len(),
-                    gpu.report.name
-                )));
+            if let Some(why) = unfit_table(gpu, t) {
+                return Ok(Prepare::Skipped(why));
             }
         }
 

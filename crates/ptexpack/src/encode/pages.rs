@@ -14,7 +14,7 @@ use format::manifest::{BorderedPageRecord, CornerPageRecord, PageRecord};
 use super::array::{ArrayKind, TextureArray};
 use super::tables::Table;
 use crate::input::faceset::FaceSet;
-use crate::plan::{level_size, Plan};
+use crate::plan::Plan;
 
 /// Largest page side (WebGPU's default `maxTextureDimension2D`).
 pub const MAX_PAGE: usize = 8192;
@@ -29,35 +29,7 @@ pub struct Slot {
     pub y: u32,
 }
 
-/// Level sizes of a face whose level 0 is `w × h` with `levels` levels (each axis halved,
-/// at least 1: what the per-class arrays hold).
-pub fn level_sizes(w: usize, h: usize, levels: u32) -> Vec<(usize, usize)> {
-    (0..levels)
-        .map(|l| (level_size(w, l), level_size(h, l)))
-        .collect()
-}
-
-/// The offset of each level in a face's rectangle, and the rectangle's size. A face at
-/// least as wide as tall (2^u ≥ 2^v) has its levels 1, 2, … in a row under level 0; a taller
-/// one in a column beside it — so a long thin face does not pay for a rectangle as tall as
-/// its level count.
-pub fn level_offsets(sizes: &[(usize, usize)]) -> (Vec<(usize, usize)>, (usize, usize)) {
-    let (w0, h0) = sizes[0];
-    let row = w0 >= h0;
-    let mut offs = vec![(0, 0)];
-    let mut along = 0;
-    for &(w, h) in &sizes[1..] {
-        offs.push(if row { (along, h0) } else { (w0, along) });
-        along += if row { w } else { h };
-    }
-    let (w1, h1) = sizes.get(1).copied().unwrap_or((0, 0));
-    let rect = if row {
-        (w0.max(along), h0 + h1)
-    } else {
-        (w0 + w1, h0.max(along))
-    };
-    (offs, rect)
-}
+pub use format::manifest::{page_level_offsets as level_offsets, page_level_sizes as level_sizes};
 
 /// Shelf packing of rectangles (w, h) into layers of `width × MAX_PAGE`, in the order given:
 /// the slots, the layer count and the tallest layer's used height; `None` where one does not

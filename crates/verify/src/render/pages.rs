@@ -11,7 +11,7 @@ use wgpu::util::DeviceExt;
 
 use super::{
     frame_buffer, frame_entries, frame_layout, mesh_buffers, pipeline_layouts, sampler,
-    texture_entry, unfit, upload, Prepare, Prepared, COMMON,
+    texture_entry, unfit, unfit_table, upload, Prepare, Prepared, COMMON,
 };
 use crate::error::{Result, VerifyError};
 use crate::gpu::Gpu;
@@ -91,14 +91,8 @@ pub(super) fn prepare<'g>(gpu: &'g Gpu, asset: &Asset, runtime: Runtime) -> Resu
             return Ok(Prepare::Skipped(why));
         }
     }
-    for t in &bytes {
-        if t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding {
-            return Ok(Prepare::Skipped(format!(
-                "a {}-byte table does not fit a storage binding of {}",
-                t.len(),
-                gpu.report.name
-            )));
-        }
+    if let Some(why) = bytes.iter().find_map(|t| unfit_table(gpu, t)) {
+        return Ok(Prepare::Skipped(why));
     }
     gpu.scoped(&format!("preparing {name}"), || {
         build(gpu, asset, runtime, page, band, &bytes)
