@@ -288,13 +288,14 @@ fn unfit(gpu: &Gpu, a: &ArrayData) -> Option<String> {
 
 /// Why a table's bytes cannot be bound as a storage buffer here, if they cannot.
 fn unfit_table(gpu: &Gpu, t: &[u8]) -> Option<String> {
-    (t.is_empty() || t.len() % 4 != 0 || t.len() as u64 > gpu.caps.max_storage_binding).then(|| {
-        format!(
-            "a {}-byte table does not fit a storage binding of {}",
-            t.len(),
-            gpu.report.name
-        )
-    })
+    (t.is_empty() || !t.len().is_multiple_of(4) || t.len() as u64 > gpu.caps.max_storage_binding)
+        .then(|| {
+            format!(
+                "a {}-byte table does not fit a storage binding of {}",
+                t.len(),
+                gpu.report.name
+            )
+        })
 }
 
 /// A runtime's whole WGSL: common.wgsl (with its interpolation and counters filled in), for
