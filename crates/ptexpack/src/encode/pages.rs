@@ -31,13 +31,14 @@ pub struct Slot {
 
 pub use format::manifest::{page_level_offsets as level_offsets, page_level_sizes as level_sizes};
 
-/// Shelf packing of rectangles (w, h) into layers of `width × MAX_PAGE`, in the order given:
+/// Shelf packing of rectangles (w, h) into layers of `width × height`, in the order given:
 /// the slots, the layer count and the tallest layer's used height; `None` where one does not
-/// fit.
-fn shelves(
+/// fit. The page layout and the naive atlas (`tables::pack_pages`) both pack with it.
+pub(super) fn shelves(
     rects: &[(usize, usize)],
     order: &[usize],
     width: usize,
+    height: usize,
 ) -> Option<(Vec<Slot>, u32, usize)> {
     let mut slots = vec![
         Slot {
@@ -50,7 +51,7 @@ fn shelves(
     let (mut layer, mut x, mut y, mut shelf_h, mut used_h) = (0u32, 0usize, 0usize, 0usize, 0usize);
     for &i in order {
         let (w, h) = rects[i];
-        if w > width || h > MAX_PAGE {
+        if w > width || h > height {
             return None;
         }
         if x + w > width {
@@ -58,7 +59,7 @@ fn shelves(
             x = 0;
             shelf_h = 0;
         }
-        if y + h > MAX_PAGE {
+        if y + h > height {
             layer += 1;
             x = 0;
             y = 0;
@@ -76,12 +77,10 @@ fn shelves(
     Some((slots, layer + 1, used_h))
 }
 
-/// The packing of `rects` with the fewest texels: (slots, page width, page height, layers).
-/// Widths from the widest rectangle to [`MAX_PAGE`] in steps of [`WIDTH_STEP`] are tried;
-/// the pages are as tall as their tallest layer's shelves.
-pub fn pack(rects: &[(usize, usize)]) -> Option<(Vec<Slot>, usize, usize, u32)> {
+/// The shelf order: tallest first, then widest, then by index (the same layout from the same
+/// faces).
+pub(super) fn tallest_first(rects: &[(usize, usize)]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..rects.len()).collect();
-    // Tallest first, then widest, then by face: the same layout from the same faces.
     order.sort_by_key(|&i| {
         (
             std::cmp::Reverse(rects[i].1),
@@ -89,11 +88,19 @@ pub fn pack(rects: &[(usize, usize)]) -> Option<(Vec<Slot>, usize, usize, u32)> 
             i,
         )
     });
+    order
+}
+
+/// The packing of `rects` with the fewest texels: (slots, page width, page height, layers).
+/// Widths from the widest rectangle to [`MAX_PAGE`] in steps of [`WIDTH_STEP`] are tried;
+/// the pages are as tall as their tallest layer's shelves.
+pub fn pack(rects: &[(usize, usize)]) -> Option<(Vec<Slot>, usize, usize, u32)> {
+    let order = tallest_first(rects);
     let widest = rects.iter().map(|r| r.0).max().unwrap_or(1);
     let mut best: Option<(Vec<Slot>, usize, usize, u32)> = None;
     let mut width = widest.div_ceil(WIDTH_STEP) * WIDTH_STEP;
     while width <= MAX_PAGE {
-        if let Some((slots, layers, used_h)) = shelves(rects, &order, width) {
+        if let Some((slots, layers, used_h)) = shelves(rects, &order, width, MAX_PAGE) {
             let h = used_h.max(1);
             let texels = width as u64 * h as u64 * layers as u64;
             let better = best

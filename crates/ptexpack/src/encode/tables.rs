@@ -171,49 +171,28 @@ pub fn rects_table(rects: &[Rect]) -> Table {
     Table::of(rects)
 }
 
-/// Shelf-packs the planned faces (power-of-two sizes, tallest first) edge to edge into square
-/// pages; returns the page size and each face's rectangle (in face order).
+/// Shelf-packs the planned faces (power-of-two sizes, tallest first, [`super::pages::shelves`])
+/// edge to edge into square pages; returns the page size and each face's rectangle (in face
+/// order).
 pub fn pack_pages(plan: &Plan) -> (usize, Vec<Rect>) {
     let dims: Vec<(usize, usize)> = plan.faces.iter().map(|p| (p.res.u(), p.res.v())).collect();
     let area: usize = dims.iter().map(|(w, h)| w * h).sum();
     let largest = dims.iter().map(|&(w, h)| w.max(h)).max().unwrap_or(1);
     let side = ((area as f64).sqrt().ceil() as usize).next_power_of_two();
     let p = side.clamp(largest, largest.max(4096));
-    let mut order: Vec<usize> = (0..dims.len()).collect();
-    order.sort_by(|&a, &b| (dims[b].1, dims[b].0, a).cmp(&(dims[a].1, dims[a].0, b)));
-    let mut rects = vec![
-        Rect {
-            page: 0,
-            x: 0,
-            y: 0,
-            w: 0,
-            h: 0
-        };
-        dims.len()
-    ];
-    let (mut page, mut x, mut y, mut row_h) = (0u32, 0usize, 0usize, 0usize);
-    for f in order {
-        let (w, h) = dims[f];
-        if x + w > p {
-            x = 0;
-            y += row_h;
-            row_h = 0;
-        }
-        if y + h > p {
-            page += 1;
-            x = 0;
-            y = 0;
-            row_h = 0;
-        }
-        rects[f] = Rect {
-            page,
-            x: x as u32,
-            y: y as u32,
+    let order = super::pages::tallest_first(&dims);
+    let (slots, _, _) = super::pages::shelves(&dims, &order, p, p)
+        .expect("every face fits a page: p is at least the largest side");
+    let rects = slots
+        .iter()
+        .zip(&dims)
+        .map(|(s, &(w, h))| Rect {
+            page: s.layer,
+            x: s.x,
+            y: s.y,
             w: w as u32,
             h: h as u32,
-        };
-        x += w;
-        row_h = row_h.max(h);
-    }
+        })
+        .collect();
     (p, rects)
 }
