@@ -338,6 +338,15 @@ pub fn run_part(
             let plan = ptexpack::plan::Plan::new(&set, &s, None)?;
             let e = ptexpack::encode::encode_streamed(&set, &plan, &s, &|| {}, &mut Discard)?;
             std::hint::black_box(&e);
+            // Over the budget: how often a face left in the file was decoded (1.0: once each).
+            if let Some((peak, reads)) = set.cache_stats() {
+                eprintln!(
+                    "  faces decoded while encoding: {reads} of {} ({:.2} each), cache peak {:.1} MB",
+                    set.faces.len(),
+                    reads as f64 / set.faces.len().max(1) as f64,
+                    peak as f64 / 1e6
+                );
+            }
         }
         Part::Disk => {
             ptexpack::convert(&s)?;
@@ -495,15 +504,56 @@ pub fn format_parts(label: &str, p: &[PartRuns]) -> String {
     s
 }
 
-/// `bench scale`: for each face count, writes a [`make_input`] grid of `res`² faces to a
-/// scratch file, measures its [`parts`], and removes it. Returns (faces, parts) per size.
+/// What `bench scale` generates at each size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// [`make_input`]'s grid of RGB8 faces of this resolution.
+    Grid(usize),
+    /// [`synth::write_mixed_asset`]'s mixed RGBA8 asset.
+    Mixed,
+}
+
+impl Input {
+    pub fn describe(self) -> String {
+        match self {
+            Input::Grid(r) => format!("{r}x{r} RGB8"),
+            Input::Mixed => "mixed 16x16 to 256x256 RGBA8".into(),
+        }
+    }
+    fn write(self, path: &Path, faces: usize) -> Result<u64, PtexError> {
+        match self {
+            Input::Grid(r) => make_input(path, faces, r),
+            Input::Mixed => synth::write_mixed_asset(path, faces),
+        }
+    }
+}
+
+/// One size of `bench scale`.
+#[derive(Debug, Clone)]
+pub struct ScaleRuns {
+    pub faces: usize,
+    /// Texels at full resolution, every face.
+    pub texels: u64,
+    pub parts: Vec<PartRuns>,
+}
+
+/// The median CPU seconds of `part` among `parts` (NaN where it was not run).
+pub fn cpu_median_of(parts: &[PartRuns], part: Part) -> f64 {
+    parts
+        .iter()
+        .find(|r| r.part == part)
+        .map_or(f64::NAN, PartRuns::cpu_median)
+}
+
+/// `bench scale`: for each face count, writes `input` with that many faces to a scratch file,
+/// measures its [`parts`], and removes it.
 pub fn scale(
     exe: &Path,
     sizes: &[usize],
-    res: usize,
+    input: Input,
     runs: usize,
     runtimes: &[ptexpack::Runtime],
-) -> Result<Vec<(usize, Vec<PartRuns>)>, ptexpack::ConvertError> {
+) -> Result<Vec<ScaleRuns>, ptexpack::ConvertError> {
     sizes
         .iter()
         .map(|&n| {
@@ -511,11 +561,23 @@ pub fn scale(
                 "ptexpack-bench-scale-{}-{n}.ptx",
                 std::process::id()
             ));
-            let r = make_input(&ptx, n, res)
-                .map_err(|e| ptexpack::ConvertError::Input(e.into()))
-                .and_then(|_| parts(exe, &ptx, runs, runtimes));
+            let input_err = |e: PtexError| ptexpack::ConvertError::Input(e.into());
+            let r = input
+                .write(&ptx, n)
+                .map_err(input_err)
+                .and_then(|_| {
+                    let r = PtexReader::open(&ptx).map_err(input_err)?;
+                    Ok(r.face_infos().iter().map(|f| f.res.size() as u64).sum())
+                })
+                .and_then(|texels| {
+                    Ok(ScaleRuns {
+                        faces: n,
+                        texels,
+                        parts: parts(exe, &ptx, runs, runtimes)?,
+                    })
+                });
             let _ = std::fs::remove_file(&ptx);
-            r.map(|p| (n, p))
+            r
         })
         .collect()
 }

@@ -962,6 +962,27 @@ impl PtexReader {
         self.data_at(face, res).map_err(|e| self.err(Some(face), e))
     }
 
+    /// The smallest reduction of `face` the file stores (a square reduction from a level
+    /// block, §9.1), which [`face_data_at`](Self::face_data_at) reads without touching level
+    /// 0: `None` for a constant face, one with edits (its reductions are computed), or one
+    /// with no stored reduction. A box reduction of a constant face is constant, so where this
+    /// one varies the face does too — the cheap half of a constant test.
+    pub fn coarsest_stored_reduction(&self, face: usize) -> Option<Res> {
+        let fi = self.face_infos.get(face)?;
+        if fi.is_constant() || fi.has_edits() {
+            return None;
+        }
+        let r = *self.rfaceids.get(face)?;
+        (1..self.levels.len())
+            .rev()
+            .filter(|&l| r < self.levels[l].info.nfaces)
+            .find_map(|l| {
+                let l = i8::try_from(l).ok()?;
+                let res = Res::new(fi.res.ulog2.checked_sub(l)?, fi.res.vlog2.checked_sub(l)?);
+                (res.ulog2 >= 0 && res.vlog2 >= 0).then_some(res)
+            })
+    }
+
     /// Decodes every face at full res in parallel (rayon), in face order.
     pub fn read_all_faces(&self) -> Result<Vec<Vec<u8>>> {
         (0..self.nfaces())

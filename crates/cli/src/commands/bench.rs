@@ -63,7 +63,7 @@ pub enum BenchCommand {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "discard,traverse",
+            default_value = "banded",
             hide_possible_values = true
         )]
         runtime: Vec<Runtime>,
@@ -85,14 +85,17 @@ pub enum BenchCommand {
         )]
         runtime: Vec<Runtime>,
     },
-    /// `bench convert` on generated grids of each face count: time and peak RSS per size.
+    /// `bench convert` on generated grids of each face count: time, CPU and peak RSS per size.
     Scale {
         /// Face counts.
         #[arg(long, value_delimiter = ',', default_value = "1024,4096,16384")]
         sizes: Vec<usize>,
         /// Face resolution (a power of two).
-        #[arg(long, default_value_t = 128)]
+        #[arg(long, default_value_t = 128, conflicts_with = "mixed")]
         res: usize,
+        /// The mixed asset instead (see `make-input --mixed`).
+        #[arg(long)]
+        mixed: bool,
         /// Timed runs of each part per size.
         #[arg(long, default_value_t = 3)]
         runs: usize,
@@ -100,7 +103,7 @@ pub enum BenchCommand {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "discard,traverse",
+            default_value = "banded",
             hide_possible_values = true
         )]
         runtime: Vec<Runtime>,
@@ -115,7 +118,7 @@ pub enum BenchCommand {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "discard,traverse",
+            default_value = "banded",
             hide_possible_values = true
         )]
         runtime: Vec<Runtime>,
@@ -133,6 +136,11 @@ pub enum BenchCommand {
         /// Face resolution (a power of two).
         #[arg(long, default_value_t = 128)]
         res: usize,
+        /// Write the mixed asset instead, as production assets are: RGBA8 (1 in 8 faces with
+        /// a varying alpha, 1 in 32 constant), each side 16 to 256 texels, aspect up to 8:1;
+        /// 65536 faces hold about 1.1 GB of texels.
+        #[arg(long, conflicts_with_all = ["res", "strips"])]
+        mixed: bool,
         /// Write the long-strip asset instead: 2^LOG2 x 1 beside 1 x 2^LOG2 (1 to 15).
         #[arg(long, value_name = "LOG2", conflicts_with_all = ["faces", "res"])]
         strips: Option<i8>,
@@ -194,6 +202,7 @@ pub fn run(b: BenchCommand) -> Outcome {
         BenchCommand::Scale {
             sizes,
             res,
+            mixed,
             runs,
             runtime,
         } => {
@@ -203,12 +212,26 @@ pub fn run(b: BenchCommand) -> Outcome {
                 ));
             }
             let exe = std::env::current_exe()?;
-            for (n, parts) in
-                ptexpack_cli::bench::scale(&exe, &sizes, res, runs, &runtime).map_err(classified)?
+            let input = if mixed {
+                ptexpack_cli::bench::Input::Mixed
+            } else {
+                ptexpack_cli::bench::Input::Grid(res)
+            };
+            for s in ptexpack_cli::bench::scale(&exe, &sizes, input, runs, &runtime)
+                .map_err(classified)?
             {
                 print(&format!(
-                    "{n} faces of {res}x{res}:\n{}",
-                    ptexpack_cli::bench::format_parts("  ", &parts)
+                    "{} faces ({}, {:.1} M texels):\n{}",
+                    s.faces,
+                    input.describe(),
+                    s.texels as f64 / 1e6,
+                    ptexpack_cli::bench::format_parts("  ", &s.parts)
+                ))?;
+                print(&format!(
+                    "  disk cpu per texel {:.2} ns\n",
+                    ptexpack_cli::bench::cpu_median_of(&s.parts, ptexpack_cli::bench::Part::Disk)
+                        * 1e9
+                        / s.texels.max(1) as f64
                 ))?;
             }
             Ok(ExitCode::SUCCESS)
@@ -261,6 +284,21 @@ pub fn run(b: BenchCommand) -> Outcome {
             let bytes = ptexpack::input::synth::write_strip_asset(&out, log2)?;
             print(&format!(
                 "{}: 2^{log2} x 1 beside 1 x 2^{log2} RGB8, {bytes} bytes\n",
+                out.display()
+            ))
+        }
+        BenchCommand::MakeInput {
+            out,
+            faces,
+            mixed: true,
+            ..
+        } => {
+            if faces == 0 {
+                return Err(Failure::usage("--faces must be at least 1"));
+            }
+            let bytes = ptexpack::input::synth::write_mixed_asset(&out, faces)?;
+            print(&format!(
+                "{}: {faces} faces of 16x16 to 256x256 RGBA8, {bytes} bytes\n",
                 out.display()
             ))
         }

@@ -277,6 +277,17 @@ pub struct FaceSet {
     pub store: Option<Arc<TexelStore>>,
 }
 
+/// Whether face `f`'s smallest stored reduction has two different texels: then so has the
+/// face, and it is not constant (a reduction of equal texels is equal, in every data type).
+/// `false` says nothing: the face must be decoded to tell.
+fn reduction_varies(r: &PtexReader, f: usize, ps: usize) -> Result<bool, PtexError> {
+    let Some(res) = r.coarsest_stored_reduction(f) else {
+        return Ok(false);
+    };
+    let d = r.face_data_at(f, res)?;
+    Ok(!d.is_constant() && !ptex::utils::is_constant(&d.into_vec(ps), ps))
+}
+
 /// Refuses a triangle-mesh texture: the runtimes draw quad faces.
 fn check_quads(mesh_type: MeshType, path: &Path) -> Result<(), FaceSetError> {
     if mesh_type != MeshType::Quad {
@@ -296,8 +307,11 @@ impl FaceSet {
     }
 
     /// As [`load`](Self::load); where the decoded texels would take more than
-    /// `residency.texels` bytes, each face is decoded once here (for the constant test and
-    /// to surface a bad block now, naming the face) and then left in the file.
+    /// `residency.texels` bytes, the faces are left in the file and decoded as they are
+    /// encoded. The constant test is settled from a face's smallest stored reduction where
+    /// that varies (one small block read), else by decoding the face here. A bad block of a
+    /// face left in the file surfaces at encode, naming the face ([`deferred_error`]
+    /// (Self::deferred_error)); nothing is written then.
     pub fn load_with(
         mesh_path: Option<&Path>,
         ptex: &Path,
@@ -332,6 +346,26 @@ impl FaceSet {
             .into_par_iter()
             .map(|f| {
                 let fi = r.face_infos()[f];
+                let mut info = topo.faces[f].info;
+                info.res = fi.res;
+                let face = |texels, constant| Face {
+                    res: fi.res,
+                    texels,
+                    constant,
+                    info,
+                    corners: topo.faces[f].corners,
+                };
+                // A face left in the file is decoded again to encode: where its stored
+                // reduction varies, the constant test is settled without decoding it here.
+                if let Some(s) = &store {
+                    if reduction_varies(r, f, ps)? {
+                        let texels = Texels::InFile(InFile {
+                            store: s.clone(),
+                            face: f as u32,
+                        });
+                        return Ok(face(texels, false));
+                    }
+                }
                 let data = r.face_data_at(f, fi.res)?;
                 let (texels, constant) = if data.is_constant() || fi.is_constant() {
                     let c = r.face_data_at(f, Res::new(0, 0))?.into_vec(ps);
@@ -350,15 +384,7 @@ impl FaceSet {
                         None => (Texels::Full(d), constant),
                     }
                 };
-                let mut info = topo.faces[f].info;
-                info.res = fi.res;
-                Ok(Face {
-                    res: fi.res,
-                    texels,
-                    constant,
-                    info,
-                    corners: topo.faces[f].corners,
-                })
+                Ok(face(texels, constant))
             })
             .collect::<Result<Vec<_>, PtexError>>()?;
         Ok(Self {

@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use mesh::{Mesh, MeshError, Topology};
 use ptex::format::{BorderMode, DataType, EdgeFilterMode, MeshType, Res};
 use ptex::write::{self, FaceInput, TextureSpec};
@@ -123,6 +125,95 @@ pub fn write_grid_asset(path: &Path, faces: usize, res: usize) -> Result<u64, Pt
     let l = res.trailing_zeros() as i8;
     let inputs = paint_faces(&topo, |_| Res::new(l, l), 6.0);
     write::write_ptex(path, &rgb8_spec(), &inputs, &mesh.ptex_meta())?;
+    std::fs::metadata(path)
+        .map(|m| m.len())
+        .map_err(|e| PtexError::io(path, e))
+}
+
+/// The resolution of face `f` of the mixed benchmark asset: each side 2^4 to 2^8 texels
+/// (weights 25, 30, 25, 12, 8 %: a mean of about 4,300 texels, as painted assets have many
+/// small faces and few large ones), the longer side at most 8× the shorter.
+fn mixed_res(f: u32) -> Res {
+    let side = |c: u32| {
+        let x = (noise(f, 0x5eed, 0, c) + 1.0) * 0.5;
+        match x {
+            x if x < 0.25 => 4,
+            x if x < 0.55 => 5,
+            x if x < 0.80 => 6,
+            x if x < 0.92 => 7,
+            _ => 8,
+        }
+    };
+    let (u, v) = (side(0), side(1));
+    let (u, v) = if u > v + 3 {
+        (v + 3, v)
+    } else if v > u + 3 {
+        (u, u + 3)
+    } else {
+        (u, v)
+    };
+    Res::new(u, v)
+}
+
+/// What kind of face `f` of the mixed asset is: 1 in 32 one constant colour, 1 in 8 (of the
+/// rest) with a varying alpha, the rest opaque paint.
+fn mixed_kind(f: u32) -> u32 {
+    let x = (noise(f, 0xa1fa, 1, 0) + 1.0) * 0.5;
+    if x < 1.0 / 32.0 {
+        0
+    } else if x < 1.0 / 32.0 + 1.0 / 8.0 {
+        1
+    } else {
+        2
+    }
+}
+
+/// RGBA8 texels of face `f` of the mixed asset (paint with noise; alpha per [`mixed_kind`]).
+fn mixed_face(f: u32, corners: &[[f32; 3]; 4], res: Res) -> Vec<u8> {
+    let rgb = paint_face(f, corners, res, 6.0);
+    let (w, h) = (res.u(), res.v());
+    let kind = mixed_kind(f);
+    let mut out = Vec::with_capacity(w * h * 4);
+    for (t, px) in rgb.chunks_exact(3).enumerate() {
+        if kind == 0 {
+            out.extend_from_slice(&[rgb[0], rgb[1], rgb[2], 255]);
+            continue;
+        }
+        out.extend_from_slice(px);
+        let a = if kind == 1 {
+            let (u, v) = ((t % w) as f32 / w as f32, (t / w) as f32 / h as f32);
+            0.65 + 0.35 * (6.0 * u + 4.0 * v + f as f32).sin()
+        } else {
+            1.0
+        };
+        out.push((a * 255.0 + 0.5) as u8);
+    }
+    out
+}
+
+/// Writes the mixed benchmark asset: `faces` unit quads on a near-square grid, RGBA8, each
+/// face's resolution and kind from its index ([`mixed_res`], [`mixed_kind`]). 65,536 faces
+/// hold about 1.1 GB of texels, as a production asset does. Returns the file size.
+pub fn write_mixed_asset(path: &Path, faces: usize) -> Result<u64, PtexError> {
+    let bad = |e: MeshError| PtexError::usage(path, format!("benchmark mesh: {e}"));
+    let mesh = grid_mesh(faces).map_err(bad)?;
+    let topo = Topology::quad(&mesh).map_err(bad)?;
+    let inputs: Vec<FaceInput<'static>> = topo
+        .faces
+        .par_iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let mut info = face.info;
+            info.res = mixed_res(f as u32);
+            FaceInput::texels(info, mixed_face(f as u32, &face.corners, info.res))
+        })
+        .collect();
+    let spec = TextureSpec {
+        nchannels: 4,
+        alpha_channel: Some(3),
+        ..rgb8_spec()
+    };
+    write::write_ptex(path, &spec, &inputs, &mesh.ptex_meta())?;
     std::fs::metadata(path)
         .map(|m| m.len())
         .map_err(|e| PtexError::io(path, e))
