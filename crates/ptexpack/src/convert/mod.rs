@@ -8,6 +8,7 @@ use std::fmt;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 pub mod describe;
@@ -127,8 +128,9 @@ fn progress_bar(settings: &Settings, plan: &Plan) -> indicatif::ProgressBar {
     pb
 }
 
-/// A face that stayed in the .ptx and could not be read again while encoding (the file
-/// changed underneath): what was made of it is zeros, so the conversion fails.
+/// A face that stayed in the .ptx and could not be read while encoding (a bad block, or the
+/// file changed underneath): what was made of it is zeros, so the conversion fails, naming
+/// the face.
 fn deferred_ok(set: &FaceSet) -> Result<(), ConvertError> {
     match set.deferred_error() {
         Some(e) => Err(FaceSetError::from(e).into()),
@@ -732,18 +734,39 @@ fn input(role: InputRole, path: &Path) -> Result<Input, ConvertError> {
     Ok(Input { role, file, sha256 })
 }
 
-/// A KTX2 file being written from the encoder's batches.
+/// A streamed array being written from the encoder's batches: its levels at their places in
+/// the layout of a KTX2 file without supercompression ([`output::ktx2_layout`]).
 struct Staged {
+    /// Where the levels are put: the output file itself, or (with `--zstd` or `--format png`)
+    /// a scratch file that the output is made from once the levels are complete.
     file: std::fs::File,
+    /// The output file's final path (for errors).
     target: PathBuf,
     level_offsets: Vec<u64>,
+    /// The output file's length (with `--zstd`, known once it is compressed).
     total: u64,
+    /// The array's shape (no levels).
+    shape: output::TextureArray,
+    /// With `--zstd`: the output file, still empty, made from `file` by [`Staged::compress`].
+    zstd: Option<(std::fs::File, i32)>,
 }
 
-/// Puts the streamed arrays' levels at their places in their staged KTX2 files.
+/// What [`KtxSink`] makes of the streamed arrays.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SinkMode {
+    /// KTX2 files without supercompression, written in place.
+    Ktx2,
+    /// KTX2 files with zstd at this level, each made from its levels when they are complete.
+    Zstd(i32),
+    /// Debug images, made level by level when the levels are complete.
+    Images,
+}
+
+/// Puts the streamed arrays' levels at their places in their staged files.
 struct KtxSink<'d> {
     dir: &'d mut OutputDir,
     premultiplied: bool,
+    mode: SinkMode,
     /// Per array: its file when streamed.
     files: Vec<Option<Staged>>,
 }
@@ -766,7 +789,21 @@ impl encode::LevelSink for KtxSink<'_> {
             };
             let name = format!("{}.ktx2", a.name);
             let layout = output::ktx2_layout(&shape).map_err(|e| e.in_file(&name))?;
-            let (file, target) = self.dir.create(&name)?;
+            let (file, target, zstd) = match self.mode {
+                SinkMode::Ktx2 => {
+                    let (file, target) = self.dir.create(&name)?;
+                    (file, target, None)
+                }
+                SinkMode::Zstd(level) => {
+                    let (out, target) = self.dir.create(&name)?;
+                    (self.dir.scratch(&name)?, target, Some((out, level)))
+                }
+                SinkMode::Images => (
+                    self.dir.scratch(&a.name)?,
+                    self.dir.path().join(&a.name),
+                    None,
+                ),
+            };
             let io = |e| {
                 OutputError::from(output::OutputErrorKind::io(
                     "cannot write the staged file",
@@ -782,6 +819,8 @@ impl encode::LevelSink for KtxSink<'_> {
                 target,
                 level_offsets: layout.level_offsets,
                 total: layout.total,
+                shape,
+                zstd,
             }));
         }
         Ok(())
@@ -837,6 +876,29 @@ impl Staged {
     fn io(&self, what: &'static str, e: std::io::Error) -> OutputError {
         OutputError::from(output::OutputErrorKind::io(what, e)).in_file(&self.target)
     }
+
+    /// With `--zstd`: writes the output file from the complete levels, which then replaces the
+    /// scratch file (dropped, so its space is freed).
+    fn compress(&mut self) -> Result<(), OutputError> {
+        let Some((out, level)) = self.zstd.take() else {
+            return Ok(());
+        };
+        self.total = output::write_ktx2_zstd_from(&self.shape, level, &self.file, &out)
+            .map_err(|e| e.in_file(&self.target))?;
+        self.file = out;
+        Ok(())
+    }
+
+    /// Level `level`, read back whole (for a debug image).
+    fn level(&self, level: usize) -> Result<Vec<u8>, OutputError> {
+        use std::os::unix::fs::FileExt;
+        let bytes = self.shape.level_bytes(level as u32).unwrap_or(0);
+        let mut buf = vec![0u8; bytes as usize];
+        self.file
+            .read_exact_at(&mut buf, self.level_offsets[level])
+            .map_err(|e| self.io("cannot read back the staged levels", e))?;
+        Ok(buf)
+    }
 }
 
 /// The encoded data, the output directory when files were laid out up front, and those files.
@@ -870,21 +932,26 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             None => hash_inputs(settings),
         },
         || -> Result<Prepared, ConvertError> {
-            if settings.format != OutputFormat::Ktx2
-                || settings.layout == format::Layout::Pages
-                || settings.zstd.is_some()
+            if settings.layout == format::Layout::Pages
                 || settings.compress != crate::settings::Compression::None
             {
                 return Ok((prepare_with(settings, views.as_ref())?, None, Vec::new()));
             }
-            // KTX2 without supercompression: the level offsets are known from the shapes, so
-            // the class arrays go to their files as they encode (no arrays in memory).
+            // The level offsets are known from the shapes, so the class arrays go to their
+            // files as they encode (no arrays in memory): to the KTX2 files themselves, or to
+            // scratch files that zstd and the debug images read back once they are complete.
             let set = FaceSet::load_for(settings)?;
             let (budget, plan) = plan_faces(&set, settings, views.as_ref())?;
             let mut dir = OutputDir::begin_with(&settings.out_dir, settings.force)?;
+            let mode = match (settings.format, settings.zstd) {
+                (OutputFormat::Png, _) => SinkMode::Images,
+                (OutputFormat::Ktx2, Some(level)) => SinkMode::Zstd(level),
+                (OutputFormat::Ktx2, None) => SinkMode::Ktx2,
+            };
             let mut sink = KtxSink {
                 dir: &mut dir,
                 premultiplied: set.format.alpha.is_some(),
+                mode,
                 files: Vec::new(),
             };
             let pb = progress_bar(settings, &plan);
@@ -893,7 +960,12 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             deferred_ok(&set)?;
             let mut encoded = encoded;
             add_atlas(&set, &plan, settings, &mut encoded)?;
-            let staged = std::mem::take(&mut sink.files);
+            let mut staged = std::mem::take(&mut sink.files);
+            // The files one to a thread: a level's frame is sequential.
+            staged
+                .par_iter_mut()
+                .flatten()
+                .try_for_each(Staged::compress)?;
             Ok((
                 Converted {
                     set,
@@ -1011,7 +1083,19 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }
         }
         OutputFormat::Png => {
+            let mut staged = streamed.into_iter();
             for (a, tex) in c.encoded.arrays.iter().zip(&texs) {
+                if let Some(s) = staged.next().flatten() {
+                    // One level in memory at a time.
+                    for l in 0..s.level_offsets.len() {
+                        let data = s.level(l)?;
+                        let img = output::images::debug_image_of(&s.shape, l as u32, &data)
+                            .map_err(|e| e.in_file(&a.name))?;
+                        let name = img.file_name(&a.name);
+                        put(&mut dir, &mut files, name, &img.bytes, data.len() as u64)?;
+                    }
+                    continue;
+                }
                 for img in output::debug_images(tex).map_err(|e| e.in_file(&a.name))? {
                     let l = img.level as usize;
                     put(

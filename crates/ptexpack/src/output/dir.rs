@@ -456,6 +456,26 @@ impl OutputDir {
         Ok((file, target))
     }
 
+    /// A scratch file for data on its way into the output (e.g. levels staged before they are
+    /// compressed): open for reading and writing, already unlinked from the staging directory,
+    /// so it is never part of the output and its space is freed when it is dropped, whatever
+    /// ends the run. `name` (a plain file name) is only for errors.
+    pub fn scratch(&self, name: &str) -> Result<File, OutputError> {
+        let target = self.shown.join(name);
+        let path = self
+            .staging
+            .join(format!(".scratch-{}-{name}", self.files.len()));
+        let io = |what: &str, e| OutputError::from(OutputErrorKind::io(what, e)).in_file(&target);
+        let file = File::options()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .open(&path)
+            .map_err(|e| io("cannot create a scratch file", e))?;
+        fs::remove_file(&path).map_err(|e| io("cannot unlink a scratch file", e))?;
+        Ok(file)
+    }
+
     /// Ends a file from [`create`](Self::create): flushes it to disk with `sync`.
     pub fn finish(&self, file: File, target: &Path) -> Result<(), OutputError> {
         if self.sync {

@@ -40,6 +40,36 @@ impl DebugImage {
 /// [`TextureArray::validate`], or the image is too large for its format.
 pub fn debug_images(texture: &TextureArray) -> Result<Vec<DebugImage>, OutputError> {
     texture.validate()?;
+    refuse_blocks(texture)?;
+    (0..texture.levels.len() as u32)
+        .map(|l| debug_image(texture, l, &texture.levels[l as usize]))
+        .collect()
+}
+
+/// The debug image of level `level` of an array of `shape` (its levels are not read) whose
+/// level data is `data`: the image [`debug_images`] makes of that level, for a caller that
+/// holds one level at a time. Errors as [`debug_images`], and a `data` of the wrong length.
+pub fn debug_image_of(
+    shape: &TextureArray,
+    level: u32,
+    data: &[u8],
+) -> Result<DebugImage, OutputError> {
+    // The shape as `validate` checks it, without its levels.
+    super::ktx2::ktx2_layout(shape)?;
+    refuse_blocks(shape)?;
+    let n = shape.levels.len() as u32;
+    if level >= n || shape.level_bytes(level) != Some(data.len() as u64) {
+        return Err(OutputErrorKind::InvalidTexture(format!(
+            "level {level} of {n}: {} bytes given, {:?} expected",
+            data.len(),
+            shape.level_bytes(level)
+        ))
+        .into());
+    }
+    debug_image(shape, level, data)
+}
+
+fn refuse_blocks(texture: &TextureArray) -> Result<(), OutputError> {
     if texture.format.is_block_compressed() {
         return Err(OutputErrorKind::InvalidTexture(format!(
             "debug images hold texels; {:?} is block-compressed",
@@ -47,13 +77,11 @@ pub fn debug_images(texture: &TextureArray) -> Result<Vec<DebugImage>, OutputErr
         ))
         .into());
     }
-    (0..texture.levels.len() as u32)
-        .map(|l| debug_image(texture, l))
-        .collect()
+    Ok(())
 }
 
-/// The image of one level (already validated).
-fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> {
+/// The image of one level, its bytes `data` (already validated; `t`'s levels are not read).
+fn debug_image(t: &TextureArray, level: u32, data: &[u8]) -> Result<DebugImage, OutputError> {
     let (w, h) = t.level_size(level);
     let too_big = || {
         OutputError::from(OutputErrorKind::InvalidTexture(format!(
@@ -62,7 +90,6 @@ fn debug_image(t: &TextureArray, level: u32) -> Result<DebugImage, OutputError> 
         )))
     };
     let height = h.checked_mul(t.layers).ok_or_else(too_big)?;
-    let data = &t.levels[level as usize];
     let tb = t.format.bytes();
     let (wu, hu) = (w as usize, h as usize);
     // Image row → the texel bytes of that row: slice = row / h, flipped within the slice.

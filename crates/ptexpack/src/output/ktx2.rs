@@ -133,7 +133,7 @@ impl TextureArray {
     }
 
     /// Bytes of level `level` (all layers), or `None` on overflow.
-    fn level_bytes(&self, level: u32) -> Option<u64> {
+    pub(crate) fn level_bytes(&self, level: u32) -> Option<u64> {
         let (w, h) = self.level_size(level);
         let b = self.format.block_side();
         (w.div_ceil(b) as u64)
@@ -222,30 +222,36 @@ impl<'a> Ktx2File<'a> {
         let level_count = texture.levels.len();
 
         // Level payloads (compressed or not), level 0 first.
-        let (scheme, payloads): (u32, Vec<std::borrow::Cow<'a, [u8]>>) = match options
-            .supercompression
-        {
-            Supercompression::None => (
-                SCHEME_NONE,
-                texture.levels.iter().map(|l| l.as_slice().into()).collect(),
-            ),
-            Supercompression::Zstd { level } => {
-                if !(1..=22).contains(&level) {
-                    return Err(OutputErrorKind::InvalidTexture(format!(
-                        "zstd level {level} is outside 1..=22"
-                    ))
-                    .into());
+        let (scheme, payloads): (u32, Vec<std::borrow::Cow<'a, [u8]>>) =
+            match options.supercompression {
+                Supercompression::None => (
+                    SCHEME_NONE,
+                    texture.levels.iter().map(|l| l.as_slice().into()).collect(),
+                ),
+                Supercompression::Zstd { level } => {
+                    if !(1..=22).contains(&level) {
+                        return Err(OutputErrorKind::InvalidTexture(format!(
+                            "zstd level {level} is outside 1..=22"
+                        ))
+                        .into());
+                    }
+                    let mut out = Vec::with_capacity(level_count);
+                    let mut z = ZstdLevels::new(level)?;
+                    for data in &texture.levels {
+                        let mut frame = Vec::new();
+                        z.frame(
+                            data.len() as u64,
+                            |at, buf| {
+                                buf.copy_from_slice(&data[at as usize..at as usize + buf.len()]);
+                                Ok(())
+                            },
+                            &mut frame,
+                        )?;
+                        out.push(frame.into());
+                    }
+                    (SCHEME_ZSTD, out)
                 }
-                let mut out = Vec::with_capacity(level_count);
-                for data in &texture.levels {
-                    // Single-threaded bulk compression: the frame depends only on the
-                    // input, the level and the libzstd version pinned in Cargo.lock.
-                    let frame = zstd::bulk::compress(data, level).map_err(OutputErrorKind::Zstd)?;
-                    out.push(frame.into());
-                }
-                (SCHEME_ZSTD, out)
-            }
-        };
+            };
 
         let lens: Vec<u64> = payloads.iter().map(|p| p.len() as u64).collect();
         let uncompressed: Vec<u64> = texture.levels.iter().map(|l| l.len() as u64).collect();
@@ -413,6 +419,147 @@ pub fn ktx2_layout(texture: &TextureArray) -> Result<Ktx2Layout, OutputError> {
         level_offsets: placed.iter().map(|p| p.0).collect(),
         total,
     })
+}
+
+/// Writes into `out` the file [`write_ktx2`] makes of `shape` with zstd at `zstd_level`,
+/// reading the levels from `raw`, where they lie at [`ktx2_layout`]'s offsets (a staged file
+/// without supercompression). Level by level, in chunks: what is held is zstd's window, not
+/// the levels. Returns the file's length. Errors as [`write_ktx2`], and the files' as
+/// [`OutputErrorKind::Io`] (naming no file).
+pub fn write_ktx2_zstd_from(
+    shape: &TextureArray,
+    zstd_level: i32,
+    raw: &std::fs::File,
+    out: &std::fs::File,
+) -> Result<u64, OutputError> {
+    use std::io::{Seek, SeekFrom, Write};
+    use std::os::unix::fs::FileExt;
+    let layout = ktx2_layout(shape)?;
+    let lens: Vec<u64> = (0..shape.levels.len() as u32)
+        .map(|l| shape.level_bytes(l).unwrap_or(0))
+        .collect();
+    // The head's length does not depend on the levels' lengths: the levels go first, the head
+    // (with their offsets) after.
+    let (head, _, _) = lay_out(
+        shape.format,
+        shape.width,
+        shape.height,
+        shape.layers,
+        shape.alpha_premultiplied,
+        SCHEME_ZSTD,
+        &lens,
+        &lens,
+    )?;
+    let io = |what: &'static str| move |e| OutputError::from(OutputErrorKind::io(what, e));
+    let mut w = out;
+    w.seek(SeekFrom::Start(head.len() as u64))
+        .map_err(io("cannot write the file"))?;
+    let mut sink = std::io::BufWriter::with_capacity(1 << 20, w);
+    let mut z = ZstdLevels::new(zstd_level)?;
+    let mut frames = vec![0u64; lens.len()];
+    for l in (0..lens.len()).rev() {
+        frames[l] = z.frame(
+            lens[l],
+            |at, buf| {
+                raw.read_exact_at(buf, layout.level_offsets[l] + at)
+                    .map_err(io("cannot read back the staged levels"))
+            },
+            &mut sink,
+        )?;
+    }
+    sink.flush().map_err(io("cannot write the file"))?;
+    drop(sink);
+    let (head, _, total) = lay_out(
+        shape.format,
+        shape.width,
+        shape.height,
+        shape.layers,
+        shape.alpha_premultiplied,
+        SCHEME_ZSTD,
+        &frames,
+        &lens,
+    )?;
+    out.write_all_at(&head, 0)
+        .map_err(io("cannot write the file"))?;
+    Ok(total)
+}
+
+/// Bytes of a level fed to zstd at a time, by both writers: a frame depends on how its input
+/// is fed, so the levels written from memory and those read back from a staged file are fed
+/// alike and make the same frames (and the frames depend only on the level's bytes, the zstd
+/// level and the libzstd version pinned in Cargo.lock; single-threaded).
+const ZSTD_CHUNK: usize = 1 << 20;
+
+/// One zstd context making a frame per level.
+struct ZstdLevels {
+    cctx: zstd::zstd_safe::CCtx<'static>,
+    chunk: Vec<u8>,
+    out: Vec<u8>,
+}
+
+fn zstd_error(code: usize) -> OutputError {
+    OutputErrorKind::Zstd(std::io::Error::other(zstd::zstd_safe::get_error_name(code))).into()
+}
+
+impl ZstdLevels {
+    fn new(level: i32) -> Result<Self, OutputError> {
+        if !(1..=22).contains(&level) {
+            return Err(OutputErrorKind::InvalidTexture(format!(
+                "zstd level {level} is outside 1..=22"
+            ))
+            .into());
+        }
+        let mut cctx = zstd::zstd_safe::CCtx::create();
+        cctx.set_parameter(zstd::zstd_safe::CParameter::CompressionLevel(level))
+            .map_err(zstd_error)?;
+        Ok(Self {
+            cctx,
+            chunk: vec![0; ZSTD_CHUNK],
+            out: Vec::with_capacity(zstd::zstd_safe::CCtx::out_size()),
+        })
+    }
+
+    /// Writes the frame of a level of `len` bytes to `sink`, reading it [`ZSTD_CHUNK`] bytes
+    /// at a time with `read(offset, buf)`; returns the frame's length. The size is pledged (it
+    /// is in the frame header) and the last chunk goes in with the end of the frame.
+    fn frame(
+        &mut self,
+        len: u64,
+        mut read: impl FnMut(u64, &mut [u8]) -> Result<(), OutputError>,
+        sink: &mut impl std::io::Write,
+    ) -> Result<u64, OutputError> {
+        use zstd::zstd_safe::zstd_sys::ZSTD_EndDirective::{ZSTD_e_continue, ZSTD_e_end};
+        let write_err = |e| OutputError::from(OutputErrorKind::io("cannot write the file", e));
+        self.cctx
+            .set_pledged_src_size(Some(len))
+            .map_err(zstd_error)?;
+        let mut written = 0u64;
+        let mut at = 0u64;
+        loop {
+            let n = (len - at).min(ZSTD_CHUNK as u64) as usize;
+            read(at, &mut self.chunk[..n])?;
+            at += n as u64;
+            let last = at == len;
+            let op = if last { ZSTD_e_end } else { ZSTD_e_continue };
+            let mut input = zstd::zstd_safe::InBuffer::around(&self.chunk[..n]);
+            loop {
+                self.out.clear();
+                let mut output = zstd::zstd_safe::OutBuffer::around(&mut self.out);
+                let left = self
+                    .cctx
+                    .compress_stream2(&mut output, &mut input, op)
+                    .map_err(zstd_error)?;
+                sink.write_all(&self.out).map_err(write_err)?;
+                written += self.out.len() as u64;
+                if (last && left == 0) || (!last && input.pos() == n) {
+                    break;
+                }
+            }
+            if last {
+                return Ok(written);
+            }
+        }
+    }
 }
 
 fn lcm(a: u64, b: u64) -> u64 {

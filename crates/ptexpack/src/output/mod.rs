@@ -28,8 +28,8 @@ pub use dir::OutputDir;
 pub use glb::{faces_from_topology, write_glb, write_glb_with, GlbFace, GlbOptions};
 pub use images::{debug_images, DebugImage};
 pub use ktx2::{
-    ktx2_layout, write_ktx2, write_ktx2_to, Ktx2Layout, Ktx2Options, Supercompression, TexelFormat,
-    TextureArray,
+    ktx2_layout, write_ktx2, write_ktx2_to, write_ktx2_zstd_from, Ktx2Layout, Ktx2Options,
+    Supercompression, TexelFormat, TextureArray,
 };
 
 /// The generator string written into every container that has a field for it (KTX2

@@ -329,3 +329,55 @@ fn invalid_textures_are_errors_not_panics() {
         assert!(e.to_string().contains("zstd level"), "{e}");
     }
 }
+
+/// The streamed zstd writer (levels read back from a staged file of the uncompressed layout,
+/// compressed in chunks) makes the bytes of the in-memory one: smooth and noisy levels larger
+/// than its 1 MiB chunks, at fast and at slow levels.
+#[test]
+fn zstd_from_a_staged_file_writes_the_in_memory_bytes() {
+    use std::os::unix::fs::FileExt;
+    let dir = testkit::Scratch::new("ktx2-zstd-staged");
+    let mut t = texture(TexelFormat::Rgba8Unorm, 512, 256, 12, 10);
+    // Level 0 half smooth (long matches), half the noise pattern.
+    let half = t.levels[0].len() / 2;
+    for (i, b) in t.levels[0][..half].iter_mut().enumerate() {
+        *b = ((i / 4) % 251) as u8;
+    }
+    assert!(t.levels[0].len() > 3 << 20);
+    let layout = ptexpack::output::ktx2_layout(&t).unwrap();
+    let raw = std::fs::File::options()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(dir.0.join("raw"))
+        .unwrap();
+    for (l, data) in t.levels.iter().enumerate() {
+        raw.write_all_at(data, layout.level_offsets[l]).unwrap();
+    }
+    let shape = TextureArray {
+        levels: vec![Vec::new(); t.levels.len()],
+        ..t.clone()
+    };
+    for level in [1, 3, 12, 19, 22] {
+        let want = write_ktx2(
+            &t,
+            &Ktx2Options {
+                supercompression: Supercompression::Zstd { level },
+            },
+        )
+        .unwrap();
+        let path = dir.0.join(format!("z{level}.ktx2"));
+        let out = std::fs::File::create(&path).unwrap();
+        let n = ptexpack::output::write_ktx2_zstd_from(&shape, level, &raw, &out).unwrap();
+        drop(out);
+        let got = std::fs::read(&path).unwrap();
+        assert_eq!(n, got.len() as u64, "zstd {level}");
+        assert!(
+            got == want,
+            "zstd {level}: {} vs {} bytes",
+            got.len(),
+            want.len()
+        );
+    }
+}
