@@ -292,11 +292,6 @@ impl BandLayout {
             1,
         );
         let vertex = self.vertex_values(values, links);
-        let mut level: Vec<Vec<Px>> = self
-            .chains
-            .iter()
-            .map(|ch| self.chain_samples(ch, values, &vertex))
-            .collect();
         let bpp = fmt.bytes();
         let out = &mut a.levels[0];
         let mut put = |ch: &Chain, l: u32, samples: &[Px]| {
@@ -312,27 +307,29 @@ impl BandLayout {
                 store(fmt, p, alpha_one, &mut out[o..o + bpp]);
             }
         };
-        for (ch, s) in self.chains.iter().zip(&level) {
-            put(ch, 0, s);
-        }
-        // Levels 1 to a − 1 of a chain of n = 2^a (the lookup never reads a level without a
-        // midpoint sample): each the [1 2 1]/4 filter of the level before, with its vertex
-        // samples — the ends, and the midpoint where subfaces meet a quad — kept at level 0's
-        // V. The faces at a vertex pick their levels each from their own footprint along
-        // their own edges, which differ in length, so no finer rule could make them agree;
-        // with V at every level they agree at every vertex whatever levels they read.
-        for (ch, s) in self.chains.iter().zip(level.iter_mut()) {
+        // Chain by chain, its samples made and dropped: the samples of every chain at once
+        // took as much memory again as the faces' kept values.
+        for ch in &self.chains {
+            let mut s = self.chain_samples(ch, values, &vertex);
+            put(ch, 0, &s);
+            // Levels 1 to a − 1 of a chain of n = 2^a (the lookup never reads a level without
+            // a midpoint sample): each the [1 2 1]/4 filter of the level before, with its
+            // vertex samples — the ends, and the midpoint where subfaces meet a quad — kept at
+            // level 0's V. The faces at a vertex pick their levels each from their own
+            // footprint along their own edges, which differ in length, so no finer rule could
+            // make them agree; with V at every level they agree at every vertex whatever
+            // levels they read.
             let mid = ch.pieces.len() > 1;
             for l in 1..ch.n.trailing_zeros() {
-                let mut next = reduce(s);
+                let mut next = reduce(&s);
                 let m = next.len() - 1;
                 next[0] = s[0];
                 next[m] = s[s.len() - 1];
                 if mid {
                     next[m / 2] = s[(s.len() - 1) / 2];
                 }
-                *s = next;
-                put(ch, l, s);
+                s = next;
+                put(ch, l, &s);
             }
         }
         let flat: Vec<Option<Vec<u8>>> = self

@@ -281,10 +281,39 @@ impl FirstError {
 /// One streamed level of one class array: (array index, level, kind, bytes per slice).
 type Part = (usize, usize, ArrayKind, usize);
 
-/// Pass 1 with the levels streamed to `sink`: per class, batches of slices are encoded into
-/// reused buffers, each batch written while the next one encodes. The corner-sampled level 0,
-/// whose edges pass 2 changes, stays in memory ([`Level0::Kept`]), is written with the rest
-/// ([`Level0::ReadBack`]), or goes to a scratch buffer for its boundary only
+/// What pass 1 writes of one class: its streamed levels, and where its corner-sampled level 0
+/// goes (`l0_slice` bytes per slice; 0 where it is streamed with the rest or there is none).
+struct ClassParts {
+    parts: Vec<Part>,
+    per_slice: usize,
+    l0_slice: usize,
+    corner: Option<usize>,
+}
+
+impl ClassParts {
+    /// Bytes a slice takes in a round's buffer (the kept level 0 is not in it).
+    fn round_bytes(&self, keep_l0: bool) -> usize {
+        self.per_slice + if keep_l0 { 0 } else { self.l0_slice }
+    }
+}
+
+/// One round of pass 1: the faces with ids in `faces`, and per class they fall in, its
+/// slices `s0..s1` (contiguous: a class's slices are in face id order).
+struct Round {
+    faces: std::ops::Range<usize>,
+    slices: Vec<(usize, usize, usize)>,
+    bytes: usize,
+}
+
+/// Pass 1 with the levels streamed to `sink`. The faces are visited in id order, in rounds of
+/// about 16 MB of slices across every class, each round encoded into a reused buffer and
+/// written while the next one encodes. Face id order keeps neighbours close (a mesh's faces
+/// come in runs of neighbours), so a face left in the file is decoded about once: the texel
+/// cache still holds it when its neighbours need its edge. Class by class, the faces of an
+/// asset of mixed resolutions were visited far from their neighbours, and were decoded four
+/// times each on the 65,536-face mixed benchmark asset. The corner-sampled level 0, whose
+/// edges pass 2 changes, stays in memory ([`Level0::Kept`]), is written with the rest
+/// ([`Level0::ReadBack`]), or goes to the round's buffer for its boundary only
 /// ([`Level0::Remade`]). Returns every face's boundary (the edges pass 2 agrees).
 pub(super) fn stream_pass1(
     ctx: &Ctx<'_>,
@@ -295,130 +324,205 @@ pub(super) fn stream_pass1(
     level0: Level0,
 ) -> Vec<Kept> {
     let keep_l0 = level0 == Level0::Kept;
-    /// Bytes of one batch's buffers.
-    const BATCH_BYTES: usize = 16 << 20;
+    /// Bytes of one round's buffer (at least one face's slices).
+    const ROUND_BYTES: usize = 16 << 20;
     let plan = ctx.plan;
     let mut boundaries: Vec<Kept> = (0..plan.faces.len()).map(|_| Kept::default()).collect();
-    for (ci, class) in plan.classes.iter().enumerate() {
-        let n = class.faces.len();
-        let find = |k: ArrayKind| {
-            arrays
-                .iter()
-                .position(|a| a.kind == k && a.class == Some(ci as u32) && a.streamed)
-        };
-        let (ic, il, ib) = (
-            find(ArrayKind::Corner),
-            find(ArrayKind::Cell),
-            find(ArrayKind::Bordered),
-        );
-        let mut parts: Vec<Part> = Vec::new();
-        for i in [ic, il, ib].into_iter().flatten() {
-            let a = &arrays[i];
-            let first = usize::from(a.kind == ArrayKind::Corner && level0 != Level0::ReadBack);
-            for l in first..a.levels.len() {
-                parts.push((i, l, a.kind, a.level_len(l) / n));
-            }
-        }
-        if n == 0 || (parts.is_empty() && ic.is_none()) {
-            continue;
-        }
-        let per_slice: usize = parts.iter().map(|p| p.3).sum();
-        let batch = (BATCH_BYTES / per_slice.max(1)).clamp(1, n);
-        let mut bufs: [Vec<Vec<u8>>; 2] =
-            [0, 1].map(|_| parts.iter().map(|p| zeroed_large(p.3 * batch)).collect());
-        let l0_slice = match ic {
-            Some(i) if level0 != Level0::ReadBack => arrays[i].level_len(0) / n,
-            _ => 0,
-        };
-        let mut l0 = match ic.filter(|_| l0_slice > 0) {
-            Some(i) if keep_l0 => std::mem::take(&mut arrays[i].levels[0]),
-            Some(_) => zeroed_large(batch * l0_slice),
-            None => Vec::new(),
-        };
-        let write = |buf: &[Vec<u8>], s0: usize, m: usize| {
-            for (k, &(i, l, _, lb)) in parts.iter().enumerate() {
-                errors.put(sink, i, l, (s0 * lb) as u64, &buf[k][..m * lb]);
-            }
-        };
-        // The batch in bufs[1], written while bufs[0] encodes.
-        let mut pending: Option<(usize, usize)> = None;
-        for s0 in (0..n).step_by(batch) {
-            let s1 = (s0 + batch).min(n);
-            let [cur, prev] = &mut bufs;
-            let l0_part = if keep_l0 {
-                &mut l0[s0 * l0_slice..s1 * l0_slice]
-            } else {
-                &mut l0[..(s1 - s0) * l0_slice]
+    let classes: Vec<Option<ClassParts>> = plan
+        .classes
+        .iter()
+        .enumerate()
+        .map(|(ci, class)| {
+            let n = class.faces.len();
+            let find = |k: ArrayKind| {
+                arrays
+                    .iter()
+                    .position(|a| a.kind == k && a.class == Some(ci as u32) && a.streamed)
             };
-            let (_, done) = rayon::join(
-                || {
-                    if let Some((p0, pm)) = pending {
-                        write(prev, p0, pm);
-                    }
-                },
-                || {
-                    encode_batch(
-                        ctx,
-                        &class.faces[s0..s1],
-                        cur,
-                        &parts,
-                        l0_part,
-                        l0_slice,
-                        progress,
-                    )
-                },
+            let (ic, il, ib) = (
+                find(ArrayKind::Corner),
+                find(ArrayKind::Cell),
+                find(ArrayKind::Bordered),
             );
-            for (f, b) in done {
-                boundaries[f] = b;
+            let mut parts: Vec<Part> = Vec::new();
+            for i in [ic, il, ib].into_iter().flatten() {
+                let a = &arrays[i];
+                let first = usize::from(a.kind == ArrayKind::Corner && level0 != Level0::ReadBack);
+                for l in first..a.levels.len() {
+                    parts.push((i, l, a.kind, a.level_len(l) / n.max(1)));
+                }
             }
-            pending = Some((s0, s1 - s0));
-            bufs.swap(0, 1);
-            if errors.failed() {
-                break;
+            if n == 0 || (parts.is_empty() && ic.is_none()) {
+                return None;
+            }
+            let l0_slice = match ic {
+                Some(i) if level0 != Level0::ReadBack => arrays[i].level_len(0) / n,
+                _ => 0,
+            };
+            Some(ClassParts {
+                per_slice: parts.iter().map(|p| p.3).sum(),
+                parts,
+                l0_slice,
+                corner: ic,
+            })
+        })
+        .collect();
+    // [`Level0::Kept`]: per class, its whole corner-sampled level 0, filled slice by slice.
+    let mut kept_l0: Vec<Vec<u8>> = classes
+        .iter()
+        .map(|cp| match cp {
+            Some(ClassParts {
+                corner: Some(i),
+                l0_slice,
+                ..
+            }) if keep_l0 && *l0_slice > 0 => std::mem::take(&mut arrays[*i].levels[0]),
+            _ => Vec::new(),
+        })
+        .collect();
+
+    // Rounds of faces in id order, cut where their slices reach ROUND_BYTES.
+    let mut rounds: Vec<Round> = Vec::new();
+    let mut open: Option<Round> = None;
+    for (f, pf) in plan.faces.iter().enumerate() {
+        let c = pf.class as usize;
+        let Some(cp) = classes.get(c).and_then(Option::as_ref) else {
+            continue;
+        };
+        let r = open.get_or_insert_with(|| Round {
+            faces: f..f,
+            slices: Vec::new(),
+            bytes: 0,
+        });
+        r.faces.end = f + 1;
+        let s = pf.slice as usize;
+        match r.slices.iter_mut().find(|x| x.0 == c) {
+            Some(x) => x.2 = s + 1,
+            None => r.slices.push((c, s, s + 1)),
+        }
+        r.bytes += cp.round_bytes(keep_l0);
+        if r.bytes >= ROUND_BYTES {
+            rounds.extend(open.take());
+        }
+    }
+    rounds.extend(open.take());
+    for r in &mut rounds {
+        // Class order within the buffer: the order the sink's writes come in.
+        r.slices.sort_unstable();
+    }
+
+    let most = rounds.iter().map(|r| r.bytes).max().unwrap_or(0);
+    let mut bufs: [Vec<u8>; 2] = [zeroed_large(most), zeroed_large(most)];
+    let write = |classes: &[Option<ClassParts>], r: &Round, buf: &[u8]| {
+        let mut at = 0;
+        for &(c, s0, s1) in &r.slices {
+            let Some(cp) = &classes[c] else { continue };
+            let m = s1 - s0;
+            if !keep_l0 {
+                at += m * cp.l0_slice;
+            }
+            for &(i, l, _, lb) in &cp.parts {
+                errors.put(sink, i, l, (s0 * lb) as u64, &buf[at..at + m * lb]);
+                at += m * lb;
             }
         }
-        if let Some((p0, pm)) = pending {
-            write(&bufs[1], p0, pm);
+    };
+    // The round in bufs[1], written while bufs[0] encodes.
+    let mut pending: Option<usize> = None;
+    for (k, r) in rounds.iter().enumerate() {
+        let [cur, prev] = &mut bufs;
+        let (_, done) = rayon::join(
+            || {
+                if let Some(p) = pending {
+                    write(&classes, &rounds[p], prev);
+                }
+            },
+            || encode_round(ctx, &classes, &mut kept_l0, r, cur, keep_l0, progress),
+        );
+        for (f, b) in done {
+            boundaries[f] = b;
         }
-        if let Some(i) = ic.filter(|_| keep_l0) {
-            arrays[i].levels[0] = l0;
+        pending = Some(k);
+        bufs.swap(0, 1);
+        if errors.failed() {
+            break;
+        }
+    }
+    if let Some(p) = pending {
+        write(&classes, &rounds[p], &bufs[1]);
+    }
+    for (cp, l0) in classes.iter().zip(kept_l0) {
+        if let Some(ClassParts {
+            corner: Some(i),
+            l0_slice,
+            ..
+        }) = cp
+        {
+            if keep_l0 && *l0_slice > 0 {
+                arrays[*i].levels[0] = l0;
+            }
         }
     }
     boundaries
 }
 
-/// Encodes the faces of one batch of slices into `bufs` (one per part, slice after slice) and
-/// their corner-sampled level 0 into `l0` (`l0_slice` bytes per slice, none without a corner
-/// array).
-pub(super) fn encode_batch(
+/// Encodes the faces of one round into `buf` (per class in the round: its corner-sampled
+/// level 0 unless kept, then each part, slice after slice) and, with `keep_l0`, their
+/// corner-sampled level 0 into the class's kept level.
+fn encode_round<'b>(
     ctx: &Ctx<'_>,
-    faces: &[u32],
-    bufs: &mut [Vec<u8>],
-    parts: &[Part],
-    l0: &mut [u8],
-    l0_slice: usize,
+    classes: &[Option<ClassParts>],
+    kept_l0: &'b mut [Vec<u8>],
+    r: &Round,
+    buf: &'b mut [u8],
+    keep_l0: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<(usize, Kept)> {
-    let m = faces.len();
-    let mut per: Vec<Targets<'_>> = (0..m).map(|_| Targets::default()).collect();
-    if l0_slice > 0 {
-        for (t, chunk) in per.iter_mut().zip(l0.chunks_exact_mut(l0_slice)) {
-            t.corner.push(chunk);
+    let plan = ctx.plan;
+    let mut per: Vec<(u32, Targets<'b>)> = Vec::with_capacity(r.faces.len());
+    let mut rest: &'b mut [u8] = buf;
+    // The classes of the round, in its order (ascending), each borrowed once.
+    let mut wanted = r.slices.iter().peekable();
+    for (c, (cp, kept)) in classes.iter().zip(kept_l0.iter_mut()).enumerate() {
+        let Some(&&(_, s0, s1)) = wanted.peek().filter(|x| x.0 == c) else {
+            continue;
+        };
+        wanted.next();
+        let Some(cp) = cp.as_ref() else { continue };
+        let m = s1 - s0;
+        let first = per.len();
+        per.extend(
+            plan.classes[c].faces[s0..s1]
+                .iter()
+                .map(|&f| (f, Targets::default())),
+        );
+        let targets = &mut per[first..];
+        if cp.l0_slice > 0 {
+            let l0: &mut [u8] = if keep_l0 {
+                &mut kept[s0 * cp.l0_slice..s1 * cp.l0_slice]
+            } else {
+                let (l0, tail) = std::mem::take(&mut rest).split_at_mut(m * cp.l0_slice);
+                rest = tail;
+                l0
+            };
+            for ((_, t), chunk) in targets.iter_mut().zip(l0.chunks_exact_mut(cp.l0_slice)) {
+                t.corner.push(chunk);
+            }
         }
-    }
-    // Parts are in level order per array, after the corner level 0: the targets' order.
-    for (buf, &(_, _, kind, lb)) in bufs.iter_mut().zip(parts) {
-        for (t, chunk) in per.iter_mut().zip(buf[..m * lb].chunks_exact_mut(lb)) {
-            match kind {
-                ArrayKind::Corner => t.corner.push(chunk),
-                ArrayKind::Cell => t.cell.push(chunk),
-                _ => t.bordered.push(chunk),
+        // Parts are in level order per array, after the corner level 0: the targets' order.
+        for &(_, _, kind, lb) in &cp.parts {
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(m * lb);
+            rest = tail;
+            for ((_, t), chunk) in targets.iter_mut().zip(part.chunks_exact_mut(lb)) {
+                match kind {
+                    ArrayKind::Corner => t.corner.push(chunk),
+                    ArrayKind::Cell => t.cell.push(chunk),
+                    _ => t.bordered.push(chunk),
+                }
             }
         }
     }
     per.into_par_iter()
-        .zip(faces)
-        .map(|(mut t, &f)| {
+        .map(|(f, mut t)| {
             let f = f as usize;
             let b = ctx.encode_face(f, &mut t);
             progress();
