@@ -100,8 +100,10 @@ pub struct ConvertOptions {
     zstd: Option<i32>,
     /// MiB of texel data a conversion keeps in memory at once, roughly (default 768; per
     /// asset under batch --jobs). Above half of it, faces are read from the .ptx as they are
-    /// encoded and the corner-sampled level 0 is made twice; the output bytes are the same
-    /// (not with --zstd or --format png, which hold every array in memory).
+    /// encoded (each once) and the corner-sampled level 0 is read back from its file; the
+    /// output bytes are the same. --zstd and --format png stage the arrays in scratch files
+    /// (as much disk again as the uncompressed output); --compress, --layout pages and the
+    /// atlas hold their arrays in memory.
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64)
         .range(*MEMORY_MIB.start()..=*MEMORY_MIB.end()))]
     memory: Option<u64>,

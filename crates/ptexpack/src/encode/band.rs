@@ -103,6 +103,23 @@ pub(super) struct BandLayout {
     pub samples: u64,
 }
 
+impl BandLayout {
+    /// Bytes the faces' [`FaceBand`]s take once pass 1 has made them all (they are kept until
+    /// the band texture is made).
+    pub fn kept_bytes(&self) -> u64 {
+        let px = std::mem::size_of::<Px>() as u64;
+        self.refs
+            .iter()
+            .flatten()
+            .map(|r| {
+                let n = self.chains[r.chain as usize].n as usize;
+                let k = r.samples(n);
+                (k.end() + 1).saturating_sub(*k.start()) as u64 * px
+            })
+            .sum()
+    }
+}
+
 /// Per face, `S_F` at the chain samples of each edge, in ascending chain-sample order, and a
 /// 1×1 face's one cell.
 pub(crate) struct FaceBand {

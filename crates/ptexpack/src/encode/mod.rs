@@ -323,6 +323,17 @@ pub fn encode_streamed(
         ))
         .into());
     }
+    if let Some(b) = &band {
+        // The faces' band values are kept through pass 1: on the cache's share of the budget
+        // (a quarter), which keeps at least a sixteenth (face id order needs only the faces
+        // near the one being encoded).
+        let share = settings.memory / 4;
+        set.limit_cache(
+            share
+                .saturating_sub(b.kept_bytes())
+                .max(settings.memory / 16),
+        );
+    }
     let ctx = Ctx {
         set,
         plan,

@@ -138,7 +138,8 @@ impl PartialEq for InFile {
 pub struct TexelStore {
     reader: PtexReader,
     pixel_size: usize,
-    capacity: usize,
+    /// Bytes the cache may hold (lowered by [`FaceSet::limit_cache`]).
+    capacity: std::sync::atomic::AtomicUsize,
     cache: Mutex<Cache>,
     error: Mutex<Option<PtexError>>,
 }
@@ -160,7 +161,7 @@ impl TexelStore {
         Self {
             reader,
             pixel_size,
-            capacity,
+            capacity: capacity.into(),
             cache: Mutex::new(Cache::default()),
             error: Mutex::new(None),
         }
@@ -189,8 +190,9 @@ impl TexelStore {
         let d = Arc::new(data);
         let mut c = lock(&self.cache);
         c.reads += 1;
+        let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
         if !c.faces.contains_key(&face) {
-            while c.bytes + d.len() > self.capacity {
+            while c.bytes + d.len() > capacity {
                 // Misses cost an inflate, far more than this scan.
                 let Some((&old, _)) = c.faces.iter().min_by_key(|(_, (_, used))| *used) else {
                     break;
@@ -215,7 +217,7 @@ impl std::fmt::Debug for TexelStore {
             f,
             "TexelStore({}, {} bytes)",
             self.reader.path().display(),
-            self.capacity
+            self.capacity.load(std::sync::atomic::Ordering::Relaxed)
         )
     }
 }
@@ -460,6 +462,18 @@ impl FaceSet {
     pub fn deferred_error(&self) -> Option<PtexError> {
         let s = self.store.as_ref()?;
         lock(&s.error).take()
+    }
+
+    /// Lowers the bytes the cache of faces left in the file may hold to `bytes` (never
+    /// raises it; nothing without faces in the file): for a stage that keeps data of its own
+    /// on the cache's share of the memory budget. Changes what is decoded again, not a byte
+    /// of the output.
+    pub fn limit_cache(&self, bytes: u64) {
+        if let Some(s) = &self.store {
+            let b = usize::try_from(bytes).unwrap_or(usize::MAX);
+            s.capacity
+                .fetch_min(b, std::sync::atomic::Ordering::Relaxed);
+        }
     }
 
     /// Of the faces left in the file: the most decoded bytes the cache held at once, and how
