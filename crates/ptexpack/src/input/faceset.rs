@@ -138,7 +138,8 @@ impl PartialEq for InFile {
 pub struct TexelStore {
     reader: PtexReader,
     pixel_size: usize,
-    capacity: usize,
+    /// Bytes the cache may hold (lowered by [`FaceSet::limit_cache`]).
+    capacity: std::sync::atomic::AtomicUsize,
     cache: Mutex<Cache>,
     error: Mutex<Option<PtexError>>,
 }
@@ -160,7 +161,7 @@ impl TexelStore {
         Self {
             reader,
             pixel_size,
-            capacity,
+            capacity: capacity.into(),
             cache: Mutex::new(Cache::default()),
             error: Mutex::new(None),
         }
@@ -189,8 +190,9 @@ impl TexelStore {
         let d = Arc::new(data);
         let mut c = lock(&self.cache);
         c.reads += 1;
+        let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
         if !c.faces.contains_key(&face) {
-            while c.bytes + d.len() > self.capacity {
+            while c.bytes + d.len() > capacity {
                 // Misses cost an inflate, far more than this scan.
                 let Some((&old, _)) = c.faces.iter().min_by_key(|(_, (_, used))| *used) else {
                     break;
@@ -215,7 +217,7 @@ impl std::fmt::Debug for TexelStore {
             f,
             "TexelStore({}, {} bytes)",
             self.reader.path().display(),
-            self.capacity
+            self.capacity.load(std::sync::atomic::Ordering::Relaxed)
         )
     }
 }
@@ -277,6 +279,17 @@ pub struct FaceSet {
     pub store: Option<Arc<TexelStore>>,
 }
 
+/// Whether face `f`'s smallest stored reduction has two different texels: then so has the
+/// face, and it is not constant (a reduction of equal texels is equal, in every data type).
+/// `false` says nothing: the face must be decoded to tell.
+fn reduction_varies(r: &PtexReader, f: usize, ps: usize) -> Result<bool, PtexError> {
+    let Some(res) = r.coarsest_stored_reduction(f) else {
+        return Ok(false);
+    };
+    let d = r.face_data_at(f, res)?;
+    Ok(!d.is_constant() && !ptex::utils::is_constant(&d.into_vec(ps), ps))
+}
+
 /// Refuses a triangle-mesh texture: the runtimes draw quad faces.
 fn check_quads(mesh_type: MeshType, path: &Path) -> Result<(), FaceSetError> {
     if mesh_type != MeshType::Quad {
@@ -296,8 +309,11 @@ impl FaceSet {
     }
 
     /// As [`load`](Self::load); where the decoded texels would take more than
-    /// `residency.texels` bytes, each face is decoded once here (for the constant test and
-    /// to surface a bad block now, naming the face) and then left in the file.
+    /// `residency.texels` bytes, the faces are left in the file and decoded as they are
+    /// encoded. The constant test is settled from a face's smallest stored reduction where
+    /// that varies (one small block read), else by decoding the face here. A bad block of a
+    /// face left in the file surfaces at encode, naming the face ([`deferred_error`]
+    /// (Self::deferred_error)); nothing is written then.
     pub fn load_with(
         mesh_path: Option<&Path>,
         ptex: &Path,
@@ -332,6 +348,26 @@ impl FaceSet {
             .into_par_iter()
             .map(|f| {
                 let fi = r.face_infos()[f];
+                let mut info = topo.faces[f].info;
+                info.res = fi.res;
+                let face = |texels, constant| Face {
+                    res: fi.res,
+                    texels,
+                    constant,
+                    info,
+                    corners: topo.faces[f].corners,
+                };
+                // A face left in the file is decoded again to encode: where its stored
+                // reduction varies, the constant test is settled without decoding it here.
+                if let Some(s) = &store {
+                    if reduction_varies(r, f, ps)? {
+                        let texels = Texels::InFile(InFile {
+                            store: s.clone(),
+                            face: f as u32,
+                        });
+                        return Ok(face(texels, false));
+                    }
+                }
                 let data = r.face_data_at(f, fi.res)?;
                 let (texels, constant) = if data.is_constant() || fi.is_constant() {
                     let c = r.face_data_at(f, Res::new(0, 0))?.into_vec(ps);
@@ -350,15 +386,7 @@ impl FaceSet {
                         None => (Texels::Full(d), constant),
                     }
                 };
-                let mut info = topo.faces[f].info;
-                info.res = fi.res;
-                Ok(Face {
-                    res: fi.res,
-                    texels,
-                    constant,
-                    info,
-                    corners: topo.faces[f].corners,
-                })
+                Ok(face(texels, constant))
             })
             .collect::<Result<Vec<_>, PtexError>>()?;
         Ok(Self {
@@ -434,6 +462,18 @@ impl FaceSet {
     pub fn deferred_error(&self) -> Option<PtexError> {
         let s = self.store.as_ref()?;
         lock(&s.error).take()
+    }
+
+    /// Lowers the bytes the cache of faces left in the file may hold to `bytes` (never
+    /// raises it; nothing without faces in the file): for a stage that keeps data of its own
+    /// on the cache's share of the memory budget. Changes what is decoded again, not a byte
+    /// of the output.
+    pub fn limit_cache(&self, bytes: u64) {
+        if let Some(s) = &self.store {
+            let b = usize::try_from(bytes).unwrap_or(usize::MAX);
+            s.capacity
+                .fetch_min(b, std::sync::atomic::Ordering::Relaxed);
+        }
     }
 
     /// Of the faces left in the file: the most decoded bytes the cache held at once, and how
