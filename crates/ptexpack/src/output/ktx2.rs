@@ -438,18 +438,21 @@ pub fn write_ktx2_zstd_from(
     let lens: Vec<u64> = (0..shape.levels.len() as u32)
         .map(|l| shape.level_bytes(l).unwrap_or(0))
         .collect();
+    let zstd_layout = |frames: &[u64]| {
+        lay_out(
+            shape.format,
+            shape.width,
+            shape.height,
+            shape.layers,
+            shape.alpha_premultiplied,
+            SCHEME_ZSTD,
+            frames,
+            &lens,
+        )
+    };
     // The head's length does not depend on the levels' lengths: the levels go first, the head
     // (with their offsets) after.
-    let (head, _, _) = lay_out(
-        shape.format,
-        shape.width,
-        shape.height,
-        shape.layers,
-        shape.alpha_premultiplied,
-        SCHEME_ZSTD,
-        &lens,
-        &lens,
-    )?;
+    let (head, _, _) = zstd_layout(&lens)?;
     let io = |what: &'static str| move |e| OutputError::from(OutputErrorKind::io(what, e));
     let mut w = out;
     w.seek(SeekFrom::Start(head.len() as u64))
@@ -469,16 +472,7 @@ pub fn write_ktx2_zstd_from(
     }
     sink.flush().map_err(io("cannot write the file"))?;
     drop(sink);
-    let (head, _, total) = lay_out(
-        shape.format,
-        shape.width,
-        shape.height,
-        shape.layers,
-        shape.alpha_premultiplied,
-        SCHEME_ZSTD,
-        &frames,
-        &lens,
-    )?;
+    let (head, _, total) = zstd_layout(&frames)?;
     out.write_all_at(&head, 0)
         .map_err(io("cannot write the file"))?;
     Ok(total)
