@@ -241,3 +241,49 @@ fn the_texels_held_do_not_grow_with_the_face_count() {
     // At most one face's worth apart (which faces happen to be cached at the peak).
     assert!(peaks[1] <= peaks[0] + 16 * 16 * 3, "{peaks:?}");
 }
+
+/// Over the budget a face's constant test is settled from its stored reduction, so a bad
+/// level-0 block is not decoded at load: it must still fail the conversion, naming the face,
+/// with nothing written — as it does when the faces stay in memory (decoded at load).
+#[test]
+fn a_bad_block_left_in_the_file_fails_the_conversion_naming_the_face() {
+    let dir = Scratch::new("memory-bad-block");
+    let ptx = dir.0.join("grid.ptx");
+    ptexpack::input::synth::write_grid_asset(&ptx, 40, 32).expect("grid asset");
+    let mut bytes = std::fs::read(&ptx).expect("read");
+    let r = ptex::read::PtexReader::open(&ptx).expect("open");
+    let h = r.header();
+    let level0 = ptex::format::HEADER_SIZE as u64
+        + h.extheadersize as u64
+        + h.faceinfosize as u64
+        + h.constdatasize as u64
+        + h.levelinfosize as u64;
+    let l0 = r.level_infos()[0];
+    let (start, end) = (
+        level0 + l0.levelheadersize as u64,
+        level0 + l0.leveldatasize,
+    );
+    drop(r);
+    // Sixteen bytes in the middle of level 0's face blocks (the reductions stay sound).
+    let mid = ((start + end) / 2) as usize;
+    for b in &mut bytes[mid..mid + 16] {
+        *b ^= 0x5a;
+    }
+    std::fs::write(&ptx, &bytes).expect("write");
+    for memory in [ptexpack::settings::DEFAULT_MEMORY, 0] {
+        let out = dir.0.join(format!("out-{memory}"));
+        let mut s = settings(None, &ptx, out.clone(), memory);
+        s.runtimes = vec![Runtime::Banded];
+        let e = ptexpack::convert(&s).expect_err("a bad block converts");
+        let msg = format!("{e}");
+        assert!(
+            msg.contains("grid.ptx") && msg.contains("face"),
+            "memory {memory}: {msg}"
+        );
+        assert!(
+            !out.exists(),
+            "memory {memory}: {} was written",
+            out.display()
+        );
+    }
+}
