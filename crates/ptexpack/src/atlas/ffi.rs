@@ -1,8 +1,9 @@
 //! The few xatlas entry points the atlas stage calls, declared here with their Linux (Itanium)
-//! link names: xatlas-rs 0.1.3 builds and links the C++ library (`libxatlas.a`, xatlas
-//! 2018–2019), but its own bindings carry MSVC names and do not link on Linux
-//! (../shared/reference/platform-notes.md). Layouts follow `vendor/xatlas.h` of that crate:
-//! fixed-width integers, floats, bools and pointers only, so `repr(C)` matches on x86-64.
+//! link names: build.rs compiles the C++ library (`libxatlas.a`, xatlas 2018–2019 as xatlas-rs
+//! 0.1.3 ships it, with the speed-ups of `vendor/xatlas/README.md`); xatlas-rs's own bindings
+//! carry MSVC names and do not link on Linux (../shared/reference/platform-notes.md). Layouts
+//! follow `vendor/xatlas/xatlas.h`: fixed-width integers, floats, bools and pointers only, so
+//! `repr(C)` matches on x86-64.
 
 #![allow(non_snake_case, dead_code)]
 
@@ -134,10 +135,7 @@ pub type ParameterizeFunc =
     Option<unsafe extern "C" fn(*const f32, *mut f32, u32, *const u32, u32, bool)>;
 pub type ProgressFunc = Option<unsafe extern "C" fn(u32, i32, *mut c_void)>;
 
-// The library itself comes from xatlas-rs's build script (`cargo:rustc-link-lib=static=xatlas`);
-// naming the crate links it, although none of its Rust items is used.
-extern crate xatlas_rs;
-
+// The library is compiled by build.rs from vendor/xatlas/ (`cargo:rustc-link-lib=static=xatlas`).
 extern "C" {
     #[link_name = "_ZN6xatlas6CreateEv"]
     pub fn Create() -> *mut Atlas;

@@ -234,6 +234,114 @@ mod tests {
         q
     }
 
+    /// A quad grid over (u, v) in [0, 1]², positions from `at`.
+    fn surface(n: usize, m: usize, at: impl Fn(f32, f32) -> [f32; 3]) -> Vec<[[f32; 3]; 4]> {
+        let p = |i: usize, j: usize| at(i as f32 / n as f32, j as f32 / m as f32);
+        let mut q = Vec::new();
+        for j in 0..m {
+            for i in 0..n {
+                q.push([p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1)]);
+            }
+        }
+        q
+    }
+
+    /// A fixed pseudo-random sequence in [0, 1) (a 64-bit LCG, high bits).
+    fn lcg(seed: u64) -> impl FnMut() -> f32 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// FNV-1a over everything an unwrap returns.
+    fn digest(u: &Unwrapped) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut mix = |v: u32| {
+            for b in v.to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        mix(u.width);
+        mix(u.height);
+        mix(u.charts);
+        mix(u.utilization.to_bits());
+        for (t, c) in u.uv.iter().zip(&u.chart) {
+            for p in t {
+                mix(p[0].to_bits());
+                mix(p[1].to_bits());
+            }
+            mix(*c);
+        }
+        h
+    }
+
+    /// The unwraps xatlas 0.1.3 as xatlas-rs ships it made of these meshes (flat, curved,
+    /// closed, many components, many small charts): the library's speed-ups
+    /// (vendor/xatlas/README.md) must give the same charts and packing, bit for bit.
+    #[test]
+    fn the_unwraps_are_the_unpatched_librarys() {
+        use std::f32::consts::PI;
+        let opts = |t: f32| AtlasOptions {
+            texels_per_unit: t,
+            padding: 4,
+        };
+        let mut meshes: Vec<(&str, Vec<[[f32; 3]; 4]>, f32)> = vec![
+            ("flat", surface(32, 32, |u, v| [u, v, 0.0]), 4096.0),
+            (
+                "bumps",
+                surface(24, 20, |u, v| {
+                    [u, v, 0.4 * (9.0 * u).sin() * (7.0 * v).cos()]
+                }),
+                1500.0,
+            ),
+            (
+                "sphere",
+                surface(24, 12, |u, v| {
+                    [
+                        (2.0 * PI * u).cos() * (PI * v).sin(),
+                        (2.0 * PI * u).sin() * (PI * v).sin(),
+                        (PI * v).cos(),
+                    ]
+                }),
+                300.0,
+            ),
+        ];
+        let mut r = lcg(7);
+        let heights: Vec<f32> = (0..17 * 17).map(|_| 0.3 * r()).collect();
+        meshes.push((
+            "noisy",
+            surface(16, 16, |u, v| {
+                let (i, j) = ((u * 16.0).round() as usize, (v * 16.0).round() as usize);
+                [u, v, heights[j * 17 + i]]
+            }),
+            1500.0,
+        ));
+        let mut patches = Vec::new();
+        for _ in 0..12 {
+            let (ox, oy, oz, a) = (10.0 * r(), 10.0 * r(), 10.0 * r(), PI * r());
+            patches.extend(surface(4, 3, |u, v| {
+                [ox + u * a.cos(), oy + v, oz + u * a.sin() + 0.2 * u * v]
+            }));
+        }
+        meshes.push(("patches", patches, 200.0));
+        let got: Vec<(&str, u64)> = meshes
+            .iter()
+            .map(|(n, q, t)| (*n, digest(&unwrap(q, &opts(*t)).expect("unwrap"))))
+            .collect();
+        let want: [(&str, u64); 5] = [
+            ("flat", 0x5195_8355_6dd4_79d9),
+            ("bumps", 0x9272_61c9_60b1_265a),
+            ("sphere", 0x6a16_753a_273a_c832),
+            ("noisy", 0x6aaf_faef_d69d_2f89),
+            ("patches", 0xf4ce_3261_5eaf_98b2),
+        ];
+        assert_eq!(got, want);
+    }
+
     #[test]
     fn a_flat_grid_unwraps_at_the_density_asked_for() {
         let u = unwrap(
