@@ -289,7 +289,8 @@ mod tests {
             texels_per_unit: t,
             padding: 4,
         };
-        let mut meshes: Vec<(&str, Vec<[[f32; 3]; 4]>, f32)> = vec![
+        type Mesh = (&'static str, Vec<[[f32; 3]; 4]>, f32);
+        let mut meshes: Vec<Mesh> = vec![
             ("flat", surface(32, 32, |u, v| [u, v, 0.0]), 4096.0),
             (
                 "bumps",

@@ -137,12 +137,15 @@ fn deferred_ok(set: &FaceSet) -> Result<(), ConvertError> {
 }
 
 /// The atlas runtime's array, baked after the rest (its unwrap can fail on input, encoding
-/// cannot): added to the arrays, to the runtime's file list and as `encoded.atlas`.
+/// cannot): added to the arrays, to the runtime's file list and as `encoded.atlas`. With a
+/// sink (the streamed KTX2 output) its levels go to their file band by band, else into
+/// memory.
 fn add_atlas(
     set: &FaceSet,
     plan: &Plan,
     settings: &Settings,
     encoded: &mut encode::Encoded,
+    sink: Option<&mut KtxSink>,
 ) -> Result<(), ConvertError> {
     let Some(rd) = encoded
         .runtimes
@@ -152,48 +155,47 @@ fn add_atlas(
         return Ok(());
     };
     let dec = crate::input::faceset::Decoder::with_color_space(set.format, settings.color_space);
-    let (array, bake) = encode::atlas::bake(
-        set,
-        plan,
-        &dec,
-        settings.atlas_padding,
-        settings.mip_levels.unwrap_or(u32::MAX),
-    )
-    .map_err(|e| match e {
+    let named = |e| match e {
         crate::atlas::AtlasError::Unwrap(m) => {
             crate::atlas::AtlasError::Unwrap(format!("{}: {m}", set.source.path().display()))
         }
         e => e,
-    })?;
+    };
+    let padding = settings.atlas_padding;
+    let mip_cap = settings.mip_levels.unwrap_or(u32::MAX);
+    let (array, mut bake, rgb) = match sink {
+        Some(sink) => {
+            let layout = encode::atlas::layout(set, plan, &dec, padding, mip_cap).map_err(named)?;
+            let array = layout.array();
+            // The sink's files are by array index, and arrays made after it opened (naive
+            // pages) have none.
+            sink.files.resize_with(encoded.arrays.len(), || None);
+            use encode::LevelSink;
+            sink.open(std::slice::from_ref(&array))?;
+            let (bake, rgb) = layout.bake_into(set, plan, &dec, sink, encoded.arrays.len())?;
+            (array, bake, rgb)
+        }
+        None => encode::atlas::bake(set, plan, &dec, padding, mip_cap).map_err(named)?,
+    };
+    // A face that could not be read again baked nothing.
+    deferred_ok(set)?;
+    bake.preview =
+        atlas_preview(&rgb, array.width, array.height).map_err(|e| e.in_file("mesh.glb"))?;
     rd.arrays.push(array.name.clone());
     encoded.arrays.push(array);
     encoded.atlas = Some(bake);
     Ok(())
 }
 
-/// The atlas runtime's level 0 as an 8-bit sRGB PNG (opaque: a real alpha's premultiplied
-/// colour is shown as it is), for mesh.glb's preview material; `None` without the atlas.
-fn atlas_preview(e: &encode::Encoded) -> Result<Option<Vec<u8>>, OutputError> {
-    let Some(a) = e.arrays.iter().find(|a| a.kind == ArrayKind::Atlas) else {
-        return Ok(None);
-    };
-    let Some(l0) = a.levels.first() else {
-        return Ok(None);
-    };
-    let b = a.format.bytes();
-    let rgb: Vec<u8> = l0
-        .chunks_exact(b)
-        .flat_map(|t| {
-            let p = encode::load(a.format, t);
-            [0, 1, 2].map(|c| format::srgb::encode(p[c]))
-        })
-        .collect();
+/// The atlas's level 0 as 8-bit sRGB RGB rows encoded as a PNG, for mesh.glb's preview
+/// material.
+fn atlas_preview(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, OutputError> {
     let mut png = Vec::new();
     use image::ImageEncoder;
     image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&rgb, a.width, a.height, image::ExtendedColorType::Rgb8)
+        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
         .map_err(|e| output::OutputErrorKind::Image(Box::new(e)))?;
-    Ok(Some(png))
+    Ok(png)
 }
 
 /// Loads, plans and encodes without writing anything.
@@ -228,7 +230,7 @@ fn prepare_with(
             ))
         })?;
     }
-    add_atlas(&set, &plan, settings, &mut encoded)?;
+    add_atlas(&set, &plan, settings, &mut encoded, None)?;
     let compressed = if settings.compress == crate::settings::Compression::None {
         bc::BcOutput::default()
     } else {
@@ -892,7 +894,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             pb.finish_and_clear();
             deferred_ok(&set)?;
             let mut encoded = encoded;
-            add_atlas(&set, &plan, settings, &mut encoded)?;
+            add_atlas(&set, &plan, settings, &mut encoded, Some(&mut sink))?;
             let staged = std::mem::take(&mut sink.files);
             Ok((
                 Converted {
@@ -1064,13 +1066,9 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             }),
         })
         .collect();
-    let preview = atlas_preview(&c.encoded).map_err(|e| e.in_file("mesh.glb"))?;
-    let glb = output::write_glb_with(
-        &faces,
-        &output::GlbOptions { normals: true },
-        preview.as_deref(),
-    )
-    .map_err(|e| e.in_file("mesh.glb"))?;
+    let preview = c.encoded.atlas.as_ref().map(|b| b.preview.as_slice());
+    let glb = output::write_glb_with(&faces, &output::GlbOptions { normals: true }, preview)
+        .map_err(|e| e.in_file("mesh.glb"))?;
     put(
         &mut dir,
         &mut files,
