@@ -169,6 +169,14 @@ struct Cells {
 }
 
 impl Cells {
+    fn none() -> Cells {
+        Cells {
+            px: Vec::new(),
+            w: 0,
+            h: 0,
+        }
+    }
+
     fn of(set: &FaceSet, plan: &Plan, dec: &Decoder, f: usize) -> Cells {
         let res = plan.faces[f].res;
         let (w, h) = (res.u(), res.v());
@@ -294,11 +302,6 @@ fn layout_in(
     };
     layout.far = layout.far_values(set, plan, dec);
     Ok(layout)
-}
-
-thread_local! {
-    /// A thread's byte buffer for a band's levels (see [`AtlasLayout::bake_band`]).
-    static BYTES: std::cell::Cell<Vec<u8>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// Rows per band, as a power of two: some 4 Mi texels of bands in flight in all (one per
@@ -513,11 +516,15 @@ impl AtlasLayout {
             local += 1;
         }
         let mut preview = vec![0u8; w * h * 3];
+        // The bands' buffers, reused from band to band and freed with the pool (a fresh one
+        // per band cost as much in page faults as the stores).
+        let pool = Pool::default();
         let tails: Vec<Vec<Px>> = preview
             .par_chunks_mut(bh * w * 3)
             .enumerate()
-            .map(|(b, rgb)| self.bake_band(set, plan, dec, sink, index, b, local, rgb))
+            .map(|(b, rgb)| self.bake_band(set, plan, dec, sink, index, b, local, rgb, &pool))
             .collect::<Result<_, _>>()?;
+        drop(pool);
         // The levels past the bands', from their last level's rows.
         let (mut cw, mut ch) = (level_size(w, local), level_size(h, local));
         let mut cur: Vec<Px> = tails.into_iter().flatten().collect();
@@ -544,33 +551,44 @@ impl AtlasLayout {
         b: usize,
         local: u32,
         rgb: &mut [u8],
+        pool: &Pool,
     ) -> Result<Vec<Px>, OutputError> {
         let w = self.w;
         let r0 = b << self.band_log2;
         let r1 = (r0 + (1 << self.band_log2)).min(self.h);
-        // Every texel is baked or filled, unless no triangle covers any (then all are zero).
-        let mut px = if self.any_covered {
-            scratch::take((r1 - r0) * w)
-        } else {
-            vec![[0f32; 4]; (r1 - r0) * w]
-        };
+        let mut px = Pool::take(&pool.px);
+        if !self.any_covered {
+            px.clear();
+        }
+        // Every texel is baked or filled, unless no triangle covers any (then all are zero):
+        // what the buffer held before does not matter.
+        px.resize((r1 - r0) * w, [0.0; 4]);
         // The band's triangles in bake order, a later one overwriting: a face's two triangles
-        // are neighbours in it, so each face is decoded once per band.
-        let mut cells = Cells {
-            px: Vec::new(),
-            w: 0,
-            h: 0,
-        };
-        let mut face = usize::MAX;
+        // are neighbours in it, so each face is decoded once per band, or not at all when the
+        // band before decoded it and handed it on.
+        let mut carried = pool.carried_to(b);
+        let mut keep: Vec<(usize, Cells)> = Vec::new();
+        let mut cells = Cells::none();
+        let (mut face, mut reaches) = (usize::MAX, false);
         for &t in &self.bins[b] {
             let Some(tri) = &self.tris[t as usize] else {
                 continue;
             };
             if tri.face != face {
+                let done = std::mem::replace(&mut cells, Cells::none());
+                if reaches {
+                    keep.push((face, done));
+                } else {
+                    scratch::give(done.px);
+                }
                 face = tri.face;
-                let next = Cells::of(set, plan, dec, face);
-                scratch::give(std::mem::replace(&mut cells, next).px);
+                reaches = false;
+                cells = match carried.binary_search_by_key(&face, |c| c.0) {
+                    Ok(k) => std::mem::replace(&mut carried[k].1, Cells::none()),
+                    Err(_) => Cells::of(set, plan, dec, face),
+                };
             }
+            reaches |= tri.yb >= r1;
             if cells.px.is_empty() {
                 continue;
             }
@@ -584,7 +602,15 @@ impl AtlasLayout {
                 }
             }
         }
-        scratch::give(cells.px);
+        if reaches {
+            keep.push((face, cells));
+        } else {
+            scratch::give(cells.px);
+        }
+        for (_, c) in carried {
+            scratch::give(c.px);
+        }
+        pool.carry_from(b, keep);
         // The uncovered texels, from their covered ones (here, or baked by another band).
         let base = (r0 * w) as u32;
         let lo = self.fill.partition_point(|&(j, _)| j < base);
@@ -602,38 +628,102 @@ impl AtlasLayout {
         }
         let fmt = self.format;
         let bpp = fmt.bytes();
-        // One byte buffer for the band's levels, kept by the thread for its next band (a
-        // fresh one per band cost as much in page faults as the stores).
-        let mut bytes = BYTES.with(|b| b.take());
+        let mut bytes = Pool::take(&pool.bytes);
         bytes.resize(px.len() * bpp, 0);
         store_all(fmt, &px, false, &mut bytes);
         preview_rows(fmt, &bytes, rgb);
         sink.put(index, 0, (r0 * w * bpp) as u64, &bytes)?;
-        let (mut cur, mut cw) = (px, w);
+        // The band's share of levels 1..=local, each reduced from the one before (`None`:
+        // level 0, in `px`).
+        let mut cur: Option<Vec<Px>> = None;
+        let mut cw = w;
         for l in 1..=local {
-            let rows = cur.len() / cw;
-            let pairs = rows / 2;
-            let nw = level_size(cw, 1);
-            if pairs == 0 {
-                scratch::give(std::mem::take(&mut cur));
-                cw = nw;
+            let src = cur.as_deref().unwrap_or(&px);
+            let pairs = src.len() / cw / 2;
+            let next = if pairs == 0 {
+                Vec::new()
             } else {
-                let (next, nw, _) = reduce(&cur[..2 * pairs * cw], cw, 2 * pairs);
-                scratch::give(std::mem::replace(&mut cur, next));
-                cw = nw;
-            }
+                reduce(&src[..2 * pairs * cw], cw, 2 * pairs).0
+            };
+            cw = level_size(cw, 1);
+            cur = Some(next);
+            let cur = cur.as_deref().unwrap_or_default();
             bytes.truncate(cur.len() * bpp);
-            store_all(fmt, &cur, false, &mut bytes);
+            store_all(fmt, cur, false, &mut bytes);
             sink.put(index, l as usize, ((r0 >> l) * cw * bpp) as u64, &bytes)?;
         }
-        BYTES.with(|b| b.replace(bytes));
+        Pool::give(&pool.bytes, bytes);
         // The rows the levels past the bands' are reduced from (none when there are none).
-        if local + 1 < self.levels {
-            Ok(cur)
-        } else {
-            scratch::give(cur);
-            Ok(Vec::new())
+        if local + 1 == self.levels {
+            Pool::give(&pool.px, px);
+            return Ok(Vec::new());
         }
+        Ok(match cur {
+            Some(cur) => {
+                Pool::give(&pool.px, px);
+                cur
+            }
+            // Bands of one row: level 0 itself.
+            None => px,
+        })
+    }
+}
+
+/// Buffers the bands hand on to later bands (at most one of each per thread at a time), and
+/// the decoded faces a band hands on to the next when that one has not started yet.
+#[derive(Default)]
+struct Pool {
+    px: std::sync::Mutex<Vec<Vec<Px>>>,
+    bytes: std::sync::Mutex<Vec<Vec<u8>>>,
+    /// The bands started, and per band the faces it decoded that reach into the next one.
+    carry: std::sync::Mutex<(Vec<bool>, Vec<Handed>)>,
+}
+
+/// A band and the decoded faces it hands on to the next, by face.
+type Handed = (usize, Vec<(usize, Cells)>);
+
+impl Pool {
+    /// Band `b` starts: the faces band `b - 1` handed on, by face.
+    fn carried_to(&self, b: usize) -> Vec<(usize, Cells)> {
+        let mut c = self.carry.lock().unwrap_or_else(|p| p.into_inner());
+        let (started, handed) = &mut *c;
+        if started.len() <= b {
+            started.resize(b + 1, false);
+        }
+        started[b] = true;
+        match handed.iter().position(|h| h.0 + 1 == b) {
+            Some(k) => handed.swap_remove(k).1,
+            None => Vec::new(),
+        }
+    }
+
+    /// Band `b` is done with `faces` (decoded, and reaching into band `b + 1`): kept for that
+    /// band unless it has started already.
+    fn carry_from(&self, b: usize, faces: Vec<(usize, Cells)>) {
+        if faces.is_empty() {
+            return;
+        }
+        let mut c = self.carry.lock().unwrap_or_else(|p| p.into_inner());
+        let (started, handed) = &mut *c;
+        if started.get(b + 1).copied().unwrap_or(false) {
+            drop(c);
+            for (_, f) in faces {
+                scratch::give(f.px);
+            }
+        } else {
+            handed.push((b, faces));
+        }
+    }
+
+    fn take<T>(list: &std::sync::Mutex<Vec<Vec<T>>>) -> Vec<T> {
+        list.lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .pop()
+            .unwrap_or_default()
+    }
+
+    fn give<T>(list: &std::sync::Mutex<Vec<Vec<T>>>, v: Vec<T>) {
+        list.lock().unwrap_or_else(|p| p.into_inner()).push(v);
     }
 }
 
