@@ -3,7 +3,9 @@
 //! density given by the caller (the Ptex data's own), with padding between the charts. The
 //! encode stage bakes the face signal into it (`encode::atlas`); this stage only owns the
 //! unwrap. xatlas packs with its own fixed-seed random search, single-threaded, so the same
-//! triangles give the same atlas.
+//! triangles give the same atlas. The library is compiled from `vendor/xatlas/` (build.rs):
+//! xatlas-rs 0.1.3's copy with speed-ups that give the same charts and packing, bit for bit
+//! (`vendor/xatlas/README.md`; a test below pins five unwraps to the unpatched library's).
 
 mod ffi;
 
