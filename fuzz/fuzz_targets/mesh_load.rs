@@ -2,7 +2,10 @@
 //! their first bytes, as the loaders' callers would by extension), then what every later stage
 //! does with a mesh — the analysis (`ptexpack info`), the Ptex faces of both mesh types under
 //! both degenerate policies, quad recovery and the faces of the recovered mesh, and the round
-//! trip through the standard Ptex meta keys.
+//! trip through the standard Ptex meta keys; the printed analysis and topology (`ptexpack
+//! info`); an OBJ mesh written back by the OBJ writer and parsed again (the same polygons).
+//! From a file, the loaders the commands call, `bake`'s textured loader among them (its
+//! `mtllib`s resolve in the scratch folder, where there are none: bake_model fuzzes those).
 //!
 //! glTF is read without a base folder (only the GLB blob and `data:` URIs resolve), welded and
 //! transformed (the defaults), then unwelded and untransformed.
@@ -18,6 +21,7 @@ use ptex::format::{MeshType, MetaValue};
 
 fn topology(mesh: &Mesh) {
     let a = MeshAnalysis::new(mesh);
+    let _ = a.to_string();
     for policy in [DegeneratePolicy::Keep, DegeneratePolicy::Reject] {
         let _ = a.is_ptex_ready(policy);
         for mesh_type in [MeshType::Quad, MeshType::Triangle] {
@@ -34,6 +38,8 @@ fn topology(mesh: &Mesh) {
                     }
                 }
                 assert_eq!(t.poly_first_ptex_face.len(), mesh.polygon_count());
+                assert_eq!(t.face_count(), infos.len());
+                let _ = (t.to_string(), t.kept_degenerate().len());
             }
         }
     }
@@ -75,6 +81,14 @@ fuzz_target!(|data: &[u8]| {
         }
     } else if let Ok(m) = mesh::obj::parse_obj(data) {
         stages(&m);
+        let _ = (Topology::quad(&m), Topology::triangle(&m));
+        // What `ptexpack` writes as OBJ (a recovered mesh, the example cube) reads back as the
+        // same polygons.
+        let text = mesh::obj::to_obj_text(&m, "mesh_load");
+        let back = mesh::obj::parse_obj(text.as_bytes()).expect("the OBJ writer's output parses");
+        assert_eq!(back.face_vertex_counts(), m.face_vertex_counts());
+        assert_eq!(back.face_vertex_indices(), m.face_vertex_indices());
+        assert_eq!(back.vertex_count(), m.vertex_count());
     }
     // The same bytes as a file, through the loaders the commands call (by extension).
     let name = if data.starts_with(b"glTF") {
@@ -89,5 +103,11 @@ fuzz_target!(|data: &[u8]| {
     assert!(mesh::is_mesh(&path));
     if mesh::load(&path).is_ok() {
         let _ = mesh::load_for(&path, MeshType::Quad);
+    }
+    if let Ok(t) = mesh::load_textured(&path) {
+        assert!(t.mesh.polygon_count() > 0);
+        for p in 0..t.mesh.polygon_count().min(64) {
+            let _ = (t.mesh.polygon_uvs(p), t.mesh.polygon_material(p));
+        }
     }
 });
