@@ -5,7 +5,7 @@
 //! files.
 //!
 //! ```sh
-//! cd fuzz && cargo run --release --example seeds
+//! cd fuzz && cargo run --release --example seeds [TARGET...]   # default: every target
 //! ```
 //! (a plain build, no sanitizer flags). The seeds are then minimised with `cargo fuzz cmin`
 //! where that keeps the coverage (fuzz/README.md).
@@ -761,6 +761,36 @@ fn outdir_seeds() {
             ),
         ),
     );
+    // The page layout (`--layout pages`): every runtime's page tables and page arrays.
+    put(
+        &d,
+        "pages_every_runtime",
+        &bundle(
+            b"",
+            &convert_to(&p, &o, &t.join("o6"), &all, |s| {
+                s.layout = format::Layout::Pages;
+            }),
+        ),
+    );
+    put(
+        &d,
+        "pages_zstd_srgb_mips2",
+        &bundle(
+            b"",
+            &convert_to(
+                &p,
+                &o,
+                &t.join("o7"),
+                &[Runtime::Discard, Runtime::Naive, Runtime::Bordered],
+                |s| {
+                    s.layout = format::Layout::Pages;
+                    s.zstd = Some(2);
+                    s.color_space = ColorSpace::Srgb;
+                    s.mip_levels = Some(2);
+                },
+            ),
+        ),
+    );
     let g = tmp("outdir_grey");
     let (p, o) = small_cube(&g, &TextureSpec::new(MeshType::Quad, DataType::Half, 1));
     put(
@@ -803,26 +833,50 @@ fn convert_seeds() {
     dir_files(&t.join("faces"), "faces/", &mut files);
     let faces: &[u8] = &[0x22, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 1, 1, 1];
     put(&d, "faces", &bundle(faces, &files));
+    // The page layout (`--layout pages`, the last field) with each kind of input and output:
+    // every runtime, incremental; mips, zstd, sRGB, a report and a 4 KiB streaming budget;
+    // PNG with views; per-face images.
+    let pages_every: &[u8] = &[
+        0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 3, 1, 1,
+    ];
+    put(&d, "pages_every_runtime", &bundle(pages_every, &files));
+    let pages_stream: &[u8] = &[
+        0x41, 0, 0, 3, 0, 1, 0, 2, 0, 0, 0, 2, 1, 0, 0, 0, 0, 1, 5, 0, 0, 1,
+    ];
+    put(&d, "pages_mips_zstd_stream", &bundle(pages_stream, &files));
+    let pages_png: &[u8] = &[
+        0x05, 3, 0, 2, 1, 0, 1, 0, 0, 0, 0, 1, 1, 0, 1, 2, 3, 1, 0, 0, 0, 1,
+    ];
+    put(&d, "pages_views_png", &bundle(pages_png, &files));
+    let pages_faces: &[u8] = &[
+        0x22, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 1,
+    ];
+    put(&d, "pages_faces", &bundle(pages_faces, &files));
+    // The class layout streamed through a cache of a few faces (a 32 KiB budget) and again.
+    let stream_cache: &[u8] = &[
+        0x1f, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 33, 1, 1,
+    ];
+    put(&d, "stream_cache", &bundle(stream_cache, &files[..3]));
     let _ = OutputFormat::Png;
 }
 
+/// `seeds [TARGET...]`: the seeds of the targets named (default: all).
 fn main() {
-    ptx_seeds();
-    mesh_seeds();
-    bake_seeds();
-    faces_seeds();
-    views_seeds();
-    outdir_seeds();
-    convert_seeds();
-    for t in [
-        "ptx_read",
-        "mesh_load",
-        "bake_model",
-        "faces_dir",
-        "views_json",
-        "verify_outdir",
-        "convert",
-    ] {
+    let writers: [(&str, fn()); 7] = [
+        ("ptx_read", ptx_seeds),
+        ("mesh_load", mesh_seeds),
+        ("bake_model", bake_seeds),
+        ("faces_dir", faces_seeds),
+        ("views_json", views_seeds),
+        ("verify_outdir", outdir_seeds),
+        ("convert", convert_seeds),
+    ];
+    let named: Vec<String> = std::env::args().skip(1).collect();
+    for (t, write) in writers {
+        if !named.is_empty() && !named.iter().any(|n| n == t) {
+            continue;
+        }
+        write();
         let dir = root().join("fuzz/seeds").join(t);
         let (n, bytes) = std::fs::read_dir(&dir)
             .unwrap()

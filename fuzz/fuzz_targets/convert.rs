@@ -3,13 +3,13 @@
 //! and a `faces/` folder, with every option of [`Settings`] drawn from the bundle's head: any
 //! set of runtimes, caps, mips, float format, colour space, KTX2 or PNG, zstd, block
 //! compression and its quality and agreement passes, reconstruction, the view budget, the
-//! streaming path (a small `--memory`), a report, atlas padding, the page layout, and a
+//! streaming path (a `--memory` of 0 to 254 KiB), a report, atlas padding, the page layout, and a
 //! second, incremental run.
 //!
 //! The output directory must be complete or absent: after an error it does not exist and
 //! nothing is left beside it; after success every file the manifest lists is there with its
-//! size, a KTX2 output loads in the verifier's loader, and converting again incrementally finds
-//! it up to date.
+//! size, `ptexpack info OUTDIR` describes it, a KTX2 output loads in the verifier's loader, and
+//! converting again incrementally finds it up to date.
 //!
 //! Inputs whose cost is plain up front are capped as a careful caller would: faces above
 //! 64×64 get a `max_res`, files of more than 256 faces and views of more than 2^16 pixels in
@@ -52,8 +52,9 @@ struct Opts {
     texels_per_pixel: u8,
     anisotropy: u8,
     report: bool,
-    /// Stream the faces from the file (a budget of 64 KiB).
-    stream: bool,
+    /// Odd: stream the faces from the file, with a budget of n / 2 × 2 KiB (1: every face
+    /// streamed, through the smallest cache).
+    stream: u8,
     atlas_padding: u8,
     again: bool,
     /// The page layout (`--layout pages`) instead of the class layout.
@@ -130,8 +131,8 @@ fn settings(o: &Opts, dir: &Path, ptx: &Path, mesh: Option<&str>) -> Option<Sett
     if o.report {
         s.report = Some(dir.join("report.json"));
     }
-    if o.stream {
-        s.memory = 64 << 10;
+    if o.stream & 1 == 1 {
+        s.memory = u64::from(o.stream >> 1) << 11;
     }
     s.atlas_padding = (o.atlas_padding % 9) as u32;
     if o.pages {
@@ -219,6 +220,7 @@ fuzz_target!(|data: &[u8]| {
                     assert_eq!(meta.len(), size, "{file}");
                 }
             }
+            let _ = ptexpack::convert::describe::manifest_summary(&manifest, &out);
             if s.format == OutputFormat::Ktx2 {
                 if let Err(e) = verify::load::Asset::load(&out) {
                     panic!("the verifier's loader refuses the output: {e}");
