@@ -7,7 +7,15 @@
 #   fuzz/run.sh --smoke [SECONDS]         CI: build every target, then run each for SECONDS
 #                                         (default 30) on a copy of its seeds, FUZZ_JOBS at a
 #                                         time (default 2); fails when any target finds something
-#   FUZZ_TARGET_DIR=DIR                   build there instead of fuzz/target
+#   FUZZ_TARGET_DIR=DIR                   build there instead of fuzz/target (--smoke:
+#                                         fuzz/target/smoke)
+#   FUZZ_FORK=1                           libFuzzer's fork mode: a time-out or memory-limit hit
+#                                         is written to artifacts/ and the run goes on (crashes
+#                                         still end it); for long runs on a loaded machine, where
+#                                         a starved nice-19 process can pass 10 s on an input
+#                                         that takes 0.1 s alone. Rerun each artifact alone.
+#   FUZZ_SMOKE_INSTRUMENT=all             --smoke: build the dependencies as the campaign does
+#                                         (default: smoke-rustc.sh's quicker build)
 #
 # Limits per target: -max_len is the largest input the target is given; -rss_limit_mb and
 # -malloc_limit_mb are 64 x max_len + 64 MiB; -timeout=10 s per input. Findings go to
@@ -28,6 +36,9 @@ TARGETS=(
   "convert       65536  convert.dict"
 )
 BUILD_FLAGS=(-O -s none --codegen-units 16 ${FUZZ_BUILD_FLAGS:-})
+# The smoke builds apart from the campaign's fuzz/target: its dependencies are built otherwise
+# (below), and sharing a target dir would rebuild one for the other each time.
+[ "${1:-}" != "--smoke" ] || FUZZ_TARGET_DIR=${FUZZ_TARGET_DIR:-target/smoke}
 # FUZZ_TARGET_DIR: build somewhere else than fuzz/target (a fresh build, say).
 TARGET_DIR=${FUZZ_TARGET_DIR:-target}
 [ -z "${FUZZ_TARGET_DIR:-}" ] || BUILD_FLAGS+=(--target-dir "$FUZZ_TARGET_DIR")
@@ -56,7 +67,8 @@ run() {
   RUST_BACKTRACE=1 nice -n 19 "$BIN_DIR/$t" "$corpus" "seeds/$t" \
     -dict="dict/$dict" -max_len="$max" -rss_limit_mb="$limit" -malloc_limit_mb="$limit" \
     -timeout=10 -max_total_time="$secs" -print_final_stats=1 \
-    -artifact_prefix="artifacts/$t/"
+    -artifact_prefix="artifacts/$t/" \
+    ${FUZZ_FORK:+-fork=1 -ignore_timeouts=1 -ignore_ooms=1 -ignore_crashes=0}
 }
 
 if [ "${1:-}" = "--smoke" ]; then
@@ -64,6 +76,14 @@ if [ "${1:-}" = "--smoke" ]; then
   start=$(date +%s)
   # cargo-fuzz has no --locked: check the committed Cargo.lock is current first.
   cargo +nightly metadata --locked --format-version 1 >/dev/null
+  # The cold build is most of the smoke's time (CI starts from a fresh clone): by default only
+  # the project's own crates get the coverage instrumentation, the dependencies are built
+  # unoptimised, and their C and C++ (zstd, libFuzzer, FLIP, xatlas) at -O1 without debug
+  # info (smoke-rustc.sh says why).
+  if [ "${FUZZ_SMOKE_INSTRUMENT:-ours}" != all ] && [ -z "${RUSTC_WRAPPER:-}" ]; then
+    export RUSTC_WRAPPER=$PWD/smoke-rustc.sh CFLAGS="${CFLAGS:-} -O1 -g0" \
+      CXXFLAGS="${CXXFLAGS:-} -O1 -g0"
+  fi
   cargo +nightly fuzz build "${BUILD_FLAGS[@]}"
   built=$(date +%s)
   tmp=$(mktemp -d)
@@ -93,7 +113,7 @@ if [ "${1:-}" = "--smoke" ]; then
   exit 0
 fi
 
-[ $# -ge 2 ] || { sed -n '2,17p' "$0"; exit 2; }
+[ $# -ge 2 ] || { sed -n '2,24p' "$0"; exit 2; }
 t=$1 secs=$2 corpus=${3:-corpus/$1}
 spec "$t" >/dev/null
 run "$t" "$secs" "$corpus"
