@@ -718,6 +718,38 @@ fn read_array(dir: &Path, entry: &ArrayEntry) -> Result<ArrayData> {
     })
 }
 
+/// What gltf 1.4's primitive reader takes on trust and reaches `unreachable!()` on, which its
+/// validation lets through (found by the verify_outdir fuzz target: `indices` naming the FLOAT
+/// POSITION accessor): indices of another type than U8, U16 or U32, and texture coordinates of
+/// another than U8, U16 or FLOAT.
+fn check_reader_types(prim: &gltf::Primitive) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType, Dimensions};
+    if let Some(a) = prim.indices() {
+        let t = a.data_type();
+        if !matches!(t, DataType::U8 | DataType::U16 | DataType::U32)
+            || a.dimensions() != Dimensions::Scalar
+        {
+            return Err(format!(
+                "the indices are accessor {}, {t:?} {:?}, not an unsigned integer SCALAR",
+                a.index(),
+                a.dimensions()
+            ));
+        }
+    }
+    for (semantic, a) in prim.attributes() {
+        let t = a.data_type();
+        if matches!(semantic, gltf::Semantic::TexCoords(_))
+            && !matches!(t, DataType::U8 | DataType::U16 | DataType::F32)
+        {
+            return Err(format!(
+                "{semantic:?} is accessor {}, {t:?}, not U8, U16 or FLOAT",
+                a.index()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Reads `mesh.glb`: one triangle primitive with POSITION, TEXCOORD_0 and `_FACEID`.
 fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
     let bad = |msg: String| VerifyError::file(path, msg);
@@ -740,6 +772,7 @@ fn read_glb(path: &Path, faces: u32) -> Result<Mesh> {
                     prim.mode()
                 )));
             }
+            check_reader_types(&prim).map_err(|m| bad(format!("glTF: {m}")))?;
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let base = mesh.positions.len() as u32;
             let pos: Vec<[f32; 3]> = reader

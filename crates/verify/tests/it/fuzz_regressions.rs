@@ -27,10 +27,18 @@ fn load_err(dir: &Path) -> String {
 /// Every kept output directory, with the message it must load with (from the file name on).
 #[test]
 fn verify_outdir_findings_are_errors_naming_the_file() {
-    let expect: &[(&str, &str)] = &[(
-        "ktx2-dfd-texel-block-dimension-255",
-        "cell_c3_2x4.ktx2: not KTX2: data format descriptor block 0: texel block dimension 1 is 256 texels, more than a KTX2 reader takes",
-    )];
+    let expect: &[(&str, &str)] = &[
+        (
+            "ktx2-dfd-texel-block-dimension-255",
+            "cell_c3_2x4.ktx2: not KTX2: data format descriptor block 0: texel block dimension 1 is 256 texels, more than a KTX2 reader takes",
+        ),
+        // gltf 1.4's reader reached `unreachable!()` on FLOAT indices (the primitive's
+        // `indices` mutated from 5 to 0, the POSITION accessor).
+        (
+            "mesh-glb-indices-are-the-float-position-accessor",
+            "mesh.glb: glTF: the indices are accessor 0, F32 Vec3, not an unsigned integer SCALAR",
+        ),
+    ];
     let kept = fuzz_regressions("verify_outdir");
     assert!(!kept.is_empty());
     for (name, bytes) in &kept {
