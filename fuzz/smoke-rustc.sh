@@ -10,9 +10,11 @@
 # for every crate. Later -C options override earlier ones, so the overrides are appended.
 rustc=$1
 shift
+# The repository, as a logical and as a physical path (cargo may give either).
 root=$(cd "$(dirname "$0")/.." && pwd)
+real=$(cd "$root" && pwd -P)
 case "${CARGO_MANIFEST_DIR:-}" in
-"$root" | "$root"/*) exec "$rustc" "$@" -Copt-level=0 ;;
+"$root" | "$root"/* | "$real" | "$real"/*) exec "$rustc" "$@" -Copt-level=0 ;;
 esac
 for a in "$@"; do
   shift
