@@ -59,19 +59,25 @@ run() {
   local t=$1 secs=$2 corpus=$3
   read -r max dict < <(spec "$t")
   local limit=$(( 64 * max / 1048576 + 64 ))
+  # The smoke's unoptimised binary is itself tens of MB of resident text (the campaign's is a
+  # third of that): that is not the input's memory, so the smoke's RSS limit adds the binary's
+  # size. The malloc limit (any one allocation) stays 64 x max_len + 64 MiB.
+  local rss=$limit
+  [ -z "${SMOKE:-}" ] || rss=$(( limit + $(stat -c %s "$BIN_DIR/$t") / 1048576 ))
   mkdir -p "$corpus" "artifacts/$t"
   # glibc's allocator keeps freed memory per thread arena and raises its mmap threshold as
   # large blocks are freed, so the process's RSS creeps above what it holds; these keep the
   # RSS limit a measure of the input's memory.
   MALLOC_ARENA_MAX=1 MALLOC_MMAP_THRESHOLD_=131072 MALLOC_TRIM_THRESHOLD_=131072 \
   RUST_BACKTRACE=1 nice -n 19 "$BIN_DIR/$t" "$corpus" "seeds/$t" \
-    -dict="dict/$dict" -max_len="$max" -rss_limit_mb="$limit" -malloc_limit_mb="$limit" \
+    -dict="dict/$dict" -max_len="$max" -rss_limit_mb="$rss" -malloc_limit_mb="$limit" \
     -timeout=10 -max_total_time="$secs" -print_final_stats=1 \
     -artifact_prefix="artifacts/$t/" \
     ${FUZZ_FORK:+-fork=1 -ignore_timeouts=1 -ignore_ooms=1 -ignore_crashes=0}
 }
 
 if [ "${1:-}" = "--smoke" ]; then
+  SMOKE=1
   secs=${2:-30}
   start=$(date +%s)
   # cargo-fuzz has no --locked: check the committed Cargo.lock is current first.

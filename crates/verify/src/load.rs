@@ -737,12 +737,18 @@ fn check_reader_types(prim: &gltf::Primitive) -> std::result::Result<(), String>
         }
     }
     for (semantic, a) in prim.attributes() {
-        let t = a.data_type();
-        if matches!(semantic, gltf::Semantic::TexCoords(_))
-            && !matches!(t, DataType::U8 | DataType::U16 | DataType::F32)
-        {
+        let (t, d) = (a.data_type(), a.dimensions());
+        // What gltf's reader assumes of them (it reaches `unreachable!()` otherwise).
+        let bad = match semantic {
+            gltf::Semantic::Positions => !(t == DataType::F32 && d == Dimensions::Vec3),
+            gltf::Semantic::TexCoords(_) => {
+                !matches!(t, DataType::U8 | DataType::U16 | DataType::F32) || d != Dimensions::Vec2
+            }
+            _ => false,
+        };
+        if bad {
             return Err(format!(
-                "{semantic:?} is accessor {}, {t:?}, not U8, U16 or FLOAT",
+                "{semantic:?} is accessor {}, {t:?} {d:?}, not what glTF allows for it",
                 a.index()
             ));
         }

@@ -38,6 +38,11 @@ fn verify_outdir_findings_are_errors_naming_the_file() {
             "mesh-glb-indices-are-the-float-position-accessor",
             "mesh.glb: glTF: the indices are accessor 0, F32 Vec3, not an unsigned integer SCALAR",
         ),
+        // And on a POSITION accessor that is not FLOAT VEC3 (the CI smoke after the merge).
+        (
+            "mesh-glb-position-accessor-not-float-vec3",
+            "mesh.glb: glTF: Positions is accessor",
+        ),
     ];
     let kept = fuzz_regressions("verify_outdir");
     assert!(!kept.is_empty());
