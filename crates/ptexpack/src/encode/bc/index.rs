@@ -244,6 +244,91 @@ pub fn choices(
     out
 }
 
+/// [`choices`] of each of `texels` of `block` (each the list [`choices`] gives it: a texel's
+/// value does not depend on the other texels' index bits), decoding the block once per
+/// combination of index values rather than once per texel and combination.
+pub fn choices_of(
+    format: TexelFormat,
+    block: &[u8],
+    texels: &[usize],
+    decode: &dyn Fn(&[u8]) -> [[u8; 4]; 16],
+) -> Vec<Vec<Choice>> {
+    let fs: Vec<Vec<Field>> = texels.iter().map(|&t| fields(format, block, t)).collect();
+    if fs.iter().all(|f| f.is_empty()) {
+        return vec![Vec::new(); texels.len()];
+    }
+    // Mode 6 (what the BC7 refit writes): one subset, its palette read from the endpoints,
+    // which is what decoding each index gives (refit7's tests).
+    let bc7 = matches!(format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb);
+    if let Some(pal) = bc7.then(|| super::refit7::mode6_palette(block)).flatten() {
+        return fs
+            .iter()
+            .map(|f| {
+                let Some(&f0) = f.first() else {
+                    return Vec::new();
+                };
+                let cur = get(block, f0);
+                let mut o = vec![Choice {
+                    values: [cur, 0],
+                    texel: pal[cur as usize & 15],
+                }];
+                for v0 in 0..1u32 << f0.bits {
+                    let texel = pal[v0 as usize & 15];
+                    if !o.iter().any(|c| c.texel == texel) {
+                        o.push(Choice {
+                            values: [v0, 0],
+                            texel,
+                        });
+                    }
+                }
+                o
+            })
+            .collect();
+    }
+    let now = decode(block);
+    let mut out: Vec<Vec<Choice>> = texels
+        .iter()
+        .zip(&fs)
+        .map(|(&t, f)| match f.first() {
+            None => Vec::new(),
+            Some(&f0) => vec![Choice {
+                values: [get(block, f0), f.get(1).map_or(0, |&g| get(block, g))],
+                texel: now[t],
+            }],
+        })
+        .collect();
+    let range = |f: &[Field], k: usize| f.get(k).map_or(1, |g| 1u32 << g.bits);
+    let n0 = fs.iter().map(|f| range(f, 0)).max().unwrap_or(1);
+    let n1 = fs.iter().map(|f| range(f, 1)).max().unwrap_or(1);
+    let mut b = block.to_vec();
+    for v0 in 0..n0 {
+        for v1 in 0..n1 {
+            let fits = |f: &[Field]| !f.is_empty() && v0 < range(f, 0) && v1 < range(f, 1);
+            for f in &fs {
+                if fits(f) {
+                    set(&mut b, f[0], v0);
+                    if let Some(&g) = f.get(1) {
+                        set(&mut b, g, v1);
+                    }
+                }
+            }
+            if !fs.iter().any(|f| fits(f)) {
+                continue;
+            }
+            let d = decode(&b);
+            for ((&t, f), o) in texels.iter().zip(&fs).zip(&mut out) {
+                if fits(f) && !o.iter().any(|c| c.texel == d[t]) {
+                    o.push(Choice {
+                        values: [v0, v1],
+                        texel: d[t],
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Writes choice `c` of texel `t` into `block`.
 pub fn apply(format: TexelFormat, block: &mut [u8], t: usize, c: &Choice) {
     let f = fields(format, block, t);
@@ -319,6 +404,36 @@ mod tests {
             check_block(TexelFormat::Bc7Unorm, &b);
         }
         assert!(modes.iter().all(|&n| n == 40), "{modes:?}");
+    }
+
+    /// `choices_of` gives each texel the list `choices` gives it, on every BC7 mode (mode 6
+    /// by its palette, the others by one decode per combination), BC5, BC4 and BC1.
+    #[test]
+    fn choices_of_a_block_are_each_texels_choices() {
+        let mut blocks: Vec<(TexelFormat, Vec<u8>)> = bc7_blocks()
+            .into_iter()
+            .map(|b| (TexelFormat::Bc7Unorm, b.to_vec()))
+            .collect();
+        let mut seed = 11u64;
+        for f in [
+            TexelFormat::Bc5Unorm,
+            TexelFormat::Bc4Unorm,
+            TexelFormat::Bc1Unorm,
+        ] {
+            for _ in 0..20 {
+                let n = f.bytes();
+                let b: Vec<u8> = (0..n).map(|_| noise(&mut seed) as u8).collect();
+                blocks.push((f, b));
+            }
+        }
+        for (f, b) in &blocks {
+            let dec = |x: &[u8]| decode_block(*f, x);
+            let texels: Vec<usize> = vec![0, 1, 5, 6, 15];
+            let all = choices_of(*f, b, &texels, &dec);
+            for (&t, got) in texels.iter().zip(&all) {
+                assert_eq!(got, &choices(*f, b, t, &dec), "{f:?} texel {t}");
+            }
+        }
     }
 
     #[test]

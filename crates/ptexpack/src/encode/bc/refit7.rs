@@ -28,6 +28,26 @@ impl Ends {
     }
 }
 
+/// The palette of a mode 6 block (what its texels decode to at each index), or `None` for
+/// another mode.
+pub(super) fn mode6_palette(block: &[u8]) -> Option<[[u8; 4]; 16]> {
+    let b = u128::from_le_bytes(block.get(..16)?.try_into().ok()?);
+    if b & 0x7f != 1 << 6 {
+        return None;
+    }
+    let bits = |at: u32, n: u32| ((b >> at) & ((1 << n) - 1)) as u8;
+    let mut ends = Ends {
+        e: [[0; 4]; 2],
+        p: [bits(63, 1), bits(64, 1)],
+    };
+    for c in 0..4 {
+        for k in 0..2 {
+            ends.e[k][c] = bits(7 + 14 * c as u32 + 7 * k as u32, 7);
+        }
+    }
+    Some(ends.palette().map(|t| t.map(|v| v as u8)))
+}
+
 /// Little-endian bit writer over a 128-bit block.
 fn put(block: &mut u128, at: &mut u32, bits: u32, v: u32) {
     *block |= ((v as u128) & ((1u128 << bits) - 1)) << *at;
@@ -88,18 +108,66 @@ fn cost(d: &[[u8; 4]; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> (f32, f
 /// The nearest palette entry of every texel (by the largest channel distance, ties to the
 /// lower index).
 fn indices(pal: &[[i32; 4]; 16], want: &[[f32; 4]; 16]) -> [u8; 16] {
+    let pl = planes(pal);
     std::array::from_fn(|t| {
+        let m = entry_dists(&pl, &want[t]);
         let mut best = (f32::MAX, 0u8);
-        for (i, p) in pal.iter().enumerate() {
-            let e = (0..4)
-                .map(|c| (p[c] as f32 - want[t][c]).abs())
-                .fold(0.0, f32::max);
+        for (i, &e) in m.iter().enumerate() {
             if e < best.0 {
                 best = (e, i as u8);
             }
         }
         best.1
     })
+}
+
+/// The palette channel by channel (16 entries per channel), for the nearest-entry searches.
+fn planes(pal: &[[i32; 4]; 16]) -> [[f32; 16]; 4] {
+    std::array::from_fn(|k| std::array::from_fn(|i| pal[i][k] as f32))
+}
+
+/// Per entry of `planes` the largest channel distance from `want` (what [`dist`] measures).
+fn entry_dists(planes: &[[f32; 16]; 4], want: &[f32; 4]) -> [f32; 16] {
+    // Comparisons rather than f32::max (no NaN here): they vectorise.
+    let mut m = [0f32; 16];
+    for k in 0..4 {
+        for i in 0..16 {
+            let d = (planes[k][i] - want[k]).abs();
+            m[i] = if d > m[i] { d } else { m[i] };
+        }
+    }
+    m
+}
+
+/// The smallest of `m`.
+fn least(m: &[f32; 16]) -> f32 {
+    let mut h = [f32::MAX; 4];
+    for (i, &x) in m.iter().enumerate() {
+        let j = i % 4;
+        h[j] = if x < h[j] { x } else { h[j] };
+    }
+    let a = if h[0] < h[1] { h[0] } else { h[1] };
+    let b = if h[2] < h[3] { h[2] } else { h[3] };
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// [`cost`] of the block whose texels take their nearest entries of `pal` (what [`indices`]
+/// picks, so the same sums in the same order): weighted texels only.
+fn nearest_cost(pal: &[[i32; 4]; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> (f32, f32) {
+    let pl = planes(pal);
+    let (mut c, mut w) = (0.0, 0f32);
+    for t in 0..16 {
+        if weight[t] > 0.0 {
+            let e = least(&entry_dists(&pl, &want[t]));
+            c += weight[t] * e;
+            w = w.max(e);
+        }
+    }
+    (c, w)
 }
 
 /// 8-bit endpoint values → the nearest 7-bit + p-bit endpoints (the p-bit shared by a
@@ -163,12 +231,13 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
     }
     let cap = worst + SLACK;
     let mut best: Option<(f32, [u8; 16])> = None;
+    // A mode 6 block decodes to its palette entries exactly (the test below), so a
+    // candidate's cost is its weighted texels' nearest entries; only a new best is packed.
     let consider = |ends: Ends, best: &mut Option<(f32, [u8; 16])>| -> f32 {
-        let idx = indices(&ends.palette(), want);
-        let block = pack(ends, &idx);
-        let (c, w) = cost(&decode(&block), want, weight);
+        let pal = ends.palette();
+        let (c, w) = nearest_cost(&pal, want, weight);
         if w <= cap && c < base - 1e-4 && best.as_ref().is_none_or(|b| c < b.0) {
-            *best = Some((c, block));
+            *best = Some((c, pack(ends, &indices(&pal, want))));
         }
         c
     };
@@ -216,6 +285,9 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
         }
         idx = next;
     }
+    // Where every weighted texel wants alpha 255, lowering an alpha endpoint lowers every
+    // entry's alpha, so no texel gets nearer: those moves are not tried.
+    let opaque = (0..16).all(|t| weight[t] == 0.0 || want[t][3] == 255.0);
     // Local search: each endpoint channel one step either way while the cost falls.
     if let Some(mut e) = ends_best {
         let mut c0 = consider(e, &mut best);
@@ -225,7 +297,7 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
                 for c in 0..4 {
                     for d in [-1i32, 1] {
                         let v = e.e[k][c] as i32 + d;
-                        if !(0..=127).contains(&v) {
+                        if !(0..=127).contains(&v) || (opaque && c == 3 && d < 0) {
                             continue;
                         }
                         let mut n = e;
@@ -271,6 +343,26 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A packed mode 6 block's palette, read back from its bits, is what it decodes to.
+    #[test]
+    fn mode6_palette_reads_the_decoders_entries() {
+        let ends = Ends {
+            e: [[3, 120, 64, 127], [90, 7, 33, 100]],
+            p: [0, 1],
+        };
+        let idx: [u8; 16] = std::array::from_fn(|t| ((t * 5) % 16) as u8);
+        let block = pack(ends, &idx);
+        let pal = mode6_palette(&block).expect("mode 6");
+        let d = decode(&block);
+        for t in 0..16 {
+            // pack swaps the endpoints where texel 0's index is 8 or more; it is 0 here.
+            assert_eq!(d[t], pal[idx[t] as usize], "texel {t}");
+        }
+        let mut other = block;
+        other[0] = 1; // mode 0
+        assert!(mode6_palette(&other).is_none());
     }
 
     /// Heavy texels far from the encoder's line are pulled onto it: the refit holds four
