@@ -201,12 +201,16 @@ pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     settings.validate()?;
     check_compress_early(settings)?;
     let views = load_views(settings)?;
-    prepare_with(settings, views.as_ref())
+    prepare_with(settings, views.as_ref(), false)
 }
 
+/// With `release`, block compression frees each compressed array's texels as it makes its
+/// blocks ([`bc::compress_releasing`]: the levels are left empty, their shapes kept), so
+/// that a conversion that writes the blocks holds little more than them.
 fn prepare_with(
     settings: &Settings,
     views: Option<&reference::views::Views>,
+    release: bool,
 ) -> Result<Converted, ConvertError> {
     let set = FaceSet::load_for(settings)?;
     check_compress(&set, settings)?;
@@ -231,6 +235,8 @@ fn prepare_with(
     add_atlas(&set, &plan, settings, &mut encoded)?;
     let compressed = if settings.compress == crate::settings::Compression::None {
         bc::BcOutput::default()
+    } else if release {
+        bc::compress_releasing(&mut encoded, &set, &plan, settings)
     } else {
         bc::compress(&encoded, &set, &plan, settings)
     };
@@ -875,7 +881,11 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                 || settings.zstd.is_some()
                 || settings.compress != crate::settings::Compression::None
             {
-                return Ok((prepare_with(settings, views.as_ref())?, None, Vec::new()));
+                return Ok((
+                    prepare_with(settings, views.as_ref(), true)?,
+                    None,
+                    Vec::new(),
+                ));
             }
             // KTX2 without supercompression: the level offsets are known from the shapes, so
             // the class arrays go to their files as they encode (no arrays in memory).
