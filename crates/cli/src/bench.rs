@@ -637,17 +637,27 @@ pub fn bc(path: &Path, runs: usize) -> Result<Vec<String>, ptexpack::ConvertErro
         let mut s2 = s.clone();
         s2.compress = Compression::Bc7;
         s2.bc_agree_passes = passes;
+        let mut agreement = None;
         let t = median(
             (0..runs.max(1))
                 .map(|_| {
                     let t0 = Instant::now();
-                    std::hint::black_box(bcm::compress(&c.encoded, &c.set, &c.plan, &s2));
-                    t0.elapsed().as_secs_f64()
+                    let o = bcm::compress(&c.encoded, &c.set, &c.plan, &s2);
+                    let t = t0.elapsed().as_secs_f64();
+                    agreement = o.agreement;
+                    t
                 })
                 .collect(),
         );
+        // The residuals the manifest would report (mean and max, storage steps).
+        let resid = agreement.map_or(String::new(), |a| {
+            format!(
+                "; edges {:.4} (max {}), vertices {:.4} (max {})",
+                a.edges.mean, a.edges.max, a.vertices.mean, a.vertices.max
+            )
+        });
         out.push(format!(
-            "  --compress bc7 --bc-quality {} --bc-agree-passes {passes}, every level, {} threads: {:.0} ms",
+            "  --compress bc7 --bc-quality {} --bc-agree-passes {passes}, every level, {} threads: {:.0} ms{resid}",
             s2.bc_quality.name(),
             rayon::current_num_threads(),
             t * 1e3
