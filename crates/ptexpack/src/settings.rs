@@ -10,7 +10,7 @@ pub use format::vocab::{
 };
 
 /// Boundary agreement passes under compression unless given (`--bc-agree-passes`).
-pub const DEFAULT_BC_AGREE_PASSES: u32 = 2;
+pub const DEFAULT_BC_AGREE_PASSES: u32 = 4;
 
 /// Largest `--bc-agree-passes`.
 pub const MAX_BC_AGREE_PASSES: u32 = 32;

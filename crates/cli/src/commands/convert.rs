@@ -130,7 +130,7 @@ pub struct ConvertOptions {
     /// --compress only.
     #[arg(long, value_name = "Q", hide_possible_values = true)]
     bc_quality: Option<BcQuality>,
-    /// Boundary agreement passes after compressing (0-32, default 2; 0: plain per-face
+    /// Boundary agreement passes after compressing (0-32, default 4; 0: plain per-face
     /// encoding). With --compress only.
     #[arg(long, value_name = "N",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_BC_AGREE_PASSES)))]

@@ -157,7 +157,14 @@ fn least(m: &[f32; 16]) -> f32 {
 
 /// [`cost`] of the block whose texels take their nearest entries of `pal` (what [`indices`]
 /// picks, so the same sums in the same order): weighted texels only.
-fn nearest_cost(pal: &[[i32; 4]; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> (f32, f32) {
+/// Stops once the sum reaches `bound` (the terms are never negative, so it can only grow):
+/// then the cost returned is at least `bound` and the worst distance is not known.
+fn nearest_cost(
+    pal: &[[i32; 4]; 16],
+    want: &[[f32; 4]; 16],
+    weight: &[f32; 16],
+    bound: f32,
+) -> (f32, f32) {
     let pl = planes(pal);
     let (mut c, mut w) = (0.0, 0f32);
     for t in 0..16 {
@@ -165,6 +172,9 @@ fn nearest_cost(pal: &[[i32; 4]; 16], want: &[[f32; 4]; 16], weight: &[f32; 16])
             let e = least(&entry_dists(&pl, &want[t]));
             c += weight[t] * e;
             w = w.max(e);
+            if c >= bound {
+                return (c, f32::MAX);
+            }
         }
     }
     (c, w)
@@ -233,9 +243,13 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
     let mut best: Option<(f32, [u8; 16])> = None;
     // A mode 6 block decodes to its palette entries exactly (the test below), so a
     // candidate's cost is its weighted texels' nearest entries; only a new best is packed.
-    let consider = |ends: Ends, best: &mut Option<(f32, [u8; 16])>| -> f32 {
+    // `floor`: the cost below which the caller's own choice (a round's best, a local move)
+    // would take the candidate; a candidate at or above it and above what a new best needs
+    // is given up as soon as its sum gets there (decisions as with its whole cost).
+    let consider = |ends: Ends, best: &mut Option<(f32, [u8; 16])>, floor: f32| -> f32 {
         let pal = ends.palette();
-        let (c, w) = nearest_cost(&pal, want, weight);
+        let need = best.as_ref().map_or(base - 1e-4, |b| b.0.min(base - 1e-4));
+        let (c, w) = nearest_cost(&pal, want, weight, floor.max(need));
         if w <= cap && c < base - 1e-4 && best.as_ref().is_none_or(|b| c < b.0) {
             *best = Some((c, pack(ends, &indices(&pal, want))));
         }
@@ -272,7 +286,7 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
         };
         let mut round_best: Option<(f32, Ends)> = None;
         for e in quantise(v) {
-            let c = consider(e, &mut best);
+            let c = consider(e, &mut best, round_best.map_or(f32::MAX, |b| b.0));
             if round_best.is_none_or(|b| c < b.0) {
                 round_best = Some((c, e));
             }
@@ -290,7 +304,7 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
     let opaque = (0..16).all(|t| weight[t] == 0.0 || want[t][3] == 255.0);
     // Local search: each endpoint channel one step either way while the cost falls.
     if let Some(mut e) = ends_best {
-        let mut c0 = consider(e, &mut best);
+        let mut c0 = consider(e, &mut best, f32::MAX);
         for _ in 0..2 {
             let mut moved = false;
             for k in 0..2 {
@@ -302,7 +316,7 @@ pub fn refit(cur: &[u8; 16], want: &[[f32; 4]; 16], weight: &[f32; 16]) -> Optio
                         }
                         let mut n = e;
                         n.e[k][c] = v as u8;
-                        let cn = consider(n, &mut best);
+                        let cn = consider(n, &mut best, c0);
                         if cn < c0 {
                             (e, c0, moved) = (n, cn, true);
                         }
