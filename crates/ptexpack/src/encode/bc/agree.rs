@@ -9,7 +9,9 @@
 //! with the other copies. Before that, the first pass re-encodes the BC7 blocks from
 //! error-fed inputs (one encoder call per block) and refits the BC5 ones per channel
 //! (`refit.rs`); the blocks of the cheap encoders (BC5, BC1) are re-encoded from six
-//! error-fed candidates in every pass.
+//! error-fed candidates in every pass. Where the boundary holds few blocks
+//! ([`THOROUGH_BLOCKS`]: small assets, whose small faces have most of their blocks on it),
+//! the first pass re-encodes every format thoroughly instead (rounds of seven candidates).
 //! The refit after the edits is what the second pass adds: it starts from copies that
 //! mostly meet, so its palettes hold the common values.
 //!
@@ -739,34 +741,37 @@ fn cheap(format: TexelFormat) -> bool {
     !matches!(format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb)
 }
 
-/// Re-encodes of the work blocks from error-fed inputs, a block kept only where it lowers
-/// its cost (so a re-encode never makes a block worse): in pass 1 the BC7 blocks once at the
-/// chosen effort (gain 1, what the refits and edits after it leave the least to), and in
-/// every pass the blocks of the cheap formats from six candidates (gains 1-3, the interior
-/// flattened a quarter or not), each kept block's input carried to the next pass. Returns
-/// the blocks changed.
+/// Work blocks (over all stores) up to which the first pass re-encodes thoroughly: up to
+/// `bc_agree_passes` rounds of the six candidates and the slow effort's fit per block, inputs
+/// carried from round to round (the passes before this change). At most a few seconds of
+/// encoder time; where blocks are few and small faces have most of their blocks on the
+/// boundary (the example cube: edges 1.67 -> 1.52, vertices 1.25 -> 0.88), the one re-encode
+/// leaves the refits and edits too little.
+const THOROUGH_BLOCKS: usize = 4096;
+
+/// The candidates a re-encode tries per block of a format: (gain, interior flattening,
+/// effort).
+type Candidates<'a> = &'a (dyn Fn(TexelFormat) -> Vec<(i32, f32, BcQuality)> + Sync);
+
+/// The six error-fed candidates (gains 1-3, the interior flattened a quarter or not).
+fn six(q: BcQuality) -> Vec<(i32, f32, BcQuality)> {
+    (1..=3).flat_map(|g| [(g, 0.0, q), (g, 0.25, q)]).collect()
+}
+
+/// Re-encodes of the work blocks from error-fed inputs ([`candidate`]), each block's best
+/// candidate kept only where it lowers its cost (so a re-encode never makes a block worse)
+/// and its input carried where the store keeps inputs. Returns the blocks changed.
 fn reencode(
     st: &mut State,
     arrays: &mut [Option<Compressed>],
-    pass: u32,
-    q: BcQuality,
+    cands: Candidates,
     alpha: bool,
 ) -> usize {
-    let many: Vec<(i32, f32)> = (1..=3).flat_map(|g| [(g, 0.0), (g, 0.25)]).collect();
-    let cands = |f: TexelFormat| -> &[(i32, f32)] {
-        if cheap(f) {
-            &many
-        } else if pass == 1 {
-            &[(1, 0.0)]
-        } else {
-            &[]
-        }
-    };
     let chunks: Vec<(usize, std::ops::Range<usize>)> = st
         .stores
         .iter()
         .enumerate()
-        .filter(|(_, s)| !cands(s.format).is_empty())
+        .filter(|(_, s)| !cands(s.format).is_empty() && !s.work.is_empty())
         .flat_map(|(k, s)| {
             let n = s.work.len();
             (0..n.div_ceil(PASS_CHUNK))
@@ -789,7 +794,7 @@ fn reencode(
                 .iter()
                 .map(|&k| (cost(s, targets, k as usize, &s.dec[k as usize]), None))
                 .collect();
-            for &(gain, flatten) in cands(s.format) {
+            for &(gain, flatten, q) in &cands(s.format) {
                 let inputs: Vec<[u8; 64]> = keys
                     .iter()
                     .map(|&k| candidate(s, targets, k as usize, gain, flatten))
@@ -1016,7 +1021,9 @@ pub(super) fn run(
     };
     let (pe, pv) = measure(&st.b, &|s| st.get(s));
     let passes = settings.bc_agree_passes;
-    for s in st.stores.iter_mut().filter(|s| cheap(s.format)) {
+    let q = settings.bc_quality;
+    let thorough = st.stores.iter().map(|s| s.work.len()).sum::<usize>() <= THOROUGH_BLOCKS;
+    for s in st.stores.iter_mut().filter(|s| thorough || cheap(s.format)) {
         s.input = s
             .orig
             .iter()
@@ -1028,18 +1035,43 @@ pub(super) fn run(
         run += 1;
         set_targets(&mut st);
         let mut changed = 0;
-        // The re-encodes and the BC5 refit (BC7 ones in pass 1 only), then the targets as
-        // the blocks now decode for the BC7 refit.
-        if p == 1 || st.stores.iter().any(|s| cheap(s.format)) {
-            changed += reencode(&mut st, arrays, p, settings.bc_quality, alpha);
-            // Once: after the edits it undoes more agreement than it makes (teapot, grey
-            // mixed-resolution asset).
-            if p == 1 {
-                changed += refit_bc5(&mut st, arrays);
+        // The re-encodes and the BC5 refit, then the targets as the blocks now decode for
+        // the BC7 refit.
+        if p == 1 && thorough {
+            let all = |f: TexelFormat| {
+                let mut c = six(q);
+                if !cheap(f) && q != BcQuality::Slow {
+                    c.push((1, 0.0, BcQuality::Slow));
+                }
+                c
+            };
+            for r in 0..passes {
+                if r > 0 {
+                    set_targets(&mut st);
+                }
+                let n = reencode(&mut st, arrays, &all, alpha);
+                changed += n;
+                if n == 0 {
+                    break;
+                }
             }
-            if changed > 0 {
-                set_targets(&mut st);
-            }
+        } else if p == 1 || st.stores.iter().any(|s| cheap(s.format)) {
+            // BC7 once, in pass 1, at gain 1 (what the refits and edits after it leave the
+            // least to); the cheap formats every pass.
+            let some = |f: TexelFormat| match (cheap(f), p) {
+                (true, _) => six(q),
+                (false, 1) => vec![(1, 0.0, q)],
+                _ => Vec::new(),
+            };
+            changed += reencode(&mut st, arrays, &some, alpha);
+        }
+        // Once: after the edits it undoes more agreement than it makes (teapot, grey
+        // mixed-resolution asset).
+        if p == 1 {
+            changed += refit_bc5(&mut st, arrays);
+        }
+        if changed > 0 {
+            set_targets(&mut st);
         }
         changed += refit_bc7(&mut st, arrays);
         // The edits left every sample at its best entry; only new blocks offer more.
