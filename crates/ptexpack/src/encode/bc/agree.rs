@@ -523,6 +523,8 @@ struct State {
     values: Vec<[u8; 4]>,
     /// Per sample: this pass's common target (RGBA, in steps), see [`set_targets`].
     targets: Vec<[f32; 4]>,
+    /// Per sample: whether its value changed since the last BC7 refit ([`State::retarget`]).
+    dirty: Vec<bool>,
 }
 
 impl State {
@@ -537,8 +539,35 @@ impl State {
         for (i, &id) in s.sid[k].iter().enumerate() {
             if id != NONE {
                 self.values[id as usize] = d[i];
+                if let Some(m) = self.dirty.get_mut(id as usize) {
+                    *m = true;
+                }
             }
         }
+    }
+
+    /// Per sample, whether its target may have changed since the last BC7 refit: a
+    /// sample of one of its terms changed value. A block none of whose samples' targets nor
+    /// texels changed since it was last refitted would be refitted the same way, so the
+    /// refit skips it (the same blocks result).
+    fn retarget(&mut self) -> Vec<bool> {
+        let d = std::mem::replace(&mut self.dirty, vec![false; self.b.samples.len()]);
+        let mut on = d.clone();
+        for &(o, a, c, _) in &self.b.edges {
+            if d[o as usize] || d[a as usize] || d[c as usize] {
+                for x in [o, a, c] {
+                    on[x as usize] = true;
+                }
+            }
+        }
+        for g in &self.b.vertices {
+            if g.iter().any(|&x| d[x as usize]) {
+                for &x in g {
+                    on[x as usize] = true;
+                }
+            }
+        }
+        on
     }
 }
 
@@ -861,6 +890,7 @@ fn refit_weights(role: &[u8; 16]) -> [f32; 16] {
 /// the blocks changed.
 fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     let mut changed = 0;
+    let fresh = st.retarget();
     for si in 0..st.stores.len() {
         let s = &st.stores[si];
         if !matches!(s.format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb) {
@@ -875,6 +905,9 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .par_iter()
             .map(|&k| {
                 let k = k as usize;
+                if !s.sid[k].iter().any(|&id| id != NONE && fresh[id as usize]) {
+                    return None;
+                }
                 if (0..16).all(|i| {
                     s.role[k][i] < 2
                         || (0..4).all(|q| {
@@ -1018,7 +1051,9 @@ pub(super) fn run(
         loc,
         values,
         targets: Vec::new(),
+        dirty: Vec::new(),
     };
+    st.dirty = vec![true; st.b.samples.len()];
     let (pe, pv) = measure(&st.b, &|s| st.get(s));
     let passes = settings.bc_agree_passes;
     let q = settings.bc_quality;
@@ -1505,6 +1540,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
         if let Some(c) = arrays[s.a].as_ref() {
             let d = decode_block(s.format, block_of(s, c, v.key as usize));
             st.values[v.sample as usize] = d[v.texel as usize];
+            st.dirty[v.sample as usize] = true;
         }
     }
     vars.iter().filter(|v| v.cur != 0).count()
