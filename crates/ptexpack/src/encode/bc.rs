@@ -427,7 +427,7 @@ pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settin
 /// As [`compress`], releasing each compressed array's uncompressed levels as its blocks are
 /// made: they are left empty (their count kept; [`TextureArray::level_len`] still gives their
 /// sizes), so a conversion holds little more than the blocks. The same blocks as
-/// [`compress`].
+/// [`compress`]. The atlas array keeps its texels (the converter previews it in mesh.glb).
 pub fn compress_releasing(
     encoded: &mut Encoded,
     set: &FaceSet,
@@ -585,9 +585,11 @@ fn encode_levels(
             dst[..n].copy_from_slice(&blocks[..n]);
         });
         drop(jobs);
+        // The atlas's level 0 is read again after compressing (mesh.glb's preview image).
         if let Src::Release(arrs) = src {
             let a = &mut arrs[i];
-            for l in levels.clone() {
+            let keep_all = a.kind == ArrayKind::Atlas;
+            for l in levels.clone().filter(|_| !keep_all) {
                 let keep = first * a.level_len(l) / layers.max(1);
                 a.levels[l].truncate(keep);
                 a.levels[l].shrink_to_fit();
