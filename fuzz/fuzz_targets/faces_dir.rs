@@ -3,14 +3,15 @@
 //! buffers beside it) and `faces/` holding `faces.json` and the images (`ID.png`, `ID.exr`).
 //!
 //! Read as `mesh::asset::load_asset_images` reads it, packed into a .ptx as `ptexpack pack --faces` does
-//! (which must read back with the images' texels, face by face), and that .ptx exported to a
-//! folder again (`export --faces`) that must load back to the same texels.
+//! (which must read back with the images' texels, face by face), the packed .ptx loaded with
+//! the mesh file and with its own mesh meta keys as `convert` and `check` load them (both must
+//! give the file's faces), and that .ptx exported to a folder again (`export --faces`) that must load back to the same texels.
 //!
 //! -max_len=16384 (fuzz/run.sh).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use mesh::asset::load_asset_images;
+use mesh::asset::{load_asset, load_asset_images};
 use ptex::PtexReader;
 use ptexpack::input::faces_export::{export, pack};
 
@@ -46,6 +47,16 @@ fuzz_target!(|data: &[u8]| {
             "face {f} texels"
         );
     }
+
+    // The packed file with its mesh, as `convert MESH --ptex` and `check` load it: the mesh
+    // file and the meta keys pack wrote both give the file's own faces.
+    let cmp = mesh::asset::compare(Some(&mesh_path), &r).expect("the packed mesh compares");
+    assert!(cmp.diffs.is_empty(), "{}", cmp.report(&r));
+    let _ = cmp.recovery_hint();
+    let a = cmp.into_asset(&r).expect("the packed mesh is the file's");
+    assert_eq!(a.topology.face_count(), r.nfaces());
+    let meta = load_asset(None, &r).expect("the packed meta keys give the file's mesh");
+    assert_eq!(meta.topology.face_count(), r.nfaces());
 
     let back = dir.join("exported");
     export(&ptx, &back).expect("a packed .ptx exports");

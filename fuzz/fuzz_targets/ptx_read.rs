@@ -3,6 +3,8 @@
 //! value and storage, its data at full resolution and at every reduction the reference dump
 //! lists (stored levels and reader-computed ones, with face edits applied), the same again
 //! premultiplied where the file has alpha, and a few filter lookups across the file's adjacency.
+//! The header, extended header, level infos and face infos must encode back to what was read
+//! (the writer's side of `format`), and `ptexpack info`'s summary must be made.
 //!
 //! The reader must answer every one with a value or an error; expanding compact (constant or
 //! tiled) data is the caller's choice, so this caller checks `expanded_len` first, as the
@@ -12,9 +14,11 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use ptex::dump::dump_reductions;
+use ptex::dump::{dump_reductions, summary};
 use ptex::filter::{FilterOptions, FilterType, PtexFilter, TexelCache};
-use ptex::format::MeshType;
+use ptex::format::{
+    ExtHeader, FaceInfo, Header, LevelInfo, MeshType, EXT_HEADER_SIZE, HEADER_SIZE,
+};
 use ptex::{PtexReader, ReadOptions};
 use std::sync::Arc;
 
@@ -23,9 +27,34 @@ const EXPAND_LIMIT: usize = 8 << 20;
 /// Faces filtered per input (the filter visits neighbours, so a few are enough).
 const FILTERED_FACES: usize = 16;
 
+/// What the reader parsed encodes back to the file's bytes (the header and the extended header
+/// as far as the file has one) and decodes back to itself (level and face infos; the reader
+/// may have adjusted a face's flags or adjacency, so not compared with the file).
+fn round_trip(r: &PtexReader, data: &[u8]) {
+    let h = r.header();
+    assert_eq!(h.encode()[..], data[..HEADER_SIZE], "header");
+    assert_eq!(Header::decode(&h.encode()), *h);
+    let e = r.ext_header();
+    let ext_len = (h.extheadersize as usize).min(EXT_HEADER_SIZE);
+    assert_eq!(
+        e.encode()[..ext_len],
+        data[HEADER_SIZE..HEADER_SIZE + ext_len],
+        "extended header"
+    );
+    assert_eq!(ExtHeader::decode(&e.encode()), *e);
+    for li in r.level_infos() {
+        assert_eq!(LevelInfo::decode(&li.encode()), *li);
+    }
+    for fi in r.face_infos() {
+        assert_eq!(FaceInfo::decode(&fi.encode()), *fi);
+    }
+    assert!(!summary(r, data.len() as u64).is_empty());
+}
+
 fn read_all(r: &PtexReader, filter: bool) {
     let ps = r.pixel_size();
     let _ = (r.info(), r.header(), r.ext_header(), r.level_infos());
+    let _ = r.header().pixel_size();
     for (i, e) in r.meta().iter().enumerate() {
         let _ = (r.meta_value(&e.key), r.meta_raw(i), e.value.to_bytes());
     }
@@ -36,6 +65,15 @@ fn read_all(r: &PtexReader, filter: bool) {
         };
         let _ = r.constant_value(f);
         let _ = r.face_storage(f);
+        // The converter's cheap constant test over the memory budget reads this one first.
+        if let Some(res) = r.coarsest_stored_reduction(f) {
+            if let Ok(d) = r.face_data_at(f, res) {
+                assert_eq!(d.res(), res, "face {f}: its stored reduction");
+                if d.expanded_len(ps) <= EXPAND_LIMIT {
+                    let _ = ptex::utils::is_constant(&d.to_vec(ps), ps);
+                }
+            }
+        }
         for res in std::iter::once(fi.res).chain(dump_reductions(fi.res, quad)) {
             if let Ok(d) = r.face_data_at(f, res) {
                 let _ = d.tile_counts();
@@ -95,6 +133,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(r) = PtexReader::from_bytes("fuzz.ptx", data.to_vec(), ReadOptions::default()) else {
         return;
     };
+    round_trip(&r, data);
     read_all(&r, true);
     if r.info().alpha_channel.is_some() {
         if let Ok(p) =
