@@ -509,6 +509,24 @@ pub struct Decoder {
     lut8: [f32; 256],
     /// 8-bit A → linear (u8 / 255 always).
     lut8_alpha: [f32; 256],
+    /// The 8-bit layouts decoded without the general path's per-channel tests.
+    fast: Fast8,
+}
+
+/// 8-bit layouts [`Decoder::rgba`] decodes inline: the same values, in the same float
+/// operations, as [`Decoder::rgba_general`] (the LUT values are finite, so its NaN guard
+/// changes nothing). Outside the plain RGB case, RGBA8 sources took the general path per
+/// texel, out of line: 13% of a mixed RGBA8 asset's convert.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fast8 {
+    /// R, G, B in channels 0..3; A is 1.
+    Rgb,
+    /// R, G, B, A in channels 0..4, A a real alpha: colour premultiplied.
+    RgbaPremultiplied,
+    /// Four colour channels (no alpha): the fourth lands in A as it is.
+    Rgba,
+    /// Anything else: [`Decoder::rgba_general`].
+    None,
 }
 
 impl Decoder {
@@ -536,6 +554,13 @@ impl Decoder {
             ColorSpace::Linear => lut8_alpha,
             ColorSpace::Srgb => format::srgb::tables().decode,
         };
+        let identity = map == [Some(0), Some(1), Some(2), Some(3)];
+        let fast = match (pf.data_type, pf.nchannels, pf.alpha) {
+            (DataType::U8, 3, None) if map[..3] == [Some(0), Some(1), Some(2)] => Fast8::Rgb,
+            (DataType::U8, 4, Some(3)) if identity => Fast8::RgbaPremultiplied,
+            (DataType::U8, 4, None) if identity => Fast8::Rgba,
+            _ => Fast8::None,
+        };
         Self {
             dt: pf.data_type,
             nch: pf.nchannels,
@@ -544,6 +569,7 @@ impl Decoder {
             premultiply: pf.alpha.is_some(),
             lut8,
             lut8_alpha,
+            fast,
         }
     }
 
@@ -562,17 +588,28 @@ impl Decoder {
     /// One texel (`px` holds `nchannels` native values).
     #[inline(always)]
     pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
-        // The common case (8-bit RGB, no alpha) without the general path's tests, inlined
-        // into the box filters that call this per texel.
-        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
-            return [
-                self.lut8[px[0] as usize],
-                self.lut8[px[1] as usize],
-                self.lut8[px[2] as usize],
-                1.0,
-            ];
+        // The common 8-bit layouts without the general path's tests, inlined into the box
+        // filters that call this per texel.
+        let (l, la) = (&self.lut8, &self.lut8_alpha);
+        match self.fast {
+            Fast8::Rgb => [l[px[0] as usize], l[px[1] as usize], l[px[2] as usize], 1.0],
+            Fast8::RgbaPremultiplied => {
+                let a = la[px[3] as usize];
+                [
+                    l[px[0] as usize] * a,
+                    l[px[1] as usize] * a,
+                    l[px[2] as usize] * a,
+                    a,
+                ]
+            }
+            Fast8::Rgba => [
+                l[px[0] as usize],
+                l[px[1] as usize],
+                l[px[2] as usize],
+                la[px[3] as usize],
+            ],
+            Fast8::None => self.rgba_general(px),
         }
-        self.rgba_general(px)
     }
 
     #[inline(never)]
@@ -609,14 +646,27 @@ impl Decoder {
     /// Appends the texels of `d` (whole native texels) to `out`, as [`rgba`](Self::rgba) each;
     /// the format test is made once, not per texel.
     pub fn extend_rgba(&self, d: &[u8], out: &mut Vec<[f32; 4]>) {
-        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
-            let l = &self.lut8;
-            out.extend(
-                d.chunks_exact(3)
-                    .map(|p| [l[p[0] as usize], l[p[1] as usize], l[p[2] as usize], 1.0]),
-            );
-        } else {
-            out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p)));
+        match self.fast {
+            Fast8::Rgb => {
+                let l = &self.lut8;
+                out.extend(
+                    d.chunks_exact(3)
+                        .map(|p| [l[p[0] as usize], l[p[1] as usize], l[p[2] as usize], 1.0]),
+                );
+            }
+            Fast8::RgbaPremultiplied => {
+                let (l, la) = (&self.lut8, &self.lut8_alpha);
+                out.extend(d.chunks_exact(4).map(|p| {
+                    let a = la[p[3] as usize];
+                    [
+                        l[p[0] as usize] * a,
+                        l[p[1] as usize] * a,
+                        l[p[2] as usize] * a,
+                        a,
+                    ]
+                }));
+            }
+            _ => out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p))),
         }
     }
 
@@ -636,5 +686,61 @@ impl Decoder {
                 .map(|d| d.chunks_exact(ps).map(|p| self.rgba(p)).collect())
                 .unwrap_or_default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn u8_format(nchannels: usize, alpha: Option<usize>) -> PixelFormat {
+        PixelFormat {
+            data_type: DataType::U8,
+            nchannels,
+            alpha,
+        }
+    }
+
+    /// The inline 8-bit layouts give the general path's values bit for bit, texel by texel
+    /// and through `extend_rgba`, over every byte value in every channel position.
+    #[test]
+    fn fast_layouts_match_the_general_path() {
+        let layouts = [
+            (3, None),
+            (4, Some(3)),
+            (4, None),
+            (4, Some(0)),
+            (2, Some(1)),
+        ];
+        for (nch, alpha) in layouts {
+            for cs in [ColorSpace::Linear, ColorSpace::Srgb] {
+                let dec = Decoder::with_color_space(u8_format(nch, alpha), cs);
+                // Channel c of texel k is (k·(2c + 1) + 37c) mod 256: every value in every
+                // channel, in varied combinations.
+                let bytes: Vec<u8> = (0..256 * 7)
+                    .flat_map(|k: usize| {
+                        (0..nch).map(move |c| ((k * (2 * c + 1) + 37 * c) % 256) as u8)
+                    })
+                    .collect();
+                let mut extended = Vec::new();
+                dec.extend_rgba(&bytes, &mut extended);
+                for (k, px) in bytes.chunks_exact(nch).enumerate() {
+                    let want = dec.rgba_general(px).map(f32::to_bits);
+                    assert_eq!(dec.rgba(px).map(f32::to_bits), want, "{nch} {alpha:?} {k}");
+                    assert_eq!(extended[k].map(f32::to_bits), want, "{nch} {alpha:?} {k}");
+                }
+            }
+        }
+    }
+
+    /// RGBA8 with alpha: colour × alpha, A as u8 / 255 (linear colour: u8 / 255 too).
+    #[test]
+    fn rgba8_is_premultiplied() {
+        let dec = Decoder::new(u8_format(4, Some(3)));
+        let a = 51.0 / 255.0;
+        let want = [1.0 * a, 128.0 / 255.0 * a, 0.0, a];
+        assert_eq!(dec.rgba(&[255, 128, 0, 51]), want);
+        let four = Decoder::new(u8_format(4, None));
+        assert_eq!(four.rgba(&[255, 0, 0, 51]), [1.0, 0.0, 0.0, a]);
     }
 }
