@@ -553,7 +553,7 @@ impl Ctx<'_> {
 fn bilinear(ext: &Extended, w: usize, h: usize, u: f32, v: f32) -> Px {
     let tap = |x: f32, n: usize, lo_border: bool, hi_border: bool| {
         let x = x * n as f32 - 0.5;
-        let i0 = x.floor();
+        let i0 = floor(x);
         let f = x - i0;
         let clamp = |i: isize| {
             let mut i = i;
@@ -581,4 +581,49 @@ fn bilinear(ext: &Extended, w: usize, h: usize, u: f32, v: f32) -> Px {
         }
     }
     out
+}
+
+/// `x.floor()` for the finite tap coordinates of [`bilinear`] (|x| far below 2^23): without
+/// SSE4.1, `f32::floor` is a libm call, and the band samples of a small face along a large
+/// neighbour's chain take two per sample. Truncation is exact there, and one step down for a
+/// negative non-integer gives the floor. Only x = −0 differs (+0 here): u·n − ½ is never −0.
+#[inline(always)]
+fn floor(x: f32) -> f32 {
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    /// The inline floor is libm's, bit for bit, over the taps' range: integers, halves, the
+    /// neighbours of each (one ulp off), and a sweep of u·n − ½.
+    #[test]
+    fn floor_matches_libm() {
+        let mut xs = vec![-2.5f32, -1.0, -0.5, 0.0, 0.5, 1.0, 4095.5, 65536.0];
+        for k in -600..600 {
+            let x = k as f32 * 0.5;
+            xs.extend([
+                x,
+                f32::from_bits(x.to_bits() + 1),
+                x - x.abs() * f32::EPSILON,
+            ]);
+        }
+        for n in [1usize, 3, 16, 256, 4096] {
+            for i in 0..=1000 {
+                xs.push(i as f32 / 1000.0 * n as f32 - 0.5);
+            }
+        }
+        for x in xs
+            .into_iter()
+            .filter(|x| x.to_bits() != (-0.0f32).to_bits())
+        {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x}");
+        }
+    }
 }

@@ -9,7 +9,7 @@ use ptex::format::Res;
 
 use super::links::{from_edge, to_edge, Links};
 use super::scratch;
-use crate::input::faceset::{Decoder, Face, FaceBytes, Texels};
+use crate::input::faceset::{Decoder, Face, FaceBytes, Fast8, Texels};
 
 pub type Px = [f32; 4];
 
@@ -230,24 +230,114 @@ fn box_average_in(
     let (y0, y1) = (v0 * h as f32, v1 * h as f32);
     let (i0, i1) = (floor_index(x0), ceil_index(x1).min(w));
     let (j0, j1) = (floor_index(y0), ceil_index(y1).min(h));
-    let mut acc = [0f32; 4];
-    let mut total = 0f32;
-    for j in j0..j1 {
-        let wy = (y1.min(j as f32 + 1.0) - y0.max(j as f32)).max(0.0);
-        if wy == 0.0 {
-            continue;
+    let b = BoxRange {
+        w,
+        i0,
+        i1,
+        j0,
+        j1,
+        x0,
+        x1,
+        y0,
+        y1,
+    };
+    let (acc, total) = match dec.fast8() {
+        Fast8::Rgb => b.sum::<3>(data, |p| dec.rgb8(p)),
+        Fast8::RgbaPremultiplied => b.sum::<4>(data, |p| dec.rgba8_premultiplied(p)),
+        _ => b.sum_any(data, ps, dec),
+    };
+    (total > 0.0).then(|| acc.map(|a| a / total))
+}
+
+/// Columns whose x weights [`BoxRange::sum`] computes once per box rather than per texel.
+const BOX_COLUMNS: usize = 64;
+
+/// A box's texel ranges and its clipped extent in texels (as [`box_average_in`] made them).
+struct BoxRange {
+    w: usize,
+    i0: usize,
+    i1: usize,
+    j0: usize,
+    j1: usize,
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+}
+
+impl BoxRange {
+    /// Texel i's overlap with [x0, x1] (the same float operations as before: the bytes do not
+    /// change).
+    #[inline(always)]
+    fn wx(&self, i: usize) -> f32 {
+        (self.x1.min(i as f32 + 1.0) - self.x0.max(i as f32)).max(0.0)
+    }
+
+    #[inline(always)]
+    fn wy(&self, j: usize) -> f32 {
+        (self.y1.min(j as f32 + 1.0) - self.y0.max(j as f32)).max(0.0)
+    }
+
+    /// Σ wt·texel and Σ wt over the box, wt = wx·wy, row by row in texel order, for texels of
+    /// PS bytes decoded by `px` (inlined: the ghost boxes of a small face beside a large one
+    /// read many of the large one's texels each). The column weights are the same per row,
+    /// so they are made once.
+    #[inline(always)]
+    fn sum<const PS: usize>(&self, data: &[u8], px: impl Fn(&[u8]) -> Px) -> (Px, f32) {
+        let n = self.i1.saturating_sub(self.i0);
+        if n > BOX_COLUMNS {
+            return self.sum_with(data, PS, px);
         }
-        for i in i0..i1 {
-            let wx = (x1.min(i as f32 + 1.0) - x0.max(i as f32)).max(0.0);
-            let wt = wx * wy;
-            if wt > 0.0 {
-                let o = (j * w + i) * ps;
-                add(&mut acc, dec.rgba(&data[o..o + ps]), wt);
-                total += wt;
+        let mut wxs = [0f32; BOX_COLUMNS];
+        for (k, v) in wxs[..n].iter_mut().enumerate() {
+            *v = self.wx(self.i0 + k);
+        }
+        let mut acc = [0f32; 4];
+        let mut total = 0f32;
+        for j in self.j0..self.j1 {
+            let wy = self.wy(j);
+            if wy == 0.0 {
+                continue;
+            }
+            let o = (j * self.w + self.i0) * PS;
+            let row = &data[o..o + n * PS];
+            for (p, &wx) in row.chunks_exact(PS).zip(&wxs[..n]) {
+                let wt = wx * wy;
+                if wt > 0.0 {
+                    add(&mut acc, px(p), wt);
+                    total += wt;
+                }
             }
         }
+        (acc, total)
     }
-    (total > 0.0).then(|| acc.map(|a| a / total))
+
+    /// [`sum`](Self::sum) of any source (the decoder's own texel function).
+    fn sum_any(&self, data: &[u8], ps: usize, dec: &Decoder) -> (Px, f32) {
+        self.sum_with(data, ps, |p| dec.rgba(p))
+    }
+
+    /// [`sum`](Self::sum) with the weights made per texel, for any width.
+    #[inline(always)]
+    fn sum_with(&self, data: &[u8], ps: usize, px: impl Fn(&[u8]) -> Px) -> (Px, f32) {
+        let mut acc = [0f32; 4];
+        let mut total = 0f32;
+        for j in self.j0..self.j1 {
+            let wy = self.wy(j);
+            if wy == 0.0 {
+                continue;
+            }
+            for i in self.i0..self.i1 {
+                let wt = self.wx(i) * wy;
+                if wt > 0.0 {
+                    let o = (j * self.w + i) * ps;
+                    add(&mut acc, px(&data[o..o + ps]), wt);
+                    total += wt;
+                }
+            }
+        }
+        (acc, total)
+    }
 }
 
 /// Boxes reaching more source texels than this along one axis, while at most [`THIN`] across
@@ -573,9 +663,17 @@ impl Extended {
     fn extrapolate_diagonals(&mut self) {
         let (wi, hi) = (self.w as isize, self.h as isize);
         let r = RING as isize;
-        for j in -r..hi + r {
-            for i in -r..wi + r {
-                if (i < 0 || i >= wi) && (j < 0 || j >= hi) {
+        // Only the four RING × RING corner blocks (each cell reads edge ghosts and face cells,
+        // never another diagonal, so the order is free); visiting every cell of the grid to
+        // find them was one test per texel.
+        for (js, is) in [
+            (-r..0, -r..0),
+            (-r..0, wi..wi + r),
+            (hi..hi + r, -r..0),
+            (hi..hi + r, wi..wi + r),
+        ] {
+            for j in js {
+                for i in is.clone() {
                     let (ic, jc) = (i.clamp(0, wi - 1), j.clamp(0, hi - 1));
                     let (a, b, c) = (self.at(i, jc), self.at(ic, j), self.at(ic, jc));
                     self.set(i, j, [0, 1, 2, 3].map(|k| a[k] + b[k] - c[k]));

@@ -5,7 +5,7 @@
 //! agrees with the mesh's, or a mesh and its per-face images (`--faces DIR`), whose adjacency
 //! is the mesh's own ([`TexelSource`]).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -148,6 +148,12 @@ pub struct TexelStore {
 struct Cache {
     /// Face → (texels, last use).
     faces: HashMap<u32, (Arc<Vec<u8>>, u64)>,
+    /// Last use → face, for the faces held (uses are distinct: the clock ticks on each), so
+    /// that the least recently used comes first. Found by scanning `faces` instead, each
+    /// eviction cost O(faces held), under the lock: with the mixed asset's small faces (a
+    /// 16² RGBA8 face is 1 KiB) the cache holds thousands, and the scans took 2–4% of the
+    /// 65,536-face convert.
+    by_use: BTreeMap<u64, u32>,
     bytes: usize,
     clock: u64,
     /// The most bytes held at once, and the faces read (misses).
@@ -172,7 +178,10 @@ impl TexelStore {
             let mut c = lock(&self.cache);
             c.clock += 1;
             let now = c.clock;
+            let c = &mut *c;
             if let Some((d, used)) = c.faces.get_mut(&face) {
+                c.by_use.remove(used);
+                c.by_use.insert(now, face);
                 *used = now;
                 return d.clone();
             }
@@ -193,8 +202,7 @@ impl TexelStore {
         let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
         if !c.faces.contains_key(&face) {
             while c.bytes + d.len() > capacity {
-                // Misses cost an inflate, far more than this scan.
-                let Some((&old, _)) = c.faces.iter().min_by_key(|(_, (_, used))| *used) else {
+                let Some((_, old)) = c.by_use.pop_first() else {
                     break;
                 };
                 if let Some((gone, _)) = c.faces.remove(&old) {
@@ -206,6 +214,7 @@ impl TexelStore {
             c.bytes += d.len();
             c.peak = c.peak.max(c.bytes);
             c.faces.insert(face, (d.clone(), now));
+            c.by_use.insert(now, face);
         }
         d
     }
@@ -518,7 +527,7 @@ pub struct Decoder {
 /// changes nothing). Outside the plain RGB case, RGBA8 sources took the general path per
 /// texel, out of line: 13% of a mixed RGBA8 asset's convert.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fast8 {
+pub enum Fast8 {
     /// R, G, B in channels 0..3; A is 1.
     Rgb,
     /// R, G, B, A in channels 0..4, A a real alpha: colour premultiplied.
@@ -590,26 +599,47 @@ impl Decoder {
     pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
         // The common 8-bit layouts without the general path's tests, inlined into the box
         // filters that call this per texel.
-        let (l, la) = (&self.lut8, &self.lut8_alpha);
         match self.fast {
-            Fast8::Rgb => [l[px[0] as usize], l[px[1] as usize], l[px[2] as usize], 1.0],
-            Fast8::RgbaPremultiplied => {
-                let a = la[px[3] as usize];
+            Fast8::Rgb => self.rgb8(px),
+            Fast8::RgbaPremultiplied => self.rgba8_premultiplied(px),
+            Fast8::Rgba => {
+                let (l, la) = (&self.lut8, &self.lut8_alpha);
                 [
-                    l[px[0] as usize] * a,
-                    l[px[1] as usize] * a,
-                    l[px[2] as usize] * a,
-                    a,
+                    l[px[0] as usize],
+                    l[px[1] as usize],
+                    l[px[2] as usize],
+                    la[px[3] as usize],
                 ]
             }
-            Fast8::Rgba => [
-                l[px[0] as usize],
-                l[px[1] as usize],
-                l[px[2] as usize],
-                la[px[3] as usize],
-            ],
             Fast8::None => self.rgba_general(px),
         }
+    }
+
+    /// Which inline layout [`rgba`](Self::rgba) decodes, for loops that choose their texel
+    /// function once.
+    pub fn fast8(&self) -> Fast8 {
+        self.fast
+    }
+
+    /// [`rgba`](Self::rgba) of a [`Fast8::Rgb`] source's texel (`px` holds at least 3 bytes).
+    #[inline(always)]
+    pub fn rgb8(&self, px: &[u8]) -> [f32; 4] {
+        let l = &self.lut8;
+        [l[px[0] as usize], l[px[1] as usize], l[px[2] as usize], 1.0]
+    }
+
+    /// [`rgba`](Self::rgba) of a [`Fast8::RgbaPremultiplied`] source's texel (`px` holds at
+    /// least 4 bytes).
+    #[inline(always)]
+    pub fn rgba8_premultiplied(&self, px: &[u8]) -> [f32; 4] {
+        let a = self.lut8_alpha[px[3] as usize];
+        let l = &self.lut8;
+        [
+            l[px[0] as usize] * a,
+            l[px[1] as usize] * a,
+            l[px[2] as usize] * a,
+            a,
+        ]
     }
 
     #[inline(never)]
@@ -647,24 +677,9 @@ impl Decoder {
     /// the format test is made once, not per texel.
     pub fn extend_rgba(&self, d: &[u8], out: &mut Vec<[f32; 4]>) {
         match self.fast {
-            Fast8::Rgb => {
-                let l = &self.lut8;
-                out.extend(
-                    d.chunks_exact(3)
-                        .map(|p| [l[p[0] as usize], l[p[1] as usize], l[p[2] as usize], 1.0]),
-                );
-            }
+            Fast8::Rgb => out.extend(d.chunks_exact(3).map(|p| self.rgb8(p))),
             Fast8::RgbaPremultiplied => {
-                let (l, la) = (&self.lut8, &self.lut8_alpha);
-                out.extend(d.chunks_exact(4).map(|p| {
-                    let a = la[p[3] as usize];
-                    [
-                        l[p[0] as usize] * a,
-                        l[p[1] as usize] * a,
-                        l[p[2] as usize] * a,
-                        a,
-                    ]
-                }));
+                out.extend(d.chunks_exact(4).map(|p| self.rgba8_premultiplied(p)))
             }
             _ => out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p))),
         }
