@@ -1503,15 +1503,21 @@ fn decode_block(
 pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, diff: bool) {
     let n = pf.nchannels;
     match (pf.data_type, diff) {
-        (DataType::U8, true) => {
-            let mut prev = 0u8;
-            for (c, plane) in src.chunks_exact(ntex).enumerate().take(n) {
-                for (px, &d) in dst.chunks_exact_mut(n).zip(plane) {
-                    prev = prev.wrapping_add(d);
-                    px[c] = prev;
+        // The usual channel counts with the texel size known at compile time (a runtime
+        // stride cost a bounds test and an index multiply per byte).
+        (DataType::U8, true) => match n {
+            3 => undiff_u8::<3>(src, dst, ntex),
+            4 => undiff_u8::<4>(src, dst, ntex),
+            _ => {
+                let mut prev = 0u8;
+                for (c, plane) in src.chunks_exact(ntex).enumerate().take(n) {
+                    for (px, &d) in dst.chunks_exact_mut(n).zip(plane) {
+                        prev = prev.wrapping_add(d);
+                        px[c] = prev;
+                    }
                 }
             }
-        }
+        },
         (DataType::U16, true) => {
             let mut prev = 0u16;
             for (c, plane) in src.chunks_exact(ntex * 2).enumerate().take(n) {
@@ -1526,6 +1532,18 @@ pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, di
             2 => interleave_n::<2>(src, dst, ntex, n),
             _ => interleave_n::<4>(src, dst, ntex, n),
         },
+    }
+}
+
+/// [`deinterleave`] of N-channel 8-bit difference-coded planes (the running sum carries on
+/// from one plane to the next, as the format writes it).
+fn undiff_u8<const N: usize>(src: &[u8], dst: &mut [u8], ntex: usize) {
+    let mut prev = 0u8;
+    for (c, plane) in src.chunks_exact(ntex).enumerate().take(N) {
+        for (px, &d) in dst.chunks_exact_mut(N).zip(plane) {
+            prev = prev.wrapping_add(d);
+            px[c] = prev;
+        }
     }
 }
 
