@@ -5,7 +5,7 @@
 //! agrees with the mesh's, or a mesh and its per-face images (`--faces DIR`), whose adjacency
 //! is the mesh's own ([`TexelSource`]).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -148,6 +148,12 @@ pub struct TexelStore {
 struct Cache {
     /// Face → (texels, last use).
     faces: HashMap<u32, (Arc<Vec<u8>>, u64)>,
+    /// Last use → face, for the faces held (uses are distinct: the clock ticks on each), so
+    /// that the least recently used comes first. Found by scanning `faces` instead, each
+    /// eviction cost O(faces held), under the lock: with the mixed asset's small faces (a
+    /// 16² RGBA8 face is 1 KiB) the cache holds thousands, and the scans took 2–4% of the
+    /// 65,536-face convert.
+    by_use: BTreeMap<u64, u32>,
     bytes: usize,
     clock: u64,
     /// The most bytes held at once, and the faces read (misses).
@@ -172,7 +178,10 @@ impl TexelStore {
             let mut c = lock(&self.cache);
             c.clock += 1;
             let now = c.clock;
+            let c = &mut *c;
             if let Some((d, used)) = c.faces.get_mut(&face) {
+                c.by_use.remove(used);
+                c.by_use.insert(now, face);
                 *used = now;
                 return d.clone();
             }
@@ -193,8 +202,7 @@ impl TexelStore {
         let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
         if !c.faces.contains_key(&face) {
             while c.bytes + d.len() > capacity {
-                // Misses cost an inflate, far more than this scan.
-                let Some((&old, _)) = c.faces.iter().min_by_key(|(_, (_, used))| *used) else {
+                let Some((_, old)) = c.by_use.pop_first() else {
                     break;
                 };
                 if let Some((gone, _)) = c.faces.remove(&old) {
@@ -206,6 +214,7 @@ impl TexelStore {
             c.bytes += d.len();
             c.peak = c.peak.max(c.bytes);
             c.faces.insert(face, (d.clone(), now));
+            c.by_use.insert(now, face);
         }
         d
     }
@@ -509,6 +518,24 @@ pub struct Decoder {
     lut8: [f32; 256],
     /// 8-bit A → linear (u8 / 255 always).
     lut8_alpha: [f32; 256],
+    /// The 8-bit layouts decoded without the general path's per-channel tests.
+    fast: Fast8,
+}
+
+/// 8-bit layouts [`Decoder::rgba`] decodes inline: the same values, in the same float
+/// operations, as [`Decoder::rgba_general`] (the LUT values are finite, so its NaN guard
+/// changes nothing). Outside the plain RGB case, RGBA8 sources took the general path per
+/// texel, out of line: 13% of a mixed RGBA8 asset's convert.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fast8 {
+    /// R, G, B in channels 0..3; A is 1.
+    Rgb,
+    /// R, G, B, A in channels 0..4, A a real alpha: colour premultiplied.
+    RgbaPremultiplied,
+    /// Four colour channels (no alpha): the fourth lands in A as it is.
+    Rgba,
+    /// Anything else: [`Decoder::rgba_general`].
+    None,
 }
 
 impl Decoder {
@@ -536,6 +563,13 @@ impl Decoder {
             ColorSpace::Linear => lut8_alpha,
             ColorSpace::Srgb => format::srgb::tables().decode,
         };
+        let identity = map == [Some(0), Some(1), Some(2), Some(3)];
+        let fast = match (pf.data_type, pf.nchannels, pf.alpha) {
+            (DataType::U8, 3, None) if map[..3] == [Some(0), Some(1), Some(2)] => Fast8::Rgb,
+            (DataType::U8, 4, Some(3)) if identity => Fast8::RgbaPremultiplied,
+            (DataType::U8, 4, None) if identity => Fast8::Rgba,
+            _ => Fast8::None,
+        };
         Self {
             dt: pf.data_type,
             nch: pf.nchannels,
@@ -544,6 +578,7 @@ impl Decoder {
             premultiply: pf.alpha.is_some(),
             lut8,
             lut8_alpha,
+            fast,
         }
     }
 
@@ -562,17 +597,49 @@ impl Decoder {
     /// One texel (`px` holds `nchannels` native values).
     #[inline(always)]
     pub fn rgba(&self, px: &[u8]) -> [f32; 4] {
-        // The common case (8-bit RGB, no alpha) without the general path's tests, inlined
-        // into the box filters that call this per texel.
-        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
-            return [
-                self.lut8[px[0] as usize],
-                self.lut8[px[1] as usize],
-                self.lut8[px[2] as usize],
-                1.0,
-            ];
+        // The common 8-bit layouts without the general path's tests, inlined into the box
+        // filters that call this per texel.
+        match self.fast {
+            Fast8::Rgb => self.rgb8(px),
+            Fast8::RgbaPremultiplied => self.rgba8_premultiplied(px),
+            Fast8::Rgba => {
+                let (l, la) = (&self.lut8, &self.lut8_alpha);
+                [
+                    l[px[0] as usize],
+                    l[px[1] as usize],
+                    l[px[2] as usize],
+                    la[px[3] as usize],
+                ]
+            }
+            Fast8::None => self.rgba_general(px),
         }
-        self.rgba_general(px)
+    }
+
+    /// Which inline layout [`rgba`](Self::rgba) decodes, for loops that choose their texel
+    /// function once.
+    pub fn fast8(&self) -> Fast8 {
+        self.fast
+    }
+
+    /// [`rgba`](Self::rgba) of a [`Fast8::Rgb`] source's texel (`px` holds at least 3 bytes).
+    #[inline(always)]
+    pub fn rgb8(&self, px: &[u8]) -> [f32; 4] {
+        let l = &self.lut8;
+        [l[px[0] as usize], l[px[1] as usize], l[px[2] as usize], 1.0]
+    }
+
+    /// [`rgba`](Self::rgba) of a [`Fast8::RgbaPremultiplied`] source's texel (`px` holds at
+    /// least 4 bytes).
+    #[inline(always)]
+    pub fn rgba8_premultiplied(&self, px: &[u8]) -> [f32; 4] {
+        let a = self.lut8_alpha[px[3] as usize];
+        let l = &self.lut8;
+        [
+            l[px[0] as usize] * a,
+            l[px[1] as usize] * a,
+            l[px[2] as usize] * a,
+            a,
+        ]
     }
 
     #[inline(never)]
@@ -609,14 +676,12 @@ impl Decoder {
     /// Appends the texels of `d` (whole native texels) to `out`, as [`rgba`](Self::rgba) each;
     /// the format test is made once, not per texel.
     pub fn extend_rgba(&self, d: &[u8], out: &mut Vec<[f32; 4]>) {
-        if self.dt == DataType::U8 && self.nch == 3 && !self.premultiply && self.map[0] == Some(0) {
-            let l = &self.lut8;
-            out.extend(
-                d.chunks_exact(3)
-                    .map(|p| [l[p[0] as usize], l[p[1] as usize], l[p[2] as usize], 1.0]),
-            );
-        } else {
-            out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p)));
+        match self.fast {
+            Fast8::Rgb => out.extend(d.chunks_exact(3).map(|p| self.rgb8(p))),
+            Fast8::RgbaPremultiplied => {
+                out.extend(d.chunks_exact(4).map(|p| self.rgba8_premultiplied(p)))
+            }
+            _ => out.extend(d.chunks_exact(self.pixel_size()).map(|p| self.rgba(p))),
         }
     }
 
@@ -636,5 +701,61 @@ impl Decoder {
                 .map(|d| d.chunks_exact(ps).map(|p| self.rgba(p)).collect())
                 .unwrap_or_default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn u8_format(nchannels: usize, alpha: Option<usize>) -> PixelFormat {
+        PixelFormat {
+            data_type: DataType::U8,
+            nchannels,
+            alpha,
+        }
+    }
+
+    /// The inline 8-bit layouts give the general path's values bit for bit, texel by texel
+    /// and through `extend_rgba`, over every byte value in every channel position.
+    #[test]
+    fn fast_layouts_match_the_general_path() {
+        let layouts = [
+            (3, None),
+            (4, Some(3)),
+            (4, None),
+            (4, Some(0)),
+            (2, Some(1)),
+        ];
+        for (nch, alpha) in layouts {
+            for cs in [ColorSpace::Linear, ColorSpace::Srgb] {
+                let dec = Decoder::with_color_space(u8_format(nch, alpha), cs);
+                // Channel c of texel k is (k·(2c + 1) + 37c) mod 256: every value in every
+                // channel, in varied combinations.
+                let bytes: Vec<u8> = (0..256 * 7)
+                    .flat_map(|k: usize| {
+                        (0..nch).map(move |c| ((k * (2 * c + 1) + 37 * c) % 256) as u8)
+                    })
+                    .collect();
+                let mut extended = Vec::new();
+                dec.extend_rgba(&bytes, &mut extended);
+                for (k, px) in bytes.chunks_exact(nch).enumerate() {
+                    let want = dec.rgba_general(px).map(f32::to_bits);
+                    assert_eq!(dec.rgba(px).map(f32::to_bits), want, "{nch} {alpha:?} {k}");
+                    assert_eq!(extended[k].map(f32::to_bits), want, "{nch} {alpha:?} {k}");
+                }
+            }
+        }
+    }
+
+    /// RGBA8 with alpha: colour × alpha, A as u8 / 255 (linear colour: u8 / 255 too).
+    #[test]
+    fn rgba8_is_premultiplied() {
+        let dec = Decoder::new(u8_format(4, Some(3)));
+        let a = 51.0 / 255.0;
+        let want = [1.0 * a, 128.0 / 255.0 * a, 0.0, a];
+        assert_eq!(dec.rgba(&[255, 128, 0, 51]), want);
+        let four = Decoder::new(u8_format(4, None));
+        assert_eq!(four.rgba(&[255, 0, 0, 51]), [1.0, 0.0, 0.0, a]);
     }
 }
