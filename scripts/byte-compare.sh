@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Byte identity of the converter between two builds: converts the same 25 cases (29 when binary
+# Byte identity of the converter between two builds: converts the same 27 cases (31 when binary
 # A has the banded runtime) with binary A
 # and binary B and compares every output file. Prints one line per case and the totals; exits 1
 # when any file differs or is missing on one side. The cases cover every runtime, the memory
 # budget's streamed path (--memory 16), sRGB, zstd, PNG debug output, f16/f32 and grey sources,
-# subfaces, mixed resolutions and block compression. Inputs are the project's own example and
+# subfaces, mixed resolutions and block compression (in memory, and over the budget from scratch
+# files). Inputs are the project's own example and
 # synthetic assets, plus ../shared/fixtures where it sits beside the checkout (those cases say
 # "skipped" without it).
 #
@@ -21,6 +22,8 @@ ex=fixtures/example
 # Synthetic inputs, made once with binary A (same generator either way: they are inputs).
 "$a" bench make-input --faces 256 --res 32 "$work/grid256.ptx" >/dev/null
 "$a" bench make-input --strips 6 "$work/strips.ptx" >/dev/null
+# Its arrays (22 MB) take more than half of --memory 16: compressed from scratch files.
+"$a" bench make-input --faces 1024 --res 64 "$work/grid1024.ptx" >/dev/null
 
 cases=()
 add() { cases+=("$*"); }
@@ -36,6 +39,8 @@ add "example-bc-auto|$ex/cube.obj --ptex $ex/cube.ptx --compress auto --runtime 
 add "grid256-discard-traverse|--ptex $work/grid256.ptx --runtime discard,traverse"
 add "grid256-memory16|--ptex $work/grid256.ptx --memory 16 --runtime discard,traverse,naive"
 add "grid256-bc1|--ptex $work/grid256.ptx --compress bc1 --runtime discard,traverse"
+add "grid1024-bc1-memory16|--ptex $work/grid1024.ptx --compress bc1 --memory 16 --runtime discard,traverse"
+add "example-atlas-bc7|$ex/cube.obj --ptex $ex/cube.ptx --compress bc7 --bc-quality very-fast --runtime atlas,discard"
 add "strips-every|--ptex $work/strips.ptx --runtime discard,discard-plain,traverse,traverse-corners,bordered,naive"
 add "cube-rgb8|$shared/generated/cube.obj --ptex $shared/generated/cube_rgb8.ptx --runtime discard,discard-plain,traverse,traverse-corners,bordered,naive"
 add "cube-nomip|$shared/generated/cube.obj --ptex $shared/generated/cube_rgb8_nomip.ptx --runtime discard,traverse"

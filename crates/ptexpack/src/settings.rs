@@ -166,8 +166,10 @@ pub struct Settings {
     /// decoded source texels stay resident while they take at most half of it (else the faces
     /// are read from the .ptx as encoding needs them, through a cache of a quarter of it),
     /// and so does the corner-sampled level 0 that the boundary agreement changes (else it
-    /// is made a second time, face by face, after the agreement). It changes the time and
-    /// the peak memory of a conversion, never its bytes.
+    /// is read back from its file or made a second time after the agreement), and so do the
+    /// arrays `--compress` compresses (else they are read back from scratch files a run of
+    /// layers at a time). It changes the time and the peak memory of a conversion, never its
+    /// bytes.
     pub memory: u64,
     /// Texels of padding between the atlas runtime's charts (`--atlas-padding`, default 4).
     pub atlas_padding: u32,

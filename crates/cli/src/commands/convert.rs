@@ -102,8 +102,9 @@ pub struct ConvertOptions {
     /// asset under batch --jobs). Above half of it, faces are read from the .ptx as they are
     /// encoded (each once) and the corner-sampled level 0 is read back from its file; the
     /// output bytes are the same. --zstd and --format png stage the arrays in scratch files
-    /// (as much disk again as the uncompressed output); --compress, --layout pages and the
-    /// atlas hold their arrays in memory.
+    /// (as much disk again as the uncompressed output), and so does --compress where the
+    /// arrays take more than half of it (then only their blocks are held); --layout pages and
+    /// the atlas hold their arrays in memory.
     #[arg(long, value_name = "MIB", value_parser = clap::value_parser!(u64)
         .range(*MEMORY_MIB.start()..=*MEMORY_MIB.end()))]
     memory: Option<u64>,

@@ -208,6 +208,17 @@ pub fn prepare(settings: &Settings) -> Result<Converted, ConvertError> {
     prepare_with(settings, views.as_ref(), false)
 }
 
+/// Loads the face set and plans it (with its view budget where `--views` asks).
+fn load_planned(
+    settings: &Settings,
+    views: Option<&reference::views::Views>,
+) -> Result<(FaceSet, Option<ViewBudget>, Plan), ConvertError> {
+    let set = FaceSet::load_for(settings)?;
+    check_compress(&set, settings)?;
+    let (budget, plan) = plan_faces(&set, settings, views)?;
+    Ok((set, budget, plan))
+}
+
 /// With `release`, block compression frees each compressed array's texels as it makes its
 /// blocks ([`bc::compress_releasing`]: the levels are left empty, their shapes kept), so
 /// that a conversion that writes the blocks holds little more than them.
@@ -216,9 +227,30 @@ fn prepare_with(
     views: Option<&reference::views::Views>,
     release: bool,
 ) -> Result<Converted, ConvertError> {
-    let set = FaceSet::load_for(settings)?;
-    check_compress(&set, settings)?;
-    let (budget, plan) = plan_faces(&set, settings, views)?;
+    let (set, budget, plan) = load_planned(settings, views)?;
+    prepare_planned(set, budget, plan, settings, release)
+}
+
+/// Whether [`convert`] encodes the arrays into memory ([`prepare_planned`]) rather than
+/// streaming them to their files: the page layout, made from the whole class arrays, and
+/// block compression where the class arrays take at most half the memory budget (the
+/// streamed path reads them back from scratch files to compress them) and there is no atlas
+/// (whose streamed bake is bounded, its bake into memory not).
+fn arrays_in_memory(settings: &Settings, plan: &Plan) -> bool {
+    settings.layout == format::Layout::Pages
+        || (settings.compress != crate::settings::Compression::None
+            && !settings.runtime_set().contains(&Runtime::Atlas)
+            && encode::class_array_bytes(plan, settings) <= settings.memory / 2)
+}
+
+/// [`prepare_with`] of a loaded and planned face set.
+fn prepare_planned(
+    set: FaceSet,
+    budget: Option<ViewBudget>,
+    plan: Plan,
+    settings: &Settings,
+    release: bool,
+) -> Result<Converted, ConvertError> {
     let pb = progress_bar(settings, &plan);
     let encoded = encode::encode(&set, &plan, settings, &|| pb.inc(1));
     pb.finish_and_clear();
@@ -757,6 +789,9 @@ struct Staged {
     shape: output::TextureArray,
     /// With `--zstd`: the output file, still empty, made from `file` by [`Staged::compress`].
     zstd: Option<(std::fs::File, i32)>,
+    /// Block-compressed: `file` is a scratch file that [`KtxSink::compress`] reads back, and
+    /// the output file is written from the blocks.
+    blocks: bool,
 }
 
 /// What [`KtxSink`] makes of the streamed arrays.
@@ -777,6 +812,9 @@ struct KtxSink<'d> {
     mode: SinkMode,
     /// Per array: its file when streamed.
     files: Vec<Option<Staged>>,
+    /// With `--compress`: the plan and the mode, which say what arrays are compressed (those
+    /// go to scratch files).
+    compress: Option<(&'d Plan, crate::settings::Compression)>,
 }
 
 impl encode::LevelSink for KtxSink<'_> {
@@ -797,7 +835,15 @@ impl encode::LevelSink for KtxSink<'_> {
             };
             let name = format!("{}.ktx2", a.name);
             let layout = output::ktx2_layout(&shape).map_err(|e| e.in_file(&name))?;
+            let blocks = self
+                .compress
+                .is_some_and(|(plan, mode)| bc::compresses(mode, a, plan));
             let (file, target, zstd) = match self.mode {
+                _ if blocks => (
+                    self.dir.scratch(&name)?,
+                    self.dir.path().join(&name),
+                    None,
+                ),
                 SinkMode::Ktx2 => {
                     let (file, target) = self.dir.create(&name)?;
                     (file, target, None)
@@ -829,6 +875,7 @@ impl encode::LevelSink for KtxSink<'_> {
                 total: layout.total,
                 shape,
                 zstd,
+                blocks,
             }));
         }
         Ok(())
@@ -868,6 +915,44 @@ impl encode::LevelSink for KtxSink<'_> {
 }
 
 impl KtxSink<'_> {
+    /// With `--compress`: compresses the arrays ([`bc::compress_streamed`], reading the
+    /// streamed ones back from their scratch files), which are then written from their
+    /// blocks like arrays held in memory, their scratch files dropped.
+    fn compress(
+        &mut self,
+        encoded: &mut encode::Encoded,
+        set: &FaceSet,
+        plan: &Plan,
+        settings: &Settings,
+    ) -> Result<bc::BcOutput, OutputError> {
+        if self.compress.is_none() {
+            return Ok(bc::BcOutput::default());
+        }
+        let out = bc::compress_streamed(encoded, &*self, set, plan, settings)?;
+        for (i, a) in encoded.arrays.iter_mut().enumerate() {
+            let blocks = out.arrays.get(i).is_some_and(Option::is_some);
+            let Some(slot) = self.files.get_mut(i) else {
+                continue;
+            };
+            match slot.as_ref().map(|s| s.blocks) {
+                Some(staged) if staged != blocks => {
+                    return Err(output::OutputErrorKind::InvalidTexture(format!(
+                        "array {} was staged {} block compression",
+                        a.name,
+                        if staged { "for" } else { "without" }
+                    ))
+                    .into())
+                }
+                Some(true) => {
+                    *slot = None;
+                    a.streamed = false;
+                }
+                _ => {}
+            }
+        }
+        Ok(out)
+    }
+
     /// The staged file of a streamed array.
     fn staged(&self, array: usize) -> Result<&Staged, OutputError> {
         match self.files.get(array) {
@@ -940,20 +1025,18 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             None => hash_inputs(settings),
         },
         || -> Result<Prepared, ConvertError> {
-            if settings.layout == format::Layout::Pages
-                || settings.compress != crate::settings::Compression::None
-            {
+            let (set, budget, plan) = load_planned(settings, views.as_ref())?;
+            if arrays_in_memory(settings, &plan) {
                 return Ok((
-                    prepare_with(settings, views.as_ref(), true)?,
+                    prepare_planned(set, budget, plan, settings, true)?,
                     None,
                     Vec::new(),
                 ));
             }
             // The level offsets are known from the shapes, so the class arrays go to their
             // files as they encode (no arrays in memory): to the KTX2 files themselves, or to
-            // scratch files that zstd and the debug images read back once they are complete.
-            let set = FaceSet::load_for(settings)?;
-            let (budget, plan) = plan_faces(&set, settings, views.as_ref())?;
+            // scratch files that zstd, the debug images and block compression read back once
+            // they are complete.
             let mut dir = OutputDir::begin_with(&settings.out_dir, settings.force)?;
             let mode = match (settings.format, settings.zstd) {
                 (OutputFormat::Png, _) => SinkMode::Images,
@@ -965,6 +1048,8 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                 premultiplied: set.format.alpha.is_some(),
                 mode,
                 files: Vec::new(),
+                compress: (settings.compress != crate::settings::Compression::None)
+                    .then_some((&plan, settings.compress)),
             };
             let pb = progress_bar(settings, &plan);
             let encoded = encode::encode_streamed(&set, &plan, settings, &|| pb.inc(1), &mut sink)?;
@@ -972,6 +1057,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
             deferred_ok(&set)?;
             let mut encoded = encoded;
             add_atlas(&set, &plan, settings, &mut encoded, Some(&mut sink))?;
+            let compressed = sink.compress(&mut encoded, &set, &plan, settings)?;
             let mut staged = std::mem::take(&mut sink.files);
             // The files one to a thread: a level's frame is sequential.
             staged
@@ -984,7 +1070,7 @@ pub fn convert(settings: &Settings) -> Result<Report, ConvertError> {
                     budget,
                     plan,
                     encoded,
-                    compressed: bc::BcOutput::default(),
+                    compressed,
                 },
                 Some(dir),
                 staged,

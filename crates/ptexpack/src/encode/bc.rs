@@ -36,8 +36,9 @@ pub use hdr::encode as encode_bc6h;
 
 use ptex::format::DataType;
 
-use super::{ArrayKind, Encoded, TextureArray};
+use super::{ArrayKind, Encoded, LevelSink, TextureArray};
 use crate::input::faceset::FaceSet;
+use crate::output::OutputError;
 use crate::plan::{Plan, TexelFormat};
 use crate::settings::{BcQuality, Compression, Settings};
 
@@ -221,26 +222,25 @@ fn axis_taps(n: u32, p: u32, l: u32) -> Vec<(usize, usize, f32)> {
         .collect()
 }
 
-/// One layer of level `l` of `a` at the padded size `p`, whole blocks (rows and columns
-/// beyond the level's size replicate its last ones, as a block of a small level holds them),
-/// `out_bpt` bytes per texel: channel `c` of source texel `i` is `read(src, i, c)`, and
-/// `write(texel, c, v)` stores the bilinear value `v` of output channels `0..channels`.
+/// One layer of level `l` of `a` (its bytes `src`) at the padded size `p`, whole blocks
+/// (rows and columns beyond the level's size replicate its last ones, as a block of a small
+/// level holds them), `out_bpt` bytes per texel: channel `c` of source texel `i` is
+/// `read(src, i, c)`, and `write(texel, c, v)` stores the bilinear value `v` of output
+/// channels `0..channels`.
 pub(super) fn resample_padded(
     a: &TextureArray,
     l: usize,
-    layer: usize,
+    src: &[u8],
     p: (u32, u32),
     (channels, out_bpt): (usize, usize),
     read: impl Fn(&[u8], usize, usize) -> f32,
     write: impl Fn(&mut [u8], usize, f32),
 ) -> (Vec<u8>, usize, usize) {
-    let bpt = a.format.bytes();
-    let (nw, nh) = a.level_dims(l);
+    let (nw, _) = a.level_dims(l);
     let tu = axis_taps(a.width, p.0, l as u32);
     let tv = axis_taps(a.height, p.1, l as u32);
     let (pw, ph) = (tu.len(), tv.len());
     let (bw, bh) = (pw.next_multiple_of(4), ph.next_multiple_of(4));
-    let src = &a.levels[l][layer * nw * nh * bpt..(layer + 1) * nw * nh * bpt];
     let mut out = vec![0u8; bw * bh * out_bpt];
     for y in 0..bh {
         let (j0, j1, fy) = tv[y.min(ph - 1)];
@@ -264,17 +264,12 @@ pub(super) fn resample_padded(
 }
 
 /// [`resample_padded`] of an 8-bit array (1, 2 or 4 bytes per texel), byte by byte.
-fn padded_image(
-    a: &TextureArray,
-    l: usize,
-    layer: usize,
-    p: (u32, u32),
-) -> (Vec<u8>, usize, usize) {
+fn padded_image(a: &TextureArray, l: usize, src: &[u8], p: (u32, u32)) -> (Vec<u8>, usize, usize) {
     let bpt = a.format.bytes();
     resample_padded(
         a,
         l,
-        layer,
+        src,
         p,
         (bpt, bpt),
         |src, i, c| src[i * bpt + c] as f32,
@@ -284,13 +279,8 @@ fn padded_image(
 
 /// [`padded_image`] as the encoder and the agreement work on it: grey (R, G) texels widened to
 /// (R, G, 0, 255), so that BC5 shares BC7's four-byte texel path; other formats as they are.
-fn working_image(
-    a: &TextureArray,
-    l: usize,
-    layer: usize,
-    p: (u32, u32),
-) -> (Vec<u8>, usize, usize) {
-    let (img, w, h) = padded_image(a, l, layer, p);
+fn working_image(a: &TextureArray, l: usize, src: &[u8], p: (u32, u32)) -> (Vec<u8>, usize, usize) {
+    let (img, w, h) = padded_image(a, l, src, p);
     if a.format != TexelFormat::Rg8Unorm {
         return (img, w, h);
     }
@@ -421,7 +411,7 @@ pub fn decode_image(format: TexelFormat, blocks: &[u8], w: usize, h: usize) -> V
 /// Compresses `encoded`'s arrays under `settings.compress` and runs the boundary agreement on
 /// the corner-sampled ones. `set` gives the adjacency. `encoded` keeps its texels.
 pub fn compress(encoded: &Encoded, set: &FaceSet, plan: &Plan, settings: &Settings) -> BcOutput {
-    run(Src::Keep(&encoded.arrays), set, plan, settings)
+    infallible(run(Src::Keep(&encoded.arrays), set, plan, settings))
 }
 
 /// As [`compress`], releasing each compressed array's uncompressed levels as its blocks are
@@ -434,13 +424,45 @@ pub fn compress_releasing(
     plan: &Plan,
     settings: &Settings,
 ) -> BcOutput {
-    run(Src::Release(&mut encoded.arrays), set, plan, settings)
+    infallible(run(Src::Release(&mut encoded.arrays), set, plan, settings))
 }
 
-/// The uncompressed arrays [`run`] reads: kept, or released level by level as compressed.
+/// As [`compress`], for arrays [`TextureArray::streamed`] to `sink` (which must
+/// [`can_read`](LevelSink::can_read)): their levels are read back from it a run of layers at a
+/// time, so that memory holds the blocks and one run, not the arrays; the arrays held in
+/// memory are read where they are. The same blocks as [`compress`] of the same arrays held.
+/// The uncompressed corner-sampled arrays' level 0 (the agreement reads their boundary
+/// texels) is held while the agreement runs. Errors: the sink's first read error.
+pub fn compress_streamed(
+    encoded: &mut Encoded,
+    sink: &dyn LevelSink,
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+) -> Result<BcOutput, OutputError> {
+    run(Src::Sink(&mut encoded.arrays, sink), set, plan, settings)
+}
+
+/// Whether `a` is block-compressed under `mode` (see the module comment): what
+/// [`compress`] makes a [`Compressed`] of.
+pub fn compresses(mode: Compression, a: &TextureArray, plan: &Plan) -> bool {
+    target_format(mode, a, plan).is_some()
+}
+
+/// The result of a [`run`] that reads no sink (so cannot fail).
+fn infallible(r: Result<BcOutput, OutputError>) -> BcOutput {
+    match r {
+        Ok(o) => o,
+        Err(e) => unreachable!("block compression of arrays in memory failed: {e}"),
+    }
+}
+
+/// The uncompressed arrays [`run`] reads: kept, released level by level as compressed, or
+/// (streamed ones) read back from a sink run by run.
 enum Src<'a> {
     Keep(&'a [TextureArray]),
     Release(&'a mut [TextureArray]),
+    Sink(&'a mut [TextureArray], &'a dyn LevelSink),
 }
 
 impl Src<'_> {
@@ -448,12 +470,36 @@ impl Src<'_> {
         match self {
             Src::Keep(a) => a,
             Src::Release(a) => a,
+            Src::Sink(a, _) => a,
         }
+    }
+
+    /// Layers `first..end` of level `l` of array `i` read back from the sink, or `None` where
+    /// the array holds its levels.
+    fn load(
+        &self,
+        i: usize,
+        l: usize,
+        first: usize,
+        end: usize,
+    ) -> Result<Option<Vec<u8>>, OutputError> {
+        let Src::Sink(arrays, sink) = self else {
+            return Ok(None);
+        };
+        let a = &arrays[i];
+        if !a.streamed {
+            return Ok(None);
+        }
+        let lb = a.level_len(l) / (a.layers as usize).max(1);
+        let mut buf = vec![0u8; (end - first) * lb];
+        sink.get(i, l, (first * lb) as u64, &mut buf)?;
+        Ok(Some(buf))
     }
 }
 
 /// Uncompressed bytes (every level of a run of layers) [`run`] encodes at once: with
-/// [`compress_releasing`], what it frees after each run.
+/// [`compress_releasing`], what it frees after each run; with [`compress_streamed`], what it
+/// reads back at once.
 const RUN_BYTES: usize = 32 << 20;
 
 /// Texels of the whole-block working image of level `l` at padded size `p` (as
@@ -463,7 +509,12 @@ fn working_dims(p: (u32, u32), l: usize) -> (usize, usize) {
     (d(p.0), d(p.1))
 }
 
-fn run(mut src: Src, set: &FaceSet, plan: &Plan, settings: &Settings) -> BcOutput {
+fn run(
+    mut src: Src,
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+) -> Result<BcOutput, OutputError> {
     let mode = settings.compress;
     let alpha = plan.separate_coverage;
     let formats: Vec<Option<TexelFormat>> = src
@@ -494,7 +545,7 @@ fn run(mut src: Src, set: &FaceSet, plan: &Plan, settings: &Settings) -> BcOutpu
     // blocks, then level 0, whose working images give those blocks' original texels.
     for (i, c) in arrays.iter_mut().enumerate() {
         if let Some(c) = c {
-            encode_levels(&mut src, i, c, 1, None, settings, alpha);
+            encode_levels(&mut src, i, c, 1, None, settings, alpha)?;
         }
     }
     // BC6H arrays (half floats) are not agreed: the working texels there are 8-bit.
@@ -505,11 +556,45 @@ fn run(mut src: Src, set: &FaceSet, plan: &Plan, settings: &Settings) -> BcOutpu
     let mut setup = agree::Setup::new(src.arrays(), set, plan, &corner, &formats);
     for (i, c) in arrays.iter_mut().enumerate() {
         if let Some(c) = c {
-            encode_levels(&mut src, i, c, 0, setup.as_mut(), settings, alpha);
+            encode_levels(&mut src, i, c, 0, setup.as_mut(), settings, alpha)?;
         }
     }
-    let agreement = setup.map(|s| agree::run(s, src.arrays(), &mut arrays, settings, alpha));
-    BcOutput { arrays, agreement }
+    let Some(setup) = setup else {
+        return Ok(BcOutput {
+            arrays,
+            agreement: None,
+        });
+    };
+    // The agreement reads the boundary texels of the corner-sampled arrays it does not
+    // compress from their level 0: read back for it where streamed, and let go after.
+    let raw: Vec<usize> = (0..formats.len())
+        .filter(|i| !corner.contains(i))
+        .filter(|&i| src.arrays()[i].kind == ArrayKind::Corner)
+        .collect();
+    let mut loaded = Vec::new();
+    for &i in &raw {
+        let layers = src.arrays()[i].layers as usize;
+        if let Some(l0) = src.load(i, 0, 0, layers)? {
+            loaded.push((i, l0));
+        }
+    }
+    if let Src::Sink(arrs, _) = &mut src {
+        for (i, l0) in loaded {
+            arrs[i].levels[0] = l0;
+        }
+    }
+    let agreement = agree::run(setup, src.arrays(), &mut arrays, settings, alpha);
+    if let Src::Sink(arrs, _) = &mut src {
+        for &i in &raw {
+            if arrs[i].streamed {
+                arrs[i].levels[0] = Vec::new();
+            }
+        }
+    }
+    Ok(BcOutput {
+        arrays,
+        agreement: Some(agreement),
+    })
 }
 
 /// Blocks of one layer of level `l` at padded size `p`.
@@ -529,7 +614,7 @@ fn encode_levels(
     mut setup: Option<&mut agree::Setup>,
     settings: &Settings,
     alpha: bool,
-) {
+) -> Result<(), OutputError> {
     let q = settings.bc_quality;
     let f = c.format;
     let a = &src.arrays()[i];
@@ -546,6 +631,15 @@ fn encode_levels(
     let mut end = layers;
     while end > 0 {
         let first = end.saturating_sub(run_layers);
+        // The run's levels read back (streamed arrays), by level; empty for the others.
+        let mut run: Vec<Option<Vec<u8>>> = Vec::new();
+        for l in 0..c.levels.len() {
+            run.push(if levels.contains(&l) {
+                src.load(i, l, first, end)?
+            } else {
+                None
+            });
+        }
         let a = &src.arrays()[i];
         let mut origs = match (from, setup.as_deref_mut()) {
             (0, Some(s)) => s.orig_slices(i, first, end, bh),
@@ -569,13 +663,20 @@ fn encode_levels(
                 jobs.push((l, s, dst, orig));
             }
         }
+        let run = &run;
         jobs.par_iter_mut().for_each(|(l, s, dst, orig)| {
             let (l, s) = (*l, *s);
+            // Layer s's bytes: from the run read back, or where the array holds them.
+            let tb = a.level_len(l) / layers.max(1);
+            let texels = match &run[l] {
+                Some(r) => &r[(s - first) * tb..(s - first + 1) * tb],
+                None => &a.levels[l][s * tb..(s + 1) * tb],
+            };
             let blocks = if f == TexelFormat::Bc6hUfloat {
-                let (img, w, h) = hdr::working_image(a, l, s, p);
+                let (img, w, h) = hdr::working_image(a, l, texels, p);
                 hdr::encode(q, &img, w, h)
             } else {
-                let (img, w, h) = working_image(a, l, s, p);
+                let (img, w, h) = working_image(a, l, texels, p);
                 if let Some((keys, o)) = orig.as_mut() {
                     agree::fill_orig(&img, w, s, bh, keys, o);
                 }
@@ -597,4 +698,5 @@ fn encode_levels(
         }
         end = first;
     }
+    Ok(())
 }

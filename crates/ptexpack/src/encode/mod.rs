@@ -269,40 +269,11 @@ impl Ctx<'_> {
     }
 }
 
-/// Encodes every runtime `settings` asks for. `progress` is called once per face done.
-pub fn encode(
-    set: &FaceSet,
-    plan: &Plan,
-    settings: &Settings,
-    progress: &(dyn Fn() + Sync),
-) -> Encoded {
-    let mut sink = stream::MemorySink::default();
-    match encode_streamed(set, plan, settings, progress, &mut sink) {
-        Ok(mut e) => {
-            sink.fill(&mut e.arrays);
-            e
-        }
-        // The in-memory sink does not fail (it takes each level's bytes where they belong).
-        Err(e) => unreachable!("in-memory encoding failed: {e}"),
-    }
-}
-
-/// As [`encode`], but the corner-sampled, cell-centred and bordered arrays are not kept: their
-/// levels go to `sink` as they are made, once [`LevelSink::open`] has seen the arrays' shapes
-/// (those [`TextureArray::streamed`] without level data). Memory holds a few
-/// batches of faces and the corner-sampled level 0 (until pass 2 is done), not the arrays.
-/// [`encode`] is this into a sink that keeps the bytes, so both give the same bytes.
-/// Errors: `open`'s or the sink's first.
-pub fn encode_streamed(
-    set: &FaceSet,
-    plan: &Plan,
-    settings: &Settings,
-    progress: &(dyn Fn() + Sync),
-    sink: &mut dyn LevelSink,
-) -> Result<Encoded, crate::output::OutputError> {
+/// The class arrays `settings` asks for, the streamed ones without their level data (they go
+/// to the sink), the one-arrays (all 1) held.
+fn class_arrays(plan: &Plan, settings: &Settings) -> Vec<TextureArray> {
     let rts = settings.runtime_set();
     let want_corner = rts.contains(&Runtime::Discard);
-    let want_band = rts.contains(&Runtime::Banded);
     let want_cell = rts.iter().any(|r| {
         matches!(
             r,
@@ -312,41 +283,6 @@ pub fn encode_streamed(
     let want_bordered = rts.contains(&Runtime::Bordered);
     let fmt = plan.format;
     let sep = plan.separate_coverage;
-    let links = Links::build(&set.faces);
-    let band = want_band.then(|| BandLayout::build(set, plan, &links));
-    if let Some(b) = band.as_ref().filter(|b| b.samples > band::MAX_BAND_SAMPLES) {
-        return Err(crate::output::OutputErrorKind::InvalidTexture(format!(
-            "the banded runtime's edge functions need {} samples, more than its records \
-             address ({}): leave banded out, or lower --max-res",
-            b.samples,
-            band::MAX_BAND_SAMPLES
-        ))
-        .into());
-    }
-    if let Some(b) = &band {
-        // The faces' band values are kept through pass 1: on the cache's share of the budget
-        // (a quarter), which keeps at least a sixteenth (face id order needs only the faces
-        // near the one being encoded).
-        let share = settings.memory / 4;
-        set.limit_cache(
-            share
-                .saturating_sub(b.kept_bytes())
-                .max(settings.memory / 16),
-        );
-    }
-    let ctx = Ctx {
-        set,
-        plan,
-        dec: Decoder::with_color_space(set.format, settings.color_space),
-        links,
-        settings,
-        alpha_one: !sep,
-        unit_range: matches!(set.format.data_type, DataType::U8 | DataType::U16),
-        weights: class_weights(plan, want_corner, want_bordered),
-        band,
-    };
-
-    // The class arrays without their level data (they go to the sink).
     let make = TextureArray::new_streamed;
     let mut arrays = Vec::new();
     for (ci, c) in plan.classes.iter().enumerate() {
@@ -419,6 +355,90 @@ pub fn encode_streamed(
         }
     }
 
+    arrays
+}
+
+/// Bytes of the class arrays' levels `settings` asks for (held or streamed): what a
+/// conversion that keeps its arrays in memory holds of them.
+pub fn class_array_bytes(plan: &Plan, settings: &Settings) -> u64 {
+    class_arrays(plan, settings)
+        .iter()
+        .map(TextureArray::payload_bytes)
+        .sum()
+}
+
+/// Encodes every runtime `settings` asks for. `progress` is called once per face done.
+pub fn encode(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+) -> Encoded {
+    let mut sink = stream::MemorySink::default();
+    match encode_streamed(set, plan, settings, progress, &mut sink) {
+        Ok(mut e) => {
+            sink.fill(&mut e.arrays);
+            e
+        }
+        // The in-memory sink does not fail (it takes each level's bytes where they belong).
+        Err(e) => unreachable!("in-memory encoding failed: {e}"),
+    }
+}
+
+/// As [`encode`], but the corner-sampled, cell-centred and bordered arrays are not kept: their
+/// levels go to `sink` as they are made, once [`LevelSink::open`] has seen the arrays' shapes
+/// (those [`TextureArray::streamed`] without level data). Memory holds a few
+/// batches of faces and the corner-sampled level 0 (until pass 2 is done), not the arrays.
+/// [`encode`] is this into a sink that keeps the bytes, so both give the same bytes.
+/// Errors: `open`'s or the sink's first.
+pub fn encode_streamed(
+    set: &FaceSet,
+    plan: &Plan,
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+    sink: &mut dyn LevelSink,
+) -> Result<Encoded, crate::output::OutputError> {
+    let rts = settings.runtime_set();
+    let want_corner = rts.contains(&Runtime::Discard);
+    let want_band = rts.contains(&Runtime::Banded);
+    let want_bordered = rts.contains(&Runtime::Bordered);
+    let fmt = plan.format;
+    let sep = plan.separate_coverage;
+    let links = Links::build(&set.faces);
+    let band = want_band.then(|| BandLayout::build(set, plan, &links));
+    if let Some(b) = band.as_ref().filter(|b| b.samples > band::MAX_BAND_SAMPLES) {
+        return Err(crate::output::OutputErrorKind::InvalidTexture(format!(
+            "the banded runtime's edge functions need {} samples, more than its records \
+             address ({}): leave banded out, or lower --max-res",
+            b.samples,
+            band::MAX_BAND_SAMPLES
+        ))
+        .into());
+    }
+    if let Some(b) = &band {
+        // The faces' band values are kept through pass 1: on the cache's share of the budget
+        // (a quarter), which keeps at least a sixteenth (face id order needs only the faces
+        // near the one being encoded).
+        let share = settings.memory / 4;
+        set.limit_cache(
+            share
+                .saturating_sub(b.kept_bytes())
+                .max(settings.memory / 16),
+        );
+    }
+    let ctx = Ctx {
+        set,
+        plan,
+        dec: Decoder::with_color_space(set.format, settings.color_space),
+        links,
+        settings,
+        alpha_one: !sep,
+        unit_range: matches!(set.format.data_type, DataType::U8 | DataType::U16),
+        weights: class_weights(plan, want_corner, want_bordered),
+        band,
+    };
+
+    let mut arrays = class_arrays(plan, settings);
     sink.open(&arrays)?;
     let sink: &dyn LevelSink = sink;
     // Pass 2 needs the corner-sampled level 0 whole, kept from pass 1 where it

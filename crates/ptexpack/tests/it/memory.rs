@@ -287,3 +287,68 @@ fn a_bad_block_left_in_the_file_fails_the_conversion_naming_the_face() {
         );
     }
 }
+
+/// Converts with `s` at the default budget and with none, and asserts the two trees equal.
+fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings) {
+    let a = dir.join(format!("{tag}-default"));
+    let b = dir.join(format!("{tag}-none"));
+    let mut s = s.clone();
+    s.memory = ptexpack::settings::DEFAULT_MEMORY;
+    s.out_dir = a.clone();
+    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    s.memory = 0;
+    s.out_dir = b.clone();
+    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let (ta, tb) = (tree(&a), tree(&b));
+    assert!(ta.len() > 3, "{tag}: {} files", ta.len());
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{tag}"
+    );
+    for (k, v) in &ta {
+        assert!(v == &tb[k], "{tag}: {} differs without memory", k.display());
+    }
+}
+
+/// Block compression within the budget compresses the arrays held in memory; over it (here
+/// no budget at all) the arrays stream to scratch files and are read back a run of layers at
+/// a time to be compressed. Both must write the same bytes: BC7 and BC1 with the boundary
+/// agreement (the mixed asset's 4 × 1 and 1 × 8 classes stay uncompressed, so the agreement
+/// reads their level 0 back), BC4 one-arrays of a source with alpha, zstd over the blocks,
+/// and the naive pages and the band texture, compressed or not, held in memory either way.
+#[test]
+fn compression_over_the_budget_writes_the_same_bytes() {
+    use ptexpack::settings::{BcQuality, Compression};
+    let dir = Scratch::new("memory-bc");
+    let mixed_dir = dir.0.join("mixed");
+    std::fs::create_dir_all(&mixed_dir).expect("dir");
+    let mixed = mixed_asset(&mixed_dir);
+    let alpha = dir.0.join("alpha.ptx");
+    ptexpack::input::synth::write_mixed_asset(&alpha, 24).expect("mixed asset with alpha");
+    let cases = [
+        (
+            "mixed-bc7",
+            &mixed,
+            Compression::Bc7,
+            vec![Runtime::Discard, Runtime::Traverse, Runtime::Naive],
+            None,
+        ),
+        (
+            "mixed-bc1-banded",
+            &mixed,
+            Compression::Bc1,
+            vec![Runtime::Banded, Runtime::Discard, Runtime::Bordered],
+            None,
+        ),
+        ("alpha-auto-zstd", &alpha, Compression::Auto, Runtime::per_face(), Some(3)),
+    ];
+    for (tag, ptx, mode, runtimes, zstd) in cases {
+        let mut s = settings(None, ptx, dir.0.join("unused"), 0);
+        s.runtimes = runtimes;
+        s.compress = mode;
+        s.bc_quality = BcQuality::VeryFast;
+        s.zstd = zstd;
+        same_tree_without_memory(&dir.0, tag, &s);
+    }
+}

@@ -34,13 +34,13 @@ fn ufloat(v: f32) -> u16 {
     f32_to_half(if v > 0.0 { v.min(65504.0) } else { 0.0 })
 }
 
-/// Layer `layer` of level `l` of `a` (RGBA16F or RGBA32F) at the padded size `p`, resampled
+/// One layer of level `l` of `a` (RGBA16F or RGBA32F; its bytes `src`) at the padded size `p`, resampled
 /// like the 8-bit working images ([`resample_padded`]) and padded to whole blocks, as RGBA
 /// half floats with A = 1.
 pub(super) fn working_image(
     a: &TextureArray,
     l: usize,
-    layer: usize,
+    src: &[u8],
     p: (u32, u32),
 ) -> (Vec<u8>, usize, usize) {
     let fmt = a.format;
@@ -48,7 +48,7 @@ pub(super) fn working_image(
     resample_padded(
         a,
         l,
-        layer,
+        src,
         p,
         (3, TEXEL),
         |src, i, c| channel(fmt, src, i, c),
@@ -122,7 +122,7 @@ mod tests {
                 }
             }
         }
-        let (img, bw, bh) = working_image(&a, 0, 0, (12, 12));
+        let (img, bw, bh) = working_image(&a, 0, &a.levels[0], (12, 12));
         assert_eq!((bw, bh), (12, 12));
         let blocks = encode(BcQuality::Fast, &img, bw, bh);
         assert_eq!(blocks.len(), 9 * 16);
