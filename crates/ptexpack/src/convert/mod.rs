@@ -839,11 +839,7 @@ impl encode::LevelSink for KtxSink<'_> {
                 .compress
                 .is_some_and(|(plan, mode)| bc::compresses(mode, a, plan));
             let (file, target, zstd) = match self.mode {
-                _ if blocks => (
-                    self.dir.scratch(&name)?,
-                    self.dir.path().join(&name),
-                    None,
-                ),
+                _ if blocks => (self.dir.scratch(&name)?, self.dir.path().join(&name), None),
                 SinkMode::Ktx2 => {
                     let (file, target) = self.dir.create(&name)?;
                     (file, target, None)

@@ -311,19 +311,45 @@ fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings) {
     }
 }
 
+/// A 3 × 2 grid of 8-bit faces (`channels` 3 or 1) at mixed resolutions, two of them (4 × 1
+/// and 1 × 8) too small to compress, painted with a little noise.
+fn mixed_u8(dir: &Path, channels: usize) -> PathBuf {
+    use ptex::format::{DataType, MeshType};
+    use ptex::write::TextureSpec;
+    const RES: [(i8, i8); 6] = [(5, 5), (2, 0), (4, 4), (0, 3), (3, 3), (5, 2)];
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("3 x 2 grid");
+    let path = dir.join(format!("mixed{channels}.ptx"));
+    let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, channels);
+    spec.mipmaps = false;
+    let res = |f: usize| Res::new(RES[f].0, RES[f].1);
+    testkit::source::write_ptx(&path, &mesh, &spec, &res, &|t, data| {
+        let (x0, y0) = ((t.face % 3) as f32, (t.face / 3) as f32);
+        let p = [
+            (x0 + (t.i as f32 + 0.5) / t.w as f32) / 1.5,
+            (y0 + (t.j as f32 + 0.5) / t.h as f32) / 1.5,
+            0.3,
+        ];
+        let rgb = ptexpack::input::synth::paint(p);
+        for (c, x) in rgb.iter().enumerate().take(channels) {
+            let n = ((t.face * 7 + t.i * 13 + t.j * 29 + c * 3) % 7) as f32 - 3.0;
+            data.push((x * 255.0 + n).round().clamp(0.0, 255.0) as u8);
+        }
+    });
+    path
+}
+
 /// Block compression within the budget compresses the arrays held in memory; over it (here
 /// no budget at all) the arrays stream to scratch files and are read back a run of layers at
-/// a time to be compressed. Both must write the same bytes: BC7 and BC1 with the boundary
-/// agreement (the mixed asset's 4 × 1 and 1 × 8 classes stay uncompressed, so the agreement
-/// reads their level 0 back), BC4 one-arrays of a source with alpha, zstd over the blocks,
+/// a time to be compressed. Both must write the same bytes: BC7, BC1 and BC5 with the
+/// boundary agreement (the 4 × 1 and 1 × 8 classes stay uncompressed, so the agreement reads
+/// their level 0 back), BC4 one-arrays of a source with alpha, zstd over the blocks,
 /// and the naive pages and the band texture, compressed or not, held in memory either way.
 #[test]
 fn compression_over_the_budget_writes_the_same_bytes() {
     use ptexpack::settings::{BcQuality, Compression};
     let dir = Scratch::new("memory-bc");
-    let mixed_dir = dir.0.join("mixed");
-    std::fs::create_dir_all(&mixed_dir).expect("dir");
-    let mixed = mixed_asset(&mixed_dir);
+    let mixed = mixed_u8(&dir.0, 3);
+    let grey = mixed_u8(&dir.0, 1);
     let alpha = dir.0.join("alpha.ptx");
     ptexpack::input::synth::write_mixed_asset(&alpha, 24).expect("mixed asset with alpha");
     let cases = [
@@ -341,7 +367,20 @@ fn compression_over_the_budget_writes_the_same_bytes() {
             vec![Runtime::Banded, Runtime::Discard, Runtime::Bordered],
             None,
         ),
-        ("alpha-auto-zstd", &alpha, Compression::Auto, Runtime::per_face(), Some(3)),
+        (
+            "grey-auto",
+            &grey,
+            Compression::Auto,
+            vec![Runtime::Discard, Runtime::Traverse],
+            None,
+        ),
+        (
+            "alpha-auto-zstd",
+            &alpha,
+            Compression::Auto,
+            Runtime::per_face(),
+            Some(3),
+        ),
     ];
     for (tag, ptx, mode, runtimes, zstd) in cases {
         let mut s = settings(None, ptx, dir.0.join("unused"), 0);
