@@ -15,6 +15,11 @@
 //! The refit after the edits is what the second pass adds: it starts from copies that
 //! mostly meet, so its palettes hold the common values.
 //!
+//! The passes redo nothing whose inputs did not change: the first re-encode skips the blocks
+//! whose error-fed input is their original texels, a BC7 refit that found nothing is not
+//! repeated on the same block and values, and the index edits keep each block's choices and
+//! start their descent near the changes only ([`edit_indices`]); the output is the same.
+//!
 //! Only the blocks that hold a shared sample are touched (about an eighth of level 0 at
 //! 128² faces), and what this holds is per such sample and block (O(perimeter)), never per
 //! texel of an array. Their original texels are taken from the working images as the plain
@@ -525,6 +530,27 @@ struct State {
     targets: Vec<[f32; 4]>,
     /// Per sample: whether its value changed since the last BC7 refit ([`State::retarget`]).
     dirty: Vec<bool>,
+    /// Per sample: whether its block changed since the last index edits began (its value
+    /// and its choices may differ), and whether those edits ended settled (a sweep changed
+    /// nothing): then the next edits start from the samples near a change only.
+    touched: Vec<bool>,
+    settled: bool,
+    /// Per store and work block (as `work`): the block's edit choices as of its bytes.
+    edit_cache: Vec<Vec<Option<EditCache>>>,
+    /// Per store and work block: the block and wanted texels of its last BC7 refit, where
+    /// that found nothing.
+    refit_failed: Vec<Vec<Option<RefitMemo>>>,
+}
+
+/// A BC7 refit's input: the block and the texels it wanted.
+type RefitMemo = Box<([u8; 16], [[f32; 4]; 16])>;
+
+/// A work block's index-edit choices: per shared sample with two or more (texel, its
+/// values, the current first), valid while the block holds `bytes`.
+#[derive(Clone)]
+struct EditCache {
+    bytes: [u8; 16],
+    texels: Vec<(u8, Vec<[u8; 4]>)>,
 }
 
 impl State {
@@ -540,6 +566,9 @@ impl State {
             if id != NONE {
                 self.values[id as usize] = d[i];
                 if let Some(m) = self.dirty.get_mut(id as usize) {
+                    *m = true;
+                }
+                if let Some(m) = self.touched.get_mut(id as usize) {
                     *m = true;
                 }
             }
@@ -790,11 +819,18 @@ fn six(q: BcQuality) -> Vec<(i32, f32, BcQuality)> {
 /// Re-encodes of the work blocks from error-fed inputs ([`candidate`]), each block's best
 /// candidate kept only where it lowers its cost (so a re-encode never makes a block worse)
 /// and its input carried where the store keeps inputs. Returns the blocks changed.
+///
+/// `plain`: the quality the stores that carry no inputs still hold the plain encode of
+/// (their blocks unchanged since it), if they do. A candidate that is such a block's original
+/// texels at that quality would encode to the block it has (the encoder fits each block on
+/// its own), so it is not encoded: the blocks whose samples all decode within half a step
+/// of their targets, most of them in the first pass.
 fn reencode(
     st: &mut State,
     arrays: &mut [Option<Compressed>],
     cands: Candidates,
     alpha: bool,
+    plain: Option<BcQuality>,
 ) -> usize {
     let chunks: Vec<(usize, std::ops::Range<usize>)> = st
         .stores
@@ -828,17 +864,30 @@ fn reencode(
                     .iter()
                     .map(|&k| candidate(s, targets, k as usize, gain, flatten))
                     .collect();
+                let same = plain == Some(q) && s.input.is_empty();
+                let todo: Vec<usize> = (0..n)
+                    .filter(|&m| {
+                        let k = keys[m] as usize;
+                        !(same && (0..64).all(|i| inputs[m][i] == s.orig[k][i / 4][i % 4]))
+                    })
+                    .collect();
+                if todo.is_empty() {
+                    continue;
+                }
                 // The blocks side by side: one strip of 4 rows.
-                let mut strip = vec![0u8; 64 * n];
-                for (m, inp) in inputs.iter().enumerate() {
+                let nt = todo.len();
+                let mut strip = vec![0u8; 64 * nt];
+                for (j, &m) in todo.iter().enumerate() {
+                    let inp = &inputs[m];
                     for r in 0..4 {
-                        let dst = (r * 4 * n + 4 * m) * 4;
+                        let dst = (r * 4 * nt + 4 * j) * 4;
                         strip[dst..dst + 16].copy_from_slice(&inp[16 * r..16 * r + 16]);
                     }
                 }
-                let enc = encode_image(s.format, q, alpha, &strip, 4 * n, 4);
-                for (m, &k) in keys.iter().enumerate() {
-                    let Some(blk) = enc.get(m * bb..(m + 1) * bb) else {
+                let enc = encode_image(s.format, q, alpha, &strip, 4 * nt, 4);
+                for (j, &m) in todo.iter().enumerate() {
+                    let k = keys[m];
+                    let Some(blk) = enc.get(j * bb..(j + 1) * bb) else {
                         continue;
                     };
                     let d = decode_block(s.format, blk);
@@ -900,10 +949,13 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             continue;
         };
         let targets = &st.targets;
+        let mut failed = std::mem::take(&mut st.refit_failed[si]);
+        failed.resize(s.work.len(), None);
         let new: Vec<Option<[u8; 16]>> = s
             .work
             .par_iter()
-            .map(|&k| {
+            .zip(failed.par_iter_mut())
+            .map(|(&k, memo)| {
                 let k = k as usize;
                 if !s.sid[k].iter().any(|&id| id != NONE && fresh[id as usize]) {
                     return None;
@@ -917,7 +969,6 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                     return None;
                 }
                 let cur: [u8; 16] = block_of(s, c, k).try_into().ok()?;
-                let weight = refit_weights(&s.role[k]);
                 let want: [[f32; 4]; 16] = std::array::from_fn(|i| {
                     if s.role[k][i] >= 2 {
                         targets[s.sid[k][i] as usize]
@@ -925,9 +976,20 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                         s.orig[k][i].map(|v| v as f32)
                     }
                 });
-                refit7::refit(&cur, &want, &weight)
+                // The same block towards the same values fails as it did (deterministic).
+                if memo.as_ref().is_some_and(|m| m.0 == cur && m.1 == want) {
+                    return None;
+                }
+                let weight = refit_weights(&s.role[k]);
+                let r = refit7::refit(&cur, &want, &weight);
+                *memo = match r {
+                    None => Some(Box::new((cur, want))),
+                    Some(_) => None,
+                };
+                r
             })
             .collect();
+        st.refit_failed[si] = failed;
         let work = s.work.clone();
         let format = s.format;
         for (k, n) in work.into_iter().zip(new) {
@@ -1052,8 +1114,14 @@ pub(super) fn run(
         values,
         targets: Vec::new(),
         dirty: Vec::new(),
+        touched: Vec::new(),
+        settled: false,
+        edit_cache: Vec::new(),
+        refit_failed: Vec::new(),
     };
+    st.refit_failed = vec![Vec::new(); st.stores.len()];
     st.dirty = vec![true; st.b.samples.len()];
+    st.touched = vec![true; st.b.samples.len()];
     let (pe, pv) = measure(&st.b, &|s| st.get(s));
     let passes = settings.bc_agree_passes;
     let q = settings.bc_quality;
@@ -1084,7 +1152,7 @@ pub(super) fn run(
                 if r > 0 {
                     set_targets(&mut st);
                 }
-                let n = reencode(&mut st, arrays, &all, alpha);
+                let n = reencode(&mut st, arrays, &all, alpha, (r == 0).then_some(q));
                 changed += n;
                 if n == 0 {
                     break;
@@ -1098,7 +1166,7 @@ pub(super) fn run(
                 (false, 1) => vec![(1, 0.0, q)],
                 _ => Vec::new(),
             };
-            changed += reencode(&mut st, arrays, &some, alpha);
+            changed += reencode(&mut st, arrays, &some, alpha, (p == 1).then_some(q));
         }
         // Once: after the edits it undoes more agreement than it makes (teapot, grey
         // mixed-resolution asset).
@@ -1136,6 +1204,10 @@ pub(super) fn run(
     }
 }
 
+/// Choice overrides of the index edits' cost: (var, choice) twice, var [`NONE`] for none.
+type Ov = [(u32, u8); 2];
+const NO_OV: Ov = [(NONE, 0), (NONE, 0)];
+
 /// One shared sample under the index edits: where its block is, the values its index fields
 /// can give it (a run of the edits' choice list), its original value, and the choice made.
 struct EditVar {
@@ -1161,7 +1233,17 @@ struct EditVar {
 /// edits never measure worse. The joint moves offer no entry further from a sample's agreed
 /// value than it is now by more than [`PAIR_SLACK`] (and only pairs that then meet closer):
 /// agreement must not cost a texel its accuracy. Returns the samples changed.
+///
+/// What a pass's edits leave settled carries to the next: a block's choices while its bytes
+/// stay ([`EditCache`]), and, where the last descent ended settled, only the vars near a
+/// sample whose block changed since start stale. Within a sweep each stale move is weighed
+/// in parallel on the sweep's starting choices and taken in turn unless its terms changed
+/// since (then weighed again): the result is the sequential descent's, whatever the threads.
 fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
+    let touched = std::mem::take(&mut st.touched);
+    let mut cache = std::mem::take(&mut st.edit_cache);
+    let settled = st.settled;
+    st.settled = false;
     let stores = &st.stores;
     let b = &st.b;
     let dist = |v: [u8; 4], o: [u8; 4]| -> f32 {
@@ -1170,55 +1252,69 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .fold(0.0, f32::max)
     };
     // Vars and their choices, shared samples in order: block by block (in parallel; one
-    // decode per combination of index values serves all of a block's samples), then sorted.
-    let blocks: Vec<(usize, u32)> = stores
-        .iter()
-        .enumerate()
-        .flat_map(|(si, s)| s.work.iter().map(move |&k| (si, k)))
-        .collect();
+    // decode per combination of index values serves all of a block's samples; a block whose
+    // bytes did not change since the last edits keeps its choices), then sorted.
     let mut is_shared = vec![false; b.samples.len()];
     for &id in &b.shared {
         is_shared[id as usize] = true;
     }
+    if cache.len() != stores.len() {
+        cache = stores.iter().map(|s| vec![None; s.work.len()]).collect();
+    }
     // Per chunk of blocks: its vars and their choices (`first` counted in the chunk).
-    let parts: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = blocks
-        .par_chunks(256)
-        .map(|chunk| {
-            let (mut vars, mut choices) = (Vec::new(), Vec::new());
-            for &(si, k) in chunk {
-                let s = &stores[si];
-                let Some(c) = arrays[s.a].as_ref() else {
-                    continue;
-                };
-                let k = k as usize;
-                let texels: Vec<usize> = (0..16)
-                    .filter(|&i| s.sid[k][i] != NONE && is_shared[s.sid[k][i] as usize])
-                    .collect();
-                let fmt = s.format;
-                let all =
-                    index::choices_of(fmt, block_of(s, c, k), &texels, &|x| decode_block(fmt, x));
-                for (&i, ch) in texels.iter().zip(all) {
-                    if ch.len() < 2 {
-                        continue;
+    let mut parts: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = Vec::new();
+    for ((si, s), cs) in stores.iter().enumerate().zip(cache.iter_mut()) {
+        let Some(c) = arrays[s.a].as_ref() else {
+            continue;
+        };
+        let fmt = s.format;
+        let got: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = s
+            .work
+            .par_chunks(256)
+            .zip(cs.par_chunks_mut(256))
+            .map(|(chunk, slots)| {
+                let (mut vars, mut choices) = (Vec::new(), Vec::new());
+                for (&k, slot) in chunk.iter().zip(slots) {
+                    let k = k as usize;
+                    let blk = block_of(s, c, k);
+                    let mut bytes = [0u8; 16];
+                    let nb = blk.len().min(16);
+                    bytes[..nb].copy_from_slice(&blk[..nb]);
+                    if slot.as_ref().is_none_or(|e| e.bytes != bytes) {
+                        let texels: Vec<usize> = (0..16)
+                            .filter(|&i| s.sid[k][i] != NONE && is_shared[s.sid[k][i] as usize])
+                            .collect();
+                        let all = index::choices_of(fmt, blk, &texels, &|x| decode_block(fmt, x));
+                        let texels = texels
+                            .iter()
+                            .zip(all)
+                            .filter(|(_, ch)| ch.len() >= 2)
+                            .map(|(&i, ch)| (i as u8, ch.iter().map(|c| c.texel).collect()))
+                            .collect();
+                        *slot = Some(EditCache { bytes, texels });
                     }
-                    let first = choices.len();
-                    choices.extend(ch.iter().map(|c| c.texel));
-                    let n = ch.len();
-                    vars.push(EditVar {
-                        sample: s.sid[k][i],
-                        slot: si as u32,
-                        key: k as u32,
-                        texel: i as u8,
-                        first: first as u32,
-                        n: n as u8,
-                        cur: 0,
-                        orig: s.orig[k][i],
-                    });
+                    let Some(e) = slot.as_ref() else { continue };
+                    for (i, ch) in &e.texels {
+                        let i = *i as usize;
+                        let first = choices.len();
+                        choices.extend_from_slice(ch);
+                        vars.push(EditVar {
+                            sample: s.sid[k][i],
+                            slot: si as u32,
+                            key: k as u32,
+                            texel: i as u8,
+                            first: first as u32,
+                            n: ch.len() as u8,
+                            cur: 0,
+                            orig: s.orig[k][i],
+                        });
+                    }
                 }
-            }
-            (vars, choices)
-        })
-        .collect();
+                (vars, choices)
+            })
+            .collect();
+        parts.extend(got);
+    }
     drop(is_shared);
     let mut vars: Vec<EditVar> = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
     let mut choices: Vec<[u8; 4]> = Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum());
@@ -1233,6 +1329,8 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     // In sample order: the order the descent visits them.
     vars.par_sort_unstable_by_key(|v| v.sample);
     if vars.is_empty() {
+        st.touched = vec![false; st.b.samples.len()];
+        st.edit_cache = cache;
         return 0;
     }
     let mut var_of = vec![NONE; b.samples.len()];
@@ -1284,40 +1382,59 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
         }
     });
     let fixed = &st.values;
-    let value = |vars: &[EditVar], s: u32| -> [f32; 4] {
-        let v = var_of[s as usize];
-        if v != NONE {
-            let x = &vars[v as usize];
-            choices[(x.first + x.cur as u32) as usize].map(|c| c as f32)
+    // A var's choice, or the one `ov` gives it (var, choice; NONE for none): what a move
+    // would make it, evaluated without making it (so moves can be weighed in parallel).
+    let cur_of = |vars: &[EditVar], v: u32, ov: Ov| -> u8 {
+        if ov[0].0 == v {
+            ov[0].1
+        } else if ov[1].0 == v {
+            ov[1].1
         } else {
-            fixed[s as usize].map(|c| c as f32)
+            vars[v as usize].cur
         }
     };
-    let local = |vars: &[EditVar], v: usize| -> f32 {
+    let value8 = |vars: &[EditVar], s: u32, ov: Ov| -> [u8; 4] {
+        let v = var_of[s as usize];
+        if v != NONE {
+            choices[(vars[v as usize].first + cur_of(vars, v, ov) as u32) as usize]
+        } else {
+            fixed[s as usize]
+        }
+    };
+    let value =
+        |vars: &[EditVar], s: u32, ov: Ov| -> [f32; 4] { value8(vars, s, ov).map(|c| c as f32) };
+    let local_ov = |vars: &[EditVar], v: usize, ov: Ov| -> f32 {
         let mut c = 0.0;
         for &e in &el[eo[v] as usize..eo[v + 1] as usize] {
             let (so, sa, sc, w) = b.edges[e as usize];
-            let (p, qa, qc) = (value(vars, so), value(vars, sa), value(vars, sc));
+            let (p, qa, qc) = (
+                value(vars, so, ov),
+                value(vars, sa, ov),
+                value(vars, sc, ov),
+            );
             c += (0..4)
                 .map(|k| (p[k] - (qa[k] * (1.0 - w) + qc[k] * w)).abs())
                 .fold(0.0, f32::max);
         }
+        // A vertex's spread (as `measure`, on the whole steps directly).
         for &g in &vl[vo[v] as usize..vo[v + 1] as usize] {
-            let vals: Vec<[f32; 4]> = b.vertices[g as usize]
-                .iter()
-                .map(|&t| value(vars, t))
-                .collect();
+            let (mut lo, mut hi) = ([u8::MAX; 4], [0u8; 4]);
+            for &t in &b.vertices[g as usize] {
+                let x = value8(vars, t, ov);
+                for k in 0..4 {
+                    lo[k] = lo[k].min(x[k]);
+                    hi[k] = hi[k].max(x[k]);
+                }
+            }
             c += (0..4)
-                .map(|k| {
-                    let lo = vals.iter().map(|x| x[k]).fold(f32::MAX, f32::min);
-                    let hi = vals.iter().map(|x| x[k]).fold(f32::MIN, f32::max);
-                    hi - lo
-                })
+                .map(|k| hi[k].saturating_sub(lo[k]) as f32)
                 .fold(0.0, f32::max);
         }
         let x = &vars[v];
-        c + EDIT_FIDELITY * dist(choices[(x.first + x.cur as u32) as usize], x.orig)
+        let own = cur_of(vars, v as u32, ov);
+        c + EDIT_FIDELITY * dist(choices[(x.first + own as u32) as usize], x.orig)
     };
+    let local = |vars: &[EditVar], v: usize| local_ov(vars, v, NO_OV);
     // Per var, the entries the joint moves try: those nearest its agreed value (ties to the
     // lower entry), at most PAIR_CHOICES.
     let nearest = |vars: &[EditVar], v: usize| -> ([u8; PAIR_CHOICES], usize) {
@@ -1341,8 +1458,40 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     // A var none of whose terms' vars changed since it was last evaluated would keep its
     // choice (its cost and every other entry's are as they were), so it is skipped; likewise
     // a pair and a vertex. The result is that of evaluating every one in every sweep.
+    // Where the last edits ended settled, a var whose block and terms' samples did not
+    // change since would keep its choice (as above), so only the vars of touched samples and
+    // those sharing a term with a touched sample no var holds start stale.
     let mut stamp = 1u32;
-    let mut changed_at = vec![1u32; vars.len()];
+    let mut changed_at = vec![u32::from(!settled); vars.len()];
+    if settled {
+        for (v, x) in vars.iter().enumerate() {
+            if touched[x.sample as usize] {
+                changed_at[v] = 1;
+            }
+        }
+        let fixed_touched = |s: u32| touched[s as usize] && var_of[s as usize] == NONE;
+        let mut mark = |s: u32| {
+            let v = var_of[s as usize];
+            if v != NONE {
+                changed_at[v as usize] = 1;
+            }
+        };
+        for &(so, sa, sc, _) in &b.edges {
+            if fixed_touched(so) || fixed_touched(sa) || fixed_touched(sc) {
+                for x in [so, sa, sc] {
+                    mark(x);
+                }
+            }
+        }
+        for g in &b.vertices {
+            if g.iter().any(|&x| fixed_touched(x)) {
+                for &x in g {
+                    mark(x);
+                }
+            }
+        }
+    }
+    drop(touched);
     let mut eval_at = vec![0u32; vars.len()];
     let mut pair_at = vec![0u32; b.edges.len()];
     let mut group_at = vec![0u32; b.vertices.len()];
@@ -1361,26 +1510,100 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .iter()
             .any(|&g| b.vertices[g as usize].iter().any(|&s| changed(s)))
     };
+    // The edges whose partner sample sits at the same position, with both samples' vars:
+    // (edge, own var, partner var), in edge order.
+    let pairs: Vec<(u32, u32, u32)> = b
+        .edges
+        .iter()
+        .enumerate()
+        .filter_map(|(e, &(so, sa, sc, w))| {
+            let partner = if w == 0.0 {
+                sa
+            } else if w == 1.0 {
+                sc
+            } else {
+                return None;
+            };
+            let (u, v) = (var_of[so as usize], var_of[partner as usize]);
+            (u != NONE && v != NONE && u != v).then_some((e as u32, u, v))
+        })
+        .collect();
+    // The single move of var `v`: its choice of least cost (the current one unless another
+    // is cheaper by more than rounding).
+    let single = |vars: &[EditVar], v: usize| -> u8 {
+        let start = vars[v].cur;
+        let mut best = (local(vars, v), start);
+        for c in 0..vars[v].n {
+            if c == start {
+                continue;
+            }
+            let cost = local_ov(vars, v, [(v as u32, c), (NONE, 0)]);
+            if cost < best.0 - 1e-4 {
+                best = (cost, c);
+            }
+        }
+        best.1
+    };
+    // The joint move of the pair (`u`, `v`): only to entries that meet closer than the two
+    // do now (what the move is for), among those nearest their agreed values.
+    let pair = |vars: &[EditVar], u: usize, v: usize| -> (u8, u8) {
+        let start = (vars[u].cur, vars[v].cur);
+        let (fu, fv) = (vars[u].first as usize, vars[v].first as usize);
+        let apart = |i: u8, j: u8| -> u8 {
+            let (a, c) = (choices[fu + i as usize], choices[fv + j as usize]);
+            (0..4).map(|k| a[k].abs_diff(c[k])).max().unwrap_or(0)
+        };
+        let now = apart(start.0, start.1);
+        if now == 0 {
+            return start;
+        }
+        let mut best = (local(vars, u) + local(vars, v), start);
+        let (nu, mu) = nearest(vars, u);
+        let (nv, mv) = nearest(vars, v);
+        for &i in &nu[..mu] {
+            for &j in &nv[..mv] {
+                if apart(i, j) >= now {
+                    continue;
+                }
+                let ov = [(u as u32, i), (v as u32, j)];
+                let cost = local_ov(vars, u, ov) + local_ov(vars, v, ov);
+                if cost < best.0 - 1e-4 {
+                    best = (cost, (i, j));
+                }
+            }
+        }
+        best.1
+    };
+    let mut settled_now = false;
     for _sweep in 0..8 {
         let mut changed = false;
+        // Each stale var's move weighed on the sweep's starting choices, in parallel; one
+        // whose terms' vars changed since is weighed again in turn (the same result as
+        // weighing every one in turn).
+        let s0 = stamp;
+        let pre: Vec<u8> = (0..vars.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|v| {
+                if stale(&changed_at, v, eval_at[v]) {
+                    single(&vars, v)
+                } else {
+                    u8::MAX
+                }
+            })
+            .collect();
         for v in 0..vars.len() {
             if !stale(&changed_at, v, eval_at[v]) {
                 continue;
             }
             let start = vars[v].cur;
-            let mut best = (local(&vars, v), start);
-            for c in 0..vars[v].n {
-                if c == start {
-                    continue;
-                }
-                vars[v].cur = c;
-                let cost = local(&vars, v);
-                if cost < best.0 - 1e-4 {
-                    best = (cost, c);
-                }
-            }
-            vars[v].cur = best.1;
-            if best.1 != start {
+            let pick = if pre[v] != u8::MAX && !stale(&changed_at, v, s0) {
+                pre[v]
+            } else {
+                single(&vars, v)
+            };
+            vars[v].cur = pick;
+            if pick != start {
                 changed = true;
                 stamp += 1;
                 changed_at[v] = stamp;
@@ -1390,59 +1613,41 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
         // Pairs that share an edge sample at the same position move together: a pair of
         // entries that meet can need both to leave their nearest-to-target ones, which no
         // single move takes.
-        for (e, &(so, sa, sc, w)) in b.edges.iter().enumerate() {
-            let partner = if w == 0.0 {
-                sa
-            } else if w == 1.0 {
-                sc
-            } else {
-                continue;
-            };
-            let (u, v) = (var_of[so as usize], var_of[partner as usize]);
-            if u == NONE || v == NONE || u == v {
-                continue;
-            }
-            let (u, v) = (u as usize, v as usize);
+        let s0 = stamp;
+        let pre: Vec<(u8, u8)> = pairs
+            .par_iter()
+            .with_min_len(1024)
+            .map(|&(e, u, v)| {
+                let (e, u, v) = (e as usize, u as usize, v as usize);
+                if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
+                    (u8::MAX, u8::MAX)
+                } else {
+                    pair(&vars, u, v)
+                }
+            })
+            .collect();
+        for (pi, &(e, u, v)) in pairs.iter().enumerate() {
+            let (e, u, v) = (e as usize, u as usize, v as usize);
             if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
                 continue;
             }
             let start = (vars[u].cur, vars[v].cur);
-            let mut best = (local(&vars, u) + local(&vars, v), start);
-            let (fu, fv) = (vars[u].first as usize, vars[v].first as usize);
-            let apart = |i: u8, j: u8| -> u8 {
-                let (a, c) = (choices[fu + i as usize], choices[fv + j as usize]);
-                (0..4).map(|k| a[k].abs_diff(c[k])).max().unwrap_or(0)
-            };
-            // Only pairs that meet closer than the two do now: what the move is for.
-            let now = apart(start.0, start.1);
-            if now == 0 {
-                pair_at[e] = stamp;
-                continue;
-            }
-            let (nu, mu) = nearest(&vars, u);
-            let (nv, mv) = nearest(&vars, v);
-            for &i in &nu[..mu] {
-                for &j in &nv[..mv] {
-                    if apart(i, j) >= now {
-                        continue;
-                    }
-                    vars[u].cur = i;
-                    vars[v].cur = j;
-                    let cost = local(&vars, u) + local(&vars, v);
-                    if cost < best.0 - 1e-4 {
-                        best = (cost, (i, j));
-                    }
-                }
-            }
-            vars[u].cur = best.1 .0;
-            vars[v].cur = best.1 .1;
-            if best.1 != start {
+            let pick =
+                if pre[pi].0 != u8::MAX && !stale(&changed_at, u, s0) && !stale(&changed_at, v, s0)
+                {
+                    pre[pi]
+                } else {
+                    pair(&vars, u, v)
+                };
+            vars[u].cur = pick.0;
+            vars[v].cur = pick.1;
+            if pick != start {
                 changed = true;
                 stamp += 1;
-                if best.1 .0 != start.0 {
+                if pick.0 != start.0 {
                     changed_at[u] = stamp;
                 }
-                if best.1 .1 != start.1 {
+                if pick.1 != start.1 {
                     changed_at[v] = stamp;
                 }
             }
@@ -1511,9 +1716,13 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             group_at[g] = stamp;
         }
         if !changed {
+            settled_now = true;
             break;
         }
     }
+    st.settled = settled_now;
+    st.touched = vec![false; st.b.samples.len()];
+    st.edit_cache = cache;
     // Write the choices into the blocks (the index values found again from the entry: a
     // texel's entries do not depend on the other texels' index bits), and read the edited
     // blocks back as they decode (the measure reads what the files hold).
@@ -1541,6 +1750,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             let d = decode_block(s.format, block_of(s, c, v.key as usize));
             st.values[v.sample as usize] = d[v.texel as usize];
             st.dirty[v.sample as usize] = true;
+            st.touched[v.sample as usize] = true;
         }
     }
     vars.iter().filter(|v| v.cur != 0).count()
