@@ -17,8 +17,8 @@
 //!
 //! The passes redo nothing whose inputs did not change: the first re-encode skips the blocks
 //! whose error-fed input is their original texels, a BC7 refit that found nothing is not
-//! repeated on the same block and values, and the index edits keep each block's choices and
-//! start their descent near the changes only ([`edit_indices`]); the output is the same.
+//! repeated on the same block and values, and the index edits start their descent near the
+//! changes only ([`edit_indices`]).
 //!
 //! Only the blocks that hold a shared sample are touched (about an eighth of level 0 at
 //! 128² faces), and what this holds is per such sample and block (O(perimeter)), never per
@@ -535,22 +535,24 @@ struct State {
     /// nothing): then the next edits start from the samples near a change only.
     touched: Vec<bool>,
     settled: bool,
-    /// Per store and work block (as `work`): the block's edit choices as of its bytes.
-    edit_cache: Vec<Vec<Option<EditCache>>>,
-    /// Per store and work block: the block and wanted texels of its last BC7 refit, where
-    /// that found nothing.
-    refit_failed: Vec<Vec<Option<RefitMemo>>>,
+    /// Per store and work block (as `work`): a 64-bit hash of the block and wanted texels of
+    /// its last BC7 refit where that found nothing (0: none). 8 bytes a block rather than the
+    /// 272 of the inputs themselves; two inputs of one block that hash alike (odds about
+    /// 2^-64 per refit) would skip a refit.
+    refit_failed: Vec<Vec<u64>>,
 }
 
-/// A BC7 refit's input: the block and the texels it wanted.
-type RefitMemo = Box<([u8; 16], [[f32; 4]; 16])>;
-
-/// A work block's index-edit choices: per shared sample with two or more (texel, its
-/// values, the current first), valid while the block holds `bytes`.
-#[derive(Clone)]
-struct EditCache {
-    bytes: [u8; 16],
-    texels: Vec<(u8, Vec<[u8; 4]>)>,
+/// The hash [`State::refit_failed`] keeps (never 0).
+fn refit_key(cur: &[u8; 16], want: &[[f32; 4]; 16]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    cur.hash(&mut h);
+    for t in want {
+        for v in t {
+            v.to_bits().hash(&mut h);
+        }
+    }
+    h.finish().max(1)
 }
 
 impl State {
@@ -950,7 +952,7 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
         };
         let targets = &st.targets;
         let mut failed = std::mem::take(&mut st.refit_failed[si]);
-        failed.resize(s.work.len(), None);
+        failed.resize(s.work.len(), 0);
         let new: Vec<Option<[u8; 16]>> = s
             .work
             .par_iter()
@@ -977,15 +979,13 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                     }
                 });
                 // The same block towards the same values fails as it did (deterministic).
-                if memo.as_ref().is_some_and(|m| m.0 == cur && m.1 == want) {
+                let key = refit_key(&cur, &want);
+                if *memo == key {
                     return None;
                 }
                 let weight = refit_weights(&s.role[k]);
                 let r = refit7::refit(&cur, &want, &weight);
-                *memo = match r {
-                    None => Some(Box::new((cur, want))),
-                    Some(_) => None,
-                };
+                *memo = if r.is_none() { key } else { 0 };
                 r
             })
             .collect();
@@ -1116,7 +1116,6 @@ pub(super) fn run(
         dirty: Vec::new(),
         touched: Vec::new(),
         settled: false,
-        edit_cache: Vec::new(),
         refit_failed: Vec::new(),
     };
     st.refit_failed = vec![Vec::new(); st.stores.len()];
@@ -1234,14 +1233,12 @@ struct EditVar {
 /// value than it is now by more than [`PAIR_SLACK`] (and only pairs that then meet closer):
 /// agreement must not cost a texel its accuracy. Returns the samples changed.
 ///
-/// What a pass's edits leave settled carries to the next: a block's choices while its bytes
-/// stay ([`EditCache`]), and, where the last descent ended settled, only the vars near a
-/// sample whose block changed since start stale. Within a sweep each stale move is weighed
+/// Where the last pass's descent ended settled, only the vars near a sample whose block
+/// changed since start stale. Within a sweep each stale move is weighed
 /// in parallel on the sweep's starting choices and taken in turn unless its terms changed
 /// since (then weighed again): the result is the sequential descent's, whatever the threads.
 fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     let touched = std::mem::take(&mut st.touched);
-    let mut cache = std::mem::take(&mut st.edit_cache);
     let settled = st.settled;
     st.settled = false;
     let stores = &st.stores;
@@ -1252,69 +1249,55 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .fold(0.0, f32::max)
     };
     // Vars and their choices, shared samples in order: block by block (in parallel; one
-    // decode per combination of index values serves all of a block's samples; a block whose
-    // bytes did not change since the last edits keeps its choices), then sorted.
+    // decode per combination of index values serves all of a block's samples), then sorted.
+    let blocks: Vec<(usize, u32)> = stores
+        .iter()
+        .enumerate()
+        .flat_map(|(si, s)| s.work.iter().map(move |&k| (si, k)))
+        .collect();
     let mut is_shared = vec![false; b.samples.len()];
     for &id in &b.shared {
         is_shared[id as usize] = true;
     }
-    if cache.len() != stores.len() {
-        cache = stores.iter().map(|s| vec![None; s.work.len()]).collect();
-    }
     // Per chunk of blocks: its vars and their choices (`first` counted in the chunk).
-    let mut parts: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = Vec::new();
-    for ((si, s), cs) in stores.iter().enumerate().zip(cache.iter_mut()) {
-        let Some(c) = arrays[s.a].as_ref() else {
-            continue;
-        };
-        let fmt = s.format;
-        let got: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = s
-            .work
-            .par_chunks(256)
-            .zip(cs.par_chunks_mut(256))
-            .map(|(chunk, slots)| {
-                let (mut vars, mut choices) = (Vec::new(), Vec::new());
-                for (&k, slot) in chunk.iter().zip(slots) {
-                    let k = k as usize;
-                    let blk = block_of(s, c, k);
-                    let mut bytes = [0u8; 16];
-                    let nb = blk.len().min(16);
-                    bytes[..nb].copy_from_slice(&blk[..nb]);
-                    if slot.as_ref().is_none_or(|e| e.bytes != bytes) {
-                        let texels: Vec<usize> = (0..16)
-                            .filter(|&i| s.sid[k][i] != NONE && is_shared[s.sid[k][i] as usize])
-                            .collect();
-                        let all = index::choices_of(fmt, blk, &texels, &|x| decode_block(fmt, x));
-                        let texels = texels
-                            .iter()
-                            .zip(all)
-                            .filter(|(_, ch)| ch.len() >= 2)
-                            .map(|(&i, ch)| (i as u8, ch.iter().map(|c| c.texel).collect()))
-                            .collect();
-                        *slot = Some(EditCache { bytes, texels });
+    let parts: Vec<(Vec<EditVar>, Vec<[u8; 4]>)> = blocks
+        .par_chunks(256)
+        .map(|chunk| {
+            let (mut vars, mut choices) = (Vec::new(), Vec::new());
+            for &(si, k) in chunk {
+                let s = &stores[si];
+                let Some(c) = arrays[s.a].as_ref() else {
+                    continue;
+                };
+                let k = k as usize;
+                let texels: Vec<usize> = (0..16)
+                    .filter(|&i| s.sid[k][i] != NONE && is_shared[s.sid[k][i] as usize])
+                    .collect();
+                let fmt = s.format;
+                let all =
+                    index::choices_of(fmt, block_of(s, c, k), &texels, &|x| decode_block(fmt, x));
+                for (&i, ch) in texels.iter().zip(all) {
+                    if ch.len() < 2 {
+                        continue;
                     }
-                    let Some(e) = slot.as_ref() else { continue };
-                    for (i, ch) in &e.texels {
-                        let i = *i as usize;
-                        let first = choices.len();
-                        choices.extend_from_slice(ch);
-                        vars.push(EditVar {
-                            sample: s.sid[k][i],
-                            slot: si as u32,
-                            key: k as u32,
-                            texel: i as u8,
-                            first: first as u32,
-                            n: ch.len() as u8,
-                            cur: 0,
-                            orig: s.orig[k][i],
-                        });
-                    }
+                    let first = choices.len();
+                    choices.extend(ch.iter().map(|c| c.texel));
+                    let n = ch.len();
+                    vars.push(EditVar {
+                        sample: s.sid[k][i],
+                        slot: si as u32,
+                        key: k as u32,
+                        texel: i as u8,
+                        first: first as u32,
+                        n: n as u8,
+                        cur: 0,
+                        orig: s.orig[k][i],
+                    });
                 }
-                (vars, choices)
-            })
-            .collect();
-        parts.extend(got);
-    }
+            }
+            (vars, choices)
+        })
+        .collect();
     drop(is_shared);
     let mut vars: Vec<EditVar> = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
     let mut choices: Vec<[u8; 4]> = Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum());
@@ -1330,7 +1313,6 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     vars.par_sort_unstable_by_key(|v| v.sample);
     if vars.is_empty() {
         st.touched = vec![false; st.b.samples.len()];
-        st.edit_cache = cache;
         return 0;
     }
     let mut var_of = vec![NONE; b.samples.len()];
@@ -1510,24 +1492,20 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .iter()
             .any(|&g| b.vertices[g as usize].iter().any(|&s| changed(s)))
     };
-    // The edges whose partner sample sits at the same position, with both samples' vars:
-    // (edge, own var, partner var), in edge order.
-    let pairs: Vec<(u32, u32, u32)> = b
-        .edges
-        .iter()
-        .enumerate()
-        .filter_map(|(e, &(so, sa, sc, w))| {
-            let partner = if w == 0.0 {
-                sa
-            } else if w == 1.0 {
-                sc
-            } else {
-                return None;
-            };
-            let (u, v) = (var_of[so as usize], var_of[partner as usize]);
-            (u != NONE && v != NONE && u != v).then_some((e as u32, u, v))
-        })
-        .collect();
+    // Edge `e`'s own and partner vars where the partner sample sits at the same position
+    // and both are vars.
+    let pair_of = |e: usize| -> Option<(usize, usize)> {
+        let (so, sa, sc, w) = b.edges[e];
+        let partner = if w == 0.0 {
+            sa
+        } else if w == 1.0 {
+            sc
+        } else {
+            return None;
+        };
+        let (u, v) = (var_of[so as usize], var_of[partner as usize]);
+        (u != NONE && v != NONE && u != v).then_some((u as usize, v as usize))
+    };
     // The single move of var `v`: its choice of least cost (the current one unless another
     // is cheaper by more than rounding).
     let single = |vars: &[EditVar], v: usize| -> u8 {
@@ -1614,11 +1592,13 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
         // entries that meet can need both to leave their nearest-to-target ones, which no
         // single move takes.
         let s0 = stamp;
-        let pre: Vec<(u8, u8)> = pairs
-            .par_iter()
+        let pre: Vec<(u8, u8)> = (0..b.edges.len())
+            .into_par_iter()
             .with_min_len(1024)
-            .map(|&(e, u, v)| {
-                let (e, u, v) = (e as usize, u as usize, v as usize);
+            .map(|e| {
+                let Some((u, v)) = pair_of(e) else {
+                    return (u8::MAX, u8::MAX);
+                };
                 if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
                     (u8::MAX, u8::MAX)
                 } else {
@@ -1626,19 +1606,22 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                 }
             })
             .collect();
-        for (pi, &(e, u, v)) in pairs.iter().enumerate() {
-            let (e, u, v) = (e as usize, u as usize, v as usize);
+        for e in 0..b.edges.len() {
+            let Some((u, v)) = pair_of(e) else {
+                continue;
+            };
             if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
                 continue;
             }
             let start = (vars[u].cur, vars[v].cur);
-            let pick =
-                if pre[pi].0 != u8::MAX && !stale(&changed_at, u, s0) && !stale(&changed_at, v, s0)
-                {
-                    pre[pi]
-                } else {
-                    pair(&vars, u, v)
-                };
+            let pick = if pre[e].0 != u8::MAX
+                && !stale(&changed_at, u, s0)
+                && !stale(&changed_at, v, s0)
+            {
+                pre[e]
+            } else {
+                pair(&vars, u, v)
+            };
             vars[u].cur = pick.0;
             vars[v].cur = pick.1;
             if pick != start {
@@ -1722,7 +1705,6 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     }
     st.settled = settled_now;
     st.touched = vec![false; st.b.samples.len()];
-    st.edit_cache = cache;
     // Write the choices into the blocks (the index values found again from the entry: a
     // texel's entries do not depend on the other texels' index bits), and read the edited
     // blocks back as they decode (the measure reads what the files hold).
