@@ -281,8 +281,9 @@ impl BoxRange {
     /// Σ wt·texel and Σ wt over the box, wt = wx·wy, row by row in texel order, for texels of
     /// PS bytes decoded by `px` (inlined: the ghost boxes of a small face beside a large one
     /// read many of the large one's texels each). The column weights are the same per row,
-    /// so they are made once.
-    #[inline(always)]
+    /// so they are made once. Not inlined: inside [`box_average_in`] the running sums were
+    /// spilled to the stack, a store-to-load round trip per texel on the sum's serial chain.
+    #[inline(never)]
     fn sum<const PS: usize>(&self, data: &[u8], px: impl Fn(&[u8]) -> Px) -> (Px, f32) {
         let n = self.i1.saturating_sub(self.i0);
         if n > BOX_COLUMNS {
@@ -292,7 +293,8 @@ impl BoxRange {
         for (k, v) in wxs[..n].iter_mut().enumerate() {
             *v = self.wx(self.i0 + k);
         }
-        let mut acc = [0f32; 4];
+        // The same float operations in the same order as [`add`] (the bytes do not change).
+        let (mut a0, mut a1, mut a2, mut a3) = (0f32, 0f32, 0f32, 0f32);
         let mut total = 0f32;
         for j in self.j0..self.j1 {
             let wy = self.wy(j);
@@ -304,12 +306,16 @@ impl BoxRange {
             for (p, &wx) in row.chunks_exact(PS).zip(&wxs[..n]) {
                 let wt = wx * wy;
                 if wt > 0.0 {
-                    add(&mut acc, px(p), wt);
+                    let v = px(p);
+                    a0 += v[0] * wt;
+                    a1 += v[1] * wt;
+                    a2 += v[2] * wt;
+                    a3 += v[3] * wt;
                     total += wt;
                 }
             }
         }
-        (acc, total)
+        ([a0, a1, a2, a3], total)
     }
 
     /// [`sum`](Self::sum) of any source (the decoder's own texel function).
