@@ -241,6 +241,12 @@ fn box_average_in(
         y0,
         y1,
     };
+    box_mean(&b, data, ps, dec)
+}
+
+/// The area-weighted mean of the texels of `data` (a face's, texels of `ps` bytes) over `b`.
+#[inline(always)]
+fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
     let (acc, total) = match dec.fast8() {
         Fast8::Rgb => b.sum::<3>(data, |p| dec.rgb8(p)),
         Fast8::RgbaPremultiplied => b.sum::<4>(data, |p| dec.rgba8_premultiplied(p)),
@@ -478,11 +484,11 @@ pub fn box_average_with(
         long > LONG_RUN && (1..=THIN).contains(&short) && (long * short) as f64 > 4.0 * area
     };
     let along_v = if thin(ny, nx) {
-        true
+        Some(true)
     } else if thin(nx, ny) {
-        false
+        Some(false)
     } else {
-        return box_average_in(face, held, dec, u0, u1, v0, v1);
+        None
     };
     let fetched;
     let data: &[u8] = match held {
@@ -491,6 +497,22 @@ pub fn box_average_with(
             fetched = face.texels.full()?;
             &fetched
         }
+    };
+    let Some(along_v) = along_v else {
+        // The direct sum over the ranges made above (what box_average_in would make again,
+        // by the same operations, once per ghost box).
+        let b = BoxRange {
+            w,
+            i0,
+            i1,
+            j0,
+            j1,
+            x0,
+            x1,
+            y0,
+            y1,
+        };
+        return box_mean(&b, data, dec.pixel_size(), dec);
     };
     // Lines across the short axis, each weighted by its overlap; runs along the long one.
     let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {
