@@ -241,6 +241,12 @@ fn box_average_in(
         y0,
         y1,
     };
+    box_mean(&b, data, ps, dec)
+}
+
+/// The area-weighted mean of the texels of `data` (a face's, texels of `ps` bytes) over `b`.
+#[inline(always)]
+fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
     let (acc, total) = match dec.fast8() {
         Fast8::Rgb => b.sum::<3>(data, |p| dec.rgb8(p)),
         Fast8::RgbaPremultiplied => b.sum::<4>(data, |p| dec.rgba8_premultiplied(p)),
@@ -281,8 +287,9 @@ impl BoxRange {
     /// Σ wt·texel and Σ wt over the box, wt = wx·wy, row by row in texel order, for texels of
     /// PS bytes decoded by `px` (inlined: the ghost boxes of a small face beside a large one
     /// read many of the large one's texels each). The column weights are the same per row,
-    /// so they are made once.
-    #[inline(always)]
+    /// so they are made once. Not inlined: inside [`box_average_in`] the running sums were
+    /// spilled to the stack, a store-to-load round trip per texel on the sum's serial chain.
+    #[inline(never)]
     fn sum<const PS: usize>(&self, data: &[u8], px: impl Fn(&[u8]) -> Px) -> (Px, f32) {
         let n = self.i1.saturating_sub(self.i0);
         if n > BOX_COLUMNS {
@@ -292,7 +299,8 @@ impl BoxRange {
         for (k, v) in wxs[..n].iter_mut().enumerate() {
             *v = self.wx(self.i0 + k);
         }
-        let mut acc = [0f32; 4];
+        // The same float operations in the same order as [`add`] (the bytes do not change).
+        let (mut a0, mut a1, mut a2, mut a3) = (0f32, 0f32, 0f32, 0f32);
         let mut total = 0f32;
         for j in self.j0..self.j1 {
             let wy = self.wy(j);
@@ -304,12 +312,16 @@ impl BoxRange {
             for (p, &wx) in row.chunks_exact(PS).zip(&wxs[..n]) {
                 let wt = wx * wy;
                 if wt > 0.0 {
-                    add(&mut acc, px(p), wt);
+                    let v = px(p);
+                    a0 += v[0] * wt;
+                    a1 += v[1] * wt;
+                    a2 += v[2] * wt;
+                    a3 += v[3] * wt;
                     total += wt;
                 }
             }
         }
-        (acc, total)
+        ([a0, a1, a2, a3], total)
     }
 
     /// [`sum`](Self::sum) of any source (the decoder's own texel function).
@@ -472,11 +484,11 @@ pub fn box_average_with(
         long > LONG_RUN && (1..=THIN).contains(&short) && (long * short) as f64 > 4.0 * area
     };
     let along_v = if thin(ny, nx) {
-        true
+        Some(true)
     } else if thin(nx, ny) {
-        false
+        Some(false)
     } else {
-        return box_average_in(face, held, dec, u0, u1, v0, v1);
+        None
     };
     let fetched;
     let data: &[u8] = match held {
@@ -485,6 +497,22 @@ pub fn box_average_with(
             fetched = face.texels.full()?;
             &fetched
         }
+    };
+    let Some(along_v) = along_v else {
+        // The direct sum over the ranges made above (what box_average_in would make again,
+        // by the same operations, once per ghost box).
+        let b = BoxRange {
+            w,
+            i0,
+            i1,
+            j0,
+            j1,
+            x0,
+            x1,
+            y0,
+            y1,
+        };
+        return box_mean(&b, data, dec.pixel_size(), dec);
     };
     // Lines across the short axis, each weighted by its overlap; runs along the long one.
     let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {
