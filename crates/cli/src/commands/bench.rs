@@ -243,9 +243,9 @@ pub fn run(b: BenchCommand) -> Outcome {
             out,
         } => {
             let Some(p) = ptexpack_cli::bench::Part::parse(&part) else {
-                return Err(Failure::usage(
-                    "unknown part {part:?} (decode, discard-sink, disk, write-floor)",
-                ));
+                return Err(Failure::usage(format!(
+                    "unknown part {part:?} (decode, discard-sink, disk, write-floor)"
+                )));
             };
             let secs =
                 ptexpack_cli::bench::run_part(p, &file, &runtime, &out).map_err(classified)?;
