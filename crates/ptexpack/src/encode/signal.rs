@@ -210,11 +210,7 @@ fn box_average_in(
     v0: f32,
     v1: f32,
 ) -> Option<Px> {
-    let (u0, u1) = (u0.max(0.0), u1.min(1.0));
-    let (v0, v1) = (v0.max(0.0), v1.min(1.0));
-    if !(u1 > u0 && v1 > v0) {
-        return None;
-    }
+    let b = BoxRange::clipped(face.res, u0, u1, v0, v1)?;
     let ps = dec.pixel_size();
     let fetched;
     let data: &[u8] = match (&face.texels, held) {
@@ -224,22 +220,6 @@ fn box_average_in(
             fetched = t.full()?;
             &fetched
         }
-    };
-    let (w, h) = (face.res.u(), face.res.v());
-    let (x0, x1) = (u0 * w as f32, u1 * w as f32);
-    let (y0, y1) = (v0 * h as f32, v1 * h as f32);
-    let (i0, i1) = (floor_index(x0), ceil_index(x1).min(w));
-    let (j0, j1) = (floor_index(y0), ceil_index(y1).min(h));
-    let b = BoxRange {
-        w,
-        i0,
-        i1,
-        j0,
-        j1,
-        x0,
-        x1,
-        y0,
-        y1,
     };
     box_mean(&b, data, ps, dec)
 }
@@ -272,6 +252,31 @@ struct BoxRange {
 }
 
 impl BoxRange {
+    /// The texels of a `res` face that the box [u0, u1] x [v0, v1] (face coordinates) covers,
+    /// clipped to the face; `None` where nothing of it is inside.
+    #[inline]
+    fn clipped(res: Res, u0: f32, u1: f32, v0: f32, v1: f32) -> Option<Self> {
+        let (u0, u1) = (u0.max(0.0), u1.min(1.0));
+        let (v0, v1) = (v0.max(0.0), v1.min(1.0));
+        if !(u1 > u0 && v1 > v0) {
+            return None;
+        }
+        let (w, h) = (res.u(), res.v());
+        let (x0, x1) = (u0 * w as f32, u1 * w as f32);
+        let (y0, y1) = (v0 * h as f32, v1 * h as f32);
+        Some(Self {
+            w,
+            i0: floor_index(x0),
+            i1: ceil_index(x1).min(w),
+            j0: floor_index(y0),
+            j1: ceil_index(y1).min(h),
+            x0,
+            x1,
+            y0,
+            y1,
+        })
+    }
+
     /// Texel i's overlap with [x0, x1] (the same float operations as before: the bytes do not
     /// change).
     #[inline(always)]
@@ -467,17 +472,19 @@ pub fn box_average_with(
     if matches!(face.texels, Texels::Constant(_)) {
         return box_average_in(face, held, dec, u0, u1, v0, v1);
     }
-    let (cu0, cu1) = (u0.max(0.0), u1.min(1.0));
-    let (cv0, cv1) = (v0.max(0.0), v1.min(1.0));
-    if !(cu1 > cu0 && cv1 > cv0) {
-        return None;
-    }
     // The same texel ranges as the direct sum.
-    let (w, h) = (face.res.u(), face.res.v());
-    let (x0, x1) = (cu0 * w as f32, cu1 * w as f32);
-    let (y0, y1) = (cv0 * h as f32, cv1 * h as f32);
-    let (i0, i1) = (floor_index(x0), ceil_index(x1).min(w));
-    let (j0, j1) = (floor_index(y0), ceil_index(y1).min(h));
+    let range = BoxRange::clipped(face.res, u0, u1, v0, v1)?;
+    let BoxRange {
+        i0,
+        i1,
+        j0,
+        j1,
+        x0,
+        x1,
+        y0,
+        y1,
+        ..
+    } = range;
     let (nx, ny) = (i1.saturating_sub(i0), j1.saturating_sub(j0));
     let area = (x1 - x0) as f64 * (y1 - y0) as f64;
     let thin = |long: usize, short: usize| {
@@ -499,20 +506,9 @@ pub fn box_average_with(
         }
     };
     let Some(along_v) = along_v else {
-        // The direct sum over the ranges made above (what box_average_in would make again,
-        // by the same operations, once per ghost box).
-        let b = BoxRange {
-            w,
-            i0,
-            i1,
-            j0,
-            j1,
-            x0,
-            x1,
-            y0,
-            y1,
-        };
-        return box_mean(&b, data, dec.pixel_size(), dec);
+        // The direct sum over the ranges made above (not box_average_in, which would make them
+        // again once per ghost box).
+        return box_mean(&range, data, dec.pixel_size(), dec);
     };
     // Lines across the short axis, each weighted by its overlap; runs along the long one.
     let (short, s_lo, s_hi, a, b, lo, hi) = if along_v {

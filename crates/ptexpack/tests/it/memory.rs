@@ -44,27 +44,8 @@ fn settings(mesh: Option<PathBuf>, ptx: &Path, out: PathBuf, memory: u64) -> Set
 /// Converts `ptx` with every runtime at the default budget and with none (every face left in
 /// the file behind a cache of 0 bytes, level 0 read back), and compares the two trees.
 fn same_bytes_without_memory(dir: &Path, tag: &str, mesh: Option<PathBuf>, ptx: &Path) {
-    let a = dir.join(format!("{tag}-default"));
-    let b = dir.join(format!("{tag}-none"));
-    let s = settings(
-        mesh.clone(),
-        ptx,
-        a.clone(),
-        ptexpack::settings::DEFAULT_MEMORY,
-    );
-    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
-    let s = settings(mesh.clone(), ptx, b.clone(), 0);
-    ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
-    let (ta, tb) = (tree(&a), tree(&b));
-    assert!(ta.len() > 5, "{tag}: {} files", ta.len());
-    assert_eq!(
-        ta.keys().collect::<Vec<_>>(),
-        tb.keys().collect::<Vec<_>>(),
-        "{tag}"
-    );
-    for (k, v) in &ta {
-        assert!(v == &tb[k], "{tag}: {} differs without memory", k.display());
-    }
+    let s = settings(mesh.clone(), ptx, dir.join("unused"), 0);
+    same_tree_without_memory(dir, tag, &s, 5);
     // And the budget did send the faces to the file.
     let set = FaceSet::load_with(mesh.as_deref(), ptx, Residency::of_budget(0)).expect("load");
     let (_, reads) = set.cache_stats().expect("faces left in the file");
@@ -288,8 +269,9 @@ fn a_bad_block_left_in_the_file_fails_the_conversion_naming_the_face() {
     }
 }
 
-/// Converts with `s` at the default budget and with none, and asserts the two trees equal.
-fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings) {
+/// Converts with `s` at the default budget and with none, and asserts the two trees equal
+/// (and hold more than `min_files` files).
+fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings, min_files: usize) {
     let a = dir.join(format!("{tag}-default"));
     let b = dir.join(format!("{tag}-none"));
     let mut s = s.clone();
@@ -300,7 +282,7 @@ fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings) {
     s.out_dir = b.clone();
     ptexpack::convert(&s).unwrap_or_else(|e| panic!("{tag}: {e}"));
     let (ta, tb) = (tree(&a), tree(&b));
-    assert!(ta.len() > 3, "{tag}: {} files", ta.len());
+    assert!(ta.len() > min_files, "{tag}: {} files", ta.len());
     assert_eq!(
         ta.keys().collect::<Vec<_>>(),
         tb.keys().collect::<Vec<_>>(),
@@ -388,6 +370,6 @@ fn compression_over_the_budget_writes_the_same_bytes() {
         s.compress = mode;
         s.bc_quality = BcQuality::VeryFast;
         s.zstd = zstd;
-        same_tree_without_memory(&dir.0, tag, &s);
+        same_tree_without_memory(&dir.0, tag, &s, 3);
     }
 }

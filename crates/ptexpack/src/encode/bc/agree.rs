@@ -990,18 +990,30 @@ fn refit_bc7(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             })
             .collect();
         st.refit_failed[si] = failed;
-        let work = s.work.clone();
-        let format = s.format;
-        for (k, n) in work.into_iter().zip(new) {
-            let Some(n) = n else { continue };
-            let k = k as usize;
-            let i = st.stores[si].block(k);
-            if let Some(c) = arrays[st.stores[si].a].as_mut() {
-                c.levels[0][16 * i..16 * i + 16].copy_from_slice(&n);
-            }
-            st.set_dec(si, k, decode_block(format, &n));
-            changed += 1;
+        changed += store_refits(st, arrays, si, new);
+    }
+    changed
+}
+
+/// Writes store `si`'s refitted blocks (`new`, one per work block, `None` where it stays) into
+/// its array and takes their decoded texels; returns how many it wrote.
+fn store_refits(
+    st: &mut State,
+    arrays: &mut [Option<Compressed>],
+    si: usize,
+    new: Vec<Option<[u8; 16]>>,
+) -> usize {
+    let mut changed = 0;
+    for (j, n) in new.into_iter().enumerate() {
+        let Some(n) = n else { continue };
+        let s = &st.stores[si];
+        let (k, format) = (s.work[j] as usize, s.format);
+        let i = s.block(k);
+        if let Some(c) = arrays[s.a].as_mut() {
+            c.levels[0][16 * i..16 * i + 16].copy_from_slice(&n);
         }
+        st.set_dec(si, k, decode_block(format, &n));
+        changed += 1;
     }
     changed
 }
@@ -1048,17 +1060,7 @@ fn refit_bc5(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                 any.then_some(out)
             })
             .collect();
-        let work = s.work.clone();
-        for (k, n) in work.into_iter().zip(new) {
-            let Some(n) = n else { continue };
-            let k = k as usize;
-            let i = st.stores[si].block(k);
-            if let Some(c) = arrays[st.stores[si].a].as_mut() {
-                c.levels[0][16 * i..16 * i + 16].copy_from_slice(&n);
-            }
-            st.set_dec(si, k, decode_block(TexelFormat::Bc5Unorm, &n));
-            changed += 1;
-        }
+        changed += store_refits(st, arrays, si, new);
     }
     changed
 }
