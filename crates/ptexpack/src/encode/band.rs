@@ -355,7 +355,7 @@ impl BandLayout {
             .map(|ch| {
                 let at = |k: usize| (ch.first as usize + k) * bpp;
                 let first = &a.levels[0][at(0)..at(0) + bpp];
-                (1..=ch.n as usize)
+                (1..ch.n as usize + 1)
                     .all(|k| &a.levels[0][at(k)..at(k) + bpp] == first)
                     .then(|| first.to_vec())
             })
@@ -413,13 +413,25 @@ impl BandLayout {
     /// B at every sample of one chain (ends and T-junction midpoints exactly V).
     fn chain_samples(&self, ch: &Chain, values: &[Option<FaceBand>], vertex: &[Px]) -> Vec<Px> {
         let n = ch.n as usize;
+        // Each party's samples and the chain indices they cover, found once per chain (not
+        // per sample: a range costs two roundings).
+        let parties: Vec<(usize, &[Px])> = ch
+            .parties
+            .iter()
+            .filter_map(|&(f, ed)| {
+                let (f, ed) = (f as usize, ed as usize);
+                let r = self.refs[f][ed];
+                let start = *r.samples(self.chains[r.chain as usize].n as usize).start();
+                Some((start, values[f].as_ref()?.edges[ed].as_slice()))
+            })
+            .collect();
         // E: the mean of the parties' values at each sample.
-        let e: Vec<Px> = (0..=n)
+        let e: Vec<Px> = (0..n + 1)
             .map(|k| {
                 let mut sum = [0f32; 4];
                 let mut m = 0usize;
-                for &(f, ed) in &ch.parties {
-                    if let Some(p) = self.value_at(values, f as usize, ed as usize, k) {
+                for &(start, v) in &parties {
+                    if let Some(p) = k.checked_sub(start).and_then(|i| v.get(i)) {
                         for c in 0..4 {
                             sum[c] += p[c];
                         }
@@ -503,7 +515,7 @@ impl BandLayout {
 fn reduce(p: &[Px]) -> Vec<Px> {
     let n = (p.len() - 1) / 2;
     let last = p.len() - 1;
-    (0..=n)
+    (0..n + 1)
         .map(|k| {
             let mut q = [0f32; 4];
             for c in 0..4 {
@@ -532,14 +544,28 @@ impl Ctx<'_> {
             let r = layout.refs[f][e];
             let n = layout.chains[r.chain as usize].n as usize;
             let (base, scale) = MODES[r.mode as usize];
-            r.samples(n)
-                .map(|k| {
-                    let c = k as f32 / n as f32;
-                    let t = ((c - base) / scale).clamp(0.0, 1.0);
-                    let (u, v) = edge_point(e, t);
-                    bilinear(ext, w, h, u, v)
-                })
-                .collect()
+            // The taps across the edge are the same at every sample: made once.
+            let (u, v) = edge_point(e, 0.0);
+            let fixed = if e % 2 == 0 {
+                y_taps(ext, v)
+            } else {
+                x_taps(ext, u)
+            };
+            // A plain loop over a half-open range: a RangeInclusive's fold called the sample
+            // closure out of line, per sample.
+            let range = r.samples(n);
+            let mut out = Vec::with_capacity(range.end() + 1 - range.start());
+            for k in *range.start()..range.end() + 1 {
+                let c = k as f32 / n as f32;
+                let t = ((c - base) / scale).clamp(0.0, 1.0);
+                let (u, v) = edge_point(e, t);
+                out.push(if e % 2 == 0 {
+                    bilinear(ext, x_taps(ext, u), fixed)
+                } else {
+                    bilinear(ext, fixed, y_taps(ext, v))
+                });
+            }
+            out
         });
         FaceBand {
             edges,
@@ -548,28 +574,41 @@ impl Ctx<'_> {
     }
 }
 
-/// The width-0 bilinear value of the extended cells at (u, v): the ghosts beyond a linked
-/// edge, the Ptex border rule (taps clamped into the face) beyond a mesh border.
-fn bilinear(ext: &Extended, w: usize, h: usize, u: f32, v: f32) -> Px {
-    let tap = |x: f32, n: usize, lo_border: bool, hi_border: bool| {
-        let x = x * n as f32 - 0.5;
-        let i0 = floor(x);
-        let f = x - i0;
-        let clamp = |i: isize| {
-            let mut i = i;
-            if lo_border {
-                i = i.max(0);
-            }
-            if hi_border {
-                i = i.min(n as isize - 1);
-            }
-            i.clamp(-2, n as isize + 1)
-        };
-        let i0 = i0 as isize;
-        [(clamp(i0), 1.0 - f), (clamp(i0 + 1), f)]
+/// Two taps (cell, weight) of the width-0 bilinear along one axis at x, over n cells: the
+/// ghosts beyond a linked edge, the Ptex border rule (taps clamped into the face) beyond a
+/// mesh border.
+#[inline(always)]
+fn tap(x: f32, n: usize, lo_border: bool, hi_border: bool) -> [(isize, f32); 2] {
+    let x = x * n as f32 - 0.5;
+    let i0 = floor(x);
+    let f = x - i0;
+    let clamp = |i: isize| {
+        let mut i = i;
+        if lo_border {
+            i = i.max(0);
+        }
+        if hi_border {
+            i = i.min(n as isize - 1);
+        }
+        i.clamp(-2, n as isize + 1)
     };
-    let xs = tap(u, w, ext.border[3], ext.border[1]);
-    let ys = tap(v, h, ext.border[0], ext.border[2]);
+    let i0 = i0 as isize;
+    [(clamp(i0), 1.0 - f), (clamp(i0 + 1), f)]
+}
+
+#[inline(always)]
+fn x_taps(ext: &Extended, u: f32) -> [(isize, f32); 2] {
+    tap(u, ext.w, ext.border[3], ext.border[1])
+}
+
+#[inline(always)]
+fn y_taps(ext: &Extended, v: f32) -> [(isize, f32); 2] {
+    tap(v, ext.h, ext.border[0], ext.border[2])
+}
+
+/// The width-0 bilinear value of the extended cells from the taps of each axis.
+#[inline(always)]
+fn bilinear(ext: &Extended, xs: [(isize, f32); 2], ys: [(isize, f32); 2]) -> Px {
     let mut out = [0f32; 4];
     for &(j, wy) in &ys {
         for &(i, wx) in &xs {

@@ -6,7 +6,7 @@
 use ptex::format::Res;
 
 use super::scratch;
-use super::signal::{planned_cells, Extended, Px};
+use super::signal::{planned_cells, Extended, Px, RING};
 use super::texel::{clamp_unit, store, store_all, stored};
 use super::Ctx;
 
@@ -63,7 +63,15 @@ impl Ctx<'_> {
     pub(super) fn corner_level0(&self, f: usize, buf: &mut [u8]) {
         let res = self.plan.faces[f].res;
         let cells = planned_cells(&self.set.faces[f], &self.dec, res);
-        let ext = Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells);
+        let ext = Extended::build(
+            &self.set.faces,
+            &self.dec,
+            &self.links,
+            f,
+            res,
+            &cells,
+            RING,
+        );
         let grid = self.corner_samples(&ext);
         store_all(self.plan.format, &grid, self.alpha_one, buf);
         scratch::give(grid);

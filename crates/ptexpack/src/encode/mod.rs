@@ -209,8 +209,25 @@ impl Ctx<'_> {
         let (w, h) = (res.u(), res.v());
         let fmt = self.plan.format;
         let cells = planned_cells(face, &self.dec, res);
-        let mut ext = (!t.corner.is_empty() || !t.bordered.is_empty() || self.band.is_some())
-            .then(|| Extended::build(&self.set.faces, &self.dec, &self.links, f, res, &cells));
+        // The edge functions read one ring of ghosts (the width-0 bilinear at the edge); the
+        // corner kernels and the borders two.
+        let rings = if t.corner.is_empty() && t.bordered.is_empty() {
+            1
+        } else {
+            signal::RING
+        };
+        let mut ext =
+            (!t.corner.is_empty() || !t.bordered.is_empty() || self.band.is_some()).then(|| {
+                Extended::build(
+                    &self.set.faces,
+                    &self.dec,
+                    &self.links,
+                    f,
+                    res,
+                    &cells,
+                    rings,
+                )
+            });
         let mut boundary = None;
         let mut band = None;
         if let Some(ext) = &mut ext {

@@ -574,12 +574,14 @@ pub fn planned_cells(face: &Face, dec: &Decoder, res: Res) -> Vec<Px> {
 }
 
 /// A face's cells with [`RING`] rings of ghost cells: cell (i, j), i ∈ [−2, U+2), is at
-/// `data[(j + 2) * stride + i + 2]`.
+/// `data[(j + 2) * stride + i + 2]`. Only the inner `rings` of them are made (the rest of the
+/// layout holds stale values): the edge functions read one ring, the kernels and borders two.
 pub struct Extended {
     pub w: usize,
     pub h: usize,
     pub stride: usize,
     pub data: Vec<Px>,
+    pub rings: usize,
     /// Edge e (0: v = 0, 1: u = 1, 2: v = 1, 3: u = 0) has ghosts beyond a mesh border.
     pub border: [bool; 4],
 }
@@ -587,6 +589,11 @@ pub struct Extended {
 impl Extended {
     #[inline]
     pub fn at(&self, i: isize, j: isize) -> Px {
+        debug_assert!(
+            self.made(i, j),
+            "ghost ({i}, {j}) beyond the {} ring(s) made",
+            self.rings
+        );
         self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize]
     }
 
@@ -596,8 +603,16 @@ impl Extended {
         self.data[(j + RING as isize) as usize * self.stride + (i + RING as isize) as usize] = p;
     }
 
-    /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells; ghosts
-    /// come from the neighbours' source texels through `links`. Beyond a mesh border the
+    /// Whether cell (i, j) is within the rings made.
+    fn made(&self, i: isize, j: isize) -> bool {
+        let r = self.rings as isize;
+        (-r..self.w as isize + r).contains(&i) && (-r..self.h as isize + r).contains(&j)
+    }
+
+    /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells, with
+    /// `rings` (1 or [`RING`]) rings of ghosts; ghosts come from the neighbours' source
+    /// texels through `links`, each made alone (so a ring's values do not depend on how many
+    /// are made). Beyond a mesh border the
     /// edge cells are extrapolated linearly; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
     /// g(i',j') with i', j' clamped into the face), exact for bilinear signals.
     pub fn build(
@@ -607,7 +622,9 @@ impl Extended {
         f: usize,
         res: Res,
         cells: &[Px],
+        rings: usize,
     ) -> Self {
+        debug_assert!((1..=RING).contains(&rings));
         let (w, h) = (res.u(), res.v());
         let stride = w + 2 * RING;
         // Every cell is written below: the face's cells, the edge ghosts, the diagonal ones.
@@ -622,14 +639,16 @@ impl Extended {
             h,
             stride,
             data,
+            rings,
             border,
         };
         let (wi, hi) = (w as isize, h as isize);
-        let r = RING as isize;
+        let r = rings as isize;
         let held = Held::new(faces, links, f);
-        held.prefetch(faces, dec, links, f, w, h);
+        held.prefetch(faces, dec, links, f, w, h, rings);
         let mut sums = LineSums::default();
-        let idx = |i: isize, j: isize| ((j + r) as usize) * stride + (i + r) as usize;
+        let o = RING as isize;
+        let idx = |i: isize, j: isize| ((j + o) as usize) * stride + (i + o) as usize;
         // Edge ghosts: the cells outside the face in exactly one of u and v (each made from
         // the face's own cells at most, so the order does not matter), row by row over the
         // ghost columns only.
@@ -677,6 +696,33 @@ impl Extended {
             };
             ext.data[idx(i, j)] = v;
         }
+        // A ghost of the outer ring that falls beyond the far side of a thin neighbour has
+        // nothing to average and marks its edge as a border, as an unlinked one does: the
+        // kernels then keep the Ptex border rule there. Built with fewer rings, the same
+        // edges are marked, so that the inner ring's readers see the same faces either way.
+        // Only across a face at most 4 cells deep can the outer ring leave the neighbour (it
+        // lies 1/n to 2/n deep, times the link's scale, at most 2).
+        for (e, marked) in border.iter_mut().enumerate() {
+            let across_n = if e % 2 == 0 { hi } else { wi };
+            if rings >= RING || *marked || across_n > 4 {
+                continue;
+            }
+            let (along, d) = (if e % 2 == 0 { wi } else { hi }, RING as isize);
+            for k in 0..along {
+                let (i, j) = match e {
+                    0 => (k, -d),
+                    1 => (wi - 1 + d, k),
+                    2 => (k, hi - 1 + d),
+                    _ => (-d, k),
+                };
+                let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
+                let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
+                if across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums).is_none() {
+                    *marked = true;
+                    break;
+                }
+            }
+        }
         ext.border = border;
         ext.extrapolate_diagonals();
         ext
@@ -686,8 +732,8 @@ impl Extended {
     /// g(i',j') with i', j' clamped into the face (exact for bilinear signals).
     fn extrapolate_diagonals(&mut self) {
         let (wi, hi) = (self.w as isize, self.h as isize);
-        let r = RING as isize;
-        // Only the four RING × RING corner blocks (each cell reads edge ghosts and face cells,
+        let r = self.rings as isize;
+        // Only the four rings × rings corner blocks (each cell reads edge ghosts and face cells,
         // never another diagonal, so the order is free); visiting every cell of the grid to
         // find them was one test per texel.
         for (js, is) in [
@@ -1052,18 +1098,28 @@ impl<'a> Held<'a> {
         self.0.iter().find(|(g, _)| *g == face).map(|(_, b)| &**b)
     }
 
-    /// Prefetches what face `f`'s edge ghosts read: the strips [`RING`] cells deep along each
+    /// Prefetches what face `f`'s edge ghosts read: the strips `rings` cells deep along each
     /// linked edge. Those faces were decoded long before (the asset is resident, or in the
     /// cache), and the strip along a u edge is one texel per row, a cache line each: read one
     /// by one as the ghosts are made, the misses took a quarter of the ghosts' time. Asked
     /// for together, they overlap.
-    fn prefetch(&self, faces: &[Face], dec: &Decoder, links: &Links, f: usize, w: usize, h: usize) {
+    #[allow(clippy::too_many_arguments)]
+    fn prefetch(
+        &self,
+        faces: &[Face],
+        dec: &Decoder,
+        links: &Links,
+        f: usize,
+        w: usize,
+        h: usize,
+        rings: usize,
+    ) {
         /// Strips larger than this (texels) are left to the hardware (a long strip's neighbour).
         const MOST: usize = 1 << 12;
         let ps = dec.pixel_size();
         for (e, segments) in links.segments[f].iter().enumerate() {
             let across = if e % 2 == 0 { h } else { w };
-            let depth = RING as f32 / across as f32;
+            let depth = rings as f32 / across as f32;
             for s in segments {
                 let Some(data) = self.get(s.face) else {
                     continue;
@@ -1266,6 +1322,7 @@ mod tests {
             h,
             stride,
             data,
+            rings: RING,
             border: [false; 4],
         };
         let pad = |a: &AxisWeights, n: usize| {
@@ -1363,6 +1420,7 @@ mod tests {
             h,
             stride,
             data,
+            rings: RING,
             border: [false; 4],
         };
         for wts in [

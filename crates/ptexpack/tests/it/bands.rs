@@ -20,6 +20,7 @@ use ptexpack::settings::Runtime;
 
 use crate::common::*;
 use crate::continuity::{corner_points, Point};
+use testkit::Scratch;
 
 /// Chain parameter of each mode per own edge parameter t: (base, scale).
 const MODES: [(f64, f64); 6] = [
@@ -393,4 +394,46 @@ fn the_chains_hold_the_assets_signal_on_its_edges() {
     // source texels in f32: up to another step where resolutions differ.
     assert!(mid <= 1.5 / 255.0, "{mid}");
     assert!(near <= 0.05, "{near}");
+}
+
+/// The edge functions do not depend on the other runtimes asked for. Banded alone builds each
+/// face's ghost cells one ring deep (all its edge functions read), banded beside discard and
+/// bordered two rings deep (their kernels read both); the band array and the bands table must
+/// be the same bytes either way. The mixed asset has constant faces planned 1×1, whose outer
+/// ring lies beyond every neighbour (an edge the kernels then treat as a border), and faces of
+/// 16 texels beside faces of 256.
+#[test]
+fn the_edge_functions_do_not_depend_on_the_other_runtimes() {
+    let dir = Scratch::new("bands-beside");
+    let ptx = dir.0.join("mixed.ptx");
+    ptexpack::input::synth::write_mixed_asset(&ptx, 256).expect("the mixed asset");
+    let alone = run(&settings(None, ptx.clone(), &[Runtime::Banded]));
+    let beside = run(&settings(
+        None,
+        ptx,
+        &[Runtime::Banded, Runtime::Discard, Runtime::Bordered],
+    ));
+    let records = Bands::of(&alone).records;
+    let small = records
+        .iter()
+        .filter(|r| (r.ulog2, r.vlog2) == (0, 0))
+        .count();
+    assert!(small > 0, "the asset has constant faces planned 1x1");
+    let band = |c: &Converted| {
+        let a = c
+            .encoded
+            .arrays_of(ArrayKind::Band)
+            .next()
+            .expect("a band array");
+        (a.width, a.height, a.levels.clone())
+    };
+    assert!(band(&alone) == band(&beside), "band array differs");
+    let table = |c: &Converted| {
+        c.encoded
+            .table("bands")
+            .expect("a bands table")
+            .bytes
+            .clone()
+    };
+    assert_eq!(table(&alone), table(&beside), "bands table differs");
 }
