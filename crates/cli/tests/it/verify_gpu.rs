@@ -926,3 +926,109 @@ fn verify_prints_no_device_select_error_without_a_session() {
     assert!(out.status.success(), "{err}");
     assert!(!err.contains("error"), "{err}");
 }
+
+/// Constant faces beside varying ones (the mixed benchmark asset's, 1 in 32 constant): seen
+/// close, banded is as accurate there as elsewhere. A constant face planned at one texel would
+/// blend across its whole width towards its edges' functions (at 128 px, mean error 5–12×
+/// discard-plain's, interior 12–51×, 3.2 lookups per sample); kept at up to 16×16 with banded,
+/// its mean error is 0.7–1.8× discard-plain's (lower at the edges, where discard-plain steps)
+/// and its lookups 1.2 per sample.
+#[test]
+fn banded_keeps_constant_faces_sharp_beside_varying_ones() {
+    let Some(_gpu) = gpu_with_4x() else { return };
+    let dir = Scratch::new("verify-constant");
+    let ptx = dir.0.join("mixed.ptx");
+    ptexpack::input::synth::write_mixed_asset(&ptx, 256).expect("the mixed asset");
+    let out = dir.0.join("out");
+    let conv = bin()
+        .args(["convert", "--ptex"])
+        .arg(&ptx)
+        .args(["--runtime", "banded,discard-plain", "-o"])
+        .arg(&out)
+        .output()
+        .expect("runs");
+    assert!(
+        conv.status.success(),
+        "{}",
+        String::from_utf8_lossy(&conv.stderr)
+    );
+    // The asset's 16 × 16 grid of faces on [0, 1]²: a view 0.08 above the centre of each
+    // constant face away from the grid's border, about 1.2 faces wide.
+    let records = std::fs::read(out.join("faces.bin")).expect("faces.bin");
+    let constant: Vec<usize> = records
+        .chunks_exact(12)
+        .enumerate()
+        .filter(|(f, r)| {
+            r[10] & 2 != 0 && (1..15).contains(&(f % 16)) && (1..15).contains(&(f / 16))
+        })
+        .map(|(f, _)| f)
+        .collect();
+    assert!(
+        !constant.is_empty(),
+        "the asset has constant faces inside the grid"
+    );
+    let views: Vec<serde_json::Value> = constant
+        .iter()
+        .map(|&f| {
+            let (x, y) = (
+                ((f % 16) as f64 + 0.5) / 16.0,
+                ((f / 16) as f64 + 0.5) / 16.0,
+            );
+            serde_json::json!({
+                "camera": { "position": [x, y, 0.08], "target": [x, y, 0.0], "up": [0, 1, 0],
+                            "fov_y_deg": 50, "near": 0.01, "far": 5 },
+                "width": 64, "height": 64 })
+        })
+        .collect();
+    let views_path = dir.0.join("views.json");
+    std::fs::write(
+        &views_path,
+        serde_json::json!({ "views": views }).to_string(),
+    )
+    .expect("views");
+    let report = dir.0.join("report");
+    let v = bin()
+        .args(["verify", "--asset"])
+        .arg(&out)
+        .arg("--ptex")
+        .arg(&ptx)
+        .arg("--views")
+        .arg(&views_path)
+        .args(["--msaa", "1,4", "--frames", "0", "--spp", "8", "-o"])
+        .arg(&report)
+        .output()
+        .expect("runs");
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("report.json")).expect("report.json"))
+            .expect("JSON");
+    let runs = json["runs"].as_array().expect("runs");
+    let get = |scene: &str, rt: &str, m: u64, k: &str| {
+        runs.iter()
+            .find(|r| r["scene"] == scene && r["runtime"] == rt && r["msaa"] == m)
+            .and_then(|r| r[k].as_f64())
+            .unwrap_or_else(|| panic!("{scene} {rt} {m}x {k}"))
+    };
+    let scenes: std::collections::BTreeSet<String> = runs
+        .iter()
+        .filter_map(|r| r["scene"].as_str().map(str::to_string))
+        .collect();
+    assert_eq!(scenes.len(), constant.len(), "a run per view");
+    for s in &scenes {
+        for m in [1, 4] {
+            let (b, p) = (
+                get(s, "banded", m, "mean"),
+                get(s, "discard-plain", m, "mean"),
+            );
+            let fetches = get(s, "banded", m, "fetches_per_sample");
+            eprintln!(
+                "{s} {m}x: mean banded {b:.5} discard-plain {p:.5}; banded lookups {fetches:.2}"
+            );
+            assert!(
+                b <= 2.5 * p,
+                "{s} {m}x: banded mean {b}, discard-plain's {p}"
+            );
+            assert!(fetches <= 1.5, "{s} {m}x: {fetches} lookups per sample");
+        }
+    }
+}

@@ -16,6 +16,10 @@ use crate::settings::{ColorSpace, Compression, FloatFormat, Runtime, Settings};
 /// Largest face the converter accepts after budgeting (texels): bounds every allocation.
 pub const MAX_PLANNED_TEXELS: usize = 1 << 26;
 
+/// log2 of the most texels a side a constant face keeps when the banded runtime is asked for
+/// (its band is half a texel of the face wide: at 16 a side, a 32nd of the face).
+pub const BANDED_CONSTANT_LOG2: i8 = 4;
+
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     #[error("{path}: face {face}: {res} texels is over the converter's limit of {limit} texels per face (use --max-res)")]
@@ -181,13 +185,33 @@ impl Plan {
                 bytes_after: bytes(res, false),
             });
         };
-        step("constant faces to 1x1".into(), &mut res, &|i, r| {
-            if set.faces[i].constant {
-                Res::new(0, 0)
+        // The banded lookup blends within half a texel of each edge towards the edge's
+        // function: a constant face kept as one texel would blend across its whole width, where
+        // its source's signal is its constant up to half a source texel from the edge. With
+        // banded, constant faces keep up to 2^BANDED_CONSTANT_LOG2 texels a side.
+        let constant_log2 = if settings
+            .runtime_set()
+            .contains(&crate::settings::Runtime::Banded)
+        {
+            BANDED_CONSTANT_LOG2
+        } else {
+            0
+        };
+        step(
+            if constant_log2 == 0 {
+                "constant faces to 1x1".to_string()
             } else {
-                r
-            }
-        });
+                format!("constant faces to at most {0}x{0}", 1u32 << constant_log2)
+            },
+            &mut res,
+            &|i, r| {
+                if set.faces[i].constant {
+                    Res::new(r.ulog2.min(constant_log2), r.vlog2.min(constant_log2))
+                } else {
+                    r
+                }
+            },
+        );
         if let Some(m) = settings.max_res {
             let l = floor_log2(m as f64);
             step(format!("--max-res {m}"), &mut res, &|_, r| {

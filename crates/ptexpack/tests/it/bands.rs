@@ -399,41 +399,50 @@ fn the_chains_hold_the_assets_signal_on_its_edges() {
 /// The edge functions do not depend on the other runtimes asked for. Banded alone builds each
 /// face's ghost cells one ring deep (all its edge functions read), banded beside discard and
 /// bordered two rings deep (their kernels read both); the band array and the bands table must
-/// be the same bytes either way. The mixed asset has constant faces planned 1×1, whose outer
-/// ring lies beyond every neighbour (an edge the kernels then treat as a border), and faces of
-/// 16 texels beside faces of 256.
+/// be the same bytes either way. The inputs: the mixed asset (faces of 16 texels beside faces
+/// of 256), the same capped to one texel a face (`--max-res 1`: every outer ring lies beyond
+/// its neighbour, an edge the kernels then treat as a border), and the long strips (a face
+/// 64 × 1 beside one 1 × 64).
 #[test]
 fn the_edge_functions_do_not_depend_on_the_other_runtimes() {
     let dir = Scratch::new("bands-beside");
-    let ptx = dir.0.join("mixed.ptx");
-    ptexpack::input::synth::write_mixed_asset(&ptx, 256).expect("the mixed asset");
-    let alone = run(&settings(None, ptx.clone(), &[Runtime::Banded]));
-    let beside = run(&settings(
-        None,
-        ptx,
-        &[Runtime::Banded, Runtime::Discard, Runtime::Bordered],
-    ));
-    let records = Bands::of(&alone).records;
-    let small = records
-        .iter()
-        .filter(|r| (r.ulog2, r.vlog2) == (0, 0))
-        .count();
-    assert!(small > 0, "the asset has constant faces planned 1x1");
-    let band = |c: &Converted| {
-        let a = c
-            .encoded
-            .arrays_of(ArrayKind::Band)
-            .next()
-            .expect("a band array");
-        (a.width, a.height, a.levels.clone())
-    };
-    assert!(band(&alone) == band(&beside), "band array differs");
-    let table = |c: &Converted| {
-        c.encoded
-            .table("bands")
-            .expect("a bands table")
-            .bytes
-            .clone()
-    };
-    assert_eq!(table(&alone), table(&beside), "bands table differs");
+    let mixed = dir.0.join("mixed.ptx");
+    ptexpack::input::synth::write_mixed_asset(&mixed, 256).expect("the mixed asset");
+    let strips = dir.0.join("strips.ptx");
+    ptexpack::input::synth::write_strip_asset(&strips, 6).expect("the strips");
+    for (ptx, max_res) in [(&mixed, None), (&mixed, Some(1)), (&strips, None)] {
+        let with = |runtimes: &[Runtime]| {
+            let mut s = settings(None, ptx.clone(), runtimes);
+            s.max_res = max_res;
+            run(&s)
+        };
+        let alone = with(&[Runtime::Banded]);
+        let beside = with(&[Runtime::Banded, Runtime::Discard, Runtime::Bordered]);
+        let what = format!("{} max-res {max_res:?}", ptx.display());
+        if ptx == &strips || max_res.is_some() {
+            let thin = Bands::of(&alone)
+                .records
+                .iter()
+                .filter(|r| r.ulog2 == 0 || r.vlog2 == 0)
+                .count();
+            assert!(thin > 0, "{what}: faces one texel deep");
+        }
+        let band = |c: &Converted| {
+            let a = c
+                .encoded
+                .arrays_of(ArrayKind::Band)
+                .next()
+                .expect("a band array");
+            (a.width, a.height, a.levels.clone())
+        };
+        assert!(band(&alone) == band(&beside), "{what}: band array differs");
+        let table = |c: &Converted| {
+            c.encoded
+                .table("bands")
+                .expect("a bands table")
+                .bytes
+                .clone()
+        };
+        assert_eq!(table(&alone), table(&beside), "{what}: bands table differs");
+    }
 }
