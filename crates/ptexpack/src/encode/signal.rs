@@ -612,9 +612,9 @@ impl Extended {
     /// Builds the extended grid of `face` (id `f`) at `res` from its planned cells, with
     /// `rings` (1 or [`RING`]) rings of ghosts; ghosts come from the neighbours' source
     /// texels through `links`, each made alone (so a ring's values do not depend on how many
-    /// are made). Beyond a mesh border the
-    /// edge cells are extrapolated linearly; diagonal ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) −
-    /// g(i',j') with i', j' clamped into the face), exact for bilinear signals.
+    /// are made). Beyond a mesh border the edge cells are extrapolated linearly; diagonal
+    /// ghosts are extrapolated (g(i,j) = g(i,j') + g(i',j) − g(i',j') with i', j' clamped into
+    /// the face), exact for bilinear signals.
     pub fn build(
         faces: &[Face],
         dec: &Decoder,
@@ -627,7 +627,8 @@ impl Extended {
         debug_assert!((1..=RING).contains(&rings));
         let (w, h) = (res.u(), res.v());
         let stride = w + 2 * RING;
-        // Every cell is written below: the face's cells, the edge ghosts, the diagonal ones.
+        // Every cell of the rings made is written below: the face's cells, the edge ghosts,
+        // the diagonal ones.
         let mut data = scratch::take(stride * (h + 2 * RING));
         for j in 0..h {
             let o = (j + RING) * stride + RING;
