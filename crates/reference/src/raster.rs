@@ -266,7 +266,19 @@ fn build_triangles(scene: &Scene) -> Vec<ScreenTri> {
     out
 }
 
+/// The largest snapped coordinate a triangle may have, in subpixels (2^29: edge-function
+/// products of differences then stay below 2^61). Clipped to the guard band, a vertex lies
+/// within (GUARD_BAND + 1) / 2 image sides of the image, 2^23.4 subpixels at the largest
+/// image; one beyond this comes from a projection that lost its precision (a camera whose
+/// matrix holds values near f64's limits, such as a field of view of 1e-300 degrees), and is
+/// not drawn rather than overflowing the edge functions.
+const MAX_SNAPPED: f64 = (1u64 << 29) as f64;
+
 fn screen_tri(v: [&([f64; 2], [f64; N_ATTR]); 3], face_index: u32) -> Option<ScreenTri> {
+    let in_range = |x: f64| (x * SUBPIXEL_STEPS as f64).abs() <= MAX_SNAPPED;
+    if !v.iter().all(|q| in_range(q.0[0]) && in_range(q.0[1])) {
+        return None;
+    }
     let snap = |x: f64| (x * SUBPIXEL_STEPS as f64).round() as i64;
     let (mut x, mut y) = (v.map(|q| snap(q.0[0])), v.map(|q| snap(q.0[1])));
     let area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
@@ -682,4 +694,33 @@ fn render_tile_row(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vert(x: f64, y: f64) -> ([f64; 2], [f64; N_ATTR]) {
+        ([x, y], [0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    }
+
+    /// A triangle within the guard band is drawn; one with a vertex beyond the snapped range
+    /// (or not finite) is not, so its edge functions cannot overflow (a fuzz finding of
+    /// views_json: a field of view of 2.9e-299 degrees put vertices near f64's limits, and
+    /// the area's products overflowed i64).
+    #[test]
+    fn triangles_beyond_the_snapped_range_are_not_drawn() {
+        let (a, b) = (vert(0.0, 0.0), vert(40_000.0, 0.0));
+        assert!(screen_tri([&a, &b, &vert(0.0, 40_000.0)], 0).is_some());
+        for far in [1e300, -3e6, f64::INFINITY, f64::NAN] {
+            assert!(
+                screen_tri([&a, &b, &vert(far, 10.0)], 0).is_none(),
+                "x {far}"
+            );
+            assert!(
+                screen_tri([&a, &b, &vert(10.0, far)], 0).is_none(),
+                "y {far}"
+            );
+        }
+    }
 }
