@@ -1506,17 +1506,9 @@ pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, di
         // The usual channel counts with the texel size known at compile time (a runtime
         // stride cost a bounds test and an index multiply per byte).
         (DataType::U8, true) => match n {
-            3 => undiff_u8::<3>(src, dst, ntex),
-            4 => undiff_u8::<4>(src, dst, ntex),
-            _ => {
-                let mut prev = 0u8;
-                for (c, plane) in src.chunks_exact(ntex).enumerate().take(n) {
-                    for (px, &d) in dst.chunks_exact_mut(n).zip(plane) {
-                        prev = prev.wrapping_add(d);
-                        px[c] = prev;
-                    }
-                }
-            }
+            3 => undiff_u8(src, dst, ntex, 3),
+            4 => undiff_u8(src, dst, ntex, 4),
+            _ => undiff_u8(src, dst, ntex, n),
         },
         (DataType::U16, true) => {
             let mut prev = 0u16;
@@ -1535,12 +1527,14 @@ pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, di
     }
 }
 
-/// [`deinterleave`] of N-channel 8-bit difference-coded planes (the running sum carries on
-/// from one plane to the next, as the format writes it).
-fn undiff_u8<const N: usize>(src: &[u8], dst: &mut [u8], ntex: usize) {
+/// [`deinterleave`] of `n`-channel 8-bit difference-coded planes (the running sum carries on
+/// from one plane to the next, as the format writes it). Inlined, so that a call with a
+/// constant `n` loops with the texel size known.
+#[inline(always)]
+fn undiff_u8(src: &[u8], dst: &mut [u8], ntex: usize, n: usize) {
     let mut prev = 0u8;
-    for (c, plane) in src.chunks_exact(ntex).enumerate().take(N) {
-        for (px, &d) in dst.chunks_exact_mut(N).zip(plane) {
+    for (c, plane) in src.chunks_exact(ntex).enumerate().take(n) {
+        for (px, &d) in dst.chunks_exact_mut(n).zip(plane) {
             prev = prev.wrapping_add(d);
             px[c] = prev;
         }

@@ -39,3 +39,13 @@ impl Cli {
         self.command().args(args).output().expect("run ptexpack")
     }
 }
+
+/// Panics, with the exit status and what the run wrote to stderr, unless `o` succeeded.
+pub fn succeeded(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -109,8 +109,8 @@ pub fn fuzz_regressions(target: &str) -> Vec<(String, Vec<u8>)> {
     let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| {
-            let p = e.expect("directory entry").path();
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let e = e.expect("directory entry");
+            let (p, name) = (e.path(), e.file_name().to_string_lossy().into_owned());
             let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             (name, bytes)
         })

@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use format::manifest::Manifest;
+use testkit::cli::succeeded as ok;
 use testkit::Scratch;
 
 fn example() -> (PathBuf, PathBuf) {
@@ -32,10 +33,6 @@ fn convert(out: &Path, extra: &[&str], threads: Option<&str>) -> std::process::O
 }
 
 const RUNTIMES: &str = "discard,discard-plain,bordered,naive";
-
-fn ok(o: &std::process::Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
 
 /// Level 0 of layer `s` of a KTX2 file, decoded to RGBA8 at the file's (padded) size.
 fn decode_level0(bytes: &[u8], vk: u32, s: usize) -> (Vec<[u8; 4]>, usize, usize) {

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use format::manifest::{FaceRecord, Manifest};
+use testkit::cli::succeeded as ok;
 use testkit::fixtures::example;
 use testkit::Scratch;
 
@@ -23,15 +24,6 @@ fn convert(args: &[&str], threads: Option<&str>) -> std::process::Output {
         c.env("RAYON_NUM_THREADS", t);
     }
     c.output().unwrap()
-}
-
-fn ok(o: &std::process::Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 fn manifest(dir: &Path) -> Manifest {

@@ -13,6 +13,7 @@ use std::sync::OnceLock;
 use reference::procedural::TextureDesc;
 use reference::{Face, Scene};
 use std::process::Command;
+use testkit::cli::succeeded;
 use testkit::Scratch;
 use verify::{self, Asset, Gpu, Options, Run, Runtime};
 
@@ -648,11 +649,7 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
         .arg(&report)
         .output()
         .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(
         table.contains("discard") && table.contains("report.json"),
@@ -803,11 +800,7 @@ fn verify_command_writes_the_report_images_and_exit_codes() {
         .arg(dir.0.join("asset-report"))
         .output()
         .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     // By default the runtimes the asset was converted for, and no skipped rows.
     let asset_json: serde_json::Value = serde_json::from_slice(
         &std::fs::read(dir.0.join("asset-report/report.json")).expect("report.json"),
@@ -947,11 +940,7 @@ fn banded_keeps_constant_faces_sharp_beside_varying_ones() {
         .arg(&out)
         .output()
         .expect("runs");
-    assert!(
-        conv.status.success(),
-        "{}",
-        String::from_utf8_lossy(&conv.stderr)
-    );
+    succeeded(&conv);
     // The asset's 16 × 16 grid of faces on [0, 1]²: a view 0.08 above the centre of each
     // constant face away from the grid's border, about 1.2 faces wide.
     let records = std::fs::read(out.join("faces.bin")).expect("faces.bin");
@@ -998,7 +987,7 @@ fn banded_keeps_constant_faces_sharp_beside_varying_ones() {
         .arg(&report)
         .output()
         .expect("runs");
-    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    succeeded(&v);
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(report.join("report.json")).expect("report.json"))
             .expect("JSON");

@@ -211,23 +211,19 @@ impl Ctx<'_> {
         let cells = planned_cells(face, &self.dec, res);
         // The edge functions read one ring of ghosts (the width-0 bilinear at the edge); the
         // corner kernels and the borders two.
-        let rings = if t.corner.is_empty() && t.bordered.is_empty() {
-            1
-        } else {
-            signal::RING
-        };
-        let mut ext =
-            (!t.corner.is_empty() || !t.bordered.is_empty() || self.band.is_some()).then(|| {
-                Extended::build(
-                    &self.set.faces,
-                    &self.dec,
-                    &self.links,
-                    f,
-                    res,
-                    &cells,
-                    rings,
-                )
-            });
+        let kernels = !t.corner.is_empty() || !t.bordered.is_empty();
+        let rings = if kernels { signal::RING } else { 1 };
+        let mut ext = (kernels || self.band.is_some()).then(|| {
+            Extended::build(
+                &self.set.faces,
+                &self.dec,
+                &self.links,
+                f,
+                res,
+                &cells,
+                rings,
+            )
+        });
         let mut boundary = None;
         let mut band = None;
         if let Some(ext) = &mut ext {

@@ -648,6 +648,12 @@ impl Extended {
         let held = Held::new(faces, links, f);
         held.prefetch(faces, dec, links, f, w, h, rings);
         let mut sums = LineSums::default();
+        // The ghost of cell (i, j) beyond edge e: the neighbours' texels over its footprint.
+        let mut ghost = |e: usize, i: isize, j: isize| {
+            let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
+            let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
+            across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums)
+        };
         let o = RING as isize;
         let idx = |i: isize, j: isize| ((j + o) as usize) * stride + (i + o) as usize;
         // Edge ghosts: the cells outside the face in exactly one of u and v (each made from
@@ -672,9 +678,7 @@ impl Extended {
             } else {
                 3
             };
-            let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
-            let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-            let v = match across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums) {
+            let v = match ghost(e, i, j) {
                 Some(v) => v,
                 None => {
                     // Mesh border: linear extrapolation of the two edge cells (exact for
@@ -716,9 +720,7 @@ impl Extended {
                     2 => (k, hi - 1 + d),
                     _ => (-d, k),
                 };
-                let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
-                let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
-                if across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums).is_none() {
+                if ghost(e, i, j).is_none() {
                     *marked = true;
                     break;
                 }

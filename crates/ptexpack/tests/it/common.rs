@@ -190,3 +190,42 @@ pub fn write_baked(
     });
     path
 }
+
+/// Small deterministic noise in [−1, 1] (a hash of the texel), so that the blocks hold
+/// something like real paint rather than a pure gradient.
+fn noise(f: usize, i: usize, j: usize, c: usize) -> f32 {
+    let mut z = (f as u64) << 48 ^ (i as u64) << 32 ^ (j as u64) << 16 ^ c as u64;
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) % 2001) as f32 / 1000.0 - 1.0
+}
+
+/// `dir/mixed{channels}.ptx`: a 3 × 2 grid of 8-bit faces (`channels` 3, RGB, or 1, grey) at
+/// the resolutions `res` (log2, by face), painted with `synth::paint` at each texel's point
+/// of the plane plus ±3 steps of noise.
+pub fn write_mixed_grid(dir: &std::path::Path, channels: usize, res: [(i8, i8); 6]) -> PathBuf {
+    use ptex::format::{DataType, MeshType, Res};
+    use ptex::write::TextureSpec;
+    let mesh = ptexpack::input::synth::grid_mesh(6).expect("grid");
+    let path = dir.join(format!("mixed{channels}.ptx"));
+    let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, channels);
+    spec.mipmaps = false;
+    let res = |f: usize| Res::new(res[f].0, res[f].1);
+    testkit::source::write_ptx(&path, &mesh, &spec, &res, &|t, data| {
+        let (f, i, j, w, h) = (t.face, t.i, t.j, t.w, t.h);
+        // grid_mesh(6): face f spans [f % 3, f % 3 + 1] × [f / 3, f / 3 + 1] / 3, u along x.
+        let (x0, y0) = ((f % 3) as f32, (f / 3) as f32);
+        let p = [
+            (x0 + (i as f32 + 0.5) / w as f32) / 3.0 * 2.0,
+            (y0 + (j as f32 + 0.5) / h as f32) / 3.0 * 2.0,
+            0.3,
+        ];
+        let rgb = ptexpack::input::synth::paint(p);
+        for (c, x) in rgb.iter().enumerate().take(channels) {
+            let v = x * 255.0 + 3.0 * noise(f, i, j, c);
+            data.push(v.round().clamp(0.0, 255.0) as u8);
+        }
+    });
+    path
+}

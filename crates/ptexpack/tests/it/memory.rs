@@ -14,7 +14,7 @@ use ptexpack::output::OutputError;
 use ptexpack::{Runtime, Settings};
 use testkit::Scratch;
 
-use crate::common::{self, write_baked};
+use crate::common::{self, write_baked, write_mixed_grid};
 
 /// Every file of a directory tree, by relative path.
 fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
@@ -293,32 +293,9 @@ fn same_tree_without_memory(dir: &Path, tag: &str, s: &Settings, min_files: usiz
     }
 }
 
-/// A 3 × 2 grid of 8-bit faces (`channels` 3 or 1) at mixed resolutions, two of them (4 × 1
-/// and 1 × 8) too small to compress, painted with a little noise.
-fn mixed_u8(dir: &Path, channels: usize) -> PathBuf {
-    use ptex::format::{DataType, MeshType};
-    use ptex::write::TextureSpec;
-    const RES: [(i8, i8); 6] = [(5, 5), (2, 0), (4, 4), (0, 3), (3, 3), (5, 2)];
-    let mesh = ptexpack::input::synth::grid_mesh(6).expect("3 x 2 grid");
-    let path = dir.join(format!("mixed{channels}.ptx"));
-    let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, channels);
-    spec.mipmaps = false;
-    let res = |f: usize| Res::new(RES[f].0, RES[f].1);
-    testkit::source::write_ptx(&path, &mesh, &spec, &res, &|t, data| {
-        let (x0, y0) = ((t.face % 3) as f32, (t.face / 3) as f32);
-        let p = [
-            (x0 + (t.i as f32 + 0.5) / t.w as f32) / 1.5,
-            (y0 + (t.j as f32 + 0.5) / t.h as f32) / 1.5,
-            0.3,
-        ];
-        let rgb = ptexpack::input::synth::paint(p);
-        for (c, x) in rgb.iter().enumerate().take(channels) {
-            let n = ((t.face * 7 + t.i * 13 + t.j * 29 + c * 3) % 7) as f32 - 3.0;
-            data.push((x * 255.0 + n).round().clamp(0.0, 255.0) as u8);
-        }
-    });
-    path
-}
+/// Resolutions (log2) of the 3 × 2 grid the compression test converts ([`write_mixed_grid`]):
+/// mixed, two of them (4 × 1 and 1 × 8) too small to compress.
+const SMALL_RES: [(i8, i8); 6] = [(5, 5), (2, 0), (4, 4), (0, 3), (3, 3), (5, 2)];
 
 /// Block compression within the budget compresses the arrays held in memory; over it (here
 /// no budget at all) the arrays stream to scratch files and are read back a run of layers at
@@ -330,8 +307,8 @@ fn mixed_u8(dir: &Path, channels: usize) -> PathBuf {
 fn compression_over_the_budget_writes_the_same_bytes() {
     use ptexpack::settings::{BcQuality, Compression};
     let dir = Scratch::new("memory-bc");
-    let mixed = mixed_u8(&dir.0, 3);
-    let grey = mixed_u8(&dir.0, 1);
+    let mixed = write_mixed_grid(&dir.0, 3, SMALL_RES);
+    let grey = write_mixed_grid(&dir.0, 1, SMALL_RES);
     let alpha = dir.0.join("alpha.ptx");
     ptexpack::input::synth::write_mixed_asset(&alpha, 24).expect("mixed asset with alpha");
     let cases = [

@@ -34,9 +34,9 @@ fn ufloat(v: f32) -> u16 {
     f32_to_half(if v > 0.0 { v.min(65504.0) } else { 0.0 })
 }
 
-/// One layer of level `l` of `a` (RGBA16F or RGBA32F; its bytes `src`) at the padded size `p`, resampled
-/// like the 8-bit working images ([`resample_padded`]) and padded to whole blocks, as RGBA
-/// half floats with A = 1.
+/// One layer of level `l` of `a` (RGBA16F or RGBA32F; its bytes `src`) at the padded size
+/// `p`, resampled like the 8-bit working images ([`resample_padded`]) and padded to whole
+/// blocks, as RGBA half floats with A = 1.
 pub(super) fn working_image(
     a: &TextureArray,
     l: usize,
