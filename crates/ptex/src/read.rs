@@ -241,12 +241,7 @@ impl Source {
     /// `len` bytes at `pos`; the range is checked against the file size before anything is
     /// allocated.
     fn read(&self, pos: u64, len: u64, what: &str) -> R<Cow<'_, [u8]>> {
-        let flen = self.len();
-        let end = pos.checked_add(len).filter(|&e| e <= flen).ok_or_else(|| {
-            Fail::Format(format!(
-                "{what} ({len} bytes at offset {pos}) extends past the end of the file ({flen} bytes)"
-            ))
-        })?;
+        let end = self.end_of(pos, len, what)?;
         match self {
             Source::Mem(v) => v
                 .get(pos as usize..end as usize)
@@ -259,6 +254,68 @@ impl Source {
             }
         }
     }
+
+    /// As [`read`](Self::read), a file's bytes read into `buf` (grown to `len` where it is
+    /// shorter; its bytes beyond `len` are left as they are) rather than a new buffer.
+    fn read_with<'a>(
+        &'a self,
+        pos: u64,
+        len: u64,
+        what: &str,
+        buf: &'a mut Vec<u8>,
+    ) -> R<Cow<'a, [u8]>> {
+        match self {
+            Source::Mem(_) => self.read(pos, len, what),
+            Source::File { file, .. } => {
+                self.end_of(pos, len, what)?;
+                let len = len as usize;
+                if buf.len() < len {
+                    buf.resize(len, 0);
+                }
+                read_exact_at(file, &mut buf[..len], pos).map_err(Fail::Io)?;
+                Ok(Cow::Borrowed(&buf[..len]))
+            }
+        }
+    }
+
+    /// The end of `len` bytes at `pos`, where they lie within the file.
+    fn end_of(&self, pos: u64, len: u64, what: &str) -> R<u64> {
+        let flen = self.len();
+        pos.checked_add(len).filter(|&e| e <= flen).ok_or_else(|| {
+            Fail::Format(format!(
+                "{what} ({len} bytes at offset {pos}) extends past the end of the file ({flen} bytes)"
+            ))
+        })
+    }
+}
+
+/// Scratch buffers larger than this are not kept between blocks: one huge face must not hold
+/// its size on every thread for the rest of a run.
+const KEPT_SCRATCH: usize = 1 << 20;
+
+thread_local! {
+    // A face's compressed block and its planar inflation live only while it is decoded: reused
+    // per thread, they cost no allocation, no zeroing and no page faults per face (with the
+    // small faces of a large asset, the allocator's work was 3% of a conversion).
+    static BLOCK: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    static PLANAR: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `f` on the thread's `key` buffer (a fresh one where it is in use already).
+fn with_scratch<T>(
+    key: &'static std::thread::LocalKey<RefCell<Vec<u8>>>,
+    f: impl FnOnce(&mut Vec<u8>) -> T,
+) -> T {
+    key.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut b) => {
+            let r = f(&mut b);
+            if b.capacity() > KEPT_SCRATCH {
+                *b = Vec::new();
+            }
+            r
+        }
+        Err(_) => f(&mut Vec::new()),
+    })
 }
 
 #[cfg(unix)]
@@ -305,13 +362,33 @@ pub fn inflate_exact(
     expected: usize,
     what: &str,
 ) -> std::result::Result<Vec<u8>, String> {
+    inflatable(src, expected, what)?;
+    let mut out = Vec::with_capacity((expected + 1).min(src.len().saturating_mul(16) + 4096));
+    inflate_into(src, expected, what, &mut out)?;
+    Ok(out)
+}
+
+/// Refuses a size that `src` cannot inflate to, before anything is allocated for it.
+fn inflatable(src: &[u8], expected: usize, what: &str) -> std::result::Result<(), String> {
     if expected as u64 > max_inflated(src.len() as u64) {
         return Err(format!(
             "{what}: {} compressed bytes cannot inflate to the {expected} bytes the format implies",
             src.len()
         ));
     }
-    let run = |d: &mut Decompress| inflate_with(d, src, expected, what);
+    Ok(())
+}
+
+/// [`inflate_exact`] into `out` (cleared first; its capacity is kept, grown as needed), for a
+/// size [`inflatable`] has accepted.
+fn inflate_into(
+    src: &[u8],
+    expected: usize,
+    what: &str,
+    out: &mut Vec<u8>,
+) -> std::result::Result<(), String> {
+    out.clear();
+    let mut run = |d: &mut Decompress| inflate_with(d, src, expected, what, &mut *out);
     INFLATER.with(|cell| match cell.try_borrow_mut() {
         Ok(mut d) => run(&mut d),
         Err(_) => run(&mut Decompress::new(true)),
@@ -323,11 +400,11 @@ fn inflate_with(
     src: &[u8],
     expected: usize,
     what: &str,
-) -> std::result::Result<Vec<u8>, String> {
+    out: &mut Vec<u8>,
+) -> std::result::Result<(), String> {
     d.reset(true);
     // One spare byte detects a stream longer than expected.
     let limit = expected + 1;
-    let mut out: Vec<u8> = Vec::with_capacity(limit.min(src.len().saturating_mul(16) + 4096));
     loop {
         let in_before = d.total_in();
         let out_before = out.len();
@@ -335,7 +412,7 @@ fn inflate_with(
         let status = d
             // Not `Finish`: miniz_oxide treats a first `Finish` call as one-shot and fails
             // for good when the output buffer is still growing.
-            .decompress_vec(input, &mut out, FlushDecompress::None)
+            .decompress_vec(input, out, FlushDecompress::None)
             .map_err(|e| format!("{what}: corrupt zlib stream ({e})"))?;
         if out.len() > expected {
             return Err(format!(
@@ -361,7 +438,7 @@ fn inflate_with(
             out.len()
         ));
     }
-    Ok(out)
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1170,11 +1247,13 @@ impl PtexReader {
     }
 
     fn read_block(&self, pos: u64, fdh: FaceDataHeader, res: Res, level0: bool) -> R<FaceData> {
-        let bytes = self
-            .src
-            .read(pos, fdh.blocksize() as u64, "face data block")?;
         let premult = level0 && self.opts.premultiply && self.pf.alpha.is_some();
-        Ok(decode_block(&bytes, fdh, res, self.pf, premult, true)?)
+        with_scratch(&BLOCK, |buf| {
+            let bytes = self
+                .src
+                .read_with(pos, fdh.blocksize() as u64, "face data block", buf)?;
+            Ok(decode_block(&bytes, fdh, res, self.pf, premult, true)?)
+        })
     }
 }
 
@@ -1433,19 +1512,22 @@ fn decode_block(
             Ok(FaceData::Constant { res, pixel })
         }
         enc @ (Encoding::Zipped | Encoding::DiffZipped) => {
-            let ntex = res.size();
-            let planar = inflate_exact(bytes, ntex * ps, "face data block")?;
+            let (ntex, what) = (res.size(), "face data block");
             let diff = enc == Encoding::DiffZipped;
             let mut data = if pf.nchannels == 1 {
-                let mut d = planar;
+                let mut d = inflate_exact(bytes, ntex * ps, what)?;
                 if diff {
                     utils::decode_difference(&mut d, pf.data_type);
                 }
                 d
             } else {
-                let mut out = vec![0u8; planar.len()];
-                deinterleave(&planar, &mut out, ntex, pf, diff);
-                out
+                inflatable(bytes, ntex * ps, what)?;
+                with_scratch(&PLANAR, |planar| {
+                    inflate_into(bytes, ntex * ps, what, planar)?;
+                    let mut out = vec![0u8; planar.len()];
+                    deinterleave(planar, &mut out, ntex, pf, diff);
+                    Ok::<_, String>(out)
+                })?
             };
             if premult {
                 utils::mult_alpha(&mut data, pf);
