@@ -555,10 +555,9 @@ impl Ctx<'_> {
             // closure out of line, per sample.
             let range = r.samples(n);
             let mut out = Vec::with_capacity(range.end() + 1 - range.start());
+            let param = SampleParam::new(n, base, scale);
             for k in *range.start()..range.end() + 1 {
-                let c = k as f32 / n as f32;
-                let t = ((c - base) / scale).clamp(0.0, 1.0);
-                let (u, v) = edge_point(e, t);
+                let (u, v) = edge_point(e, param.at(k));
                 out.push(if e % 2 == 0 {
                     bilinear(ext, x_taps(ext, u), fixed)
                 } else {
@@ -571,6 +570,45 @@ impl Ctx<'_> {
             edges,
             single: (w == 1 && h == 1).then(|| ext.at(0, 0)),
         }
+    }
+}
+
+/// The own parameter t of chain sample k: ((k / n) − base) / scale clamped to [0, 1], as
+/// products where those are the same numbers. For n a power of two (face resolutions are) k/n
+/// is k·(1/n) exactly, and every mode's scale is ±1 or ±½, whose reciprocal is exact too: the
+/// two divisions per sample were most of a small face's band cost along a large neighbour.
+struct SampleParam {
+    n: usize,
+    inv_n: Option<f32>,
+    base: f32,
+    scale: f32,
+    inv_scale: Option<f32>,
+}
+
+impl SampleParam {
+    fn new(n: usize, base: f32, scale: f32) -> Self {
+        // A power of two (no mantissa bits): its reciprocal is one too, and x / s = x · (1/s).
+        let exact = |s: f32| (s.is_normal() && s.to_bits() & 0x007f_ffff == 0).then(|| 1.0 / s);
+        Self {
+            n,
+            inv_n: n.is_power_of_two().then(|| 1.0 / n as f32),
+            base,
+            scale,
+            inv_scale: exact(scale),
+        }
+    }
+
+    #[inline(always)]
+    fn at(&self, k: usize) -> f32 {
+        let c = match self.inv_n {
+            Some(r) => k as f32 * r,
+            None => k as f32 / self.n as f32,
+        };
+        let t = match self.inv_scale {
+            Some(r) => (c - self.base) * r,
+            None => (c - self.base) / self.scale,
+        };
+        t.clamp(0.0, 1.0)
     }
 }
 
@@ -638,7 +676,23 @@ fn floor(x: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::floor;
+    use super::{floor, SampleParam, MODES};
+
+    /// The sample parameters are the quotients ((k / n) − base) / scale, bit for bit, for every
+    /// mode and every chain length a face resolution gives (and a few that none does).
+    #[test]
+    fn sample_params_are_the_quotients() {
+        let ns = (0..=15).map(|l| 1usize << l).chain([3, 5, 6, 7, 12, 100]);
+        for n in ns {
+            for &(base, scale) in &MODES {
+                let p = SampleParam::new(n, base, scale);
+                for k in 0..=n {
+                    let want = ((k as f32 / n as f32 - base) / scale).clamp(0.0, 1.0);
+                    assert_eq!(p.at(k).to_bits(), want.to_bits(), "n {n} k {k} mode {base} {scale}");
+                }
+            }
+        }
+    }
 
     /// The inline floor is libm's, bit for bit, over the taps' range: integers, halves, the
     /// neighbours of each (one ulp off), and a sweep of u·n − ½.
