@@ -24,12 +24,26 @@ impl Segment {
         self.t1 - self.t0
     }
     /// Neighbour parameter at own parameter `t`.
+    #[inline]
     pub fn map(&self, t: f32) -> f32 {
-        self.s0 + (t - self.t0) * (self.s1 - self.s0) / (self.t1 - self.t0)
+        self.s0 + per_own_unit((t - self.t0) * (self.s1 - self.s0), self.t1 - self.t0)
     }
     /// Neighbour uv units per own uv unit across the edge (2 from a quad into a subface).
+    #[inline]
     pub fn scale(&self) -> f32 {
-        (self.s1 - self.s0).abs() / (self.t1 - self.t0)
+        per_own_unit((self.s1 - self.s0).abs(), self.t1 - self.t0)
+    }
+}
+
+/// x / len, without the division where the segment is a whole edge (len 1: x / 1 is x,
+/// exactly): every ghost cell maps its box through its segment, and the divisions were on
+/// its chain of dependent ones.
+#[inline(always)]
+fn per_own_unit(x: f32, len: f32) -> f32 {
+    if len == 1.0 {
+        x
+    } else {
+        x / len
     }
 }
 

@@ -227,12 +227,31 @@ fn box_average_in(
 /// The area-weighted mean of the texels of `data` (a face's, texels of `ps` bytes) over `b`.
 #[inline(always)]
 fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
+    if b.i1 == b.i0 + 1 && b.j1 == b.j0 + 1 {
+        // Inside one texel (the ghosts of a face beside one of its resolution or coarser, most
+        // of all ghost cells): the one term of the sum, in its float operations, without the
+        // call and the column weights.
+        let wt = b.wx(b.i0) * b.wy(b.j0);
+        if !(wt > 0.0) {
+            return None;
+        }
+        let o = (b.j0 * b.w + b.i0) * ps;
+        let v = dec.rgba(&data[o..o + ps]);
+        return Some(quotient(v.map(|x| 0.0 + x * wt), 0.0 + wt));
+    }
     let (acc, total) = match dec.fast8() {
         Fast8::Rgb => b.sum::<3>(data, |p| dec.rgb8(p)),
         Fast8::RgbaPremultiplied => b.sum::<4>(data, |p| dec.rgba8_premultiplied(p)),
         _ => b.sum_any(data, ps, dec),
     };
-    (total > 0.0).then(|| acc.map(|a| a / total))
+    (total > 0.0).then(|| quotient(acc, total))
+}
+
+/// a / d per channel, written out: through `[f32; 4]::map` the four divisions stayed scalar
+/// and serial on every ghost cell's path (one vector division is the same four quotients).
+#[inline(always)]
+fn quotient(a: Px, d: f32) -> Px {
+    [a[0] / d, a[1] / d, a[2] / d, a[3] / d]
 }
 
 /// Columns whose x weights [`BoxRange::sum`] computes once per box rather than per texel.
@@ -648,10 +667,19 @@ impl Extended {
         let held = Held::new(faces, links, f);
         held.prefetch(faces, dec, links, f, w, h, rings);
         let mut sums = LineSums::default();
+        // Cell boundaries k/n, k ∈ [−RING, n + RING], made once: divided per ghost cell, they
+        // were four of the ghost's chain of dependent divisions (the same quotients).
+        let bounds = |n: usize| -> Vec<f32> {
+            (-(RING as isize)..=(n + RING) as isize)
+                .map(|k| k as f32 / n as f32)
+                .collect()
+        };
+        let (xs, ys) = (bounds(w), bounds(h));
+        let at = |b: &[f32], k: isize| b[(k + RING as isize) as usize];
         // The ghost of cell (i, j) beyond edge e: the neighbours' texels over its footprint.
         let mut ghost = |e: usize, i: isize, j: isize| {
-            let (x0, x1) = (i as f32 / w as f32, (i + 1) as f32 / w as f32);
-            let (y0, y1) = (j as f32 / h as f32, (j + 1) as f32 / h as f32);
+            let (x0, x1) = (at(&xs, i), at(&xs, i + 1));
+            let (y0, y1) = (at(&ys, j), at(&ys, j + 1));
             across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums)
         };
         let o = RING as isize;
@@ -1228,7 +1256,7 @@ fn across(
             total += hi - lo;
         }
     }
-    (total > 0.0).then(|| acc.map(|a| a / total))
+    (total > 0.0).then(|| quotient(acc, total))
 }
 
 #[cfg(test)]
