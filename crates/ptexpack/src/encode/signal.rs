@@ -1114,14 +1114,18 @@ struct Held<'a>(Vec<(u32, FaceBytes<'a>)>);
 
 impl<'a> Held<'a> {
     fn new(faces: &'a [Face], links: &Links, f: usize) -> Self {
-        let mut held: Vec<(u32, FaceBytes<'a>)> = Vec::new();
+        let mut ids: Vec<u32> = Vec::new();
         for s in links.segments[f].iter().flatten() {
-            if held.iter().all(|(g, _)| *g != s.face) {
-                if let Some(b) = faces[s.face as usize].texels.full() {
-                    held.push((s.face, b));
-                }
+            if !ids.contains(&s.face) {
+                ids.push(s.face);
             }
         }
+        let texels: Vec<&Texels> = ids.iter().map(|&g| &faces[g as usize].texels).collect();
+        let held = ids
+            .into_iter()
+            .zip(Texels::full_many(&texels))
+            .filter_map(|(g, b)| Some((g, b?)))
+            .collect();
         Self(held)
     }
 

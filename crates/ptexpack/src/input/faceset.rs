@@ -92,8 +92,34 @@ impl Texels {
         match self {
             Texels::Full(d) => Some(FaceBytes::Borrowed(d)),
             Texels::Constant(_) => None,
-            Texels::InFile(r) => Some(FaceBytes::Shared(r.store.get(r.face))),
+            Texels::InFile(r) => Some(FaceBytes::Shared(r.store.get_many(&[r.face]).remove(0))),
         }
+    }
+
+    /// [`full`](Self::full) of several faces' texels at once: those left in one file are
+    /// looked up under one hold of the cache's lock. Each lookup on its own took the lock
+    /// once per neighbour of every face encoded, its line bouncing between the threads.
+    pub fn full_many<'a>(texels: &[&'a Texels]) -> Vec<Option<FaceBytes<'a>>> {
+        let mut out: Vec<Option<FaceBytes<'a>>> = Vec::with_capacity(texels.len());
+        let mut in_file: Vec<(usize, u32)> = Vec::new();
+        let mut store: Option<&Arc<TexelStore>> = None;
+        for (k, t) in texels.iter().enumerate() {
+            out.push(match t {
+                Texels::InFile(r) if store.is_none_or(|s| Arc::ptr_eq(s, &r.store)) => {
+                    store = Some(&r.store);
+                    in_file.push((k, r.face));
+                    None
+                }
+                t => t.full(),
+            });
+        }
+        if let Some(s) = store {
+            let ids: Vec<u32> = in_file.iter().map(|&(_, f)| f).collect();
+            for ((k, _), d) in in_file.iter().zip(s.get_many(&ids)) {
+                out[*k] = Some(FaceBytes::Shared(d));
+            }
+        }
+        out
     }
 }
 
@@ -173,34 +199,42 @@ impl TexelStore {
         }
     }
 
-    fn get(&self, face: u32) -> Arc<Vec<u8>> {
+    /// The texels of `faces` (each once), from the cache where they are held, else read
+    /// (outside the lock) and cached.
+    fn get_many(&self, faces: &[u32]) -> Vec<Arc<Vec<u8>>> {
+        let mut got: Vec<Option<Arc<Vec<u8>>>> = vec![None; faces.len()];
         {
             let mut c = lock(&self.cache);
-            c.clock += 1;
-            let now = c.clock;
             let c = &mut *c;
-            if let Some((d, used)) = c.faces.get_mut(&face) {
-                c.by_use.remove(used);
-                c.by_use.insert(now, face);
-                *used = now;
-                return d.clone();
+            for (slot, face) in got.iter_mut().zip(faces) {
+                c.clock += 1;
+                let now = c.clock;
+                if let Some((d, used)) = c.faces.get_mut(face) {
+                    c.by_use.remove(used);
+                    c.by_use.insert(now, *face);
+                    *used = now;
+                    *slot = Some(d.clone());
+                }
             }
+        }
+        if got.iter().all(Option::is_some) {
+            return got.into_iter().flatten().collect();
         }
         // Read outside the lock: the other threads keep hitting the cache meanwhile (two
         // threads may read one face at once; both read the same bytes).
-        let res = self.reader.face_infos()[face as usize].res;
-        let data = match self.reader.face_data_at(face as usize, res) {
-            Ok(d) => d.into_vec(self.pixel_size),
-            Err(e) => {
-                lock(&self.error).get_or_insert(e);
-                vec![0; res.size() * self.pixel_size]
-            }
-        };
-        let d = Arc::new(data);
+        let read: Vec<(u32, Arc<Vec<u8>>)> = faces
+            .iter()
+            .zip(&got)
+            .filter(|(_, g)| g.is_none())
+            .map(|(&face, _)| (face, Arc::new(self.read(face))))
+            .collect();
         let mut c = lock(&self.cache);
-        c.reads += 1;
+        c.reads += read.len() as u64;
         let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
-        if !c.faces.contains_key(&face) {
+        for (face, d) in &read {
+            if c.faces.contains_key(face) {
+                continue;
+            }
             while c.bytes + d.len() > capacity {
                 let Some((_, old)) = c.by_use.pop_first() else {
                     break;
@@ -213,10 +247,26 @@ impl TexelStore {
             let now = c.clock;
             c.bytes += d.len();
             c.peak = c.peak.max(c.bytes);
-            c.faces.insert(face, (d.clone(), now));
-            c.by_use.insert(now, face);
+            c.faces.insert(*face, (d.clone(), now));
+            c.by_use.insert(now, *face);
         }
-        d
+        drop(c);
+        let mut read = read.into_iter();
+        got.into_iter()
+            .map(|g| g.unwrap_or_else(|| read.next().map(|(_, d)| d).unwrap_or_default()))
+            .collect()
+    }
+
+    /// Face `face`'s texels from the file; a read error is recorded and reads as zeros.
+    fn read(&self, face: u32) -> Vec<u8> {
+        let res = self.reader.face_infos()[face as usize].res;
+        match self.reader.face_data_at(face as usize, res) {
+            Ok(d) => d.into_vec(self.pixel_size),
+            Err(e) => {
+                lock(&self.error).get_or_insert(e);
+                vec![0; res.size() * self.pixel_size]
+            }
+        }
     }
 }
 
