@@ -289,6 +289,11 @@ impl Source {
     }
 }
 
+/// The longest run of blocks [`PtexReader::face_data_many`] reads at once, and the widest gap
+/// between two blocks of one run (read and not used).
+const RUN_BYTES: u64 = 1 << 20;
+const RUN_GAP: u64 = 4 << 10;
+
 /// Scratch buffers larger than this are not kept between blocks: one huge face must not hold
 /// its size on every thread for the rest of a run.
 const KEPT_SCRATCH: usize = 1 << 20;
@@ -1037,6 +1042,98 @@ impl PtexReader {
     pub fn face_data_at(&self, face: usize, res: Res) -> Result<FaceData> {
         self.check_face(face)?;
         self.data_at(face, res).map_err(|e| self.err(Some(face), e))
+    }
+
+    /// [`face_data_at`](Self::face_data_at) of each `(face, res)`, in order. Requests for
+    /// stored blocks (level 0 at the face's res, or a stored square reduction) are read
+    /// together where their blocks lie close in the file: one read for each run of them (at
+    /// most [`RUN_BYTES`] long, gaps under [`RUN_GAP`]) instead of one per block. The rest are
+    /// read one by one. The data are those `face_data_at` gives.
+    pub fn face_data_many(&self, reqs: &[(usize, Res)]) -> Result<Vec<FaceData>> {
+        let mut out: Vec<Option<FaceData>> = vec![None; reqs.len()];
+        // (request, block position, header, level 0)
+        let mut stored: Vec<(usize, u64, FaceDataHeader, bool)> = Vec::new();
+        for (k, &(face, res)) in reqs.iter().enumerate() {
+            let fi = *self.check_face(face)?;
+            let block = self.stored_block(face, &fi, res).and_then(|b| {
+                // Each block within the file, so that a run's read fails only where one of
+                // its blocks would have alone, and the error names that face.
+                if let Some((pos, fdh, _)) = b {
+                    self.src
+                        .end_of(pos, fdh.blocksize() as u64, "face data block")?;
+                }
+                Ok(b)
+            });
+            match block.map_err(|e| self.err(Some(face), e))? {
+                Some((pos, fdh, level0)) => stored.push((k, pos, fdh, level0)),
+                None => out[k] = Some(self.face_data_at(face, res)?),
+            }
+        }
+        stored.sort_by_key(|b| b.1);
+        let mut run = 0;
+        while run < stored.len() {
+            let start = stored[run].1;
+            // Within the file (checked above), so these sums cannot overflow.
+            let mut end = start + stored[run].2.blocksize() as u64;
+            let mut next = run + 1;
+            while let Some(&(_, pos, fdh, _)) = stored.get(next) {
+                let e = pos + fdh.blocksize() as u64;
+                if pos > end + RUN_GAP || e - start > RUN_BYTES {
+                    break;
+                }
+                end = end.max(e);
+                next += 1;
+            }
+            with_scratch(&BLOCK, |buf| -> Result<()> {
+                let first = reqs[stored[run].0].0;
+                let bytes = self
+                    .src
+                    .read_with(start, end - start, "face data blocks", buf)
+                    .map_err(|e| self.err(Some(first), e))?;
+                for &(k, pos, fdh, level0) in &stored[run..next] {
+                    let (face, res) = reqs[k];
+                    let o = (pos - start) as usize;
+                    let block = &bytes[o..o + fdh.blocksize() as usize];
+                    let premult = level0 && self.opts.premultiply && self.pf.alpha.is_some();
+                    let d = decode_block(block, fdh, res, self.pf, premult, true)
+                        .map_err(|m| self.err(Some(face), Fail::Format(m)))?;
+                    out[k] = Some(d);
+                }
+                Ok(())
+            })?;
+            run = next;
+        }
+        Ok(out.into_iter().flatten().collect())
+    }
+
+    /// Where [`data_at`](Self::data_at) reads `face`'s data at `res` as one stored block: its
+    /// position, header and whether it is level 0 (`None`: constant, or computed).
+    fn stored_block(
+        &self,
+        face: usize,
+        fi: &FaceInfo,
+        res: Res,
+    ) -> R<Option<(u64, FaceDataHeader, bool)>> {
+        if !res.is_valid() || fi.is_constant() || (res.ulog2 == 0 && res.vlog2 == 0) {
+            return Ok(None);
+        }
+        if res == fi.res {
+            let (pos, fdh) = self.level0_block(face)?;
+            return Ok(Some((pos, fdh, true)));
+        }
+        let redu = fi.res.ulog2 as i32 - res.ulog2 as i32;
+        let redv = fi.res.vlog2 as i32 - res.vlog2 as i32;
+        if redu < 0 || redu != redv || fi.has_edits() {
+            return Ok(None);
+        }
+        let l = redu as usize;
+        match (self.levels.get(l), self.rfaceids.get(face)) {
+            (Some(slot), Some(&r)) if r < slot.info.nfaces => {
+                let (pos, fdh) = self.level_block(l, r as usize)?;
+                Ok(Some((pos, fdh, false)))
+            }
+            _ => Ok(None),
+        }
     }
 
     /// The smallest reduction of `face` the file stores (a square reduction from a level

@@ -529,3 +529,119 @@ fn usage_errors_are_reported_not_panicked() {
     let fr = t.face_infos()[0].res;
     assert!(t.face_data_at(0, Res::new(fr.ulog2 - 1, fr.vlog2)).is_err());
 }
+
+/// Every request a face can make: its own res, each square reduction down to 1×1 (stored or
+/// computed), one anisotropic one, and an enlargement (an error, but for a constant face).
+fn requests(r: &PtexReader) -> Vec<(usize, Res)> {
+    let mut reqs = Vec::new();
+    for (f, fi) in r.face_infos().iter().enumerate() {
+        let (u, v) = (fi.res.ulog2, fi.res.vlog2);
+        for l in 0..=u.min(v) {
+            reqs.push((f, Res::new(u - l, v - l)));
+        }
+        if u > 0 {
+            reqs.push((f, Res::new(u - 1, v)));
+        }
+        reqs.push((f, Res::new(u + 1, v)));
+    }
+    reqs
+}
+
+/// [`PtexReader::face_data_many`] against `face_data_at` one request at a time, in the file's
+/// order, reversed (runs read backwards still hold each block once) and with each request
+/// twice: the same data, and an error where one request is bad.
+fn check_batched(r: &PtexReader, name: &str) {
+    let reqs = requests(r);
+    let (ok, bad): (Vec<_>, Vec<_>) = reqs
+        .iter()
+        .partition(|&&(f, res)| r.face_data_at(f, res).is_ok());
+    let want: Vec<_> = ok
+        .iter()
+        .map(|&&(f, res)| r.face_data_at(f, res).unwrap())
+        .collect();
+    let ok: Vec<(usize, Res)> = ok.into_iter().copied().collect();
+    assert_eq!(r.face_data_many(&ok).unwrap(), want, "{name}");
+    let rev: Vec<_> = ok.iter().rev().copied().collect();
+    let mut want_rev = want.clone();
+    want_rev.reverse();
+    assert_eq!(r.face_data_many(&rev).unwrap(), want_rev, "{name} reversed");
+    let twice: Vec<_> = ok.iter().flat_map(|&q| [q, q]).collect();
+    let got = r.face_data_many(&twice).unwrap();
+    assert!(
+        got.chunks(2)
+            .zip(&want)
+            .all(|(g, w)| g[0] == *w && g[1] == *w),
+        "{name} twice"
+    );
+    let all_constant = r.face_infos().iter().all(|fi| fi.is_constant());
+    assert!(!bad.is_empty() || all_constant, "{name}: no bad request");
+    for &&(f, res) in &bad {
+        let e = r.face_data_many(&[ok[0], (f, res)]).unwrap_err();
+        assert!(e.to_string().contains(&format!("face {f}")), "{name}: {e}");
+    }
+}
+
+/// Batched reads give what single reads give on every reference fixture the reader accepts,
+/// premultiplied or not (level 0 and stored reductions, constant, tiled and edited faces).
+#[test]
+fn batched_face_reads_match_single_reads() {
+    if fixtures::shared_fixtures("reads every reference fixture").is_none() {
+        return;
+    }
+    let mut checked = 0;
+    for path in fixtures::ptex_files(&[".ptx"]) {
+        for premultiply in [false, true] {
+            let Ok(r) = PtexReader::open_with(&path, ReadOptions { premultiply }) else {
+                continue;
+            };
+            if (0..r.nfaces()).any(|f| r.face_data(f).is_err()) {
+                continue;
+            }
+            check_batched(&r, &path.display().to_string());
+            checked += 1;
+        }
+    }
+    assert!(checked >= 24, "only {checked} fixtures read");
+}
+
+/// The same on a file written here (no shared fixtures needed): mixed resolutions with stored
+/// reductions, a constant face, and blocks small enough that many share one run.
+#[test]
+fn batched_face_reads_match_single_reads_on_a_written_file() {
+    use ptex::format::{DataType, FaceInfo, MeshType};
+    use ptex::write::{encode_ptex, FaceInput, TextureSpec};
+    let mut spec = TextureSpec::new(MeshType::Quad, DataType::U8, 4);
+    spec.alpha_channel = Some(3);
+    spec.mipmaps = true;
+    let sizes = [(4, 4), (2, 5), (6, 3), (3, 3), (5, 5), (2, 2)];
+    let data: Vec<Vec<u8>> = (0..24)
+        .map(|f| {
+            let (u, v) = sizes[f % sizes.len()];
+            let n = (1usize << u) * (1usize << v) * 4;
+            (0..n).map(|k| ((k * 7 + f * 31) % 251) as u8).collect()
+        })
+        .collect();
+    let faces: Vec<FaceInput> = (0..24)
+        .map(|f| {
+            let (u, v) = sizes[f % sizes.len()];
+            let info = FaceInfo {
+                res: Res::new(u, v),
+                ..FaceInfo::default()
+            };
+            if f == 5 {
+                FaceInput::constant(info, vec![9, 8, 7, 255])
+            } else {
+                FaceInput::texels(info, data[f].clone())
+            }
+        })
+        .collect();
+    let bytes = encode_ptex(&spec, &faces, &[]).unwrap();
+    let file = std::env::temp_dir().join(format!("ptex-batched-{}.ptx", std::process::id()));
+    std::fs::write(&file, &bytes).unwrap();
+    for premultiply in [false, true] {
+        let r = PtexReader::open_with(&file, ReadOptions { premultiply }).unwrap();
+        assert!(r.level_infos().len() > 2, "reductions stored");
+        check_batched(&r, "written");
+    }
+    let _ = std::fs::remove_file(&file);
+}

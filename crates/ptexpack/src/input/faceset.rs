@@ -338,15 +338,39 @@ pub struct FaceSet {
     pub store: Option<Arc<TexelStore>>,
 }
 
-/// Whether face `f`'s smallest stored reduction has two different texels: then so has the
+/// Faces whose constant test [`varies`] settles per batch: their reductions are read together.
+const REDUCTION_BATCH: usize = 1024;
+
+/// Per face, whether its smallest stored reduction has two different texels: then so has the
 /// face, and it is not constant (a reduction of equal texels is equal, in every data type).
-/// `false` says nothing: the face must be decoded to tell.
-fn reduction_varies(r: &PtexReader, f: usize, ps: usize) -> Result<bool, PtexError> {
-    let Some(res) = r.coarsest_stored_reduction(f) else {
-        return Ok(false);
-    };
-    let d = r.face_data_at(f, res)?;
-    Ok(!d.is_constant() && !ptex::utils::is_constant(&d.into_vec(ps), ps))
+/// `false` says nothing: the face must be decoded to tell. The reductions of a batch of faces
+/// are read in runs of adjacent blocks (one read per run, not per face: a large asset's
+/// small faces paid a system call each).
+fn varies(r: &PtexReader, ps: usize) -> Result<Vec<bool>, PtexError> {
+    let reqs: Vec<(usize, Res)> = (0..r.nfaces())
+        .filter_map(|f| r.coarsest_stored_reduction(f).map(|res| (f, res)))
+        .collect();
+    let found = reqs
+        .par_chunks(REDUCTION_BATCH)
+        .map(|batch| {
+            let data = r.face_data_many(batch)?;
+            Ok(batch
+                .iter()
+                .zip(data)
+                .map(|(&(f, _), d)| {
+                    (
+                        f,
+                        !d.is_constant() && !ptex::utils::is_constant(&d.into_vec(ps), ps),
+                    )
+                })
+                .collect::<Vec<_>>())
+        })
+        .collect::<Result<Vec<_>, PtexError>>()?;
+    let mut varies = vec![false; r.nfaces()];
+    for (f, v) in found.into_iter().flatten() {
+        varies[f] = v;
+    }
+    Ok(varies)
 }
 
 /// Refuses a triangle-mesh texture: the runtimes draw quad faces.
@@ -403,6 +427,10 @@ impl FaceSet {
             (None, Some(r)) => r,
             (None, None) => unreachable!("the reader is in the store or still here"),
         };
+        let varies = match &store {
+            Some(_) => varies(r, ps)?,
+            None => Vec::new(),
+        };
         let faces = (0..r.nfaces())
             .into_par_iter()
             .map(|f| {
@@ -419,7 +447,7 @@ impl FaceSet {
                 // A face left in the file is decoded again to encode: where its stored
                 // reduction varies, the constant test is settled without decoding it here.
                 if let Some(s) = &store {
-                    if reduction_varies(r, f, ps)? {
+                    if varies[f] {
                         let texels = Texels::InFile(InFile {
                             store: s.clone(),
                             face: f as u32,
