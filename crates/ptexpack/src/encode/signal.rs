@@ -232,12 +232,11 @@ fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
         // of all ghost cells): the one term of the sum, in its float operations, without the
         // call and the column weights.
         let wt = b.wx(b.i0) * b.wy(b.j0);
-        if !(wt > 0.0) {
-            return None;
-        }
-        let o = (b.j0 * b.w + b.i0) * ps;
-        let v = dec.rgba(&data[o..o + ps]);
-        return Some(quotient(v.map(|x| 0.0 + x * wt), 0.0 + wt));
+        return (wt > 0.0).then(|| {
+            let o = (b.j0 * b.w + b.i0) * ps;
+            let v = dec.rgba(&data[o..o + ps]);
+            quotient(v.map(|x| 0.0 + x * wt), 0.0 + wt)
+        });
     }
     let (acc, total) = match dec.fast8() {
         Fast8::Rgb => b.sum::<3>(data, |p| dec.rgb8(p)),
