@@ -688,7 +688,11 @@ mod tests {
                 let p = SampleParam::new(n, base, scale);
                 for k in 0..=n {
                     let want = ((k as f32 / n as f32 - base) / scale).clamp(0.0, 1.0);
-                    assert_eq!(p.at(k).to_bits(), want.to_bits(), "n {n} k {k} mode {base} {scale}");
+                    assert_eq!(
+                        p.at(k).to_bits(),
+                        want.to_bits(),
+                        "n {n} k {k} mode {base} {scale}"
+                    );
                 }
             }
         }
