@@ -24,7 +24,7 @@ use super::array::{ArrayKind, TextureArray};
 use super::links::Links;
 use super::signal::{Extended, Px};
 use super::tables::Table;
-use super::texel::store;
+use super::texel::{store, store_all};
 use super::Ctx;
 use crate::input::faceset::FaceSet;
 use crate::plan::{Plan, TexelFormat};
@@ -311,18 +311,25 @@ impl BandLayout {
         let vertex = self.vertex_values(values, links);
         let bpp = fmt.bytes();
         let out = &mut a.levels[0];
+        // A level's samples stored as one run (the run store is the per-texel one, vectorised:
+        // stored sample by sample, the format test and the call were per sample), clamped
+        // first in a copy where the source is unit range (the next level reduces the unclamped).
+        let mut clamped: Vec<Px> = Vec::new();
         let mut put = |ch: &Chain, l: u32, samples: &[Px]| {
             let at = ch.first as usize + level_offset(ch.n, l) as usize;
-            for (k, &p) in samples.iter().enumerate() {
-                let mut p = p;
-                if unit_range {
-                    for x in &mut p {
-                        *x = x.clamp(0.0, 1.0);
-                    }
-                }
-                let o = (at + k) * bpp;
-                store(fmt, p, alpha_one, &mut out[o..o + bpp]);
-            }
+            let run = if unit_range {
+                clamped.clear();
+                clamped.extend(samples.iter().map(|p| p.map(|x| x.clamp(0.0, 1.0))));
+                &clamped[..]
+            } else {
+                samples
+            };
+            store_all(
+                fmt,
+                run,
+                alpha_one,
+                &mut out[at * bpp..(at + run.len()) * bpp],
+            );
         };
         // Chain by chain, its samples made and dropped: the samples of every chain at once
         // took as much memory again as the faces' kept values.
@@ -439,7 +446,9 @@ impl BandLayout {
                     }
                 }
                 let m = m.max(1) as f32;
-                sum.map(|s| s / m)
+                // Written out: one vector division (the same quotients as a `map`, which
+                // left them scalar).
+                [sum[0] / m, sum[1] / m, sum[2] / m, sum[3] / m]
             })
             .collect();
         let mut b = e.clone();
@@ -449,12 +458,20 @@ impl BandLayout {
                 (p.c1 * n as f32).round() as usize,
             );
             let (v0, v1) = (vertex[p.v0 as usize], vertex[p.v1 as usize]);
-            for k in k0..=k1 {
-                let tau = (k - k0) as f32 / (k1 - k0).max(1) as f32;
+            // The ends' offsets from E are the same at every sample: made once. The blend
+            // weights' three divisions per sample, over a slice, vectorise.
+            let (a0, a1) = (e[k0], e[k1]);
+            let (d0, d1): (Px, Px) = (
+                std::array::from_fn(|c| v0[c] - a0[c]),
+                std::array::from_fn(|c| v1[c] - a1[c]),
+            );
+            let span = (k1 - k0).max(1) as f32;
+            for (i, (bk, ek)) in b[k0..=k1].iter_mut().zip(&e[k0..=k1]).enumerate() {
+                let tau = i as f32 / span;
                 let l0 = (1.0 - tau / p.rho).max(0.0);
                 let l1 = (1.0 - (1.0 - tau) / p.rho).max(0.0);
                 for c in 0..4 {
-                    b[k][c] = e[k][c] + l0 * (v0[c] - e[k0][c]) + l1 * (v1[c] - e[k1][c]);
+                    bk[c] = ek[c] + l0 * d0[c] + l1 * d1[c];
                 }
             }
             b[k0] = v0;
