@@ -180,17 +180,18 @@ fn add(a: &mut Px, b: Px, w: f32) {
 
 /// `x.floor() as usize` for the texel coordinates of a clipped box (x ≥ 0, finite, far below
 /// 2^24): the truncating cast already floors there. `f32::floor` is a libm call on x86-64's
-/// baseline, once per box side per ghost cell.
+/// baseline, once per box side per ghost cell. Through u32: a conversion to or from u64 takes
+/// several instructions on x86-64 (it has no unsigned one).
 #[inline(always)]
 fn floor_index(x: f32) -> usize {
-    x as usize
+    x as u32 as usize
 }
 
 /// `x.ceil() as usize` for x as in [`floor_index`].
 #[inline(always)]
 fn ceil_index(x: f32) -> usize {
-    let t = x as usize;
-    t + usize::from((t as f32) < x)
+    let t = x as u32;
+    (t + u32::from((t as f32) < x)) as usize
 }
 
 /// Area-weighted average of a face's source texels over the uv rectangle, clipped to the face;
