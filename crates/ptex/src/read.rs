@@ -1106,8 +1106,9 @@ impl PtexReader {
         Ok(out.into_iter().flatten().collect())
     }
 
-    /// Where [`data_at`](Self::data_at) reads `face`'s data at `res` as one stored block: its
-    /// position, header and whether it is level 0 (`None`: constant, or computed).
+    /// Where `face`'s data at `res` is one stored block (level 0 at the face's res, or a
+    /// stored square reduction): its position, header and whether it is level 0. `None`:
+    /// constant, computed, or not a valid request ([`data_at`](Self::data_at) says which).
     fn stored_block(
         &self,
         face: usize,
@@ -1236,9 +1237,8 @@ impl PtexReader {
                 pixel: self.constant_value(face).to_vec(),
             });
         }
-        if res == fi.res {
-            let (pos, fdh) = self.level0_block(face)?;
-            return self.read_block(pos, fdh, res, true);
+        if let Some((pos, fdh, level0)) = self.stored_block(face, fi, res)? {
+            return self.read_block(pos, fdh, res, level0);
         }
         let redu = fi.res.ulog2 as i32 - res.ulog2 as i32;
         let redv = fi.res.vlog2 as i32 - res.vlog2 as i32;
@@ -1247,15 +1247,6 @@ impl PtexReader {
                 "enlargement to {res} not supported (face is {})",
                 fi.res
             )));
-        }
-        if redu == redv && !fi.has_edits() {
-            let l = redu as usize;
-            if let (Some(slot), Some(&r)) = (self.levels.get(l), self.rfaceids.get(face)) {
-                if r < slot.info.nfaces {
-                    let (pos, fdh) = self.level_block(l, r as usize)?;
-                    return self.read_block(pos, fdh, res, false);
-                }
-            }
         }
         match self.info.mesh_type {
             MeshType::Triangle => {

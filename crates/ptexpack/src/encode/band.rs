@@ -22,7 +22,7 @@ use ptex::format::Res;
 
 use super::array::{ArrayKind, TextureArray};
 use super::links::Links;
-use super::signal::{Extended, Px};
+use super::signal::{quotient, Extended, Px};
 use super::tables::Table;
 use super::texel::{store, store_all};
 use super::Ctx;
@@ -445,10 +445,7 @@ impl BandLayout {
                         m += 1;
                     }
                 }
-                let m = m.max(1) as f32;
-                // Written out: one vector division (the same quotients as a `map`, which
-                // left them scalar).
-                [sum[0] / m, sum[1] / m, sum[2] / m, sum[3] / m]
+                quotient(sum, m.max(1) as f32)
             })
             .collect();
         let mut b = e.clone();

@@ -250,7 +250,7 @@ fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
 /// a / d per channel, written out: through `[f32; 4]::map` the four divisions stayed scalar
 /// and serial on every ghost cell's path (one vector division is the same four quotients).
 #[inline(always)]
-fn quotient(a: Px, d: f32) -> Px {
+pub(super) fn quotient(a: Px, d: f32) -> Px {
     [a[0] / d, a[1] / d, a[2] / d, a[3] / d]
 }
 

@@ -222,16 +222,17 @@ impl TexelStore {
         }
         // Read outside the lock: the other threads keep hitting the cache meanwhile (two
         // threads may read one face at once; both read the same bytes).
-        let read: Vec<(u32, Arc<Vec<u8>>)> = faces
+        let read: Vec<(usize, u32, Arc<Vec<u8>>)> = faces
             .iter()
             .zip(&got)
-            .filter(|(_, g)| g.is_none())
-            .map(|(&face, _)| (face, Arc::new(self.read(face))))
+            .enumerate()
+            .filter(|(_, (_, g))| g.is_none())
+            .map(|(k, (&face, _))| (k, face, Arc::new(self.read(face))))
             .collect();
         let mut c = lock(&self.cache);
         c.reads += read.len() as u64;
         let capacity = self.capacity.load(std::sync::atomic::Ordering::Relaxed);
-        for (face, d) in &read {
+        for (_, face, d) in &read {
             if c.faces.contains_key(face) {
                 continue;
             }
@@ -251,9 +252,11 @@ impl TexelStore {
             c.by_use.insert(now, *face);
         }
         drop(c);
-        let mut read = read.into_iter();
+        for (k, _, d) in read {
+            got[k] = Some(d);
+        }
         got.into_iter()
-            .map(|g| g.unwrap_or_else(|| read.next().map(|(_, d)| d).unwrap_or_default()))
+            .map(|g| g.expect("every face missed was read"))
             .collect()
     }
 
