@@ -943,12 +943,17 @@ fn banded_keeps_constant_faces_sharp_beside_varying_ones() {
     succeeded(&conv);
     // The asset's 16 × 16 grid of faces on [0, 1]²: a view 0.08 above the centre of each
     // constant face away from the grid's border, about 1.2 faces wide.
-    let records = std::fs::read(out.join("faces.bin")).expect("faces.bin");
+    use format::manifest::{face_flags, FaceRecord, Manifest};
+    let records = Manifest::read(&out)
+        .and_then(|m| m.read_table::<FaceRecord>(&out))
+        .expect("the faces table");
     let constant: Vec<usize> = records
-        .chunks_exact(12)
+        .iter()
         .enumerate()
         .filter(|(f, r)| {
-            r[10] & 2 != 0 && (1..15).contains(&(f % 16)) && (1..15).contains(&(f / 16))
+            r.flags & face_flags::CONSTANT != 0
+                && (1..15).contains(&(f % 16))
+                && (1..15).contains(&(f / 16))
         })
         .map(|(f, _)| f)
         .collect();

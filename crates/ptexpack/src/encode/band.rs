@@ -587,42 +587,33 @@ impl Ctx<'_> {
     }
 }
 
-/// The own parameter t of chain sample k: ((k / n) − base) / scale clamped to [0, 1], as
-/// products where those are the same numbers. For n a power of two (face resolutions are) k/n
-/// is k·(1/n) exactly, and every mode's scale is ±1 or ±½, whose reciprocal is exact too: the
-/// two divisions per sample were most of a small face's band cost along a large neighbour.
+/// The own parameter t of chain sample k: ((k / n) − base) / scale clamped to [0, 1], as the
+/// products it equals. A chain's n is a power of two (its record holds log2 n), so k/n is
+/// k·(1/n) exactly; every mode's scale is ±1 or ±½, whose reciprocal is exact too. The two
+/// divisions per sample were most of a small face's band cost along a large neighbour.
 struct SampleParam {
-    n: usize,
-    inv_n: Option<f32>,
+    inv_n: f32,
     base: f32,
-    scale: f32,
-    inv_scale: Option<f32>,
+    inv_scale: f32,
 }
 
 impl SampleParam {
     fn new(n: usize, base: f32, scale: f32) -> Self {
-        // A power of two (no mantissa bits): its reciprocal is one too, and x / s = x · (1/s).
-        let exact = |s: f32| (s.is_normal() && s.to_bits() & 0x007f_ffff == 0).then(|| 1.0 / s);
+        debug_assert!(n.is_power_of_two(), "chain of {n} samples");
+        debug_assert!(
+            scale.is_normal() && scale.to_bits() & 0x007f_ffff == 0,
+            "scale {scale} not a power of two"
+        );
         Self {
-            n,
-            inv_n: n.is_power_of_two().then(|| 1.0 / n as f32),
+            inv_n: 1.0 / n as f32,
             base,
-            scale,
-            inv_scale: exact(scale),
+            inv_scale: 1.0 / scale,
         }
     }
 
     #[inline(always)]
     fn at(&self, k: usize) -> f32 {
-        let c = match self.inv_n {
-            Some(r) => k as f32 * r,
-            None => k as f32 / self.n as f32,
-        };
-        let t = match self.inv_scale {
-            Some(r) => (c - self.base) * r,
-            None => (c - self.base) / self.scale,
-        };
-        t.clamp(0.0, 1.0)
+        ((k as f32 * self.inv_n - self.base) * self.inv_scale).clamp(0.0, 1.0)
     }
 }
 
@@ -693,11 +684,10 @@ mod tests {
     use super::{floor, SampleParam, MODES};
 
     /// The sample parameters are the quotients ((k / n) − base) / scale, bit for bit, for every
-    /// mode and every chain length a face resolution gives (and a few that none does).
+    /// mode and every chain length a face resolution gives.
     #[test]
     fn sample_params_are_the_quotients() {
-        let ns = (0..=15).map(|l| 1usize << l).chain([3, 5, 6, 7, 12, 100]);
-        for n in ns {
+        for n in (0..=15).map(|l| 1usize << l) {
             for &(base, scale) in &MODES {
                 let p = SampleParam::new(n, base, scale);
                 for k in 0..=n {

@@ -633,16 +633,19 @@ mod tests {
     //! the two-rename swap in place of `renameat2`.
     use super::*;
 
+    /// The tests' failures (an I/O error or an OutputError) travel up through `?`.
+    type R = Result<(), Box<dyn std::error::Error>>;
+
     /// A scratch directory, removed when dropped.
     struct Tmp(PathBuf);
 
     impl Tmp {
-        fn new(tag: &str) -> Tmp {
+        fn new(tag: &str) -> std::io::Result<Tmp> {
             let p = std::env::temp_dir()
                 .join(format!("ptexpack-output-dir-{tag}-{}", std::process::id()));
             let _ = fs::remove_dir_all(&p);
-            fs::create_dir_all(&p).unwrap();
-            Tmp(p)
+            fs::create_dir_all(&p)?;
+            Ok(Tmp(p))
         }
     }
 
@@ -652,13 +655,19 @@ mod tests {
         }
     }
 
-    fn names(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
+    fn names(dir: &Path) -> std::io::Result<Vec<String>> {
+        let mut v = fs::read_dir(dir)?
+            .map(|e| Ok(e?.file_name().to_string_lossy().into_owned()))
+            .collect::<std::io::Result<Vec<String>>>()?;
         v.sort();
-        v
+        Ok(v)
+    }
+
+    /// The last component of `p`, as text.
+    fn file_name(p: &Path) -> String {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
     }
 
     fn listed(p: &Path) -> bool {
@@ -667,121 +676,128 @@ mod tests {
 
     const MANIFEST: &[u8] = br#"{"format": "ptexpack-manifest"}"#;
 
-    fn output(out: &Path, files: &[(&str, &[u8])]) {
-        let mut d = OutputDir::begin(out).unwrap();
+    fn output(out: &Path, files: &[(&str, &[u8])]) -> R {
+        let mut d = OutputDir::begin(out)?;
         for (n, b) in files {
-            d.write(n, b).unwrap();
+            d.write(n, b)?;
         }
-        d.commit().unwrap();
+        d.commit()?;
+        Ok(())
     }
 
     #[test]
-    fn commit_puts_the_files_in_place_and_leaves_no_staging() {
-        let t = Tmp::new("commit");
+    fn commit_puts_the_files_in_place_and_leaves_no_staging() -> R {
+        let t = Tmp::new("commit")?;
         let out = t.0.join("a/b/out");
-        let mut d = OutputDir::begin(&out).unwrap();
+        let mut d = OutputDir::begin(&out)?;
         let staging = d.staging.clone();
         assert!(listed(&staging));
-        d.write("manifest.json", MANIFEST).unwrap();
-        d.write("x.bin", &[1, 2, 3]).unwrap();
+        d.write("manifest.json", MANIFEST)?;
+        d.write("x.bin", &[1, 2, 3])?;
         for bad in ["x.bin", ".hidden", "a/b", ""] {
             assert!(d.write(bad, &[]).is_err(), "{bad:?}");
         }
         assert!(!out.exists(), "nothing shows before the commit");
-        let files = d.commit().unwrap();
+        let files = d.commit()?;
         assert_eq!(files, vec![out.join("manifest.json"), out.join("x.bin")]);
-        assert_eq!(fs::read(out.join("x.bin")).unwrap(), [1, 2, 3]);
-        assert_eq!(names(&t.0.join("a/b")), ["out"]);
+        assert_eq!(fs::read(out.join("x.bin"))?, [1, 2, 3]);
+        assert_eq!(names(&t.0.join("a/b"))?, ["out"]);
         assert!(!listed(&staging));
+        Ok(())
     }
 
     #[test]
-    fn a_second_commit_replaces_the_first_whole() {
-        let t = Tmp::new("replace");
+    fn a_second_commit_replaces_the_first_whole() -> R {
+        let t = Tmp::new("replace")?;
         let out = t.0.join("out");
-        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
-        output(&out, &[("manifest.json", MANIFEST), ("new.bin", b"new")]);
-        assert_eq!(names(&out), ["manifest.json", "new.bin"]);
-        assert_eq!(names(&t.0), ["out"], "no staging or trash left");
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")])?;
+        output(&out, &[("manifest.json", MANIFEST), ("new.bin", b"new")])?;
+        assert_eq!(names(&out)?, ["manifest.json", "new.bin"]);
+        assert_eq!(names(&t.0)?, ["out"], "no staging or trash left");
         assert!(!live().iter().any(|p| p.starts_with(&t.0)));
+        Ok(())
     }
 
     #[test]
-    fn the_two_rename_swap_moves_the_old_output_aside() {
-        let t = Tmp::new("swap");
+    fn the_two_rename_swap_moves_the_old_output_aside() -> R {
+        let t = Tmp::new("swap")?;
         let out = t.0.join("out");
-        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
-        let mut d = OutputDir::begin(&out).unwrap();
-        d.write("new.bin", b"new").unwrap();
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")])?;
+        let mut d = OutputDir::begin(&out)?;
+        d.write("new.bin", b"new")?;
         let trash = {
             let mut list = live();
-            let trash = d.swap_by_two_renames(&mut list).unwrap();
+            let trash = d.swap_by_two_renames(&mut list)?;
             assert!(list.contains(&trash) && !list.contains(&d.staging));
             trash
         };
         d.done = true;
-        assert_eq!(names(&out), ["new.bin"]);
-        assert_eq!(names(&trash), ["manifest.json", "old.bin"]);
-        let name = trash.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(names(&out)?, ["new.bin"]);
+        assert_eq!(names(&trash)?, ["manifest.json", "old.bin"]);
+        let name = file_name(&trash);
         assert!(name.starts_with(".out.ptexpack-trash."), "{name}");
-        fs::remove_dir_all(&trash).unwrap();
+        fs::remove_dir_all(&trash)?;
         unregister(&mut live(), &trash);
+        Ok(())
     }
 
     #[test]
-    fn dropped_without_commit_everything_is_as_it_was() {
-        let t = Tmp::new("drop");
+    fn dropped_without_commit_everything_is_as_it_was() -> R {
+        let t = Tmp::new("drop")?;
         // Missing parents: created by begin, removed again.
         let deep = t.0.join("x/y/out");
-        let mut d = OutputDir::begin(&deep).unwrap();
+        let mut d = OutputDir::begin(&deep)?;
         let staging = d.staging.clone();
-        d.write("a.bin", b"a").unwrap();
+        d.write("a.bin", b"a")?;
         drop(d);
-        assert_eq!(names(&t.0), Vec::<String>::new());
+        assert_eq!(names(&t.0)?, Vec::<String>::new());
         assert!(!listed(&staging));
         // An existing output stays as it was.
         let out = t.0.join("out");
-        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")]);
-        let mut d = OutputDir::begin(&out).unwrap();
-        d.write("new.bin", b"new").unwrap();
+        output(&out, &[("manifest.json", MANIFEST), ("old.bin", b"old")])?;
+        let mut d = OutputDir::begin(&out)?;
+        d.write("new.bin", b"new")?;
         drop(d);
-        assert_eq!(names(&out), ["manifest.json", "old.bin"]);
-        assert_eq!(names(&t.0), ["out"]);
+        assert_eq!(names(&out)?, ["manifest.json", "old.bin"]);
+        assert_eq!(names(&t.0)?, ["out"]);
+        Ok(())
     }
 
     #[test]
-    fn refuses_a_directory_it_did_not_write() {
-        let t = Tmp::new("notours");
+    fn refuses_a_directory_it_did_not_write() -> R {
+        let t = Tmp::new("notours")?;
         let out = t.0.join("out");
-        fs::create_dir(&out).unwrap();
-        fs::write(out.join("keep.txt"), b"mine").unwrap();
+        fs::create_dir(&out)?;
+        fs::write(out.join("keep.txt"), b"mine")?;
         let e = OutputDir::begin(&out).unwrap_err();
         assert!(matches!(e.kind, OutputErrorKind::NotOurs), "{e}");
         assert!(preflight(&out, false).is_err());
         assert!(preflight(&out, true).is_ok());
-        drop(OutputDir::begin_with(&out, true).unwrap());
-        assert_eq!(names(&out), ["keep.txt"]);
-        assert_eq!(names(&t.0), ["out"]);
+        drop(OutputDir::begin_with(&out, true)?);
+        assert_eq!(names(&out)?, ["keep.txt"]);
+        assert_eq!(names(&t.0)?, ["out"]);
         // A regular file is not an output directory, forced or not.
-        fs::write(t.0.join("file"), b"").unwrap();
+        fs::write(t.0.join("file"), b"")?;
         assert!(OutputDir::begin_with(t.0.join("file"), true).is_err());
+        Ok(())
     }
 
     /// What the signal handler runs on the process's list of staging and trash directories.
     #[test]
-    fn removing_the_live_staging_leaves_nothing() {
-        let t = Tmp::new("signal");
+    fn removing_the_live_staging_leaves_nothing() -> R {
+        let t = Tmp::new("signal")?;
         let a = t.0.join(".out.ptexpack-staging.1");
         let b = t.0.join(".out.ptexpack-trash.1");
-        fs::create_dir_all(a.join("deep/er")).unwrap();
-        fs::write(a.join("deep/er/f.bin"), b"x").unwrap();
-        fs::create_dir_all(&b).unwrap();
-        fs::write(b.join("manifest.json"), MANIFEST).unwrap();
+        fs::create_dir_all(a.join("deep/er"))?;
+        fs::write(a.join("deep/er/f.bin"), b"x")?;
+        fs::create_dir_all(&b)?;
+        fs::write(b.join("manifest.json"), MANIFEST)?;
         let missing = t.0.join("gone");
         let mut list = vec![a.clone(), b.clone(), missing];
         remove_all(&mut list);
         assert!(list.is_empty());
-        assert_eq!(names(&t.0), Vec::<String>::new());
+        assert_eq!(names(&t.0)?, Vec::<String>::new());
+        Ok(())
     }
 
     #[test]
@@ -789,8 +805,8 @@ mod tests {
         miri,
         ignore = "kill(2), which tells a dead run's staging from a live one's, is a system call Miri does not model"
     )]
-    fn a_dead_runs_staging_goes_and_its_trash_comes_back() {
-        let t = Tmp::new("stale");
+    fn a_dead_runs_staging_goes_and_its_trash_comes_back() -> R {
+        let t = Tmp::new("stale")?;
         let out = t.0.join("out");
         // No process has pid i32::MAX (pid_max is at most 2^22).
         let dead = i32::MAX;
@@ -799,14 +815,15 @@ mod tests {
         let ours =
             t.0.join(format!(".out.ptexpack-staging.{}.999", std::process::id()));
         for d in [&staging, &trash, &ours] {
-            fs::create_dir(d).unwrap();
+            fs::create_dir(d)?;
         }
-        fs::write(trash.join("manifest.json"), MANIFEST).unwrap();
-        preflight(&out, false).unwrap();
-        assert_eq!(names(&out), ["manifest.json"], "the old output is back");
-        let mut left = names(&t.0);
+        fs::write(trash.join("manifest.json"), MANIFEST)?;
+        preflight(&out, false)?;
+        assert_eq!(names(&out)?, ["manifest.json"], "the old output is back");
+        let mut left = names(&t.0)?;
         left.sort();
-        let ours_name = ours.file_name().unwrap().to_string_lossy().into_owned();
+        let ours_name = file_name(&ours);
         assert_eq!(left, [ours_name, "out".to_string()]);
+        Ok(())
     }
 }

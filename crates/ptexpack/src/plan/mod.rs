@@ -189,10 +189,7 @@ impl Plan {
         // function: a constant face kept as one texel would blend across its whole width, where
         // its source's signal is its constant up to half a source texel from the edge. With
         // banded, constant faces keep up to 2^BANDED_CONSTANT_LOG2 texels a side.
-        let constant_log2 = if settings
-            .runtime_set()
-            .contains(&crate::settings::Runtime::Banded)
-        {
+        let constant_log2 = if settings.runtime_set().contains(&Runtime::Banded) {
             BANDED_CONSTANT_LOG2
         } else {
             0
