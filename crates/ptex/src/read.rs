@@ -1667,19 +1667,23 @@ fn decode_block(
     }
 }
 
-/// Planar → interleaved, undoing the differencing in the same pass (it runs over the planar
-/// order, §8.2).
+/// Planar → interleaved, undoing the differencing (it runs over the planar order, §8.2).
+/// `src` is left undefined: 8-bit difference coding is undone in it, in place.
 #[doc(hidden)] // pub for the tests (tests/it/read_internals.rs), not an API
-pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, diff: bool) {
+pub fn deinterleave(src: &mut [u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, diff: bool) {
     let n = pf.nchannels;
     match (pf.data_type, diff) {
-        // The usual channel counts with the texel size known at compile time (a runtime
-        // stride cost a bounds test and an index multiply per byte).
-        (DataType::U8, true) => match n {
-            3 => undiff_u8(src, dst, ntex, 3),
-            4 => undiff_u8(src, dst, ntex, 4),
-            _ => undiff_u8(src, dst, ntex, n),
-        },
+        // 8-bit: the running sum (where difference-coded) over the planes in place, then the
+        // planes interleaved. As one pass, the sum's serial chain and the strided stores took
+        // a cycle a byte.
+        (DataType::U8, diff) => {
+            let len = (ntex * n).min(src.len());
+            let planes = &mut src[..len];
+            if diff {
+                running_sum_u8(planes);
+            }
+            interleave_u8(planes, dst, ntex, n);
+        }
         (DataType::U16, true) => {
             let mut prev = 0u16;
             for (c, plane) in src.chunks_exact(ntex * 2).enumerate().take(n) {
@@ -1690,27 +1694,79 @@ pub fn deinterleave(src: &[u8], dst: &mut [u8], ntex: usize, pf: PixelFormat, di
             }
         }
         (dt, _) => match dt.size() {
-            1 => interleave_n::<1>(src, dst, ntex, n),
             2 => interleave_n::<2>(src, dst, ntex, n),
             _ => interleave_n::<4>(src, dst, ntex, n),
         },
     }
 }
 
-/// [`deinterleave`] of `n`-channel 8-bit difference-coded planes (the running sum carries on
-/// from one plane to the next, as the format writes it). Inlined, so that a call with a
-/// constant `n` loops with the texel size known.
-#[inline(always)]
-fn undiff_u8(src: &[u8], dst: &mut [u8], ntex: usize, n: usize) {
+/// The wrapping running sum of `buf`, in place: undoes 8-bit difference coding (the sum
+/// carries on from one plane to the next, as the format writes it).
+fn running_sum_u8(buf: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    let (buf, mut prev) = {
+        let mut chunks = buf.chunks_exact_mut(16);
+        let prev = running_sum_16s(&mut chunks);
+        (chunks.into_remainder(), prev)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
     let mut prev = 0u8;
-    for (c, plane) in src.chunks_exact(ntex).enumerate().take(n) {
-        for (px, &d) in dst.chunks_exact_mut(n).zip(plane) {
-            prev = prev.wrapping_add(d);
-            px[c] = prev;
-        }
+    for b in buf {
+        prev = prev.wrapping_add(*b);
+        *b = prev;
     }
 }
 
+/// [`running_sum_u8`] of whole 16-byte chunks; returns the total. Four shifted adds make each
+/// chunk's own sums, and the running total is a vector of its byte, carried by one add a chunk
+/// (byte additions wrap as the scalar's do, and are associative: the same bytes). Read back
+/// from the stored chunk instead, the total made the chunks serial again.
+#[cfg(target_arch = "x86_64")]
+fn running_sum_16s(chunks: &mut std::slice::ChunksExactMut<'_, u8>) -> u8 {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of x86-64's baseline; each load and store is an unaligned one of
+    // the 16 bytes of its chunk.
+    unsafe {
+        let mut total = _mm_setzero_si128();
+        for c in chunks {
+            let mut x = _mm_loadu_si128(c.as_ptr() as *const __m128i);
+            x = _mm_add_epi8(x, _mm_slli_si128::<1>(x));
+            x = _mm_add_epi8(x, _mm_slli_si128::<2>(x));
+            x = _mm_add_epi8(x, _mm_slli_si128::<4>(x));
+            x = _mm_add_epi8(x, _mm_slli_si128::<8>(x));
+            _mm_storeu_si128(c.as_mut_ptr() as *mut __m128i, _mm_add_epi8(x, total));
+            // The chunk's own sum (its byte 15) in every byte, added to the total.
+            let hi = _mm_unpackhi_epi8(x, x);
+            let own = _mm_shuffle_epi32::<0xff>(_mm_unpackhi_epi16(hi, hi));
+            total = _mm_add_epi8(total, own);
+        }
+        _mm_cvtsi128_si32(total) as u8
+    }
+}
+
+/// `n` planes of `ntex` bytes into `n`-byte texels; the usual channel counts with the texel
+/// size known at compile time (a runtime stride cost a bounds test and an index multiply per
+/// byte), four channels as whole texels (stored four bytes at a time, the loop vectorises).
+fn interleave_u8(src: &[u8], dst: &mut [u8], ntex: usize, n: usize) {
+    match n {
+        4 if src.len() >= 4 * ntex => {
+            let (p0, rest) = src.split_at(ntex);
+            let (p1, rest) = rest.split_at(ntex);
+            let (p2, p3) = rest.split_at(ntex);
+            let texels = dst
+                .chunks_exact_mut(4)
+                .zip(p0.iter().zip(p1).zip(p2.iter().zip(p3)));
+            for (px, ((&a, &b), (&c, &d))) in texels {
+                px.copy_from_slice(&[a, b, c, d]);
+            }
+        }
+        3 => interleave_n::<1>(src, dst, ntex, 3),
+        _ => interleave_n::<1>(src, dst, ntex, n),
+    }
+}
+
+/// Inlined, so that a call with a constant `n` loops with the texel size known.
+#[inline(always)]
 fn interleave_n<const DS: usize>(src: &[u8], dst: &mut [u8], ntex: usize, n: usize) {
     for (c, plane) in src.chunks_exact(ntex * DS).enumerate().take(n) {
         for (px, v) in dst.chunks_exact_mut(n * DS).zip(plane.chunks_exact(DS)) {

@@ -54,7 +54,7 @@ fn deinterleave_undoes_planar_difference_across_channels() {
     let mut planar = utils::interleaved_to_planar(&img, 2, 2, 1);
     utils::encode_difference(&mut planar, DataType::U8);
     let mut out = [0u8; 4];
-    deinterleave(&planar, &mut out, 2, pf(DataType::U8, 2), true);
+    deinterleave(&mut planar, &mut out, 2, pf(DataType::U8, 2), true);
     assert_eq!(out, img);
 
     let img16: Vec<u8> = [1000u16, 65000, 3, 7, 9, 60000]
@@ -64,14 +64,43 @@ fn deinterleave_undoes_planar_difference_across_channels() {
     let mut planar = utils::interleaved_to_planar(&img16, 2, 3, 2);
     utils::encode_difference(&mut planar, DataType::U16);
     let mut out = vec![0u8; img16.len()];
-    deinterleave(&planar, &mut out, 2, pf(DataType::U16, 3), true);
+    deinterleave(&mut planar, &mut out, 2, pf(DataType::U16, 3), true);
     assert_eq!(out, img16);
 
     let imgf: Vec<u8> = (0..24u8).collect(); // 3 texels × 2 channels × f32
-    let planar = utils::interleaved_to_planar(&imgf, 3, 2, 4);
+    let mut planar = utils::interleaved_to_planar(&imgf, 3, 2, 4);
     let mut out = vec![0u8; 24];
-    deinterleave(&planar, &mut out, 3, pf(DataType::F32, 2), false);
+    deinterleave(&mut planar, &mut out, 3, pf(DataType::F32, 2), false);
     assert_eq!(out, imgf);
+}
+
+/// The 8-bit difference decoding is the writer's encoding undone, at every channel count and
+/// at lengths around the 16-byte vectors the running sum takes (and the planes' boundaries
+/// inside them), on bytes that wrap; and 8-bit planes without it are the writer's planes
+/// interleaved back.
+#[test]
+fn deinterleave_undoes_the_writers_8_bit_difference_coding() {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut byte = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 24) as u8
+    };
+    for n in 1..=6 {
+        for ntex in [1, 2, 3, 5, 15, 16, 17, 31, 32, 33, 100, 1024, 1031] {
+            let img: Vec<u8> = (0..ntex * n).map(|_| byte()).collect();
+            for diff in [false, true] {
+                let mut planar = utils::interleaved_to_planar(&img, ntex, n, 1);
+                if diff {
+                    utils::encode_difference(&mut planar, DataType::U8);
+                }
+                let mut out = vec![0u8; img.len()];
+                deinterleave(&mut planar, &mut out, ntex, pf(DataType::U8, n), diff);
+                assert_eq!(out, img, "{n} channels, {ntex} texels, diff {diff}");
+            }
+        }
+    }
 }
 
 #[test]
