@@ -7,7 +7,7 @@
 
 use ptex::format::Res;
 
-use super::links::{from_edge, to_edge, Links};
+use super::links::{from_edge, to_edge, Links, Segment};
 use super::scratch;
 use crate::input::faceset::{Decoder, Face, FaceBytes, Fast8, Texels};
 
@@ -235,8 +235,7 @@ fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
         let wt = b.wx(b.i0) * b.wy(b.j0);
         return (wt > 0.0).then(|| {
             let o = (b.j0 * b.w + b.i0) * ps;
-            let v = dec.rgba(&data[o..o + ps]);
-            quotient(v.map(|x| 0.0 + x * wt), 0.0 + wt)
+            mean_of_one(dec.rgba(&data[o..o + ps]), wt)
         });
     }
     let (acc, total) = match dec.fast8() {
@@ -245,6 +244,13 @@ fn box_mean(b: &BoxRange, data: &[u8], ps: usize, dec: &Decoder) -> Option<Px> {
         _ => b.sum_any(data, ps, dec),
     };
     (total > 0.0).then(|| quotient(acc, total))
+}
+
+/// The weighted mean of one term `p` of weight `w`, as a sum that starts at 0 makes it
+/// (Σ w·p / Σ w): a box inside one texel, and [`across`] over one segment.
+#[inline(always)]
+fn mean_of_one(p: Px, w: f32) -> Px {
+    quotient(p.map(|x| 0.0 + x * w), 0.0 + w)
 }
 
 /// a / d per channel, written out: through `[f32; 4]::map` the four divisions stayed scalar
@@ -676,8 +682,13 @@ impl Extended {
         };
         let (xs, ys) = (bounds(w), bounds(h));
         let at = |b: &[f32], k: isize| b[(k + RING as isize) as usize];
+        let one_texel: [Option<OneTexel>; 4] =
+            std::array::from_fn(|e| OneTexel::new(faces, dec, links, f, e, res, &held));
         // The ghost of cell (i, j) beyond edge e: the neighbours' texels over its footprint.
         let mut ghost = |e: usize, i: isize, j: isize| {
+            if let Some(v) = one_texel[e].as_ref().and_then(|o| o.ghost(dec, e, i, j)) {
+                return Some(v);
+            }
             let (x0, x1) = (at(&xs, i), at(&xs, i + 1));
             let (y0, y1) = (at(&ys, j), at(&ys, j + 1));
             across(faces, dec, links, f, e, x0, x1, y0, y1, &held, &mut sums)
@@ -1198,6 +1209,121 @@ impl<'a> Held<'a> {
     }
 }
 
+/// An edge linked whole to one face (scale 1, the common case) that is no finer along it nor
+/// across it (the same resolution, most of all): each ghost cell lies inside one of its texels.
+/// Resolutions are powers of two up to 2^15, so every coordinate [`across`] computes for such
+/// a cell is dyadic and exact: its box weight and segment length are the same powers of two
+/// for every cell of the edge, and the ghost is that texel's value through the same float
+/// operations, with no mapping, clipping or texel range per cell (those were ~550
+/// instructions of each ghost cell). Beside a finer face the box sums dominate, and
+/// [`across`] makes the ghosts.
+struct OneTexel<'a> {
+    /// The neighbour's texels, or its constant value.
+    texels: OneTexelData<'a>,
+    segment: Segment,
+    /// The neighbour's resolution.
+    gw: usize,
+    gh: usize,
+    /// Own cells across the edge: a ring deeper than this leaves the neighbour.
+    depth: isize,
+    /// Box weight (wx·wy, in the neighbour's texels) and segment length (in t).
+    wt: f32,
+    len: f32,
+    /// Own resolution, and its cell size.
+    w: isize,
+    h: isize,
+    cw: f32,
+    ch: f32,
+}
+
+enum OneTexelData<'a> {
+    Texels(&'a [u8]),
+    Constant(Px),
+}
+
+impl<'a> OneTexel<'a> {
+    fn new(
+        faces: &[Face],
+        dec: &Decoder,
+        links: &Links,
+        f: usize,
+        e: usize,
+        res: Res,
+        held: &'a Held<'_>,
+    ) -> Option<Self> {
+        let [s] = links.segments[f][e].as_slice() else {
+            return None;
+        };
+        let whole = s.t0 == 0.0 && s.t1 == 1.0 && (s.s1 - s.s0).abs() == 1.0;
+        if !whole {
+            return None;
+        }
+        let g = &faces[s.face as usize];
+        let texels = match &g.texels {
+            Texels::Constant(d) => OneTexelData::Constant(dec.rgba(&d[..dec.pixel_size()])),
+            _ => OneTexelData::Texels(held.get(s.face)?),
+        };
+        let (w, h) = (res.u(), res.v());
+        let (gw, gh) = (g.res.u(), g.res.v());
+        let (along, across) = if e.is_multiple_of(2) { (w, h) } else { (h, w) };
+        let (g_along, g_across) = if s.edge.is_multiple_of(2) {
+            (gw, gh)
+        } else {
+            (gh, gw)
+        };
+        if g_along > along || g_across > across {
+            return None;
+        }
+        let frac = |m: usize, n: usize| m as f32 / n as f32;
+        Some(Self {
+            texels,
+            segment: *s,
+            gw,
+            gh,
+            depth: across as isize,
+            wt: frac(g_along, along) * frac(g_across, across),
+            len: 1.0 / along as f32,
+            w: w as isize,
+            h: h as isize,
+            cw: 1.0 / w as f32,
+            ch: 1.0 / h as f32,
+        })
+    }
+
+    /// The ghost of cell (i, j) beyond edge `e`, as [`across`] makes it; `None` where the cell
+    /// is deeper than the neighbour (left to [`across`]).
+    #[inline]
+    fn ghost(&self, dec: &Decoder, e: usize, i: isize, j: isize) -> Option<Px> {
+        let ring = match e {
+            0 => -j,
+            1 => i - self.w + 1,
+            2 => j - self.h + 1,
+            _ => -i,
+        };
+        if ring > self.depth {
+            return None;
+        }
+        let q = match self.texels {
+            OneTexelData::Constant(p) => p,
+            OneTexelData::Texels(data) => {
+                // The cell's centre, carried across the edge, lies inside the one texel.
+                let (cu, cv) = ((i as f32 + 0.5) * self.cw, (j as f32 + 0.5) * self.ch);
+                let (t, d) = to_edge(e, cu, cv);
+                let s = &self.segment;
+                let (pu, pv) = from_edge(s.edge as usize, s.map(t), -d);
+                let gi = floor_index(pu * self.gw as f32).min(self.gw - 1);
+                let gj = floor_index(pv * self.gh as f32).min(self.gh - 1);
+                let ps = dec.pixel_size();
+                let o = (gj * self.gw + gi) * ps;
+                // box_mean's one-texel term.
+                mean_of_one(dec.rgba(&data[o..o + ps]), self.wt)
+            }
+        };
+        // across's sum over its one segment.
+        Some(mean_of_one(q, self.len))
+    }
+}
+
 /// A hint to bring the cache line at `p` in (no effect on any value).
 #[inline(always)]
 fn prefetch(p: *const u8) {
@@ -1496,5 +1622,149 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The one-texel ghosts are [`across`]'s, bit for bit: every pairing of the two faces'
+    /// edges, neighbours as fine as the face or coarser along it, across it or both, both
+    /// rings, f32 texels from subnormal to huge (and −0), and a constant neighbour. Beside a
+    /// finer face the fast path must leave every edge alone.
+    #[test]
+    fn one_texel_ghosts_are_across_bit_for_bit() {
+        let dec = decoder();
+        let value = |i: usize, j: usize, c: usize| -> f32 {
+            match (i * 7 + j * 13 + c * 5) % 9 {
+                // Odd subnormals: a weight step that is left out changes their bits.
+                0 => f32::from_bits(3 + 2 * (i + j) as u32),
+                1 => -0.0,
+                2 => 3.0e30,
+                k => k as f32 * 0.37 - 1.1,
+            }
+        };
+        let sizes = [
+            ((3, 2), (3, 2)),
+            ((3, 2), (1, 2)),
+            ((2, 3), (2, 1)),
+            ((4, 4), (2, 1)),
+            ((1, 1), (0, 0)),
+            ((1, 0), (1, 0)),
+            // Finer along, across or both: left to across.
+            ((3, 3), (4, 3)),
+            ((3, 3), (3, 4)),
+            ((2, 2), (3, 3)),
+        ];
+        let (mut fast, mut compared) = (0, 0);
+        for e in 0..4 {
+            for e2 in 0..4 {
+                for ((ou, ov), (gu, gv)) in sizes {
+                    for constant in [false, true] {
+                        let mut faces = vec![
+                            face(Res::new(ou, ov), value),
+                            face(Res::new(gu, gv), |i, j, c| value(j, i + 3, c)),
+                        ];
+                        if constant {
+                            faces[1].texels = Texels::Constant(0.625f32.to_le_bytes().repeat(3));
+                            faces[1].constant = true;
+                        }
+                        for (f, (g, ef, eg)) in [(0usize, (1, e, e2)), (1, (0, e2, e))] {
+                            faces[f].info.res = faces[f].res;
+                            faces[f].info.adjfaces[ef] = g;
+                            faces[f].info.adjedges |= (eg as u8) << (2 * ef);
+                        }
+                        let links = Links::build(&faces);
+                        let held = Held::new(&faces, &links, 0);
+                        let res = faces[0].res;
+                        let one = OneTexel::new(&faces, &dec, &links, 0, e, res, &held);
+                        let (w, h) = (res.u() as isize, res.v() as isize);
+                        let r = RING as isize;
+                        let cells: Vec<(isize, isize)> = match e {
+                            0 => (0..w).flat_map(|i| (-r..0).map(move |j| (i, j))).collect(),
+                            1 => (0..h)
+                                .flat_map(|j| (w..w + r).map(move |i| (i, j)))
+                                .collect(),
+                            2 => (0..w)
+                                .flat_map(|i| (h..h + r).map(move |j| (i, j)))
+                                .collect(),
+                            _ => (0..h).flat_map(|j| (-r..0).map(move |i| (i, j))).collect(),
+                        };
+                        for (i, j) in cells {
+                            let b = |k: isize, n: isize| k as f32 / n as f32;
+                            let (x0, x1, y0, y1) = (b(i, w), b(i + 1, w), b(j, h), b(j + 1, h));
+                            let Some(got) = one.as_ref().and_then(|o| o.ghost(&dec, e, i, j))
+                            else {
+                                continue;
+                            };
+                            let want = across(
+                                &faces,
+                                &dec,
+                                &links,
+                                0,
+                                e,
+                                x0,
+                                x1,
+                                y0,
+                                y1,
+                                &held,
+                                &mut LineSums::default(),
+                            );
+                            let want = want.expect("a one-texel ghost has a neighbour");
+                            let at = format!(
+                                "edge {e} to edge {e2}, {res} beside {}, constant {constant}, \
+                                 cell ({i}, {j})",
+                                faces[1].res
+                            );
+                            assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "{at}");
+                            // And the value itself: the area average of the neighbour's
+                            // texels over the cell's box carried across the edge (f64, texel
+                            // by texel), which inside one texel is that texel. Where a weight
+                            // step rounds an odd subnormal, only the bits above hold.
+                            let s = links.segments[0][e][0];
+                            let [(pu0, pv0), (pu1, pv1)] = [(x0, y0), (x1, y1)].map(|(x, y)| {
+                                let (t, d) = to_edge(e, x, y);
+                                from_edge(s.edge as usize, s.map(t), -d)
+                            });
+                            let expect = if constant {
+                                [0.625f32; 3]
+                            } else {
+                                exact(
+                                    &faces[1],
+                                    pu0.min(pu1),
+                                    pu0.max(pu1),
+                                    pv0.min(pv1),
+                                    pv0.max(pv1),
+                                )
+                                .map(|x| x as f32)
+                            };
+                            if expect.iter().all(|x| x.is_normal() || *x == 0.0) {
+                                assert_eq!(got[..3], expect, "{at}: the texel's value");
+                            }
+                            compared += 1;
+                        }
+                        let finer = {
+                            let g = faces[1].res;
+                            let (a, c) = if e % 2 == 0 {
+                                (res.u(), res.v())
+                            } else {
+                                (res.v(), res.u())
+                            };
+                            let (ga, gc) = if e2 % 2 == 0 {
+                                (g.u(), g.v())
+                            } else {
+                                (g.v(), g.u())
+                            };
+                            ga > a || gc > c
+                        };
+                        assert_eq!(
+                            one.is_some(),
+                            !finer,
+                            "edge {e} to {e2}, {res} beside {}",
+                            faces[1].res
+                        );
+                        fast += usize::from(one.is_some());
+                    }
+                }
+            }
+        }
+        assert!(fast >= 100, "the fast path took {fast} edges");
+        assert!(compared > 1000, "{compared} cells compared");
     }
 }
