@@ -19,6 +19,7 @@
 
 use format::manifest::{band_edge, BandRecord};
 use ptex::format::Res;
+use rayon::prelude::*;
 
 use super::array::{ArrayKind, TextureArray};
 use super::links::Links;
@@ -310,64 +311,91 @@ impl BandLayout {
         );
         let vertex = self.vertex_values(values, links);
         let bpp = fmt.bytes();
-        let out = &mut a.levels[0];
-        // A level's samples stored as one run (the run store is the per-texel one, vectorised:
-        // stored sample by sample, the format test and the call were per sample), clamped
-        // first in a copy where the source is unit range (the next level reduces the unclamped).
-        let mut clamped: Vec<Px> = Vec::new();
-        let mut put = |ch: &Chain, l: u32, samples: &[Px]| {
-            let at = ch.first as usize + level_offset(ch.n, l) as usize;
-            let run = if unit_range {
-                clamped.clear();
-                clamped.extend(samples.iter().map(|p| p.map(|x| x.clamp(0.0, 1.0))));
-                &clamped[..]
-            } else {
-                samples
-            };
-            store_all(
-                fmt,
-                run,
-                alpha_one,
-                &mut out[at * bpp..(at + run.len()) * bpp],
-            );
-        };
-        // Chain by chain, its samples made and dropped: the samples of every chain at once
-        // took as much memory again as the faces' kept values.
+        // The chains lie one after another: each writes its own run of the texture, so they
+        // are made in parallel (the same bytes whatever the order).
+        let mut runs: Vec<&mut [u8]> = Vec::with_capacity(self.chains.len());
+        let mut rest: &mut [u8] = &mut a.levels[0];
+        let mut at = 0;
         for ch in &self.chains {
-            let mut s = self.chain_samples(ch, values, &vertex);
-            put(ch, 0, &s);
-            // Levels 1 to a − 1 of a chain of n = 2^a (the lookup never reads a level without
-            // a midpoint sample): each the [1 2 1]/4 filter of the level before, with its
-            // vertex samples — the ends, and the midpoint where subfaces meet a quad — kept at
-            // level 0's V. The faces at a vertex pick their levels each from their own
-            // footprint along their own edges, which differ in length, so no finer rule could
-            // make them agree; with V at every level they agree at every vertex whatever
-            // levels they read.
-            let mid = ch.pieces.len() > 1;
-            for l in 1..ch.n.trailing_zeros() {
-                let mut next = reduce(&s);
-                let m = next.len() - 1;
-                next[0] = s[0];
-                next[m] = s[s.len() - 1];
-                if mid {
-                    next[m / 2] = s[(s.len() - 1) / 2];
-                }
-                s = next;
-                put(ch, l, &s);
-            }
+            debug_assert_eq!(ch.first as usize, at, "chains are laid out in order");
+            let len = chain_len(ch.n) as usize;
+            let (run, tail) = std::mem::take(&mut rest).split_at_mut(len * bpp);
+            runs.push(run);
+            rest = tail;
+            at += len;
         }
         let flat: Vec<Option<Vec<u8>>> = self
             .chains
-            .iter()
-            .map(|ch| {
-                let at = |k: usize| (ch.first as usize + k) * bpp;
-                let first = &a.levels[0][at(0)..at(0) + bpp];
+            .par_iter()
+            .zip(runs)
+            .map_init(ChainScratch::default, |scratch, (ch, run)| {
+                self.chain_texture(
+                    ch, values, &vertex, fmt, alpha_one, unit_range, scratch, run,
+                );
+                // A chain whose level-0 samples are all the same texel is flat.
+                let first = &run[..bpp];
                 (1..ch.n as usize + 1)
-                    .all(|k| &a.levels[0][at(k)..at(k) + bpp] == first)
+                    .all(|k| &run[k * bpp..(k + 1) * bpp] == first)
                     .then(|| first.to_vec())
             })
             .collect();
         BandTexture { array: a, flat }
+    }
+
+    /// One chain's levels into `run` (its part of the band texture): level 0 its samples,
+    /// levels 1 to a − 1 of a chain of n = 2^a (the lookup never reads a level without a
+    /// midpoint sample) each the [1 2 1]/4 filter of the level before, with its vertex samples
+    /// — the ends, and the midpoint where subfaces meet a quad — kept at level 0's V. The faces
+    /// at a vertex pick their levels each from their own footprint along their own edges,
+    /// which differ in length, so no finer rule could make them agree; with V at every level
+    /// they agree at every vertex whatever levels they read.
+    #[allow(clippy::too_many_arguments)]
+    fn chain_texture<'v>(
+        &self,
+        ch: &Chain,
+        values: &'v [Option<FaceBand>],
+        vertex: &[Px],
+        fmt: TexelFormat,
+        alpha_one: bool,
+        unit_range: bool,
+        scratch: &mut ChainScratch<'v>,
+        run: &mut [u8],
+    ) {
+        let bpp = fmt.bytes();
+        self.chain_samples_into(ch, values, vertex, scratch);
+        let ChainScratch {
+            samples,
+            next,
+            clamped,
+            ..
+        } = scratch;
+        // A level's samples stored as one run (the run store is the per-texel one,
+        // vectorised), clamped first in a copy where the source is unit range (the next level
+        // reduces the unclamped).
+        let mut put = |l: u32, level: &[Px]| {
+            let at = level_offset(ch.n, l) as usize * bpp;
+            let level = if unit_range {
+                clamped.clear();
+                clamped.extend(level.iter().map(|p| p.map(|x| x.clamp(0.0, 1.0))));
+                &clamped[..]
+            } else {
+                level
+            };
+            store_all(fmt, level, alpha_one, &mut run[at..at + level.len() * bpp]);
+        };
+        put(0, samples);
+        let mid = ch.pieces.len() > 1;
+        for l in 1..ch.n.trailing_zeros() {
+            reduce_into(samples, next);
+            let m = next.len() - 1;
+            next[0] = samples[0];
+            next[m] = samples[samples.len() - 1];
+            if mid {
+                next[m / 2] = samples[(samples.len() - 1) / 2];
+            }
+            std::mem::swap(samples, next);
+            put(l, samples);
+        }
     }
 
     /// Face f's value at chain sample k of its edge e (None where the edge does not cover it).
@@ -417,38 +445,47 @@ impl BandLayout {
             .collect()
     }
 
-    /// B at every sample of one chain (ends and T-junction midpoints exactly V).
-    fn chain_samples(&self, ch: &Chain, values: &[Option<FaceBand>], vertex: &[Px]) -> Vec<Px> {
+    /// B at every sample of one chain (ends and T-junction midpoints exactly V), into the
+    /// scratch's `samples` (its `parties` and `e` reused).
+    fn chain_samples_into<'v>(
+        &self,
+        ch: &Chain,
+        values: &'v [Option<FaceBand>],
+        vertex: &[Px],
+        ChainScratch {
+            parties,
+            e,
+            samples: b,
+            ..
+        }: &mut ChainScratch<'v>,
+    ) {
         let n = ch.n as usize;
         // Each party's samples and the chain indices they cover, found once per chain (not
         // per sample: a range costs two roundings).
-        let parties: Vec<(usize, &[Px])> = ch
-            .parties
-            .iter()
-            .filter_map(|&(f, ed)| {
-                let (f, ed) = (f as usize, ed as usize);
-                let r = self.refs[f][ed];
-                let start = *r.samples(self.chains[r.chain as usize].n as usize).start();
-                Some((start, values[f].as_ref()?.edges[ed].as_slice()))
-            })
-            .collect();
+        parties.clear();
+        parties.extend(ch.parties.iter().filter_map(|&(f, ed)| {
+            let (f, ed) = (f as usize, ed as usize);
+            let r = self.refs[f][ed];
+            let start = *r.samples(self.chains[r.chain as usize].n as usize).start();
+            Some((start, values[f].as_ref()?.edges[ed].as_slice()))
+        }));
         // E: the mean of the parties' values at each sample.
-        let e: Vec<Px> = (0..n + 1)
-            .map(|k| {
-                let mut sum = [0f32; 4];
-                let mut m = 0usize;
-                for &(start, v) in &parties {
-                    if let Some(p) = k.checked_sub(start).and_then(|i| v.get(i)) {
-                        for c in 0..4 {
-                            sum[c] += p[c];
-                        }
-                        m += 1;
+        e.clear();
+        e.extend((0..n + 1).map(|k| {
+            let mut sum = [0f32; 4];
+            let mut m = 0usize;
+            for &(start, v) in parties.iter() {
+                if let Some(p) = k.checked_sub(start).and_then(|i| v.get(i)) {
+                    for c in 0..4 {
+                        sum[c] += p[c];
                     }
+                    m += 1;
                 }
-                quotient(sum, m.max(1) as f32)
-            })
-            .collect();
-        let mut b = e.clone();
+            }
+            quotient(sum, m.max(1) as f32)
+        }));
+        b.clear();
+        b.extend_from_slice(e);
         for p in &ch.pieces {
             let (k0, k1) = (
                 (p.c0 * n as f32).round() as usize,
@@ -474,7 +511,6 @@ impl BandLayout {
             b[k0] = v0;
             b[k1] = v1;
         }
-        b
     }
 
     /// The `bands` table: per face its class and slice (as `faces`) and its four edges' chains.
@@ -525,25 +561,35 @@ impl BandLayout {
     }
 }
 
-/// The next level of a chain: [1 2 1]/4 at its samples, the mean of the end pair at the ends.
-fn reduce(p: &[Px]) -> Vec<Px> {
+/// The buffers one thread's chains reuse (a chain's levels were a handful of allocations).
+#[derive(Default)]
+struct ChainScratch<'v> {
+    parties: Vec<(usize, &'v [Px])>,
+    e: Vec<Px>,
+    samples: Vec<Px>,
+    next: Vec<Px>,
+    clamped: Vec<Px>,
+}
+
+/// The next level of a chain (into `out`): [1 2 1]/4 at its samples, the mean of the end pair
+/// at the ends.
+fn reduce_into(p: &[Px], out: &mut Vec<Px>) {
     let n = (p.len() - 1) / 2;
     let last = p.len() - 1;
-    (0..n + 1)
-        .map(|k| {
-            let mut q = [0f32; 4];
-            for c in 0..4 {
-                q[c] = if k == 0 {
-                    0.5 * (p[0][c] + p[1][c])
-                } else if k == n {
-                    0.5 * (p[last][c] + p[last - 1][c])
-                } else {
-                    0.25 * p[2 * k - 1][c] + 0.5 * p[2 * k][c] + 0.25 * p[2 * k + 1][c]
-                };
-            }
-            q
-        })
-        .collect()
+    out.clear();
+    out.extend((0..n + 1).map(|k| {
+        let mut q = [0f32; 4];
+        for c in 0..4 {
+            q[c] = if k == 0 {
+                0.5 * (p[0][c] + p[1][c])
+            } else if k == n {
+                0.5 * (p[last][c] + p[last - 1][c])
+            } else {
+                0.25 * p[2 * k - 1][c] + 0.5 * p[2 * k][c] + 0.25 * p[2 * k + 1][c]
+            };
+        }
+        q
+    }));
 }
 
 impl Ctx<'_> {
