@@ -160,6 +160,12 @@ pub enum MeshErrorKind {
     /// A statement of an OBJ file that cannot be right; `line` is 1-based, as editors count.
     #[error("OBJ line {line}: {msg}")]
     ObjLine { line: usize, msg: String },
+    /// An MTL file's content (the error's path is the MTL file).
+    #[error("MTL: {0}")]
+    Mtl(String),
+    /// 1-based line of an MTL file (the error's path is the MTL file).
+    #[error("MTL line {line}: {msg}")]
+    MtlLine { line: usize, msg: String },
     /// A file that parsed but holds no polygon at all (text that is not a mesh, say).
     #[error("the file has no polygons (no OBJ `f` line, no glTF triangle)")]
     NoPolygons,

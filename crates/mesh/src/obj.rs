@@ -170,21 +170,13 @@ pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshErr
             return Err(line_err(i, "mtllib names no file".into()));
         }
         let mtl_path = dir.join(rest);
-        // Guarded like the OBJ parser: a malformed MTL must not take the process down.
-        let (mats, _) = std::panic::catch_unwind(|| tobj::load_mtl(&mtl_path))
-            .map_err(|_| {
-                line_err(
-                    i,
-                    format!("mtllib {}: the MTL parser failed", mtl_path.display()),
-                )
-            })?
-            .map_err(|e| line_err(i, format!("mtllib {}: {e}", mtl_path.display())))?;
+        let mats = load_mtl(&mtl_path)?;
         let mtl_dir = mtl_path.parent().unwrap_or(Path::new("")).to_path_buf();
         for m in mats {
             let base_color = match &m.diffuse_texture {
                 None => None,
                 Some(spec) => Some(map_kd(spec, &mtl_dir).map_err(|msg| {
-                    MeshError::from(MeshErrorKind::ObjContent(format!(
+                    MeshError::from(MeshErrorKind::Mtl(format!(
                         "material {:?}: map_Kd {spec:?}: {msg}",
                         m.name
                     )))
@@ -292,6 +284,41 @@ pub fn load_obj_textured(path: impl AsRef<Path>) -> Result<TexturedMesh, MeshErr
         materials,
         v_up: true,
     })
+}
+
+/// The materials of one MTL file, through `tobj::load_mtl_buf`. tobj 4.0.5 unwraps a colour
+/// (`Ka`, `Kd`, `Ks`, `Ke`) of fewer than three numbers, so those lines are refused here first,
+/// by line; what tobj reports itself names the file only.
+fn load_mtl(path: &Path) -> Result<Vec<tobj::Material>, MeshError> {
+    let at_file = |kind: MeshErrorKind| MeshError::from(kind).with_path(Some(path));
+    let bytes = std::fs::read(path).map_err(|e| at_file(MeshErrorKind::Io(e)))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        at_file(MeshErrorKind::Mtl(format!(
+            "not UTF-8 text (byte {})",
+            e.valid_up_to()
+        )))
+    })?;
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            let n = words.take(3).count();
+            if n < 3 {
+                return Err(at_file(MeshErrorKind::MtlLine {
+                    line: i + 1,
+                    msg: format!("{key} has {n} of the 3 numbers a colour needs"),
+                }));
+            }
+        }
+    }
+    // Guarded like the OBJ parser: tobj is trusted not to panic on what passed the check above.
+    let (mats, _) = std::panic::catch_unwind(|| tobj::load_mtl_buf(&mut text.as_bytes()))
+        .map_err(|_| {
+            at_file(MeshErrorKind::Mtl(
+                "the parser failed on malformed input".into(),
+            ))
+        })?
+        .map_err(|e| at_file(MeshErrorKind::Mtl(e.to_string())))?;
+    Ok(mats)
 }
 
 /// A `map_Kd` value: options, then the file name (which may hold spaces). `-clamp on` clamps

@@ -65,6 +65,11 @@ fn bake_model_findings_are_errors_naming_the_model() {
                 "gltf-base-colour-image-buffer-view-without-mime-type",
                 "grid.glb: glTF: materials[0]'s base colour texture is images[0], which has a bufferView but no mimeType",
             ),
+            // tobj 4.0.5 unwraps a colour of fewer than three numbers.
+            (
+                "obj-mtl-colour-with-two-numbers",
+                "t.mtl: MTL line 2: Ka has 2 of the 3 numbers a colour needs",
+            ),
         ],
         |dir, b| {
             let model = top(b, &[".obj", ".gltf", ".glb"]).expect("a model");
