@@ -884,10 +884,8 @@ impl encode::LevelSink for KtxSink<'_> {
         offset: u64,
         bytes: &[u8],
     ) -> Result<(), OutputError> {
-        use std::os::unix::fs::FileExt;
         let s = self.staged(array)?;
-        s.file
-            .write_all_at(bytes, s.level_offsets[level] + offset)
+        output::dir::write_all_at(&s.file, bytes, s.level_offsets[level] + offset)
             .map_err(|e| s.io("cannot write the staged file", e))
     }
 

@@ -32,6 +32,38 @@ pub const STAGING_TAG: &str = "ptexpack-staging";
 /// `RENAME_EXCHANGE`: `.<name>.ptexpack-trash.<pid>[.<n>]`.
 pub const TRASH_TAG: &str = "ptexpack-trash";
 
+/// The most bytes one write hands the kernel. A write of many MiB into a new part of a file
+/// takes its page-cache folios whole from the page allocator, and on this machine class (a VM
+/// whose freed memory goes back to the host in large blocks) zeroing such a fresh folio cost
+/// more than the copy: the 4,096-face benchmark input's 358 MB array, written in its batches
+/// of tens of MB, took 0.87–1.06 s of system time, and in 1 MiB pieces 0.27–0.33 s. A piece
+/// this size is still far above the cost of a system call.
+const WRITE_PIECE: usize = 1 << 20;
+
+/// A file whose writes go to the kernel in pieces of at most [`WRITE_PIECE`] bytes.
+struct Pieces<'a>(&'a mut File);
+
+impl Write for Pieces<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(&buf[..buf.len().min(WRITE_PIECE)])
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// `file.write_all_at(bytes, offset)` in pieces of at most [`WRITE_PIECE`] bytes.
+pub fn write_all_at(file: &File, bytes: &[u8], offset: u64) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    let mut at = offset;
+    for piece in bytes.chunks(WRITE_PIECE) {
+        file.write_all_at(piece, at)?;
+        at += piece.len() as u64;
+    }
+    Ok(())
+}
+
 /// Staging and trash directories of this process that still exist: what a SIGINT/SIGTERM
 /// handler removes ([`remove_live_staging`]). The commit holds the lock while it swaps, so a
 /// signal's clean-up never runs between the two halves of a swap.
@@ -523,7 +555,7 @@ impl OutputDir {
             .create_new(true)
             .open(&staged)
             .map_err(|e| io("cannot create the staged file", e))?;
-        let n = f(&mut file).map_err(|e| e.in_file(&target))?;
+        let n = f(&mut Pieces(&mut file)).map_err(|e| e.in_file(&target))?;
         if self.sync {
             file.sync_all()
                 .map_err(|e| io("cannot flush the staged file", e))?;
@@ -703,6 +735,31 @@ mod tests {
         assert_eq!(fs::read(out.join("x.bin"))?, [1, 2, 3]);
         assert_eq!(names(&t.0.join("a/b"))?, ["out"]);
         assert!(!listed(&staging));
+        Ok(())
+    }
+
+    /// Files of several write pieces come out whole, through a staged write and through
+    /// `write_all_at` at an offset (each piece at its own place).
+    #[test]
+    #[cfg_attr(miri, ignore = "megabytes through the interpreter")]
+    fn writes_of_several_pieces_keep_every_byte_in_place() -> R {
+        let t = Tmp::new("pieces")?;
+        let out = t.0.join("out");
+        let n = 2 * WRITE_PIECE + 12_345;
+        let bytes: Vec<u8> = (0..n).map(|k| (k % 251) as u8).collect();
+        let mut d = OutputDir::begin(&out)?;
+        d.write("big.bin", &bytes)?;
+        let scratch = d.scratch("at.bin")?;
+        write_all_at(&scratch, &bytes, 3)?;
+        let mut back = vec![0u8; n + 3];
+        std::os::unix::fs::FileExt::read_exact_at(&scratch, &mut back, 0)?;
+        assert_eq!(&back[..3], [0, 0, 0], "nothing before the offset");
+        assert!(back[3..] == bytes[..], "write_all_at's pieces in place");
+        d.commit()?;
+        assert!(
+            fs::read(out.join("big.bin"))? == bytes,
+            "the staged write whole"
+        );
         Ok(())
     }
 
