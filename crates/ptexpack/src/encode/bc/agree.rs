@@ -1722,8 +1722,8 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             continue;
         };
         let want = choices[(v.first + v.cur as u32) as usize];
-        let ch = index::choices(fmt, blk, v.texel as usize, &|x| decode_block(fmt, x));
-        if let Some(choice) = ch.iter().find(|c| c.texel == want) {
+        let ch = index::choices_of(fmt, blk, &[v.texel as usize], &|x| decode_block(fmt, x));
+        if let Some(choice) = ch.iter().flatten().find(|c| c.texel == want) {
             index::apply(fmt, blk, v.texel as usize, choice);
         }
     }

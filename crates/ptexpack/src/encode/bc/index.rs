@@ -208,7 +208,9 @@ pub struct Choice {
 }
 
 /// Every distinct value texel `t` of `block` can take by its index fields alone, decoded
-/// with `decode` (the decoder the measure uses), the block's current value first.
+/// with `decode` (the decoder the measure uses), the block's current value first: one
+/// decode per value, the reference the tests hold [`choices_of`] to.
+#[cfg(test)]
 pub fn choices(
     format: TexelFormat,
     block: &[u8],
@@ -244,9 +246,12 @@ pub fn choices(
     out
 }
 
-/// [`choices`] of each of `texels` of `block` (each the list [`choices`] gives it: a texel's
-/// value does not depend on the other texels' index bits), decoding the block once per
-/// combination of index values rather than once per texel and combination.
+/// Every distinct value each of `texels` of `block` can take by its index fields alone (a
+/// texel's value does not depend on the other texels' index bits), as `decode` (the
+/// decoder the measure uses) gives it, the block's current value first: for BC7 computed
+/// from the
+/// block's endpoints and weights ([`Bc7Palette`]), for the other formats by decoding the
+/// block once per combination of index values rather than once per texel and combination.
 pub fn choices_of(
     format: TexelFormat,
     block: &[u8],
@@ -257,28 +262,33 @@ pub fn choices_of(
     if fs.iter().all(|f| f.is_empty()) {
         return vec![Vec::new(); texels.len()];
     }
-    // Mode 6 (what the BC7 refit writes): one subset, its palette read from the endpoints,
-    // which is what decoding each index gives (refit7's tests).
-    let bc7 = matches!(format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb);
-    if let Some(pal) = bc7.then(|| super::refit7::mode6_palette(block)).flatten() {
-        return fs
+    // BC7: each texel's values from the block's endpoints and weights, as the decoder
+    // computes them (one decode per combination of index values was most of the edits' setup).
+    if matches!(format, TexelFormat::Bc7Unorm | TexelFormat::Bc7Srgb) {
+        let Some(pal) = Bc7Palette::read(block) else {
+            return vec![Vec::new(); texels.len()];
+        };
+        return texels
             .iter()
-            .map(|f| {
+            .zip(&fs)
+            .map(|(&t, f)| {
                 let Some(&f0) = f.first() else {
                     return Vec::new();
                 };
-                let cur = get(block, f0);
+                let cur = [get(block, f0), f.get(1).map_or(0, |&g| get(block, g))];
                 let mut o = vec![Choice {
-                    values: [cur, 0],
-                    texel: pal[cur as usize & 15],
+                    values: cur,
+                    texel: pal.texel(t, cur[0], cur[1]),
                 }];
                 for v0 in 0..1u32 << f0.bits {
-                    let texel = pal[v0 as usize & 15];
-                    if !o.iter().any(|c| c.texel == texel) {
-                        o.push(Choice {
-                            values: [v0, 0],
-                            texel,
-                        });
+                    for v1 in 0..f.get(1).map_or(1, |g| 1u32 << g.bits) {
+                        let texel = pal.texel(t, v0, v1);
+                        if !o.iter().any(|c| c.texel == texel) {
+                            o.push(Choice {
+                                values: [v0, v1],
+                                texel,
+                            });
+                        }
                     }
                 }
                 o
@@ -329,6 +339,180 @@ pub fn choices_of(
     out
 }
 
+/// BC7 interpolation weights (of 64) of 2-, 3- and 4-bit indices.
+const W2: [u32; 4] = [0, 21, 43, 64];
+const W3: [u32; 8] = [0, 9, 18, 27, 37, 46, 55, 64];
+const W4: [u32; 16] = [0, 4, 9, 13, 17, 21, 26, 30, 34, 38, 43, 47, 51, 55, 60, 64];
+
+fn weights(bits: u32) -> &'static [u32] {
+    match bits {
+        2 => &W2,
+        3 => &W3,
+        _ => &W4,
+    }
+}
+
+/// Per texel the subset of each 2-subset and each 3-subset BC7 partition, as the decoder
+/// the measure uses reads them: found once by decoding, for each partition, a mode 1 (two
+/// subsets) or mode 2 (three) block whose subsets' first endpoints differ and whose indices
+/// are all 0.
+fn subsets() -> &'static [[[u8; 16]; 64]; 2] {
+    static TABLE: std::sync::OnceLock<[[[u8; 16]; 64]; 2]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [[[0u8; 16]; 64]; 2];
+        for p in 0..64u128 {
+            // Mode 1: 6 partition bits from bit 2, red endpoints of 6 bits from bit 8
+            // (subset 0's two, then subset 1's): subset 1's first red at 63.
+            let two = 1u128 << 1 | p << 2 | 63 << 20;
+            // Mode 2: 6 partition bits from bit 3, red endpoints of 5 bits from bit 9:
+            // subset 1's first red at 15, subset 2's at 31.
+            let three = 1u128 << 2 | p << 3 | 15 << 19 | 31 << 29;
+            for (k, b) in [two, three].into_iter().enumerate() {
+                let d = super::decode_block(TexelFormat::Bc7Unorm, &b.to_le_bytes());
+                for (i, px) in d.iter().enumerate() {
+                    t[k][p as usize][i] = match px[0] {
+                        0 => 0,
+                        255 if k == 1 => 2,
+                        _ => 1,
+                    };
+                }
+            }
+        }
+        t
+    })
+}
+
+/// What every texel of a BC7 block can decode to: its subsets' endpoints (8-bit, as the
+/// decoder expands them), the weight tables of its index sets, which set drives colour and
+/// which alpha, and the channel rotation (after the decoder, bcdec_rs). A texel's value is
+/// a function of these and its own index values alone.
+struct Bc7Palette {
+    subset: [u8; 16],
+    ends: [[u32; 4]; 6],
+    primary: &'static [u32],
+    /// Modes 4 and 5: the secondary set's weights, and whether it drives colour (the index
+    /// selection bit) rather than alpha.
+    secondary: Option<(&'static [u32], bool)>,
+    rotation: u32,
+}
+
+impl Bc7Palette {
+    /// `None` for the reserved mode (a block that decodes to transparent black).
+    fn read(block: &[u8]) -> Option<Self> {
+        const CB: [u32; 8] = [4, 6, 5, 7, 5, 7, 7, 5];
+        const AB: [u32; 8] = [0, 0, 0, 0, 6, 8, 7, 5];
+        const IB: [u32; 8] = [3, 3, 2, 2, 2, 2, 4, 2];
+        const IB2: [u32; 8] = [0, 0, 0, 0, 3, 2, 0, 0];
+        let x = bits_of(block);
+        let mode = (0..8u32).find(|&m| (x >> m) & 1 == 1)?;
+        let m = mode as usize;
+        let mut at = mode + 1;
+        let mut take = |n: u32| -> u32 {
+            let v = ((x >> at) & ((1u128 << n) - 1)) as u32;
+            at += n;
+            v
+        };
+        let (np, partition) = match m {
+            0 => (3, take(4)),
+            2 => (3, take(6)),
+            1 | 3 | 7 => (2, take(6)),
+            _ => (1, 0),
+        };
+        let (rotation, isb) = match m {
+            4 => (take(2), take(1) == 1),
+            5 => (take(2), false),
+            _ => (0, false),
+        };
+        let ne = 2 * np;
+        let mut ends = [[0u32; 4]; 6];
+        for c in 0..3 {
+            for e in ends.iter_mut().take(ne) {
+                e[c] = take(CB[m]);
+            }
+        }
+        if AB[m] > 0 {
+            for e in ends.iter_mut().take(ne) {
+                e[3] = take(AB[m]);
+            }
+        }
+        let pbit = matches!(m, 0 | 1 | 3 | 6 | 7);
+        if pbit {
+            for e in ends.iter_mut().take(ne) {
+                e.iter_mut().for_each(|v| *v <<= 1);
+            }
+            if m == 1 {
+                // One p-bit per subset, on its colour channels.
+                for s in 0..2 {
+                    let p = take(1);
+                    for e in &mut ends[2 * s..2 * s + 2] {
+                        e[..3].iter_mut().for_each(|v| *v |= p);
+                    }
+                }
+            } else {
+                for e in ends.iter_mut().take(ne) {
+                    let p = take(1);
+                    e.iter_mut().for_each(|v| *v |= p);
+                }
+            }
+        }
+        // Each endpoint to 8 bits, its high bits replicated below.
+        let expand = |v: u32, bits: u32| {
+            let v = v << (8 - bits);
+            v | v >> bits
+        };
+        for e in ends.iter_mut().take(ne) {
+            for v in &mut e[..3] {
+                *v = expand(*v, CB[m] + u32::from(pbit));
+            }
+            e[3] = if AB[m] > 0 {
+                expand(e[3], AB[m] + u32::from(pbit))
+            } else {
+                255
+            };
+        }
+        let subset = match np {
+            1 => [0; 16],
+            _ => subsets()[np - 2][partition as usize],
+        };
+        Some(Self {
+            subset,
+            ends,
+            primary: weights(IB[m]),
+            secondary: (IB2[m] > 0).then(|| (weights(IB2[m]), isb)),
+            rotation,
+        })
+    }
+
+    /// Texel `t` with primary index `v0` and secondary index `v1` (0 where there is none).
+    fn texel(&self, t: usize, v0: u32, v1: u32) -> [u8; 4] {
+        let s = self.subset[t] as usize;
+        let (a, b) = (self.ends[2 * s], self.ends[2 * s + 1]);
+        let w0 = self.primary[v0 as usize & (self.primary.len() - 1)];
+        let (colour, alpha) = match self.secondary {
+            None => (w0, w0),
+            Some((w, isb)) => {
+                let w1 = w[v1 as usize & (w.len() - 1)];
+                if isb {
+                    (w1, w0)
+                } else {
+                    (w0, w1)
+                }
+            }
+        };
+        let lerp = |c: usize, w: u32| ((a[c] * (64 - w) + b[c] * w + 32) >> 6) as u8;
+        let mut px = [
+            lerp(0, colour),
+            lerp(1, colour),
+            lerp(2, colour),
+            lerp(3, alpha),
+        ];
+        if let r @ 1..=3 = self.rotation {
+            px.swap(3, r as usize - 1);
+        }
+        px
+    }
+}
+
 /// Writes choice `c` of texel `t` into `block`.
 pub fn apply(format: TexelFormat, block: &mut [u8], t: usize, c: &Choice) {
     let f = fields(format, block, t);
@@ -359,11 +543,15 @@ mod tests {
     /// Random BC7 blocks of every mode (random bits after the mode prefix are valid blocks of
     /// that mode: every field value is legal).
     fn bc7_blocks() -> Vec<[u8; 16]> {
-        let mut seed = 7u64;
+        bc7_blocks_n(&mut 7u64, 40)
+    }
+
+    /// `n` random BC7 blocks of each mode.
+    fn bc7_blocks_n(seed: &mut u64, n: usize) -> Vec<[u8; 16]> {
         let mut out = Vec::new();
         for mode in 0..8u32 {
-            for _ in 0..40 {
-                let x = (noise(&mut seed) as u128) << 64 | noise(&mut seed) as u128;
+            for _ in 0..n {
+                let x = (noise(seed) as u128) << 64 | noise(seed) as u128;
                 let x = (x << (mode + 1)) | (1u128 << mode);
                 out.push(x.to_le_bytes());
             }
@@ -406,14 +594,20 @@ mod tests {
         assert!(modes.iter().all(|&n| n == 40), "{modes:?}");
     }
 
-    /// `choices_of` gives each texel the list `choices` gives it, on every BC7 mode (mode 6
-    /// by its palette, the others by one decode per combination), BC5, BC4 and BC1.
+    /// `choices_of` gives each texel the list `choices` (one decode per value) gives it, on
+    /// every BC7 mode (by the palette), BC5, BC4 and BC1 (one decode per combination).
     #[test]
     fn choices_of_a_block_are_each_texels_choices() {
         let mut blocks: Vec<(TexelFormat, Vec<u8>)> = bc7_blocks()
             .into_iter()
             .map(|b| (TexelFormat::Bc7Unorm, b.to_vec()))
             .collect();
+        let mut seed = 5u64;
+        blocks.extend(
+            bc7_blocks_n(&mut seed, 400)
+                .into_iter()
+                .map(|b| (TexelFormat::Bc7Unorm, b.to_vec())),
+        );
         let mut seed = 11u64;
         for f in [
             TexelFormat::Bc5Unorm,
@@ -428,11 +622,71 @@ mod tests {
         }
         for (f, b) in &blocks {
             let dec = |x: &[u8]| decode_block(*f, x);
-            let texels: Vec<usize> = vec![0, 1, 5, 6, 15];
+            let texels: Vec<usize> = (0..16).collect();
             let all = choices_of(*f, b, &texels, &dec);
             for (&t, got) in texels.iter().zip(&all) {
                 assert_eq!(got, &choices(*f, b, t, &dec), "{f:?} texel {t}");
             }
+        }
+    }
+
+    /// Every BC7 texel at every value of its index fields decodes (bcdec_rs) to what the
+    /// palette computes, on random blocks of every mode (rotations, index selection, p-bits
+    /// and every partition among them); the reserved mode has no palette.
+    #[test]
+    fn bc7_palettes_are_what_the_decoder_gives() {
+        let mut seed = 9u64;
+        let mut partitions = std::collections::HashSet::new();
+        for b in bc7_blocks_n(&mut seed, 300) {
+            let pal = Bc7Palette::read(&b).expect("a valid mode");
+            let m = bc7_mode(&b);
+            if matches!(m, 0 | 1 | 2 | 3 | 7) {
+                let bits = if m == 0 { 4 } else { 6 };
+                partitions.insert((m, (u128::from_le_bytes(b) >> (m + 1)) & ((1 << bits) - 1)));
+            }
+            for t in 0..16 {
+                let f = fields(TexelFormat::Bc7Unorm, &b, t);
+                let mut e = b;
+                for v0 in 0..1u32 << f[0].bits {
+                    for v1 in 0..f.get(1).map_or(1, |g| 1u32 << g.bits) {
+                        set(&mut e, f[0], v0);
+                        if let Some(&g) = f.get(1) {
+                            set(&mut e, g, v1);
+                        }
+                        let want = decode_block(TexelFormat::Bc7Unorm, &e)[t];
+                        assert_eq!(
+                            pal.texel(t, v0, v1),
+                            want,
+                            "mode {m} texel {t} ({v0}, {v1})"
+                        );
+                    }
+                }
+            }
+        }
+        // Random partitions: most of the 64 (16 in mode 0) of each partitioned mode seen.
+        for m in [0u32, 1, 2, 3, 7] {
+            let n = partitions.iter().filter(|p| p.0 == m).count();
+            assert!(
+                n >= if m == 0 { 14 } else { 50 },
+                "mode {m}: {n} partitions"
+            );
+        }
+        assert!(Bc7Palette::read(&[0u8; 16]).is_none());
+    }
+
+    /// The partition shapes read from the decoder have their anchors where the fix-up tables
+    /// say: texel 0 in subset 0, the further anchors (in texel order) one in each other
+    /// subset.
+    #[test]
+    fn bc7_subsets_hold_their_anchors() {
+        let t = subsets();
+        for p in 0..64 {
+            assert_eq!((t[0][p][0], t[1][p][0]), (0, 0), "partition {p}");
+            assert_eq!(t[0][p][ANCHOR2[p] as usize], 1, "2 subsets, partition {p}");
+            let (a1, a2) = ANCHOR3[p];
+            let mut two = [t[1][p][a1 as usize], t[1][p][a2 as usize]];
+            two.sort_unstable();
+            assert_eq!(two, [1, 2], "3 subsets, partition {p}");
         }
     }
 

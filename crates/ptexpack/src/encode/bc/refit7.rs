@@ -28,26 +28,6 @@ impl Ends {
     }
 }
 
-/// The palette of a mode 6 block (what its texels decode to at each index), or `None` for
-/// another mode.
-pub(super) fn mode6_palette(block: &[u8]) -> Option<[[u8; 4]; 16]> {
-    let b = u128::from_le_bytes(block.get(..16)?.try_into().ok()?);
-    if b & 0x7f != 1 << 6 {
-        return None;
-    }
-    let bits = |at: u32, n: u32| ((b >> at) & ((1 << n) - 1)) as u8;
-    let mut ends = Ends {
-        e: [[0; 4]; 2],
-        p: [bits(63, 1), bits(64, 1)],
-    };
-    for c in 0..4 {
-        for k in 0..2 {
-            ends.e[k][c] = bits(7 + 14 * c as u32 + 7 * k as u32, 7);
-        }
-    }
-    Some(ends.palette().map(|t| t.map(|v| v as u8)))
-}
-
 /// Little-endian bit writer over a 128-bit block.
 fn put(block: &mut u128, at: &mut u32, bits: u32, v: u32) {
     *block |= ((v as u128) & ((1u128 << bits) - 1)) << *at;
@@ -357,26 +337,6 @@ mod tests {
                 );
             }
         }
-    }
-
-    /// A packed mode 6 block's palette, read back from its bits, is what it decodes to.
-    #[test]
-    fn mode6_palette_reads_the_decoders_entries() {
-        let ends = Ends {
-            e: [[3, 120, 64, 127], [90, 7, 33, 100]],
-            p: [0, 1],
-        };
-        let idx: [u8; 16] = std::array::from_fn(|t| ((t * 5) % 16) as u8);
-        let block = pack(ends, &idx);
-        let pal = mode6_palette(&block).expect("mode 6");
-        let d = decode(&block);
-        for t in 0..16 {
-            // pack swaps the endpoints where texel 0's index is 8 or more; it is 0 here.
-            assert_eq!(d[t], pal[idx[t] as usize], "texel {t}");
-        }
-        let mut other = block;
-        other[0] = 1; // mode 0
-        assert!(mode6_palette(&other).is_none());
     }
 
     /// Heavy texels far from the encoder's line are pulled onto it: the refit holds four
