@@ -1479,21 +1479,41 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
     let mut eval_at = vec![0u32; vars.len()];
     let mut pair_at = vec![0u32; b.edges.len()];
     let mut group_at = vec![0u32; b.vertices.len()];
-    let stale = |changed_at: &[u32], v: usize, since: u32| -> bool {
-        if changed_at[v] > since {
-            return true;
-        }
-        let changed = |s: u32| {
+    // A var's neighbours: itself and the vars of the samples of its edge terms and vertex
+    // groups (a symmetric relation: each term and group lists every var it holds).
+    let for_neighbours = |v: usize, f: &mut dyn FnMut(usize)| {
+        f(v);
+        let mut var = |s: u32| {
             let x = var_of[s as usize];
-            x != NONE && changed_at[x as usize] > since
+            if x != NONE {
+                f(x as usize);
+            }
         };
-        el[eo[v] as usize..eo[v + 1] as usize].iter().any(|&e| {
+        for &e in &el[eo[v] as usize..eo[v + 1] as usize] {
             let (so, sa, sc, _) = b.edges[e as usize];
-            changed(so) || changed(sa) || changed(sc)
-        }) || vl[vo[v] as usize..vo[v + 1] as usize]
-            .iter()
-            .any(|&g| b.vertices[g as usize].iter().any(|&s| changed(s)))
+            var(so);
+            var(sa);
+            var(sc);
+        }
+        for &g in &vl[vo[v] as usize..vo[v + 1] as usize] {
+            b.vertices[g as usize].iter().for_each(|&s| var(s));
+        }
     };
+    // Per var, the last stamp at which it or a neighbour changed (stamps only grow): a var is
+    // stale since a stamp where this is later, one lookup instead of a walk of its terms.
+    let mut near_at = vec![u32::from(!settled); vars.len()];
+    if settled {
+        for (v, &c) in changed_at.iter().enumerate() {
+            if c > 0 {
+                for_neighbours(v, &mut |x| near_at[x] = near_at[x].max(c));
+            }
+        }
+    }
+    drop(changed_at);
+    let mark_changed = |near_at: &mut [u32], v: usize, stamp: u32| {
+        for_neighbours(v, &mut |x| near_at[x] = stamp);
+    };
+    let stale = |near_at: &[u32], v: usize, since: u32| near_at[v] > since;
     // Edge `e`'s own and partner vars where the partner sample sits at the same position
     // and both are vars.
     let pair_of = |e: usize| -> Option<(usize, usize)> {
@@ -1565,7 +1585,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             .into_par_iter()
             .with_min_len(1024)
             .map(|v| {
-                if stale(&changed_at, v, eval_at[v]) {
+                if stale(&near_at, v, eval_at[v]) {
                     single(&vars, v)
                 } else {
                     u8::MAX
@@ -1573,11 +1593,11 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             })
             .collect();
         for v in 0..vars.len() {
-            if !stale(&changed_at, v, eval_at[v]) {
+            if !stale(&near_at, v, eval_at[v]) {
                 continue;
             }
             let start = vars[v].cur;
-            let pick = if pre[v] != u8::MAX && !stale(&changed_at, v, s0) {
+            let pick = if pre[v] != u8::MAX && !stale(&near_at, v, s0) {
                 pre[v]
             } else {
                 single(&vars, v)
@@ -1586,7 +1606,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             if pick != start {
                 changed = true;
                 stamp += 1;
-                changed_at[v] = stamp;
+                mark_changed(&mut near_at, v, stamp);
             }
             eval_at[v] = stamp;
         }
@@ -1601,7 +1621,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                 let Some((u, v)) = pair_of(e) else {
                     return (u8::MAX, u8::MAX);
                 };
-                if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
+                if !stale(&near_at, u, pair_at[e]) && !stale(&near_at, v, pair_at[e]) {
                     (u8::MAX, u8::MAX)
                 } else {
                     pair(&vars, u, v)
@@ -1612,13 +1632,11 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
             let Some((u, v)) = pair_of(e) else {
                 continue;
             };
-            if !stale(&changed_at, u, pair_at[e]) && !stale(&changed_at, v, pair_at[e]) {
+            if !stale(&near_at, u, pair_at[e]) && !stale(&near_at, v, pair_at[e]) {
                 continue;
             }
             let start = (vars[u].cur, vars[v].cur);
-            let pick = if pre[e].0 != u8::MAX
-                && !stale(&changed_at, u, s0)
-                && !stale(&changed_at, v, s0)
+            let pick = if pre[e].0 != u8::MAX && !stale(&near_at, u, s0) && !stale(&near_at, v, s0)
             {
                 pre[e]
             } else {
@@ -1630,10 +1648,10 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                 changed = true;
                 stamp += 1;
                 if pick.0 != start.0 {
-                    changed_at[u] = stamp;
+                    mark_changed(&mut near_at, u, stamp);
                 }
                 if pick.1 != start.1 {
-                    changed_at[v] = stamp;
+                    mark_changed(&mut near_at, v, stamp);
                 }
             }
             pair_at[e] = stamp;
@@ -1650,7 +1668,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                 .collect();
             ms.sort_unstable();
             ms.dedup();
-            if ms.len() < 2 || !ms.iter().any(|&m| stale(&changed_at, m, group_at[g])) {
+            if ms.len() < 2 || !ms.iter().any(|&m| stale(&near_at, m, group_at[g])) {
                 continue;
             }
             let near: Vec<([u8; PAIR_CHOICES], usize)> =
@@ -1694,7 +1712,7 @@ fn edit_indices(st: &mut State, arrays: &mut [Option<Compressed>]) -> usize {
                         stamp += 1;
                         moved = true;
                     }
-                    changed_at[m] = stamp;
+                    mark_changed(&mut near_at, m, stamp);
                 }
             }
             changed |= moved;
