@@ -268,6 +268,20 @@ pub fn choices_of(
         let Some(pal) = Bc7Palette::read(block) else {
             return vec![Vec::new(); texels.len()];
         };
+        // Each subset's values at every (primary, secondary) index pair, made once for the
+        // block's texels (at most 32 pairs, 3 subsets).
+        let n1 = pal.secondary.map_or(1, |(w, _)| w.len() as u32);
+        let pairs = (pal.primary.len() as u32 * n1) as usize;
+        let mut table = [[[0u8; 4]; 32]; 3];
+        for s in 0..3 {
+            if let Some(t) = pal.subset.iter().position(|&x| x as usize == s) {
+                for (k, px) in table[s].iter_mut().take(pairs).enumerate() {
+                    *px = pal.texel(t, k as u32 / n1, k as u32 % n1);
+                }
+            }
+        }
+        let value =
+            |t: usize, v0: u32, v1: u32| table[pal.subset[t] as usize][(v0 * n1 + v1) as usize];
         return texels
             .iter()
             .zip(&fs)
@@ -278,11 +292,11 @@ pub fn choices_of(
                 let cur = [get(block, f0), f.get(1).map_or(0, |&g| get(block, g))];
                 let mut o = vec![Choice {
                     values: cur,
-                    texel: pal.texel(t, cur[0], cur[1]),
+                    texel: value(t, cur[0], cur[1]),
                 }];
                 for v0 in 0..1u32 << f0.bits {
                     for v1 in 0..f.get(1).map_or(1, |g| 1u32 << g.bits) {
-                        let texel = pal.texel(t, v0, v1);
+                        let texel = value(t, v0, v1);
                         if !o.iter().any(|c| c.texel == texel) {
                             o.push(Choice {
                                 values: [v0, v1],
