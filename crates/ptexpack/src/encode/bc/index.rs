@@ -273,9 +273,9 @@ pub fn choices_of(
         let n1 = pal.secondary.map_or(1, |(w, _)| w.len() as u32);
         let pairs = (pal.primary.len() as u32 * n1) as usize;
         let mut table = [[[0u8; 4]; 32]; 3];
-        for s in 0..3 {
+        for (s, row) in table.iter_mut().enumerate() {
             if let Some(t) = pal.subset.iter().position(|&x| x as usize == s) {
-                for (k, px) in table[s].iter_mut().take(pairs).enumerate() {
+                for (k, px) in row.iter_mut().take(pairs).enumerate() {
                     *px = pal.texel(t, k as u32 / n1, k as u32 % n1);
                 }
             }
