@@ -199,15 +199,25 @@ fuzz_target!(|data: &[u8]| {
         s.max_res = Some(s.max_res.unwrap_or(MAX_SIDE as u32).min(MAX_SIDE as u32));
     }
     let before = entries(&dir);
+    // The bundle may hold a file where the report goes: a failed conversion leaves it as it was.
+    let report_before = s.report.as_ref().and_then(|p| std::fs::read(p).ok());
     let out = s.out_dir.clone();
     match ptexpack::convert(&s) {
-        Err(_) => {
-            assert!(!out.exists(), "a failed conversion left {}", out.display());
-            let mut after = entries(&dir);
-            after.retain(|e| e != "report.json");
+        Err(e) => {
+            assert!(
+                !out.exists(),
+                "a failed conversion ({e}) left {}",
+                out.display()
+            );
             assert_eq!(
-                after, before,
-                "a failed conversion left files beside its output"
+                entries(&dir),
+                before,
+                "a failed conversion ({e}) left files beside its output"
+            );
+            assert_eq!(
+                s.report.as_ref().and_then(|p| std::fs::read(p).ok()),
+                report_before,
+                "a failed conversion ({e}) changed the file at the report's path"
             );
         }
         Ok(report) => {
