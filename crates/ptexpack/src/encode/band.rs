@@ -317,7 +317,9 @@ impl BandLayout {
         let mut rest: &mut [u8] = &mut a.levels[0];
         let mut at = 0;
         for ch in &self.chains {
-            debug_assert_eq!(ch.first as usize, at, "chains are laid out in order");
+            // Checked in release too (the tests run optimised): a gap or overlap in the layout
+            // would put every later chain's bytes in the wrong place.
+            assert_eq!(ch.first as usize, at, "chains are laid out in order");
             let len = chain_len(ch.n) as usize;
             let (run, tail) = std::mem::take(&mut rest).split_at_mut(len * bpp);
             runs.push(run);

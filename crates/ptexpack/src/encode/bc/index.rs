@@ -116,19 +116,27 @@ pub fn set(block: &mut [u8], f: Field, v: u32) {
     block[..n].copy_from_slice(&x.to_le_bytes()[..n]);
 }
 
+/// BC7 per mode (0-7): subsets, partition bits, colour and alpha endpoint bits, and the
+/// primary and secondary index bits (the BC7 specification's mode table).
+const NS: [u32; 8] = [3, 2, 3, 2, 1, 1, 1, 2];
+const PB: [u32; 8] = [4, 6, 6, 6, 0, 0, 0, 6];
+const CB: [u32; 8] = [4, 6, 5, 7, 5, 7, 7, 5];
+const AB: [u32; 8] = [0, 0, 0, 0, 6, 8, 7, 5];
+const IB: [u32; 8] = [3, 3, 2, 2, 2, 2, 4, 2];
+const IB2: [u32; 8] = [0, 0, 0, 0, 3, 2, 0, 0];
+
+/// A BC7 block's mode (its lowest set bit), or `None` for the reserved mode 8.
+fn bc7_mode(x: u128) -> Option<u32> {
+    (x as u8 != 0).then(|| (x as u8).trailing_zeros())
+}
+
 /// BC7: the index fields of texel `t` (primary, then the secondary of modes 4 and 5), or
 /// nothing for the reserved mode 8 (a block of zeros, transparent black).
 fn bc7_fields(block: &[u8], t: usize) -> Vec<Field> {
     let x = bits_of(block);
-    let Some(mode) = (0..8u32).find(|&m| (x >> m) & 1 == 1) else {
+    let Some(mode) = bc7_mode(x) else {
         return Vec::new();
     };
-    const NS: [u32; 8] = [3, 2, 3, 2, 1, 1, 1, 2];
-    const PB: [u32; 8] = [4, 6, 6, 6, 0, 0, 0, 6];
-    const CB: [u32; 8] = [4, 6, 5, 7, 5, 7, 7, 5];
-    const AB: [u32; 8] = [0, 0, 0, 0, 6, 8, 7, 5];
-    const IB: [u32; 8] = [3, 3, 2, 2, 2, 2, 4, 2];
-    const IB2: [u32; 8] = [0, 0, 0, 0, 3, 2, 0, 0];
     let m = mode as usize;
     let ns = NS[m];
     let partition = ((x >> (mode + 1)) & ((1u128 << PB[m]) - 1)) as usize;
@@ -249,9 +257,9 @@ pub fn choices(
 /// Every distinct value each of `texels` of `block` can take by its index fields alone (a
 /// texel's value does not depend on the other texels' index bits), as `decode` (the
 /// decoder the measure uses) gives it, the block's current value first: for BC7 computed
-/// from the
-/// block's endpoints and weights ([`Bc7Palette`]), for the other formats by decoding the
-/// block once per combination of index values rather than once per texel and combination.
+/// from the block's endpoints and weights ([`Bc7Palette`]), for the other formats by decoding
+/// the block once per combination of index values rather than once per texel and
+/// combination.
 pub fn choices_of(
     format: TexelFormat,
     block: &[u8],
@@ -413,12 +421,8 @@ struct Bc7Palette {
 impl Bc7Palette {
     /// `None` for the reserved mode (a block that decodes to transparent black).
     fn read(block: &[u8]) -> Option<Self> {
-        const CB: [u32; 8] = [4, 6, 5, 7, 5, 7, 7, 5];
-        const AB: [u32; 8] = [0, 0, 0, 0, 6, 8, 7, 5];
-        const IB: [u32; 8] = [3, 3, 2, 2, 2, 2, 4, 2];
-        const IB2: [u32; 8] = [0, 0, 0, 0, 3, 2, 0, 0];
         let x = bits_of(block);
-        let mode = (0..8u32).find(|&m| (x >> m) & 1 == 1)?;
+        let mode = bc7_mode(x)?;
         let m = mode as usize;
         let mut at = mode + 1;
         let mut take = |n: u32| -> u32 {
@@ -426,12 +430,8 @@ impl Bc7Palette {
             at += n;
             v
         };
-        let (np, partition) = match m {
-            0 => (3, take(4)),
-            2 => (3, take(6)),
-            1 | 3 | 7 => (2, take(6)),
-            _ => (1, 0),
-        };
+        let np = NS[m] as usize;
+        let partition = take(PB[m]);
         let (rotation, isb) = match m {
             4 => (take(2), take(1) == 1),
             5 => (take(2), false),
@@ -550,7 +550,8 @@ mod tests {
         z ^ (z >> 31)
     }
 
-    fn bc7_mode(block: &[u8]) -> u32 {
+    /// The mode of a BC7 block with a mode (its first byte's lowest set bit).
+    fn mode_of(block: &[u8]) -> u32 {
         block[0].trailing_zeros()
     }
 
@@ -602,7 +603,7 @@ mod tests {
     fn bc7_edits_of_every_mode_change_only_their_texel() {
         let mut modes = [0usize; 8];
         for b in bc7_blocks() {
-            modes[bc7_mode(&b) as usize] += 1;
+            modes[mode_of(&b) as usize] += 1;
             check_block(TexelFormat::Bc7Unorm, &b);
         }
         assert!(modes.iter().all(|&n| n == 40), "{modes:?}");
@@ -653,7 +654,7 @@ mod tests {
         let mut partitions = std::collections::HashSet::new();
         for b in bc7_blocks_n(&mut seed, 300) {
             let pal = Bc7Palette::read(&b).expect("a valid mode");
-            let m = bc7_mode(&b);
+            let m = mode_of(&b);
             if matches!(m, 0 | 1 | 2 | 3 | 7) {
                 let bits = if m == 0 { 4 } else { 6 };
                 partitions.insert((m, (u128::from_le_bytes(b) >> (m + 1)) & ((1 << bits) - 1)));
@@ -710,12 +711,12 @@ mod tests {
         for b in bc7_blocks() {
             let f = fields(TexelFormat::Bc7Unorm, &b, 15);
             let last = f.last().expect("a field");
-            assert_eq!(last.at + last.bits, 128, "mode {}", bc7_mode(&b));
+            assert_eq!(last.at + last.bits, 128, "mode {}", mode_of(&b));
             let widths: u32 = (0..16)
                 .map(|t| fields(TexelFormat::Bc7Unorm, &b, t)[0].bits)
                 .sum();
-            let ns = [3, 2, 3, 2, 1, 1, 1, 2][bc7_mode(&b) as usize];
-            let ib = [3, 3, 2, 2, 2, 2, 4, 2][bc7_mode(&b) as usize];
+            let ns = [3, 2, 3, 2, 1, 1, 1, 2][mode_of(&b) as usize];
+            let ib = [3, 3, 2, 2, 2, 2, 4, 2][mode_of(&b) as usize];
             assert_eq!(widths, 16 * ib - ns, "one bit less per anchor");
         }
     }
